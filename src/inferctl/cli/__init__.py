@@ -1,0 +1,1 @@
+"""inferctl.cli."""
