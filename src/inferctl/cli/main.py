@@ -1,0 +1,149 @@
+"""Command-line interface: ``inferctl run | config | twin``.
+
+Frequencies on the command line and in the configuration are in Hz.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from inferctl.errors import InferctlError
+
+_DESCRIPTION = """\
+inferctl: identification for robust inferential control (Grassens 2010) on a digital twin
+of the flexible-beam setup.  The beam is driven at u = a1 = a3, measured at y = (s1+s3)/2,
+and controlled for the unmeasured point z = s2.
+
+  inferctl run          the whole method on the twin, writes report.html and results.json
+  inferctl config       print the default configuration (TOML, frequencies in Hz)
+  inferctl twin         print the twin's eigenfrequencies and features
+
+Run 'inferctl <command> --help' for the options of each command.
+"""
+
+_RUN_HELP = """\
+Run the method end to end on the digital twin (thesis Ch. 2-5):
+  1. twin and engineer's FEM model (Ch. 2),
+  2. experimental controller K_exp tuned for an 11 Hz crossover from a pilot FRF (Sec. 4.5.2),
+  3. 1200 s closed-loop multisine experiment, FRFs with confidence bounds (Sec. 2.2),
+  4. nominal H-infinity controllers K4_NP and K9_NP on the FEM model (Sec. 4.5.2),
+  5. control-relevant coprime-factor identification (Ch. 4),
+  6. K4_NP and K9_NP on the identified model, step responses on model and twin (Ch. 5).
+Stage results are cached in OUT/cache keyed by their inputs, so a changed weight recomputes
+only what depends on it.  Writes OUT/report.html (self-contained) and OUT/results.json.
+"""
+
+
+def _build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="inferctl",
+        description=_DESCRIPTION,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("--version", action="store_true", help="print the version and exit")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+
+    run = sub.add_parser(
+        "run",
+        help="run the whole method on the twin and write the report",
+        description=_RUN_HELP,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    run.add_argument("--out", type=Path, default=Path("out"),
+                     help="output folder for report.html, results.json and the cache (default: out)")
+    run.add_argument("--config", type=Path, default=None,
+                     help="TOML file merged over the defaults (see 'inferctl config')")
+    run.add_argument("--seed", type=int, default=None,
+                     help="master seed (default: the config's, 2010); same seed, same results")
+    run.add_argument("--duration", type=float, default=None, metavar="SECONDS",
+                     help="identification experiment length in s (default 1200, as in the thesis)")
+    run.add_argument("--order", type=int, default=None,
+                     help="identified model order (default 9, as in the thesis)")
+    run.add_argument("--no-cache", action="store_true", help="recompute every stage")
+    run.add_argument("--quiet", action="store_true", help="no progress bars")
+
+    cfg = sub.add_parser(
+        "config",
+        help="print the default configuration",
+        description="Print the default configuration as TOML (frequencies in Hz, times in s). "
+        "Save it, edit it, and pass it with 'inferctl run --config FILE'.",
+    )
+    cfg.add_argument("--config", type=Path, default=None,
+                     help="print this file merged over the defaults instead")
+
+    twin = sub.add_parser(
+        "twin",
+        help="print the digital twin's modes and features",
+        description="Print the eigenfrequencies (Hz) of the digital twin and of the engineer's "
+        "FEM model, and the twin's main parameters.",
+    )
+    twin.add_argument("--config", type=Path, default=None, help="configuration file")
+    return parser
+
+
+def _cmd_config(args: argparse.Namespace) -> int:
+    import tomli_w
+
+    from inferctl.pipeline.config import load_config
+
+    sys.stdout.write(tomli_w.dumps(load_config(args.config).data))
+    return 0
+
+
+def _cmd_twin(args: argparse.Namespace) -> int:
+    from inferctl.pipeline.config import load_config
+    from inferctl.pipeline.stages import build_twin, engineer_model_stage
+
+    cfg = load_config(args.config)
+    twin = build_twin(cfg)
+    fem = engineer_model_stage(cfg)
+    sys.stdout.write("digital twin eigenfrequencies [Hz]:\n")
+    sys.stdout.write("  " + ", ".join(f"{f:.2f}" for f in twin.modes_hz() if f < 1000) + "\n")
+    sys.stdout.write("engineer's FEM model eigenfrequencies [Hz]:\n")
+    sys.stdout.write("  " + ", ".join(f"{f:.2f}" for f in fem.modes_hz) + "\n")
+    sys.stdout.write(f"sampling: {twin.fs_hz:.0f} Hz, one-sample computational delay, ZOH\n")
+    return 0
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from inferctl.pipeline.config import load_config
+    from inferctl.pipeline.run import run_pipeline
+
+    overrides: dict = {}
+    if args.seed is not None:
+        overrides["seed"] = args.seed
+    if args.duration is not None:
+        overrides.setdefault("experiment", {})["duration_s"] = args.duration
+    if args.order is not None:
+        overrides.setdefault("identification", {})["order"] = args.order
+    cfg = load_config(args.config, overrides=overrides)
+    result = run_pipeline(cfg, args.out, use_cache=not args.no_cache, progress=not args.quiet)
+    sys.stdout.write(f"report:  {result.report_path}\nresults: {result.results_path}\n")
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``inferctl`` command."""
+    parser = _build_parser()
+    args = parser.parse_args(argv)
+    if args.version:
+        from inferctl import __version__
+
+        sys.stdout.write(f"inferctl {__version__}\n")
+        return 0
+    handlers = {"run": _cmd_run, "config": _cmd_config, "twin": _cmd_twin}
+    if args.command is None:
+        parser.print_help()
+        return 2
+    try:
+        return handlers[args.command](args)
+    except InferctlError as exc:
+        sys.stderr.write(f"inferctl {args.command}: error: {exc}\n")
+        return 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

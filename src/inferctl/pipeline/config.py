@@ -1,0 +1,112 @@
+"""Run configuration: TOML file merged over the thesis's defaults (``config/default.toml``).
+
+All frequencies in the configuration are in Hz, times in s (the user-facing surface);
+stages convert to rad/s inside.
+"""
+
+from __future__ import annotations
+
+import copy
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from inferctl.errors import DataError
+
+_DEFAULT = "default.toml"
+
+
+def default_config() -> dict[str, Any]:
+    """Return the default configuration (the thesis's setup) as a nested dict."""
+    text = resources.files("inferctl.config").joinpath(_DEFAULT).read_text(encoding="utf-8")
+    return tomllib.loads(text)
+
+
+def _merge(base: dict[str, Any], over: dict[str, Any], path: str = "") -> dict[str, Any]:
+    out = copy.deepcopy(base)
+    for key, val in over.items():
+        where = f"{path}.{key}" if path else key
+        if key not in base:
+            raise DataError(
+                f"unknown configuration key {where!r}; known keys here: {sorted(base)}"
+            )
+        if isinstance(base[key], dict):
+            if not isinstance(val, dict):
+                raise DataError(f"configuration key {where!r} must be a table")
+            out[key] = _merge(base[key], val, where)
+        else:
+            if isinstance(base[key], (int, float)) and not isinstance(base[key], bool):
+                if isinstance(val, bool) or not isinstance(val, (int, float)):
+                    raise DataError(f"configuration key {where!r} must be a number, got {val!r}")
+            out[key] = val
+    return out
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """A validated configuration: ``data`` is the merged nested dict (read-only by convention)."""
+
+    data: dict[str, Any]
+
+    def section(self, name: str) -> dict[str, Any]:
+        """Return a copy of one top-level section."""
+        return copy.deepcopy(self.data[name])
+
+    @property
+    def seed(self) -> int:
+        """Master seed of the run."""
+        return int(self.data["seed"])
+
+
+def load_config(path: str | Path | None = None, *, overrides: dict[str, Any] | None = None) -> RunConfig:
+    """Load a TOML configuration merged over the defaults.
+
+    Parameters
+    ----------
+    path : str or Path, optional
+        User TOML file; unknown keys raise :class:`~inferctl.errors.DataError`.
+    overrides : dict, optional
+        Further overrides (e.g. from the command line), merged last.
+    """
+    cfg = default_config()
+    if path is not None:
+        p = Path(path)
+        if not p.is_file():
+            raise DataError(f"configuration file {str(p)!r} does not exist")
+        try:
+            user = tomllib.loads(p.read_text(encoding="utf-8"))
+        except tomllib.TOMLDecodeError as exc:
+            raise DataError(f"configuration file {str(p)!r} is not valid TOML: {exc}") from exc
+        cfg = _merge(cfg, user)
+    if overrides:
+        cfg = _merge(cfg, overrides)
+    _validate(cfg)
+    return RunConfig(cfg)
+
+
+def _validate(cfg: dict[str, Any]) -> None:
+    ex = cfg["experiment"]
+    n = ex["duration_s"] / ex["period_s"]
+    if abs(n - round(n)) > 1e-9 or round(n) < 1:
+        raise DataError(
+            f"experiment.duration_s={ex['duration_s']} is not an integer number of periods of "
+            f"experiment.period_s={ex['period_s']} ({n:.6g} periods)"
+        )
+    if round(n) <= ex["n_transient_periods"] + 1:
+        raise DataError(
+            f"experiment has {round(n)} periods; need more than n_transient_periods + 1 = "
+            f"{ex['n_transient_periods'] + 1} to estimate a covariance"
+        )
+    if not 0 < ex["f_min_hz"] < ex["f_max_hz"]:
+        raise DataError("experiment needs 0 < f_min_hz < f_max_hz")
+    for sec, keys in {"kexp": ("fz_hz", "fp_hz", "fi_hz", "fr_hz", "crossover_hz"),
+                      "weights": ("w1_fz_hz", "w1_fp_hz", "w1_fi_hz", "w1_fr_hz",
+                                  "w1_bandwidth_hz", "tr_fb_hz", "alpha", "beta1", "beta2")}.items():
+        for k in keys:
+            if not cfg[sec][k] > 0:
+                raise DataError(f"{sec}.{k} must be > 0, got {cfg[sec][k]!r}")
+    ident = cfg["identification"]
+    if int(ident["order"]) < 1:
+        raise DataError("identification.order must be >= 1")

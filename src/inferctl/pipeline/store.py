@@ -1,0 +1,129 @@
+"""Atomic result files and the on-disk stage cache.
+
+Every file is written to a temporary file in the target folder and moved into place with
+:func:`os.replace`, so a crash never leaves a half-written result.  Stage results are cached
+under ``<out>/cache`` keyed by a hash of the stage name, its code version, the configuration
+it depends on and the keys of the stages it consumes: changing a weight recomputes only the
+stages downstream of the weights.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import pickle
+import tempfile
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, TypeVar
+
+import numpy as np
+
+T = TypeVar("T")
+
+
+def atomic_write_bytes(path: str | Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` atomically (temporary file + ``os.replace``)."""
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=p.parent, prefix=f".{p.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        Path(tmp).replace(p)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def atomic_write_text(path: str | Path, text: str) -> None:
+    """Write text (UTF-8) atomically."""
+    atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def _json_default(obj: Any) -> Any:
+    if isinstance(obj, np.ndarray):
+        if np.iscomplexobj(obj):
+            return {"real": obj.real.tolist(), "imag": obj.imag.tolist()}
+        return obj.tolist()
+    if isinstance(obj, (np.floating, np.integer)):
+        return obj.item()
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    if isinstance(obj, complex):
+        return {"real": obj.real, "imag": obj.imag}
+    raise TypeError(f"cannot serialize {type(obj).__name__} to JSON")
+
+
+def _finite(obj: Any) -> Any:
+    """Replace non-finite floats by None (JSON has no NaN/inf)."""
+    if isinstance(obj, float):
+        return obj if np.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite(v) for v in obj]
+    return obj
+
+
+def atomic_write_json(path: str | Path, obj: Any) -> None:
+    """Write JSON atomically; numpy arrays become lists, NaN/inf become ``null``."""
+    text = json.dumps(json.loads(json.dumps(obj, default=_json_default)), indent=1)
+    text = json.dumps(_finite(json.loads(text)), indent=1, allow_nan=False)
+    atomic_write_text(path, text + "\n")
+
+
+def stable_hash(obj: Any) -> str:
+    """Hash of a JSON-serializable object (sorted keys), 16 hex digits."""
+    text = json.dumps(obj, sort_keys=True, default=_json_default)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
+
+
+@dataclass
+class StageCache:
+    """Pickle cache of stage results under ``root``; ``hits``/``misses`` record what ran.
+
+    ``enabled=False`` turns it into a pass-through (every stage recomputes).
+    """
+
+    root: Path
+    enabled: bool = True
+    hits: list[str] = field(default_factory=list)
+    misses: list[str] = field(default_factory=list)
+
+    def run(
+        self, name: str, version: str, inputs: Any, compute: Callable[[], T]
+    ) -> tuple[T, str]:
+        """Return ``(result, key)`` for a stage, computing it only if not cached.
+
+        Parameters
+        ----------
+        name : str
+            Stage name.
+        version : str
+            Code version of the stage; bump it when the stage's algorithm changes.
+        inputs : JSON-serializable
+            Everything the stage depends on: its configuration and the keys of upstream stages.
+        compute : callable
+            Computes the result.
+        """
+        key = f"{name}-{stable_hash({'v': version, 'in': inputs})}"
+        path = self.root / f"{key}.pkl"
+        if self.enabled and path.is_file():
+            try:
+                with path.open("rb") as fh:
+                    result = pickle.load(fh)  # noqa: S301 - our own cache files
+            except (OSError, pickle.UnpicklingError, EOFError, AttributeError, ImportError):
+                path.unlink(missing_ok=True)
+            else:
+                self.hits.append(name)
+                return result, key
+        result = compute()
+        self.misses.append(name)
+        if self.enabled:
+            atomic_write_bytes(path, pickle.dumps(result, protocol=pickle.HIGHEST_PROTOCOL))
+        return result, key

@@ -1,0 +1,123 @@
+"""A self-contained HTML report: sections of text, tables and embedded PNG figures.
+
+Figures are embedded as base64 PNG so that ``report.html`` is a single file a colleague
+can open anywhere; every figure's underlying numbers go to ``results.json`` too.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+from dataclasses import dataclass, field
+from datetime import UTC, datetime
+from typing import Any
+
+import matplotlib as mpl
+
+mpl.use("Agg")
+from matplotlib.figure import Figure  # noqa: E402
+
+
+@dataclass(frozen=True)
+class Table:
+    """A table with a caption; cells are strings or numbers (formatted with ``fmt``)."""
+
+    caption: str
+    header: tuple[str, ...]
+    rows: tuple[tuple[Any, ...], ...]
+    fmt: str = "{:.4g}"
+    note: str = ""
+
+    def to_html(self) -> str:
+        """Render as an HTML table."""
+
+        def cell(v: Any) -> str:
+            if isinstance(v, float):
+                return html.escape(self.fmt.format(v))
+            return html.escape(str(v))
+
+        head = "".join(f"<th>{html.escape(h)}</th>" for h in self.header)
+        body = "".join(
+            "<tr>" + "".join(f"<td>{cell(v)}</td>" for v in row) + "</tr>" for row in self.rows
+        )
+        note = f"<p class='note'>{html.escape(self.note)}</p>" if self.note else ""
+        return (
+            f"<table><caption>{html.escape(self.caption)}</caption><thead><tr>{head}</tr></thead>"
+            f"<tbody>{body}</tbody></table>{note}"
+        )
+
+
+@dataclass(frozen=True)
+class FigureBlock:
+    """A rendered figure (PNG bytes) with its caption and an id for cross-reference."""
+
+    fig_id: str
+    caption: str
+    png: bytes
+
+    def to_html(self) -> str:
+        """Render as an HTML figure with the PNG embedded."""
+        b64 = base64.b64encode(self.png).decode("ascii")
+        return (
+            f"<figure id='{html.escape(self.fig_id)}'><img alt='{html.escape(self.caption)}' "
+            f"src='data:image/png;base64,{b64}'/><figcaption><b>{html.escape(self.fig_id)}.</b> "
+            f"{html.escape(self.caption)}</figcaption></figure>"
+        )
+
+
+def render_png(fig: Figure, *, dpi: int = 110) -> bytes:
+    """Render a matplotlib figure to PNG bytes."""
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
+    return buf.getvalue()
+
+
+@dataclass
+class Section:
+    """A report section: heading and an ordered list of HTML blocks."""
+
+    title: str
+    blocks: list[str] = field(default_factory=list)
+
+    def text(self, paragraph: str) -> None:
+        """Append a paragraph (plain text, escaped)."""
+        self.blocks.append(f"<p>{html.escape(paragraph)}</p>")
+
+    def table(self, table: Table) -> None:
+        """Append a table."""
+        self.blocks.append(table.to_html())
+
+    def figure(self, fig_id: str, caption: str, fig: Figure) -> None:
+        """Render and append a figure."""
+        self.blocks.append(FigureBlock(fig_id, caption, render_png(fig)).to_html())
+
+
+_CSS = """
+body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;max-width:1100px;margin:2em auto;
+padding:0 1em;color:#222;line-height:1.45}
+h1{border-bottom:2px solid #345;padding-bottom:.2em}h2{margin-top:2em;color:#234}
+table{border-collapse:collapse;margin:1em 0}caption{font-weight:600;text-align:left;padding:.3em 0}
+td,th{border:1px solid #bbb;padding:.25em .6em;text-align:right}th{background:#eef2f6}
+td:first-child,th:first-child{text-align:left}
+figure{margin:1.5em 0}img{max-width:100%}figcaption{font-size:.92em;color:#444}
+.note{font-size:.9em;color:#555}.meta{color:#666;font-size:.9em}
+"""
+
+
+def build_html(title: str, sections: list[Section], *, meta: str = "") -> str:
+    """Assemble the full HTML document."""
+    stamp = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
+    toc = "".join(
+        f"<li><a href='#s{k}'>{html.escape(s.title)}</a></li>" for k, s in enumerate(sections)
+    )
+    body = "".join(
+        f"<h2 id='s{k}'>{html.escape(s.title)}</h2>" + "".join(s.blocks)
+        for k, s in enumerate(sections)
+    )
+    return (
+        "<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"
+        f"<title>{html.escape(title)}</title><style>{_CSS}</style></head><body>"
+        f"<h1>{html.escape(title)}</h1><p class='meta'>Generated {stamp}. {html.escape(meta)}</p>"
+        f"<ol>{toc}</ol>{body}</body></html>"
+    )

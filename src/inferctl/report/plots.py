@@ -1,0 +1,158 @@
+"""Figure helpers: Bode magnitude/phase with confidence bands, time responses, bar/line plots.
+
+Every helper takes plain arrays (frequencies in Hz) and returns a matplotlib ``Figure``;
+the caller stores the same arrays in ``results.json``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from matplotlib.figure import Figure
+from numpy.typing import ArrayLike, NDArray
+
+
+@dataclass(frozen=True)
+class Curve:
+    """One line in a frequency-response plot.
+
+    Attributes
+    ----------
+    label : str
+        Legend entry.
+    freqs_hz : ndarray
+        Frequencies in Hz.
+    response : ndarray
+        Complex response.
+    style : str
+        Matplotlib format string.
+    band : tuple of ndarray, optional
+        ``(lower, upper)`` magnitude bounds (absolute values) drawn as a shaded band.
+    """
+
+    label: str
+    freqs_hz: NDArray[np.float64]
+    response: NDArray[np.complex128]
+    style: str = "-"
+    band: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
+
+
+def db(x: ArrayLike) -> NDArray[np.float64]:
+    """Magnitude in dB (floor at 1e-300 to avoid log of zero)."""
+    return 20 * np.log10(np.maximum(np.abs(np.asarray(x)), 1e-300))
+
+
+def bode(
+    curves: Sequence[Curve],
+    *,
+    title: str = "",
+    phase: bool = True,
+    xlim_hz: tuple[float, float] | None = None,
+    ylabel: str = "magnitude [dB]",
+    marks_hz: Sequence[float] = (),
+) -> Figure:
+    """Bode diagram (magnitude in dB and unwrapped phase in degrees) against Hz, log axis."""
+    fig = Figure(figsize=(8.0, 5.6 if phase else 3.6))
+    axes = fig.subplots(2, 1, sharex=True) if phase else [fig.subplots(1, 1)]
+    ax_m = axes[0]
+    for c in curves:
+        (line,) = ax_m.semilogx(c.freqs_hz, db(c.response), c.style, label=c.label, lw=1.2)
+        if c.band is not None:
+            ax_m.fill_between(
+                c.freqs_hz, db(c.band[0]), db(c.band[1]), color=line.get_color(), alpha=0.25, lw=0
+            )
+        if phase:
+            ph = np.degrees(np.unwrap(np.angle(c.response)))
+            axes[1].semilogx(c.freqs_hz, ph, c.style, color=line.get_color(), lw=1.0)
+    for f in marks_hz:
+        for ax in axes:
+            ax.axvline(f, color="0.6", lw=0.7, ls=":")
+    ax_m.set_ylabel(ylabel)
+    ax_m.grid(True, which="both", alpha=0.3)
+    ax_m.legend(fontsize=8, loc="best")
+    if title:
+        ax_m.set_title(title)
+    if phase:
+        axes[1].set_ylabel("phase [deg]")
+        axes[1].grid(True, which="both", alpha=0.3)
+    axes[-1].set_xlabel("frequency [Hz]")
+    if xlim_hz:
+        ax_m.set_xlim(*xlim_hz)
+    fig.tight_layout()
+    return fig
+
+
+def lines(
+    series: Sequence[tuple[str, ArrayLike, ArrayLike, str]],
+    *,
+    xlabel: str,
+    ylabel: str,
+    title: str = "",
+    logx: bool = False,
+    logy: bool = False,
+    markers: Sequence[tuple[ArrayLike, ArrayLike, str]] = (),
+    size: tuple[float, float] = (8.0, 3.6),
+) -> Figure:
+    """Generic line plot: ``series`` of ``(label, x, y, style)``; ``markers`` of ``(x, y, label)``."""
+    fig = Figure(figsize=size)
+    ax = fig.subplots(1, 1)
+    for label, x, y, style in series:
+        ax.plot(x, y, style, label=label, lw=1.2)
+    for x, y, label in markers:
+        ax.plot(x, y, "o", mfc="none", label=label)
+    if logx:
+        ax.set_xscale("log")
+    if logy:
+        ax.set_yscale("log")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(True, which="both", alpha=0.3)
+    if series or markers:
+        ax.legend(fontsize=8, loc="best")
+    if title:
+        ax.set_title(title)
+    fig.tight_layout()
+    return fig
+
+
+def step_plot(
+    t_s: ArrayLike,
+    responses: dict[str, tuple[ArrayLike, ArrayLike]],
+    *,
+    reference: ArrayLike | None = None,
+    title: str = "",
+    styles: dict[str, str] | None = None,
+    overlay: dict[str, tuple[ArrayLike, ArrayLike]] | None = None,
+) -> Figure:
+    """Step responses of ``z`` (top) and ``y`` (bottom) in mm for several controllers.
+
+    ``responses[name] = (z, y)`` in metres; ``overlay`` (same layout) is drawn dashed/thin,
+    e.g. the twin's measured responses over the model's simulated ones.
+    """
+    fig = Figure(figsize=(8.0, 5.6))
+    ax_z, ax_y = fig.subplots(2, 1, sharex=True)
+    t = np.asarray(t_s)
+    for name, (z, y) in responses.items():
+        st = (styles or {}).get(name, "-")
+        (lz,) = ax_z.plot(t, 1e3 * np.asarray(z), st, lw=1.3, label=f"{name}")
+        ax_y.plot(t, 1e3 * np.asarray(y), st, lw=1.3, color=lz.get_color())
+        if overlay and name in overlay:
+            zo, yo = overlay[name]
+            ax_z.plot(t, 1e3 * np.asarray(zo), ":", lw=1.0, color=lz.get_color(),
+                      label=f"{name} (twin)")
+            ax_y.plot(t, 1e3 * np.asarray(yo), ":", lw=1.0, color=lz.get_color())
+    if reference is not None:
+        for ax in (ax_z, ax_y):
+            ax.plot(t, 1e3 * np.asarray(reference), "k--", lw=0.7, label="r_z")
+    ax_z.set_ylabel("z [mm]")
+    ax_y.set_ylabel("y [mm]")
+    ax_y.set_xlabel("time [s]")
+    for ax in (ax_z, ax_y):
+        ax.grid(True, alpha=0.3)
+    ax_z.legend(fontsize=8, loc="best", ncol=2)
+    if title:
+        ax_z.set_title(title)
+    fig.tight_layout()
+    return fig
