@@ -73,7 +73,8 @@ class FrequencyResponse:
             )
         if w.size and (np.any(w < 0) or np.any(np.diff(w) <= 0)):
             raise DataError("omega_rad_s must be non-negative and strictly increasing")
-        if isinstance(self.timebase, Discrete) and w.size and w[-1] > self.timebase.nyquist_rad_s * (1 + 1e-12):
+        nyq = self.timebase.nyquist_rad_s
+        if isinstance(self.timebase, Discrete) and w.size and w[-1] > nyq * (1 + 1e-12):
             raise DataError(
                 f"frequency {w[-1] / (2 * np.pi):.6g} Hz lies above the Nyquist frequency "
                 f"{self.timebase.nyquist_rad_s / (2 * np.pi):.6g} Hz of the discrete time base"

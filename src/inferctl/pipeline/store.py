@@ -116,7 +116,7 @@ class StageCache:
         if self.enabled and path.is_file():
             try:
                 with path.open("rb") as fh:
-                    result = pickle.load(fh)  # noqa: S301 - our own cache files
+                    result = pickle.load(fh)
             except (OSError, pickle.UnpicklingError, EOFError, AttributeError, ImportError):
                 path.unlink(missing_ok=True)
             else:

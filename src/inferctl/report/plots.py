@@ -95,7 +95,7 @@ def lines(
     markers: Sequence[tuple[ArrayLike, ArrayLike, str]] = (),
     size: tuple[float, float] = (8.0, 3.6),
 ) -> Figure:
-    """Generic line plot: ``series`` of ``(label, x, y, style)``; ``markers`` of ``(x, y, label)``."""
+    """Draw a line plot of ``series`` ``(label, x, y, style)`` with optional ``markers`` ``(x, y, label)``."""
     fig = Figure(figsize=size)
     ax = fig.subplots(1, 1)
     for label, x, y, style in series:
