@@ -1,0 +1,176 @@
+"""Stabilizing solutions of continuous algebraic Riccati equations from the Hamiltonian.
+
+The ARE of thesis eq. (A.5)-(A.6),
+
+    X A + A^T X - X P X + Q = 0,   Re lambda(A - P X) < 0,
+
+with symmetric but possibly *indefinite* ``P`` and ``Q`` (the H-infinity case, eq. (A.7)-(A.8)),
+is solved through the stable invariant subspace of its Hamiltonian matrix
+
+    H = [[A, -P], [-Q, -A^T]]
+
+(Zhou, Doyle & Glover 1996, Sec. 13.1; Laub 1979).  A symplectic diagonal scaling balances ``H``,
+an ordered real Schur form (``scipy.linalg.schur(..., sort="lhp")``) gives an orthonormal basis
+``[X1; X2]`` of the stable subspace, and ``X = X2 X1^{-1}``.
+
+Failures are *returned*, not raised: the gamma iteration of App. A needs to know why a Riccati
+equation has no stabilizing solution at a given gamma (eigenvalues on or near the imaginary axis,
+``X1`` singular or ill-conditioned), so :class:`RiccatiResult` carries ``ok`` and ``reason``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sla
+from numpy.typing import NDArray
+
+#: relative distance of a Hamiltonian eigenvalue to the imaginary axis below which it counts as on it
+IMAG_AXIS_RTOL = 1e-10
+#: reciprocal condition number of ``X1`` below which the stable subspace is not a graph
+X1_RCOND_MIN = 1e-13
+
+
+@dataclass(frozen=True)
+class RiccatiResult:
+    """Outcome of a Hamiltonian-based ARE solve.
+
+    Attributes
+    ----------
+    X : ndarray or None
+        Symmetric stabilizing solution, ``None`` if ``ok`` is False.
+    ok : bool
+        True if the stabilizing solution exists (to the stated tolerances).
+    reason : str
+        ``""`` if ok, else ``"imaginary-axis eigenvalues"``, ``"X1 singular"`` or
+        ``"non-finite"``.
+    min_abs_real : float
+        Smallest ``|Re lambda(H)|`` relative to ``||H||`` (distance to the imaginary axis).
+    rcond_X1 : float
+        Reciprocal 1-norm condition estimate of ``X1`` (``0`` if not computed).
+    """
+
+    X: NDArray[np.float64] | None
+    ok: bool
+    reason: str
+    min_abs_real: float
+    rcond_X1: float
+
+
+def _symplectic_scaling(A: NDArray, P: NDArray, Q: NDArray) -> NDArray[np.float64]:
+    """Return a power-of-two diagonal ``d`` so that ``diag(d, 1/d)`` balances ``H`` (symplectically)."""
+    n = A.shape[0]
+    H = np.block([[A, -P], [-Q, -A.T]])
+    _, (s, _) = sla.matrix_balance(H, permute=False, separate=True)
+    s = np.asarray(s, dtype=float)
+    # a Hamiltonian-preserving similarity must be diag(D, D^{-1}): combine both halves' scalings
+    d = np.sqrt(s[:n] / s[n:])
+    return np.exp2(np.round(np.log2(d)))
+
+
+def care_stabilizing(
+    A: NDArray[np.float64],
+    P: NDArray[np.float64],
+    Q: NDArray[np.float64],
+    *,
+    balance: bool = True,
+    imag_rtol: float = IMAG_AXIS_RTOL,
+) -> RiccatiResult:
+    """Stabilizing solution of ``X A + A^T X - X P X + Q = 0`` (thesis eq. (A.5)-(A.6)).
+
+    Parameters
+    ----------
+    A : ndarray, shape (n, n)
+        State matrix.
+    P, Q : ndarray, shape (n, n)
+        Symmetric quadratic and constant terms; indefinite allowed.
+    balance : bool
+        Apply a symplectic diagonal scaling ``diag(D, D^{-1})`` to the Hamiltonian first.
+    imag_rtol : float
+        Eigenvalues with ``|Re lambda| <= imag_rtol * ||H||`` count as on the imaginary axis.
+
+    Returns
+    -------
+    RiccatiResult
+        Solution and diagnostics; never raises on a non-existing solution.
+    """
+    A = np.asarray(A, dtype=float)
+    n = A.shape[0]
+    P = 0.5 * (np.asarray(P, dtype=float) + np.asarray(P, dtype=float).T)
+    Q = 0.5 * (np.asarray(Q, dtype=float) + np.asarray(Q, dtype=float).T)
+    if n == 0:
+        return RiccatiResult(np.zeros((0, 0)), True, "", np.inf, 1.0)
+    if not (np.all(np.isfinite(A)) and np.all(np.isfinite(P)) and np.all(np.isfinite(Q))):
+        return RiccatiResult(None, False, "non-finite", 0.0, 0.0)
+    d = _symplectic_scaling(A, P, Q) if balance else np.ones(n)
+    # H~ = T^{-1} H T with T = diag(D, D^{-1}): A~ = D^{-1} A D, P~ = D^{-1} P D^{-1}, Q~ = D Q D
+    At = A * (1.0 / d)[:, None] * d[None, :]
+    Pt = P * (1.0 / d)[:, None] * (1.0 / d)[None, :]
+    Qt = Q * d[:, None] * d[None, :]
+    H = np.block([[At, -Pt], [-Qt, -At.T]])
+    hnorm = max(float(np.linalg.norm(H, 1)), np.finfo(float).tiny)
+    T, Z, sdim = sla.schur(H, output="real", sort="lhp")
+    ev = _quasi_tri_eigvals(T)
+    min_re = float(np.min(np.abs(ev.real))) / hnorm
+    if sdim != n or min_re <= imag_rtol:
+        return RiccatiResult(None, False, "imaginary-axis eigenvalues", min_re, 0.0)
+    X1 = Z[:n, :n]
+    X2 = Z[n:, :n]
+    lu = sla.lu_factor(X1, check_finite=False)
+    rc = _rcond_from_lu(lu, X1)
+    if not np.isfinite(rc) or rc < X1_RCOND_MIN:
+        return RiccatiResult(None, False, "X1 singular", min_re, float(rc))
+    # X~ = X2 X1^{-1}  <=>  X1^T X~^T = X2^T
+    Xt = sla.lu_solve(lu, X2.T, trans=1, check_finite=False).T
+    Xt = 0.5 * (Xt + Xt.T)
+    # stable subspace of H~ is T^{-1} [X1; X2] = [D^{-1} X1; D X2], so X~ = D X D
+    X = Xt * (1.0 / d)[:, None] * (1.0 / d)[None, :]
+    if not np.all(np.isfinite(X)):
+        return RiccatiResult(None, False, "non-finite", min_re, float(rc))
+    return RiccatiResult(X, True, "", min_re, float(rc))
+
+
+def _quasi_tri_eigvals(T: NDArray[np.float64]) -> NDArray[np.complex128]:
+    """Eigenvalues of a real quasi-upper-triangular Schur factor from its 1x1 and 2x2 blocks."""
+    diag = np.diag(T).astype(complex)
+    sub = np.diag(T, -1)
+    ev = diag.copy()
+    idx = np.flatnonzero(sub != 0.0)
+    for k in idx:  # one pass over the 2x2 blocks only (at most m/2)
+        a, b, c, e = T[k, k], T[k, k + 1], T[k + 1, k], T[k + 1, k + 1]
+        tr, det = a + e, a * e - b * c
+        disc = np.sqrt(complex(tr * tr / 4 - det))
+        ev[k], ev[k + 1] = tr / 2 + disc, tr / 2 - disc
+    return ev
+
+
+def _rcond_from_lu(lu: tuple[NDArray, NDArray], M: NDArray) -> float:
+    """Reciprocal 1-norm condition estimate from an LU factorization (LAPACK ``gecon``)."""
+    (gecon,) = sla.get_lapack_funcs(("gecon",), (lu[0],))
+    anorm = float(np.linalg.norm(M, 1))
+    if anorm == 0.0:
+        return 0.0
+    rc, info = gecon(lu[0], anorm, norm="1")
+    return float(rc) if info == 0 else 0.0
+
+
+def care(
+    A: NDArray[np.float64],
+    B: NDArray[np.float64],
+    Q: NDArray[np.float64],
+    R: NDArray[np.float64],
+    S: NDArray[np.float64] | None = None,
+) -> RiccatiResult:
+    """Stabilizing solution of ``A^T X + X A - (X B + S) R^{-1} (B^T X + S^T) + Q = 0``.
+
+    ``R`` only needs to be invertible (indefinite allowed).  This is eq. (A.5) with
+    ``A -> A - B R^{-1} S^T``, ``P = B R^{-1} B^T``, ``Q -> Q - S R^{-1} S^T``.
+    """
+    A = np.asarray(A, dtype=float)
+    B = np.asarray(B, dtype=float)
+    n, m = B.shape
+    S = np.zeros((n, m)) if S is None else np.asarray(S, dtype=float)
+    RiBt = np.linalg.solve(np.asarray(R, dtype=float), np.hstack([B.T, S.T]))
+    RiB, RiS = RiBt[:, :n], RiBt[:, n:]
+    return care_stabilizing(A - B @ RiS, B @ RiB, np.asarray(Q, dtype=float) - S @ RiS)
