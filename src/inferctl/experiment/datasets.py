@@ -1,0 +1,246 @@
+"""The identification experiment and the four validation data sets (thesis Sec. 2.2.3, 6.2.2).
+
+Sec. 6.2.2 validates the model against four periodic closed-loop experiments:
+
+``"identification"``
+    the identification input of Sec. 4.5.3 (lines every 1 Hz, random phases);
+``"new_noise"``
+    the same input, a second measurement (new noise and disturbances);
+``"new_phases"``
+    the same lines with new random phases;
+``"offset_grid"``
+    lines shifted by half the line spacing (0.5 Hz for the 1 Hz grid), which needs
+    a period twice as long (2 s) so that the shifted lines are harmonics of ``1/T``.
+
+The last two are unrelated to the identification input, so they show whether the
+identified model depends on the input signal.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from inferctl._checks import as_positive_float
+from inferctl.errors import DataError
+from inferctl.experiment.frf import ClosedLoopFRF, Periodicity, closed_loop_frf
+from inferctl.experiment.multisine import Multisine, PhaseMethod, design_multisine
+from inferctl.experiment.protocol import Plant, Record, check_ts
+
+DATASET_NAMES: tuple[str, ...] = ("identification", "new_noise", "new_phases", "offset_grid")
+
+Progress = Callable[[str, float], None]
+"""Progress callback ``progress(message, fraction_done)`` with ``0 <= fraction_done <= 1``."""
+
+
+@dataclass(frozen=True)
+class MultisineSpec:
+    """Configuration of the identification multisine (defaults: thesis Sec. 2.2.3).
+
+    Attributes
+    ----------
+    ts_s : float
+        Sampling time in s (1 kHz).
+    period_s : float
+        Period in s (1 s: lines every 1 Hz).
+    f_min_hz, f_max_hz : float or None
+        Band in Hz (default: all lines up to Nyquist, DC and Nyquist excluded).
+    rms : float
+        RMS of the excitation (signal units of ``r_u``, A).
+    phases : {"random", "schroeder", "crest"}
+        Phase choice (thesis: random).
+    harmonic_step : int
+        Line spacing in harmonics of ``1/T``.
+    """
+
+    ts_s: float = 1e-3
+    period_s: float = 1.0
+    f_min_hz: float | None = None
+    f_max_hz: float | None = None
+    rms: float = 1.0
+    phases: PhaseMethod = "random"
+    harmonic_step: int = 1
+
+    def design(self, seed: int | None, **overrides: Any) -> Multisine:
+        """Design the multisine of this spec (``overrides`` go to :func:`design_multisine`)."""
+        kwargs: dict[str, Any] = {
+            "ts_s": self.ts_s, "period_s": self.period_s, "f_min_hz": self.f_min_hz,
+            "f_max_hz": self.f_max_hz, "rms": self.rms, "phases": self.phases,
+            "harmonic_step": self.harmonic_step, "seed": seed,
+        }
+        kwargs.update(overrides)
+        return design_multisine(**kwargs)
+
+
+def _spec_of(base: MultisineSpec | Mapping[str, Any]) -> MultisineSpec:
+    if isinstance(base, MultisineSpec):
+        return base
+    if isinstance(base, Mapping):
+        unknown = set(base) - set(MultisineSpec.__dataclass_fields__)
+        if unknown:
+            raise DataError(
+                f"unknown multisine setting(s) {sorted(unknown)}; "
+                f"known: {sorted(MultisineSpec.__dataclass_fields__)}"
+            )
+        return MultisineSpec(**base)
+    # any attribute-bearing config object (e.g. a pipeline config section)
+    return replace(MultisineSpec(), **{
+        k: getattr(base, k) for k in MultisineSpec.__dataclass_fields__ if hasattr(base, k)
+    })
+
+
+def experiment_seeds(seed: int) -> dict[str, int]:
+    """Independent seeds per data set: ``{name: {"phase": ..., "noise": ...}}`` flattened.
+
+    Returns keys ``"<name>.phase"`` and ``"<name>.noise"`` for each of :data:`DATASET_NAMES`,
+    derived with ``numpy.random.SeedSequence(seed).spawn`` (reproducible, independent).
+    """
+    children = np.random.SeedSequence(int(seed)).spawn(2 * len(DATASET_NAMES))
+    out: dict[str, int] = {}
+    for i, name in enumerate(DATASET_NAMES):
+        out[f"{name}.phase"] = int(children[2 * i].generate_state(1)[0])
+        out[f"{name}.noise"] = int(children[2 * i + 1].generate_state(1)[0])
+    # same input signal for the repeated measurement (Sec. 6.2.2)
+    out["new_noise.phase"] = out["identification.phase"]
+    return out
+
+
+def validation_experiments(
+    base: MultisineSpec | Mapping[str, Any] | Any = None, seed: int = 0
+) -> dict[str, Multisine]:
+    """Return the four excitation signals of Sec. 6.2.2, keyed by :data:`DATASET_NAMES`.
+
+    ``"new_noise"`` is the identification multisine itself (the same object: only the
+    measurement noise differs, use ``experiment_seeds(seed)["new_noise.noise"]``).
+    ``"new_phases"`` has the same lines and amplitudes, new random phases.
+    ``"offset_grid"`` doubles the period and shifts the lines by half the line spacing
+    ``harmonic_step / T`` (thesis: 0.5 Hz, period 2 s, lines 0.5, 1.5, ... Hz), with
+    new random phases and the same rms.
+
+    Parameters
+    ----------
+    base : MultisineSpec, mapping or config object, optional
+        The identification design (default :class:`MultisineSpec`, thesis values).
+    seed : int
+        Master seed (see :func:`experiment_seeds`).
+    """
+    spec = _spec_of(MultisineSpec() if base is None else base)
+    seeds = experiment_seeds(seed)
+    ident = spec.design(seeds["identification.phase"])
+    new_phases = spec.design(seeds["new_phases.phase"], phases="random")
+    line_hz = spec.harmonic_step / spec.period_s
+    offset = spec.design(
+        seeds["offset_grid.phase"], period_s=2 * spec.period_s, harmonic_step=2 * spec.harmonic_step,
+        grid_offset_hz=line_hz / 2, phases="random",
+    )
+    return {"identification": ident, "new_noise": ident, "new_phases": new_phases,
+            "offset_grid": offset}
+
+
+@dataclass(frozen=True, eq=False)
+class ExperimentResult:
+    """One closed-loop experiment: the raw record, its FRF, the excitation and the noise seed."""
+
+    record: Record
+    frf: ClosedLoopFRF
+    multisine: Multisine
+    seed: int | None
+
+
+def run_experiment(
+    plant: Plant,
+    controller: Any,
+    multisine: Multisine,
+    *,
+    n_periods: int,
+    n_transient: int,
+    seed: int | None,
+    amplitude: float = 1.0,
+    periodicity: Periodicity = "warn",
+    progress: Progress | None = None,
+) -> ExperimentResult:
+    """Excite ``r_u`` with ``n_periods`` periods of the multisine and estimate the FRF (Sec. 2.2.3).
+
+    ``r_y = r_z = 0``; the record is passed to :func:`closed_loop_frf`, which drops
+    ``n_transient`` periods and averages the rest.
+
+    Parameters
+    ----------
+    plant : Plant
+        The twin, a hardware driver or a :class:`RecordedPlant`.
+    controller : Any
+        Controller passed through to ``plant.run_closed_loop``.
+    multisine : Multisine
+        Excitation design; its sampling time must equal ``plant.ts_s``.
+    n_periods, n_transient : int
+        Periods applied and periods dropped (``n_periods - n_transient >= 2``).
+    seed : int or None
+        Noise seed passed to the plant.
+    amplitude : float
+        Scale factor on the multisine (``r_u = amplitude * multisine.signal(...)``).
+    periodicity : {"warn", "raise", "ignore"}
+        Transient check of :func:`spectra`.
+    progress : callable, optional
+        ``progress(message, fraction_done)``.
+    """
+    check_ts(float(plant.ts_s), multisine.ts_s, "plant", "multisine")
+    n_p = int(n_periods)
+    if n_p != n_periods or n_p - int(n_transient) < 2:
+        raise DataError(
+            f"need an integer n_periods with n_periods - n_transient >= 2, got n_periods="
+            f"{n_periods!r}, n_transient={n_transient!r}"
+        )
+    ms = multisine.scaled(as_positive_float(amplitude, "amplitude"))
+    r_u = ms.signal(n_p)
+    zeros = np.zeros_like(r_u)
+    if progress is not None:
+        progress(f"closed-loop experiment: {n_p} periods of {ms.period_s:g} s", 0.0)
+    record = plant.run_closed_loop(controller, zeros, zeros, r_u, seed=seed)
+    if progress is not None:
+        progress("estimating FRF", 0.9)
+    frf = closed_loop_frf(record, ms, n_transient=n_transient, excitation="r_u",
+                          periodicity=periodicity)
+    if progress is not None:
+        progress("done", 1.0)
+    return ExperimentResult(record, frf, ms, seed)
+
+
+def run_validation_experiments(
+    plant: Plant,
+    controller: Any,
+    base: MultisineSpec | Mapping[str, Any] | Any = None,
+    *,
+    seed: int = 0,
+    n_periods: int,
+    n_transient: int,
+    amplitude: float = 1.0,
+    periodicity: Periodicity = "warn",
+    progress: Progress | None = None,
+) -> dict[str, ExperimentResult]:
+    """Run the four experiments of Sec. 6.2.2 (keys :data:`DATASET_NAMES`).
+
+    ``n_periods`` and ``n_transient`` count periods of the identification signal; the
+    offset-grid signal has a period twice as long and is run for half as many periods
+    (at least ``n_transient_2 + 2``), so every experiment lasts about equally long.
+    """
+    signals = validation_experiments(base, seed)
+    seeds = experiment_seeds(seed)
+    out: dict[str, ExperimentResult] = {}
+    for i, name in enumerate(DATASET_NAMES):
+        ms = signals[name]
+        ratio = max(1, round(ms.period_samples / signals["identification"].period_samples))
+        n_tr = -(-int(n_transient) // ratio)
+        n_p = max(int(n_periods) // ratio, n_tr + 2)
+        sub = None
+        if progress is not None:
+            def sub(msg: str, frac: float, _i: int = i, _n: str = name) -> None:
+                progress(f"{_n}: {msg}", (_i + frac) / len(DATASET_NAMES))
+        out[name] = run_experiment(
+            plant, controller, ms, n_periods=n_p, n_transient=n_tr,
+            seed=seeds[f"{name}.noise"], amplitude=amplitude, periodicity=periodicity,
+            progress=sub,
+        )
+    return out

@@ -1,0 +1,421 @@
+"""Nonparametric FRFs from periodic closed-loop data (thesis Sec. 2.2.2, 2.2.3, 4.5.3).
+
+Pipeline, all vectorized (one ``rfft`` over the reshaped periods):
+
+1. check the record is an integer number of periods, drop ``n_transient`` periods;
+2. per-period DFT (eq. (2.4)) at the excited bins, ``X^[m](k)``;
+3. average over the ``M`` kept periods (eq. (2.10)-(2.11)) and estimate the sample
+   covariance of the noise from the period-to-period variation; the covariance of
+   the average is ``1/M`` times the per-period covariance (eq. (2.12)-(2.14));
+4. closed-loop FRFs: the excitation ``r_u`` is known exactly (``sigma_U = 0``,
+   Sec. 2.2.3), so ``T_hat(k) = Y_bar(k) / R(k)`` is unbiased and its covariance is
+   ``Cov(Y_bar(k)) / |R(k)|^2``;
+5. plant FRF ``G = [Gz; Gy] = [Gz S; Gy S] / S`` (process sensitivity divided by
+   sensitivity, Sec. 2.2.3) with first-order (delta-method) covariance.
+
+Also the leakage tools of Sec. 2.2.1: the DTFT of a finite record (eq. (2.4)) at
+arbitrary frequencies and the closed-form spectrum of the rectangular window
+(Dirichlet kernel, Fig. 2.2).
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy import stats
+
+from inferctl._checks import as_array
+from inferctl.errors import DataError
+from inferctl.experiment.multisine import Multisine
+from inferctl.experiment.protocol import check_ts, validate_record
+from inferctl.lti.frd import FrequencyResponse
+from inferctl.lti.timebase import Discrete
+
+Periodicity = Literal["warn", "raise", "ignore"]
+OUTPUTS: tuple[str, ...] = ("z", "y", "u")
+REFERENCES: tuple[str, ...] = ("r_z", "r_y", "r_u")
+
+
+class PeriodicityWarning(UserWarning):
+    """The first kept period differs from the others by more than the noise explains."""
+
+
+# ---------------------------------------------------------------------- leakage (Sec. 2.2.1)
+def dtft(x: ArrayLike, omega_rad_s: ArrayLike, ts_s: float) -> NDArray[np.complex128]:
+    """Fourier transform of a finite record, eq. (2.4): ``sum_k x(k) exp(-j omega k ts_s)``.
+
+    Evaluated at arbitrary frequencies ``omega_rad_s`` (rad/s) by one matrix product.
+    """
+    xv = as_array(x, "x", ndim=1)
+    w = as_array(omega_rad_s, "omega_rad_s", ndim=1)
+    k = np.arange(xv.size)
+    return np.exp(-1j * np.outer(w * ts_s, k)) @ xv
+
+
+def rect_window_spectrum(omega_rad_s: ArrayLike, n_samples: int, ts_s: float) -> NDArray[np.complex128]:
+    """Closed-form spectrum of the rectangular window of ``N`` samples (Dirichlet kernel).
+
+    ``W(omega) = sum_{k=0}^{N-1} exp(-j omega k ts) = exp(-j (N-1) theta / 2)
+    sin(N theta / 2) / sin(theta / 2)`` with ``theta = omega ts``; it vanishes at every
+    nonzero harmonic ``omega = 2 pi n / (N ts)`` (Sec. 2.2.1, Fig. 2.2a).
+    """
+    w = as_array(omega_rad_s, "omega_rad_s", ndim=1)
+    theta = w * ts_s
+    half = np.sin(theta / 2)
+    near0 = np.abs(half) < 1e-12
+    safe = np.where(near0, 1.0, half)
+    ratio = np.where(near0, n_samples * np.cos(n_samples * theta / 2) / np.cos(theta / 2),
+                     np.sin(n_samples * theta / 2) / safe)
+    return np.exp(-1j * (n_samples - 1) * theta / 2) * ratio
+
+
+# ---------------------------------------------------------------------- period spectra
+@dataclass(frozen=True, eq=False)
+class PeriodSpectra:
+    """Per-period and averaged spectra of periodic signals (eq. (2.10)-(2.14)).
+
+    Attributes
+    ----------
+    bins : ndarray of int, shape (F,)
+        DFT bins (harmonics of ``1/T``).
+    per_period : ndarray, shape (M, F, n_ch)
+        DFT (eq. (2.4), unnormalized) of each kept period.
+    mean : ndarray, shape (F, n_ch)
+        Average over the ``M`` kept periods, eq. (2.10).
+    noise_covariance : ndarray, shape (F, n_ch, n_ch)
+        Sample covariance of one period's spectrum (``1/(M-1)`` normalization).
+    covariance : ndarray, shape (F, n_ch, n_ch)
+        Covariance of ``mean``: ``noise_covariance / M`` (eq. (2.13)).
+    n_transient : int
+        Periods dropped at the start.
+    transient_flagged : int
+        Number of (bin, channel) pairs where the first kept period differs from the
+        later ones beyond the 99.9 % level of the noise (see :func:`spectra`).
+    transient_allowed : int
+        Largest count compatible with noise (false-alarm probability 1e-6).
+    """
+
+    bins: NDArray[np.int64]
+    per_period: NDArray[np.complex128]
+    mean: NDArray[np.complex128]
+    noise_covariance: NDArray[np.complex128]
+    covariance: NDArray[np.complex128]
+    n_transient: int
+    transient_flagged: int = 0
+    transient_allowed: int = 0
+
+    @property
+    def n_periods_used(self) -> int:
+        """Number ``M`` of averaged periods."""
+        return int(self.per_period.shape[0])
+
+    @property
+    def variance(self) -> NDArray[np.float64]:
+        """Variance of the averaged spectra, shape (F, n_ch) (eq. (2.13))."""
+        return np.real(np.diagonal(self.covariance, axis1=1, axis2=2))
+
+    @property
+    def snr(self) -> NDArray[np.float64]:
+        """SNR ``|X_M| / sigma_{X_M}`` of the averaged spectra, eq. (2.14) (inf if noise-free)."""
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.abs(self.mean) / np.sqrt(self.variance)
+
+
+def _periodicity_test(xm: NDArray[np.complex128]) -> tuple[int, int]:
+    """Count (bin, channel) pairs where the first kept period is an outlier.
+
+    The first period is compared with the mean of the other ``M-1``; the noise
+    variance is estimated from those ``M-1`` alone, so for circular complex Gaussian
+    noise ``|X1 - X_ref|^2 / (s^2 (1 + 1/(M-1)))`` is ``F(2, 2(M-2))`` distributed
+    under periodicity.  A pair is flagged beyond the 99.9 % quantile; the record is
+    not periodic if more pairs are flagged than a binomial count explains at a
+    false-alarm probability of 1e-6.  Needs ``M >= 3``.
+    """
+    m = xm.shape[0]
+    rest = xm[1:]
+    ref = rest.mean(axis=0)
+    var = np.sum(np.abs(rest - ref) ** 2, axis=0) / (m - 2)
+    floor = (1e-9 * np.abs(ref)) ** 2 + 1e-300  # deterministic (noise-free) channels
+    ratio = np.abs(xm[0] - ref) ** 2 / ((var + floor) * (1 + 1 / (m - 1)))
+    thr = stats.f.ppf(0.999, 2, 2 * (m - 2))
+    n = ratio.size
+    flagged = int(np.count_nonzero(ratio > thr))
+    allowed = int(stats.binom.ppf(1 - 1e-6, n, 1e-3))
+    return flagged, allowed
+
+
+def spectra(
+    record_signals: ArrayLike,
+    period_samples: int,
+    bins: ArrayLike,
+    n_transient: int = 0,
+    *,
+    periodicity: Periodicity = "warn",
+    name: str = "record",
+) -> PeriodSpectra:
+    """Per-period DFTs at ``bins``, their average and the covariance of the average.
+
+    Parameters
+    ----------
+    record_signals : array_like, shape (n,) or (n, n_ch)
+        Periodic signals, ``n`` an integer multiple of ``period_samples``.
+    period_samples : int
+        Samples per period ``N``.
+    bins : array_like of int, shape (F,)
+        DFT bins to keep, ``0 <= bin <= N/2``.
+    n_transient : int
+        Number of leading periods to drop (transient of the loop).
+    periodicity : {"warn", "raise", "ignore"}
+        What to do if the first kept period is not consistent with the rest
+        (transient not died out, or the data are not periodic); needs ``M >= 3``.
+    name : str
+        Name used in messages.
+
+    Returns
+    -------
+    PeriodSpectra
+        Averages (eq. (2.10)), per-period sample covariance and the ``1/M``
+        covariance of the average (eq. (2.12)-(2.14)).
+
+    Raises
+    ------
+    DataError
+        Length not an integer number of periods (the message says how many samples
+        are extra), fewer than 2 kept periods, NaN/inf, bins out of range, and (with
+        ``periodicity="raise"``) a non-periodic record.
+    """
+    x = as_array(record_signals, name)
+    if x.ndim == 1:
+        x = x[:, None]
+    if x.ndim != 2:
+        raise DataError(f"{name} must have shape (n_samples,) or (n_samples, n_channels), got {x.shape}")
+    n_per = int(period_samples)
+    if n_per != period_samples or n_per < 2:
+        raise DataError(f"period_samples must be an integer >= 2, got {period_samples!r}")
+    n = x.shape[0]
+    n_periods, extra = divmod(n, n_per)
+    if extra:
+        raise DataError(
+            f"{name} has {n} samples, which is {n_periods} periods of {n_per} samples plus "
+            f"{extra} extra sample(s); the record must be an integer number of periods "
+            f"(trim {extra} sample(s) or record {n_per - extra} more)"
+        )
+    n_tr = int(n_transient)
+    if n_tr != n_transient or n_tr < 0:
+        raise DataError(f"n_transient must be a non-negative integer, got {n_transient!r}")
+    m = n_periods - n_tr
+    if m < 2:
+        raise DataError(
+            f"{name} has {n_periods} period(s); after dropping n_transient = {n_tr} only {m} "
+            "remain, but at least 2 are needed to estimate the noise covariance (eq. (2.12))"
+        )
+    b = np.asarray(bins)
+    if b.ndim != 1 or not np.issubdtype(b.dtype, np.integer):
+        raise DataError(f"bins must be a 1-D integer array, got {b.dtype} shape {b.shape}")
+    if b.size and (b.min() < 0 or 2 * b.max() > n_per):
+        raise DataError(f"bins must lie in [0, N/2 = {n_per // 2}], got {b.min()}..{b.max()}")
+    periods = x.reshape(n_periods, n_per, x.shape[1])[n_tr:]
+    xm = np.fft.rfft(periods, axis=1)[:, b, :]  # (M, F, n_ch), eq. (2.4) per period
+    mean = xm.mean(axis=0)  # eq. (2.10)
+    dev = xm - mean
+    noise_cov = np.einsum("mfi,mfj->fij", dev, dev.conj()) / (m - 1)
+    cov = noise_cov / m  # eq. (2.13): covariance of the average
+    flagged, allowed = (0, 0)
+    if periodicity != "ignore" and m >= 3:
+        flagged, allowed = _periodicity_test(xm)
+        if flagged > allowed:
+            msg = (
+                f"{name} is not periodic / transient not died out: the first kept period "
+                f"(period {n_tr}) differs from the mean of the other {m - 1} beyond the noise "
+                f"level at {flagged} of {xm.shape[1] * xm.shape[2]} (bin, channel) pairs "
+                f"(at most {allowed} expected from noise); increase n_transient"
+            )
+            if periodicity == "raise":
+                raise DataError(msg)
+            warnings.warn(msg, PeriodicityWarning, stacklevel=2)
+    elif periodicity not in ("warn", "raise", "ignore"):
+        raise DataError(f"periodicity must be 'warn', 'raise' or 'ignore', got {periodicity!r}")
+    return PeriodSpectra(b.astype(np.int64), xm, mean, noise_cov, cov, n_tr, flagged, allowed)
+
+
+# ---------------------------------------------------------------------- closed loop
+@dataclass(frozen=True, eq=False)
+class ClosedLoopFRF:
+    """Closed-loop and plant FRFs from one periodic closed-loop experiment (Sec. 2.2.3, 4.5.3).
+
+    Attributes
+    ----------
+    closed_loop : FrequencyResponse
+        Shape (3, 1): outputs ``("z", "y", "u")``, input ``(excitation,)``.  For
+        ``excitation="r_u"`` the column is ``[Gz S; Gy S; S]`` (eq. (3.11), last column).
+        Covariance: joint 3x3 per frequency.
+    plant : FrequencyResponse
+        Shape (2, 1): ``G = [Gz; Gy]`` from ``u``, the ratio of the ``z, y`` rows to the
+        ``u`` row; covariance 2x2 per frequency (delta method).
+    excitation : str
+        The excited reference (``"r_u"``, ``"r_y"`` or ``"r_z"``).
+    n_periods_used : int
+        Number ``M`` of averaged periods.
+    n_transient : int
+        Periods dropped.
+    snr : ndarray, shape (F, 3)
+        SNR of the averaged output spectra ``z, y, u`` (eq. (2.14)), linear.
+    spectra : PeriodSpectra
+        The underlying spectra of ``(r, z, y, u)``.
+    """
+
+    closed_loop: FrequencyResponse
+    plant: FrequencyResponse
+    excitation: str
+    n_periods_used: int
+    n_transient: int
+    snr: NDArray[np.float64]
+    spectra: PeriodSpectra
+
+    @property
+    def omega_rad_s(self) -> NDArray[np.float64]:
+        """Frequency grid in rad/s."""
+        return self.closed_loop.omega_rad_s
+
+    @property
+    def freqs_hz(self) -> NDArray[np.float64]:
+        """Frequency grid in Hz."""
+        return self.closed_loop.freqs_hz
+
+    @property
+    def snr_db(self) -> NDArray[np.float64]:
+        """SNR of the averaged output spectra in dB, shape (F, 3) for ``z, y, u``."""
+        with np.errstate(divide="ignore"):
+            return 20 * np.log10(self.snr)
+
+
+def closed_loop_frf(
+    record: Any,
+    multisine: Multisine,
+    *,
+    n_transient: int,
+    excitation: str = "r_u",
+    periodicity: Periodicity = "warn",
+) -> ClosedLoopFRF:
+    """Closed-loop FRFs and the plant FRF from a periodic closed-loop experiment.
+
+    The loop is ``u = K1 r_z + K2 (r_y - y) + r_u``, ``y = Gy u``, ``z = Gz u`` plus
+    noise, so ``[z; y; u] = [Gz; Gy; 1] S [K1 K2 1] [r_z; r_y; r_u]`` with
+    ``S = (1 + K2 Gy)^-1`` (eq. (3.11)).  With one reference excited by the
+    multisine and the other two zero:
+
+    * ``T_hat(k) = X_bar(k) / R(k)`` for ``X = z, y, u`` (eq. (2.10)); ``R`` is known
+      exactly (``sigma_U = 0``, Sec. 2.2.3), hence ``T_hat`` is unbiased and
+      ``Cov(T_hat(k)) = Cov(X_bar(k)) / |R(k)|^2 = C_X(k) / (M |R(k)|^2)`` (eq. (2.13));
+    * ``G = [Gz; Gy] = T_hat[z, y] / T_hat[u]`` (the excitation factor ``K1``, ``K2``
+      or 1 cancels): for ``r_u`` it is process sensitivity over sensitivity
+      (Sec. 2.2.3).  Delta method: with ``c = [N_z, N_y, D]``,
+      ``dG = J dc``, ``J = (1/D) [[1, 0, -Gz], [0, 1, -Gy]]``, ``Cov(G) = J Cov(c) J^H``
+      (first order; accurate when the SNR of ``D`` is high).
+
+    Parameters
+    ----------
+    record : Record
+        Object with ``ts_s, r_z, r_y, r_u, u, y, z`` (1-D, equal lengths).
+    multisine : Multisine
+        The excitation design (gives period and excited bins).
+    n_transient : int
+        Number of leading periods to drop.
+    excitation : {"r_u", "r_y", "r_z"}
+        Which reference carried the multisine; the other two must be zero.
+    periodicity : {"warn", "raise", "ignore"}
+        Transient / periodicity check, see :func:`spectra`.
+
+    Raises
+    ------
+    DataError
+        Record invalid (unequal lengths, NaN/inf), sampling-time mismatch with the
+        multisine, non-integer number of periods, other references nonzero,
+        excitation with no content at an excited bin.
+    """
+    rec = validate_record(record)
+    check_ts(rec.ts_s, multisine.ts_s, "record", "multisine")
+    if excitation not in REFERENCES:
+        raise DataError(f"excitation must be one of {list(REFERENCES)}, got {excitation!r}")
+    for other in REFERENCES:
+        if other != excitation:
+            peak = float(np.max(np.abs(getattr(rec, other)), initial=0.0))
+            if peak != 0.0:
+                raise DataError(
+                    f"closed_loop_frf with excitation={excitation!r} needs the other references "
+                    f"to be zero, but max|{other}| = {peak:.3g}"
+                )
+    sig = np.column_stack([getattr(rec, excitation), rec.z, rec.y, rec.u])
+    sp = spectra(sig, multisine.period_samples, multisine.harmonics, n_transient,
+                 periodicity=periodicity, name="record")
+    r = sp.mean[:, 0]  # exact excitation (sigma_U = 0)
+    r_abs = np.abs(r)
+    weak = r_abs <= 1e-12 * max(float(r_abs.max(initial=0.0)), 1e-300)
+    if np.any(weak):
+        k = int(np.argmax(weak))
+        raise DataError(
+            f"{excitation} has no content at {int(weak.sum())} excited bin(s) (first "
+            f"{multisine.freqs_hz[k]:g} Hz); is the record excited with this multisine?"
+        )
+    out = sp.mean[:, 1:]  # (F, 3): z, y, u
+    t_hat = out / r[:, None]
+    cov_t = sp.covariance[:, 1:, 1:] / (r_abs**2)[:, None, None]
+    tb = Discrete(rec.ts_s)
+    w = multisine.omega_rad_s
+    cl = FrequencyResponse(w, t_hat[:, :, None], OUTPUTS, (excitation,), tb, cov_t)
+
+    d = t_hat[:, 2]
+    g = t_hat[:, :2] / d[:, None]  # [Gz S; Gy S] / S, Sec. 2.2.3
+    jac = np.zeros((w.size, 2, 3), dtype=complex)
+    jac[:, 0, 0] = 1.0
+    jac[:, 1, 1] = 1.0
+    jac[:, :, 2] = -g
+    jac /= d[:, None, None]
+    cov_g = jac @ cov_t @ np.conj(np.swapaxes(jac, 1, 2))
+    plant = FrequencyResponse(w, g[:, :, None], ("z", "y"), ("u",), tb, cov_g)
+    return ClosedLoopFRF(cl, plant, excitation, sp.n_periods_used, sp.n_transient,
+                         sp.snr[:, 1:], sp)
+
+
+def nine_block_frf(cl: ClosedLoopFRF, K: FrequencyResponse) -> FrequencyResponse:
+    """Nine-block closed-loop FRF ``[Gz; Gy; 1] S [K1 K2 1]`` (eq. (3.11)) from the ``r_u`` column.
+
+    Only the ``r_u`` column ``c = [Gz S; Gy S; S]`` is measured.  Because ``r_z`` and
+    ``r_y`` enter the loop only through the controller (``u = K1 r_z + K2 r_y + ...``),
+    the other columns follow exactly as ``c K1`` and ``c K2`` from the known controller
+    FRF.  This is eq. (3.13) without the ``-Tr`` term (that is, the outputs are ``z``,
+    not ``e_z = z - Tr r_z``); subtract ``Tr`` from the ``(z, r_z)`` entry if needed.
+
+    Parameters
+    ----------
+    cl : ClosedLoopFRF
+        Closed-loop FRF with ``excitation="r_u"``.
+    K : FrequencyResponse
+        Controller ``[K1 K2]``, shape (1, 2), inputs ordered ``[r_z, e_y]``, on the
+        same grid and time base.  A standard feedback controller is ``K1 = K2``.
+
+    Returns
+    -------
+    FrequencyResponse
+        Shape (3, 3), outputs ``("z", "y", "u")``, inputs ``("r_z", "r_y", "r_u")``.
+        Covariance propagated exactly (``K`` is known): ``Cov(vec T) = Cov(c) kron k k^H``
+        with ``k = [K1, K2, 1]``; rank 3 per frequency, since all columns share ``c``.
+    """
+    if cl.excitation != "r_u":
+        raise DataError(f"nine_block_frf needs a closed-loop FRF excited on r_u, got {cl.excitation!r}")
+    if K.shape != (1, 2):
+        raise DataError(f"K must be [K1 K2] of shape (1, 2) (inputs [r_z, e_y]), got shape {K.shape}")
+    cl.closed_loop.at_grid_of(K)
+    c = np.asarray(cl.closed_loop.data[:, :, 0])  # (F, 3)
+    k = np.concatenate([np.asarray(K.data[:, 0, :]), np.ones((c.shape[0], 1))], axis=1)  # (F, 3)
+    data = c[:, :, None] * k[:, None, :]
+    cov = None
+    if cl.closed_loop.covariance is not None:
+        kk = k[:, :, None] * np.conj(k[:, None, :])
+        cc = np.asarray(cl.closed_loop.covariance)
+        cov = np.einsum("fil,fjm->fijlm", cc, kk).reshape(c.shape[0], 9, 9)
+    return FrequencyResponse(cl.omega_rad_s, data, OUTPUTS, REFERENCES, cl.closed_loop.timebase, cov)
