@@ -515,10 +515,11 @@ def bezout_residual(
         raise ShapeError("factorization has no Bezout partners; compute it with bezout=True")
     r = fact.response(omega_rad_s)
     U, V = cast(FrequencyResponse, r.U).data, cast(FrequencyResponse, r.V).data
-    if isinstance(fact, LeftCoprime):
-        E = r.M.data @ V + r.N.data @ U
-    else:
-        E = V @ r.M.data + U @ r.N.data
+    E = (
+        r.M.data @ V + r.N.data @ U
+        if isinstance(fact, LeftCoprime)
+        else V @ r.M.data + U @ r.N.data
+    )
     E = E - np.eye(E.shape[1])
     return _grid_check(E, r.N.omega_rad_s, tol)
 
