@@ -422,7 +422,15 @@ def normalized_rcf(G: object, *, bezout: bool = False) -> RightCoprime:
         ``kind="normalized"``.
     """
     ss = as_statespace(G, "G")
-    left = normalized_lcf(_transpose(ss), bezout=bezout)
+    try:
+        left = normalized_lcf(_transpose(ss), bezout=bezout)
+    except AssumptionError as exc:  # the transpose swaps controllability and observability
+        swap = {"stabilizable": "detectable", "detectable": "stabilizable"}
+        if exc.condition not in swap:
+            raise
+        cond = swap[exc.condition]
+        msg = str(exc).split("] ", 1)[-1].replace(f"({exc.condition} fails)", f"({cond} fails)")
+        raise AssumptionError(cond, msg) from exc
     N, M = (
         cast(control.StateSpace, _transpose(left.N)),
         cast(control.StateSpace, _transpose(left.M)),
