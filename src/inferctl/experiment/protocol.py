@@ -248,7 +248,9 @@ class RecordedPlant:
     record (:func:`save_record`), and pass the files here.  ``run_closed_loop``
     returns the record whose references equal the requested ones (to ``rtol``);
     the controller and seed cannot change recorded data and are ignored (the
-    noise is whatever the hardware produced).
+    noise is whatever the hardware produced).  When several records share the same
+    references (e.g. the "identification" and "new_noise" experiments of Sec. 6.2.2),
+    they are served in the order given, each once, before any is served again.
 
     Parameters
     ----------
@@ -268,6 +270,7 @@ class RecordedPlant:
         self._records = clean
         self._ts_s = rec0.ts_s
         self._rtol = float(rtol)
+        self._served: dict[str, int] = dict.fromkeys(clean, 0)
 
     @classmethod
     def from_files(cls, files: Mapping[str, str | os.PathLike[str]], **kwargs: Any) -> RecordedPlant:
@@ -310,6 +313,7 @@ class RecordedPlant:
         del controller, seed  # recorded data cannot be re-run
         want = {k: np.asarray(v, dtype=float) for k, v in (("r_z", r_z), ("r_y", r_y), ("r_u", r_u))}
         reasons = []
+        matches = []
         for name, rec in self._records.items():
             why = ""
             for k, w in want.items():
@@ -322,9 +326,14 @@ class RecordedPlant:
                 if err > self._rtol * scale:
                     why = f"{k} differs by up to {err:.3g} (relative {err / scale:.3g})"
                     break
-            if not why:
-                return rec
-            reasons.append(f"{name!r}: {why}")
+            if why:
+                reasons.append(f"{name!r}: {why}")
+            else:
+                matches.append(name)
+        if matches:
+            name = min(matches, key=lambda k: self._served[k])  # first least-served, stable
+            self._served[name] += 1
+            return self._records[name]
         raise DataError(
             "no recorded experiment matches the requested references; " + "; ".join(reasons)
         )
