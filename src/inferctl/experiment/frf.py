@@ -188,6 +188,8 @@ def spectra(
         are extra), fewer than 2 kept periods, NaN/inf, bins out of range, and (with
         ``periodicity="raise"``) a non-periodic record.
     """
+    if periodicity not in ("warn", "raise", "ignore"):
+        raise DataError(f"periodicity must be 'warn', 'raise' or 'ignore', got {periodicity!r}")
     x = as_array(record_signals, name)
     if x.ndim == 1:
         x = x[:, None]
@@ -237,8 +239,6 @@ def spectra(
             if periodicity == "raise":
                 raise DataError(msg)
             warnings.warn(msg, PeriodicityWarning, stacklevel=2)
-    elif periodicity not in ("warn", "raise", "ignore"):
-        raise DataError(f"periodicity must be 'warn', 'raise' or 'ignore', got {periodicity!r}")
     return PeriodSpectra(b.astype(np.int64), xm, mean, noise_cov, cov, n_tr, flagged, allowed)
 
 
