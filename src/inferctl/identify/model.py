@@ -1,0 +1,151 @@
+"""The identified plant as state space and as coprime factors; closed-loop check (thesis Sec. 4.4).
+
+The RMFD ``[C; B; A]`` of Sec. 4.4 gives the plant ``G = [C; B] A^{-1}``; its state-space
+realization comes from the orthonormal-basis recurrence (:meth:`OrthonormalBasis.realize`).
+The coprime factors of eq. (4.8), ``[G; I] (De + Ne2 V2^{-1} Gy)^{-1}``, are realized without
+inverting ``De`` (whose inverse carries the controller's integrator), so that no unstable
+pole-zero cancellation is created.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import control
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from inferctl._checks import as_array
+from inferctl.errors import ShapeError
+from inferctl.lti.timebase import Continuous, Discrete, TimeBase, timebase_of
+
+
+@dataclass(frozen=True, eq=False)
+class ClosedLoopCheck:
+    """Whether ``K_exp`` stabilizes a model (poles of ``Gy`` in negative feedback with ``K``).
+
+    Attributes
+    ----------
+    stable : bool
+        All closed-loop poles strictly inside the unit circle (discrete) or in the open
+        left half-plane (continuous), with margin ``tol``.
+    poles : ndarray
+        Closed-loop poles.
+    margin : float
+        Spectral radius (discrete) or largest real part (continuous).
+    """
+
+    stable: bool
+    poles: NDArray[np.complex128]
+    margin: float
+
+
+def plant_state_space(
+    A: ArrayLike,
+    B: ArrayLike,
+    C: ArrayLike,
+    D: ArrayLike,
+    timebase: TimeBase,
+    *,
+    outputs: Sequence[str] = ("z", "y"),
+    inputs: Sequence[str] = ("u",),
+) -> control.StateSpace:
+    """Wrap realization matrices as a python-control system ``u -> [z, y]`` with named signals."""
+    C_ = as_array(C, "C", ndim=2)
+    outs = list(outputs) if len(outputs) == C_.shape[0] else [f"y{i}" for i in range(C_.shape[0])]
+    return control.ss(
+        as_array(A, "A", ndim=2),
+        as_array(B, "B", ndim=2),
+        C_,
+        as_array(D, "D", ndim=2),
+        dt=timebase.to_control_dt(),
+        outputs=outs,
+        inputs=list(inputs),
+    )
+
+
+def _stability_margin(poles: NDArray, tb: TimeBase) -> float:
+    if poles.size == 0:
+        return 0.0 if isinstance(tb, Discrete) else -np.inf
+    if isinstance(tb, Discrete):
+        return float(np.max(np.abs(poles)))
+    return float(np.max(poles.real))
+
+
+def closed_loop_check(
+    G: control.StateSpace, K: control.LTI, *, n_y: int = 1, tol: float = 1e-9
+) -> ClosedLoopCheck:
+    """Check that ``K`` stabilizes the measured part ``Gy`` (last ``n_y`` outputs) of ``G``.
+
+    Negative feedback ``u = -K y + r`` (Sec. 4.5.1); the poles are those of the closed loop
+    ``(I + K Gy)^{-1}`` realized in state space.
+    """
+    Gss = control.ss(G)
+    Kss = control.ss(K)
+    if Kss.ninputs != n_y or Kss.noutputs != Gss.ninputs:
+        raise ShapeError(
+            f"K must be {Gss.ninputs}x{n_y} (u from y), got {Kss.noutputs}x{Kss.ninputs}"
+        )
+    Gy = Gss[Gss.noutputs - n_y :, :]
+    cl = control.feedback(Gy, Kss)
+    poles = np.asarray(cl.poles(), dtype=complex)
+    tb = timebase_of(Gss)
+    m = _stability_margin(poles, tb)
+    stable = m < 1.0 - tol if isinstance(tb, Discrete) else m < -tol
+    return ClosedLoopCheck(bool(stable), poles, m)
+
+
+def coprime_factors_ss(
+    G: control.StateSpace,
+    De: control.StateSpace,
+    Ne2: control.StateSpace,
+    V2: ArrayLike = 1.0,
+) -> control.StateSpace:
+    """State-space realization of ``[G; I] (De + Ne2 V2^{-1} Gy)^{-1}`` (eq. (4.8)).
+
+    With ``v`` the input of the factor and ``u = X^{-1} v``, ``X = De + Ne2 V2^{-1} Gy``:
+    ``v = C_d x_d + C_n x_n + M u + Dn V2^{-1} C_y x_g`` with ``M = D_d + D_n V2^{-1} D_y``
+    is solved for ``u``; the states of ``G``, ``De``, ``Ne2`` are kept (no inverse of ``De``,
+    no cancellation of unstable modes).  Outputs ``[Gz u; Gy u; u]``.
+    """
+    g, d, nn = control.ss(G), control.ss(De), control.ss(Ne2)
+    n_u = g.ninputs
+    n_y = nn.ninputs
+    n_out = g.noutputs
+    V2a = np.atleast_2d(np.asarray(V2, dtype=float))
+    if V2a.shape == (1, 1):
+        V2a = V2a[0, 0] * np.eye(n_y)
+    iV = np.linalg.inv(V2a)
+    Ag, Bg, Cg, Dg = (np.asarray(m, dtype=float) for m in (g.A, g.B, g.C, g.D))
+    Cy, Dy = Cg[n_out - n_y :], Dg[n_out - n_y :]
+    Ad, Bd, Cd, Dd = (np.asarray(m, dtype=float) for m in (d.A, d.B, d.C, d.D))
+    An, Bn, Cn, Dn = (np.asarray(m, dtype=float) for m in (nn.A, nn.B, nn.C, nn.D))
+    M = Dd + Dn @ iV @ Dy
+    Mi = np.linalg.inv(M)
+    ng, nd, nnn = Ag.shape[0], Ad.shape[0], An.shape[0]
+    # u = Mi (v - Kx x), x = [x_g; x_d; x_n]
+    Kx = np.hstack([Dn @ iV @ Cy, Cd, Cn])
+    A = np.zeros((ng + nd + nnn,) * 2)
+    A[:ng, :ng] = Ag
+    A[ng : ng + nd, ng : ng + nd] = Ad
+    A[ng + nd :, ng + nd :] = An
+    A[ng + nd :, :ng] = Bn @ iV @ Cy
+    Bu = np.vstack([Bg, Bd, Bn @ iV @ Dy])
+    A = A - Bu @ Mi @ Kx
+    B = Bu @ Mi
+    Cu = -Mi @ Kx
+    C = np.vstack([np.hstack([Cg, np.zeros((n_out, nd + nnn))]) + Dg @ Cu, Cu])
+    D = np.vstack([Dg @ Mi, Mi])
+    outs = [f"N{o}" for o in g.output_labels] + (["D"] if n_u == 1 else [f"D{i}" for i in range(n_u)])
+    return control.ss(A, B, C, D, dt=g.dt, outputs=outs)
+
+
+def timebase_point(tb: TimeBase, omega_rad_s: NDArray) -> NDArray[np.complex128]:
+    """Grid points ``xi_k``: ``exp(j w ts)`` (discrete) or ``j w`` (continuous), vectorized."""
+    w = np.asarray(omega_rad_s, dtype=float)
+    if isinstance(tb, Discrete):
+        return np.exp(1j * w * tb.ts_s)
+    if isinstance(tb, Continuous):
+        return 1j * w
+    raise ShapeError(f"unknown time base {tb!r}")
