@@ -253,13 +253,11 @@ def _filter_riccati(
             f"(scipy: {exc})",
         ) from exc
     Y = 0.5 * (Y + Y.T)
-    if isinstance(tb, Discrete):
-        Ht = R + C @ Y @ C.T
-        _, Z = sym_sqrt_or_raise(Ht)
-        L = -np.linalg.solve(Ht.T, (A @ Y @ C.T + S).T).T
-    else:
-        _, Z = sym_sqrt_or_raise(R)
-        L = -np.linalg.solve(R.T, (Y @ C.T + S).T).T
+    L = _gain(A, C, R, S, Y, tb)
+    if stability_of_matrix(A + L @ C, tb, margin=0.0).stable:
+        Y, L = _refine(A, Bw, C, Dw, Y, L, tb)
+    Ht = R + C @ Y @ C.T if isinstance(tb, Discrete) else R
+    _, Z = sym_sqrt_or_raise(Ht)
     st = stability_of_matrix(A + L @ C, tb, margin=0.0)
     if not st.stable:
         diag = _pbh_diagnose(A, Bw, C, tb, dual=dual)
@@ -272,6 +270,49 @@ def _filter_riccati(
             "loses row rank on the stability boundary",
         )
     return Y, L, Z
+
+
+def _gain(A: Array, C: Array, R: Array, S: Array, Y: Array, tb: TimeBase) -> Array:
+    """Filter gain ``L`` of (2)/(3) for a given ``Y``."""
+    if isinstance(tb, Discrete):
+        Ht = R + C @ Y @ C.T
+        return -np.linalg.solve(Ht.T, (A @ Y @ C.T + S).T).T
+    return -np.linalg.solve(R.T, (Y @ C.T + S).T).T
+
+
+def _are_residual(A: Array, Bw: Array, C: Array, Dw: Array, Y: Array, tb: TimeBase) -> float:
+    """Relative residual of the filter ARE (2)/(3) at ``Y``."""
+    L = _gain(A, C, Dw @ Dw.T, Bw @ Dw.T, Y, tb)
+    Al, Bl = A + L @ C, Bw + L @ Dw
+    res = Al @ Y @ Al.T - Y if isinstance(tb, Discrete) else Al @ Y + Y @ Al.T
+    res = res + Bl @ Bl.T
+    return float(np.linalg.norm(res) / max(1.0, float(np.linalg.norm(Y))))
+
+
+def _refine(
+    A: Array, Bw: Array, C: Array, Dw: Array, Y: Array, L: Array, tb: TimeBase, max_iter: int = 3
+) -> tuple[Array, Array]:
+    """Newton (Kleinman / Hewer) refinement of a stabilizing ARE solution.
+
+    Each step solves the Lyapunov equation of the Gramian of ``[A + L C | Bw + L Dw]``
+    (the co-inner condition of the module notes) and recomputes ``L``; a step is kept only
+    if it lowers the ARE residual and keeps ``A + L C`` stable.
+    """
+    R, S = Dw @ Dw.T, Bw @ Dw.T
+    best = _are_residual(A, Bw, C, Dw, Y, tb)
+    for _ in range(max_iter):
+        Al, Bl = A + L @ C, Bw + L @ Dw
+        if isinstance(tb, Discrete):
+            Yn = scipy.linalg.solve_discrete_lyapunov(Al, Bl @ Bl.T)
+        else:
+            Yn = scipy.linalg.solve_continuous_lyapunov(Al, -Bl @ Bl.T)
+        Yn = 0.5 * (Yn + Yn.T)
+        Ln = _gain(A, C, R, S, Yn, tb)
+        rn = _are_residual(A, Bw, C, Dw, Yn, tb)
+        if not (rn < best and stability_of_matrix(A + Ln @ C, tb, margin=0.0).stable):
+            break
+        Y, L, best = Yn, Ln, rn
+    return Y, L
 
 
 def sym_sqrt_or_raise(X: Array) -> tuple[Array, Array]:
