@@ -33,6 +33,7 @@ from dataclasses import dataclass, field, replace
 import control
 import numpy as np
 from numpy.typing import NDArray
+from scipy import linalg
 
 from inferctl._checks import as_positive_float
 from inferctl.errors import AssumptionError, DataError, ShapeError
@@ -100,20 +101,40 @@ class LeadLagIntegrator:
         m0 = float(abs(self.unit_gain().freqresp(_w(f))))
         return replace(self, gain=mag / m0)
 
-    def tf(self, ts_s: float | None = None, *, prewarp_hz: float | None = None) -> control.TransferFunction:
-        """Transfer function, continuous (``ts_s=None``) or Tustin-discretized at ``ts_s``.
+    def ss(self, ts_s: float | None = None, *, prewarp_hz: float | None = None) -> control.StateSpace:
+        """State-space realization, continuous or Tustin-discretized at ``ts_s``.
 
+        Built as a cascade of well-scaled first-order sections (lead-lag, integrator with
+        zero, roll-off), so that no polynomial coefficients in powers of ``1/w`` appear.
         See the module docstring for the discretization (Tustin, optional prewarping).
         """
         wz, wp, wi, wr = (_w(f) for f in (self.fz_hz, self.fp_hz, self.fi_hz, self.fr_hz))
-        num = self.gain * np.polymul([1 / wz, 1.0], [1 / wi, 1.0])
-        den = np.polymul(np.polymul([1 / wp, 1.0], [1.0, 0.0]), [1 / wr, 1.0])
-        sys = control.tf(num, den)
+        lead = control.ss([[-wp]], [[wp]], [[(wz - wp) / wz]], [[wp / wz]])
+        integ = control.ss([[0.0]], [[wi]], [[1.0 / wi]], [[1.0 / wi]])
+        roll = control.ss([[-wr]], [[wr]], [[self.gain]], [[0.0]])
+        sys = _balance_states(control.series(lead, integ, roll))
         return sys if ts_s is None else discretize(sys, ts_s, prewarp_hz=prewarp_hz)
 
-    def ss(self, ts_s: float | None = None, *, prewarp_hz: float | None = None) -> control.StateSpace:
-        """State-space realization (balanced-free, from :meth:`tf`), continuous or Tustin at ``ts_s``."""
-        return control.ss(self.tf(ts_s, prewarp_hz=prewarp_hz))
+    def tf(self, ts_s: float | None = None, *, prewarp_hz: float | None = None) -> control.TransferFunction:
+        """Transfer function, continuous (``ts_s=None``) or Tustin-discretized at ``ts_s``."""
+        if ts_s is None:
+            wz, wp, wi, wr = (_w(f) for f in (self.fz_hz, self.fp_hz, self.fi_hz, self.fr_hz))
+            num = self.gain * np.polymul([1 / wz, 1.0], [1 / wi, 1.0])
+            den = np.polymul(np.polymul([1 / wp, 1.0], [1.0, 0.0]), [1 / wr, 1.0])
+            return control.tf(num, den)
+        return control.tf(self.ss(ts_s, prewarp_hz=prewarp_hz))
+
+
+def _balance_states(sys: control.StateSpace) -> control.StateSpace:
+    """Diagonal state similarity that balances the rows/columns of ``[[A, B], [C, 0]]``."""
+    n = sys.nstates
+    if n == 0:
+        return sys
+    A, B, C, D = (np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C, sys.D))
+    big = np.block([[A, B], [C, np.zeros((C.shape[0], B.shape[1]))]])
+    _, (scale, _perm) = linalg.matrix_balance(big, permute=False, separate=True)
+    t = scale[:n] / scale[n] if B.shape[1] == 1 else scale[:n]
+    return control.ss(A * t[None, :] / t[:, None], B / t[:, None], C * t[None, :], D, sys.dt)
 
 
 def default_w1() -> LeadLagIntegrator:
@@ -126,13 +147,17 @@ def default_w1() -> LeadLagIntegrator:
     return LeadLagIntegrator(1.0, 20.0, 180.0, 15.0, 480.0).with_gain_at(60.0)
 
 
-def tr_filter(fb_hz: float, ts_s: float | None = None, *, prewarp_hz: float | None = None
-              ) -> control.TransferFunction:
-    """Return the reference filter ``Tr = 1/((s/wb)^2 + s/wb + 1)^3``, ``wb = 2 pi fb_hz`` (Sec. 4.5.2)."""
+def tr_filter(
+    fb_hz: float, ts_s: float | None = None, *, prewarp_hz: float | None = None
+) -> control.StateSpace:
+    """Return ``Tr = 1/((s/wb)^2 + s/wb + 1)^3``, ``wb = 2 pi fb_hz`` (Sec. 4.5.2, Fig. 4.8).
+
+    A cascade of three well-scaled second-order sections ``wb^2/(s^2 + wb s + wb^2)``;
+    Tustin-discretized at ``ts_s`` if given.
+    """
     wb = _w(as_positive_float(fb_hz, "fb_hz"))
-    second = np.array([1 / wb**2, 1 / wb, 1.0])
-    den = np.polymul(np.polymul(second, second), second)
-    sys = control.tf([1.0], den)
+    sec = control.ss([[0.0, wb], [-wb, -wb]], [[0.0], [wb]], [[1.0, 0.0]], [[0.0]])
+    sys = control.series(sec, sec, sec)
     return sys if ts_s is None else discretize(sys, ts_s, prewarp_hz=prewarp_hz)
 
 
@@ -147,15 +172,26 @@ def discretize(sys: control.LTI, ts_s: float, *, prewarp_hz: float | None = None
     ts = as_positive_float(ts_s, "ts_s")
     if getattr(sys, "dt", 0) not in (0, None):
         raise DataError(f"discretize expects a continuous-time system, got dt={sys.dt}")
-    pw = None
+    a = 2.0 / ts
     if prewarp_hz is not None:
         f = as_positive_float(prewarp_hz, "prewarp_hz")
         if f >= 0.5 / ts:
             raise DataError(
                 f"prewarp_hz={f} Hz must lie below the Nyquist frequency {0.5 / ts} Hz"
             )
-        pw = _w(f)
-    return control.sample_system(sys, ts, method="tustin", prewarp_frequency=pw)
+        a = _w(f) / math.tan(_w(f) * ts / 2.0)
+    tf_in = isinstance(sys, control.TransferFunction)
+    ssys = control.ss(sys)
+    n = ssys.nstates
+    A = np.asarray(ssys.A, dtype=float).reshape(n, n)
+    B = np.asarray(ssys.B, dtype=float).reshape(n, ssys.ninputs)
+    C = np.asarray(ssys.C, dtype=float).reshape(ssys.noutputs, n)
+    D = np.asarray(ssys.D, dtype=float).reshape(ssys.noutputs, ssys.ninputs)
+    # s = a (z - 1)/(z + 1): balanced bilinear realization
+    M = np.linalg.inv(a * np.eye(n) - A) if n else np.zeros((0, 0))
+    r = math.sqrt(2.0 * a)
+    out = control.ss(M @ (a * np.eye(n) + A), r * M @ B, r * C @ M, D + C @ M @ B, ts)
+    return control.tf(out) if tf_in else out
 
 
 def _poles(sys: control.LTI) -> NDArray[np.complex128]:
@@ -273,14 +309,17 @@ class Weights:
         """``W1`` as a transfer function, continuous or Tustin at ``ts_s`` (module docstring)."""
         if isinstance(self.w1, LeadLagIntegrator):
             return self.w1.tf(ts_s, prewarp_hz=self.prewarp_hz)
-        sys = control.tf(self.w1)
-        return sys if ts_s is None else discretize(sys, ts_s, prewarp_hz=self.prewarp_hz)
+        return control.tf(self.w1_ss(ts_s))
 
     def w1_ss(self, ts_s: float | None = None) -> control.StateSpace:
         """``W1`` as a state-space system (integrator allowed), checked proper."""
-        sys = self.w1_tf(ts_s)
+        if isinstance(self.w1, LeadLagIntegrator):
+            sys = self.w1.ss(ts_s, prewarp_hz=self.prewarp_hz)
+        else:
+            sys = control.ss(self.w1)
+            sys = sys if ts_s is None else discretize(sys, ts_s, prewarp_hz=self.prewarp_hz)
         check_weight(sys, "W1", allow_integrator=True)
-        return control.ss(sys)
+        return sys
 
     def w1_freqresp(
         self, omega_rad_s: NDArray[np.float64], ts_s: float | None = None
@@ -289,19 +328,19 @@ class Weights:
         w = np.asarray(omega_rad_s, dtype=float)
         if ts_s is None and isinstance(self.w1, LeadLagIntegrator):
             return self.w1.freqresp(w)
-        sys = self.w1_tf(ts_s)
+        sys = self.w1_ss(ts_s)
         pts = np.exp(1j * w * ts_s) if ts_s is not None else 1j * w
         return np.asarray(sys(pts)).reshape(-1)
 
-    def tr_tf(self, ts_s: float | None = None) -> control.TransferFunction:
-        """Return ``Tr`` (not multiplied by ``alpha``), continuous or Tustin at ``ts_s``."""
+    def tr_ss(self, ts_s: float | None = None) -> control.StateSpace:
+        """Return ``Tr`` (not multiplied by ``alpha``) in state space, checked stable."""
         sys = tr_filter(self.tr_fb_hz, ts_s, prewarp_hz=self.prewarp_hz)
         check_weight(sys, "Tr")
         return sys
 
-    def tr_ss(self, ts_s: float | None = None) -> control.StateSpace:
-        """``Tr`` in state space, checked stable."""
-        return control.ss(self.tr_tf(ts_s))
+    def tr_tf(self, ts_s: float | None = None) -> control.TransferFunction:
+        """Return ``Tr`` as a transfer function, continuous or Tustin at ``ts_s``."""
+        return control.tf(self.tr_ss(ts_s))
 
     def tr_freqresp(
         self, omega_rad_s: NDArray[np.float64], ts_s: float | None = None
@@ -309,7 +348,7 @@ class Weights:
         """Response of ``Tr`` on a grid in rad/s."""
         w = np.asarray(omega_rad_s, dtype=float)
         pts = np.exp(1j * w * ts_s) if ts_s is not None else 1j * w
-        return np.asarray(self.tr_tf(ts_s)(pts)).reshape(-1)
+        return np.asarray(self.tr_ss(ts_s)(pts)).reshape(-1)
 
     def W_matrix(self) -> NDArray[np.float64]:
         """Output weight ``W = diag(beta2, 1, 1)`` on ``[e_z, y, u]`` (Sec. 4.5.2)."""
