@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import control
 import numpy as np
-import scipy.linalg as sla
 from numpy.typing import NDArray
 
 from inferctl.errors import DataError
@@ -57,10 +56,9 @@ def d2c_matrices(
             "discrete system has a pole at (or numerically at) z = -1 (the Nyquist frequency); "
             "the bilinear map z = (a+s)/(a-s) sends it to s = infinity. Remove or move that pole."
         )
-    lu = sla.lu_factor(M, check_finite=False)
-    MiB = sla.lu_solve(lu, B, check_finite=False)
-    CMi = sla.lu_solve(lu, C.T, trans=1, check_finite=False).T
-    Ac = a * sla.lu_solve(lu, A - np.eye(n), check_finite=False)
+    MiB = np.linalg.solve(M, B)
+    CMi = np.linalg.solve(M.T, C.T).T
+    Ac = a * np.linalg.solve(M, A - np.eye(n))
     r = np.sqrt(2.0 * a)
     return Ac, r * MiB, r * CMi, D - C @ MiB
 
@@ -85,10 +83,9 @@ def c2d_matrices(
             f"continuous system has a pole at (or numerically at) s = a = {a:.6g} rad/s; the "
             "bilinear map sends it to z = infinity. Use another scaling a."
         )
-    lu = sla.lu_factor(M, check_finite=False)
-    MiB = sla.lu_solve(lu, B, check_finite=False)
-    CMi = sla.lu_solve(lu, C.T, trans=1, check_finite=False).T
-    Ad = sla.lu_solve(lu, a * np.eye(n) + A, check_finite=False)
+    MiB = np.linalg.solve(M, B)
+    CMi = np.linalg.solve(M.T, C.T).T
+    Ad = np.linalg.solve(M, a * np.eye(n) + A)
     r = np.sqrt(2.0 * a)
     return Ad, r * MiB, r * CMi, D + C @ MiB
 

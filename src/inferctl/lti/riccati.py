@@ -110,7 +110,11 @@ def care_stabilizing(
     Qt = Q * d[:, None] * d[None, :]
     H = np.block([[At, -Pt], [-Qt, -At.T]])
     hnorm = max(float(np.linalg.norm(H, 1)), np.finfo(float).tiny)
-    T, Z, sdim = sla.schur(H, output="real", sort="lhp")
+    try:
+        T, Z, sdim = sla.schur(H, output="real", sort="lhp")
+    except (np.linalg.LinAlgError, ValueError):
+        # LAPACK trsen could not reorder: eigenvalues too close to the imaginary axis / each other
+        return RiccatiResult(None, False, "imaginary-axis eigenvalues", 0.0, 0.0)
     ev = _quasi_tri_eigvals(T)
     min_re = float(np.min(np.abs(ev.real))) / hnorm
     if sdim != n or min_re <= imag_rtol:
@@ -122,7 +126,10 @@ def care_stabilizing(
     if not np.isfinite(rc) or rc < X1_RCOND_MIN:
         return RiccatiResult(None, False, "X1 singular", min_re, float(rc))
     # X~ = X2 X1^{-1}  <=>  X1^T X~^T = X2^T
-    Xt = sla.lu_solve(lu, X2.T, trans=1, check_finite=False).T
+    try:
+        Xt = np.linalg.solve(X1.T, X2.T).T
+    except np.linalg.LinAlgError:
+        return RiccatiResult(None, False, "X1 singular", min_re, 0.0)
     Xt = 0.5 * (Xt + Xt.T)
     # stable subspace of H~ is T^{-1} [X1; X2] = [D^{-1} X1; D X2], so X~ = D X D
     X = Xt * (1.0 / d)[:, None] * (1.0 / d)[None, :]
