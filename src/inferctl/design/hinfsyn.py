@@ -230,7 +230,7 @@ def _check_assumptions(N: _Normalized) -> None:
 
 def _gamma_l(N: _Normalized) -> float:
     """``gamma_l`` of Thm A.1 (a): ``max(sigma[D1111 D1112], sigma[D1111; D1121])``."""
-    n, m1, m2, p1, p2 = N.dims
+    _, m1, m2, p1, p2 = N.dims
     top = N.D11[: p1 - m2, :]
     left = N.D11[:, : m1 - p2]
     st = float(np.linalg.norm(top, 2)) if top.size else 0.0
@@ -338,7 +338,7 @@ def _denormalize(N: _Normalized, K: tuple[NDArray, NDArray, NDArray, NDArray]) -
 
 
 def lft_lower(P: GeneralizedPlant, K: control.StateSpace) -> control.StateSpace:
-    """Closed loop ``F_l(P, K)`` for ``u = K y`` (well-posedness ``I - D22 Dk`` checked)."""
+    """Return the closed loop ``F_l(P, K)`` for ``u = K y`` (well-posedness ``I - D22 Dk`` checked)."""
     A, B1, B2, C1, C2, D11, D12, D21, D22 = P.blocks()
     Ak, Bk, Ck, Dk = (np.asarray(M, dtype=float) for M in (K.A, K.B, K.C, K.D))
     if Dk.shape != (P.n_u, P.n_y):
@@ -483,7 +483,8 @@ def hinfsyn(
         else:
             lo = g
     gamma = hi * suboptimal
-    bumps = (1.0 + 10.0 * gamma_rel_tol, 1.0 + 100.0 * gamma_rel_tol, 1.01, 1.1, 2.0, 4.0, 16.0, 1e2, 1e4, 1e6, 1e8)
+    bumps = (1.0 + 10.0 * gamma_rel_tol, 1.0 + 100.0 * gamma_rel_tol,
+             1.01, 1.1, 2.0, 4.0, 16.0, 1e2, 1e4, 1e6, 1e8)
     for k in range(len(bumps) + 1):
         ok, reason, _, Kn = _test_gamma(N, gamma, want_controller=True)
         trace.append((gamma, ok, reason))

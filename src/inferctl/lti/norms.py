@@ -68,7 +68,7 @@ def _abcd(sys: control.StateSpace) -> tuple[NDArray, NDArray, NDArray, NDArray]:
 
 
 def is_stable(A: NDArray, timebase: TimeBase | None = None) -> bool:
-    """True if all eigenvalues of ``A`` are in the open left half plane (open unit disc)."""
+    """Return True if all eigenvalues of ``A`` are in the open left half plane (open unit disc)."""
     if A.shape[0] == 0:
         return True
     ev = np.linalg.eigvals(A)
@@ -226,7 +226,7 @@ def hinf_norm(
 
 
 def gramians(sys: control.StateSpace) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Controllability and observability Gramians ``(Wc, Wo)`` of a stable system."""
+    """Return the controllability and observability Gramians ``(Wc, Wo)`` of a stable system."""
     A, B, C, _ = _abcd(sys)
     tb = timebase_of(sys)
     if not is_stable(A, tb):
