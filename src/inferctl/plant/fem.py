@@ -436,11 +436,13 @@ a few 1e-4 m/A with the suspension of :func:`engineer_model`; the thesis gives n
 
 
 def nominal_masses() -> tuple[PointMass, ...]:
-    """Nominal point masses at the actuator/sensor positions (:mod:`inferctl.plant.params`)."""
+    """Nominal point masses: actuator/sensor masses and leaf-spring clamps (:mod:`.params`)."""
     return (
         PointMass(NOMINAL_ACTUATORS_M[0], nominal.MASS_OUTER_KG),
         PointMass(NOMINAL_ACTUATORS_M[1], nominal.MASS_MIDDLE_KG),
         PointMass(NOMINAL_ACTUATORS_M[2], nominal.MASS_OUTER_KG),
+        PointMass(nominal.SPRING_POSITIONS_M[0], nominal.MASS_CLAMP_KG),
+        PointMass(nominal.SPRING_POSITIONS_M[1], nominal.MASS_CLAMP_KG),
     )
 
 
@@ -465,7 +467,7 @@ class EngineerModelOptions:
     Parameters
     ----------
     geometry, material : BeamGeometry, Material
-        Steel beam 500 x 20 x 2 mm, rho = 7850 kg/m^3, effective E = 203 GPa.
+        Steel beam 500 x 20 x 2 mm, rho = 7850 kg/m^3, effective E = 194.8 GPa.
     added_mass_per_length_kg_m : float
         Nominal non-structural mass (kg/m).
     n_elements : int

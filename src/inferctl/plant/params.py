@@ -6,29 +6,33 @@ the measured mode frequencies (Fig. 2.3 and Sec. 2.3: suspension 4-5 Hz and 10 H
 flexible modes 35, 100 (rotational), 185, 330 (rotational) and 430 Hz).  It does
 not give masses, spring stiffnesses or damping.  The values below were fitted once
 (least squares on the logarithm of the seven frequencies, 30-element FEM with the
-bracket attached) so that the FEM reproduces the measured modes; they are plain
+bracket attached, plus a soft target on the ratio of the collocated residues of
+modes 5 and 3, about 0.2, so that the 185 Hz resonance is clearly visible in
+``Gy`` as in Fig. 2.3) so that the FEM reproduces the measured modes; they are plain
 numbers here so that every model (engineer's model, twin) starts from the same
-nominal plant.  The fit needs an effective Young's modulus slightly below the
-handbook 210 GPa and some non-structural mass spread along the beam (cables,
-adhesive, sensor-target coating): without them no choice of the three point
-masses reproduces the 35 Hz / 185 Hz / 430 Hz ratios.
+nominal plant.  The fit needs an effective Young's modulus at the low end of the
+handbook range and leaf-spring clamps of some mass near the beam ends: on a
+uniform beam, 50 mm lies almost on a node of mode 5 (Sec. 2.3, Fig. 2.4), and
+masses at 50/450 mm alone would push that node onto the actuators.
 """
 
 from __future__ import annotations
 
-YOUNGS_MODULUS_PA = 203e9
-"""Effective Young's modulus (handbook steel 190-210 GPa); fitted."""
+YOUNGS_MODULUS_PA = 194.8e9
+"""Effective Young's modulus in Pa (handbook steel 190-210 GPa); fitted."""
 DENSITY_KG_M3 = 7850.0
 """Steel density (handbook)."""
-ADDED_MASS_PER_LENGTH_KG_M = 0.102
-"""Non-structural distributed mass in kg/m (about 51 g over the beam); fitted."""
-MASS_OUTER_KG = 0.0242
+ADDED_MASS_PER_LENGTH_KG_M = 0.0126
+"""Non-structural distributed mass in kg/m (about 6 g over the beam: cables, adhesive); fitted."""
+MASS_OUTER_KG = 0.0167
 """Moving mass at 50 mm and at 450 mm (coil of a1/a3 plus target of s1/s3) in kg; fitted."""
-MASS_MIDDLE_KG = 0.0344
+MASS_MIDDLE_KG = 0.0355
 """Moving mass at 250 mm (coil of a2 plus target of s2, larger clamp) in kg; fitted."""
-SPRING_POSITIONS_M = (0.002, 0.498)
-"""Positions of the two leaf springs in m (near the beam ends, Fig. 2.1b)."""
-SPRING_K_TRANS_N_M = 125.0
+SPRING_POSITIONS_M = (0.0165, 0.4835)
+"""Positions of the two leaf springs in m (near the beam ends, Fig. 2.1b); fitted."""
+MASS_CLAMP_KG = 0.0182
+"""Mass of each leaf-spring clamp (at the spring positions) in kg; fitted."""
+SPRING_K_TRANS_N_M = 113.9
 """Translational stiffness per leaf spring in N/m (translation suspension mode ~4.5 Hz)."""
-SPRING_K_ROT_NM_RAD = 6.88
+SPRING_K_ROT_NM_RAD = 10.21
 """Rotational stiffness per leaf spring in N m/rad (rotation suspension mode ~10 Hz)."""
