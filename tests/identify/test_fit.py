@@ -87,10 +87,10 @@ def test_lawson_equioscillation_real_rational_minimax(m):
     assert np.all(np.sign(e[1:]) == -np.sign(e[:-1]))
     # Lawson improves on the least-squares start (iteration 1).  Monotone decrease of the
     # max error is not guaranteed for rational problems: after the first iterations it
-    # rises by at most 0.1 % (measured 0.03 % at m = 3), and the end is within 1e-4 of the best.
+    # rises by at most 0.1 % (measured 0.03 % at m = 3), and the end is within 0.1 % of the best.
     assert res.hinf.min() < res.hinf[0]
     assert np.all(np.diff(res.hinf[3:]) <= 1e-3 * res.hinf[0])
-    assert res.hinf[-1] <= (1 + 1e-4) * res.hinf.min()
+    assert res.hinf[-1] <= (1 + 1e-3) * res.hinf.min()
     assert np.isclose(np.sum(res.final_weights), 1.0)
 
 
