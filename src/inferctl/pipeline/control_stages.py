@@ -1,0 +1,210 @@
+"""Controller stages: nominal H-infinity designs, J tables on model and truth, twin step responses.
+
+Thesis Sec. 4.5.2 ("Controller synthesis simulation", on the engineer's FEM model) and Ch. 5
+(on the identified model), with what the thesis could not do: every controller is also
+graded on the twin's exact FRF and run on the twin.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import control
+import numpy as np
+from numpy.typing import NDArray
+
+from inferctl.design.nominal import NominalDesign, StepMetrics, design_nominal, step_metrics, step_responses
+from inferctl.design.problems import J4, J9
+from inferctl.design.weights import Weights, discretize
+from inferctl.lti.frd import FrequencyResponse
+from inferctl.lti.timebase import Continuous, timebase_of
+from inferctl.plant.twin import DigitalTwin
+
+
+@dataclass(frozen=True, eq=False)
+class StepRun:
+    """A step of ``r_z`` (Fig. 5.4/5.5) simulated on a model or run on the twin.
+
+    ``stable`` is False (and the arrays empty) when the loop is unstable on that plant.
+    """
+
+    t_s: NDArray[np.float64]
+    r_z: NDArray[np.float64]
+    z: NDArray[np.float64]
+    y: NDArray[np.float64]
+    u: NDArray[np.float64]
+    metrics_z: StepMetrics | None
+    metrics_y: StepMetrics | None
+    stable: bool
+
+
+@dataclass(frozen=True, eq=False)
+class ControllerStage:
+    """Nominal controllers for one model, graded on the model, the twin's truth and the twin.
+
+    Attributes
+    ----------
+    design : NominalDesign
+        ``K4_NP``, ``K9_NP``, gammas and the J table on the model.
+    controllers_discrete : dict
+        Controllers at the twin's rate (Tustin of continuous designs), incl. ``K_exp``.
+    J_truth : dict
+        ``{name: {"J4": ..., "J9": ...}}`` on the twin's exact FRF (dense grid).
+    stable_on_twin : dict
+        ``{name: bool}``: closed-loop stability with the twin's exact linear model.
+    steps_model, steps_twin : dict of StepRun
+        Step responses on the model and on the twin (noise and nonlinearity included).
+    """
+
+    design: NominalDesign
+    controllers_discrete: dict[str, control.StateSpace]
+    J_truth: dict[str, dict[str, float | None]]
+    stable_on_twin: dict[str, bool]
+    steps_model: dict[str, StepRun]
+    steps_twin: dict[str, StepRun]
+
+
+def truth_grid_rad_s(twin: DigitalTwin, n: int = 2000) -> NDArray[np.float64]:
+    """Dense log grid 0.5 Hz .. 0.999 Nyquist (rad/s) for criteria on the twin's exact FRF."""
+    return 2 * np.pi * np.logspace(np.log10(0.5), np.log10(0.999 * twin.fs_hz / 2), n)
+
+
+def to_twin_rate(K: control.StateSpace, ts_s: float) -> control.StateSpace:
+    """Controller at the twin's sampling time: Tustin of a continuous one, else checked as is."""
+    if isinstance(timebase_of(K), Continuous):
+        Kd = discretize(K, ts_s)
+        Kd = control.ss(Kd)
+        return control.ss(Kd.A, Kd.B, Kd.C, Kd.D, ts_s, inputs=K.input_labels,
+                          outputs=K.output_labels)
+    return K
+
+
+def j_on_truth(truth: FrequencyResponse, controllers: Mapping[str, control.StateSpace],
+               weights: Weights) -> dict[str, dict[str, float | None]]:
+    """J4 and J9 of each (discrete) controller on the twin's exact FRF (eq. 3.5, 3.14 on data)."""
+    out: dict[str, dict[str, float | None]] = {}
+    for name, K in controllers.items():
+        siso = K.ninputs == 1
+        out[name] = {
+            "J4": J4(truth, K, weights).value if siso else None,
+            "J9": J9(truth, K, weights).value,
+        }
+    return out
+
+
+def _is_stable(sys: control.StateSpace) -> bool:
+    ev = np.linalg.eigvals(np.asarray(sys.A))
+    return bool(np.all(np.abs(ev) < 1 - 1e-9)) if sys.dt else bool(np.all(ev.real < -1e-9))
+
+
+def step_on_twin(twin: DigitalTwin, K: control.StateSpace, *, step_m: float, t_step_s: float,
+                 t_end_s: float, seed: int) -> StepRun:
+    """Step of ``r_z`` on the twin (Fig. 5.5); an unstable loop is reported, not simulated."""
+    if not _is_stable(twin.linear_closed_loop(K)):
+        e = np.empty(0)
+        return StepRun(e, e, e, e, e, None, None, stable=False)
+    n = round(t_end_s / twin.ts_s) + 1
+    t = np.arange(n) * twin.ts_s
+    r = np.where(t >= t_step_s - 1e-12, step_m, 0.0)
+    if K.ninputs == 1:
+        rec = twin.run_closed_loop(K, r_y=r, seed=seed)
+    else:
+        rec = twin.run_closed_loop(K, r_z=r, seed=seed)
+    mz = step_metrics(t, rec.z, step_m=step_m, t_step_s=t_step_s)
+    my = step_metrics(t, rec.y, step_m=step_m, t_step_s=t_step_s)
+    return StepRun(t, r, rec.z, rec.y, rec.u, mz, my, stable=True)
+
+
+def controller_stage(
+    G: control.StateSpace,
+    weights: Weights,
+    twin: DigitalTwin,
+    truth: FrequencyResponse,
+    kexp: Mapping[str, control.StateSpace],
+    *,
+    gamma_rel_tol: float,
+    step: Mapping[str, float],
+    seed: int,
+) -> ControllerStage:
+    """Design ``K4_NP``, ``K9_NP`` on ``G`` and grade them on the model, the truth and the twin.
+
+    Parameters
+    ----------
+    G : control.StateSpace
+        Model ``u -> [z, y]`` (continuous FEM model or discrete identified model).
+    weights : Weights
+        Weights of Sec. 4.5.2 (``W1`` gain fixed from the measured FRF).
+    twin : DigitalTwin
+        The plant the controllers are run on.
+    truth : FrequencyResponse
+        The twin's exact FRF on a dense grid.
+    kexp : mapping
+        ``{"model": K_exp in G's time base, "discrete": K_exp at the twin's rate}``.
+    gamma_rel_tol : float
+        Tolerance of the gamma bisection.
+    step : mapping
+        ``step_m``, ``t_step_s``, ``t_end_s``.
+    seed : int
+        Noise seed of the twin runs.
+    """
+    design = design_nominal(G, weights, gamma_rel_tol=gamma_rel_tol,
+                            extra_controllers={"K_exp": kexp["model"]})
+    ts = twin.ts_s
+    discrete = {
+        "K_exp": kexp["discrete"],
+        "K4_NP": to_twin_rate(design.K4, ts),
+        "K9_NP": to_twin_rate(design.K9, ts),
+    }
+    model_ctrl = {"K_exp": kexp["model"], "K4_NP": design.K4, "K9_NP": design.K9}
+    sm = step_responses(G, model_ctrl, step_m=step["step_m"], t_step_s=step["t_step_s"],
+                        t_end_s=step["t_end_s"], ts_s=ts)
+    steps_model = {
+        k: StepRun(v.t_s, v.r_z, v.z, v.y, v.u, v.metrics_z, v.metrics_y, stable=True)
+        for k, v in sm.items()
+    }
+    stable = {k: _is_stable(twin.linear_closed_loop(K)) for k, K in discrete.items()}
+    steps_twin = {
+        k: step_on_twin(twin, K, step_m=step["step_m"], t_step_s=step["t_step_s"],
+                        t_end_s=step["t_end_s"], seed=seed)
+        for k, K in discrete.items()
+    }
+    return ControllerStage(design, discrete, j_on_truth(truth, discrete, weights), stable,
+                           steps_model, steps_twin)
+
+
+def rms_step_difference(a: StepRun, b: StepRun, step_m: float) -> dict[str, float | None]:
+    """RMS difference of z and y between two step runs, relative to the step size (Fig. 5.4 vs 5.5)."""
+    if not (a.stable and b.stable) or a.z.size != b.z.size:
+        return {"z": None, "y": None}
+    return {
+        "z": float(np.sqrt(np.mean((a.z - b.z) ** 2)) / step_m),
+        "y": float(np.sqrt(np.mean((a.y - b.y) ** 2)) / step_m),
+    }
+
+
+def stage_summary(stage: ControllerStage) -> dict[str, Any]:
+    """JSON view of a controller stage (J tables, gammas, stability, step metrics)."""
+
+    def metrics(m: StepMetrics | None) -> dict[str, float] | None:
+        if m is None:
+            return None
+        return {"overshoot_pct": m.overshoot_pct, "settling_time_s": m.settling_time_s,
+                "final_m": m.final_m}
+
+    d = stage.design
+    return {
+        "gamma4": d.gamma4,
+        "gamma9": d.gamma9,
+        "J_model": d.J_table,
+        "J_truth": stage.J_truth,
+        "ratio_model": d.J_table["K4_NP"]["J9"] / d.J_table["K9_NP"]["J9"],
+        "ratio_truth": (stage.J_truth["K4_NP"]["J9"] / stage.J_truth["K9_NP"]["J9"]),
+        "stable_on_twin": stage.stable_on_twin,
+        "controller_orders": {k: int(K.nstates) for k, K in stage.controllers_discrete.items()},
+        "steps_model": {k: {"z": metrics(s.metrics_z), "y": metrics(s.metrics_y)}
+                        for k, s in stage.steps_model.items()},
+        "steps_twin": {k: {"z": metrics(s.metrics_z), "y": metrics(s.metrics_y),
+                           "stable": s.stable} for k, s in stage.steps_twin.items()},
+    }

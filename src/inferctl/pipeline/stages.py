@@ -1,0 +1,287 @@
+"""The stages of the method as functions from data to data (thesis Ch. 2, Sec. 4.5).
+
+Each stage takes the configuration and the results of the stages it consumes and returns a
+frozen result object; :mod:`inferctl.pipeline.run` chains them with the on-disk cache.
+Frequencies in the configuration are in Hz; the stages convert to rad/s.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Any
+
+import control
+import numpy as np
+from numpy.typing import NDArray
+
+from inferctl.design.kexp import ExperimentalController, design_kexp, gy_magnitude_at
+from inferctl.design.margins import Margins, loop_frd, margins_from_frd, margins_from_model
+from inferctl.design.weights import LeadLagIntegrator, Weights
+from inferctl.experiment.datasets import MultisineSpec, run_experiment
+from inferctl.experiment.frf import ClosedLoopFRF
+from inferctl.experiment.multisine import Multisine
+from inferctl.lti.frd import FrequencyResponse
+from inferctl.pipeline.config import RunConfig
+from inferctl.plant.fem import engineer_model, engineer_modes_hz
+from inferctl.plant.twin import DigitalTwin, TwinParams
+
+#: Seeds of the independent random streams of a run, derived from the master seed.
+_SEED_OFFSETS = {"pilot_phases": 1, "pilot_noise": 2, "id_phases": 3, "id_noise": 4, "step_noise": 5}
+
+
+def seed_for(cfg: RunConfig, stream: str) -> int:
+    """Seed of one random stream of the run (phases, noise, ...), derived from the master seed."""
+    return int(np.random.SeedSequence([cfg.seed, _SEED_OFFSETS[stream]]).generate_state(1)[0])
+
+
+# ----------------------------------------------------------------------------- plant (Ch. 2)
+def twin_params(cfg: RunConfig) -> TwinParams:
+    """Twin parameters from the ``[twin]`` section (defaults: :class:`TwinParams`)."""
+    sec = cfg.section("twin")
+    p = TwinParams()
+    if not sec["noise"]:
+        p = replace(p, quantization_m=0.0, noise_std_m=0.0, drift_std_m=0.0)
+    if not sec["nonlinearity"]:
+        p = replace(p, bracket_k3_n_m3=0.0)
+    return p
+
+
+def build_twin(cfg: RunConfig) -> DigitalTwin:
+    """Build the digital twin (SPEC stage 1)."""
+    return DigitalTwin.build(twin_params(cfg))
+
+
+@dataclass(frozen=True, eq=False)
+class EngineerModel:
+    """The engineer's first-principles FEM model (Sec. 2.3, Fig. 2.5): continuous ``u -> [z, y]``."""
+
+    sys: control.StateSpace
+    modes_hz: NDArray[np.float64]
+
+
+def engineer_model_stage(cfg: RunConfig) -> EngineerModel:  # noqa: ARG001 - uniform stage signature
+    """Engineer's FEM model with the thesis's data (symmetric, no delay, few modes)."""
+    return EngineerModel(engineer_model(), engineer_modes_hz())
+
+
+# ----------------------------------------------------------------------------- experiments
+def multisine_spec(cfg: RunConfig, ts_s: float) -> MultisineSpec:
+    """Multisine specification of the ``[experiment]`` section (Sec. 2.2.3)."""
+    ex = cfg.section("experiment")
+    return MultisineSpec(
+        ts_s=ts_s,
+        period_s=ex["period_s"],
+        f_min_hz=ex["f_min_hz"],
+        f_max_hz=ex["f_max_hz"],
+        rms=ex["rms_a"],
+        phases=ex["phases"],
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class KexpStage:
+    """Experimental controller tuned on a pilot experiment (Sec. 4.5.2, eq. 4.19).
+
+    Attributes
+    ----------
+    kexp : ExperimentalController
+        ``K_exp`` with its gain set for the first crossover at ``crossover_hz`` on the pilot FRF.
+    kexp_model : ExperimentalController
+        The same controller tuned on the engineer's model (used to run the pilot).
+    pilot_plant : FrequencyResponse
+        Plant FRF of the pilot experiment.
+    pilot_periods : int
+        Periods of the pilot experiment.
+    """
+
+    kexp: ExperimentalController
+    kexp_model: ExperimentalController
+    pilot_plant: FrequencyResponse
+    pilot_periods: int
+
+
+def kexp_params(cfg: RunConfig) -> LeadLagIntegrator:
+    """Corner frequencies of ``K_exp`` from the ``[kexp]`` section (gain set later)."""
+    k = cfg.section("kexp")
+    return LeadLagIntegrator(gain=1.0, fz_hz=k["fz_hz"], fp_hz=k["fp_hz"], fi_hz=k["fi_hz"],
+                             fr_hz=k["fr_hz"])
+
+
+def kexp_stage(cfg: RunConfig, twin: DigitalTwin, fem: EngineerModel, *, pilot_periods: int = 24,
+               progress: Any = None) -> KexpStage:
+    """Tune ``K_exp``: first on the engineer's model, then on the FRF of a short pilot run.
+
+    The thesis tuned ``K_exp`` by loop shaping on the measured FRF (Sec. 4.5.2).  A first
+    FRF needs a stabilizing controller, so the pilot runs with the gain from the FEM model;
+    the gain is then set from the pilot FRF so that the first crossover of ``|Gy K|`` is at
+    ``crossover_hz`` (11 Hz).
+    """
+    params = kexp_params(cfg)
+    fc = cfg.section("kexp")["crossover_hz"]
+    k_model = design_kexp(fem.sys[1, 0], params=params, crossover_hz=fc, ts_s=twin.ts_s)
+    spec = multisine_spec(cfg, twin.ts_s)
+    ms = spec.design(seed_for(cfg, "pilot_phases"))
+    ntr = int(cfg.section("experiment")["n_transient_periods"])
+    res = run_experiment(twin, k_model.K_discrete, ms, n_periods=pilot_periods, n_transient=ntr,
+                         seed=seed_for(cfg, "pilot_noise"), progress=progress)
+    gy = res.frf.plant["y", "u"]
+    k_frf = design_kexp(gy, params=params, crossover_hz=fc, ts_s=twin.ts_s)
+    return KexpStage(k_frf, k_model, res.frf.plant, pilot_periods)
+
+
+@dataclass(frozen=True, eq=False)
+class IdentificationExperiment:
+    """The identification experiment with ``K_exp`` (Sec. 2.2.3, 4.5.3) and its FRFs.
+
+    Attributes
+    ----------
+    frf : ClosedLoopFRF
+        Closed-loop FRFs ``[Gz S, Gy S, S]`` and plant FRF with covariance.
+    multisine : Multisine
+        The excitation.
+    truth : FrequencyResponse
+        The twin's exact linear FRF on the same grid (the thesis never had it).
+    excerpt : dict
+        First two periods of the record (for plots): ``t_s, r_u, u, y, z``.
+    snr_y_db, snr_z_db : float
+        Output SNR of the raw record (signal power over noise power, one period), in dB.
+    n_periods : int
+        Periods applied.
+    """
+
+    frf: ClosedLoopFRF
+    multisine: Multisine
+    truth: FrequencyResponse
+    excerpt: dict[str, NDArray[np.float64]]
+    snr_y_db: float
+    snr_z_db: float
+    n_periods: int
+
+
+def identification_experiment(cfg: RunConfig, twin: DigitalTwin, kexp: ExperimentalController, *,
+                              progress: Any = None) -> IdentificationExperiment:
+    """Run the 1200 s closed-loop multisine experiment with ``K_exp`` and estimate the FRFs."""
+    ex = cfg.section("experiment")
+    spec = multisine_spec(cfg, twin.ts_s)
+    ms = spec.design(seed_for(cfg, "id_phases"))
+    n_periods = round(ex["duration_s"] / ex["period_s"])
+    res = run_experiment(twin, kexp.K_discrete, ms, n_periods=n_periods,
+                         n_transient=int(ex["n_transient_periods"]),
+                         seed=seed_for(cfg, "id_noise"), progress=progress)
+    rec = res.record
+    n2 = 2 * ms.period_samples
+    excerpt = {"t_s": rec.t_s[:n2], "r_u": rec.r_u[:n2], "u": rec.u[:n2], "y": rec.y[:n2],
+               "z": rec.z[:n2]}
+    snr = _record_snr_db(rec, ms.period_samples, int(ex["n_transient_periods"]))
+    truth = twin.frf(res.frf.omega_rad_s)
+    return IdentificationExperiment(res.frf, ms, truth, excerpt, snr["y"], snr["z"], n_periods)
+
+
+def _record_snr_db(rec: Any, n_per: int, n_tr: int) -> dict[str, float]:
+    """Output SNR in dB: power of the period-averaged signal over the power of the residual noise."""
+    out = {}
+    for name in ("y", "z"):
+        x = np.asarray(getattr(rec, name))
+        m = x.size // n_per
+        periods = x[n_tr * n_per : m * n_per].reshape(-1, n_per)
+        mean = periods.mean(axis=0)
+        noise = periods - mean
+        p_sig = float(np.mean((mean - mean.mean()) ** 2))
+        p_noise = float(np.mean(noise**2)) * periods.shape[0] / max(periods.shape[0] - 1, 1)
+        out[name] = 10 * np.log10(p_sig / p_noise) if p_noise > 0 else float("inf")
+    return out
+
+
+@dataclass(frozen=True)
+class FrfAccuracy:
+    """Accuracy of the estimated plant FRF against the twin's exact FRF (``frf.*`` in results).
+
+    ``max_rel_error_vs_truth`` is the maximum over the grid up to ``f_max_hz`` of
+    ``|G_est - G_true| / |G_true|`` for Gy and Gz, on the frequencies where the measured SNR
+    allows it (estimated relative standard deviation below ``rel_std_limit``).
+    """
+
+    max_rel_error_vs_truth: float
+    max_rel_error_gy: float
+    max_rel_error_gz: float
+    median_rel_error: float
+    max_abs_z_score: float
+    f_max_hz: float
+    rel_std_limit: float
+    n_freqs_used: int
+    n_freqs: int
+
+
+def frf_accuracy(exp: IdentificationExperiment, *, f_max_hz: float,
+                 rel_std_limit: float = 0.1) -> FrfAccuracy:
+    """Compare the estimated plant FRF with the twin's truth (issue: ``frf.max_rel_error_vs_truth``)."""
+    est = exp.frf.plant
+    f = est.freqs_hz
+    errs, zs, used = [], [], np.ones(f.size, bool) & (f <= f_max_hz)
+    std = est.std()
+    for k, name in enumerate(("z", "y")):
+        g = est.response(name, 0)
+        t = exp.truth.response(name, 0)
+        rel_std = std[:, k, 0] / np.abs(g)
+        used &= rel_std < rel_std_limit
+        errs.append(np.abs(g - t) / np.abs(t))
+        zs.append(np.abs(g - t) / np.maximum(std[:, k, 0], 1e-300))
+    ez, ey = (e[used] for e in errs)
+    return FrfAccuracy(
+        max_rel_error_vs_truth=float(max(ez.max(), ey.max())),
+        max_rel_error_gy=float(ey.max()),
+        max_rel_error_gz=float(ez.max()),
+        median_rel_error=float(np.median(np.concatenate([ez, ey]))),
+        max_abs_z_score=float(max(zs[0][used].max(), zs[1][used].max())),
+        f_max_hz=f_max_hz,
+        rel_std_limit=rel_std_limit,
+        n_freqs_used=int(used.sum()),
+        n_freqs=int((f <= f_max_hz).sum()),
+    )
+
+
+# ----------------------------------------------------------------------------- K_exp margins
+@dataclass(frozen=True)
+class KexpMargins:
+    """Margins of ``K_exp`` (Table 4.1) on the measured FRF, the twin's truth and the FEM model."""
+
+    from_frf: Margins
+    from_truth: Margins
+    from_fem_model: Margins
+
+
+def kexp_margins(exp: IdentificationExperiment, kexp: ExperimentalController,
+                 fem: EngineerModel) -> KexpMargins:
+    """Gain, phase and modulus margins of ``K_exp`` (Table 4.1)."""
+    m_frf = margins_from_frd(loop_frd(exp.frf.plant["y", "u"], kexp.K_discrete))
+    m_truth = margins_from_frd(loop_frd(exp.truth["y", "u"], kexp.K_discrete))
+    m_fem = margins_from_model(control.series(kexp.K_continuous, fem.sys[1, 0]))
+    return KexpMargins(m_frf, m_truth, m_fem)
+
+
+# ----------------------------------------------------------------------------- weights
+def weights_stage(cfg: RunConfig, gy: FrequencyResponse | control.LTI) -> Weights:
+    """Weights of Sec. 4.5.2 with the ``W1`` gain set for ``|W1 Gy| = 1`` at the bandwidth.
+
+    The gain is computed once from the measured FRF of ``Gy`` and then used for both the
+    identification criterion and the synthesis, as the triangle inequality (4.3) requires.
+    """
+    w = cfg.section("weights")
+    shape = LeadLagIntegrator(gain=1.0, fz_hz=w["w1_fz_hz"], fp_hz=w["w1_fp_hz"],
+                              fi_hz=w["w1_fi_hz"], fr_hz=w["w1_fr_hz"])
+    fb = w["w1_bandwidth_hz"]
+    mag_w1 = float(np.abs(shape.freqresp(np.array([2 * np.pi * fb])))[0])
+    gain = 1.0 / (mag_w1 * gy_magnitude_at(gy, fb))
+    return Weights(w1=replace(shape, gain=gain), alpha=w["alpha"], tr_fb_hz=w["tr_fb_hz"],
+                   beta1=w["beta1"], beta2=w["beta2"])
+
+
+def weights_to_json(weights: Weights) -> dict[str, Any]:
+    """JSON view of the weights (Hz parameters)."""
+    w1 = weights.w1
+    out: dict[str, Any] = {"alpha": weights.alpha, "tr_fb_hz": weights.tr_fb_hz,
+                           "beta1": weights.beta1, "beta2": weights.beta2}
+    if isinstance(w1, LeadLagIntegrator):
+        out["w1"] = {"gain": w1.gain, "fz_hz": w1.fz_hz, "fp_hz": w1.fp_hz, "fi_hz": w1.fi_hz,
+                     "fr_hz": w1.fr_hz}
+    return out
