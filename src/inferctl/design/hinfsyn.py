@@ -447,6 +447,10 @@ def hinfsyn(
     lo, hi = gl, math.inf
     g0 = 2.0 * gl if gl > 0 else 1.0
     gmax = g0 * 1e12 if gamma_max is None else float(gamma_max)
+    if gmax <= gl:
+        raise ConvergenceError(f"hinfsyn: gamma_max = {gmax:.6g} <= gamma_l = {gl:.6g} of Thm A.1; "
+                               "no controller can reach it")
+    g0 = min(g0, gmax)
     if test(g0):
         hi = g0
         # search down for an infeasible level (only needed when gamma_l gives no lower bound)
@@ -465,14 +469,14 @@ def hinfsyn(
         lo = g0
         g = g0
         while not math.isfinite(hi):
-            g = min(4.0 * g, gmax)
-            if test(g):
-                hi = g
-            elif g >= gmax:
+            if g >= gmax:
                 raise ConvergenceError(
                     f"hinfsyn: no feasible gamma found up to gamma_max = {gmax:.6g} (tested "
                     f"{[f'{t[0]:.4g}: {t[2]}' for t in trace]}); check the weights or raise "
                     "gamma_max")
+            g = min(4.0 * g, gmax)
+            if test(g):
+                hi = g
             else:
                 lo = g
     # bisection in log scale

@@ -111,7 +111,7 @@ def _ncf_continuous(A: NDArray, B: NDArray, C: NDArray, D: NDArray) -> tuple[NDA
         raise AssumptionError("detectable", "normalized-coprime-factor filter ARE has no "
                               f"stabilizing solution ({rz.reason}): (C, A) of the shaped plant is "
                               "not detectable or has hidden modes on the imaginary axis")
-    assert rx.X is not None and rz.X is not None  # noqa: S101
+    assert rx.X is not None and rz.X is not None
     return rx.X, rz.X
 
 
@@ -129,7 +129,7 @@ def _abcd_ct(Gs: control.StateSpace) -> tuple[NDArray, NDArray, NDArray, NDArray
 
 
 def normalized_lcf(Gs: control.StateSpace) -> NormalizedCoprimeFactors:
-    """Normalized left coprime factors ``[N~ M~]`` of a continuous ``Gs`` (Skogestad & Postlethwaite 2005, Sec. 4.1.5).
+    """Return the normalized left coprime factors ``[N~ M~]`` of a continuous ``Gs``.
 
     ``H = -(B D^T + Z C^T) R^{-1}``, ``N~ = (A + H C, B + H D, R^{-1/2} C, R^{-1/2} D)``,
     ``M~ = (A + H C, H, R^{-1/2} C, R^{-1/2})``.
@@ -190,7 +190,7 @@ def ncf_synthesis(Gs: control.StateSpace, *, factor: float = 1.0) -> LoopShaping
     Ck = -(B.T @ X)  # K = -K_SP: S&P's controller is for positive feedback
     Dk = D.T.copy()
     if a is not None:
-        assert isinstance(tb, Discrete)  # noqa: S101
+        assert isinstance(tb, Discrete)
         Ak, Bk, Ck, Dk = c2d_matrices(Ak, Bk, Ck, Dk, a)
     K = control.ss(Ak, Bk, Ck, Dk, tb.to_control_dt())
     # Hankel norm of [N~ M~], eq. (3.6): computed on the continuous equivalent (it is preserved)

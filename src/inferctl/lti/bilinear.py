@@ -51,7 +51,7 @@ def d2c_matrices(
     """
     n = A.shape[0]
     M = A + np.eye(n)
-    if n and 1.0 / np.linalg.cond(M, 1) < 1e-14:
+    if n and np.min(np.abs(np.linalg.eigvals(A) + 1.0)) <= 1e-12:
         raise DataError(
             "discrete system has a pole at (or numerically at) z = -1 (the Nyquist frequency); "
             "the bilinear map z = (a+s)/(a-s) sends it to s = infinity. Remove or move that pole."
@@ -78,7 +78,7 @@ def c2d_matrices(
     """
     n = A.shape[0]
     M = a * np.eye(n) - A
-    if n and 1.0 / np.linalg.cond(M, 1) < 1e-14:
+    if n and np.min(np.abs(np.linalg.eigvals(A) - a)) <= 1e-12 * a:
         raise DataError(
             f"continuous system has a pole at (or numerically at) s = a = {a:.6g} rad/s; the "
             "bilinear map sends it to z = infinity. Use another scaling a."
