@@ -1,5 +1,6 @@
 """The digital twin (SPEC stage 1, thesis Ch. 2)."""
 
+import itertools
 import math
 from dataclasses import replace
 
@@ -79,7 +80,7 @@ def _zero_crossings(twin, output, f_lo, f_hi):
 def test_zero_structure_sec_2_3(params):
     twin = DigitalTwin.build(params)
     ft = twin.beam_modes_hz()[[0, 2, 4, 6]]  # translational modes 1, 3, 5, 7
-    pairs = list(zip(ft[:-1], ft[1:], strict=True))
+    pairs = list(itertools.pairwise(ft))
     inner = [(1.03 * a, 0.97 * b) for a, b in pairs]
     # Gy collocated: one anti-resonance between every two neighbouring translational poles
     assert [_zero_crossings(twin, "y", a, b) for a, b in inner] == [1, 1, 1]
@@ -178,7 +179,7 @@ def test_deterministic_for_seed_and_quantized(twin):
 def test_snr_about_50_db_under_reference_excitation(twin):
     # Sec. 2.1: output SNR about 50 dB; defined as 20 log10(rms(y0)/rms(y - y0))
     ref = REFERENCE_EXCITATION
-    n = int(round(ref["period_s"] / TS))
+    n = round(ref["period_s"] / TS)
     lines = np.arange(int(ref["f_min_hz"]), int(ref["f_max_hz"]) + 1)
     rng = np.random.default_rng(0)
     t = np.arange(n) * TS
