@@ -148,8 +148,20 @@ def build_problem(
     *,
     order: int,
     relative_degree: int = 0,
+    shaping: ArrayLike | None = None,
 ) -> RationalProblem:
-    """Assemble the :class:`RationalProblem` of the RMFD fit (rows ``[C; B; A]``, eq. (4.8))."""
+    """Assemble the :class:`RationalProblem` of the RMFD fit (rows ``[C; B; A]``, eq. (4.8)).
+
+    ``shaping`` (shape (N, R), optional) is a known per-frequency diagonal row scaling
+    ``D_k`` of the model factors: the factors are those of the shaped plant
+    ``D [G; I]`` (e.g. ``diag(alpha W1, W1, 1)`` for the loop-shaping weights of eq. 4.18,
+    4.20), fitted with the *unshaped* polynomials ``P = [C; B; A]``::
+
+        eps_k = W (F_k - D_k P_k / (L_k D_k P_k))
+              = (W D_k) (D_k^{-1} F_k - P_k / ((L_k D_k) P_k)),
+
+    i.e. the same generic problem with ``F' = D^{-1} F``, ``L' = L D`` and ``W' = W D``.
+    """
     F = factors.data
     if factors.n_u != 1:
         raise ShapeError(
@@ -179,7 +191,14 @@ def build_problem(
         [np.zeros((F.n_freq, n_z), dtype=complex), c, De.data[:, 0, :]], axis=1
     )
     degrees = (n - rd,) * factors.n_out + (n,)
-    return RationalProblem(xi, F.data[:, :, 0], L, factors.W, degrees)
+    Fd = F.data[:, :, 0]
+    W = np.asarray(factors.W, dtype=complex)
+    if shaping is not None:
+        Dk = as_array(shaping, "shaping", shape=(F.n_freq, Fd.shape[1]), dtype=complex)
+        if np.any(Dk == 0):
+            raise DataError("shaping must be nonzero at every grid frequency")
+        return RationalProblem(xi, Fd / Dk, L * Dk, W[None] * Dk[:, None, :], degrees)
+    return RationalProblem(xi, Fd, L, W, degrees)
 
 
 def fit_control_relevant(
@@ -198,6 +217,7 @@ def fit_control_relevant(
     lawson_tol: float = 1e-6,
     snapshots: Sequence[int] = (4, 5, 15, 50),
     output_names: Sequence[str] | None = None,
+    shaping: ArrayLike | None = None,
 ) -> CRFit:
     """Fit the control-relevant coprime factors (eq. (4.9)) with Lawson + SK + GN (Sec. 4.4).
 
@@ -226,6 +246,9 @@ def fit_control_relevant(
         Passed to :func:`~inferctl.identify.lawson.lawson_fit`.
     output_names : sequence of str, optional
         Output names of the model (default: factor names without the leading ``N``).
+    shaping : array_like, shape (n_freq, n_out + 1), optional
+        Known diagonal row scaling of the model factors (see :func:`build_problem`): the
+        data are factors of the shaped plant, the model is the unshaped plant.
 
     Returns
     -------
@@ -240,7 +263,8 @@ def fit_control_relevant(
     ShapeError
         Shapes that do not fit.
     """
-    prob = build_problem(factors, De, Ne2, V2, order=order, relative_degree=relative_degree)
+    prob = build_problem(factors, De, Ne2, V2, order=order, relative_degree=relative_degree,
+                         shaping=shaping)
     res = lawson_fit(
         prob,
         n_lawson=n_lawson,
@@ -260,6 +284,8 @@ def fit_control_relevant(
     ]
     model = plant_state_space(A, B, C, D, tb, outputs=names)
     Fm = res.values / np.sum(prob.L * res.values, axis=1)[:, None]
+    if shaping is not None:
+        Fm = Fm * np.asarray(shaping)  # model factors in the coordinates of the data
     factors_model = factors.data.with_data(
         Fm[:, :, None], outputs=factors.data.outputs, inputs=factors.data.inputs
     )

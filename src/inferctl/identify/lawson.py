@@ -55,8 +55,8 @@ class RationalProblem:
         Data rows.
     L : ndarray, shape (N, R)
         Denominator rows: model denominator ``d_k = L_k P(xi_k)``.
-    W : ndarray, shape (R, R)
-        Error weight.
+    W : ndarray, shape (R, R) or (N, R, R)
+        Error weight, constant or per frequency (complex allowed); stored as (N, R, R).
     degrees : tuple of int
         Degree of each polynomial; the last one is the normalized denominator and must
         have the largest degree.
@@ -65,8 +65,17 @@ class RationalProblem:
     points: NDArray[np.complex128]
     F: NDArray[np.complex128]
     L: NDArray[np.complex128]
-    W: NDArray[np.float64]
+    W: NDArray[np.complex128]
     degrees: tuple[int, ...]
+
+    def __post_init__(self) -> None:
+        n, r = np.shape(self.F)
+        W = np.asarray(self.W)
+        if W.shape == (r, r):
+            W = np.broadcast_to(W, (n, r, r))
+        if W.shape != (n, r, r):
+            raise DataError(f"W must have shape ({r}, {r}) or ({n}, {r}, {r}), got {W.shape}")
+        object.__setattr__(self, "W", np.ascontiguousarray(W))
 
     @property
     def n(self) -> int:
@@ -126,7 +135,7 @@ def _real_stack(M: NDArray) -> NDArray:
 def _model_error(prob: RationalProblem, P: NDArray) -> tuple[NDArray, NDArray, NDArray]:
     d = np.sum(prob.L * P, axis=1)
     mod = P / d[:, None]
-    eps = (prob.F - mod) @ prob.W.T
+    eps = np.einsum("nrs,ns->nr", prob.W, prob.F - mod)
     return eps, mod, d
 
 
@@ -184,7 +193,7 @@ def _sk_solve(
     R = prob.F.shape[1]
     s = sqrt_w / np.abs(d_prev)
     G = s[:, None, None] * (
-        prob.W[None] @ (prob.F[:, :, None] * prob.L[:, None, :] - np.eye(R)[None])
+        prob.W @ (prob.F[:, :, None] * prob.L[:, None, :] - np.eye(R)[None])
     )
     cols = _column_block(Phi, G, prob.degrees)
     N = cols.shape[0]
@@ -219,7 +228,7 @@ def _lm_refine(
     cost = float(r @ r)
     lam = 1e-6
     for _ in range(max_iter):
-        G = -(sqrt_w / d)[:, None, None] * (prob.W[None] @ (eye - mod[:, :, None] * prob.L[:, None, :]))
+        G = -(sqrt_w / d)[:, None, None] * (prob.W @ (eye - mod[:, :, None] * prob.L[:, None, :]))
         J = _real_stack(_column_block(Phi, G, prob.degrees).reshape(r.size // 2, -1))[:, :-1]
         cn = np.linalg.norm(J, axis=0)
         cn[cn == 0] = 1.0
@@ -334,7 +343,7 @@ def lawson_fit(
         )
     R = prob.F.shape[1]
     gk = np.sum(
-        np.abs(prob.W[None] @ (prob.F[:, :, None] * prob.L[:, None, :] - np.eye(R)[None])) ** 2,
+        np.abs(prob.W @ (prob.F[:, :, None] * prob.L[:, None, :] - np.eye(R)[None])) ** 2,
         axis=(1, 2),
     ) / R
     w = np.full(N, 1.0 / N)
@@ -347,7 +356,7 @@ def lawson_fit(
     cond = np.inf
     converged = False
     it = 0
-    scale = float(np.max(_sigma(prob.F @ prob.W.T))) or 1.0
+    scale = float(np.max(_sigma(np.einsum("nrs,ns->nr", prob.W, prob.F)))) or 1.0
     for it in range(1, max(1, int(n_lawson)) + 1):
         sqrt_w = np.sqrt(w)
         om = (w + basis_floor * np.max(w)) * gk / np.abs(d_prev) ** 2

@@ -107,10 +107,13 @@ class TwinParams:
         the beam), 2 % damping: a weak extra resonance near 130 Hz (Sec. 2.3).
     bracket_k3_n_m3 : float
         Hardening cubic stiffness of the bracket spring in N/m^3 (force
-        ``-k3 d^3`` on the relative deflection ``d``).  The default, 3e13 N/m^3,
-        stiffens the 1.33 kN/m spring by about 10 % at 2 um relative deflection,
-        the RMS bracket motion under :data:`REFERENCE_EXCITATION`, so the
-        nonlinearity is weak but visible in the residuals.  0 disables it.
+        ``-k3 d^3`` on the relative deflection ``d``).  The default, 3e12 N/m^3,
+        stiffens the 1.33 kN/m spring by about 1 % at 2 um relative deflection,
+        the RMS bracket motion under :data:`REFERENCE_EXCITATION`.  Measured on a
+        noise-free 30 s closed-loop multisine run with ``K_exp``: the FRF of the
+        best linear approximation deviates from the small-signal truth by 0.04 %
+        (median over 1-400 Hz) and by up to 3 % between 150 and 185 Hz, where the
+        bracket couples to mode 5 (3e13 gave 53 % at 185 Hz: not weak).  0 disables it.
     bracket_k3_cap : float
         The added secant stiffness ``k3 d^2`` saturates smoothly at this multiple
         of the linear bracket stiffness (force ``-k3 d^3 / (1 + k3 d^2 / (cap k_b))``),
@@ -162,7 +165,7 @@ class TwinParams:
     bracket_mass_kg: float = 0.002
     bracket_freq_hz: float = 130.0
     bracket_zeta: float = 0.02
-    bracket_k3_n_m3: float = 3.0e13
+    bracket_k3_n_m3: float = 3.0e12
     bracket_k3_cap: float = 1.0
     n_substeps: int = 4
     nl_modes_max_hz: float = 700.0
