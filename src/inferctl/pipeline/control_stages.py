@@ -72,7 +72,7 @@ def truth_grid_rad_s(twin: DigitalTwin, n: int = 2000) -> NDArray[np.float64]:
 
 
 def to_twin_rate(K: control.StateSpace, ts_s: float) -> control.StateSpace:
-    """Controller at the twin's sampling time: Tustin of a continuous one, else checked as is."""
+    """Return the controller at the twin's sampling time (Tustin of a continuous one, else as is)."""
     if isinstance(timebase_of(K), Continuous):
         Kd = discretize(K, ts_s)
         Kd = control.ss(Kd)
@@ -208,3 +208,31 @@ def stage_summary(stage: ControllerStage) -> dict[str, Any]:
         "steps_twin": {k: {"z": metrics(s.metrics_z), "y": metrics(s.metrics_y),
                            "stable": s.stable} for k, s in stage.steps_twin.items()},
     }
+
+
+@dataclass(frozen=True, eq=False)
+class BestAchievable:
+    """Nine-block synthesis on the twin's own exact linear model: the best ``J9`` on the truth.
+
+    The thesis could not compute this; it tells how close the controller designed on the
+    identified model comes to what is achievable on the real plant.
+    """
+
+    K9: control.StateSpace
+    gamma9: float
+    J9_truth: float
+    n_states_model: int
+
+
+def best_achievable(twin: DigitalTwin, weights: Weights, truth: FrequencyResponse, *,
+                    gamma_rel_tol: float) -> BestAchievable:
+    """Synthesize ``K9`` on :meth:`DigitalTwin.linear_model` and grade it on the truth FRF."""
+    from inferctl.design.hinfsyn import hinfsyn
+    from inferctl.design.problems import final_controller, nine_block_plant
+
+    G = twin.linear_model()
+    res = hinfsyn(nine_block_plant(G, weights), gamma_rel_tol=gamma_rel_tol)
+    K9 = final_controller(res.controller, weights, timebase_of(G))
+    K9 = control.ss(K9.A, K9.B, K9.C, K9.D, K9.dt, inputs=["r_z", "e_y"], outputs=["u_c"])
+    return BestAchievable(K9, float(res.gamma), float(J9(truth, K9, weights).value),
+                          int(G.nstates))

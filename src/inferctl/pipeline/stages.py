@@ -59,7 +59,7 @@ class EngineerModel:
     modes_hz: NDArray[np.float64]
 
 
-def engineer_model_stage(cfg: RunConfig) -> EngineerModel:  # noqa: ARG001 - uniform stage signature
+def engineer_model_stage(cfg: RunConfig) -> EngineerModel:
     """Engineer's FEM model with the thesis's data (symmetric, no delay, few modes)."""
     return EngineerModel(engineer_model(), engineer_modes_hz())
 
