@@ -16,7 +16,7 @@ from inferctl.lti.riccati import care, care_stabilizing
 @given(st.integers(0, 10_000), st.sampled_from([1e-3, 0.01, 0.5]))
 def test_round_trip_and_frequency_map(seed, ts):
     rng = np.random.default_rng(seed)
-    np.random.seed(seed % 2**32)  # control.rss uses the global generator
+    np.random.seed(seed % 2**32)  # noqa: NPY002 - control.rss uses the global generator
     G = control.rss(int(rng.integers(1, 7)), 2, 2)
     Gd = c2d(G, ts)
     Gc = d2c(Gd)
@@ -30,7 +30,7 @@ def test_round_trip_and_frequency_map(seed, ts):
 
 
 def test_norm_and_hankel_values_preserved():
-    np.random.seed(4)
+    np.random.seed(4)  # noqa: NPY002 - control.rss uses the global generator
     G = control.rss(6, 2, 3)
     Gd = c2d(G, 1e-3)
     assert hinf_norm(Gd).value == pytest.approx(hinf_norm(G).value, rel=1e-9)

@@ -95,9 +95,9 @@ def test_four_block_closed_form_integrator():
 
 
 def _assumption(condition, **blocks):
-    base = dict(A=-np.eye(1), B1=np.ones((1, 1)), B2=np.ones((1, 1)), C1=np.ones((1, 1)),
-                C2=np.ones((1, 1)), D11=np.zeros((1, 1)), D12=np.ones((1, 1)),
-                D21=np.ones((1, 1)), D22=np.zeros((1, 1)))
+    one, zero = np.ones((1, 1)), np.zeros((1, 1))
+    base = {"A": -one, "B1": one, "B2": one, "C1": one, "C2": one, "D11": zero, "D12": one,
+            "D21": one, "D22": zero}
     base.update(blocks)
     P = GeneralizedPlant.from_blocks(**base)
     with pytest.raises(AssumptionError) as ei:

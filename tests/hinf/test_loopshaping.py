@@ -12,9 +12,10 @@ from inferctl.lti.norms import hinf_norm
 
 
 def test_gamma_opt_equals_hankel_formula_and_hinfsyn():
-    np.random.seed(1)
+    np.random.seed(1)  # noqa: NPY002 - control.rss uses the global generator
+    rng = np.random.default_rng(1)
     for _ in range(12):
-        G = control.rss(int(np.random.randint(1, 7)), 2, 2)
+        G = control.rss(int(rng.integers(1, 7)), 2, 2)
         r = ncf_synthesis(G, factor=1.05)
         # eq. (3.6): gamma_opt = (1 - ||[N~ M~]||_H^2)^{-1/2}
         assert r.gamma_opt == pytest.approx((1 - r.hankel_nm**2) ** -0.5, rel=1e-8)
