@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 
 import control
 import numpy as np
+import scipy.linalg
 from numpy.typing import NDArray
 
 from inferctl.errors import AssumptionError, ConvergenceError, DataError
@@ -39,6 +40,7 @@ from inferctl.lti.timebase import Discrete, TimeBase
 _RANK_RTOL = 1e-10
 _PBH_RTOL = 1e-9
 _AXIS_RTOL = 1e-8
+_EIG_PBH_RTOL = 1e-10
 
 
 # ----------------------------------------------------------------------------- result types
@@ -185,47 +187,64 @@ def _check_assumptions(N: _Normalized) -> None:
     if n == 0:
         return
     A = N.A
-    lam = np.linalg.eigvals(A)
+    lam_all, wl, vr = scipy.linalg.eig(A, left=True, right=True)
+    lam = lam_all
     scale = max(float(np.linalg.norm(A, 1)), 1.0)
+    nb2 = max(float(np.linalg.norm(N.B2, 2)), np.finfo(float).tiny)
+    nc2 = max(float(np.linalg.norm(N.C2, 2)), np.finfo(float).tiny)
 
-    def pbh(M: NDArray, lam_k: complex, cols: bool) -> float:
-        I = np.eye(n)
-        T = np.hstack([A - lam_k * I, M]) if cols else np.vstack([A - lam_k * I, M])
-        return float(np.linalg.svd(T, compute_uv=False)[-1])
-
-    unst = lam[lam.real >= -_AXIS_RTOL * np.maximum(1.0, np.abs(lam))]
-    for lk in unst:
-        if pbh(N.B2, lk, True) <= _PBH_RTOL * max(scale, float(np.linalg.norm(N.B2, 1))):
+    # Scale-invariant PBH tests by eigenvectors: mode k is unreachable iff w_k^H B2 = 0 and
+    # unobservable iff C2 v_k = 0.  Both are measured relative to ||B2||, ||C2|| and the
+    # eigenvector norms, so neither the units of u and y (metres against amperes, a weight
+    # gain of 1e6) nor a wide spread of the spectrum (kHz modes next to an integrator after
+    # the bilinear map) can fool them.
+    unst = np.flatnonzero(lam.real >= -_AXIS_RTOL * np.maximum(1.0, np.abs(lam)))
+    for k in unst:
+        lk = lam[k]
+        reach = float(np.linalg.norm(wl[:, k].conj() @ N.B2)) / (float(np.linalg.norm(wl[:, k])) * nb2)
+        if reach <= _EIG_PBH_RTOL:
             raise AssumptionError("stabilizable", f"(A, B2) is not stabilizable: mode {lk:.6g} "
                                   "is not reachable from the control input u; make the weight "
                                   "states of the loop controllable or remove them")
-        if pbh(N.C2, lk, False) <= _PBH_RTOL * max(scale, float(np.linalg.norm(N.C2, 1))):
+        obs = float(np.linalg.norm(N.C2 @ vr[:, k])) / (float(np.linalg.norm(vr[:, k])) * nc2)
+        if obs <= _EIG_PBH_RTOL:
             raise AssumptionError("detectable", f"(C2, A) is not detectable: mode {lk:.6g} is "
                                   "not seen by the measurement y; weights on z (e.g. an "
                                   "integrator in W1) must sit inside the loop")
     # Assumption 5: zeros of P12 = unobservable modes of (C1a, A - B2 C1b) when D12 = [0; I]
     C1a, C1b = N.C1[: p1 - m2], N.C1[p1 - m2:]
     At = A - N.B2 @ C1b
-    for lk in np.linalg.eigvals(At):
-        if abs(lk.real) <= _AXIS_RTOL * max(1.0, abs(lk)):
-            w = float(lk.imag)
-            if C1a.shape[0] == 0 or float(np.linalg.svd(np.vstack([At - 1j * w * np.eye(n), C1a]),
-                                                         compute_uv=False)[-1]) <= _PBH_RTOL * scale:
-                raise AssumptionError("imaginary-axis zeros P12", "P12 (u -> z) has a zero "
-                                      f"{_freq_text(w, N.ts_s, N.a)}; the H-infinity problem is "
-                                      "singular there (e.g. an integrator on u without a "
-                                      "matching pole); move the weight's pole off the axis")
+    lt, vt = scipy.linalg.eig(At)
+    nc1 = max(float(np.linalg.norm(C1a, 2)), np.finfo(float).tiny) if C1a.size else 1.0
+    for k in np.flatnonzero(np.abs(lt.real) <= _AXIS_RTOL * np.maximum(1.0, np.abs(lt))):
+        obs = (float(np.linalg.norm(C1a @ vt[:, k])) / (float(np.linalg.norm(vt[:, k])) * nc1)
+               if C1a.shape[0] else 0.0)
+        if obs <= _EIG_PBH_RTOL:
+            raise AssumptionError("imaginary-axis zeros P12", "P12 (u -> z) has a zero "
+                                  f"{_freq_text(float(lt[k].imag), N.ts_s, N.a)}; the H-infinity "
+                                  "problem is singular there (e.g. an integrator on u without a "
+                                  "matching pole); move the weight's pole off the axis")
     # Assumption 6: zeros of P21 = uncontrollable modes of (A - B1b C2, B1a) when D21 = [0 I]
     B1a, B1b = N.B1[:, : m1 - p2], N.B1[:, m1 - p2:]
     At = A - B1b @ N.C2
-    for lk in np.linalg.eigvals(At):
-        if abs(lk.real) <= _AXIS_RTOL * max(1.0, abs(lk)):
-            w = float(lk.imag)
-            if B1a.shape[1] == 0 or float(np.linalg.svd(np.hstack([At - 1j * w * np.eye(n), B1a]),
-                                                         compute_uv=False)[-1]) <= _PBH_RTOL * scale:
-                raise AssumptionError("imaginary-axis zeros P21", "P21 (w -> y) has a zero "
-                                      f"{_freq_text(w, N.ts_s, N.a)}; the H-infinity problem is "
-                                      "singular there; move the noise weight's zero off the axis")
+    lt, wt, _ = scipy.linalg.eig(At, left=True, right=True)
+    nb1 = max(float(np.linalg.norm(B1a, 2)), np.finfo(float).tiny) if B1a.size else 1.0
+    for k in np.flatnonzero(np.abs(lt.real) <= _AXIS_RTOL * np.maximum(1.0, np.abs(lt))):
+        reach = (float(np.linalg.norm(wt[:, k].conj() @ B1a)) / (float(np.linalg.norm(wt[:, k])) * nb1)
+                 if B1a.shape[1] else 0.0)
+        if reach <= _EIG_PBH_RTOL:
+            raise AssumptionError("imaginary-axis zeros P21", "P21 (w -> y) has a zero "
+                                  f"{_freq_text(float(lt[k].imag), N.ts_s, N.a)}; the H-infinity "
+                                  "problem is singular there; move the noise weight's zero off the axis")
+
+
+def _sigma_min_scaled(T: NDArray, M: NDArray, scale: float, *, rows: bool) -> float:
+    """Smallest singular value of ``[T; M]`` (``rows``) or ``[T, M]`` with ``T/scale`` and ``M``
+    normalized to unit norm, times ``scale``: a PBH test that the units of the signals in ``M``
+    (e.g. metres against amperes, or a weight gain of 1e6) cannot fool."""
+    Mn = M / max(float(np.linalg.norm(M, 2)), np.finfo(float).tiny)
+    S = np.vstack([T / scale, Mn]) if rows else np.hstack([T / scale, Mn])
+    return float(np.linalg.svd(S, compute_uv=False)[-1]) * scale
 
 
 def _gamma_l(N: _Normalized) -> float:
