@@ -50,6 +50,8 @@ class ControllerStage:
         ``K4_NP``, ``K9_NP``, gammas and the J table on the model.
     controllers_discrete : dict
         Controllers at the twin's rate (Tustin of continuous designs), incl. ``K_exp``.
+    controllers_model : dict
+        The same controllers in the model's time base.
     J_truth : dict
         ``{name: {"J4": ..., "J9": ...}}`` on the twin's exact FRF (dense grid).
     stable_on_twin : dict
@@ -60,6 +62,7 @@ class ControllerStage:
 
     design: NominalDesign
     controllers_discrete: dict[str, control.StateSpace]
+    controllers_model: dict[str, control.StateSpace]
     J_truth: dict[str, dict[str, float | None]]
     stable_on_twin: dict[str, bool]
     steps_model: dict[str, StepRun]
@@ -170,8 +173,8 @@ def controller_stage(
                         t_end_s=step["t_end_s"], seed=seed)
         for k, K in discrete.items()
     }
-    return ControllerStage(design, discrete, j_on_truth(truth, discrete, weights), stable,
-                           steps_model, steps_twin)
+    return ControllerStage(design, discrete, model_ctrl, j_on_truth(truth, discrete, weights),
+                           stable, steps_model, steps_twin)
 
 
 def rms_step_difference(a: StepRun, b: StepRun, step_m: float) -> dict[str, float | None]:

@@ -194,7 +194,7 @@ def _kexp_section(r: dict[str, Any], st: dict[str, Any], figs: _Figures) -> Sect
     for key, label, unit in (("gain_margin", "gain margin", "dB"),
                              ("phase_margin", "phase margin", "deg"),
                              ("modulus_margin", "modulus margin (max|S|)", "dB")):
-        vk = f"{key}_{unit}"
+        vk = f"{key}_{unit.lower()}"
         hk = f"{key}_hz"
         rows.append((label,
                      f"{th[vk]:.3g} {unit} at {th[hk]:.3g} Hz",
@@ -249,8 +249,7 @@ def _closed_loop_fig(stage: Any, G_model: Any, truth: FrequencyResponse, om: NDA
     for name in ("K_exp", "K4_NP", "K9_NP"):
         Kd = stage.controllers_discrete[name]
         cl_t = closed_loop_rz(truth, Kd)
-        Km = {"K_exp": None, "K4_NP": stage.design.K4, "K9_NP": stage.design.K9}[name]
-        cl_m = FrequencyResponse.from_system(closed_loop_rz(G_model, Km if Km is not None else Kd), om)
+        cl_m = FrequencyResponse.from_system(closed_loop_rz(G_model, stage.controllers_model[name]), om)
         curves.append(Curve(f"{name}: r_z -> z (model)", f, cl_m.response(0, 0), _STYLES[name]))
         tr = np.interp(np.log(om), np.log(truth.omega_rad_s), np.abs(cl_t.response(0, 0)))
         curves.append(Curve(f"{name}: r_z -> z (twin truth)", f, tr, ":"))
