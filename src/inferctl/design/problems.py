@@ -112,25 +112,17 @@ def lft_lower_ss(P: GeneralizedPlant, K: control.StateSpace) -> control.StateSpa
     DataError
         Ill-posed interconnection (``I - D22 D_K`` singular).
     """
+    from inferctl.lti.lft import lft_lower
+
     K = _as_ss(K, "K", P.sys.dt)
     if (K.ninputs, K.noutputs) != (P.n_y, P.n_u):
         raise ShapeError(f"K must be {P.n_u}x{P.n_y} for this plant, got {K.noutputs}x{K.ninputs}")
     if K.nstates and not same_timebase(timebase_of(K), P.timebase):
         raise ShapeError(f"time bases differ: P {P.timebase}, K {timebase_of(K)}")
-    A, B1, B2, C1, C2, D11, D12, D21, D22 = P.blocks()
-    Ak, Bk, Ck, Dk = _abcd(K)
-    M = np.eye(P.n_y) - D22 @ Dk
-    if np.linalg.cond(M) > 1e12:
-        raise DataError("interconnection is ill-posed: I - D22 D_K is singular")
-    R = np.linalg.inv(M)
-    Cu_x = Dk @ R @ C2
-    Cu_k = Ck + Dk @ R @ D22 @ Ck
-    Du = Dk @ R @ D21
-    Acl = np.block([[A + B2 @ Cu_x, B2 @ Cu_k], [Bk @ R @ C2, Ak + Bk @ R @ D22 @ Ck]])
-    Bcl = np.vstack([B1 + B2 @ Du, Bk @ R @ D21])
-    Ccl = np.hstack([C1 + D12 @ Cu_x, D12 @ Cu_k])
-    Dcl = D11 + D12 @ Du
-    return control.ss(Acl, Bcl, Ccl, Dcl, P.sys.dt)
+    if not K.nstates:  # a static gain: give it the plant's time base
+        K = control.ss(np.zeros((0, 0)), np.zeros((0, P.n_y)), np.zeros((P.n_u, 0)),
+                       np.asarray(K.D), P.sys.dt)
+    return lft_lower(P, K)  # type: ignore[return-value]
 
 
 # ---------------------------------------------------------------------- generalized plants

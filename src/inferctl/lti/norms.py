@@ -19,11 +19,11 @@ from typing import Literal
 
 import control
 import numpy as np
-import scipy.linalg as sla
 from numpy.typing import NDArray
 
 from inferctl.errors import AssumptionError, ConvergenceError
 from inferctl.lti.bilinear import d2c_matrices, default_scale, omega_d_from_c
+from inferctl.lti.ssops import gramians, hankel_singular_values
 from inferctl.lti.timebase import Continuous, Discrete, TimeBase, timebase_of
 
 _STAB_RTOL = 1e-12
@@ -225,21 +225,6 @@ def hinf_norm(
     return NormResult(val, w, w / (2 * math.pi), True, it)
 
 
-def gramians(sys: control.StateSpace) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Return the controllability and observability Gramians ``(Wc, Wo)`` of a stable system."""
-    A, B, C, _ = _abcd(sys)
-    tb = timebase_of(sys)
-    if not is_stable(A, tb):
-        raise AssumptionError("stable", "Gramians need a stable system")
-    if isinstance(tb, Continuous):
-        Wc = sla.solve_continuous_lyapunov(A, -B @ B.T)
-        Wo = sla.solve_continuous_lyapunov(A.T, -C.T @ C)
-    else:
-        Wc = sla.solve_discrete_lyapunov(A, B @ B.T)
-        Wo = sla.solve_discrete_lyapunov(A.T, C.T @ C)
-    return 0.5 * (Wc + Wc.T), 0.5 * (Wo + Wo.T)
-
-
 def h2_norm(sys: control.StateSpace) -> float:
     """H2 norm from the controllability Gramian: ``sqrt(trace(C Wc C^T (+ D D^T)))``.
 
@@ -258,16 +243,6 @@ def h2_norm(sys: control.StateSpace) -> float:
     if isinstance(tb, Discrete):
         val += np.sum(D * D)
     return float(np.sqrt(max(val, 0.0)))
-
-
-def hankel_singular_values(sys: control.StateSpace) -> NDArray[np.float64]:
-    """Hankel singular values ``sqrt(lambda(Wc Wo))``, descending, of a stable system."""
-    if np.asarray(sys.A).shape[0] == 0:
-        return np.zeros(0)
-    Wc, Wo = gramians(sys)
-    # sqrt(lambda(Wc Wo)) = singular values of Lo^T Lc with Wc = Lc Lc^T, Wo = Lo Lo^T
-    ev = np.linalg.eigvals(Wc @ Wo).real
-    return np.sqrt(np.clip(np.sort(ev)[::-1], 0.0, None))
 
 
 def hankel_norm(sys: control.StateSpace) -> float:
