@@ -48,6 +48,11 @@ class ControllerStage:
     ----------
     design : NominalDesign
         ``K4_NP``, ``K9_NP``, gammas and the J table on the model.
+    J_model : dict
+        The J table on the model, with the row ``K9_NP_dc`` added.
+    dc_prefilter : float
+        Static gain ``c`` on the reference column of ``K9_NP`` that gives ``z = r_z`` at DC on
+        the model (``K9_NP_dc = [c K1, K2]``), see :func:`dc_prefilter`.
     controllers_discrete : dict
         Controllers at the twin's rate (Tustin of continuous designs), incl. ``K_exp``.
     controllers_model : dict
@@ -61,6 +66,8 @@ class ControllerStage:
     """
 
     design: NominalDesign
+    J_model: dict[str, dict[str, float | None]]
+    dc_prefilter: float
     controllers_discrete: dict[str, control.StateSpace]
     controllers_model: dict[str, control.StateSpace]
     J_truth: dict[str, dict[str, float | None]]
@@ -155,12 +162,19 @@ def controller_stage(
     design = design_nominal(G, weights, gamma_rel_tol=gamma_rel_tol,
                             extra_controllers={"K_exp": kexp["model"]})
     ts = twin.ts_s
+    c = dc_prefilter(G, design.K9)
+    K9dc = _scale_reference(design.K9, c)
+    J_model = {**design.J_table,
+               "K9_NP_dc": {"J4": None,
+                            "J9": J9(G, None, weights, K_s=_scale_reference(design.K9_s, c)).value}}
     discrete = {
         "K_exp": kexp["discrete"],
         "K4_NP": to_twin_rate(design.K4, ts),
         "K9_NP": to_twin_rate(design.K9, ts),
+        "K9_NP_dc": to_twin_rate(K9dc, ts),
     }
-    model_ctrl = {"K_exp": kexp["model"], "K4_NP": design.K4, "K9_NP": design.K9}
+    model_ctrl = {"K_exp": kexp["model"], "K4_NP": design.K4, "K9_NP": design.K9,
+                  "K9_NP_dc": K9dc}
     sm = step_responses(G, model_ctrl, step_m=step["step_m"], t_step_s=step["t_step_s"],
                         t_end_s=step["t_end_s"], ts_s=ts)
     steps_model = {
@@ -173,8 +187,33 @@ def controller_stage(
                         t_end_s=step["t_end_s"], seed=seed)
         for k, K in discrete.items()
     }
-    return ControllerStage(design, discrete, model_ctrl, j_on_truth(truth, discrete, weights),
-                           stable, steps_model, steps_twin)
+    return ControllerStage(design, J_model, c, discrete, model_ctrl,
+                           j_on_truth(truth, discrete, weights), stable, steps_model, steps_twin)
+
+
+def dc_prefilter(G: control.StateSpace, K9: control.StateSpace) -> float:
+    """Static gain on ``K1`` that makes the model's DC gain ``r_z -> z`` equal to one.
+
+    The nine-block criterion (3.14) does not force static tracking of ``z``: at DC the
+    ``r_z`` column of (3.13) is ``[beta2 beta1 (rho - 1); beta1 rho; 0]`` with
+    ``rho = K1(0)/K2(0)`` (for ``Gz(0) = Gy(0)``), whose norm is least at
+    ``rho = beta2^2 / (1 + beta2^2)`` (0.61 for beta2 = 1.25), and the H-infinity optimum,
+    whose peak lies elsewhere, leaves ``rho`` free.  The thesis asks for tracking below the
+    bandwidth (Sec. 4.5.2: ``Tr`` is one there), so the report also grades
+    ``K9_NP_dc = [c K1, K2]`` with ``c = 1 / T_{r_z z}(0)``.
+    """
+    from inferctl.design.problems import closed_loop_rz
+
+    cl = closed_loop_rz(G, K9)
+    tb = timebase_of(cl)
+    dc = complex(np.asarray(cl(tb.point(0.0) if not isinstance(tb, Continuous) else 0.0))[0, 0])
+    return float(1.0 / dc.real) if abs(dc.real) > 1e-12 else 1.0
+
+
+def _scale_reference(K: control.StateSpace, c: float) -> control.StateSpace:
+    S = np.diag([c, 1.0])
+    return control.ss(K.A, np.asarray(K.B) @ S, K.C, np.asarray(K.D) @ S, K.dt,
+                      inputs=K.input_labels, outputs=K.output_labels)
 
 
 def rms_step_difference(a: StepRun, b: StepRun, step_m: float) -> dict[str, float | None]:
@@ -200,7 +239,10 @@ def stage_summary(stage: ControllerStage) -> dict[str, Any]:
     return {
         "gamma4": d.gamma4,
         "gamma9": d.gamma9,
-        "J_model": d.J_table,
+        "J_model": stage.J_model,
+        "dc_prefilter": stage.dc_prefilter,
+        "ratio_model_dc": stage.J_model["K4_NP"]["J9"] / stage.J_model["K9_NP_dc"]["J9"],
+        "ratio_truth_dc": stage.J_truth["K4_NP"]["J9"] / stage.J_truth["K9_NP_dc"]["J9"],
         "J_truth": stage.J_truth,
         "ratio_model": d.J_table["K4_NP"]["J9"] / d.J_table["K9_NP"]["J9"],
         "ratio_truth": (stage.J_truth["K4_NP"]["J9"] / stage.J_truth["K9_NP"]["J9"]),

@@ -33,9 +33,9 @@ from inferctl.pipeline.store import StageCache, atomic_write_json, atomic_write_
 STAGE_VERSIONS = {
     "kexp": "1",
     "experiment": "1",
-    "fem_design": "2",
+    "fem_design": "3",
     "identification": "1",
-    "nominal": "2",
+    "nominal": "3",
     "best_achievable": "1",
 }
 

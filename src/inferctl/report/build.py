@@ -26,7 +26,8 @@ THESIS = {
     "order": 9,
 }
 
-_STYLES = {"K_exp": "-.", "K4_NP": "--", "K9_NP": "-"}
+_STYLES = {"K_exp": "-.", "K4_NP": "--", "K9_NP": "-", "K9_NP_dc": "-"}
+_NAMES = ("K_exp", "K4_NP", "K9_NP", "K9_NP_dc")
 
 
 def _resp(sys: control.LTI, omega: NDArray[np.float64], out: int = 0, inp: int = 0) -> NDArray:
@@ -224,13 +225,13 @@ def _controller_curves(stage: Any, om: NDArray, f: NDArray) -> list[Curve]:
 
 def _jtable(stage: Any, caption: str, thesis: bool) -> Table:
     rows = []
-    for name in ("K_exp", "K4_NP", "K9_NP"):
-        jm = stage.design.J_table.get(name, {})
+    for name in _NAMES:
+        jm = stage.J_model.get(name, {})
         jt = stage.J_truth.get(name, {})
         row = [name, _fmt(jm.get("J4")), _fmt(jm.get("J9")), _fmt(jt.get("J4")), _fmt(jt.get("J9")),
                "yes" if stage.stable_on_twin.get(name) else "NO"]
         if thesis:
-            t4, t9 = THESIS["table51"][name]
+            t4, t9 = THESIS["table51"].get(name, (None, None))
             row += [_fmt(t4), _fmt(t9)]
         rows.append(tuple(row))
     head = ["controller", "J4 model", "J9 model", "J4 truth", "J9 truth", "stable on twin"]
@@ -246,7 +247,7 @@ def _jtable(stage: Any, caption: str, thesis: bool) -> Table:
 def _closed_loop_fig(stage: Any, G_model: Any, truth: FrequencyResponse, om: NDArray,
                      f: NDArray) -> tuple[Any, dict[str, Any]]:
     curves, data = [], {"freqs_hz": f}
-    for name in ("K_exp", "K4_NP", "K9_NP"):
+    for name in _NAMES:
         Kd = stage.controllers_discrete[name]
         cl_t = closed_loop_rz(truth, Kd)
         cl_m = FrequencyResponse.from_system(closed_loop_rz(G_model, stage.controllers_model[name]), om)
@@ -277,7 +278,7 @@ def _steps(stage: Any, step_m: float, title: str, twin: bool) -> tuple[Any, dict
 
 def _step_table(stage: Any, caption: str, rms: dict[str, Any] | None = None) -> Table:
     rows = []
-    for name in ("K_exp", "K4_NP", "K9_NP"):
+    for name in _NAMES:
         sm, stw = stage.steps_model[name], stage.steps_twin[name]
         row = [name]
         for s_ in (sm, stw):
