@@ -26,7 +26,8 @@ THESIS = {
     "order": 9,
 }
 
-_STYLES = {"K_exp": "-.", "K4_NP": "--", "K9_NP": "-", "K9_NP_dc": "-"}
+_COLORS = {"K_exp": "C0", "K4_NP": "C1", "K9_NP": "C2", "K9_NP_dc": "C3"}
+_STYLES = {"K_exp": "C0-.", "K4_NP": "C1--", "K9_NP": "C2-", "K9_NP_dc": "C3-"}
 _NAMES = ("K_exp", "K4_NP", "K9_NP", "K9_NP_dc")
 
 
@@ -217,7 +218,7 @@ def _controller_curves(stage: Any, om: NDArray, f: NDArray) -> list[Curve]:
     for name, Kd in stage.controllers_discrete.items():
         if Kd.ninputs == 2:
             out.append(Curve(f"{name} K1 (r_z)", f, _resp(Kd, om, 0, 0), _STYLES[name]))
-            out.append(Curve(f"{name} K2 (e_y)", f, _resp(Kd, om, 0, 1), ":"))
+            out.append(Curve(f"{name} K2 (e_y)", f, _resp(Kd, om, 0, 1), _COLORS[name] + ":"))
         else:
             out.append(Curve(name, f, _resp(Kd, om), _STYLES[name]))
     return out
@@ -253,7 +254,7 @@ def _closed_loop_fig(stage: Any, G_model: Any, truth: FrequencyResponse, om: NDA
         cl_m = FrequencyResponse.from_system(closed_loop_rz(G_model, stage.controllers_model[name]), om)
         curves.append(Curve(f"{name}: r_z -> z (model)", f, cl_m.response(0, 0), _STYLES[name]))
         tr = np.interp(np.log(om), np.log(truth.omega_rad_s), np.abs(cl_t.response(0, 0)))
-        curves.append(Curve(f"{name}: r_z -> z (twin truth)", f, tr, ":"))
+        curves.append(Curve(f"{name}: r_z -> z (twin truth)", f, tr, _COLORS[name] + ":"))
         data[f"{name}_rz_z_model"] = cl_m.response(0, 0)
         data[f"{name}_rz_y_model"] = cl_m.response(1, 0)
     return bode(curves, phase=False), data
