@@ -24,8 +24,8 @@ Levenberg-Marquardt inside Lawson's iteration (see :mod:`inferctl.identify.lawso
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
 from typing import Literal
 
 import control
@@ -44,6 +44,7 @@ from inferctl.identify.model import (
     timebase_point,
 )
 from inferctl.lti.frd import FrequencyResponse
+from inferctl.lti.timebase import Discrete
 
 
 @dataclass(frozen=True, eq=False)
@@ -96,6 +97,9 @@ class CRFit:
         The basis of the returned model.
     coefficients_ : list of ndarray
         Basis coefficients of ``[C; B; A]`` rows.
+    hinf_polish_per_iteration_ : ndarray
+        Max error per iteration of the minimax polish after Lawson (non-increasing; its
+        last entry is ``hinf_fit_error_`` when the polish ran).
     """
 
     model_: control.StateSpace
@@ -120,6 +124,7 @@ class CRFit:
     stable_under_K_exp_: bool | None
     basis_: OrthonormalBasis
     coefficients_: list[NDArray[np.float64]]
+    hinf_polish_per_iteration_: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
 
 
 def equiripple(sigma: NDArray, n_points: int) -> tuple[NDArray[np.intp], int]:
@@ -129,6 +134,46 @@ def equiripple(sigma: NDArray, n_points: int) -> tuple[NDArray[np.intp], int]:
     top = order[:n_points]
     n1 = int(np.sum(sigma[lm] >= 0.99 * np.max(sigma)))
     return np.sort(top), n1
+
+
+def _stabilized_by(
+    K: control.LTI, n_out: int, n_y: int, tb: object
+) -> Callable[[OrthonormalBasis, list[NDArray]], bool]:
+    """Cheap closed-loop test (numpy only) of ``u = -K y`` on a candidate ``[C; B] / A``.
+
+    Same convention as :func:`~inferctl.identify.model.closed_loop_check`; used as the
+    admissibility guard of the Lawson / minimax iterations.
+    """
+    Ks = control.ss(K)
+    Ak, Bk, Ck, Dk = (np.atleast_2d(np.asarray(m, dtype=float)) for m in (Ks.A, Ks.B, Ks.C, Ks.D))
+    discrete = isinstance(tb, Discrete)
+
+    def ok(basis: OrthonormalBasis, coefs: list[NDArray]) -> bool:
+        n = basis.degree
+        nums = np.zeros((n_out, n + 1))
+        for r in range(n_out):
+            nums[r, : coefs[r].size] = coefs[r]
+        try:
+            A, B, C, D = basis.realize(nums, coefs[-1])
+        except DataError:
+            return False
+        Cy, Dy = C[n_out - n_y :], D[n_out - n_y :]
+        try:
+            E = np.linalg.inv(np.eye(Dk.shape[0]) + Dk @ Dy)
+        except np.linalg.LinAlgError:
+            return False
+        nk = Ak.shape[0]
+        Acl = np.zeros((n + nk, n + nk))
+        Acl[:n, :n] = A - B @ E @ Dk @ Cy
+        Acl[:n, n:] = -B @ E @ Ck
+        Acl[n:, :n] = Bk @ (Cy - Dy @ E @ Dk @ Cy)
+        Acl[n:, n:] = Ak - Bk @ Dy @ E @ Ck
+        if not np.all(np.isfinite(Acl)):
+            return False
+        ev = np.linalg.eigvals(Acl)
+        return bool(np.max(np.abs(ev)) < 1 - 1e-9) if discrete else bool(np.max(ev.real) < -1e-9)
+
+    return ok
 
 
 def _as_V2(V2: ArrayLike, n_y: int) -> NDArray[np.float64]:
@@ -213,8 +258,9 @@ def fit_control_relevant(
     K_exp: control.LTI | None = None,
     on_unstable: Literal["flag", "raise"] = "flag",
     max_sk: int = 20,
-    max_gn: int = 8,
+    max_gn: int = 20,
     lawson_tol: float = 1e-6,
+    max_polish: int = 30,
     snapshots: Sequence[int] = (4, 5, 15, 50),
     output_names: Sequence[str] | None = None,
     shaping: ArrayLike | None = None,
@@ -244,6 +290,12 @@ def fit_control_relevant(
         raise :class:`~inferctl.errors.DataError`.
     max_sk, max_gn, lawson_tol, snapshots
         Passed to :func:`~inferctl.identify.lawson.lawson_fit`.
+    max_polish : int
+        Trust-region LP iterations on the max error after Lawson
+        (:func:`~inferctl.identify.lawson.minimax_polish`; 0 switches it off).  With
+        ``K_exp``, Lawson and the polish accept only iterates whose ``Gy`` is stabilized by
+        ``K_exp`` (iteration 1 excepted), which rules out denominators with zeros near the
+        unit circle between grid points.
     output_names : sequence of str, optional
         Output names of the model (default: factor names without the leading ``N``).
     shaping : array_like, shape (n_freq, n_out + 1), optional
@@ -265,6 +317,9 @@ def fit_control_relevant(
     """
     prob = build_problem(factors, De, Ne2, V2, order=order, relative_degree=relative_degree,
                          shaping=shaping)
+    admissible = None
+    if K_exp is not None:
+        admissible = _stabilized_by(K_exp, factors.n_out, Ne2.shape[1], factors.data.timebase)
     res = lawson_fit(
         prob,
         n_lawson=n_lawson,
@@ -272,6 +327,8 @@ def fit_control_relevant(
         max_gn=max_gn,
         lawson_tol=lawson_tol,
         snapshots=snapshots,
+        admissible=admissible,
+        max_polish=max_polish,
     )
     n = prob.n
     nums = np.zeros((factors.n_out, n + 1))
@@ -322,4 +379,5 @@ def fit_control_relevant(
         stable_under_K_exp_=None if cl is None else cl.stable,
         basis_=res.basis,
         coefficients_=res.theta,
+        hinf_polish_per_iteration_=res.hinf_polish,
     )
