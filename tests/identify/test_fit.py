@@ -19,6 +19,7 @@ from inferctl.identify import (
     model_factors,
 )
 from inferctl.identify.fit import equiripple
+from inferctl.identify.lawson import local_maxima
 from inferctl.lti.frd import FrequencyResponse
 
 
@@ -131,3 +132,30 @@ def test_errors(beam_case):
         fac, beam_case.De, beam_case.Ne2, order=11, n_lawson=2, K_exp=30.0 * beam_case.K
     )
     assert flagged.stable_under_K_exp_ is False
+
+
+def test_lawson_monotone_and_equiripple_on_beam_like_order_9(beam_case):
+    """Order 9 on the noise-free order-11 beam-like data (measured values in the comments).
+
+    References: the safeguards of :func:`lawson_fit` (an accepted Lawson step raises the max
+    error by at most ``monotone_tol`` relative to the previous iterate, or ``stall_tol``
+    relative to the best so far) and of the trust-region polish (accepted steps strictly
+    lower the max error), and the stationarity of a minimax point: 0 in the convex hull of
+    the gradients of the active ``sigma_k`` (Madsen, 1975).  Measured: first iterate 3.55e-3,
+    Lawson best 2.72e-3, after the polish 2.716e-3 with 4 local maxima within 5 % (a minimax
+    point with few active points: the beam's two unmodelled modes dominate, so the
+    ``n_par + 1`` alternation of the real Haar case does not apply).
+    """
+    fac = control_relevant_factors(beam_case.cl, beam_case.De, W=[1.25, 1, 1])
+    fit = fit_control_relevant(fac, beam_case.De, beam_case.Ne2, 1.0, order=9, K_exp=beam_case.K)
+    h = fit.hinf_per_iteration_
+    assert fit.hinf_fit_error_ <= h[0]
+    assert fit.hinf_fit_error_ <= 0.8 * h[0]
+    running_best = np.minimum.accumulate(h)
+    assert np.all(h[1:] <= 1.02 * running_best[:-1] + 1e-15)
+    hp = fit.hinf_polish_per_iteration_
+    assert hp.size >= 1 and np.all(np.diff(hp) <= 0)
+    assert fit.hinf_fit_error_ <= np.min(h) + 1e-15
+    lm = local_maxima(fit.sigma_)
+    assert np.sum(fit.sigma_[lm] >= 0.95 * fit.hinf_fit_error_) >= 3
+    assert fit.stable_under_K_exp_ is True

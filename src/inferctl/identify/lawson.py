@@ -326,9 +326,11 @@ def lawson_fit(
     exact_tol: float = 1e-11,
     lawson_tol: float = 1e-6,
     exponent: float = 1.0,
-    max_backtrack: int = 4,
+    max_backtrack: int = 3,
     monotone_tol: float = 1e-3,
     stall_tol: float = 0.02,
+    max_rejected: int = 3,
+    n_free: int = 10,
     basis_floor: float = 1e-8,
     weight_floor: float = 1e-3,
     max_polish: int = 0,
@@ -522,11 +524,11 @@ def lawson_fit(
                 ok = True
                 break
         sk_counts.append(n_sk_used)
-        if (not ok and cand is not None and np.isfinite(cand.hinf)
-                and cand.hinf <= (1.0 + stall_tol) * cur.hinf
+        if (not ok and it <= n_free and cand is not None and np.isfinite(cand.hinf)
+                and cand.hinf <= (1.0 + stall_tol) * best.hinf
                 and (admissible is None or admissible(cand.basis, cand.coefs))):
             ok = True  # smallest-exponent step with a bounded rise: Lawson must move on
-        n_rejected += 0 if ok else 1
+        n_rejected = 0 if ok else n_rejected + 1
         change_w = float(np.sum(np.abs(w_try - w)))
         w = w_try  # the weights move (smallest exponent if rejected) ...
         if ok and cand is not None:  # ... the iterate only if it passed the test
@@ -538,8 +540,12 @@ def lawson_fit(
         snap(it)
         if cur.hinf <= exact_tol * scale or (ok and change_w < lawson_tol):
             converged = True
-    w_snap[it] = next_weights(w, cur.sigma, exponent) if cur.hinf > 0 else w.copy()
-    s_snap[it] = cur.sigma.copy()
+        elif n_rejected >= max_rejected:
+            break  # stalled: no exponent lowers the max error; the polish takes over
+    w_end = next_weights(w, cur.sigma, exponent) if cur.hinf > 0 else w.copy()
+    for k in [*(k for k in snapshots if k > it), it]:  # stopped early: the state stays
+        w_snap[k] = w_end.copy()
+        s_snap[k] = cur.sigma.copy()
     polish = np.zeros(0)
     if max_polish > 0 and best.hinf > exact_tol * scale and np.isfinite(best.hinf):
         c_pol, polish = minimax_polish(prob, best.basis, best.coefs, max_iter=max_polish,
@@ -580,7 +586,7 @@ def minimax_polish(
     coefs: list[NDArray],
     *,
     max_iter: int = 40,
-    tol: float = 1e-7,
+    tol: float = 1e-6,
     admissible: Callable[[OrthonormalBasis, list[NDArray]], bool] | None = None,
 ) -> tuple[list[NDArray], NDArray[np.float64]]:
     r"""Trust-region sequential linear programming on the max error (Madsen, 1975).
@@ -645,6 +651,6 @@ def minimax_polish(
         else:
             delta_tr /= 4.0
         hist.append(F)
-        if delta_tr < 1e-12:
+        if delta_tr < 1e-8:
             break
     return unpack(theta), np.array(hist)
