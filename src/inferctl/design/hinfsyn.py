@@ -41,6 +41,12 @@ _RANK_RTOL = 1e-10
 _PBH_RTOL = 1e-9
 _AXIS_RTOL = 1e-8
 _EIG_PBH_RTOL = 1e-10
+# Bracket floor of the gamma search, relative to the plant scale of :func:`_gamma_scale`.  Below
+# about 1e-5 of that scale the central controller of an "exact solution" problem (gamma_opt = 0,
+# App. A Remark 1) has such large gains that its closed loop no longer re-checks to 1e-6; 1e-4
+# leaves a factor of 10 (measured on random square, minimum-phase P12 and P21 with the
+# performance output scaled by 1e-3 .. 1e3: all re-checks pass down to 1e-5 of the scale).
+_EXACT_FLOOR_RTOL = 1e-4
 
 
 # ----------------------------------------------------------------------------- result types
@@ -257,6 +263,32 @@ def _gamma_l(N: _Normalized) -> float:
     return max(st, sl)
 
 
+def _gamma_scale(N: _Normalized) -> float:
+    """Scale of ``w -> z`` of the normalized plant: a lower bound on ``||P11||_L-infinity``.
+
+    ``max(||D11||, sigma_max(P11(j w_k)))`` at ``w = 0`` and at the moduli and imaginary parts of
+    the eigenvalues of ``A`` (the candidate peaks of Bruinsma & Steinbuch 1990, step 1); points
+    where ``j w I - A`` is numerically singular (poles on the axis) are skipped.  It is the level
+    ``K = 0`` would give for a stable plant and scales exactly with ``z`` (and with the units of
+    ``u``, ``y``, which the normalization has removed), so a floor relative to it is
+    unit-independent.  ``0`` if ``P11 = 0`` at every sampled point.
+    """
+    n, m1, _, p1, _ = N.dims
+    s = float(np.linalg.norm(N.D11, 2)) if N.D11.size else 0.0
+    if n == 0 or m1 == 0 or p1 == 0:
+        return s
+    lam = np.linalg.eigvals(N.A)
+    omegas = np.unique(np.concatenate([[0.0], np.abs(lam), np.abs(lam.imag)]))
+    eye = np.eye(n)
+    for w in omegas:
+        M = 1j * w * eye - N.A
+        if np.linalg.cond(M) > 1e12:
+            continue
+        G = N.C1 @ np.linalg.solve(M, N.B1) + N.D11
+        s = max(s, float(np.linalg.norm(G, 2)))
+    return s if math.isfinite(s) else 0.0
+
+
 # ----------------------------------------------------------------------------- Thm A.1 at gamma
 def _test_gamma(N: _Normalized, gamma: float, *, want_controller: bool) -> tuple[
         bool, str, float, tuple[NDArray, NDArray, NDArray, NDArray] | None]:
@@ -429,7 +461,18 @@ def hinfsyn(
     check : bool
         Check the assumptions up front and re-check the result: closed loop stable and
         ``||F_l(P, K)||_inf <= gamma``; on a numerical failure gamma is raised slightly
-        (bounded: at most 11 times, up to 1e8 x for gamma_opt ~ 0) before giving up.
+        (bounded: at most 11 times, up to 1e8 x) before giving up.
+
+    Notes
+    -----
+    When ``gamma_l = 0`` (Thm A.1 (a)) and the first level is feasible, the search looks down to
+    a bracket floor ``1e-4 * s`` with ``s`` a lower bound on ``||P11||_L-infinity`` of the
+    normalized plant (:func:`_gamma_scale`; scales with ``z``, independent of the units of
+    ``u`` and ``y``).  If the floor is feasible, ``gamma_opt`` is below it, typically ``0``: the
+    "exact solution" case of App. A Remark 1 (square ``P12``, ``P21`` without right-half-plane
+    zeros).  The controller is then returned at ``gamma = 1e-4 * s`` (re-checked as always) with
+    ``gamma_lower = 0``; smaller levels are not resolved because the central controller's gains
+    grow without bound as ``gamma -> 0`` and its closed loop no longer re-checks.
 
     Returns
     -------
@@ -464,26 +507,34 @@ def hinfsyn(
 
     gl = _gamma_l(N)
     lo, hi = gl, math.inf
-    g0 = 2.0 * gl if gl > 0 else 1.0
+    # bracket floor relative to the plant scale (Notes); a gamma_l below it (e.g. the round-off
+    # D11 of the bilinear map, ~1e-18) gives no usable lower bound and is treated as 0
+    scale = _gamma_scale(N)
+    floor = _EXACT_FLOOR_RTOL * scale
+    no_lower = gl <= floor
+    g0 = 1.0 if no_lower else 2.0 * gl
+    if floor == 0.0:
+        floor = _EXACT_FLOOR_RTOL * g0
     gmax = g0 * 1e12 if gamma_max is None else float(gamma_max)
     if gmax <= gl:
         raise ConvergenceError(f"hinfsyn: gamma_max = {gmax:.6g} <= gamma_l = {gl:.6g} of Thm A.1; "
                                "no controller can reach it")
     g0 = min(g0, gmax)
+    below_floor = False
     if test(g0):
         hi = g0
-        # search down for an infeasible level (only needed when gamma_l gives no lower bound)
-        if lo == 0.0:
-            g = g0
-            for _ in range(8):  # down to 1e-8 * g0; below that gamma_opt = 0 to working precision
-                g /= 10.0
-                if test(g):
-                    hi = g
-                else:
-                    lo = g
-                    break
-            if lo == 0.0:
-                lo = hi  # gamma_opt ~ 0 (e.g. square, minimum-phase P12, P21): keep hi, no bisection
+        # gamma_l gives no lower bound: look for an infeasible level above the bracket floor.
+        # If the floor itself is feasible, gamma_opt is below it, typically 0: the "exact
+        # solution" case of App. A Remark 1 (square P12, P21 without RHP zeros).  Levels below
+        # the floor are not resolved: the controller is computed at the floor and gamma_lower
+        # stays gamma_l (~0).
+        if no_lower:
+            if floor < hi and test(floor):
+                hi, below_floor = floor, True
+            elif floor < hi:
+                lo = floor  # bisection (in log scale) between the floor and g0 below
+            else:
+                below_floor = True  # g0 <= floor is feasible already
     else:
         lo = g0
         g = g0
@@ -498,8 +549,8 @@ def hinfsyn(
                 hi = g
             else:
                 lo = g
-    # bisection in log scale
-    while hi / lo - 1.0 > gamma_rel_tol:
+    # bisection in log scale (none when gamma_opt is below the bracket floor)
+    while not below_floor and hi / lo - 1.0 > gamma_rel_tol:
         g = math.sqrt(lo * hi)
         if test(g):
             hi = g
