@@ -215,6 +215,21 @@ def _pbh_diagnose(
     return None
 
 
+def _are_with_retries(A: Array, C: Array, Q: Array, R: Array, S: Array, tb: TimeBase) -> Array:
+    """Solve the filter ARE with scipy, retrying without balancing.
+
+    scipy's balancing of the symplectic pencil can make the ordered QZ fail on companion-form
+    realizations (seen on the shaped experimental controller W1^{-1} K_exp: "Reordering of
+    (A, B) failed ... very ill-conditioned") although the unbalanced pencil is solved to full
+    accuracy; the second attempt uses ``balanced=False``.  Bounded: two attempts.
+    """
+    solve = scipy.linalg.solve_discrete_are if isinstance(tb, Discrete) else scipy.linalg.solve_continuous_are
+    try:
+        return solve(A.T, C.T, Q, R, s=S)
+    except (np.linalg.LinAlgError, ValueError):
+        return solve(A.T, C.T, Q, R, s=S, balanced=False)
+
+
 def _filter_riccati(
     A: Array, Bw: Array, C: Array, Dw: Array, tb: TimeBase, *, dual: bool = False
 ) -> tuple[Array, Array, Array]:
@@ -238,10 +253,7 @@ def _filter_riccati(
             f"{np.linalg.matrix_rank(R)}); add a direct term (e.g. the V1 = I channel)",
         )
     try:
-        if isinstance(tb, Discrete):
-            Y = scipy.linalg.solve_discrete_are(A.T, C.T, Q, R, s=S)
-        else:
-            Y = scipy.linalg.solve_continuous_are(A.T, C.T, Q, R, s=S)
+        Y = _are_with_retries(A, C, Q, R, S, tb)
     except (np.linalg.LinAlgError, ValueError) as exc:
         diag = _pbh_diagnose(A, Bw, C, tb, dual=dual)
         if diag is not None:

@@ -1,0 +1,69 @@
+"""End-to-end: the main job on a short experiment, its results, and the stage cache.
+
+References: the thesis's mode list (Fig. 2.3, within 5 %), its K_exp crossover (11 Hz,
+Sec. 4.5.2), and the cache contract of SPEC ("changing a weight recomputes only what depends
+on it").
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+from inferctl.pipeline.config import load_config
+from inferctl.pipeline.run import run_pipeline
+
+SHORT = {
+    "experiment": {"duration_s": 40.0, "n_transient_periods": 5},
+    "identification": {"order": 8, "n_lawson": 10, "order_range": [7, 8]},
+    "step": {"t_end_s": 0.4},
+}
+
+
+@pytest.fixture(scope="module")
+def first_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("run")
+    res = run_pipeline(load_config(overrides=SHORT), out, progress=False)
+    return out, res
+
+
+def test_results_json_has_the_issue_fields(first_run):
+    out, _ = first_run
+    r = json.loads((out / "results.json").read_text())
+    modes = np.array(r["twin"]["modes_hz"])
+    assert np.all(np.diff(modes) > 0)
+    for f_thesis in (35.0, 185.0, 430.0):  # translational modes of Fig. 2.3
+        assert np.min(np.abs(modes - f_thesis) / f_thesis) < 0.05
+    m = r["kexp"]["margins"]
+    assert m["crossover_hz"] == pytest.approx(11.0, rel=2e-3)
+    for key in ("gain_margin_db", "gain_margin_hz", "phase_margin_deg", "phase_margin_hz",
+                "modulus_margin_db", "modulus_margin_hz"):
+        assert np.isfinite(m[key])
+    assert 0 < r["frf"]["max_rel_error_vs_truth"] < 1.0
+    ident = r["identification"]
+    assert ident["order"] == 8
+    assert len(ident["criterion_per_iteration"]) == ident["lawson_iterations"]
+    assert ident["condition_number"] >= 1.0
+    nom = r["nominal"]
+    for name in ("K_exp", "K4_NP", "K9_NP"):
+        assert nom["J_model"][name]["J9"] > 0
+        assert nom["J_truth"][name]["J9"] > 0
+    # synthesis re-check: J9 of K9_NP on its own model equals gamma9 (eq. 3.14 vs App. A)
+    assert nom["J_model"]["K9_NP"]["J9"] == pytest.approx(nom["gamma9"], rel=1e-3)
+    assert nom["ratio_model"] == pytest.approx(
+        nom["J_model"]["K4_NP"]["J9"] / nom["J_model"]["K9_NP"]["J9"], rel=1e-12)
+    assert set(r["figures"]) >= {"fig2_3", "fig4_13", "fig4_16", "fig5_4_5_5"}
+    html = (out / "report.html").read_text()
+    assert "Table 5.1" in html
+    assert "Table 4.1" in html
+    assert html.count("data:image/png;base64,") >= 15
+
+
+def test_changing_a_weight_recomputes_only_downstream_stages(first_run):
+    out, _ = first_run
+    cfg = load_config(overrides={**SHORT, "weights": {"beta1": 1.5}})
+    res = run_pipeline(cfg, out, progress=False)
+    assert set(res.cache_hits) == {"kexp", "experiment"}
+    assert set(res.cache_misses) == {"fem_design", "identification", "nominal", "best_achievable"}
+    res2 = run_pipeline(cfg, out, progress=False)
+    assert set(res2.cache_misses) == set()
