@@ -212,8 +212,13 @@ def _lm_refine(
     *,
     max_iter: int,
     tol: float,
+    accept: Callable[[list[NDArray]], bool] | None = None,
 ) -> list[NDArray]:
-    """Levenberg-Marquardt on ``sum w ||eps||^2`` (true criterion), bounded by ``max_iter``."""
+    """Levenberg-Marquardt on ``sum w ||eps||^2`` (true criterion), bounded by ``max_iter``.
+
+    A trial step is taken only if it lowers the cost and, when ``accept`` is given and the
+    start passes it, the new coefficients pass it too (stays in the admissible set).
+    """
     R = prob.F.shape[1]
     theta = np.concatenate(coefs)[:-1]
     eye = np.eye(R)[None]
@@ -228,6 +233,8 @@ def _lm_refine(
     r, mod, d, _ = resid(theta)
     cost = float(r @ r)
     lam = 1e-6
+    if accept is not None and not accept(coefs):
+        accept = None
     for _ in range(max_iter):
         G = -(sqrt_w / d)[:, None, None] * (prob.W @ (eye - mod[:, :, None] * prob.L[:, None, :]))
         J = _real_stack(_column_block(Phi, G, prob.degrees).reshape(r.size // 2, -1))[:, :-1]
@@ -248,7 +255,9 @@ def _lm_refine(
             th_new = theta + step
             r_new, mod_new, d_new, _ = resid(th_new)
             c_new = float(r_new @ r_new)
-            if np.isfinite(c_new) and c_new < cost:
+            if np.isfinite(c_new) and c_new < cost and (
+                accept is None or accept(_split(np.append(th_new, 1.0), prob.degrees))
+            ):
                 improved = True
                 rel = (cost - c_new) / max(cost, 1e-300)
                 theta, r, mod, d, cost = th_new, r_new, mod_new, d_new, c_new
@@ -293,6 +302,14 @@ def _weighted_basis(
     """Basis orthonormal for ``(w + floor) g / |d_ref|^2``: near-orthogonal SK/LM columns."""
     om = (w + basis_floor * np.max(w)) * gk / np.abs(d_ref) ** 2
     return arnoldi_basis(prob.points, om / np.max(om), prob.n)
+
+
+def _bind(
+    admissible: Callable[[OrthonormalBasis, list[NDArray]], bool] | None, basis: OrthonormalBasis
+) -> Callable[[list[NDArray]], bool] | None:
+    if admissible is None:
+        return None
+    return lambda coefs: admissible(basis, coefs)
 
 
 @dataclass(frozen=True, eq=False)
@@ -463,7 +480,8 @@ def lawson_fit(
         d_prev = d_new
         if not np.all(np.isfinite(d_new)) or change < sk_tol:
             break
-    coefs = _lm_refine(prob, basis.values, sqrt_w, coefs, max_iter=2 * max_gn, tol=gn_tol)
+    coefs = _lm_refine(prob, basis.values, sqrt_w, coefs, max_iter=2 * max_gn, tol=gn_tol,
+                       accept=_bind(admissible, basis))
     cur = _iterate(prob, basis, coefs)
     sk_counts = [k_sk]
     crit = [float(np.sum(w * cur.sigma**2))]
@@ -502,7 +520,7 @@ def lawson_fit(
             except DataError:
                 continue
             c_t = _lm_refine(prob, b_t.values, sqrt_t, _project(b_t, cur.P, prob.degrees),
-                             max_iter=max_gn, tol=gn_tol)
+                             max_iter=max_gn, tol=gn_tol, accept=_bind(admissible, b_t))
             c_best, j_best = c_t, _weighted_cost(prob, b_t.values, w_try, c_t)
             d_sk = cur.d
             c_sk = c_t
@@ -511,7 +529,8 @@ def lawson_fit(
                 d_sk = np.sum(prob.L * _values(b_t.values, c_sk), axis=1)
                 n_sk_used += 1
             if max_sk_inner > 0:
-                c_sk = _lm_refine(prob, b_t.values, sqrt_t, c_sk, max_iter=max_gn, tol=gn_tol)
+                c_sk = _lm_refine(prob, b_t.values, sqrt_t, c_sk, max_iter=max_gn, tol=gn_tol,
+                                  accept=_bind(admissible, b_t))
                 j_sk = _weighted_cost(prob, b_t.values, w_try, c_sk)
                 if j_sk < j_best:
                     c_best, j_best = c_sk, j_sk
