@@ -159,6 +159,12 @@ def run_pipeline(cfg: RunConfig, out_dir: str | Path, *, use_cache: bool = True,
                                 nominal=nominal, best=best, truth_dense=truth_dense)
     results["run"]["total_s"] = time.perf_counter() - t_start
     results["run"]["timings_s"] = dict(rep.timings_s)
+    from inferctl.report.export import export_controllers
+
+    exported = export_controllers(
+        {f"{k}_identified": K for k, K in nominal.controllers_discrete.items()}
+        | {"K9_best_twin": best.K9}, out / "controllers")
+    results["run"]["controllers_exported"] = [str(p_.relative_to(out)) for p_ in exported]
     results_path = out / "results.json"
     report_path = out / "report.html"
     atomic_write_json(results_path, results)
