@@ -6,6 +6,7 @@ the caller stores the same arrays in ``results.json``.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -39,6 +40,11 @@ class Curve:
     band: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
 
 
+def _no_color(style: str) -> str:
+    """Format string without a leading ``C<n>`` colour (when the colour is passed separately)."""
+    return re.sub(r"^C\d", "", style)
+
+
 def db(x: ArrayLike) -> NDArray[np.float64]:
     """Magnitude in dB (floor at 1e-300 to avoid log of zero)."""
     return 20 * np.log10(np.maximum(np.abs(np.asarray(x)), 1e-300))
@@ -65,7 +71,7 @@ def bode(
             )
         if phase:
             ph = np.degrees(np.unwrap(np.angle(c.response)))
-            axes[1].semilogx(c.freqs_hz, ph, c.style, color=line.get_color(), lw=1.0)
+            axes[1].semilogx(c.freqs_hz, ph, _no_color(c.style), color=line.get_color(), lw=1.0)
     for f in marks_hz:
         for ax in axes:
             ax.axvline(f, color="0.6", lw=0.7, ls=":")
@@ -137,7 +143,7 @@ def step_plot(
     for name, (z, y) in responses.items():
         st = (styles or {}).get(name, "-")
         (lz,) = ax_z.plot(t, 1e3 * np.asarray(z), st, lw=1.3, label=f"{name}")
-        ax_y.plot(t, 1e3 * np.asarray(y), st, lw=1.3, color=lz.get_color())
+        ax_y.plot(t, 1e3 * np.asarray(y), _no_color(st), lw=1.3, color=lz.get_color())
         if overlay and name in overlay:
             zo, yo = overlay[name]
             ax_z.plot(t, 1e3 * np.asarray(zo), ":", lw=1.0, color=lz.get_color(),
