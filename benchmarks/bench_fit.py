@@ -5,8 +5,10 @@ beam-like plant (modes 4.5, 10, 35, 185, 430 Hz, 1 % damping, ZOH at 1 kHz, one-
 delay) under a lead-lag-integrator K_exp with 11 Hz crossover, ``De`` from the co-inner
 LCF of ``H = [1.25 K, K, 1]`` (``inferctl.lti.coprime.coinner_lcf``); grid 1..499 Hz.
 
-* ours: ``fit_control_relevant`` at order 9, 50 Lawson iterations (one common
-  denominator, the RMFD of Sec. 4.4; minimizes the grid H-infinity error, eq. (4.9));
+* ours: ``fit_control_relevant`` at order 9, up to 50 Lawson iterations then the
+  trust-region LP polish of the max error (one common denominator, the RMFD of Sec. 4.4;
+  minimizes the grid H-infinity error, eq. (4.9)); also without the polish, and the plain
+  least-squares start (``n_lawson=1``);
 * scikit-rf ``VectorFitting`` (continuous s, 9 poles: 1 real + 4 complex pairs, common to
   the three responses; least squares);
 * baryrat ``aaa``, one scalar AAA fit *per row* (three different denominators): degree 9
@@ -67,9 +69,15 @@ def main() -> None:
     t, fit = timed(
         lambda: fit_control_relevant(fac, case.De, case.Ne2, 1.0, order=ORDER, n_lawson=50)
     )
-    rows.append(("inferctl Lawson+SK+GN (RMFD)", t, fit.hinf_fit_error_))
+    rows.append(("inferctl Lawson+SK+GN+polish (RMFD)", t, fit.hinf_fit_error_))
+    t2, fit2 = timed(
+        lambda: fit_control_relevant(fac, case.De, case.Ne2, 1.0, order=ORDER, n_lawson=50,
+                                     max_polish=0)
+    )
+    rows.append(("inferctl Lawson+SK+GN, no polish", t2, fit2.hinf_fit_error_))
     t1, fit1 = timed(
-        lambda: fit_control_relevant(fac, case.De, case.Ne2, 1.0, order=ORDER, n_lawson=1)
+        lambda: fit_control_relevant(fac, case.De, case.Ne2, 1.0, order=ORDER, n_lawson=1,
+                                     max_polish=0)
     )
     rows.append(("inferctl SK+GN, no Lawson (H2)", t1, fit1.hinf_fit_error_))
 
@@ -113,7 +121,8 @@ def main() -> None:
         print(f"{name:36s} {t:10.4f} {e:11.4e} {t / ours_t:8.2f} {e / ours_e:9.2f}")
     print(
         f"\nours: n_par = {fit.n_par_}, Lawson iterations {fit.n_iter_} (best {fit.best_iteration_}),"
-        f" {fit.n_equiripple_1pct_} local maxima within 1 %, cond = {fit.condition_number_:.3g}"
+        f" {fit.n_equiripple_1pct_} local maxima within 1 %, cond = {fit.condition_number_:.3g},"
+        f" polish {fit.hinf_polish_per_iteration_.size} iterations"
     )
 
 

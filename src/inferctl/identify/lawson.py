@@ -14,21 +14,20 @@ degree ``n`` and its coefficient on the highest orthonormal basis polynomial is 
 one, which is the same as fixing its leading monomial coefficient (``A`` monic up to a known
 constant).  The number of free real parameters is ``n_par = sum_r (deg_r + 1) - 1``.
 
-Algorithm (thesis Sec. 4.4 and its ref. [34]), each step bounded:
+Algorithm (thesis Sec. 4.4 and its ref. [34]), each step bounded (details and equations
+in :func:`lawson_fit` and :func:`minimax_polish`):
 
-1. Sanathanan-Koerner (SK) iterations: minimize the linearized
-   ``sum_k w_k ||W (F_k L_k P_k - P_k)||^2 / |d_k^{prev}|^2`` (linear least squares),
-   ``d^{prev}`` the previous denominator ``L_k P_k``.
-2. Levenberg-Marquardt (damped Gauss-Newton) on the true nonlinear
-   ``sum_k w_k ||eps_k||^2`` (eq. (4.10)).
-3. Lawson's update ``w_k <- sigma_max(eps_k) w_k / sum_k sigma_max(eps_k) w_k`` (the
-   equation below (4.10)), driving the weighted 2-norm fit to the minimax (grid
-   H-infinity) fit.
+1. Sanathanan-Koerner (SK) iterations on the linearized problem (first Lawson iteration).
+2. Levenberg-Marquardt on the true nonlinear ``sum_k w_k ||eps_k||^2`` (eq. (4.10)),
+   warm-started at the previous iterate, steps accepted only when the cost decreases.
+3. Lawson's update ``w_k <- w_k sigma_k^beta / sum`` (the equation below (4.10)), damped by
+   halving ``beta`` when the max error would rise, with a relative floor on the weights.
+4. A trust-region LP (Madsen, 1975) on ``max_k sigma_k`` from the best Lawson iterate.
 
-What Lawson guarantees: for *linear* Chebyshev problems the weighted least-squares
-criterion ``sum w_k |e_k|^2`` is non-decreasing and converges to the squared minimax
-error, while the maximum error is not monotone.  For the rational (nonlinear) problem no
-monotonicity is guaranteed; the iterate with the smallest maximum error is returned.
+What is guaranteed: LM never raises the weighted cost of its start; after the first
+``n_free`` iterations an accepted Lawson iterate raises the max error by at most
+``monotone_tol``; polish steps strictly lower it; an ``admissible`` guard (stability under
+the experimental controller) is kept by every accepted LM, Lawson and polish step.
 """
 
 from __future__ import annotations
