@@ -21,7 +21,7 @@ def test_config_prints_defaults_as_toml(capsys):
     assert main(["config"]) == 0
     cfg = tomllib.loads(capsys.readouterr().out)
     assert cfg["kexp"]["crossover_hz"] == 11.0  # Sec. 4.5.2
-    assert cfg["identification"]["order"] == 9  # Sec. 4.5.3
+    assert cfg["identification"]["n_lawson"] == 50  # Sec. 4.5.3
 
 
 def test_bad_config_is_a_clear_error(tmp_path, capsys):

@@ -19,7 +19,7 @@ def test_defaults_are_the_thesis_setup():
     assert c.data["weights"]["w1_fz_hz"] == 20.0 and c.data["weights"]["w1_fr_hz"] == 480.0
     assert c.data["weights"]["beta1"] == 1.25 == c.data["weights"]["beta2"]
     assert c.data["experiment"]["duration_s"] == 1200.0  # Sec. 2.2.3
-    assert c.data["identification"]["order"] == 9  # Sec. 4.5.3
+    assert c.data["identification"]["n_lawson"] == 50  # Sec. 4.5.3
 
 
 def test_user_file_merge_and_unknown_keys(tmp_path):
@@ -57,3 +57,12 @@ def test_cache_recomputes_only_on_changed_inputs(tmp_path):
     assert len(calls) == 2 and k1 == k2 != k3
     np.testing.assert_array_equal(r2, r1)
     assert cache.hits == ["frf"] and cache.misses == ["frf", "frf"]
+
+
+def test_order_auto_or_integer():
+    assert load_config().data["identification"]["order"] == "auto"
+    assert load_config(overrides={"identification": {"order": 9}}).data["identification"]["order"] == 9
+    with pytest.raises(DataError, match="integer >= 1"):
+        load_config(overrides={"identification": {"order": 0}})
+    with pytest.raises(DataError, match="order_range"):
+        load_config(overrides={"identification": {"order_range": []}})

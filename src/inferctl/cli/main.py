@@ -60,8 +60,9 @@ def _build_parser() -> argparse.ArgumentParser:
                      help="master seed (default: the config's, 2010); same seed, same results")
     run.add_argument("--duration", type=float, default=None, metavar="SECONDS",
                      help="identification experiment length in s (default 1200, as in the thesis)")
-    run.add_argument("--order", type=int, default=None,
-                     help="identified model order (default 9, as in the thesis)")
+    run.add_argument("--order", default=None,
+                     help="identified model order, an integer (the thesis used 9) or 'auto' "
+                          "(default: chosen by the order scan over identification.order_range)")
     run.add_argument("--no-cache", action="store_true", help="recompute every stage")
     run.add_argument("--quiet", action="store_true", help="no progress bars")
 
@@ -118,11 +119,21 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.duration is not None:
         overrides.setdefault("experiment", {})["duration_s"] = args.duration
     if args.order is not None:
-        overrides.setdefault("identification", {})["order"] = args.order
+        overrides.setdefault("identification", {})["order"] = (
+            args.order if args.order == "auto" else _int_arg(args.order, "--order"))
     cfg = load_config(args.config, overrides=overrides)
     result = run_pipeline(cfg, args.out, use_cache=not args.no_cache, progress=not args.quiet)
     sys.stdout.write(f"report:  {result.report_path}\nresults: {result.results_path}\n")
     return 0
+
+
+def _int_arg(text: str, name: str) -> int:
+    try:
+        return int(text)
+    except ValueError as exc:
+        from inferctl.errors import DataError
+
+        raise DataError(f"{name} must be an integer or 'auto', got {text!r}") from exc
 
 
 def main(argv: Sequence[str] | None = None) -> int:

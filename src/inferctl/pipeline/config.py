@@ -108,5 +108,8 @@ def _validate(cfg: dict[str, Any]) -> None:
             if not cfg[sec][k] > 0:
                 raise DataError(f"{sec}.{k} must be > 0, got {cfg[sec][k]!r}")
     ident = cfg["identification"]
-    if int(ident["order"]) < 1:
-        raise DataError("identification.order must be >= 1")
+    order = ident["order"]
+    if order != "auto" and not (isinstance(order, int) and not isinstance(order, bool) and order >= 1):
+        raise DataError(f'identification.order must be an integer >= 1 or "auto", got {order!r}')
+    if order == "auto" and not ident["order_range"]:
+        raise DataError('identification.order = "auto" needs identification.order_range = [lo, hi]')

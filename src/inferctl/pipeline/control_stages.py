@@ -192,7 +192,7 @@ def controller_stage(
 
 
 def dc_prefilter(G: control.StateSpace, K9: control.StateSpace) -> float:
-    """Static gain on ``K1`` that makes the model's DC gain ``r_z -> z`` equal to one.
+    """Return the static gain on ``K1`` that makes the model's DC gain ``r_z -> z`` one.
 
     The nine-block criterion (3.14) does not force static tracking of ``z``: at DC the
     ``r_z`` column of (3.13) is ``[beta2 beta1 (rho - 1); beta1 rho; 0]`` with

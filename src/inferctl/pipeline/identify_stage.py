@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 from inferctl.design.kexp import ExperimentalController
 from inferctl.design.problems import shaped_controller
 from inferctl.design.weights import Weights
+from inferctl.errors import DataError
 from inferctl.identify import CRFactors, CRFit, control_relevant_factors, fit_control_relevant, select_order
 from inferctl.identify.crfactors import model_factors
 from inferctl.lti.coprime import LeftCoprime, coinner_lcf
@@ -96,7 +97,7 @@ def identification_stage(
     kexp: ExperimentalController,
     weights: Weights,
     *,
-    order: int,
+    order: int | str,
     n_lawson: int,
     order_range: tuple[int, int] | None,
 ) -> IdentificationStage:
@@ -110,13 +111,15 @@ def identification_stage(
         The controller used in the experiment (discrete, at the twin's rate).
     weights : Weights
         The weights of the synthesis (same ``W1`` gain).
-    order : int
-        Model order (thesis: 9).
+    order : int or "auto"
+        Model order (thesis: 9), or ``"auto"``: the order chosen by the order scan
+        (:func:`~inferctl.identify.select_order`: the smallest order whose H-infinity fit error
+        is within a factor 1.2 of the best over ``order_range``, stabilized by ``K_exp``).
     n_lawson : int
         Lawson iterations (thesis: 50).
     order_range : tuple of int, optional
         ``(lo, hi)`` orders for the order-selection diagnostic (fits with 20 Lawson
-        iterations); the configured ``order`` is used for the model either way.
+        iterations each).
     """
     cl = exp.frf.closed_loop
     om = cl.omega_rad_s
@@ -131,16 +134,24 @@ def identification_stage(
     shaping = np.stack([weights.alpha * w1, w1, np.ones_like(w1)], axis=1)
     factors = control_relevant_factors(shaped_closed_loop(cl, shaping), De,
                                        W=np.diag([weights.beta2, 1.0, 1.0]))
-    fit = fit_control_relevant(factors, De, Ne2, 1.0, order=order, n_lawson=n_lawson, K_exp=Kd,
-                               shaping=shaping, output_names=["z", "y"])
+    sel = None
     if order_range is not None:
         lo, hi = order_range
         sel = select_order(factors, De, Ne2, 1.0, orders=range(lo, hi + 1), K_exp=Kd,
                            shaping=shaping, n_lawson=20, output_names=["z", "y"])
-        orders, errs, stab, reason = (sel.orders, sel.hinf_fit_error, sel.stable_under_K_exp,
-                                      sel.reason)
+    if order == "auto":
+        if sel is None:
+            raise DataError("identification.order = 'auto' needs identification.order_range")
+        n = int(sel.chosen_order)
     else:
-        orders, errs, stab, reason = (np.array([order]), np.array([fit.hinf_fit_error_]),
+        n = int(order)
+    fit = fit_control_relevant(factors, De, Ne2, 1.0, order=n, n_lawson=n_lawson, K_exp=Kd,
+                               shaping=shaping, output_names=["z", "y"])
+    if sel is not None:
+        orders, errs, stab = sel.orders, sel.hinf_fit_error, sel.stable_under_K_exp
+        reason = sel.reason + ("" if order == "auto" else f"; the configured order {n} is used")
+    else:
+        orders, errs, stab, reason = (np.array([n]), np.array([fit.hinf_fit_error_]),
                                       [fit.stable_under_K_exp_], "fixed order")
     plant_frf = FrequencyResponse.from_system(fit.model_, om, outputs=("z", "y"), inputs=("u",))
     return IdentificationStage(fit, factors, De, Ne2, lcf, Ks, shaping, np.asarray(orders),

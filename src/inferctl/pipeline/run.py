@@ -27,7 +27,7 @@ import numpy as np
 from inferctl import __version__
 from inferctl.pipeline.config import RunConfig
 from inferctl.pipeline.progress import Reporter
-from inferctl.pipeline.store import StageCache, atomic_write_json, atomic_write_text
+from inferctl.pipeline.store import StageCache, atomic_write_json, atomic_write_text, source_digest
 
 #: Bump a stage's version when its algorithm changes, so old cache entries are not reused.
 STAGE_VERSIONS = {
@@ -73,7 +73,7 @@ def run_pipeline(cfg: RunConfig, out_dir: str | Path, *, use_cache: bool = True,
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    cache = StageCache(out / "cache", enabled=use_cache)
+    cache = StageCache(out / "cache", enabled=use_cache, code_digest=source_digest())
     rep = Reporter(enabled=progress)
     t_start = time.perf_counter()
     d = cfg.data
@@ -120,7 +120,7 @@ def run_pipeline(cfg: RunConfig, out_dir: str | Path, *, use_cache: bool = True,
                 "identification", STAGE_VERSIONS["identification"],
                 {**w_in, "identification": idc},
                 lambda: ids.identification_stage(
-                    exp, kx.kexp, weights, order=int(idc["order"]), n_lawson=int(idc["n_lawson"]),
+                    exp, kx.kexp, weights, order=idc["order"], n_lawson=int(idc["n_lawson"]),
                     order_range=tuple(idc["order_range"]) if idc["order_range"] else None),
             )
 

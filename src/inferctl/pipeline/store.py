@@ -113,15 +113,31 @@ def stable_hash(obj: Any) -> str:
     return hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
 
 
+def source_digest() -> str:
+    """Digest of the package's source files: any code change invalidates every cached stage.
+
+    Configuration changes invalidate only the stages that depend on them (their keys); code
+    changes must invalidate everything, or a fixed algorithm would be served stale results.
+    """
+    root = Path(__file__).resolve().parents[1]
+    h = hashlib.sha256()
+    for path in sorted(root.rglob("*.py")):
+        h.update(str(path.relative_to(root)).encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()[:16]
+
+
 @dataclass
 class StageCache:
     """Pickle cache of stage results under ``root``; ``hits``/``misses`` record what ran.
 
-    ``enabled=False`` turns it into a pass-through (every stage recomputes).
+    ``enabled=False`` turns it into a pass-through (every stage recomputes).  ``code_digest``
+    (e.g. :func:`source_digest`) enters every key.
     """
 
     root: Path
     enabled: bool = True
+    code_digest: str = ""
     hits: list[str] = field(default_factory=list)
     misses: list[str] = field(default_factory=list)
 
@@ -141,7 +157,7 @@ class StageCache:
         compute : callable
             Computes the result.
         """
-        key = f"{name}-{stable_hash({'v': version, 'in': inputs})}"
+        key = f"{name}-{stable_hash({'v': version, 'code': self.code_digest, 'in': inputs})}"
         path = self.root / f"{key}.pkl"
         if self.enabled and path.is_file():
             try:
