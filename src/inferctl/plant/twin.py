@@ -22,7 +22,7 @@ Signal-to-noise ratio.  The SNR is defined in the time domain as
 (:meth:`ClosedLoopRecord.snr_y_db`).  The default noise level gives about 50 dB
 (Sec. 2.1) for the reference identification experiment
 :data:`REFERENCE_EXCITATION` (closed loop with the experimental controller of
-eq. (4.19), multisine ``r_u`` of 1..499 Hz, 1 s period, RMS 1 A).
+eq. (4.19), multisine ``r_u`` of 1..499 Hz, 1 s period, RMS 1.25 A).
 """
 
 from __future__ import annotations
@@ -55,7 +55,7 @@ from inferctl.plant.fem import (
     modal_analysis,
 )
 
-REFERENCE_EXCITATION = {"rms_a": 1.0, "f_min_hz": 1.0, "f_max_hz": 499.0, "period_s": 1.0}
+REFERENCE_EXCITATION = {"rms_a": 1.25, "f_min_hz": 1.0, "f_max_hz": 499.0, "period_s": 1.0}
 """Identification excitation for which the default noise gives ~50 dB output SNR."""
 
 
@@ -134,8 +134,13 @@ class TwinParams:
     quantization_m : float
         Sensor resolution 0.25 um (Sec. 2.1); 0 disables.
     noise_std_m : float
-        White sensor noise per sensor in m; with the quantization it sets the
-        output SNR of about 50 dB for :data:`REFERENCE_EXCITATION`.
+        White sensor noise per sensor in m, added before the quantizer: 0.12 um, about
+        half a quantization step, so that it dithers the 0.25 um quantizer.  With less
+        (0.05 um was tried) the quantization error of a periodic signal is itself periodic,
+        does not average out over periods and biases the FRF far beyond its estimated
+        variance (measured on a 200 s run: median |error|/std 2.65 against 0.89 at
+        0.12 um).  With the quantization and drift it gives an output SNR of 49 dB (y) and
+        47 dB (z) under :data:`REFERENCE_EXCITATION` (thesis: about 50 dB).
     drift_std_m, drift_corner_hz : float
         Slowly coloured sensor noise (first-order low-pass, thermal drift of the
         fibre-optic sensors) with the given standard deviation and corner.
@@ -172,7 +177,7 @@ class TwinParams:
     ts_s: float = 1e-3
     delay_samples: int = 1
     quantization_m: float = 0.25e-6
-    noise_std_m: float = 0.05e-6
+    noise_std_m: float = 0.12e-6
     drift_std_m: float = 0.03e-6
     drift_corner_hz: float = 0.5
 
