@@ -1,19 +1,41 @@
 """Benchmark: inferctl hinfsyn vs python-control hinfsyn (slycot SB10AD), one run, ratios.
 
-Random stable-or-not dense generalized plants with n = 10, 20, 50, 100 states, 2 exogenous inputs
-and outputs plus 1 control / 1 measurement; the gamma of each and the time ratio (peer / ours).
-If ``inferctl.design.problems`` provides the nine-block problem, it is timed too (hook below).
+Rows: random dense generalized plants with n = 10, 20, 50, 100 states (3 exogenous inputs and
+performance outputs, 1 control, 1 measurement), and the nine-block inferential problem
+(eq. 3.12-3.14, :func:`inferctl.design.problems.nine_block_plant`) on the engineer's FEM model
+(continuous) and on the twin's exact linear model (discrete, ``ts_s = 1e-3``).
+
+python-control's ``hinfsyn`` passes the matrices to SB10AD, a *continuous-time* routine, and ignores
+``dt``.  For the discrete twin plant the peer is therefore given the bilinear (Tustin) continuous
+equivalent (``inferctl.lti.bilinear.d2c_matrices``, ``a = 2 / ts_s``, the same norm-preserving map
+that our hinfsyn applies internally) and its controller is mapped back before its closed loop is
+checked on the discrete plant.  "peer CL" is ``||F_l(P, K_peer)||`` recomputed with
+``inferctl.lti.norms.hinf_norm``; a ``*`` marks a peer gamma its own controller does not achieve
+(closed loop unstable or norm > gamma (1 + 1e-5)).  Each peer run is in a subprocess with a
+timeout (``PEER_TIMEOUT_S``) so the whole benchmark stays within ~3 minutes; "timeout" in the table.
+
+Run: ``.venv/bin/python benchmarks/bench_hinfsyn.py``.
 """
 
-import importlib
+import math
+import multiprocessing as mp
+import queue
 import time
 
 import control
 import numpy as np
 
 from inferctl.design.hinfsyn import hinfsyn, lft_lower
+from inferctl.design.problems import nine_block_plant
+from inferctl.design.weights import Weights
+from inferctl.lti.bilinear import c2d_matrices, d2c_matrices, default_scale
 from inferctl.lti.genplant import GeneralizedPlant
 from inferctl.lti.norms import hinf_norm
+from inferctl.lti.timebase import Discrete
+from inferctl.plant.fem import engineer_model
+from inferctl.plant.twin import DigitalTwin
+
+PEER_TIMEOUT_S = 30.0
 
 
 def plant(n, seed):
@@ -28,39 +50,86 @@ def plant(n, seed):
     return GeneralizedPlant(control.ss(A, B, C, D), n_u=m2, n_y=p2)
 
 
-def timed(f):
+def nine_block_cases():
+    G = engineer_model()
+    P_fem = nine_block_plant(G, Weights().for_plant(G[1, 0]))
+    Gt = DigitalTwin.build().linear_model()
+    P_twin = nine_block_plant(Gt, Weights().for_plant(Gt[1, 0]))
+    return [("9-block FEM", P_fem), ("9-block twin (d)", P_twin)]
+
+
+def _peer_worker(A, B, C, D, n_y, n_u, q):
     t = time.perf_counter()
     try:
-        out = f()
+        K, _cl, gam, _rcond = control.hinfsyn(control.ss(A, B, C, D), n_y, n_u)
     except Exception as exc:  # noqa: BLE001 - report the peer's failure in the table
-        return None, time.perf_counter() - t, type(exc).__name__
-    return out, time.perf_counter() - t, ""
+        q.put(("error", type(exc).__name__, time.perf_counter() - t))
+        return
+    q.put(("ok", (np.asarray(K.A), np.asarray(K.B), np.asarray(K.C), np.asarray(K.D), float(gam)),
+           time.perf_counter() - t))
 
 
-def peer_gamma(P):
-    K, _cl, gam, _rcond = control.hinfsyn(P.sys, P.n_y, P.n_u)
-    nr = hinf_norm(lft_lower(P, K))
-    return gam, nr.value
+def peer(P):
+    """python-control hinfsyn in a subprocess; (gamma, closed-loop norm, seconds, note)."""
+    A, B, C, D = (np.asarray(M, dtype=float) for M in (P.sys.A, P.sys.B, P.sys.C, P.sys.D))
+    disc = isinstance(P.timebase, Discrete)
+    if disc:  # SB10AD is continuous-time only: give it the bilinear equivalent
+        a = default_scale(P.timebase.ts_s)
+        A, B, C, D = d2c_matrices(A, B, C, D, a)
+    ctx = mp.get_context("spawn")  # a fresh interpreter: no forked BLAS thread pools
+    q = ctx.Queue()
+    proc = ctx.Process(target=_peer_worker, args=(A, B, C, D, P.n_y, P.n_u, q))
+    t0 = time.perf_counter()
+    proc.start()
+    try:
+        status, out, secs = q.get(timeout=PEER_TIMEOUT_S)  # includes the ~1-2 s spawn start-up
+    except queue.Empty:
+        status = "timeout"
+    proc.join(2.0)
+    if proc.is_alive():
+        proc.terminate()  # our own child, by handle
+        proc.join()
+    if status == "timeout":
+        return math.nan, math.nan, time.perf_counter() - t0, "timeout"
+    if status != "ok":
+        return math.nan, math.nan, secs, out
+    Ak, Bk, Ck, Dk, gam = out
+    if disc:
+        Ak, Bk, Ck, Dk = c2d_matrices(Ak, Bk, Ck, Dk, a)
+    K = control.ss(Ak, Bk, Ck, Dk, P.sys.dt)
+    cl = hinf_norm(lft_lower(P, K))
+    note = "" if cl.stable and cl.value <= gam * (1 + 1e-5) else "*"
+    return gam, cl.value, secs, note
+
+
+def ours(P):
+    t = time.perf_counter()
+    try:
+        r = hinfsyn(P)
+    except Exception as exc:  # noqa: BLE001 - report our failure in the table too
+        return math.nan, math.nan, time.perf_counter() - t, type(exc).__name__
+    return r.gamma, r.closed_loop_norm, time.perf_counter() - t, ""
 
 
 def main():
     np.random.seed(0)  # noqa: NPY002 - control.rss uses the global generator
-    print(f"{'case':>14} {'ours s':>9} {'peer s':>9} {'ratio':>7} {'gamma ours':>12} "
-          f"{'gamma peer':>12} {'peer CL norm':>13} {'rel diff':>9}")
-    cases = [(f"random n={n}", plant(n, n)) for n in (10, 20, 50, 100)]
-    try:
-        problems = importlib.import_module("inferctl.design.problems")
-        if hasattr(problems, "benchmark_nine_block"):
-            cases.append(("nine-block", problems.benchmark_nine_block()))
-    except ImportError:
-        pass  # hook: the nine-block problem joins the table once inferctl.design.problems exists
+    t_all = time.perf_counter()
+    cases = [(f"random n={n}", plant(n, n)) for n in (10, 20, 50, 100)] + nine_block_cases()
+    print("| case | states | ours s | peer s | ratio peer/ours | gamma ours | ours CL | "
+          "gamma peer | peer CL | rel diff | note |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for name, P in cases:
-        r, t_ours, err_o = timed(lambda P=P: hinfsyn(P))
-        pg, t_peer, err_p = timed(lambda P=P: peer_gamma(P))
-        g_o = r.gamma if r else float("nan")
-        g_p, cl_p = pg if pg else (float("nan"), float("nan"))
-        print(f"{name:>14} {t_ours:9.3f} {t_peer:9.3f} {t_peer / t_ours:7.2f} {g_o:12.6g} "
-              f"{g_p:12.6g} {cl_p:13.6g} {abs(g_o - g_p) / g_p:9.2e} {err_o}{err_p}")
+        g_o, cl_o, t_o, err_o = ours(P)
+        g_p, cl_p, t_p, note = peer(P)
+        ratio = t_p / t_o if note != "timeout" else math.nan
+        rel = abs(g_o - g_p) / g_p if math.isfinite(g_p) else math.nan
+        t_p_txt = f">{PEER_TIMEOUT_S:.0f}" if note == "timeout" else f"{t_p:.3f}"
+        print(f"| {name} | {P.n_states} | {t_o:.3f} | {t_p_txt} | {ratio:.2f} | {g_o:.6g} | "
+              f"{cl_o:.6g} | {g_p:.6g} | {cl_p:.6g}{'*' if note == '*' else ''} | {rel:.2e} | "
+              f"{' '.join(x for x in (err_o, note) if x)} |")
+    print(f"\n`*`: the peer's gamma is not achieved by its own controller (hinf_norm of the closed "
+          f"loop). Discrete twin: peer run on the bilinear continuous equivalent. "
+          f"Total {time.perf_counter() - t_all:.1f} s.")
 
 
 if __name__ == "__main__":
