@@ -1,0 +1,1 @@
+"""Packaged configuration files (the default TOML of the thesis setup)."""

@@ -193,9 +193,7 @@ def _check_assumptions(N: _Normalized) -> None:
     if n == 0:
         return
     A = N.A
-    lam_all, wl, vr = scipy.linalg.eig(A, left=True, right=True)
-    lam = lam_all
-    scale = max(float(np.linalg.norm(A, 1)), 1.0)
+    lam, wl, vr = scipy.linalg.eig(A, left=True, right=True)
     nb2 = max(float(np.linalg.norm(N.B2, 2)), np.finfo(float).tiny)
     nc2 = max(float(np.linalg.norm(N.C2, 2)), np.finfo(float).tiny)
 
@@ -242,15 +240,6 @@ def _check_assumptions(N: _Normalized) -> None:
             raise AssumptionError("imaginary-axis zeros P21", "P21 (w -> y) has a zero "
                                   f"{_freq_text(float(lt[k].imag), N.ts_s, N.a)}; the H-infinity "
                                   "problem is singular there; move the noise weight's zero off the axis")
-
-
-def _sigma_min_scaled(T: NDArray, M: NDArray, scale: float, *, rows: bool) -> float:
-    """Smallest singular value of ``[T; M]`` (``rows``) or ``[T, M]`` with ``T/scale`` and ``M``
-    normalized to unit norm, times ``scale``: a PBH test that the units of the signals in ``M``
-    (e.g. metres against amperes, or a weight gain of 1e6) cannot fool."""
-    Mn = M / max(float(np.linalg.norm(M, 2)), np.finfo(float).tiny)
-    S = np.vstack([T / scale, Mn]) if rows else np.hstack([T / scale, Mn])
-    return float(np.linalg.svd(S, compute_uv=False)[-1]) * scale
 
 
 def _gamma_l(N: _Normalized) -> float:
@@ -565,12 +554,19 @@ def hinfsyn(
         if ok and Kn is not None:
             K = _controller_ss(N, Kn)
             cl = lft_lower(P, K)
-            nr = hinf_norm(cl)
             poles = np.linalg.eigvals(np.asarray(cl.A)) if cl.nstates else np.zeros(0, complex)
-            if not check or (nr.stable and nr.value <= gamma * (1.0 + 1e-6)):
-                return HinfSynthesisResult(K, gamma, lo, nr.value, poles, tuple(trace), P.timebase)
-            trace[-1] = (gamma, False, "re-check failed: closed loop unstable" if not nr.stable
-                         else f"re-check failed: ||F_l(P,K)|| = {nr.value:.6g} > gamma")
+            try:
+                nr = hinf_norm(cl)
+            except (ConvergenceError, np.linalg.LinAlgError, ValueError) as exc:
+                # a near-optimal controller can make the closed loop too ill-conditioned for
+                # the norm computation: count it as a failed re-check and raise gamma
+                trace[-1] = (gamma, False, f"re-check failed: norm computation ({exc})")
+            else:
+                if not check or (nr.stable and nr.value <= gamma * (1.0 + 1e-6)):
+                    return HinfSynthesisResult(K, gamma, lo, nr.value, poles, tuple(trace),
+                                               P.timebase)
+                trace[-1] = (gamma, False, "re-check failed: closed loop unstable" if not nr.stable
+                             else f"re-check failed: ||F_l(P,K)|| = {nr.value:.6g} > gamma")
         if k < len(bumps):
             gamma = hi * suboptimal * bumps[k]
     raise ConvergenceError(
