@@ -29,10 +29,15 @@ def kexp(twin):
     return control.ss(Kd * (1 / abs(gy * Kd(np.exp(1j * wc * TS)))))
 
 
-def rate(fn, n):
-    t0 = time.perf_counter()
-    fn(n)
-    return n / (time.perf_counter() - t0)
+def rate(fn, n, repeat=3):
+    """Samples per second, best of ``repeat`` runs (timeit practice: the minimum is the least
+    disturbed by other load on a shared machine); the same for every simulator."""
+    best = float("inf")
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn(n)
+        best = min(best, time.perf_counter() - t0)
+    return n / best
 
 
 def main():
