@@ -378,23 +378,15 @@ def _denormalize(N: _Normalized, K: tuple[NDArray, NDArray, NDArray, NDArray]) -
 
 
 def lft_lower(P: GeneralizedPlant, K: control.StateSpace) -> control.StateSpace:
-    """Return the closed loop ``F_l(P, K)`` for ``u = K y`` (well-posedness ``I - D22 Dk`` checked)."""
-    A, B1, B2, C1, C2, D11, D12, D21, D22 = P.blocks()
-    Ak, Bk, Ck, Dk = (np.asarray(M, dtype=float) for M in (K.A, K.B, K.C, K.D))
-    if Dk.shape != (P.n_u, P.n_y):
-        raise DataError(f"controller must be {P.n_u}x{P.n_y} (u x y), got {Dk.shape}")
-    E = np.eye(P.n_u) - Dk @ D22
-    if 1.0 / np.linalg.cond(E) < 1e-13:
-        raise DataError("F_l(P, K) is not well posed: I - Dk D22 is singular")
-    # u = E^{-1} (Dk C2 x + Ck xk + Dk D21 w),  y = C2 x + D21 w + D22 u
-    Mu = np.linalg.solve(E, np.hstack([Dk @ C2, Ck, Dk @ D21]))
-    Mux, Muk, Muw = Mu[:, : A.shape[0]], Mu[:, A.shape[0]: A.shape[0] + Ak.shape[0]], Mu[:, -P.n_w:]
-    Acl = np.block([[A + B2 @ Mux, B2 @ Muk],
-                    [Bk @ (C2 + D22 @ Mux), Ak + Bk @ D22 @ Muk]])
-    Bcl = np.vstack([B1 + B2 @ Muw, Bk @ (D21 + D22 @ Muw)])
-    Ccl = np.hstack([C1 + D12 @ Mux, D12 @ Muk])
-    Dcl = D11 + D12 @ Muw
-    return control.ss(Acl, Bcl, Ccl, Dcl, P.sys.dt)
+    """Return the closed loop ``F_l(P, K)`` for ``u = K y`` (:func:`inferctl.lti.lft.lft_lower`)."""
+    from inferctl.lti.lft import lft_lower as _lft_lower
+
+    if (K.noutputs, K.ninputs) != (P.n_u, P.n_y):
+        raise DataError(f"controller must be {P.n_u}x{P.n_y} (u x y), got {K.noutputs}x{K.ninputs}")
+    if not K.nstates and K.dt != P.sys.dt:  # a static gain carries no time base of its own
+        K = control.ss(np.zeros((0, 0)), np.zeros((0, P.n_y)), np.zeros((P.n_u, 0)),
+                       np.asarray(K.D, dtype=float), P.sys.dt)
+    return _lft_lower(P, K)  # type: ignore[return-value]
 
 
 def _controller_ss(N: _Normalized, K: tuple[NDArray, NDArray, NDArray, NDArray]) -> control.StateSpace:
