@@ -26,7 +26,6 @@ from dataclasses import dataclass
 import control
 import numpy as np
 from numpy.typing import NDArray
-from scipy import optimize
 
 from inferctl.design.weights import Weights
 from inferctl.errors import AssumptionError, ConvergenceError, DataError, ShapeError
@@ -368,8 +367,9 @@ class Criterion:
     sigma_max : ndarray
         Largest singular value of the weighted closed loop per frequency.
     method : str
-        ``"frd"`` (per frequency, data), ``"hinf_norm"`` (inferctl.lti.norms),
-        ``"linfnorm"`` (python-control/SLICOT AB13DD) or ``"grid"`` (dense grid + refinement).
+        ``"frd"`` (per frequency, data), ``"frd-refined"`` (data from a model evaluated again
+        on fine grids around the peaks), ``"hinf_norm"`` (state space, inferctl.lti.norms) or
+        ``"unstable"``.
     stable : bool
         Internal stability of the closed loop (state-space evaluation only; ``True`` for data).
     """
@@ -392,31 +392,14 @@ def _default_omega(tb: TimeBase) -> NDArray[np.float64]:
 
 
 def _norm_ss(cl: control.StateSpace, omega: NDArray[np.float64]) -> tuple[float, float, str, NDArray]:
+    """Exact H-infinity norm (Thm 3.1, :func:`inferctl.lti.norms.hinf_norm`) and sigma_max on a grid."""
+    from inferctl.lti.norms import hinf_norm
+
     tb = timebase_of(cl)
     pts = np.array([tb.point(w) for w in omega])
     sig = _sigma(np.moveaxis(np.asarray(cl(pts, squeeze=False)), -1, 0))
-    try:
-        from inferctl.lti.norms import hinf_norm
-    except ImportError:
-        hinf_norm = None
-    if hinf_norm is not None:
-        res = hinf_norm(cl)
-        return float(res.value), float(res.peak_hz), "hinf_norm", sig
-    try:
-        val, wpk = control.linfnorm(cl)
-        return float(val), float(wpk) / (2 * np.pi), "linfnorm", sig
-    except (ImportError, ValueError, ArithmeticError, control.ControlSlycot):
-        pass
-    k = int(np.argmax(sig))
-    lo, hi = omega[max(k - 1, 0)], omega[min(k + 1, omega.size - 1)]
-
-    def neg(x: float) -> float:
-        return -float(_sigma(np.asarray(cl(tb.point(np.exp(x)), squeeze=False))[None])[0])
-
-    res = optimize.minimize_scalar(neg, bounds=(np.log(lo), np.log(hi)), method="bounded")
-    if -res.fun >= sig[k]:
-        return float(-res.fun), float(np.exp(res.x)) / (2 * np.pi), "grid", sig
-    return float(sig[k]), float(omega[k]) / (2 * np.pi), "grid", sig
+    res = hinf_norm(cl)
+    return float(res.value), float(res.peak_hz), "hinf_norm", sig
 
 
 def _criterion_ss(cl: control.StateSpace, omega: NDArray | None) -> Criterion:

@@ -91,16 +91,51 @@ def to_twin_rate(K: control.StateSpace, ts_s: float) -> control.StateSpace:
     return K
 
 
+def refined_criterion(
+    criterion: Any, truth: FrequencyResponse, evaluate: Any, *, n_peaks: int = 3, n_fine: int = 48
+) -> float:
+    """Refine a grid criterion near its peaks where the plant can be evaluated anywhere.
+
+    ``criterion(G_frd)`` returns the per-frequency ``sigma_max`` of a criterion on a
+    frequency response; ``evaluate(omega_rad_s)`` gives the plant's response at any frequency
+    (the twin's exact FRF).  Around the ``n_peaks`` largest local maxima of the coarse grid the
+    criterion is evaluated again on ``n_fine`` log-spaced points between the neighbouring grid
+    frequencies, so a lightly damped peak between two grid points is not missed.  Measured
+    data allow no such refinement; there the grid maximum is the answer.
+    """
+    sig = criterion(truth)
+    om = truth.omega_rad_s
+    inner = np.flatnonzero((sig[1:-1] >= sig[:-2]) & (sig[1:-1] >= sig[2:])) + 1
+    peaks = inner[np.argsort(sig[inner])[::-1][:n_peaks]] if inner.size else np.array([int(np.argmax(sig))])
+    best = float(np.max(sig))
+    for k in peaks:
+        lo, hi = om[max(k - 1, 0)], om[min(k + 1, om.size - 1)]
+        fine = np.geomspace(lo, hi, n_fine)
+        best = max(best, float(np.max(criterion(evaluate(fine)))))
+    return best
+
+
 def j_on_truth(truth: FrequencyResponse, controllers: Mapping[str, control.StateSpace],
-               weights: Weights) -> dict[str, dict[str, float | None]]:
-    """J4 and J9 of each (discrete) controller on the twin's exact FRF (eq. 3.5, 3.14 on data)."""
+               weights: Weights, evaluate: Any = None) -> dict[str, dict[str, float | None]]:
+    """J4 and J9 of each (discrete) controller on the twin's exact FRF (eq. 3.5, 3.14 on data).
+
+    With ``evaluate`` (the twin's exact FRF as a function of rad/s), the values are refined
+    near the peaks (:func:`refined_criterion`).
+    """
     out: dict[str, dict[str, float | None]] = {}
     for name, K in controllers.items():
-        siso = K.ninputs == 1
-        out[name] = {
-            "J4": J4(truth, K, weights).value if siso else None,
-            "J9": J9(truth, K, weights).value,
-        }
+        def c9(G: FrequencyResponse, K: control.StateSpace = K) -> NDArray[np.float64]:
+            return J9(G, K, weights).sigma_max
+
+        def c4(G: FrequencyResponse, K: control.StateSpace = K) -> NDArray[np.float64]:
+            return J4(G, K, weights).sigma_max
+
+        if evaluate is None:
+            j9, j4 = float(np.max(c9(truth))), float(np.max(c4(truth))) if K.ninputs == 1 else None
+        else:
+            j9 = refined_criterion(c9, truth, evaluate)
+            j4 = refined_criterion(c4, truth, evaluate) if K.ninputs == 1 else None
+        out[name] = {"J4": j4, "J9": j9}
     return out
 
 
@@ -188,7 +223,8 @@ def controller_stage(
         for k, K in discrete.items()
     }
     return ControllerStage(design, J_model, c, discrete, model_ctrl,
-                           j_on_truth(truth, discrete, weights), stable, steps_model, steps_twin)
+                           j_on_truth(truth, discrete, weights, twin.frf), stable, steps_model,
+                           steps_twin)
 
 
 def dc_prefilter(G: control.StateSpace, K9: control.StateSpace) -> float:
@@ -279,5 +315,5 @@ def best_achievable(twin: DigitalTwin, weights: Weights, truth: FrequencyRespons
     res = hinfsyn(nine_block_plant(G, weights), gamma_rel_tol=gamma_rel_tol)
     K9 = final_controller(res.controller, weights, timebase_of(G))
     K9 = control.ss(K9.A, K9.B, K9.C, K9.D, K9.dt, inputs=["r_z", "e_y"], outputs=["u_c"])
-    return BestAchievable(K9, float(res.gamma), float(J9(truth, K9, weights).value),
-                          int(G.nstates))
+    j9 = j_on_truth(truth, {"K9": K9}, weights, twin.frf)["K9"]["J9"]
+    return BestAchievable(K9, float(res.gamma), float(j9), int(G.nstates))
