@@ -241,8 +241,8 @@ def _jtable(stage: Any, caption: str, thesis: bool) -> Table:
     return Table(caption, tuple(head), tuple(rows),
                  note="J4 = ||F_l(P4, Ks)||inf (eq. 3.5), J9 = ||W F_l(P9, Ks) V||inf (eq. 3.14), "
                       "Ks = W1^-1 K; 'truth' evaluates the same criteria on the twin's exact FRF "
-                      "(2000 log-spaced frequencies); J on the truth is meaningful only for "
-                      "controllers that are stable on the twin.")
+                      "(2000 log-spaced frequencies, refined near the peaks); J on the truth is "
+                      "meaningful only for controllers that are stable on the twin.")
 
 
 def _closed_loop_fig(stage: Any, G_model: Any, truth: FrequencyResponse, om: NDArray,
@@ -359,7 +359,9 @@ def _ident_section(r: dict[str, Any], st: dict[str, Any], figs: _Figures) -> Sec
     figs.add("fig4_14", iteration=it, criterion=fit.criterion_per_iteration_,
              hinf=fit.hinf_per_iteration_)
     snaps_w = fit.lawson_weights_
-    s.figure("Fig. 4.15", "Lawson weights w_i after 4, 5, 15 and 50 iterations.",
+    its = ", ".join(str(k) for k in sorted(k for k in snaps_w if isinstance(k, int)))
+    s.figure("Fig. 4.15", f"Lawson weights w_i after iterations {its} (thesis: 4, 5, 15, 50; a "
+             "snapshot beyond the last iteration holds the final weights).",
              lines([(f"iteration {k}", f, v, "-") for k, v in sorted(snaps_w.items())
                     if isinstance(k, int)], xlabel="frequency [Hz]", ylabel="w_i", logx=True,
                    logy=True))
@@ -385,7 +387,8 @@ def _ident_section(r: dict[str, Any], st: dict[str, Any], figs: _Figures) -> Sec
                    Curve("Gy truth", f, exp.truth.response("y", 0), ":")]))
     figs.add("fig4_17", freqs_hz=f, Gy_model=pm.response("y", 0), Gz_model=pm.response("z", 0))
     s.figure("Order selection", f"H-infinity fit error against model order (20 Lawson "
-             f"iterations each). {ident.order_reason}. The configured order {fit.order_} is used.",
+             f"iterations each): {ident.order_reason}. Order used: {fit.order_} (configuration: "
+             f"{r['config']['identification']['order']}).",
              lines([("fit error", ident.orders, ident.order_errors, "o-")], xlabel="order",
                    ylabel="H-infinity fit error", logy=True))
     figs.add("order_selection", orders=ident.orders, hinf_fit_error=ident.order_errors)
@@ -415,6 +418,14 @@ def _nominal_section(r: dict[str, Any], st: dict[str, Any], figs: _Figures) -> S
            f"{THESIS['ratio_nominal']}). Best achievable J9 on the truth (nine-block synthesis on "
            f"the twin's full linear model): {_fmt(n['best_achievable_J9_truth'], '{:.4g}')}; "
            f"J9(truth, K9_NP) is {_fmt(n['J9_truth_K9_NP_over_best'], '{:.3g}')} times that.")
+    s.text(f"K9_NP_dc = [c K1, K2] with c = {n['dc_prefilter']:.3g}: the nine-block criterion (3.14) "
+           "does not force z to track r_z at DC (its r_z column at DC, [beta2 beta1 (rho - 1); "
+           "beta1 rho; 0] with rho = K1(0)/K2(0), is smallest at rho = beta2^2/(1 + beta2^2) and the "
+           "H-infinity optimum, whose peak lies elsewhere, leaves rho free), so K9_NP settles short "
+           "of the step; the static prefilter c gives z = r_z at DC on the model, at the price of "
+           f"J9 = {_fmt(n['J_model']['K9_NP_dc']['J9'])} instead of {_fmt(n['J_model']['K9_NP']['J9'])}. "
+           f"J9(K4_NP)/J9(K9_NP_dc) = {n['ratio_model_dc']:.3g} on the model, "
+           f"{n['ratio_truth_dc']:.3g} on the truth.")
     s.figure("Fig. 5.1", "Controllers for the identified model.",
              bode(_controller_curves(stage, om, f)))
     fig, data = _closed_loop_fig(stage, ident.model, truth, om, f)
