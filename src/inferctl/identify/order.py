@@ -7,7 +7,7 @@ order is the smallest one whose error is within ``factor`` of the best error ove
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -56,6 +56,7 @@ def select_order(
     orders: Sequence[int],
     factor: float = 1.2,
     require_stable: bool = True,
+    progress: Callable[[float, float], None] | None = None,
     **fit_kwargs: object,
 ) -> OrderSelection:
     """Fit every order in ``orders`` and choose the smallest one within ``factor`` of the best.
@@ -71,6 +72,8 @@ def select_order(
     require_stable : bool
         With ``K_exp`` in ``fit_kwargs``: only orders whose fit is stabilized by ``K_exp``
         are eligible.
+    progress : callable, optional
+        Called as ``progress(done, total)`` after each order.
     **fit_kwargs
         Passed to :func:`~inferctl.identify.fit.fit_control_relevant`.
 
@@ -99,6 +102,8 @@ def select_order(
         stab.append(f.stable_under_K_exp_)
         if not (require_stable and f.stable_under_K_exp_ is False):
             errs[i] = f.hinf_fit_error_
+        if progress is not None:
+            progress(i + 1, ords.size + 1)
     if not np.any(np.isfinite(errs)):
         raise DataError("no order could be fitted (or none is stabilized by K_exp): " + "; ".join(failures))
     best = float(np.min(errs))

@@ -12,6 +12,7 @@ problem (:func:`inferctl.identify.fit.build_problem`).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import control
@@ -100,6 +101,7 @@ def identification_stage(
     order: int | str,
     n_lawson: int,
     order_range: tuple[int, int] | None,
+    progress: Callable[[float, float], None] | None = None,
 ) -> IdentificationStage:
     """Identify the control-relevant model (Sec. 4.4): factors (4.8), fit (4.9)-(4.10).
 
@@ -120,6 +122,8 @@ def identification_stage(
     order_range : tuple of int, optional
         ``(lo, hi)`` orders for the order-selection diagnostic (fits with 20 Lawson
         iterations each).
+    progress : callable, optional
+        ``progress(done, total)``, called per fitted order.
     """
     cl = exp.frf.closed_loop
     om = cl.omega_rad_s
@@ -138,7 +142,7 @@ def identification_stage(
     if order_range is not None:
         lo, hi = order_range
         sel = select_order(factors, De, Ne2, 1.0, orders=range(lo, hi + 1), K_exp=Kd,
-                           shaping=shaping, n_lawson=20, output_names=["z", "y"])
+                           shaping=shaping, n_lawson=20, output_names=["z", "y"], progress=progress)
     if order == "auto":
         if sel is None:
             raise DataError("identification.order = 'auto' needs identification.order_range")

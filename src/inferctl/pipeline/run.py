@@ -115,13 +115,14 @@ def run_pipeline(cfg: RunConfig, out_dir: str | Path, *, use_cache: bool = True,
             )
 
         idc = d["identification"]
-        with rep.stage("control-relevant identification"):
+        with rep.stage("control-relevant identification", total=1.0) as upd:
             ident, k_id = cache.run(
                 "identification", STAGE_VERSIONS["identification"],
                 {**w_in, "identification": idc},
                 lambda: ids.identification_stage(
                     exp, kx.kexp, weights, order=idc["order"], n_lawson=int(idc["n_lawson"]),
-                    order_range=tuple(idc["order_range"]) if idc["order_range"] else None),
+                    order_range=tuple(idc["order_range"]) if idc["order_range"] else None,
+                    progress=upd),
             )
 
         with rep.stage("K4_NP, K9_NP on the identified model"):
