@@ -68,7 +68,8 @@ def select_order(
     orders : sequence of int
         Orders to try (ascending after sorting).
     factor : float
-        An order is acceptable when its error is ``<= factor * min(errors)``.
+        An order is acceptable when its error is ``<= factor * min(errors)`` (plus a round-off
+        floor of 1e-9 times the largest data factor).
     require_stable : bool
         With ``K_exp`` in ``fit_kwargs``: only orders whose fit is stabilized by ``K_exp``
         are eligible.
@@ -107,7 +108,10 @@ def select_order(
     if not np.any(np.isfinite(errs)):
         raise DataError("no order could be fitted (or none is stabilized by K_exp): " + "; ".join(failures))
     best = float(np.min(errs))
-    ok = np.flatnonzero(errs <= factor * best)
+    # errors at round-off level are equal: an absolute floor of 1e-9 of the data scale keeps
+    # the rule from preferring order n+1 over n for 8e-13 against 1.1e-12 on exact data
+    floor = 1e-9 * float(np.max(np.abs(factors.data.data)))
+    ok = np.flatnonzero(errs <= factor * best + floor)
     i = int(ok[0])
     n_best = int(ords[int(np.argmin(errs))])
     reason = (

@@ -126,10 +126,24 @@ class FrequencyResponse:
         """Evaluate a python-control system (``StateSpace``/``TransferFunction``) on a grid in rad/s."""
         w = as_array(omega_rad_s, "omega_rad_s", ndim=1)
         tb = timebase_of(sys)
-        pts = np.array([tb.point(wk) for wk in w])
-        vals = np.asarray(sys(pts, squeeze=False))  # (n_out, n_in, n_freq)
+        pts = 1j * w if isinstance(tb, Continuous) else np.exp(1j * w * tb.ts_s)
         outs = tuple(outputs) or _names_of(sys, "output")
         ins = tuple(inputs) or _names_of(sys, "input")
+        # Our own evaluation (one batched solve, or polynomial evaluation for transfer
+        # functions): the same numbers whether or not python-control finds slycot.
+        if isinstance(sys, control.StateSpace):
+            from inferctl.lti.ssops import freqresp_matrices
+
+            mats = (np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C, sys.D))
+            return cls(w, freqresp_matrices(*mats, pts), outs, ins, tb)
+        if isinstance(sys, control.TransferFunction):
+            data = np.empty((w.size, sys.noutputs, sys.ninputs), dtype=complex)
+            for i in range(sys.noutputs):
+                for j in range(sys.ninputs):
+                    data[:, i, j] = (np.polyval(np.asarray(sys.num[i][j], dtype=float), pts)
+                                     / np.polyval(np.asarray(sys.den[i][j], dtype=float), pts))
+            return cls(w, data, outs, ins, tb)
+        vals = np.asarray(sys(pts, squeeze=False))  # (n_out, n_in, n_freq)
         return cls(w, np.moveaxis(vals, -1, 0), outs, ins, tb)
 
     @classmethod
