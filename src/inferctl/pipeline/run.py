@@ -22,8 +22,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from inferctl import __version__
 from inferctl.pipeline.config import RunConfig
 from inferctl.pipeline.progress import Reporter
@@ -274,6 +272,3 @@ def _results_json(cfg: RunConfig, twin: Any, fem: Any, kx: Any, exp: Any, accura
         "nominal": nom,
     }
 
-
-def _np_float(x: Any) -> float:
-    return float(np.asarray(x))
