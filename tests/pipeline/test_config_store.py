@@ -66,3 +66,19 @@ def test_order_auto_or_integer():
         load_config(overrides={"identification": {"order": 0}})
     with pytest.raises(DataError, match="order_range"):
         load_config(overrides={"identification": {"order_range": []}})
+
+
+def test_twin_params_override_and_errors():
+    from inferctl.pipeline.stages import twin_params
+
+    # TwinParams default zeta_flexible is 0.008 (documented in inferctl.plant.twin)
+    assert twin_params(load_config()).zeta_flexible == 0.008
+    p = twin_params(load_config(overrides={"twin": {"params": {"zeta_flexible": 0.01,
+                                                                "delay_samples": 2}}}))
+    assert p.zeta_flexible == 0.01
+    assert p.delay_samples == 2
+    assert isinstance(p.delay_samples, int)
+    with pytest.raises(DataError, match="not a scalar parameter"):
+        twin_params(load_config(overrides={"twin": {"params": {"zeta": 0.01}}}))
+    with pytest.raises(DataError, match="must be a number"):
+        twin_params(load_config(overrides={"twin": {"params": {"zeta_flexible": "high"}}}))

@@ -35,7 +35,9 @@ def _merge(base: dict[str, Any], over: dict[str, Any], path: str = "") -> dict[s
         if isinstance(base[key], dict):
             if not isinstance(val, dict):
                 raise DataError(f"configuration key {where!r} must be a table")
-            out[key] = _merge(base[key], val, where)
+            # an empty default table is open (e.g. twin.params): its keys are checked by the
+            # stage that reads it
+            out[key] = copy.deepcopy(val) if not base[key] else _merge(base[key], val, where)
         else:
             if isinstance(base[key], (int, float)) and not isinstance(base[key], bool):
                 if isinstance(val, bool) or not isinstance(val, (int, float)):

@@ -7,6 +7,7 @@ Frequencies in the configuration are in Hz; the stages convert to rad/s.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -17,6 +18,7 @@ from numpy.typing import NDArray
 from inferctl.design.kexp import ExperimentalController, design_kexp, gy_magnitude_at
 from inferctl.design.margins import Margins, loop_frd, margins_from_frd, margins_from_model
 from inferctl.design.weights import LeadLagIntegrator, Weights
+from inferctl.errors import DataError
 from inferctl.experiment.datasets import MultisineSpec, run_experiment
 from inferctl.experiment.frf import ClosedLoopFRF
 from inferctl.experiment.multisine import Multisine
@@ -39,6 +41,16 @@ def twin_params(cfg: RunConfig) -> TwinParams:
     """Twin parameters from the ``[twin]`` section (defaults: :class:`TwinParams`)."""
     sec = cfg.section("twin")
     p = TwinParams()
+    fields = {f.name: f for f in dataclasses.fields(TwinParams)}
+    for key, val in sec.get("params", {}).items():
+        default = getattr(p, key, None)
+        if key not in fields or not isinstance(default, (int, float)) or isinstance(default, bool):
+            scalars = sorted(k for k in fields if isinstance(getattr(p, k), (int, float)))
+            raise DataError(f"twin.params.{key} is not a scalar parameter of the twin; "
+                            f"scalar parameters are {scalars}")
+        if isinstance(val, bool) or not isinstance(val, (int, float)):
+            raise DataError(f"twin.params.{key} must be a number, got {val!r}")
+        p = replace(p, **{key: type(default)(val)})
     if not sec["noise"]:
         p = replace(p, quantization_m=0.0, noise_std_m=0.0, drift_std_m=0.0)
     if not sec["nonlinearity"]:
