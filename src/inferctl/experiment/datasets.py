@@ -147,7 +147,7 @@ class ExperimentResult:
     record: Record
     frf: ClosedLoopFRF
     multisine: Multisine
-    seed: int | None
+    seed: int
 
 
 def run_experiment(
@@ -157,7 +157,7 @@ def run_experiment(
     *,
     n_periods: int,
     n_transient: int,
-    seed: int | None,
+    seed: int,
     amplitude: float = 1.0,
     periodicity: Periodicity = "warn",
     progress: Progress | None = None,
@@ -177,7 +177,7 @@ def run_experiment(
         Excitation design; its sampling time must equal ``plant.ts_s``.
     n_periods, n_transient : int
         Periods applied and periods dropped (``n_periods - n_transient >= 2``).
-    seed : int or None
+    seed : int
         Noise seed passed to the plant.
     amplitude : float
         Scale factor on the multisine (``r_u = amplitude * multisine.signal(...)``).

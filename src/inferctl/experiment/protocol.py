@@ -61,7 +61,7 @@ class Plant(Protocol):
         r_y: NDArray[np.float64],
         r_u: NDArray[np.float64],
         *,
-        seed: int | None,
+        seed: int,
     ) -> Record:
         """Run the loop with ``controller`` and references ``r_z, r_y, r_u``; return the record."""
         ...

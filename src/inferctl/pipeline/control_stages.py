@@ -262,6 +262,14 @@ def rms_step_difference(a: StepRun, b: StepRun, step_m: float) -> dict[str, floa
     }
 
 
+def _ratio(table: Mapping[str, Mapping[str, float | None]], num: str, den: str) -> float:
+    """``J9(num) / J9(den)`` from a J table (both entries are always computed)."""
+    a, b = table[num]["J9"], table[den]["J9"]
+    if a is None or b is None:
+        raise ValueError(f"J9 missing for {num} or {den}")
+    return float(a) / float(b)
+
+
 def stage_summary(stage: ControllerStage) -> dict[str, Any]:
     """JSON view of a controller stage (J tables, gammas, stability, step metrics)."""
 
@@ -277,11 +285,11 @@ def stage_summary(stage: ControllerStage) -> dict[str, Any]:
         "gamma9": d.gamma9,
         "J_model": stage.J_model,
         "dc_prefilter": stage.dc_prefilter,
-        "ratio_model_dc": stage.J_model["K4_NP"]["J9"] / stage.J_model["K9_NP_dc"]["J9"],
-        "ratio_truth_dc": stage.J_truth["K4_NP"]["J9"] / stage.J_truth["K9_NP_dc"]["J9"],
+        "ratio_model_dc": _ratio(stage.J_model, "K4_NP", "K9_NP_dc"),
+        "ratio_truth_dc": _ratio(stage.J_truth, "K4_NP", "K9_NP_dc"),
         "J_truth": stage.J_truth,
-        "ratio_model": d.J_table["K4_NP"]["J9"] / d.J_table["K9_NP"]["J9"],
-        "ratio_truth": (stage.J_truth["K4_NP"]["J9"] / stage.J_truth["K9_NP"]["J9"]),
+        "ratio_model": _ratio(d.J_table, "K4_NP", "K9_NP"),
+        "ratio_truth": _ratio(stage.J_truth, "K4_NP", "K9_NP"),
         "stable_on_twin": stage.stable_on_twin,
         "controller_orders": {k: int(K.nstates) for k, K in stage.controllers_discrete.items()},
         "steps_model": {k: {"z": metrics(s.metrics_z), "y": metrics(s.metrics_y)}
@@ -316,4 +324,5 @@ def best_achievable(twin: DigitalTwin, weights: Weights, truth: FrequencyRespons
     K9 = final_controller(res.controller, weights, timebase_of(G))
     K9 = control.ss(K9.A, K9.B, K9.C, K9.D, K9.dt, inputs=["r_z", "e_y"], outputs=["u_c"])
     j9 = j_on_truth(truth, {"K9": K9}, weights, twin.frf)["K9"]["J9"]
-    return BestAchievable(K9, float(res.gamma), float(j9), int(G.nstates))
+    return BestAchievable(K9, float(res.gamma), float(j9 if j9 is not None else np.inf),
+                          int(G.nstates))

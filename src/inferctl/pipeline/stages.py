@@ -182,8 +182,8 @@ def identification_experiment(cfg: RunConfig, twin: DigitalTwin, kexp: Experimen
                          seed=seed_for(cfg, "id_noise"), progress=progress)
     rec = res.record
     n2 = 2 * ms.period_samples
-    excerpt = {"t_s": rec.t_s[:n2], "r_u": rec.r_u[:n2], "u": rec.u[:n2], "y": rec.y[:n2],
-               "z": rec.z[:n2]}
+    excerpt = {"t_s": np.arange(n2) * rec.ts_s, "r_u": rec.r_u[:n2], "u": rec.u[:n2],
+               "y": rec.y[:n2], "z": rec.z[:n2]}
     snr = _record_snr_db(rec, ms.period_samples, int(ex["n_transient_periods"]))
     truth = twin.frf(res.frf.omega_rad_s)
     return IdentificationExperiment(res.frf, ms, truth, excerpt, snr["y"], snr["z"], n_periods)

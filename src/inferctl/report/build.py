@@ -17,7 +17,7 @@ from inferctl.report.document import Section, Table, build_html
 from inferctl.report.plots import Curve, bode, lines, step_plot
 
 #: Thesis values for comparison (Fig. 2.3, Table 4.1, Table 5.1, Sec. 4.5.3).
-THESIS = {
+THESIS: dict[str, Any] = {
     "modes_hz": "4-5, 10, 35, ~100, 185, ~330, 430",
     "margins": {"gain_margin_db": 11.0, "gain_margin_hz": 184.0, "phase_margin_deg": 22.9,
                 "phase_margin_hz": 37.2, "modulus_margin_db": 8.64, "modulus_margin_hz": 38.0},
