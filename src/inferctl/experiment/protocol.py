@@ -34,15 +34,42 @@ SIGNALS: tuple[str, ...] = ("r_z", "r_y", "r_u", "u", "y", "z")
 
 @runtime_checkable
 class Record(Protocol):
-    """Closed-loop record: sampling time and six equally long 1-D float signals."""
+    """Closed-loop record: sampling time and six equally long 1-D float signals (read-only)."""
 
-    ts_s: float
-    r_z: NDArray[np.float64]
-    r_y: NDArray[np.float64]
-    r_u: NDArray[np.float64]
-    u: NDArray[np.float64]
-    y: NDArray[np.float64]
-    z: NDArray[np.float64]
+    @property
+    def ts_s(self) -> float:
+        """Sampling time in s."""
+        ...
+
+    @property
+    def r_z(self) -> NDArray[np.float64]:
+        """Reference of z (m)."""
+        ...
+
+    @property
+    def r_y(self) -> NDArray[np.float64]:
+        """Reference / noise input at y (m)."""
+        ...
+
+    @property
+    def r_u(self) -> NDArray[np.float64]:
+        """Input disturbance / excitation (A)."""
+        ...
+
+    @property
+    def u(self) -> NDArray[np.float64]:
+        """Plant input (A)."""
+        ...
+
+    @property
+    def y(self) -> NDArray[np.float64]:
+        """Measured output (m)."""
+        ...
+
+    @property
+    def z(self) -> NDArray[np.float64]:
+        """Performance output (m)."""
+        ...
 
 
 @runtime_checkable
