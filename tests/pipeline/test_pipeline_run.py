@@ -15,7 +15,7 @@ from inferctl.pipeline.run import run_pipeline
 
 SHORT = {
     "experiment": {"duration_s": 40.0, "n_transient_periods": 5},
-    "identification": {"order": 8, "n_lawson": 10, "order_range": [7, 8]},
+    "identification": {"order": 13, "n_lawson": 10, "order_range": [12, 13]},
     "step": {"t_end_s": 0.4},
 }
 
@@ -41,7 +41,7 @@ def test_results_json_has_the_issue_fields(first_run):
         assert np.isfinite(m[key])
     assert 0 < r["frf"]["max_rel_error_vs_truth"] < 1.0
     ident = r["identification"]
-    assert ident["order"] == 8
+    assert ident["order"] == 13
     assert len(ident["criterion_per_iteration"]) == ident["lawson_iterations"]
     assert ident["condition_number"] >= 1.0
     nom = r["nominal"]
@@ -52,6 +52,16 @@ def test_results_json_has_the_issue_fields(first_run):
     assert nom["J_model"]["K9_NP"]["J9"] == pytest.approx(nom["gamma9"], rel=1e-3)
     assert nom["ratio_model"] == pytest.approx(
         nom["J_model"]["K4_NP"]["J9"] / nom["J_model"]["K9_NP"]["J9"], rel=1e-12)
+    # Ch. 5 on the twin: K9_NP designed on the identified model beats K4_NP on the twin's exact
+    # FRF (thesis Table 5.1: factor 4.16 on its model; this 40 s run measured 3.80 on the
+    # truth), comes close to the best achievable (1.054 measured), and the model predicts the
+    # twin's step responses (Fig. 5.4 vs 5.5; measured RMS/step 0.002-0.007).
+    assert all(nom["stable_on_twin"].values())
+    assert nom["ratio_truth"] > 2.0
+    assert nom["J9_truth_K9_NP_over_best"] < 1.2
+    for name, rms in nom["rms_model_vs_twin_rel_step"].items():
+        assert rms["z"] < 0.02, name
+        assert rms["y"] < 0.02, name
     assert set(r["figures"]) >= {"fig2_3", "fig4_13", "fig4_16", "fig5_4_5_5"}
     html = (out / "report.html").read_text()
     assert "Table 5.1" in html
