@@ -386,7 +386,7 @@ def lft_lower(P: GeneralizedPlant, K: control.StateSpace) -> control.StateSpace:
     if not K.nstates and K.dt != P.sys.dt:  # a static gain carries no time base of its own
         K = control.ss(np.zeros((0, 0)), np.zeros((0, P.n_y)), np.zeros((P.n_u, 0)),
                        np.asarray(K.D, dtype=float), P.sys.dt)
-    return _lft_lower(P, K)  # type: ignore[return-value]
+    return _lft_lower(P, K)
 
 
 def _controller_ss(N: _Normalized, K: tuple[NDArray, NDArray, NDArray, NDArray]) -> control.StateSpace:

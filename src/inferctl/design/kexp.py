@@ -11,6 +11,7 @@ not a grid point) or from a model of ``Gy``.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import cast
 
 import control
 import numpy as np
@@ -116,7 +117,7 @@ def design_kexp(
     if isinstance(gy, FrequencyResponse) and isinstance(gy.timebase, Discrete):
         mag_c = float(abs(np.asarray(unit.tf(gy.timebase.ts_s)(gy.timebase.point(wc))).reshape(-1)[0]))
     elif not isinstance(gy, FrequencyResponse) and isinstance(timebase_of(gy), Discrete):
-        tb = timebase_of(gy)
+        tb = cast(Discrete, timebase_of(gy))  # Discrete by the elif condition
         mag_c = float(abs(np.asarray(unit.tf(tb.ts_s)(tb.point(wc))).reshape(-1)[0]))
     else:
         mag_c = float(abs(unit.freqresp(wc)))

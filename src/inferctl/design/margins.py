@@ -24,6 +24,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import control
 import numpy as np
@@ -148,6 +149,7 @@ def _crossings_sampled(
     w: NDArray, lv: NDArray, refine: Callable[[float], complex] | None
 ) -> tuple[list[float], list[float], list[float], list[float], float, float]:
     """Return (w_pc, |L| at pc, w_c, PM, w_ms, max|S|) from samples, refined if possible."""
+    k: int | np.integer[Any]  # crossing indices from np.nonzero, then the argmin of |1+L|
     lw = np.log(w)
     g = np.log(np.abs(lv))
     # --- gain crossovers: log|L| changes sign
@@ -271,6 +273,7 @@ def margins_from_model(
     n_grid : int
         Number of log-spaced grid points before refinement.
     """
+    fun: Callable[[NDArray[np.float64]], NDArray[np.complex128]]  # the loop L(j omega) on a grid
     if isinstance(L, control.LTI):
         if (L.noutputs, L.ninputs) != (1, 1):
             raise ShapeError(f"margins need a SISO loop, got {L.noutputs}x{L.ninputs}")

@@ -254,7 +254,7 @@ def step_responses(
         cl = _sampled_loop(G, K, ts)
         dt = float(cl.dt)
         n = round(t_end / dt) + 1
-        t = np.arange(n) * dt
+        t = np.asarray(np.arange(n) * dt, dtype=float)
         r = np.where(t >= t_step_s - 1e-12 * dt, step_m, 0.0)
         u_in = np.zeros((3, n))
         u_in[0] = r

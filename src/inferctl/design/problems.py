@@ -121,7 +121,7 @@ def lft_lower_ss(P: GeneralizedPlant, K: control.StateSpace) -> control.StateSpa
     if not K.nstates:  # a static gain: give it the plant's time base
         K = control.ss(np.zeros((0, 0)), np.zeros((0, P.n_y)), np.zeros((P.n_u, 0)),
                        np.asarray(K.D), P.sys.dt)
-    return lft_lower(P, K)  # type: ignore[return-value]
+    return lft_lower(P, K)
 
 
 # ---------------------------------------------------------------------- generalized plants
@@ -383,7 +383,7 @@ class Criterion:
 
 
 def _sigma(data: NDArray[np.complex128]) -> NDArray[np.float64]:
-    return np.linalg.svd(data, compute_uv=False)[:, 0]
+    return np.asarray(np.linalg.svd(data, compute_uv=False)[:, 0], dtype=float)
 
 
 def _default_omega(tb: TimeBase) -> NDArray[np.float64]:
@@ -436,7 +436,7 @@ def _frd_setup(G: FrequencyResponse, K: object, weights: Weights) -> tuple[NDArr
         G = FrequencyResponse(G.omega_rad_s[keep], G.data[keep], G.outputs, G.inputs, G.timebase)
         if isinstance(K, FrequencyResponse):
             K = FrequencyResponse(K.omega_rad_s[keep], K.data[keep], K.outputs, K.inputs, K.timebase)
-    gz, gy, k1, k2 = _frd_parts(G, K)  # type: ignore[arg-type]
+    gz, gy, k1, k2 = _frd_parts(G, K)
     ts = _ts(G.timebase)
     w1 = weights.w1_freqresp(G.omega_rad_s, ts)
     tr = weights.tr_freqresp(G.omega_rad_s, ts)

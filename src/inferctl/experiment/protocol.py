@@ -137,7 +137,7 @@ class SignalRecord:
         ts = np.asarray(data["ts_s"], dtype=float).reshape(-1)
         if ts.size != 1:
             raise DataError(f"{source}: ts_s must be a scalar, got shape {ts.shape}")
-        return cls(float(ts[0]), *(np.asarray(data[k]) for k in SIGNALS))  # type: ignore[arg-type]
+        return cls(float(ts[0]), *(np.asarray(data[k]) for k in SIGNALS))
 
 
 def validate_record(record: Any, *, name: str = "record") -> SignalRecord:

@@ -220,4 +220,4 @@ def arnoldi_basis(points: ArrayLike, weights: ArrayLike, degree: int) -> Orthono
 def monomial_values(points: ArrayLike, degree: int) -> NDArray[np.complex128]:
     """Monomials ``xi**j`` on the grid (for comparing condition numbers only, never for fitting)."""
     xi = as_array(points, "points", ndim=1, dtype=complex)
-    return xi[:, None] ** np.arange(int(degree) + 1)[None, :]
+    return np.asarray(xi[:, None] ** np.arange(int(degree) + 1)[None, :], dtype=complex)

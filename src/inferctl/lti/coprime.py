@@ -288,8 +288,8 @@ def _gain(A: Array, C: Array, R: Array, S: Array, Y: Array, tb: TimeBase) -> Arr
     """Filter gain ``L`` of (2)/(3) for a given ``Y``."""
     if isinstance(tb, Discrete):
         Ht = R + C @ Y @ C.T
-        return -np.linalg.solve(Ht.T, (A @ Y @ C.T + S).T).T
-    return -np.linalg.solve(R.T, (Y @ C.T + S).T).T
+        return np.asarray(-np.linalg.solve(Ht.T, (A @ Y @ C.T + S).T).T, dtype=float)
+    return np.asarray(-np.linalg.solve(R.T, (Y @ C.T + S).T).T, dtype=float)
 
 
 def _are_residual(A: Array, Bw: Array, C: Array, Dw: Array, Y: Array, tb: TimeBase) -> float:

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
+from typing import cast
 
 import control
 import numpy as np
@@ -134,8 +135,8 @@ class FrequencyResponse:
         if isinstance(sys, control.StateSpace):
             from inferctl.lti.ssops import freqresp_matrices
 
-            mats = (np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C, sys.D))
-            return cls(w, freqresp_matrices(*mats, pts), outs, ins, tb)
+            A, B, C, D = (np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C, sys.D))
+            return cls(w, freqresp_matrices(A, B, C, D, pts), outs, ins, tb)
         if isinstance(sys, control.TransferFunction):
             data = np.empty((w.size, sys.noutputs, sys.ninputs), dtype=complex)
             for i in range(sys.noutputs):
@@ -275,8 +276,14 @@ class FrequencyResponse:
         covariance: ArrayLike | None = None,
     ) -> FrequencyResponse:
         """Return a response on the same grid and time base with new data (covariance dropped)."""
+        # __post_init__ normalizes data/covariance to complex arrays (the fields' types).
         return FrequencyResponse(
-            self.omega_rad_s, data, tuple(outputs), tuple(inputs), self.timebase, covariance
+            self.omega_rad_s,
+            cast(NDArray[np.complex128], data),
+            tuple(outputs),
+            tuple(inputs),
+            self.timebase,
+            cast("NDArray[np.complex128] | None", covariance),
         )
 
     def __matmul__(self, other: object) -> FrequencyResponse:
@@ -340,7 +347,7 @@ class FrequencyResponse:
         n_out, n_in = self.shape
         if n_out == 1 or n_in == 1:
             return np.sqrt(np.sum(np.abs(self.data) ** 2, axis=(1, 2)))
-        return np.linalg.svd(self.data, compute_uv=False)[:, 0]
+        return np.asarray(np.linalg.svd(self.data, compute_uv=False)[:, 0], dtype=float)
 
     def hinf_norm_grid(self) -> tuple[float, float]:
         """Return ``(peak, peak_frequency_hz)``: max singular value over the grid and where it occurs."""

@@ -138,7 +138,7 @@ def _star_matrices(
     *,
     ku: int,
     ky: int,
-) -> tuple[NDArray[np.float64], ...]:
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Star product on realizations.
 
     ``P: [w1; u1] -> [z1; y1]`` with ``n(u1) = pu``, ``n(y1) = py``;

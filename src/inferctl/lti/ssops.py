@@ -89,7 +89,7 @@ def eval_points(timebase: TimeBase, omega_rad_s: NDArray[np.float64]) -> NDArray
     """Return the Laplace/z points ``j*omega`` or ``exp(j*omega*ts_s)`` for a grid in rad/s."""
     if isinstance(timebase, Discrete):
         return np.exp(1j * omega_rad_s * timebase.ts_s)
-    return 1j * omega_rad_s
+    return np.asarray(1j * omega_rad_s, dtype=complex)
 
 
 def freqresp_matrices(

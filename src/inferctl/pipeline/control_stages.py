@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 import control
 import numpy as np
@@ -151,7 +151,7 @@ def step_on_twin(twin: DigitalTwin, K: control.StateSpace, *, step_m: float, t_s
         e = np.empty(0)
         return StepRun(e, e, e, e, e, None, None, stable=False)
     n = round(t_end_s / twin.ts_s) + 1
-    t = np.arange(n) * twin.ts_s
+    t = np.asarray(np.arange(n) * twin.ts_s, dtype=float)
     r = np.where(t >= t_step_s - 1e-12, step_m, 0.0)
     if K.ninputs == 1:
         rec = twin.run_closed_loop(K, r_y=r, seed=seed)
@@ -240,7 +240,7 @@ def dc_prefilter(G: control.StateSpace, K9: control.StateSpace) -> float:
     """
     from inferctl.design.problems import closed_loop_rz
 
-    cl = closed_loop_rz(G, K9)
+    cl = cast(control.StateSpace, closed_loop_rz(G, K9))  # a model G gives a state-space loop
     tb = timebase_of(cl)
     dc = complex(np.asarray(cl(tb.point(0.0) if not isinstance(tb, Continuous) else 0.0))[0, 0])
     return float(1.0 / dc.real) if abs(dc.real) > 1e-12 else 1.0

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import Any, cast
 
 import control
 import numpy as np
@@ -50,7 +50,7 @@ def twin_params(cfg: RunConfig) -> TwinParams:
                             f"scalar parameters are {scalars}")
         if isinstance(val, bool) or not isinstance(val, (int, float)):
             raise DataError(f"twin.params.{key} must be a number, got {val!r}")
-        p = replace(p, **{key: type(default)(val)})
+        p = replace(p, **cast(dict[str, Any], {key: type(default)(val)}))
     if not sec["noise"]:
         p = replace(p, quantization_m=0.0, noise_std_m=0.0, drift_std_m=0.0)
     if not sec["nonlinearity"]:
@@ -182,7 +182,7 @@ def identification_experiment(cfg: RunConfig, twin: DigitalTwin, kexp: Experimen
                          seed=seed_for(cfg, "id_noise"), progress=progress)
     rec = res.record
     n2 = 2 * ms.period_samples
-    excerpt = {"t_s": np.arange(n2) * rec.ts_s, "r_u": rec.r_u[:n2], "u": rec.u[:n2],
+    excerpt = {"t_s": np.asarray(np.arange(n2) * rec.ts_s, dtype=float), "r_u": rec.r_u[:n2], "u": rec.u[:n2],
                "y": rec.y[:n2], "z": rec.z[:n2]}
     snr = _record_snr_db(rec, ms.period_samples, int(ex["n_transient_periods"]))
     truth = twin.frf(res.frf.omega_rad_s)

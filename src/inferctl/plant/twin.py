@@ -235,7 +235,7 @@ class ClosedLoopRecord:
     @property
     def t_s(self) -> NDArray[np.float64]:
         """Sample times in s."""
-        return np.arange(self.n_samples) * self.ts_s
+        return np.asarray(np.arange(self.n_samples) * self.ts_s, dtype=float)
 
     def snr_y_db(self, *, skip: int = 0) -> float:
         """Output SNR ``20 log10(rms(y_0) / rms(y - y_0))`` in dB (samples from ``skip``)."""
