@@ -260,7 +260,8 @@ def _closed_loop_fig(stage: Any, G_model: Any, truth: FrequencyResponse, om: NDA
     return bode(curves, phase=False), data
 
 
-def _steps(stage: Any, step_m: float, title: str, twin: bool) -> tuple[Any, dict[str, Any]]:
+def _steps(stage: Any, step_m: float, title: str, twin: bool,
+           render: bool = True) -> tuple[Any, dict[str, Any]]:
     resp = {k: (v.z, v.y) for k, v in stage.steps_model.items()}
     t = next(iter(stage.steps_model.values())).t_s
     overlay = None
@@ -268,7 +269,8 @@ def _steps(stage: Any, step_m: float, title: str, twin: bool) -> tuple[Any, dict
         overlay = {k: (v.z, v.y) for k, v in stage.steps_twin.items() if v.stable
                    and v.z.size == t.size}
     ref = np.where(t >= 0.1 - 1e-12, step_m, 0.0)
-    fig = step_plot(t, resp, reference=ref, title=title, styles=_STYLES, overlay=overlay)
+    fig = (step_plot(t, resp, reference=ref, title=title, styles=_STYLES, overlay=overlay)
+           if render else None)
     data = {"t_s": t, **{f"{k}_z_model": v[0] for k, v in resp.items()},
             **{f"{k}_y_model": v[1] for k, v in resp.items()}}
     if overlay:
@@ -432,11 +434,21 @@ def _nominal_section(r: dict[str, Any], st: dict[str, Any], figs: _Figures) -> S
     s.figure("Fig. 5.2", "Closed-loop r_z -> z with the identified model (and dotted with the "
              "twin's exact FRF).", fig)
     figs.add("fig5_2", **data)
-    fig, data = _steps(stage, st_step(r), "Step of 0.05 mm in r_z: identified model (solid/dashed) "
-                       "and twin (dotted)", twin=True)
-    s.figure("Fig. 5.4 / 5.5", "Step responses on the identified model (Fig. 5.4) with the twin's "
-             "measured responses overlaid (Fig. 5.5, dotted; noise, quantization and the "
-             "nonlinearity included).", fig)
+    fig, _ = _steps(stage, st_step(r), "Step of 0.05 mm in r_z on the identified model",
+                    twin=False)
+    s.figure("Fig. 5.4", "Simulated step responses on the identified model.", fig)
+    _, data = _steps(stage, st_step(r), "", twin=True, render=False)
+    twin_resp = {k: (v.z, v.y) for k, v in stage.steps_twin.items() if v.stable}
+    if twin_resp:
+        t = next(v.t_s for v in stage.steps_twin.values() if v.stable)
+        ref = np.where(t >= 0.1 - 1e-12, st_step(r), 0.0)
+        s.figure("Fig. 5.5", "Step responses measured on the twin (noise, quantization and the "
+                 "nonlinearity included), with the model's prediction dotted.",
+                 step_plot(t, twin_resp, reference=ref, styles=_STYLES,
+                           title="Step of 0.05 mm in r_z on the twin",
+                           overlay={k: (v.z, v.y) for k, v in stage.steps_model.items()
+                                    if k in twin_resp},
+                           overlay_label="model"))
     figs.add("fig5_4_5_5", **data)
     s.table(_step_table(stage, "Step-response figures on the model and the twin",
                         rms=n.get("rms_model_vs_twin_rel_step")))

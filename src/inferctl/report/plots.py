@@ -131,6 +131,7 @@ def step_plot(
     title: str = "",
     styles: dict[str, str] | None = None,
     overlay: dict[str, tuple[ArrayLike, ArrayLike]] | None = None,
+    overlay_label: str = "twin",
 ) -> Figure:
     """Step responses of ``z`` (top) and ``y`` (bottom) in mm for several controllers.
 
@@ -147,7 +148,7 @@ def step_plot(
         if overlay and name in overlay:
             zo, yo = overlay[name]
             ax_z.plot(t, 1e3 * np.asarray(zo), ":", lw=1.0, color=lz.get_color(),
-                      label=f"{name} (twin)")
+                      label=f"{name} ({overlay_label})")
             ax_y.plot(t, 1e3 * np.asarray(yo), ":", lw=1.0, color=lz.get_color())
     if reference is not None:
         for ax in (ax_z, ax_y):
