@@ -322,16 +322,16 @@ class StabilityCheck:
 
 
 def _check_poles(A: NDArray, tb: TimeBase, tol: float) -> StabilityCheck:
-    p = np.linalg.eigvals(A) if A.size else np.zeros(0, dtype=complex)
+    from inferctl.lti.ssops import stability_of_matrix
+
+    st = stability_of_matrix(A, tb, margin=tol)
+    p = st.poles
     if p.size == 0:
         return StabilityCheck(True, p, float("inf"), complex("nan"), tb)
-    if isinstance(tb, Discrete):
-        k = int(np.argmax(np.abs(p)))
-        margin = 1.0 - float(np.abs(p[k]))
-    else:
-        k = int(np.argmax(p.real))
-        margin = -float(p[k].real)
-    return StabilityCheck(bool(margin > tol), p, margin, complex(p[k]), tb)
+    disc = isinstance(tb, Discrete)
+    k = int(np.argmax(np.abs(p))) if disc else int(np.argmax(p.real))
+    margin = 1.0 - st.spectral_radius if disc else -st.max_real_part
+    return StabilityCheck(st.stable, p, margin, complex(p[k]), tb)
 
 
 def internal_stability(G: control.LTI, K: control.LTI, *, tol: float = 1e-9) -> StabilityCheck:

@@ -18,6 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from inferctl._checks import as_array
 from inferctl.errors import ShapeError
+from inferctl.lti.ssops import stability_of_matrix
 from inferctl.lti.timebase import Continuous, Discrete, TimeBase, timebase_of
 
 
@@ -65,14 +66,6 @@ def plant_state_space(
     )
 
 
-def _stability_margin(poles: NDArray, tb: TimeBase) -> float:
-    if poles.size == 0:
-        return 0.0 if isinstance(tb, Discrete) else -np.inf
-    if isinstance(tb, Discrete):
-        return float(np.max(np.abs(poles)))
-    return float(np.max(poles.real))
-
-
 def closed_loop_check(
     G: control.StateSpace, K: control.LTI, *, n_y: int = 1, tol: float = 1e-9
 ) -> ClosedLoopCheck:
@@ -89,11 +82,10 @@ def closed_loop_check(
         )
     Gy = Gss[Gss.noutputs - n_y :, :]
     cl = control.feedback(Gy, Kss)
-    poles = np.asarray(cl.poles(), dtype=complex)
     tb = timebase_of(Gss)
-    m = _stability_margin(poles, tb)
-    stable = m < 1.0 - tol if isinstance(tb, Discrete) else m < -tol
-    return ClosedLoopCheck(bool(stable), poles, m)
+    st = stability_of_matrix(np.asarray(cl.A, dtype=float), tb, margin=tol)
+    m = st.spectral_radius if isinstance(tb, Discrete) else st.max_real_part
+    return ClosedLoopCheck(st.stable, st.poles, m)
 
 
 def coprime_factors_ss(

@@ -19,6 +19,7 @@ from inferctl.design.nominal import NominalDesign, StepMetrics, design_nominal, 
 from inferctl.design.problems import J4, J9
 from inferctl.design.weights import Weights, discretize
 from inferctl.lti.frd import FrequencyResponse
+from inferctl.lti.ssops import is_stable
 from inferctl.lti.timebase import Continuous, timebase_of
 from inferctl.plant.twin import DigitalTwin
 
@@ -139,15 +140,20 @@ def j_on_truth(truth: FrequencyResponse, controllers: Mapping[str, control.State
     return out
 
 
-def _is_stable(sys: control.StateSpace) -> bool:
-    ev = np.linalg.eigvals(np.asarray(sys.A))
-    return bool(np.all(np.abs(ev) < 1 - 1e-9)) if sys.dt else bool(np.all(ev.real < -1e-9))
+def stable_on_twin(twin: DigitalTwin, K: control.StateSpace) -> bool:
+    """Return True if ``K`` stabilizes the twin's exact linear model (Def. 3.1)."""
+    return is_stable(twin.linear_closed_loop(K))
 
 
 def step_on_twin(twin: DigitalTwin, K: control.StateSpace, *, step_m: float, t_step_s: float,
-                 t_end_s: float, seed: int) -> StepRun:
-    """Step of ``r_z`` on the twin (Fig. 5.5); an unstable loop is reported, not simulated."""
-    if not _is_stable(twin.linear_closed_loop(K)):
+                 t_end_s: float, seed: int, stable: bool | None = None) -> StepRun:
+    """Step of ``r_z`` on the twin (Fig. 5.5); an unstable loop is reported, not simulated.
+
+    ``stable`` is the result of :func:`stable_on_twin` when the caller has it already.
+    """
+    if stable is None:
+        stable = stable_on_twin(twin, K)
+    if not stable:
         e = np.empty(0)
         return StepRun(e, e, e, e, e, None, None, stable=False)
     n = round(t_end_s / twin.ts_s) + 1
@@ -216,10 +222,10 @@ def controller_stage(
         k: StepRun(v.t_s, v.r_z, v.z, v.y, v.u, v.metrics_z, v.metrics_y, stable=True)
         for k, v in sm.items()
     }
-    stable = {k: _is_stable(twin.linear_closed_loop(K)) for k, K in discrete.items()}
+    stable = {k: stable_on_twin(twin, K) for k, K in discrete.items()}
     steps_twin = {
         k: step_on_twin(twin, K, step_m=step["step_m"], t_step_s=step["t_step_s"],
-                        t_end_s=step["t_end_s"], seed=seed)
+                        t_end_s=step["t_end_s"], seed=seed, stable=stable[k])
         for k, K in discrete.items()
     }
     return ControllerStage(design, J_model, c, discrete, model_ctrl,
