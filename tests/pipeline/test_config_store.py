@@ -7,7 +7,8 @@ import pytest
 
 from inferctl.errors import DataError
 from inferctl.pipeline.config import load_config
-from inferctl.pipeline.store import StageCache, atomic_write_json
+from inferctl._io import atomic_write_json
+from inferctl.pipeline.store import StageCache
 
 
 def test_defaults_are_the_thesis_setup():

@@ -9,8 +9,18 @@ import argparse
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
-from inferctl.errors import InferctlError
+import tomli_w
+
+from inferctl._version import __version__
+from inferctl.errors import DataError, InferctlError
+from inferctl.pipeline.config import load_config
+from inferctl.pipeline.graph import stage_names, stage_table_text
+from inferctl.pipeline.run import run_pipeline
+from inferctl.pipeline.stages import build_twin, engineer_model_stage
+
+__all__ = ["main"]
 
 _DESCRIPTION = """\
 inferctl: identification for robust inferential control (Grassens 2010) on a digital twin
@@ -24,16 +34,14 @@ and controlled for the unmeasured point z = s2.
 Run 'inferctl <command> --help' for the options of each command.
 """
 
-_RUN_HELP = """\
-Run the method end to end on the digital twin (thesis Ch. 2-5):
-  1. twin and engineer's FEM model (Ch. 2),
-  2. experimental controller K_exp tuned for an 11 Hz crossover from a pilot FRF (Sec. 4.5.2),
-  3. 1200 s closed-loop multisine experiment, FRFs with confidence bounds (Sec. 2.2),
-  4. nominal H-infinity controllers K4_NP and K9_NP on the FEM model (Sec. 4.5.2),
-  5. control-relevant coprime-factor identification (Ch. 4),
-  6. K4_NP and K9_NP on the identified model, step responses on model and twin (Ch. 5).
+_RUN_HELP = f"""\
+Run the method end to end on the digital twin (thesis Ch. 2-5), stage by stage:
+
+{stage_table_text()}
+
 Stage results are cached in OUT/cache keyed by their inputs, so a changed weight recomputes
-only what depends on it.  Writes OUT/report.html (self-contained) and OUT/results.json.
+only what depends on it ('--stages' lists the graph, '--until STAGE' stops after a stage).
+Writes OUT/report.html (self-contained), OUT/results.json and OUT/controllers/.
 """
 
 
@@ -64,6 +72,11 @@ def _build_parser() -> argparse.ArgumentParser:
                      help="identified model order, an integer (the thesis used 9) or 'auto' "
                           "(default: chosen by the order scan over identification.order_range)")
     run.add_argument("--no-cache", action="store_true", help="recompute every stage")
+    run.add_argument("--until", choices=stage_names(), default=None, metavar="STAGE",
+                     help="stop after this stage; results and report hold the stages run "
+                          f"(one of: {', '.join(stage_names())})")
+    run.add_argument("--stages", action="store_true",
+                     help="list the stages (name, thesis reference, what each needs) and exit")
     run.add_argument("--quiet", action="store_true", help="no progress bars")
 
     cfg = sub.add_parser(
@@ -86,18 +99,11 @@ def _build_parser() -> argparse.ArgumentParser:
 
 
 def _cmd_config(args: argparse.Namespace) -> int:
-    import tomli_w
-
-    from inferctl.pipeline.config import load_config
-
     sys.stdout.write(tomli_w.dumps(load_config(args.config).data))
     return 0
 
 
 def _cmd_twin(args: argparse.Namespace) -> int:
-    from inferctl.pipeline.config import load_config
-    from inferctl.pipeline.stages import build_twin, engineer_model_stage
-
     cfg = load_config(args.config)
     twin = build_twin(cfg)
     fem = engineer_model_stage(cfg)
@@ -110,10 +116,10 @@ def _cmd_twin(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from inferctl.pipeline.config import load_config
-    from inferctl.pipeline.run import run_pipeline
-
-    overrides: dict = {}
+    if args.stages:
+        sys.stdout.write("stages of 'inferctl run', in order:\n" + stage_table_text() + "\n")
+        return 0
+    overrides: dict[str, Any] = {}
     if args.seed is not None:
         overrides["seed"] = args.seed
     if args.duration is not None:
@@ -122,7 +128,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         overrides.setdefault("identification", {})["order"] = (
             args.order if args.order == "auto" else _int_arg(args.order, "--order"))
     cfg = load_config(args.config, overrides=overrides)
-    result = run_pipeline(cfg, args.out, use_cache=not args.no_cache, progress=not args.quiet)
+    result = run_pipeline(cfg, args.out, use_cache=not args.no_cache, progress=not args.quiet,
+                          until=args.until)
     sys.stdout.write(f"report:  {result.report_path}\nresults: {result.results_path}\n")
     return 0
 
@@ -131,18 +138,25 @@ def _int_arg(text: str, name: str) -> int:
     try:
         return int(text)
     except ValueError as exc:
-        from inferctl.errors import DataError
-
         raise DataError(f"{name} must be an integer or 'auto', got {text!r}") from exc
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``inferctl`` command."""
+    """Entry point of the ``inferctl`` command.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        Arguments (default: ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        Exit status: 0 on success, 1 on a reported error, 2 without a command.
+    """
     parser = _build_parser()
     args = parser.parse_args(argv)
     if args.version:
-        from inferctl import __version__
-
         sys.stdout.write(f"inferctl {__version__}\n")
         return 0
     handlers = {"run": _cmd_run, "config": _cmd_config, "twin": _cmd_twin}

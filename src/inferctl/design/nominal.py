@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from inferctl._checks import as_positive_float
+from inferctl.design.hinfsyn import hinfsyn
 from inferctl.design.problems import (
     J4,
     J9,
@@ -92,8 +93,6 @@ def design_nominal(
         shaped form ``W1^{-1} K`` is formed by pole-zero cancellation
         (:func:`~inferctl.design.problems.shaped_controller`).
     """
-    from inferctl.design.hinfsyn import hinfsyn
-
     tb = timebase_of(G)
     P4 = four_block_plant(G, weights)
     P9 = nine_block_plant(G, weights)

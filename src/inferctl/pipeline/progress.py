@@ -6,12 +6,40 @@ import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
+from typing import Any
 
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TaskProgressColumn, TextColumn, TimeElapsedColumn
 
+__all__ = ["ProgressCallback", "Reporter", "fraction_progress"]
+
 #: Callback a long computation calls with ``(done, total)``.
 ProgressCallback = Callable[[float, float], None]
+
+
+def fraction_progress(update: ProgressCallback) -> Callable[..., None]:
+    """Adapt a ``(done, total)`` bar update to callbacks of other signatures.
+
+    Parameters
+    ----------
+    update : callable
+        ``update(done, total)``.
+
+    Returns
+    -------
+    callable
+        Accepts any arguments; the first two numbers are ``(done, total)``, a single number
+        is a fraction of one (e.g. ``progress(message, fraction_done)``).
+    """
+
+    def cb(*args: Any) -> None:
+        nums = [a for a in args if isinstance(a, (int, float)) and not isinstance(a, bool)]
+        if len(nums) >= 2:
+            update(float(nums[0]), float(nums[1]))
+        elif len(nums) == 1:
+            update(float(nums[0]), 1.0)
+
+    return cb
 
 
 @dataclass

@@ -1,8 +1,8 @@
-"""The stages of the method as functions from data to data (thesis Ch. 2, Sec. 4.5).
+"""Plant, K_exp and experiment steps of the pipeline (thesis Ch. 2, Sec. 2.2, 4.5.2).
 
-Each stage takes the configuration and the results of the stages it consumes and returns a
-frozen result object; :mod:`inferctl.pipeline.run` chains them with the on-disk cache.
-Frequencies in the configuration are in Hz; the stages convert to rad/s.
+Functions from the configuration and upstream results to frozen result objects; the stage
+modules (``stage_*.py``) wire them into the graph of :mod:`inferctl.pipeline.graph`.
+Frequencies in the configuration are in Hz; the functions convert to rad/s.
 """
 
 from __future__ import annotations
@@ -15,9 +15,8 @@ import control
 import numpy as np
 from numpy.typing import NDArray
 
-from inferctl.design.kexp import ExperimentalController, design_kexp, gy_magnitude_at
-from inferctl.design.margins import Margins, loop_frd, margins_from_frd, margins_from_model
-from inferctl.design.weights import LeadLagIntegrator, Weights
+from inferctl.design.kexp import ExperimentalController, design_kexp
+from inferctl.design.weights import LeadLagIntegrator
 from inferctl.errors import DataError
 from inferctl.experiment.datasets import MultisineSpec, run_experiment
 from inferctl.experiment.frf import ClosedLoopFRF
@@ -26,6 +25,23 @@ from inferctl.lti.frd import FrequencyResponse
 from inferctl.pipeline.config import RunConfig
 from inferctl.plant.fem import engineer_model, engineer_modes_hz
 from inferctl.plant.twin import DigitalTwin, TwinParams
+
+__all__ = [
+    "EngineerModel",
+    "FrfAccuracy",
+    "IdentificationExperiment",
+    "KexpStage",
+    "build_twin",
+    "engineer_model_stage",
+    "frf_accuracy",
+    "identification_experiment",
+    "kexp_params",
+    "kexp_stage",
+    "multisine_spec",
+    "seed_for",
+    "truth_grid_rad_s",
+    "twin_params",
+]
 
 #: Seeds of the independent random streams of a run, derived from the master seed.
 _SEED_OFFSETS = {"pilot_phases": 1, "pilot_noise": 2, "id_phases": 3, "id_noise": 4, "step_noise": 5}
@@ -141,6 +157,39 @@ def kexp_stage(cfg: RunConfig, twin: DigitalTwin, fem: EngineerModel, *, pilot_p
     return KexpStage(k_frf, k_model, res.frf.plant, pilot_periods)
 
 
+@dataclass(frozen=True)
+class FrfAccuracy:
+    """Accuracy of the estimated plant FRF against the twin's exact FRF (``frf.*`` in results).
+
+    Attributes
+    ----------
+    max_rel_error_vs_truth : float
+        Maximum over the grid up to ``f_max_hz`` of ``|G_est - G_true| / |G_true|`` for Gy and
+        Gz, on the frequencies where the estimated relative standard deviation is below
+        ``rel_std_limit``.
+    max_rel_error_gy, max_rel_error_gz : float
+        The same per output.
+    median_rel_error : float
+        Median over both outputs.
+    max_abs_z_score : float
+        Largest ``|G_est - G_true| / std``.
+    f_max_hz, rel_std_limit : float
+        The limits used.
+    n_freqs_used, n_freqs : int
+        Frequencies used, and frequencies up to ``f_max_hz``.
+    """
+
+    max_rel_error_vs_truth: float
+    max_rel_error_gy: float
+    max_rel_error_gz: float
+    median_rel_error: float
+    max_abs_z_score: float
+    f_max_hz: float
+    rel_std_limit: float
+    n_freqs_used: int
+    n_freqs: int
+
+
 @dataclass(frozen=True, eq=False)
 class IdentificationExperiment:
     """The identification experiment with ``K_exp`` (Sec. 2.2.3, 4.5.3) and its FRFs.
@@ -159,6 +208,10 @@ class IdentificationExperiment:
         Output SNR of the raw record (signal power over noise power, one period), in dB.
     n_periods : int
         Periods applied.
+    accuracy : FrfAccuracy
+        The estimate against the truth (:func:`frf_accuracy`).
+    fem_frf : FrequencyResponse or None
+        The engineer's FEM model on the same grid (Fig. 2.5), when it was given.
     """
 
     frf: ClosedLoopFRF
@@ -168,11 +221,33 @@ class IdentificationExperiment:
     snr_y_db: float
     snr_z_db: float
     n_periods: int
+    accuracy: FrfAccuracy
+    fem_frf: FrequencyResponse | None = None
 
 
 def identification_experiment(cfg: RunConfig, twin: DigitalTwin, kexp: ExperimentalController, *,
+                              fem: EngineerModel | None = None,
                               progress: Any = None) -> IdentificationExperiment:
-    """Run the 1200 s closed-loop multisine experiment with ``K_exp`` and estimate the FRFs."""
+    """Run the 1200 s closed-loop multisine experiment with ``K_exp`` and estimate the FRFs.
+
+    Parameters
+    ----------
+    cfg : RunConfig
+        Reads ``[experiment]`` and the seed.
+    twin : DigitalTwin
+        The plant.
+    kexp : ExperimentalController
+        The controller in the loop.
+    fem : EngineerModel, optional
+        Evaluated on the FRF grid for comparison (Fig. 2.5).
+    progress : callable, optional
+        ``progress(message, fraction_done)`` of :func:`~inferctl.experiment.run_experiment`.
+
+    Returns
+    -------
+    IdentificationExperiment
+        FRFs, truth, SNR and accuracy.
+    """
     ex = cfg.section("experiment")
     spec = multisine_spec(cfg, twin.ts_s)
     ms = spec.design(seed_for(cfg, "id_phases"))
@@ -185,8 +260,12 @@ def identification_experiment(cfg: RunConfig, twin: DigitalTwin, kexp: Experimen
     excerpt = {"t_s": np.asarray(np.arange(n2) * rec.ts_s, dtype=float), "r_u": rec.r_u[:n2], "u": rec.u[:n2],
                "y": rec.y[:n2], "z": rec.z[:n2]}
     snr = _record_snr_db(rec, ms.period_samples, int(ex["n_transient_periods"]))
-    truth = twin.frf(res.frf.omega_rad_s)
-    return IdentificationExperiment(res.frf, ms, truth, excerpt, snr["y"], snr["z"], n_periods)
+    om = res.frf.omega_rad_s
+    truth = twin.frf(om)
+    acc = frf_accuracy(res.frf.plant, truth, f_max_hz=ex["frf_error_f_max_hz"])
+    fem_frf = None if fem is None else FrequencyResponse.from_system(fem.sys, res.frf.plant.omega_rad_s)
+    return IdentificationExperiment(res.frf, ms, truth, excerpt, snr["y"], snr["z"], n_periods,
+                                    acc, fem_frf)
 
 
 def _record_snr_db(rec: Any, n_per: int, n_tr: int) -> dict[str, float]:
@@ -204,36 +283,32 @@ def _record_snr_db(rec: Any, n_per: int, n_tr: int) -> dict[str, float]:
     return out
 
 
-@dataclass(frozen=True)
-class FrfAccuracy:
-    """Accuracy of the estimated plant FRF against the twin's exact FRF (``frf.*`` in results).
-
-    ``max_rel_error_vs_truth`` is the maximum over the grid up to ``f_max_hz`` of
-    ``|G_est - G_true| / |G_true|`` for Gy and Gz, on the frequencies where the measured SNR
-    allows it (estimated relative standard deviation below ``rel_std_limit``).
-    """
-
-    max_rel_error_vs_truth: float
-    max_rel_error_gy: float
-    max_rel_error_gz: float
-    median_rel_error: float
-    max_abs_z_score: float
-    f_max_hz: float
-    rel_std_limit: float
-    n_freqs_used: int
-    n_freqs: int
-
-
-def frf_accuracy(exp: IdentificationExperiment, *, f_max_hz: float,
+def frf_accuracy(est: FrequencyResponse, truth: FrequencyResponse, *, f_max_hz: float,
                  rel_std_limit: float = 0.1) -> FrfAccuracy:
-    """Compare the estimated plant FRF with the twin's truth (issue: ``frf.max_rel_error_vs_truth``)."""
-    est = exp.frf.plant
+    """Compare an estimated plant FRF ``[Gz; Gy]`` with the exact one.
+
+    Parameters
+    ----------
+    est : FrequencyResponse
+        Estimate with covariance (outputs ``z, y``).
+    truth : FrequencyResponse
+        Exact FRF on the same grid.
+    f_max_hz : float
+        Upper frequency of the comparison (Hz).
+    rel_std_limit : float
+        Frequencies whose estimated relative std exceeds this are not used.
+
+    Returns
+    -------
+    FrfAccuracy
+        Error figures.
+    """
     f = est.freqs_hz
     errs, zs, used = [], [], np.ones(f.size, bool) & (f <= f_max_hz)
     std = est.std()
     for k, name in enumerate(("z", "y")):
         g = est.response(name, 0)
-        t = exp.truth.response(name, 0)
+        t = truth.response(name, 0)
         rel_std = std[:, k, 0] / np.abs(g)
         used &= rel_std < rel_std_limit
         errs.append(np.abs(g - t) / np.abs(t))
@@ -252,48 +327,19 @@ def frf_accuracy(exp: IdentificationExperiment, *, f_max_hz: float,
     )
 
 
-# ----------------------------------------------------------------------------- K_exp margins
-@dataclass(frozen=True)
-class KexpMargins:
-    """Margins of ``K_exp`` (Table 4.1) on the measured FRF, the twin's truth and the FEM model."""
+def truth_grid_rad_s(twin: DigitalTwin, n: int = 2000) -> NDArray[np.float64]:
+    """Dense log grid 0.5 Hz .. 0.999 Nyquist for criteria on the twin's exact FRF.
 
-    from_frf: Margins
-    from_truth: Margins
-    from_fem_model: Margins
+    Parameters
+    ----------
+    twin : DigitalTwin
+        The plant (its sampling rate sets the upper end).
+    n : int
+        Number of points.
 
-
-def kexp_margins(exp: IdentificationExperiment, kexp: ExperimentalController,
-                 fem: EngineerModel) -> KexpMargins:
-    """Gain, phase and modulus margins of ``K_exp`` (Table 4.1)."""
-    m_frf = margins_from_frd(loop_frd(exp.frf.plant["y", "u"], kexp.K_discrete))
-    m_truth = margins_from_frd(loop_frd(exp.truth["y", "u"], kexp.K_discrete))
-    m_fem = margins_from_model(control.series(kexp.K_continuous, fem.sys[1, 0]))
-    return KexpMargins(m_frf, m_truth, m_fem)
-
-
-# ----------------------------------------------------------------------------- weights
-def weights_stage(cfg: RunConfig, gy: FrequencyResponse | control.LTI) -> Weights:
-    """Weights of Sec. 4.5.2 with the ``W1`` gain set for ``|W1 Gy| = 1`` at the bandwidth.
-
-    The gain is computed once from the measured FRF of ``Gy`` and then used for both the
-    identification criterion and the synthesis, as the triangle inequality (4.3) requires.
+    Returns
+    -------
+    ndarray
+        Frequencies in rad/s.
     """
-    w = cfg.section("weights")
-    shape = LeadLagIntegrator(gain=1.0, fz_hz=w["w1_fz_hz"], fp_hz=w["w1_fp_hz"],
-                              fi_hz=w["w1_fi_hz"], fr_hz=w["w1_fr_hz"])
-    fb = w["w1_bandwidth_hz"]
-    mag_w1 = float(np.abs(shape.freqresp(np.array([2 * np.pi * fb])))[0])
-    gain = 1.0 / (mag_w1 * gy_magnitude_at(gy, fb))
-    return Weights(w1=replace(shape, gain=gain), alpha=w["alpha"], tr_fb_hz=w["tr_fb_hz"],
-                   beta1=w["beta1"], beta2=w["beta2"])
-
-
-def weights_to_json(weights: Weights) -> dict[str, Any]:
-    """JSON view of the weights (Hz parameters)."""
-    w1 = weights.w1
-    out: dict[str, Any] = {"alpha": weights.alpha, "tr_fb_hz": weights.tr_fb_hz,
-                           "beta1": weights.beta1, "beta2": weights.beta2}
-    if isinstance(w1, LeadLagIntegrator):
-        out["w1"] = {"gain": w1.gain, "fz_hz": w1.fz_hz, "fp_hz": w1.fp_hz, "fi_hz": w1.fi_hz,
-                     "fr_hz": w1.fr_hz}
-    return out
+    return 2 * np.pi * np.logspace(np.log10(0.5), np.log10(0.999 * twin.fs_hz / 2), n)

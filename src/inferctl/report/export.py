@@ -16,7 +16,7 @@ import numpy as np
 
 from inferctl.errors import DataError
 from inferctl.lti.timebase import Discrete, timebase_of
-from inferctl.pipeline.store import atomic_write_json, atomic_write_text
+from inferctl._io import atomic_write_json, atomic_write_text
 
 
 def controller_dict(K: control.StateSpace, name: str) -> dict[str, Any]:

@@ -1,0 +1,187 @@
+"""Stages ``experiment`` (closed-loop multisine FRFs, Sec. 2.2) and ``weights`` (Sec. 4.5.2)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import asdict, replace
+from typing import Any
+
+import control
+import numpy as np
+
+from inferctl.design.kexp import gy_magnitude_at
+from inferctl.design.weights import LeadLagIntegrator, Weights
+from inferctl.lti.frd import FrequencyResponse
+from inferctl.pipeline.config import RunConfig
+from inferctl.pipeline.progress import fraction_progress
+from inferctl.pipeline.stage import Stage, StageInputs
+from inferctl.pipeline.stages import IdentificationExperiment, identification_experiment
+from inferctl.report.sections_plant import experiment_section
+
+__all__ = ["EXPERIMENT", "WEIGHTS", "compute_experiment", "compute_weights", "experiment_results",
+           "weights_results", "weights_stage", "weights_to_json"]
+
+
+def compute_experiment(inp: StageInputs) -> IdentificationExperiment:
+    """Run the identification experiment with the tuned ``K_exp``.
+
+    Parameters
+    ----------
+    inp : StageInputs
+        Needs ``plant`` and ``kexp``.
+
+    Returns
+    -------
+    IdentificationExperiment
+        FRFs with covariance, the truth and the FEM model on the grid.
+    """
+    p = inp.up["plant"]
+    return identification_experiment(inp.cfg, p.twin, inp.up["kexp"].kexp, fem=p.fem,
+                                     progress=fraction_progress(inp.progress))
+
+
+def experiment_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
+    """``results.json``: ``experiment``, ``frf``, the SNR in ``twin`` and Fig. 2.3, 2.5 data.
+
+    Parameters
+    ----------
+    cfg : RunConfig
+        Unused.
+    out : Mapping
+        Stage results; reads ``out["experiment"]``.
+
+    Returns
+    -------
+    dict
+        Top-level results sections.
+    """
+    exp: IdentificationExperiment = out["experiment"]
+    plant, truth = exp.frf.plant, exp.truth
+    std = plant.std()
+    f = plant.freqs_hz
+    gy, gz = plant.response("y", 0), plant.response("z", 0)
+    gy_t, gz_t = truth.response("y", 0), truth.response("z", 0)
+    figures: dict[str, Any] = {
+        "fig2_3": {"freqs_hz": f, "Gz": gz, "Gy": gy, "Gz_std": std[:, 0, 0], "Gy_std": std[:, 1, 0]},
+        "fig2_3b": {"freqs_hz": f, "rel_error_gy": np.abs(gy - gy_t) / np.abs(gy_t),
+                    "rel_error_gz": np.abs(gz - gz_t) / np.abs(gz_t),
+                    "rel_std_gy": std[:, 1, 0] / np.abs(gy)},
+    }
+    if exp.fem_frf is not None:
+        figures["fig2_5"] = {"freqs_hz": f, "Gy_fem": exp.fem_frf.response("y", 0),
+                             "Gz_fem": exp.fem_frf.response("z", 0)}
+    return {
+        "twin": {"snr_y_db": exp.snr_y_db, "snr_z_db": exp.snr_z_db},
+        "experiment": {
+            "n_periods": exp.n_periods,
+            "n_periods_used": exp.frf.n_periods_used,
+            "period_s": exp.multisine.period_s,
+            "n_freq": int(exp.multisine.n_freq),
+            "crest_factor": float(exp.multisine.crest_factor),
+            "rms_a": float(exp.multisine.rms),
+        },
+        "frf": {**asdict(exp.accuracy), "freqs_hz": f, "Gy": gy, "Gz": gz,
+                "Gy_std": std[:, 1, 0], "Gz_std": std[:, 0, 0], "Gy_true": gy_t, "Gz_true": gz_t},
+        "figures": figures,
+    }
+
+
+def weights_stage(cfg: RunConfig, gy: FrequencyResponse | control.LTI) -> Weights:
+    """Weights of Sec. 4.5.2 with the ``W1`` gain set for ``|W1 Gy| = 1`` at the bandwidth.
+
+    The gain is computed once from the measured FRF of ``Gy`` and then used for both the
+    identification criterion and the synthesis, as the triangle inequality (4.3) requires.
+
+    Parameters
+    ----------
+    cfg : RunConfig
+        Reads ``[weights]``.
+    gy : FrequencyResponse or control.LTI
+        Measured FRF (or a model) of ``Gy``.
+
+    Returns
+    -------
+    Weights
+        The weights with the ``W1`` gain set.
+    """
+    w = cfg.section("weights")
+    shape = LeadLagIntegrator(gain=1.0, fz_hz=w["w1_fz_hz"], fp_hz=w["w1_fp_hz"],
+                              fi_hz=w["w1_fi_hz"], fr_hz=w["w1_fr_hz"])
+    fb = w["w1_bandwidth_hz"]
+    mag_w1 = float(np.abs(shape.freqresp(np.array([2 * np.pi * fb])))[0])
+    gain = 1.0 / (mag_w1 * gy_magnitude_at(gy, fb))
+    return Weights(w1=replace(shape, gain=gain), alpha=w["alpha"], tr_fb_hz=w["tr_fb_hz"],
+                   beta1=w["beta1"], beta2=w["beta2"])
+
+
+def weights_to_json(weights: Weights) -> dict[str, Any]:
+    """JSON view of the weights (Hz parameters).
+
+    Parameters
+    ----------
+    weights : Weights
+        The weights.
+
+    Returns
+    -------
+    dict
+        ``alpha``, ``tr_fb_hz``, ``beta1``, ``beta2`` and ``w1`` (for a lead-lag ``W1``).
+    """
+    w1 = weights.w1
+    out: dict[str, Any] = {"alpha": weights.alpha, "tr_fb_hz": weights.tr_fb_hz,
+                           "beta1": weights.beta1, "beta2": weights.beta2}
+    if isinstance(w1, LeadLagIntegrator):
+        out["w1"] = {"gain": w1.gain, "fz_hz": w1.fz_hz, "fp_hz": w1.fp_hz, "fi_hz": w1.fi_hz,
+                     "fr_hz": w1.fr_hz}
+    return out
+
+
+def compute_weights(inp: StageInputs) -> Weights:
+    """Weights with the ``W1`` gain from the measured ``Gy``.
+
+    Parameters
+    ----------
+    inp : StageInputs
+        Needs ``experiment``.
+
+    Returns
+    -------
+    Weights
+        The weights.
+    """
+    return weights_stage(inp.cfg, inp.up["experiment"].frf.plant["y", "u"])
+
+
+def weights_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
+    """``results.json``: ``weights``.
+
+    Parameters
+    ----------
+    cfg : RunConfig
+        Unused.
+    out : Mapping
+        Stage results; reads ``out["weights"]``.
+
+    Returns
+    -------
+    dict
+        ``{"weights": ...}``.
+    """
+    return {"weights": weights_to_json(out["weights"])}
+
+
+EXPERIMENT = Stage(
+    name="experiment", version="2", label="identification experiment", thesis="Sec. 2.2.3",
+    what="1200 s closed-loop random-phase multisine on r_u (1..499 Hz, 1 s period), 10 transient "
+         "periods dropped, FRFs with per-frequency covariance, compared with the twin's exact FRF",
+    needs=("plant", "kexp"), config=("seed", "experiment"), compute=compute_experiment,
+    results=experiment_results, report=experiment_section,
+)
+
+WEIGHTS = Stage(
+    name="weights", version="1", label="weights", thesis="Sec. 4.5.2, eq. (4.18)",
+    what="loop-shaping weight W1 (gain set for |W1 Gy| = 1 at 60 Hz on the measured FRF), Tr, "
+         "W and V, shared by identification and synthesis (eq. 4.3)",
+    needs=("experiment",), config=("weights",), compute=compute_weights, results=weights_results,
+    cached=False,
+)

@@ -1,0 +1,109 @@
+"""Stage ``identification``: control-relevant coprime-factor identification (thesis Ch. 4).
+
+The compute step is :func:`inferctl.pipeline.identify_stage.identification_stage`.
+:func:`identification_results` is the one place where the pipeline reads the fields of the
+fitted :class:`~inferctl.identify.CRFit`; the report reads only what it writes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from inferctl.pipeline.config import RunConfig
+from inferctl.pipeline.identify_stage import IdentificationStage, identification_stage
+from inferctl.pipeline.stage import Stage, StageInputs
+from inferctl.report.sections_ident import identification_section
+
+__all__ = ["IDENTIFICATION", "compute_identification", "identification_results"]
+
+
+def compute_identification(inp: StageInputs) -> IdentificationStage:
+    """Identify the control-relevant model from the closed-loop FRF of the experiment.
+
+    Parameters
+    ----------
+    inp : StageInputs
+        Needs ``experiment``, ``kexp``, ``weights``; reads ``[identification]``.
+
+    Returns
+    -------
+    IdentificationStage
+        Factors, fit and order scan.
+    """
+    idc = inp.cfg.data["identification"]
+    return identification_stage(
+        inp.up["experiment"], inp.up["kexp"].kexp, inp.up["weights"], order=idc["order"],
+        n_lawson=int(idc["n_lawson"]),
+        order_range=tuple(idc["order_range"]) if idc["order_range"] else None,
+        progress=inp.progress)
+
+
+def _snapshots(snaps: Mapping[Any, Any]) -> dict[str, Any]:
+    """Per-iteration snapshots as ``{"it<k>": array}``."""
+    return {f"it{k}": v for k, v in snaps.items()}
+
+
+def identification_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
+    """``results.json``: ``identification`` and the data of Fig. 4.13-4.17 and the order scan.
+
+    Parameters
+    ----------
+    cfg : RunConfig
+        Unused.
+    out : Mapping
+        Stage results; reads ``out["identification"]``.
+
+    Returns
+    -------
+    dict
+        Top-level results sections.
+    """
+    ident: IdentificationStage = out["identification"]
+    fit = ident.fit
+    F, M = ident.factors.data, fit.factors_model_
+    f = F.freqs_hz
+    eq = np.asarray(fit.equiripple_points_, dtype=int)
+    section = {
+        "order": int(fit.order_),
+        "n_par": int(fit.n_par_),
+        "lawson_iterations": int(fit.n_iter_),
+        "best_iteration": int(fit.best_iteration_),
+        "criterion_per_iteration": fit.criterion_per_iteration_,
+        "hinf_per_iteration": fit.hinf_per_iteration_,
+        "hinf_fit_error": float(fit.hinf_fit_error_),
+        "hinf_fit_freq_hz": float(fit.hinf_fit_freq_hz_),
+        "condition_number": float(fit.condition_number_),
+        "equiripple_freqs_hz": fit.equiripple_freqs_hz_,
+        "n_equiripple_1pct": int(fit.n_equiripple_1pct_),
+        "stable_under_K_exp": fit.stable_under_K_exp_,
+        "order_selection": {"orders": ident.orders, "hinf_fit_error": ident.order_errors,
+                            "stable_under_K_exp": ident.order_stable, "reason": ident.order_reason},
+        "freqs_hz": f,
+        "sigma_final": fit.sigma_,
+    }
+    it = np.arange(1, len(fit.criterion_per_iteration_) + 1)
+    pm = ident.plant_model_frf
+    figures = {
+        "fig4_13": {"freqs_hz": f, "data": F.data[:, :, 0], "model": M.data[:, :, 0]},
+        "fig4_14": {"iteration": it, "criterion": fit.criterion_per_iteration_,
+                    "hinf": fit.hinf_per_iteration_},
+        "fig4_15": {"freqs_hz": f, **_snapshots(fit.lawson_weights_)},
+        "fig4_16": {"freqs_hz": f, "final": fit.sigma_, "equiripple_freqs_hz": f[eq],
+                    "equiripple_sigma": fit.sigma_[eq], **_snapshots(fit.error_sigma_)},
+        "fig4_17": {"freqs_hz": f, "Gy_model": pm.response("y", 0), "Gz_model": pm.response("z", 0)},
+        "order_selection": {"orders": ident.orders, "hinf_fit_error": ident.order_errors},
+    }
+    return {"identification": section, "figures": figures}
+
+
+IDENTIFICATION = Stage(
+    name="identification", version="1", label="control-relevant identification", thesis="Ch. 4",
+    what="control-relevant coprime factors (eq. 4.8) from the closed-loop FRF, RMFD fit by SK + "
+         "Gauss-Newton inside Lawson's iteration (eq. 4.10) on an orthonormal polynomial basis, "
+         "order scan",
+    needs=("kexp", "experiment", "weights"), config=("identification",),
+    compute=compute_identification, results=identification_results, report=identification_section,
+)

@@ -1,0 +1,181 @@
+"""Stages ``kexp`` (pilot experiment and tuning) and ``kexp_margins`` (Table 4.1), Sec. 4.5.2."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import control
+import numpy as np
+from numpy.typing import NDArray
+
+from inferctl.design.kexp import ExperimentalController
+from inferctl.design.margins import Margins, loop_frd, margins_from_frd, margins_from_model
+from inferctl.lti.frd import FrequencyResponse
+from inferctl.pipeline.config import RunConfig
+from inferctl.pipeline.progress import fraction_progress
+from inferctl.pipeline.stage import Stage, StageInputs
+from inferctl.pipeline.stages import EngineerModel, IdentificationExperiment, KexpStage, kexp_stage
+from inferctl.report.sections_plant import kexp_section
+
+__all__ = ["KEXP", "MARGINS", "KexpMargins", "compute_kexp", "kexp_margins", "kexp_results",
+           "margins_results"]
+
+
+def compute_kexp(inp: StageInputs) -> KexpStage:
+    """Tune ``K_exp`` on the FEM model, run the pilot and re-tune on its FRF.
+
+    Parameters
+    ----------
+    inp : StageInputs
+        Needs ``plant``.
+
+    Returns
+    -------
+    KexpStage
+        The tuned controller.
+    """
+    p = inp.up["plant"]
+    return kexp_stage(inp.cfg, p.twin, p.fem, progress=fraction_progress(inp.progress))
+
+
+def kexp_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
+    """``results.json``: gain, corner frequencies and pilot length of ``K_exp``.
+
+    Parameters
+    ----------
+    cfg : RunConfig
+        Unused.
+    out : Mapping
+        Stage results; reads ``out["kexp"]``.
+
+    Returns
+    -------
+    dict
+        ``{"kexp": ...}``.
+    """
+    kx: KexpStage = out["kexp"]
+    par = kx.kexp.params
+    return {"kexp": {
+        "gain": kx.kexp.k,
+        "gain_from_fem_model": kx.kexp_model.k,
+        "corner_freqs_hz": {"fz": par.fz_hz, "fp": par.fp_hz, "fi": par.fi_hz, "fr": par.fr_hz},
+        "pilot_periods": kx.pilot_periods,
+    }}
+
+
+@dataclass(frozen=True, eq=False)
+class KexpMargins:
+    """Margins of ``K_exp`` (Table 4.1) and its loop on the measured FRF, the truth and the FEM model.
+
+    Attributes
+    ----------
+    from_frf, from_truth, from_fem_model : Margins
+        Margins on the measured FRF, the twin's exact FRF and the engineer's model.
+    freqs_hz : ndarray
+        Grid of the loops (Hz).
+    loop, loop_truth, loop_fem : ndarray
+        ``Gy K_exp`` on the grid: measured, exact, FEM model (with the continuous ``K_exp``).
+    """
+
+    from_frf: Margins
+    from_truth: Margins
+    from_fem_model: Margins
+    freqs_hz: NDArray[np.float64]
+    loop: NDArray[np.complex128]
+    loop_truth: NDArray[np.complex128]
+    loop_fem: NDArray[np.complex128]
+
+
+def kexp_margins(exp: IdentificationExperiment, kexp: ExperimentalController,
+                 fem: EngineerModel) -> KexpMargins:
+    """Gain, phase and modulus margins of ``K_exp`` (Table 4.1) and its loops (Fig. 4.6).
+
+    Parameters
+    ----------
+    exp : IdentificationExperiment
+        Measured and exact FRFs.
+    kexp : ExperimentalController
+        The controller.
+    fem : EngineerModel
+        The engineer's model.
+
+    Returns
+    -------
+    KexpMargins
+        Margins and loops.
+    """
+    plant = exp.frf.plant
+    om = plant.omega_rad_s
+    m_frf = margins_from_frd(loop_frd(plant["y", "u"], kexp.K_discrete))
+    m_truth = margins_from_frd(loop_frd(exp.truth["y", "u"], kexp.K_discrete))
+    m_fem = margins_from_model(control.series(kexp.K_continuous, fem.sys[1, 0]))
+    k_d = FrequencyResponse.from_system(kexp.K_discrete, om).data[:, 0, 0]
+    k_c = FrequencyResponse.from_system(kexp.K_continuous, om).data[:, 0, 0]
+    gy_fem = (exp.fem_frf if exp.fem_frf is not None
+              else FrequencyResponse.from_system(fem.sys, om)).response("y", 0)
+    return KexpMargins(m_frf, m_truth, m_fem, plant.freqs_hz, plant.response("y", 0) * k_d,
+                       exp.truth.response("y", 0) * k_d, gy_fem * k_c)
+
+
+def compute_margins(inp: StageInputs) -> KexpMargins:
+    """Margins of the tuned ``K_exp`` on the identification experiment's FRF.
+
+    Parameters
+    ----------
+    inp : StageInputs
+        Needs ``plant``, ``kexp``, ``experiment``.
+
+    Returns
+    -------
+    KexpMargins
+        Margins and loops.
+    """
+    return kexp_margins(inp.up["experiment"], inp.up["kexp"].kexp, inp.up["plant"].fem)
+
+
+def _margins_json(m: Margins) -> dict[str, Any]:
+    return {k: v for k, v in asdict(m).items() if k != "phase_crossovers_hz"}
+
+
+def margins_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
+    """``results.json``: ``kexp.margins*`` (Table 4.1) and the data of Fig. 4.6.
+
+    Parameters
+    ----------
+    cfg : RunConfig
+        Unused.
+    out : Mapping
+        Stage results; reads ``out["kexp_margins"]``.
+
+    Returns
+    -------
+    dict
+        Top-level results sections.
+    """
+    m: KexpMargins = out["kexp_margins"]
+    return {
+        "kexp": {"margins": _margins_json(m.from_frf), "margins_truth": _margins_json(m.from_truth),
+                 "margins_fem_model": _margins_json(m.from_fem_model)},
+        "figures": {"fig4_6": {"freqs_hz": m.freqs_hz, "L": m.loop, "S": 1 / (1 + m.loop),
+                               "L_fem": m.loop_fem, "S_truth": 1 / (1 + m.loop_truth)}},
+    }
+
+
+KEXP = Stage(
+    name="kexp", version="1", label="K_exp: pilot experiment and tuning",
+    thesis="Sec. 4.5.2, eq. (4.19)",
+    what="experimental controller (eq. 4.19 as intended), tuned on the FEM model, run in a 24 s "
+         "pilot, re-tuned on the pilot FRF for an 11 Hz crossover",
+    needs=("plant",), config=("seed", "kexp", "experiment"), compute=compute_kexp,
+    results=kexp_results,
+)
+
+MARGINS = Stage(
+    name="kexp_margins", version="1", label="K_exp margins", thesis="Sec. 4.5.2, Table 4.1",
+    what="gain, phase and modulus margins of K_exp on the measured FRF, the twin's exact FRF and "
+         "the FEM model",
+    needs=("plant", "kexp", "experiment"), config=(), compute=compute_margins,
+    results=margins_results, report=kexp_section, cached=False,
+)

@@ -1,0 +1,84 @@
+"""Shared pieces of the report sections: the thesis's reference values, styles, formatting.
+
+Every section renderer reads only the ``results`` dict that the stages wrote (numpy arrays
+intact before JSON serialization); none recomputes a design, a fit or a closed loop.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+__all__ = ["COLORS", "NAMES", "STYLES", "THESIS", "fmt", "step_height_m", "step_time_s"]
+
+#: Thesis values for comparison (Fig. 2.3, Table 4.1, Table 5.1, Sec. 4.5.3).
+THESIS: dict[str, Any] = {
+    "modes_hz": "4-5, 10, 35, ~100, 185, ~330, 430",
+    "margins": {"gain_margin_db": 11.0, "gain_margin_hz": 184.0, "phase_margin_deg": 22.9,
+                "phase_margin_hz": 37.2, "modulus_margin_db": 8.64, "modulus_margin_hz": 38.0},
+    "table51": {"K_exp": (123.01, 196.82), "K4_NP": (3.12, 32.44), "K9_NP": (None, 7.80)},
+    "ratio_nominal": 4.16,
+    "order": 9,
+}
+
+#: Colour and line style per controller.
+COLORS = {"K_exp": "C0", "K4_NP": "C1", "K9_NP": "C2", "K9_NP_dc": "C3"}
+STYLES = {"K_exp": "C0-.", "K4_NP": "C1--", "K9_NP": "C2-", "K9_NP_dc": "C3-"}
+#: Controllers in the order of the tables.
+NAMES = ("K_exp", "K4_NP", "K9_NP", "K9_NP_dc")
+
+
+def fmt(x: Any, spec: str = "{:.3g}") -> str:
+    """Format a number for a table cell (``-`` for missing, ``inf`` for non-finite).
+
+    Parameters
+    ----------
+    x : object
+        Number, ``None`` or text.
+    spec : str
+        Format for numbers.
+
+    Returns
+    -------
+    str
+        The cell text.
+    """
+    if x is None:
+        return "-"
+    if isinstance(x, float) and not np.isfinite(x):
+        return "inf"
+    return spec.format(x) if isinstance(x, (int, float)) else str(x)
+
+
+def step_height_m(r: Mapping[str, Any]) -> float:
+    """Step height (m) from the configuration stored in the results.
+
+    Parameters
+    ----------
+    r : Mapping
+        The results dict.
+
+    Returns
+    -------
+    float
+        ``config.step.step_m``.
+    """
+    return float(r["config"]["step"]["step_m"])
+
+
+def step_time_s(r: Mapping[str, Any]) -> float:
+    """Time of the step (s) from the configuration stored in the results.
+
+    Parameters
+    ----------
+    r : Mapping
+        The results dict.
+
+    Returns
+    -------
+    float
+        ``config.step.t_step_s``.
+    """
+    return float(r["config"]["step"]["t_step_s"])
