@@ -4,8 +4,36 @@ Implements the method of Grassens (2010), "System identification for robust
 inferential control applied to a prototype motion system" (TU/e), on a digital
 twin of its flexible-beam setup.  Frequencies are in Hz at every user-facing
 surface and in rad/s inside the library; every name says which.
+
+The names below are the curated entry points (``import inferctl as ic; ic.hinfsyn``);
+each subpackage lists its own in ``__all__``:
+
+- plant and experiment: :class:`DigitalTwin`, :func:`design_multisine`,
+  :func:`run_experiment`, :class:`RecordedPlant`;
+- LTI core: :class:`FrequencyResponse`, :class:`GeneralizedPlant`, :func:`lft_lower`,
+  :func:`hinf_norm`;
+- design: :class:`Weights`, :func:`design_kexp`, :func:`margins`, :func:`four_block_plant`,
+  :func:`nine_block_plant`, :func:`hinfsyn`, :func:`design_nominal`, :func:`J4`, :func:`J9`,
+  :func:`dc_prefilter`, :func:`best_achievable`;
+- identification: :func:`control_relevant_factors`, :func:`fit_control_relevant`,
+  :func:`select_order`;
+- the main job: :func:`load_config`, :func:`run_pipeline`.
 """
 
+from inferctl._version import __version__
+from inferctl.design import (
+    J4,
+    J9,
+    Weights,
+    best_achievable,
+    dc_prefilter,
+    design_kexp,
+    design_nominal,
+    four_block_plant,
+    hinfsyn,
+    margins,
+    nine_block_plant,
+)
 from inferctl.errors import (
     AssumptionError,
     ConvergenceError,
@@ -13,12 +41,47 @@ from inferctl.errors import (
     InferctlError,
     ShapeError,
 )
+from inferctl.experiment import RecordedPlant, design_multisine, run_experiment
+from inferctl.identify import CRFit, control_relevant_factors, fit_control_relevant, select_order
+from inferctl.lti.frd import FrequencyResponse
+from inferctl.lti.genplant import GeneralizedPlant
+from inferctl.lti.lft import lft_lower
+from inferctl.lti.norms import hinf_norm
+from inferctl.pipeline import RunConfig, load_config, run_pipeline
+from inferctl.plant import DigitalTwin, TwinParams
 
 __all__ = [
+    "J4",
+    "J9",
     "AssumptionError",
+    "CRFit",
     "ConvergenceError",
     "DataError",
+    "DigitalTwin",
+    "FrequencyResponse",
+    "GeneralizedPlant",
     "InferctlError",
+    "RecordedPlant",
+    "RunConfig",
     "ShapeError",
+    "TwinParams",
+    "Weights",
+    "__version__",
+    "best_achievable",
+    "control_relevant_factors",
+    "dc_prefilter",
+    "design_kexp",
+    "design_multisine",
+    "design_nominal",
+    "fit_control_relevant",
+    "four_block_plant",
+    "hinf_norm",
+    "hinfsyn",
+    "lft_lower",
+    "load_config",
+    "margins",
+    "nine_block_plant",
+    "run_experiment",
+    "run_pipeline",
+    "select_order",
 ]
-__version__ = "0.1.0"

@@ -1,1 +1,5 @@
-"""inferctl.cli."""
+"""inferctl.cli: the ``inferctl`` command (``run``, ``config``, ``twin``)."""
+
+from inferctl.cli.main import main
+
+__all__ = ["main"]

@@ -1,1 +1,98 @@
-"""inferctl.design."""
+"""inferctl.design: weights, K_exp, margins, the four/nine-block problems and H-infinity synthesis.
+
+Thesis Ch. 3 (the inferential problem), Sec. 4.5 (weights, ``K_exp``) and Ch. 5 (nominal
+designs).  Every function works on the user's own models or frequency-response data:
+
+- :func:`design_kexp`: the experimental controller of eq. (4.19) for a chosen crossover.
+- :func:`margins`: gain, phase and modulus margins (Table 4.1).
+- :func:`four_block_plant`, :func:`nine_block_plant`, :func:`hinfsyn`: the H-infinity problems
+  (eq. 3.4, 3.12) and their synthesis; :func:`design_nominal` does both (Ch. 5).
+- :func:`J4`, :func:`J9`, :func:`criteria_on_frd`, :func:`refined_criterion`: the criteria
+  (eq. 3.5, 3.14) on models or data.
+- :func:`dc_prefilter`, :func:`best_achievable`: the static reference prefilter and the best
+  nine-block design on a plant's exact model.
+"""
+
+from inferctl.design.best import BestAchievable, best_achievable
+from inferctl.design.evaluate import (
+    ClosedLoopResponses,
+    StepRun,
+    closed_loop_responses,
+    criteria_on_frd,
+    refined_criterion,
+    rms_step_difference,
+    stable_on_twin,
+    step_on_twin,
+    to_sampling_time,
+)
+from inferctl.design.hinfsyn import GammaFeasibility, HinfSynthesisResult, hinfsyn, hinfsyn_gamma
+from inferctl.design.kexp import KEXP_PARAMS, ExperimentalController, design_kexp, gy_magnitude_at
+from inferctl.design.margins import Margins, loop_frd, margins, margins_from_frd, margins_from_model
+from inferctl.design.nominal import (
+    NominalDesign,
+    StepMetrics,
+    StepResponse,
+    design_nominal,
+    step_metrics,
+    step_responses,
+)
+from inferctl.design.prefilter import dc_prefilter, scale_reference
+from inferctl.design.problems import (
+    J4,
+    J9,
+    closed_loop_rz,
+    final_controller,
+    four_block_plant,
+    inferential_loop,
+    nine_block_plant,
+    shaped_controller,
+)
+from inferctl.design.weights import LeadLagIntegrator, Weights, default_w1, discretize, tr_filter
+
+__all__ = [
+    "J4",
+    "J9",
+    "KEXP_PARAMS",
+    "BestAchievable",
+    "ClosedLoopResponses",
+    "ExperimentalController",
+    "GammaFeasibility",
+    "HinfSynthesisResult",
+    "LeadLagIntegrator",
+    "Margins",
+    "NominalDesign",
+    "StepMetrics",
+    "StepResponse",
+    "StepRun",
+    "Weights",
+    "best_achievable",
+    "closed_loop_responses",
+    "closed_loop_rz",
+    "criteria_on_frd",
+    "dc_prefilter",
+    "default_w1",
+    "design_kexp",
+    "design_nominal",
+    "discretize",
+    "final_controller",
+    "four_block_plant",
+    "gy_magnitude_at",
+    "hinfsyn",
+    "hinfsyn_gamma",
+    "inferential_loop",
+    "loop_frd",
+    "margins",
+    "margins_from_frd",
+    "margins_from_model",
+    "nine_block_plant",
+    "refined_criterion",
+    "rms_step_difference",
+    "scale_reference",
+    "shaped_controller",
+    "stable_on_twin",
+    "step_metrics",
+    "step_on_twin",
+    "step_responses",
+    "to_sampling_time",
+    "tr_filter",
+]
