@@ -21,7 +21,18 @@ SUBPACKAGES = ("inferctl", "inferctl.lti", "inferctl.plant", "inferctl.experimen
 
 #: TEMPORARY: public names of packages owned by other helpers whose docstrings do not comply
 #: yet (issue 7).  Remove entries as they are fixed; the test fails if an entry passes.
-PENDING_OTHER_HELPERS: frozenset[str] = frozenset()
+PENDING_OTHER_HELPERS: frozenset[str] = frozenset({
+    # design/problems.py, design/hinfsyn.py (helper "lticore")
+    "inferctl.J9", "inferctl.design.J9", "inferctl.design.closed_loop_rz",
+    "inferctl.design.final_controller", "inferctl.design.hinfsyn_gamma",
+    "inferctl.design.inferential_loop", "inferctl.design.shaped_controller",
+    # identify/ (helper "identify")
+    "inferctl.select_order", "inferctl.identify.select_order", "inferctl.identify.arnoldi_basis",
+    "inferctl.identify.closed_loop_check", "inferctl.identify.coprime_factors_ss",
+    "inferctl.identify.lawson_fit", "inferctl.identify.model_factors",
+})
+#: TEMPORARY: subpackages of other helpers without ``__all__`` yet (issue 7).
+PENDING_WITHOUT_ALL: frozenset[str] = frozenset({"inferctl.lti"})
 
 _HEADING = re.compile(r"^\s*([A-Z][A-Za-z ]+)\n\s*-{3,}\s*$", re.MULTILINE)
 
@@ -120,6 +131,8 @@ def test_section_parser_on_a_known_docstring():
 @pytest.mark.parametrize("pkg", _existing())
 def test_every_public_name_has_a_numpydoc_docstring(pkg):
     mod = importlib.import_module(pkg)
+    if pkg in PENDING_WITHOUT_ALL and not hasattr(mod, "__all__"):
+        pytest.skip(f"{pkg} has no __all__ yet (PENDING_WITHOUT_ALL)")
     assert hasattr(mod, "__all__"), f"{pkg} has no __all__"
     bad = {q: problems(obj) for q, obj in _public(pkg)}
     bad = {q: p for q, p in bad.items() if p}

@@ -66,6 +66,25 @@ def gy_magnitude_at(gy: FrequencyResponse | control.LTI, f_hz: float) -> float:
 
     For data the interpolation is linear in ``log|Gy|`` versus ``log f`` between the two
     grid points around ``f_hz``; ``f_hz`` must lie inside the grid.
+
+    Parameters
+    ----------
+    gy : FrequencyResponse or control.LTI
+        SISO FRF or model of ``Gy``.
+    f_hz : float
+        Frequency (Hz).
+
+    Returns
+    -------
+    float
+        The magnitude.
+
+    Raises
+    ------
+    ShapeError
+        If ``gy`` is not SISO.
+    DataError
+        If ``f_hz`` lies outside the FRF's grid.
     """
     f = as_positive_float(f_hz, "f_hz")
     w = 2 * np.pi * f
@@ -108,6 +127,15 @@ def design_kexp(
     Returns
     -------
     ExperimentalController
+        The controller, continuous and discrete, and the crossover obtained.
+
+    Examples
+    --------
+    >>> import control
+    >>> gy = control.tf([1.0], [1.0, 0.0, 0.0])          # a rigid body, 1/s^2
+    >>> K = design_kexp(gy, crossover_hz=11.0, ts_s=1e-3)
+    >>> round(K.crossover_hz, 3), K.K_discrete.dt
+    (11.0, 0.001)
     """
     fc = as_positive_float(crossover_hz, "crossover_hz")
     ts = as_positive_float(ts_s, "ts_s")

@@ -83,7 +83,20 @@ class Margins:
 
 
 def loop_frd(gy: FrequencyResponse, K: control.LTI | FrequencyResponse) -> FrequencyResponse:
-    """Loop ``L = Gy K`` on the grid of ``gy`` (SISO; ``K`` evaluated in ``gy``'s time base)."""
+    """Loop ``L = Gy K`` on the grid of ``gy`` (SISO; ``K`` evaluated in ``gy``'s time base).
+
+    Parameters
+    ----------
+    gy : FrequencyResponse
+        SISO plant FRF.
+    K : control.LTI or FrequencyResponse
+        SISO controller (a model, or data on the same grid).
+
+    Returns
+    -------
+    FrequencyResponse
+        The loop on ``gy``'s grid.
+    """
     if gy.shape != (1, 1):
         raise ShapeError(f"loop_frd needs a SISO Gy, got shape {gy.shape}; select it with gy['y', 'u']")
     if isinstance(K, FrequencyResponse):
@@ -224,6 +237,11 @@ def margins_from_frd(L: FrequencyResponse | tuple[NDArray, NDArray]) -> Margins:
     Crossings between grid points are interpolated linearly in ``log omega`` (of
     ``log|L|`` and of the phase); the accuracy is that of the grid (second order in the
     spacing).  The grid must resolve resonances near the crossings.
+
+    Returns
+    -------
+    Margins
+        Gain, phase and modulus margins at the grid's resolution.
     """
     if isinstance(L, FrequencyResponse):
         if L.shape != (1, 1):
@@ -272,6 +290,11 @@ def margins_from_model(
         decades beyond its poles and zeros (up to the Nyquist frequency in discrete time).
     n_grid : int
         Number of log-spaced grid points before refinement.
+
+    Returns
+    -------
+    Margins
+        Gain, phase and modulus margins, refined between grid points.
     """
     fun: Callable[[NDArray[np.float64]], NDArray[np.complex128]]  # the loop L(j omega) on a grid
     if isinstance(L, control.LTI):
@@ -304,7 +327,29 @@ def margins_from_model(
 
 
 def margins(L: FrequencyResponse | control.LTI, **kwargs: object) -> Margins:
-    """Dispatch: :func:`margins_from_frd` for data, :func:`margins_from_model` for a model."""
+    """Stability margins of a loop (Table 4.1): from data or from a model.
+
+    Dispatches to :func:`margins_from_frd` for data and :func:`margins_from_model` for a model.
+
+    Parameters
+    ----------
+    L : FrequencyResponse or control.LTI
+        SISO loop ``Gy K``.
+    **kwargs
+        Passed to :func:`margins_from_model`.
+
+    Returns
+    -------
+    Margins
+        Gain, phase and modulus margins.
+
+    Examples
+    --------
+    >>> import control
+    >>> m = margins(control.tf([4.0], [1.0, 2.0, 0.0]))   # L = 4/(s(s+2)), closed form
+    >>> round(m.crossover_hz * 2 * 3.141592653589793, 4)   # sqrt(2 sqrt(5) - 2) rad/s
+    1.5723
+    """
     if isinstance(L, FrequencyResponse):
         return margins_from_frd(L)
     return margins_from_model(L, **kwargs)  # type: ignore[arg-type]

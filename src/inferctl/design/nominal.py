@@ -92,6 +92,21 @@ def design_nominal(
         Further final controllers (e.g. ``{"K_exp": K}``) to evaluate in the J table; their
         shaped form ``W1^{-1} K`` is formed by pole-zero cancellation
         (:func:`~inferctl.design.problems.shaped_controller`).
+
+    Returns
+    -------
+    NominalDesign
+        The controllers, the gammas and the J table (Table 5.1).
+
+    Examples
+    --------
+    >>> import control
+    >>> from inferctl.design.weights import Weights
+    >>> G = control.ss([[0.0, 1.0], [-100.0, -0.2]], [[0.0], [1.0]],   # Gz = Gy = 1/(s^2 + 0.2 s + 100)
+    ...                [[1.0, 0.0], [1.0, 0.0]], [[0.0], [0.0]])
+    >>> d = design_nominal(G, Weights().for_plant(G[1, 0], bandwidth_hz=0.5))
+    >>> d.K4.ninputs, d.K9.ninputs, d.J_table["K9_NP"]["J9"] <= d.J_table["K4_NP"]["J9"]
+    (1, 2, True)
     """
     tb = timebase_of(G)
     P4 = four_block_plant(G, weights)
@@ -180,6 +195,31 @@ def step_metrics(
 
     The target is ``target_m`` (default the step itself: tracking of ``r_z``); the settling
     band is ``band * |step_m|`` around it.
+
+    Parameters
+    ----------
+    t_s, x : ndarray
+        Time (s) and response (m), equal 1-D arrays.
+    step_m : float
+        Step height (non-zero).
+    t_step_s : float
+        Time of the step (s).
+    band : float
+        Relative settling band.
+    target_m : float, optional
+        Final value aimed at (default ``step_m``).
+
+    Returns
+    -------
+    StepMetrics
+        Overshoot, settling time, peak and final value.
+
+    Raises
+    ------
+    ShapeError
+        If ``t_s`` and ``x`` are not equal 1-D arrays.
+    DataError
+        For a zero step or a step after the end of the simulation.
     """
     t = np.asarray(t_s, dtype=float)
     xv = np.asarray(x, dtype=float)
@@ -244,6 +284,11 @@ def step_responses(
         step); a continuous ``G`` with a discrete ``K`` is sampled by zero-order hold at
         the controller's rate (the sampled-data loop, exact at the samples); a discrete
         ``G`` needs controllers with the same sampling time.
+
+    Returns
+    -------
+    dict of StepResponse
+        The simulated responses per controller name.
     """
     ts = as_positive_float(ts_s, "ts_s")
     t_end = as_positive_float(t_end_s, "t_end_s")

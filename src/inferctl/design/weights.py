@@ -143,6 +143,11 @@ def default_w1() -> LeadLagIntegrator:
     The thesis sets the gain for a 60 Hz crossover of ``|W1 Gy|``; without a plant the
     default is ``|W1(j 2 pi 60)| = 1``.  Use :meth:`Weights.for_plant` to set the gain
     from a plant model.
+
+    Returns
+    -------
+    LeadLagIntegrator
+        The weight.
     """
     return LeadLagIntegrator(1.0, 20.0, 180.0, 15.0, 480.0).with_gain_at(60.0)
 
@@ -154,6 +159,20 @@ def tr_filter(
 
     A cascade of three well-scaled second-order sections ``wb^2/(s^2 + wb s + wb^2)``;
     Tustin-discretized at ``ts_s`` if given.
+
+    Parameters
+    ----------
+    fb_hz : float
+        Bandwidth (Hz).
+    ts_s : float, optional
+        Sampling time (s) of the Tustin discretization.
+    prewarp_hz : float, optional
+        Prewarping frequency (Hz) of the discretization.
+
+    Returns
+    -------
+    control.StateSpace
+        The filter.
     """
     wb = _w(as_positive_float(fb_hz, "fb_hz"))
     sec = control.ss([[0.0, wb], [-wb, -wb]], [[0.0], [wb]], [[1.0, 0.0]], [[0.0]])
@@ -163,6 +182,20 @@ def tr_filter(
 
 def discretize(sys: control.LTI, ts_s: float, *, prewarp_hz: float | None = None) -> control.LTI:
     """Tustin (bilinear) discretization at ``ts_s`` (s); prewarped at ``prewarp_hz`` if given.
+
+    Parameters
+    ----------
+    sys : control.LTI
+        Continuous-time system.
+    ts_s : float
+        Sampling time (s).
+    prewarp_hz : float, optional
+        Frequency (Hz) at which the discrete response equals the continuous one.
+
+    Returns
+    -------
+    control.LTI
+        The discrete system (same type as ``sys``).
 
     Raises
     ------

@@ -97,6 +97,16 @@ def experiment_seeds(seed: int) -> dict[str, int]:
 
     Returns keys ``"<name>.phase"`` and ``"<name>.noise"`` for each of :data:`DATASET_NAMES`,
     derived with ``numpy.random.SeedSequence(seed).spawn`` (reproducible, independent).
+
+    Parameters
+    ----------
+    seed : int
+        Master seed.
+
+    Returns
+    -------
+    dict
+        ``{"<name>.phase": int, "<name>.noise": int}``.
     """
     children = np.random.SeedSequence(int(seed)).spawn(2 * len(DATASET_NAMES))
     out: dict[str, int] = {}
@@ -126,6 +136,11 @@ def validation_experiments(
         The identification design (default :class:`MultisineSpec`, thesis values).
     seed : int
         Master seed (see :func:`experiment_seeds`).
+
+    Returns
+    -------
+    dict of Multisine
+        One excitation per name of :data:`DATASET_NAMES`.
     """
     spec = _spec_of(MultisineSpec() if base is None else base)
     seeds = experiment_seeds(seed)
@@ -142,7 +157,19 @@ def validation_experiments(
 
 @dataclass(frozen=True, eq=False)
 class ExperimentResult:
-    """One closed-loop experiment: the raw record, its FRF, the excitation and the noise seed."""
+    """One closed-loop experiment: the raw record, its FRF, the excitation and the noise seed.
+
+    Attributes
+    ----------
+    record : Record
+        The raw closed-loop record.
+    frf : ClosedLoopFRF
+        Its FRFs with covariance.
+    multisine : Multisine
+        The excitation.
+    seed : int
+        The noise seed.
+    """
 
     record: Record
     frf: ClosedLoopFRF
@@ -185,6 +212,23 @@ def run_experiment(
         Transient check of :func:`spectra`.
     progress : callable, optional
         ``progress(message, fraction_done)``.
+
+    Returns
+    -------
+    ExperimentResult
+        The record, its FRFs with covariance, the excitation and the seed.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from inferctl.design.kexp import design_kexp
+    >>> from inferctl.plant import DigitalTwin
+    >>> twin = DigitalTwin.build()
+    >>> K = design_kexp(twin.frf(2 * np.pi * np.arange(1.0, 500.0))["y", "u"]).K_discrete
+    >>> ms = design_multisine(ts_s=twin.ts_s, period_s=1.0, f_min_hz=1.0, f_max_hz=499.0, rms=1.25)
+    >>> res = run_experiment(twin, K, ms, n_periods=4, n_transient=1, seed=2)
+    >>> res.frf.plant.shape, res.frf.n_periods_used
+    ((2, 1), 3)
     """
     check_ts(float(plant.ts_s), multisine.ts_s, "plant", "multisine")
     n_p = int(n_periods)
@@ -225,6 +269,30 @@ def run_validation_experiments(
     ``n_periods`` and ``n_transient`` count periods of the identification signal; the
     offset-grid signal has a period twice as long and is run for half as many periods
     (at least ``n_transient_2 + 2``), so every experiment lasts about equally long.
+
+    Parameters
+    ----------
+    plant : Plant
+        The twin, a hardware driver or a :class:`RecordedPlant`.
+    controller : Any
+        Controller passed through to ``plant.run_closed_loop``.
+    base : MultisineSpec, mapping or config object, optional
+        The identification design (see :func:`validation_experiments`).
+    seed : int
+        Master seed (see :func:`experiment_seeds`).
+    n_periods, n_transient : int
+        Periods applied and dropped (of the identification signal).
+    amplitude : float
+        Scale factor on the multisines.
+    periodicity : {"warn", "raise", "ignore"}
+        Transient check of :func:`spectra`.
+    progress : callable, optional
+        ``progress(message, fraction_done)``.
+
+    Returns
+    -------
+    dict of ExperimentResult
+        One experiment per name of :data:`DATASET_NAMES`.
     """
     signals = validation_experiments(base, seed)
     seeds = experiment_seeds(seed)

@@ -49,6 +49,20 @@ def dtft(x: ArrayLike, omega_rad_s: ArrayLike, ts_s: float) -> NDArray[np.comple
     """Fourier transform of a finite record, eq. (2.4): ``sum_k x(k) exp(-j omega k ts_s)``.
 
     Evaluated at arbitrary frequencies ``omega_rad_s`` (rad/s) by one matrix product.
+
+    Parameters
+    ----------
+    x : array_like
+        The record (1-D).
+    omega_rad_s : array_like
+        Frequencies (rad/s).
+    ts_s : float
+        Sampling time (s).
+
+    Returns
+    -------
+    ndarray
+        Complex spectrum at ``omega_rad_s``.
     """
     xv = as_array(x, "x", ndim=1)
     w = as_array(omega_rad_s, "omega_rad_s", ndim=1)
@@ -62,6 +76,20 @@ def rect_window_spectrum(omega_rad_s: ArrayLike, n_samples: int, ts_s: float) ->
     ``W(omega) = sum_{k=0}^{N-1} exp(-j omega k ts) = exp(-j (N-1) theta / 2)
     sin(N theta / 2) / sin(theta / 2)`` with ``theta = omega ts``; it vanishes at every
     nonzero harmonic ``omega = 2 pi n / (N ts)`` (Sec. 2.2.1, Fig. 2.2a).
+
+    Parameters
+    ----------
+    omega_rad_s : array_like
+        Frequencies (rad/s).
+    n_samples : int
+        Window length ``N``.
+    ts_s : float
+        Sampling time (s).
+
+    Returns
+    -------
+    ndarray
+        ``W(omega)``.
     """
     w = as_array(omega_rad_s, "omega_rad_s", ndim=1)
     theta = w * ts_s
@@ -336,6 +364,11 @@ def closed_loop_frf(
         Record invalid (unequal lengths, NaN/inf), sampling-time mismatch with the
         multisine, non-integer number of periods, other references nonzero,
         excitation with no content at an excited bin.
+
+    Returns
+    -------
+    ClosedLoopFRF
+        Closed-loop FRFs, the plant FRF and their covariance on the excited lines.
     """
     rec = validate_record(record)
     check_ts(rec.ts_s, multisine.ts_s, "record", "multisine")

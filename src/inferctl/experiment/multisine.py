@@ -170,7 +170,18 @@ class Multisine:
 
 # ---------------------------------------------------------------------- phases
 def schroeder_phases(n_lines: int) -> NDArray[np.float64]:
-    """Schroeder phases ``phi_l = -pi l (l - 1) / F`` for a flat spectrum of ``F`` lines."""
+    """Schroeder phases ``phi_l = -pi l (l - 1) / F`` for a flat spectrum of ``F`` lines.
+
+    Parameters
+    ----------
+    n_lines : int
+        Number of lines ``F``.
+
+    Returns
+    -------
+    ndarray
+        The phases (rad).
+    """
     ell = np.arange(1, n_lines + 1, dtype=float)
     return -np.pi * ell * (ell - 1) / n_lines
 
@@ -265,6 +276,17 @@ def design_multisine(
     DataError
         ``period_s / ts_s`` not an integer, grid offset not a harmonic of ``1/T``,
         empty band, bad parameters.
+
+    Returns
+    -------
+    Multisine
+        The periodic excitation (lines, amplitudes, phases, crest factor).
+
+    Examples
+    --------
+    >>> ms = design_multisine(ts_s=1e-3, period_s=1.0, f_min_hz=1.0, f_max_hz=499.0, rms=1.25, seed=1)
+    >>> ms.n_freq, ms.period_samples, round(float(ms.rms), 6)
+    (499, 1000, 1.25)
     """
     ts = as_positive_float(ts_s, "ts_s")
     t = as_positive_float(period_s, "period_s")

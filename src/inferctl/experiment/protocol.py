@@ -34,7 +34,17 @@ SIGNALS: tuple[str, ...] = ("r_z", "r_y", "r_u", "u", "y", "z")
 
 @runtime_checkable
 class Record(Protocol):
-    """Closed-loop record: sampling time and six equally long 1-D float signals (read-only)."""
+    """Closed-loop record: sampling time and six equally long 1-D float signals (read-only).
+
+    Attributes
+    ----------
+    ts_s : float
+        Sampling time (s).
+    r_z, r_y, r_u : ndarray
+        References of ``z`` and ``y`` (m) and the input excitation (A).
+    u, y, z : ndarray
+        Plant input (A), measured and performance outputs (m).
+    """
 
     @property
     def ts_s(self) -> float:
@@ -74,7 +84,18 @@ class Record(Protocol):
 
 @runtime_checkable
 class Plant(Protocol):
-    """A system that runs closed-loop experiments (the twin, hardware, or recorded data)."""
+    """A system that runs closed-loop experiments (the twin, hardware, or recorded data).
+
+    Attributes
+    ----------
+    ts_s : float
+        Sampling time (s).
+
+    Methods
+    -------
+    run_closed_loop(controller, r_z, r_y, r_u, *, seed)
+        Run the loop with the given references and return its :class:`Record`.
+    """
 
     @property
     def ts_s(self) -> float:
@@ -148,6 +169,18 @@ def validate_record(record: Any, *, name: str = "record") -> SignalRecord:
     DataError
         Missing attribute, non-1-D or non-real signal, unequal lengths, NaN/inf,
         bad sampling time.  Messages name the signal and the offending values.
+
+    Parameters
+    ----------
+    record : object
+        Object with ``ts_s, r_z, r_y, r_u, u, y, z``.
+    name : str
+        Name used in error messages.
+
+    Returns
+    -------
+    SignalRecord
+        The record as read-only float arrays.
     """
     missing = [k for k in ("ts_s", *SIGNALS) if not hasattr(record, k)]
     if missing:
@@ -195,6 +228,21 @@ def load_record(path: str | os.PathLike[str]) -> SignalRecord:
 
     The CSV form has a header line ``t_s,r_z,r_y,r_u,u,y,z`` (column order free); the
     sampling time is the uniform step of ``t_s`` (non-uniform time stamps raise).
+
+    Parameters
+    ----------
+    path : str or PathLike
+        ``.npz`` or ``.csv`` file.
+
+    Returns
+    -------
+    SignalRecord
+        The validated record.
+
+    Raises
+    ------
+    DataError
+        For a missing file, an unknown suffix or invalid content.
     """
     p = Path(path)
     if not p.is_file():
@@ -239,7 +287,20 @@ def _load_csv(p: Path) -> SignalRecord:
 
 
 def save_record(path: str | os.PathLike[str], record: Record) -> Path:
-    """Write a record atomically to ``.npz`` or ``.csv`` (temporary file, then ``os.replace``)."""
+    """Write a record atomically to ``.npz`` or ``.csv`` (temporary file, then ``os.replace``).
+
+    Parameters
+    ----------
+    path : str or PathLike
+        Target ``.npz`` or ``.csv`` file.
+    record : Record
+        The record.
+
+    Returns
+    -------
+    Path
+        The written path.
+    """
     rec = validate_record(record)
     p = Path(path)
     suffix = p.suffix.lower()

@@ -19,7 +19,13 @@ _DEFAULT = "default.toml"
 
 
 def default_config() -> dict[str, Any]:
-    """Return the default configuration (the thesis's setup) as a nested dict."""
+    """Return the default configuration (the thesis's setup).
+
+    Returns
+    -------
+    dict
+        The nested dict of ``config/default.toml``.
+    """
     text = resources.files("inferctl.config").joinpath(_DEFAULT).read_text(encoding="utf-8")
     return tomllib.loads(text)
 
@@ -48,12 +54,29 @@ def _merge(base: dict[str, Any], over: dict[str, Any], path: str = "") -> dict[s
 
 @dataclass(frozen=True)
 class RunConfig:
-    """A validated configuration: ``data`` is the merged nested dict (read-only by convention)."""
+    """A validated configuration (build it with :func:`load_config`).
+
+    Attributes
+    ----------
+    data : dict
+        The merged nested dict (read-only by convention).
+    """
 
     data: dict[str, Any]
 
     def section(self, name: str) -> dict[str, Any]:
-        """Return a copy of one top-level section."""
+        """Return a copy of one top-level section.
+
+        Parameters
+        ----------
+        name : str
+            Section name, e.g. ``"weights"``.
+
+        Returns
+        -------
+        dict
+            A deep copy.
+        """
         return copy.deepcopy(self.data[name])
 
     @property
@@ -71,6 +94,22 @@ def load_config(path: str | Path | None = None, *, overrides: dict[str, Any] | N
         User TOML file; unknown keys raise :class:`~inferctl.errors.DataError`.
     overrides : dict, optional
         Further overrides (e.g. from the command line), merged last.
+
+    Returns
+    -------
+    RunConfig
+        The validated configuration.
+
+    Raises
+    ------
+    DataError
+        For a missing or invalid file, unknown keys or inconsistent values.
+
+    Examples
+    --------
+    >>> cfg = load_config(overrides={"weights": {"beta1": 2.0}})
+    >>> cfg.data["weights"]["beta1"], cfg.data["kexp"]["crossover_hz"]
+    (2.0, 11.0)
     """
     cfg = default_config()
     if path is not None:

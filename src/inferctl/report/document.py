@@ -21,7 +21,21 @@ from matplotlib.figure import Figure
 
 @dataclass(frozen=True)
 class Table:
-    """A table with a caption; cells are strings or numbers (formatted with ``fmt``)."""
+    """A table with a caption.
+
+    Attributes
+    ----------
+    caption : str
+        Caption.
+    header : tuple of str
+        Column headings.
+    rows : tuple of tuple
+        Cells: strings or numbers (floats formatted with ``fmt``).
+    fmt : str
+        Format of float cells.
+    note : str
+        Note printed below the table.
+    """
 
     caption: str
     header: tuple[str, ...]
@@ -30,7 +44,13 @@ class Table:
     note: str = ""
 
     def to_html(self) -> str:
-        """Render as an HTML table."""
+        """Render as an HTML table.
+
+        Returns
+        -------
+        str
+            The HTML.
+        """
 
         def cell(v: Any) -> str:
             if isinstance(v, float):
@@ -50,14 +70,30 @@ class Table:
 
 @dataclass(frozen=True)
 class FigureBlock:
-    """A rendered figure (PNG bytes) with its caption and an id for cross-reference."""
+    """A rendered figure.
+
+    Attributes
+    ----------
+    fig_id : str
+        Id for cross-reference (e.g. ``"Fig. 4.6"``).
+    caption : str
+        Caption.
+    png : bytes
+        The PNG image.
+    """
 
     fig_id: str
     caption: str
     png: bytes
 
     def to_html(self) -> str:
-        """Render as an HTML figure with the PNG embedded."""
+        """Render as an HTML figure with the PNG embedded.
+
+        Returns
+        -------
+        str
+            The HTML.
+        """
         b64 = base64.b64encode(self.png).decode("ascii")
         return (
             f"<figure id='{html.escape(self.fig_id)}'><img alt='{html.escape(self.caption)}' "
@@ -67,7 +103,20 @@ class FigureBlock:
 
 
 def render_png(fig: Figure, *, dpi: int = 110) -> bytes:
-    """Render a matplotlib figure to PNG bytes."""
+    """Render a matplotlib figure to PNG bytes.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure.
+    dpi : int
+        Resolution.
+
+    Returns
+    -------
+    bytes
+        The PNG.
+    """
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
     return buf.getvalue()
@@ -75,21 +124,51 @@ def render_png(fig: Figure, *, dpi: int = 110) -> bytes:
 
 @dataclass
 class Section:
-    """A report section: heading and an ordered list of HTML blocks."""
+    """A report section: heading and an ordered list of HTML blocks.
+
+    Attributes
+    ----------
+    title : str
+        Heading.
+    blocks : list of str
+        HTML blocks in order.
+    """
 
     title: str
     blocks: list[str] = field(default_factory=list)
 
     def text(self, paragraph: str) -> None:
-        """Append a paragraph (plain text, escaped)."""
+        """Append a paragraph (plain text, escaped).
+
+        Parameters
+        ----------
+        paragraph : str
+            The text.
+        """
         self.blocks.append(f"<p>{html.escape(paragraph)}</p>")
 
     def table(self, table: Table) -> None:
-        """Append a table."""
+        """Append a table.
+
+        Parameters
+        ----------
+        table : Table
+            The table.
+        """
         self.blocks.append(table.to_html())
 
     def figure(self, fig_id: str, caption: str, fig: Figure) -> None:
-        """Render and append a figure."""
+        """Render and append a figure.
+
+        Parameters
+        ----------
+        fig_id : str
+            Id, e.g. ``"Fig. 5.5"``.
+        caption : str
+            Caption.
+        fig : matplotlib.figure.Figure
+            The figure.
+        """
         self.blocks.append(FigureBlock(fig_id, caption, render_png(fig)).to_html())
 
 
@@ -106,7 +185,22 @@ figure{margin:1.5em 0}img{max-width:100%}figcaption{font-size:.92em;color:#444}
 
 
 def build_html(title: str, sections: list[Section], *, meta: str = "") -> str:
-    """Assemble the full HTML document."""
+    """Assemble the full HTML document.
+
+    Parameters
+    ----------
+    title : str
+        Document title.
+    sections : list of Section
+        The sections, in order (a table of contents links them).
+    meta : str
+        Line printed under the title.
+
+    Returns
+    -------
+    str
+        The HTML document.
+    """
     stamp = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
     toc = "".join(
         f"<li><a href='#s{k}'>{html.escape(s.title)}</a></li>" for k, s in enumerate(sections)

@@ -20,7 +20,25 @@ from inferctl._io import atomic_write_json, atomic_write_text
 
 
 def controller_dict(K: control.StateSpace, name: str) -> dict[str, Any]:
-    """JSON-ready description of a discrete-time state-space controller."""
+    """JSON-ready description of a discrete-time state-space controller.
+
+    Parameters
+    ----------
+    K : control.StateSpace
+        Discrete controller.
+    name : str
+        Its name.
+
+    Returns
+    -------
+    dict
+        Sampling time, labels, ``A, B, C, D`` and the equations.
+
+    Raises
+    ------
+    DataError
+        If ``K`` is continuous-time.
+    """
     tb = timebase_of(K)
     if not isinstance(tb, Discrete):
         raise DataError(f"controller {name!r} is continuous-time; discretize it before export")
@@ -44,7 +62,20 @@ def _c_array(name: str, M: np.ndarray) -> str:
 
 
 def c_header(K: control.StateSpace, name: str) -> str:
-    """C header with the controller matrices (row-major) and a step function."""
+    """C header with the controller matrices (row-major) and a step function.
+
+    Parameters
+    ----------
+    K : control.StateSpace
+        Discrete controller.
+    name : str
+        Its name (the C identifiers derive from it).
+
+    Returns
+    -------
+    str
+        The header text.
+    """
     d = controller_dict(K, name)
     ident = re.sub(r"\W", "_", name).upper()
     n, m, p = d["n_states"], len(d["inputs"]), len(d["outputs"])
@@ -86,7 +117,20 @@ static inline void {low}_step(double *x, double *xtmp, const double *e, double *
 
 
 def export_controllers(controllers: dict[str, control.StateSpace], out_dir: str | Path) -> list[Path]:
-    """Write ``<name>.json`` and ``<name>.h`` for every controller; return the paths."""
+    """Write ``<name>.json`` and ``<name>.h`` for every controller (atomically).
+
+    Parameters
+    ----------
+    controllers : dict
+        ``{name: discrete controller}``.
+    out_dir : str or Path
+        Target folder.
+
+    Returns
+    -------
+    list of Path
+        The written files.
+    """
     out = Path(out_dir)
     paths = []
     for name, K in controllers.items():

@@ -46,7 +46,18 @@ def _no_color(style: str) -> str:
 
 
 def db(x: ArrayLike) -> NDArray[np.float64]:
-    """Magnitude in dB (floor at 1e-300 to avoid log of zero)."""
+    """Magnitude in dB (floor at 1e-300 to avoid log of zero).
+
+    Parameters
+    ----------
+    x : array_like
+        Complex or real values.
+
+    Returns
+    -------
+    ndarray
+        ``20 log10 |x|``.
+    """
     return 20 * np.log10(np.maximum(np.abs(np.asarray(x)), 1e-300))
 
 
@@ -59,7 +70,28 @@ def bode(
     ylabel: str = "magnitude [dB]",
     marks_hz: Sequence[float] = (),
 ) -> Figure:
-    """Bode diagram (magnitude in dB and unwrapped phase in degrees) against Hz, log axis."""
+    """Bode diagram (magnitude in dB and unwrapped phase in degrees) against Hz, log axis.
+
+    Parameters
+    ----------
+    curves : sequence of Curve
+        The lines (frequencies in Hz, complex responses, optional magnitude bands).
+    title : str
+        Axes title.
+    phase : bool
+        Draw the phase below the magnitude.
+    xlim_hz : tuple of float, optional
+        Frequency limits (Hz).
+    ylabel : str
+        Magnitude axis label.
+    marks_hz : sequence of float
+        Frequencies (Hz) marked by vertical dotted lines.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     fig = Figure(figsize=(8.0, 5.6 if phase else 3.6))
     axes = fig.subplots(2, 1, sharex=True) if phase else [fig.subplots(1, 1)]
     ax_m = axes[0]
@@ -101,7 +133,26 @@ def lines(
     markers: Sequence[tuple[ArrayLike, ArrayLike, str]] = (),
     size: tuple[float, float] = (8.0, 3.6),
 ) -> Figure:
-    """Draw a line plot of ``series`` ``(label, x, y, style)`` with optional ``markers`` ``(x, y, label)``."""
+    """Draw a line plot.
+
+    Parameters
+    ----------
+    series : sequence of tuple
+        ``(label, x, y, style)`` per line.
+    xlabel, ylabel, title : str
+        Axis labels and title.
+    logx, logy : bool
+        Logarithmic axes.
+    markers : sequence of tuple
+        ``(x, y, label)`` drawn as circles.
+    size : tuple of float
+        Figure size (inches).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     fig = Figure(figsize=size)
     ax = fig.subplots(1, 1)
     for label, x, y, style in series:
@@ -135,8 +186,28 @@ def step_plot(
 ) -> Figure:
     """Step responses of ``z`` (top) and ``y`` (bottom) in mm for several controllers.
 
-    ``responses[name] = (z, y)`` in metres; ``overlay`` (same layout) is drawn dashed/thin,
-    e.g. the twin's measured responses over the model's simulated ones.
+    Parameters
+    ----------
+    t_s : array_like
+        Time (s).
+    responses : dict
+        ``{name: (z, y)}`` in metres.
+    reference : array_like, optional
+        The reference, drawn dashed.
+    title : str
+        Figure title.
+    styles : dict, optional
+        Matplotlib format string per name.
+    overlay : dict, optional
+        Same layout as ``responses``, drawn dotted (e.g. the twin's measured responses over
+        the model's simulated ones).
+    overlay_label : str
+        Legend suffix of the overlay.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
     """
     fig = Figure(figsize=(8.0, 5.6))
     ax_z, ax_y = fig.subplots(2, 1, sharex=True)
