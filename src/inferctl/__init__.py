@@ -9,7 +9,7 @@ The names below are the curated entry points (``import inferctl as ic; ic.hinfsy
 each subpackage lists its own in ``__all__``:
 
 - plant and experiment: :class:`DigitalTwin`, :func:`design_multisine`,
-  :func:`run_experiment`, :class:`RecordedPlant`;
+  :func:`run_experiment`, :class:`RecordedPlant`, :func:`save_record`, :func:`load_record`;
 - LTI core: :class:`FrequencyResponse`, :class:`GeneralizedPlant`, :func:`lft_lower`,
   :func:`hinf_norm`;
 - design: :class:`Weights`, :func:`design_kexp`, :func:`margins`, :func:`four_block_plant`,
@@ -41,7 +41,7 @@ from inferctl.errors import (
     InferctlError,
     ShapeError,
 )
-from inferctl.experiment import RecordedPlant, design_multisine, run_experiment
+from inferctl.experiment import RecordedPlant, design_multisine, load_record, run_experiment, save_record
 from inferctl.identify import CRFit, control_relevant_factors, fit_control_relevant, select_order
 from inferctl.lti.frd import FrequencyResponse
 from inferctl.lti.genplant import GeneralizedPlant
@@ -79,9 +79,11 @@ __all__ = [
     "hinfsyn",
     "lft_lower",
     "load_config",
+    "load_record",
     "margins",
     "nine_block_plant",
     "run_experiment",
     "run_pipeline",
+    "save_record",
     "select_order",
 ]

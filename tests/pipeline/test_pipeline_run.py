@@ -63,6 +63,9 @@ def test_results_json_has_the_issue_fields(first_run):
         assert rms["z"] < 0.02, name
         assert rms["y"] < 0.02, name
     assert set(r["figures"]) >= {"fig2_3", "fig4_13", "fig4_16", "fig5_4_5_5"}
+    assert [s["name"] for s in r["stages"]] == ["plant", "kexp", "experiment", "kexp_margins",
+                                                 "weights", "fem_design", "identification",
+                                                 "best_achievable", "nominal"]
     html = (out / "report.html").read_text()
     assert "Table 5.1" in html
     assert "Table 4.1" in html
@@ -77,3 +80,16 @@ def test_changing_a_weight_recomputes_only_downstream_stages(first_run):
     assert set(res.cache_misses) == {"fem_design", "identification", "nominal", "best_achievable"}
     res2 = run_pipeline(cfg, out, progress=False)
     assert set(res2.cache_misses) == set()
+
+
+def test_until_stops_after_a_stage_and_writes_what_ran(first_run):
+    out, _ = first_run
+    res = run_pipeline(load_config(overrides=SHORT), out, progress=False, until="weights")
+    assert res.stages == ("plant", "kexp", "experiment", "kexp_margins", "weights")
+    assert set(res.cache_hits) == {"kexp", "experiment"} and not res.cache_misses
+    r = json.loads((out / "results.json").read_text())
+    assert [s["name"] for s in r["stages"]] == list(res.stages)
+    assert {"twin", "kexp", "frf", "weights"} <= set(r) and "nominal" not in r
+    assert r["kexp"]["margins"]["crossover_hz"] == pytest.approx(11.0, rel=2e-3)  # Sec. 4.5.2
+    html = (out / "report.html").read_text()
+    assert "Table 4.1" in html and "Table 5.1" not in html

@@ -122,7 +122,8 @@ def stage_table_markdown(stages: tuple[Stage, ...] = STAGES) -> str:
     rows = ["| stage | thesis | depends on | what |", "|---|---|---|---|"]
     for st in stages:
         deps = ", ".join(st.needs) or "-"
-        rows.append(f"| `{st.name}` | {st.thesis} | {deps} | {st.what} |")
+        what = st.what.replace("|", "\\|")
+        rows.append(f"| `{st.name}` | {st.thesis} | {deps} | {what} |")
     return "\n".join(rows)
 
 

@@ -296,6 +296,13 @@ class DigitalTwin:
         Returns
         -------
         DigitalTwin
+            The twin, ready to run closed-loop experiments.
+
+        Examples
+        --------
+        >>> twin = DigitalTwin.build()
+        >>> twin.fs_hz, [round(float(f), 1) for f in twin.modes_hz()[:3]]   # thesis Fig. 2.3: 4-5, 10, 35 Hz
+        (1000.0, [4.5, 10.0, 34.7])
         """
         p = params if params is not None else TwinParams()
         ts = as_positive_float(p.ts_s, "ts_s")

@@ -8,7 +8,7 @@ import control
 import numpy as np
 
 from inferctl.lti.frd import FrequencyResponse
-from inferctl.pipeline.control_stages import refined_criterion
+from inferctl.design.evaluate import refined_criterion
 
 
 def test_refinement_finds_a_peak_between_grid_points():
