@@ -7,8 +7,8 @@ at w0 sqrt(1 - 2 zeta^2) (closed form).
 import control
 import numpy as np
 
-from inferctl.lti.frd import FrequencyResponse
 from inferctl.design.evaluate import refined_criterion
+from inferctl.lti.frd import FrequencyResponse
 
 
 def test_refinement_finds_a_peak_between_grid_points():

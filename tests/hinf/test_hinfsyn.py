@@ -5,8 +5,8 @@ import math
 import control
 import numpy as np
 import pytest
-from conftest import random_plant
 
+from conftest import random_plant
 from inferctl.design.hinfsyn import hinfsyn, hinfsyn_gamma, lft_lower
 from inferctl.design.loopshaping import four_block_plant, ncf_synthesis
 from inferctl.errors import AssumptionError, ConvergenceError

@@ -21,8 +21,8 @@ import control
 import numpy as np
 import pytest
 import scipy.linalg
-from conftest import random_plant
 
+from conftest import random_plant
 from inferctl.design.hinfsyn import hinfsyn, lft_lower
 from inferctl.lti.genplant import GeneralizedPlant
 from inferctl.lti.norms import hinf_norm

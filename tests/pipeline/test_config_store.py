@@ -5,9 +5,9 @@ import json
 import numpy as np
 import pytest
 
+from inferctl._io import atomic_write_json
 from inferctl.errors import DataError
 from inferctl.pipeline.config import load_config
-from inferctl._io import atomic_write_json
 from inferctl.pipeline.store import StageCache
 
 

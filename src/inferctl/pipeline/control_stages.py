@@ -96,8 +96,9 @@ class ControllerStage:
 
 
 def _controllers(G: control.StateSpace, design: NominalDesign, kexp: Mapping[str, control.StateSpace],
-                 c: float, ts_s: float) -> tuple[dict[str, control.StateSpace], dict[str, control.StateSpace]]:
-    """The graded controllers in the model's time base and at the twin's rate."""
+                 c: float, ts_s: float) -> tuple[dict[str, control.StateSpace],
+                                                 dict[str, control.StateSpace]]:
+    """Return the graded controllers in the model's time base and at the twin's rate."""
     K9dc = scale_reference(design.K9, c)
     model = {"K_exp": kexp["model"], "K4_NP": design.K4, "K9_NP": design.K9, "K9_NP_dc": K9dc}
     discrete = {"K_exp": kexp["discrete"], "K4_NP": to_sampling_time(design.K4, ts_s),
@@ -211,7 +212,7 @@ def stage_summary(stage: ControllerStage) -> dict[str, Any]:
 
 
 def response_figure_data(stage: ControllerStage) -> tuple[dict[str, Any], dict[str, Any]]:
-    """Data of the controller figure (Fig. 4.9/5.1) and the closed-loop figure (Fig. 4.10/5.2).
+    """Return the data of the controller figure (Fig. 4.9/5.1) and the closed-loop figure (Fig. 4.10/5.2).
 
     Parameters
     ----------
@@ -242,7 +243,7 @@ def response_figure_data(stage: ControllerStage) -> tuple[dict[str, Any], dict[s
 
 
 def steps_figure_data(stage: ControllerStage) -> dict[str, Any]:
-    """Data of a step-response figure (Fig. 4.11, 5.4/5.5): model runs and stable twin runs.
+    """Return the data of a step-response figure (Fig. 4.11, 5.4/5.5): model runs and stable twin runs.
 
     Parameters
     ----------

@@ -79,7 +79,7 @@ def stage_names(stages: tuple[Stage, ...] = STAGES) -> tuple[str, ...]:
 
 
 def stages_until(until: str | None, stages: tuple[Stage, ...] = STAGES) -> tuple[Stage, ...]:
-    """The stages up to and including ``until`` (all of them for ``None``).
+    """Return the stages up to and including ``until`` (all of them for ``None``).
 
     Parameters
     ----------
@@ -107,7 +107,7 @@ def stages_until(until: str | None, stages: tuple[Stage, ...] = STAGES) -> tuple
 
 
 def stage_table_markdown(stages: tuple[Stage, ...] = STAGES) -> str:
-    """The README's stage table (markdown).
+    """Render the README's stage table (markdown).
 
     Parameters
     ----------
@@ -128,7 +128,7 @@ def stage_table_markdown(stages: tuple[Stage, ...] = STAGES) -> str:
 
 
 def stage_table_text(stages: tuple[Stage, ...] = STAGES) -> str:
-    """The stage list as plain text (``inferctl run --stages`` and ``run --help``).
+    """Render the stage list as plain text (``inferctl run --stages`` and ``run --help``).
 
     Parameters
     ----------

@@ -29,7 +29,7 @@ def _get(r: Mapping[str, Any], *path: str) -> Any:
 
 
 def summary_section(r: Mapping[str, Any]) -> Section:
-    """The thesis's headline figures against this run's (rows of stages that ran).
+    """Render the thesis's headline figures against this run's (rows of stages that ran).
 
     Parameters
     ----------

@@ -14,9 +14,9 @@ from typing import Any
 import control
 import numpy as np
 
+from inferctl._io import atomic_write_json, atomic_write_text
 from inferctl.errors import DataError
 from inferctl.lti.timebase import Discrete, timebase_of
-from inferctl._io import atomic_write_json, atomic_write_text
 
 
 def controller_dict(K: control.StateSpace, name: str) -> dict[str, Any]:

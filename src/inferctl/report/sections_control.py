@@ -1,4 +1,4 @@
-"""Report sections of the nominal controllers: on the FEM model (Sec. 4.5.2) and the identified model (Ch. 5)."""
+"""Report sections of the nominal controllers (FEM model: Sec. 4.5.2; identified model: Ch. 5)."""
 
 from __future__ import annotations
 
@@ -41,12 +41,15 @@ def _runs(d: Mapping[str, Any], where: str) -> dict[str, tuple[Any, Any]]:
     return {k: (d[f"{k}_z_{where}"], d[f"{k}_y_{where}"]) for k in NAMES if f"{k}_z_{where}" in d}
 
 
-def _steps_fig(r: Mapping[str, Any], d: Mapping[str, Any], title: str, *, twin_main: bool,
+def _steps_fig(r: Mapping[str, Any], d: Mapping[str, Any], on: str, *, twin_main: bool,
                overlay: bool) -> Figure:
     """Step responses on the model (or the twin) with the other dotted."""
+    title = f"Step of {1e3 * step_height_m(r):.3g} mm in r_z on {on}"
     t = d["t_s"]
     ref = np.where(t >= step_time_s(r) - 1e-12, step_height_m(r), 0.0)
-    main, other = (_runs(d, "twin"), _runs(d, "model")) if twin_main else (_runs(d, "model"), _runs(d, "twin"))
+    main, other = _runs(d, "model"), _runs(d, "twin")
+    if twin_main:
+        main, other = other, main
     if twin_main:
         other = {k: v for k, v in other.items() if k in main}
     return step_plot(t, main, reference=ref, title=title, styles=STYLES,
@@ -100,7 +103,7 @@ def _step_table(n: Mapping[str, Any], caption: str, rms: Mapping[str, Any] | Non
 
 
 def fem_section(r: Mapping[str, Any]) -> Section:
-    """Controllers designed on the engineer's FEM model (Fig. 4.9-4.11).
+    """Render the controllers designed on the engineer's FEM model (Fig. 4.9-4.11).
 
     Parameters
     ----------
@@ -122,7 +125,7 @@ def fem_section(r: Mapping[str, Any]) -> Section:
              _closed_loop_fig(figs["fig4_10"]))
     s.figure("Fig. 4.11", "Step responses on the FEM model (solid/dashed) and on the twin "
              "(dotted, only for controllers that are stable on the twin).",
-             _steps_fig(r, figs["fig4_11"], f"Step of {1e3 * step_height_m(r):.3g} mm in r_z on the FEM model", twin_main=False,
+             _steps_fig(r, figs["fig4_11"], "the FEM model", twin_main=False,
                         overlay=True))
     s.table(_jtable(d, f"J table for the FEM design (gamma4 = {d['gamma4']:.4g}, "
                        f"gamma9 = {d['gamma9']:.4g})", thesis=False))
@@ -149,14 +152,15 @@ def _nominal_text(n: Mapping[str, Any]) -> tuple[str, str]:
           "beta1 rho; 0] with rho = K1(0)/K2(0), is smallest at rho = beta2^2/(1 + beta2^2) and the "
           "H-infinity optimum, whose peak lies elsewhere, leaves rho free), so K9_NP settles short "
           "of the step; the static prefilter c gives z = r_z at DC on the model, at the price of "
-          f"J9 = {fmt(n['J_model']['K9_NP_dc']['J9'])} instead of {fmt(n['J_model']['K9_NP']['J9'])}. "
+          f"J9 = {fmt(n['J_model']['K9_NP_dc']['J9'])} instead of "
+          f"{fmt(n['J_model']['K9_NP']['J9'])}. "
           f"J9(K4_NP)/J9(K9_NP_dc) = {n['ratio_model_dc']:.3g} on the model, "
           f"{n['ratio_truth_dc']:.3g} on the truth.")
     return ratio, dc
 
 
 def nominal_section(r: Mapping[str, Any]) -> Section:
-    """Controllers designed on the identified model (Table 5.1, Fig. 5.1-5.5).
+    """Render the controllers designed on the identified model (Table 5.1, Fig. 5.1-5.5).
 
     Parameters
     ----------
@@ -179,12 +183,12 @@ def nominal_section(r: Mapping[str, Any]) -> Section:
              "twin's exact FRF).", _closed_loop_fig(figs["fig5_2"]))
     steps = figs["fig5_4_5_5"]
     s.figure("Fig. 5.4", "Simulated step responses on the identified model.",
-             _steps_fig(r, steps, f"Step of {1e3 * step_height_m(r):.3g} mm in r_z on the identified model", twin_main=False,
+             _steps_fig(r, steps, "the identified model", twin_main=False,
                         overlay=False))
     if _runs(steps, "twin"):
         s.figure("Fig. 5.5", "Step responses measured on the twin (noise, quantization and the "
                  "nonlinearity included), with the model's prediction dotted.",
-                 _steps_fig(r, steps, f"Step of {1e3 * step_height_m(r):.3g} mm in r_z on the twin", twin_main=True, overlay=True))
+                 _steps_fig(r, steps, "the twin", twin_main=True, overlay=True))
     s.table(_step_table(n, "Step-response figures on the model and the twin",
                         rms=n.get("rms_model_vs_twin_rel_step")))
     return s

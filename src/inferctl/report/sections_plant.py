@@ -23,7 +23,7 @@ def _with_vlines(fig: Figure, xs: tuple[float, ...]) -> Figure:
 
 
 def plant_section(r: Mapping[str, Any]) -> Section:
-    """The twin's modes, the engineer's model and the mode shapes (Fig. 2.3 table, Fig. 2.4).
+    """Render the twin's modes, the engineer's model and the mode shapes (Fig. 2.3 table, Fig. 2.4).
 
     Parameters
     ----------
@@ -68,7 +68,7 @@ def _fig2_3(r: Mapping[str, Any]) -> Figure:
 
 
 def experiment_section(r: Mapping[str, Any]) -> Section:
-    """The measured plant FRF against the truth and the FEM model (Fig. 2.3, 2.5).
+    """Render the measured plant FRF against the truth and the FEM model (Fig. 2.3, 2.5).
 
     Parameters
     ----------
@@ -110,7 +110,7 @@ def experiment_section(r: Mapping[str, Any]) -> Section:
 
 
 def kexp_section(r: Mapping[str, Any]) -> Section:
-    """The experimental controller's loop and margins (Fig. 4.6, Table 4.1).
+    """Render the experimental controller's loop and margins (Fig. 4.6, Table 4.1).
 
     Parameters
     ----------
