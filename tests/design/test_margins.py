@@ -4,6 +4,7 @@ import control
 import numpy as np
 import pytest
 
+from inferctl.design.kexp import design_kexp
 from inferctl.design.margins import loop_frd, margins_from_frd, margins_from_model
 from inferctl.lti.frd import FrequencyResponse
 
@@ -64,8 +65,6 @@ def test_resonant_loop_vs_python_control_continuous_and_discrete():
     s = control.tf("s")
     wn = TWO_PI * 35
     gy = 1e-3 * (s**2 + 0.02 * wn * s + (0.8 * wn) ** 2) / (s**2 * (s**2 + 0.04 * wn * s + wn**2))
-    from inferctl.design.kexp import design_kexp
-
     K = design_kexp(gy).K_continuous
     L = control.series(K, control.ss(gy))
     gm, pm, sm, _wpc, _wgc, _wms = control.stability_margins(L)

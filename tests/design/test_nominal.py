@@ -10,6 +10,7 @@ from inferctl.design import problems as pr
 from inferctl.design.kexp import design_kexp
 from inferctl.design.nominal import design_nominal, step_metrics, step_responses
 from inferctl.design.weights import Weights
+from inferctl.lti.frd import FrequencyResponse
 
 TWO_PI = 2 * np.pi
 
@@ -74,8 +75,6 @@ def test_nominal_design_inferential_beats_standard():
     # final controllers: K9 has inputs [r_z, e_y]; both stabilize G; J from the final K9 on data
     assert list(nd.K9.input_labels) == ["r_z", "e_y"]
     assert pr.internal_stability(G, nd.K9).stable and pr.internal_stability(G, nd.K4).stable
-    from inferctl.lti.frd import FrequencyResponse
-
     om = np.geomspace(TWO_PI * 1e-3, TWO_PI * 1e4, 20000)
     Gf = FrequencyResponse.from_system(G, om)
     assert pr.J9(Gf, nd.K9, wts).value == pytest.approx(nd.gamma9, rel=1e-3)

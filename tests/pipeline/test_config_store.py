@@ -8,6 +8,7 @@ import pytest
 from inferctl._io import atomic_write_json
 from inferctl.errors import DataError
 from inferctl.pipeline.config import load_config
+from inferctl.pipeline.stages import twin_params
 from inferctl.pipeline.store import StageCache
 
 
@@ -70,8 +71,6 @@ def test_order_auto_or_integer():
 
 
 def test_twin_params_override_and_errors():
-    from inferctl.pipeline.stages import twin_params
-
     # TwinParams default zeta_flexible is 0.008 (documented in inferctl.plant.twin)
     assert twin_params(load_config()).zeta_flexible == 0.008
     p = twin_params(load_config(overrides={"twin": {"params": {"zeta_flexible": 0.01,

@@ -58,7 +58,13 @@ class Reporter:
 
     @contextmanager
     def session(self) -> Iterator[Reporter]:
-        """Open the live display for the duration of a run."""
+        """Open the live display for the duration of a run.
+
+        Yields
+        ------
+        Reporter
+            This reporter.
+        """
         if not self.enabled:
             yield self
             return
@@ -76,7 +82,20 @@ class Reporter:
 
     @contextmanager
     def stage(self, name: str, total: float = 1.0) -> Iterator[ProgressCallback]:
-        """Time a stage and yield a ``(done, total)`` callback that advances its bar."""
+        """Time a stage and yield a ``(done, total)`` callback that advances its bar.
+
+        Parameters
+        ----------
+        name : str
+            Label of the bar (and key of ``timings_s``).
+        total : float
+            Initial total of the bar.
+
+        Yields
+        ------
+        callable
+            ``update(done, total)``.
+        """
         t0 = time.perf_counter()
         task = self._progress.add_task(name, total=total) if self._progress else None
 

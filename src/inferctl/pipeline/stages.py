@@ -48,13 +48,43 @@ _SEED_OFFSETS = {"pilot_phases": 1, "pilot_noise": 2, "id_phases": 3, "id_noise"
 
 
 def seed_for(cfg: RunConfig, stream: str) -> int:
-    """Seed of one random stream of the run (phases, noise, ...), derived from the master seed."""
+    """Seed of one random stream of the run (phases, noise, ...), derived from the master seed.
+
+    Parameters
+    ----------
+    cfg : RunConfig
+        The configuration (its master seed).
+    stream : str
+        One of ``pilot_phases``, ``pilot_noise``, ``id_phases``, ``id_noise``, ``step_noise``.
+
+    Returns
+    -------
+    int
+        A seed independent of the other streams' (``numpy.random.SeedSequence``).
+    """
     return int(np.random.SeedSequence([cfg.seed, _SEED_OFFSETS[stream]]).generate_state(1)[0])
 
 
 # ----------------------------------------------------------------------------- plant (Ch. 2)
 def twin_params(cfg: RunConfig) -> TwinParams:
-    """Twin parameters from the ``[twin]`` section (defaults: :class:`TwinParams`)."""
+    """Twin parameters from the ``[twin]`` section (defaults: :class:`TwinParams`).
+
+    Parameters
+    ----------
+    cfg : RunConfig
+        Reads ``[twin]``: ``noise``, ``nonlinearity`` and ``params`` (scalar fields of
+        :class:`TwinParams`).
+
+    Returns
+    -------
+    TwinParams
+        The parameters.
+
+    Raises
+    ------
+    DataError
+        For an unknown or non-scalar parameter or a non-numeric value.
+    """
     sec = cfg.section("twin")
     p = TwinParams()
     fields = {f.name: f for f in dataclasses.fields(TwinParams)}
@@ -75,26 +105,69 @@ def twin_params(cfg: RunConfig) -> TwinParams:
 
 
 def build_twin(cfg: RunConfig) -> DigitalTwin:
-    """Build the digital twin (SPEC stage 1)."""
+    """Build the digital twin (SPEC stage 1).
+
+    Parameters
+    ----------
+    cfg : RunConfig
+        Reads ``[twin]``.
+
+    Returns
+    -------
+    DigitalTwin
+        The twin.
+    """
     return DigitalTwin.build(twin_params(cfg))
 
 
 @dataclass(frozen=True, eq=False)
 class EngineerModel:
-    """The engineer's first-principles FEM model (Sec. 2.3, Fig. 2.5): continuous ``u -> [z, y]``."""
+    """The engineer's first-principles FEM model (Sec. 2.3, Fig. 2.5): continuous ``u -> [z, y]``.
+
+    Attributes
+    ----------
+    sys : control.StateSpace
+        Continuous-time model ``u -> [z, y]``.
+    modes_hz : ndarray
+        Its eigenfrequencies (Hz).
+    """
 
     sys: control.StateSpace
     modes_hz: NDArray[np.float64]
 
 
 def engineer_model_stage(cfg: RunConfig) -> EngineerModel:
-    """Engineer's FEM model with the thesis's data (symmetric, no delay, few modes)."""
+    """Engineer's FEM model with the thesis's data (symmetric, no delay, few modes).
+
+    Parameters
+    ----------
+    cfg : RunConfig
+        Unused (the model has no options).
+
+    Returns
+    -------
+    EngineerModel
+        The model and its modes.
+    """
     return EngineerModel(engineer_model(), engineer_modes_hz())
 
 
 # ----------------------------------------------------------------------------- experiments
 def multisine_spec(cfg: RunConfig, ts_s: float) -> MultisineSpec:
-    """Multisine specification of the ``[experiment]`` section (Sec. 2.2.3)."""
+    """Multisine specification of the ``[experiment]`` section (Sec. 2.2.3).
+
+    Parameters
+    ----------
+    cfg : RunConfig
+        Reads ``[experiment]``.
+    ts_s : float
+        Sampling time (s) of the plant.
+
+    Returns
+    -------
+    MultisineSpec
+        The design parameters.
+    """
     ex = cfg.section("experiment")
     return MultisineSpec(
         ts_s=ts_s,
@@ -129,7 +202,18 @@ class KexpStage:
 
 
 def kexp_params(cfg: RunConfig) -> LeadLagIntegrator:
-    """Corner frequencies of ``K_exp`` from the ``[kexp]`` section (gain set later)."""
+    """Corner frequencies of ``K_exp`` from the ``[kexp]`` section (gain set later).
+
+    Parameters
+    ----------
+    cfg : RunConfig
+        Reads ``[kexp]``.
+
+    Returns
+    -------
+    LeadLagIntegrator
+        Unit-gain ``K_exp``.
+    """
     k = cfg.section("kexp")
     return LeadLagIntegrator(gain=1.0, fz_hz=k["fz_hz"], fp_hz=k["fp_hz"], fi_hz=k["fi_hz"],
                              fr_hz=k["fr_hz"])
@@ -143,6 +227,24 @@ def kexp_stage(cfg: RunConfig, twin: DigitalTwin, fem: EngineerModel, *, pilot_p
     FRF needs a stabilizing controller, so the pilot runs with the gain from the FEM model;
     the gain is then set from the pilot FRF so that the first crossover of ``|Gy K|`` is at
     ``crossover_hz`` (11 Hz).
+
+    Parameters
+    ----------
+    cfg : RunConfig
+        Reads ``[kexp]``, ``[experiment]`` and the seed.
+    twin : DigitalTwin
+        The plant of the pilot run.
+    fem : EngineerModel
+        The engineer's model (first tuning).
+    pilot_periods : int
+        Periods of the pilot experiment.
+    progress : callable, optional
+        ``progress(message, fraction_done)``.
+
+    Returns
+    -------
+    KexpStage
+        The tuned controller, the one tuned on the model, and the pilot FRF.
     """
     params = kexp_params(cfg)
     fc = cfg.section("kexp")["crossover_hz"]
