@@ -12,14 +12,16 @@ import pytest
 
 from inferctl.errors import DataError
 from inferctl.identify import (
+    FitOptions,
+    LawsonOptions,
     RationalProblem,
     control_relevant_factors,
+    equiripple,
     fit_control_relevant,
     lawson_fit,
+    local_maxima,
     model_factors,
 )
-from inferctl.identify.fit import equiripple
-from inferctl.identify.lawson import local_maxima
 from inferctl.lti.frd import FrequencyResponse
 
 
@@ -32,18 +34,18 @@ def test_true_order_recovers_beam_like_plant(beam_case):
     fit = fit_control_relevant(
         fac, beam_case.De, beam_case.Ne2, 1.0, order=beam_case.G.nstates, K_exp=beam_case.K
     )
-    assert _rel(fit.factors_model_.data, fac.data.data) < 1e-8
+    assert _rel(fit.factors_model.data, fac.data.data) < 1e-8
     # the state-space model reproduces the plant itself (independent of the fit's grid values)
     Gt = FrequencyResponse.from_system(beam_case.G, beam_case.omega)
-    Gm = FrequencyResponse.from_system(fit.model_, beam_case.omega)
+    Gm = FrequencyResponse.from_system(fit.model, beam_case.omega)
     assert _rel(Gm.data, Gt.data) < 1e-6
-    assert fit.model_.output_labels == ["z", "y"]
-    assert fit.stable_under_K_exp_ is True
+    assert fit.model.output_labels == ["z", "y"]
+    assert fit.stable_under_K_exp is True
     # model factors recomputed from the state-space model agree with the fitted factors
-    mf = model_factors(fit.model_, beam_case.De, beam_case.Ne2, 1.0)
-    assert _rel(mf.data, fit.factors_model_.data) < 1e-8
+    mf = model_factors(fit.model, beam_case.De, beam_case.Ne2, 1.0)
+    assert _rel(mf.data, fit.factors_model.data) < 1e-8
     true_poles = np.sort_complex(beam_case.G.poles())
-    fit_poles = np.sort_complex(fit.model_.poles())
+    fit_poles = np.sort_complex(fit.model.poles())
     np.testing.assert_allclose(fit_poles, true_poles, atol=1e-7)
 
 
@@ -61,7 +63,7 @@ def test_random_stable_models_recovered_up_to_order_20(n):
     F = np.stack([C / d, B / d, A / d], axis=1)
     L = np.stack([0 * z, c, De], axis=1)
     prob = RationalProblem(z, F, L, np.diag([1.25, 1.0, 1.0]), (n, n, n))
-    res = lawson_fit(prob, n_lawson=3)
+    res = lawson_fit(prob, LawsonOptions(n_lawson=3))
     model = res.values / np.sum(L * res.values, axis=1)[:, None]
     assert _rel(model, F) < 1e-8
     # poles = roots of A: eigenvalues of the comrade realization
@@ -77,7 +79,7 @@ def test_lawson_equioscillation_real_rational_minimax(m):
     F = np.stack([np.exp(x), np.ones_like(x)], axis=1).astype(complex)
     L = np.tile([0.0, 1.0], (x.size, 1)).astype(complex)
     prob = RationalProblem(x.astype(complex), F, L, np.eye(2), (m, m))
-    res = lawson_fit(prob, n_lawson=150, lawson_tol=1e-12)
+    res = lawson_fit(prob, LawsonOptions(n_lawson=150, lawson_tol=1e-12))
     # alternation theorem: 2m + 2 = n_par + 1 extremal points of equal height
     idx, n1 = equiripple(res.sigma, prob.n_par + 1)
     assert n1 == prob.n_par + 1
@@ -98,16 +100,16 @@ def test_lawson_equioscillation_real_rational_minimax(m):
 def test_lower_order_equiripple_and_diagnostics(beam_case):
     fac = control_relevant_factors(beam_case.cl, beam_case.De, W=[1.25, 1, 1])
     fit = fit_control_relevant(fac, beam_case.De, beam_case.Ne2, 1.0, order=9, K_exp=beam_case.K)
-    assert fit.n_par_ == 9 + 2 * 10
-    assert fit.hinf_fit_error_ < 0.85 * fit.hinf_per_iteration_[0]
-    assert fit.hinf_fit_error_ == pytest.approx(np.max(fit.sigma_))
-    assert set(fit.lawson_weights_) >= {4, 5, 15, 50}
-    assert set(fit.error_sigma_) >= {4, 5, 15, 50}
-    assert 1 <= fit.equiripple_points_.size <= fit.n_par_ + 1
+    assert fit.n_par == 9 + 2 * 10
+    assert fit.hinf_fit_error < 0.85 * fit.hinf_per_iteration[0]
+    assert fit.hinf_fit_error == pytest.approx(np.max(fit.sigma))
+    assert set(fit.lawson_weights) >= {4, 5, 15, 50}
+    assert set(fit.error_sigma) >= {4, 5, 15, 50}
+    assert 1 <= fit.equiripple_points.size <= fit.n_par + 1
     # the extremal points equalize: several maxima within 1 % (complex data: between 2 and n_par+1)
-    assert 2 <= fit.n_equiripple_1pct_ <= fit.n_par_ + 1
-    assert fit.criterion_per_iteration_.size == fit.n_iter_
-    assert fit.condition_number_ < 1e8
+    assert 2 <= fit.n_equiripple_1pct <= fit.n_par + 1
+    assert fit.criterion_per_iteration.size == fit.n_iter
+    assert fit.condition_number < 1e8
 
 
 def test_errors(beam_case):
@@ -125,13 +127,14 @@ def test_errors(beam_case):
         fit_control_relevant(fac, De12, Ne12, order=4)
     with pytest.raises(DataError, match="does not stabilize"):
         fit_control_relevant(
-            fac, beam_case.De, beam_case.Ne2, order=11, n_lawson=2, K_exp=30.0 * beam_case.K,
-            on_unstable="raise",
+            fac, beam_case.De, beam_case.Ne2, order=11, K_exp=30.0 * beam_case.K,
+            options=FitOptions(lawson=LawsonOptions(n_lawson=2), on_unstable="raise"),
         )
     flagged = fit_control_relevant(
-        fac, beam_case.De, beam_case.Ne2, order=11, n_lawson=2, K_exp=30.0 * beam_case.K
+        fac, beam_case.De, beam_case.Ne2, order=11, K_exp=30.0 * beam_case.K,
+        options=FitOptions(lawson=LawsonOptions(n_lawson=2)),
     )
-    assert flagged.stable_under_K_exp_ is False
+    assert flagged.stable_under_K_exp is False
 
 
 def test_lawson_monotone_and_equiripple_on_beam_like_order_9(beam_case):
@@ -148,14 +151,14 @@ def test_lawson_monotone_and_equiripple_on_beam_like_order_9(beam_case):
     """
     fac = control_relevant_factors(beam_case.cl, beam_case.De, W=[1.25, 1, 1])
     fit = fit_control_relevant(fac, beam_case.De, beam_case.Ne2, 1.0, order=9, K_exp=beam_case.K)
-    h = fit.hinf_per_iteration_
-    assert fit.hinf_fit_error_ <= h[0]
-    assert fit.hinf_fit_error_ <= 0.8 * h[0]
+    h = fit.hinf_per_iteration
+    assert fit.hinf_fit_error <= h[0]
+    assert fit.hinf_fit_error <= 0.8 * h[0]
     running_best = np.minimum.accumulate(h)
     assert np.all(h[1:] <= 1.02 * running_best[:-1] + 1e-15)
-    hp = fit.hinf_polish_per_iteration_
+    hp = fit.hinf_polish_per_iteration
     assert hp.size >= 1 and np.all(np.diff(hp) <= 0)
-    assert fit.hinf_fit_error_ <= np.min(h) + 1e-15
-    lm = local_maxima(fit.sigma_)
-    assert np.sum(fit.sigma_[lm] >= 0.95 * fit.hinf_fit_error_) >= 3
-    assert fit.stable_under_K_exp_ is True
+    assert fit.hinf_fit_error <= np.min(h) + 1e-15
+    lm = local_maxima(fit.sigma)
+    assert np.sum(fit.sigma[lm] >= 0.95 * fit.hinf_fit_error) >= 3
+    assert fit.stable_under_K_exp is True

@@ -1,31 +1,66 @@
 """Control-relevant coprime-factor identification (thesis Ch. 4).
 
+- :func:`identify_control_relevant`: the method on the user's own closed-loop FRF, ``K_exp``
+  and weights (factors, order scan, fit), in the coordinates of the shaped plant.
 - :func:`control_relevant_factors`, :func:`model_factors`: eq. (4.8) for data and models.
-- :func:`fit_control_relevant`: RMFD fit of eq. (4.9)/(4.10) (SK + Gauss-Newton + Lawson).
-- :func:`select_order`: criterion against order.
+- :func:`fit_control_relevant`: RMFD fit of eq. (4.9)/(4.10) (SK + Levenberg-Marquardt +
+  Lawson + minimax polish), options :class:`FitOptions`, :class:`LawsonOptions`,
+  :class:`PolishOptions`.
+- :func:`select_order`: criterion against order, rule :class:`OrderRule`.
 - :func:`arnoldi_basis`: orthonormal polynomial basis on the data.
+
+Derivations: ``docs/identification.md``.
 """
 
 from inferctl.identify.basis import OrthonormalBasis, arnoldi_basis
+from inferctl.identify.control_relevant import (
+    ControlRelevantIdentification,
+    IdentificationOptions,
+    controller_row,
+    identify_control_relevant,
+    model_factors_shaped,
+    shaped_closed_loop,
+    shaping_rows,
+)
 from inferctl.identify.crfactors import CRFactors, control_relevant_factors, model_factors
-from inferctl.identify.fit import CRFit, fit_control_relevant
-from inferctl.identify.lawson import RationalProblem, lawson_fit
+from inferctl.identify.diagnostics import equiripple, local_maxima
+from inferctl.identify.fit import CRFit, FitOptions, fit_control_relevant
+from inferctl.identify.lawson import LawsonOptions, LawsonResult, lawson_fit
 from inferctl.identify.model import ClosedLoopCheck, closed_loop_check, coprime_factors_ss
-from inferctl.identify.order import OrderSelection, select_order
+from inferctl.identify.order import OrderRule, OrderSelection, select_order
+from inferctl.identify.polish import PolishOptions, minimax_polish
+from inferctl.identify.rational import RationalProblem
+from inferctl.identify.rmfd import build_problem
 
 __all__ = [
     "CRFactors",
     "CRFit",
     "ClosedLoopCheck",
+    "ControlRelevantIdentification",
+    "FitOptions",
+    "IdentificationOptions",
+    "LawsonOptions",
+    "LawsonResult",
+    "OrderRule",
     "OrderSelection",
     "OrthonormalBasis",
+    "PolishOptions",
     "RationalProblem",
     "arnoldi_basis",
+    "build_problem",
     "closed_loop_check",
     "control_relevant_factors",
+    "controller_row",
     "coprime_factors_ss",
+    "equiripple",
     "fit_control_relevant",
+    "identify_control_relevant",
     "lawson_fit",
+    "local_maxima",
+    "minimax_polish",
     "model_factors",
+    "model_factors_shaped",
     "select_order",
+    "shaped_closed_loop",
+    "shaping_rows",
 ]

@@ -35,6 +35,8 @@ from numpy.typing import ArrayLike, NDArray
 from inferctl._checks import as_array
 from inferctl.errors import DataError, ShapeError
 
+__all__ = ["OrthonormalBasis", "arnoldi_basis", "monomial_values"]
+
 
 @dataclass(frozen=True, eq=False)
 class OrthonormalBasis:

@@ -26,6 +26,8 @@ from inferctl._checks import as_array
 from inferctl.errors import ShapeError
 from inferctl.lti.frd import FrequencyResponse
 
+__all__ = ["CRFactors", "control_relevant_factors", "model_factors"]
+
 
 @dataclass(frozen=True, eq=False)
 class CRFactors:

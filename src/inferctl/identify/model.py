@@ -9,7 +9,7 @@ pole-zero cancellation is created.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import control
@@ -17,9 +17,19 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from inferctl._checks import as_array
-from inferctl.errors import ShapeError
+from inferctl.errors import DataError, ShapeError
+from inferctl.identify.basis import OrthonormalBasis
 from inferctl.lti.ssops import stability_of_matrix
 from inferctl.lti.timebase import Continuous, Discrete, TimeBase, timebase_of
+
+__all__ = [
+    "ClosedLoopCheck",
+    "closed_loop_check",
+    "coprime_factors_ss",
+    "plant_state_space",
+    "stabilization_guard",
+    "timebase_point",
+]
 
 
 @dataclass(frozen=True, eq=False)
@@ -141,3 +151,61 @@ def timebase_point(tb: TimeBase, omega_rad_s: NDArray) -> NDArray[np.complex128]
     if isinstance(tb, Continuous):
         return 1j * w
     raise ShapeError(f"unknown time base {tb!r}")
+
+
+def stabilization_guard(
+    K: control.LTI, n_out: int, n_y: int, tb: TimeBase
+) -> Callable[[OrthonormalBasis, list[NDArray]], bool]:
+    """Cheap closed-loop test (numpy only) of ``u = -K y`` on a candidate ``[C; B] / A``.
+
+    Same convention as :func:`closed_loop_check`; used as the admissibility guard of the
+    Lawson and minimax iterations (a denominator whose zeros the grid does not see, near
+    or outside the stability boundary, makes ``K`` fail to stabilize the candidate).
+
+    Parameters
+    ----------
+    K : control.LTI
+        The experimental controller (``u`` from the measured outputs).
+    n_out : int
+        Rows of ``[C; B]`` (plant outputs ``z`` then ``y``).
+    n_y : int
+        Measured outputs (the last ``n_y`` rows).
+    tb : TimeBase
+        Time base of the grid.
+
+    Returns
+    -------
+    callable
+        ``ok(basis, coefs) -> bool``: the closed loop of the realized candidate with ``K``
+        is stable with margin 1e-9.
+    """
+    Ks = control.ss(K)
+    Ak, Bk, Ck, Dk = (np.atleast_2d(np.asarray(m, dtype=float)) for m in (Ks.A, Ks.B, Ks.C, Ks.D))
+    discrete = isinstance(tb, Discrete)
+
+    def ok(basis: OrthonormalBasis, coefs: list[NDArray]) -> bool:
+        n = basis.degree
+        nums = np.zeros((n_out, n + 1))
+        for r in range(n_out):
+            nums[r, : coefs[r].size] = coefs[r]
+        try:
+            A, B, C, D = basis.realize(nums, coefs[-1])
+        except DataError:
+            return False
+        Cy, Dy = C[n_out - n_y :], D[n_out - n_y :]
+        try:
+            E = np.linalg.inv(np.eye(Dk.shape[0]) + Dk @ Dy)
+        except np.linalg.LinAlgError:
+            return False
+        nk = Ak.shape[0]
+        Acl = np.zeros((n + nk, n + nk))
+        Acl[:n, :n] = A - B @ E @ Dk @ Cy
+        Acl[:n, n:] = -B @ E @ Ck
+        Acl[n:, :n] = Bk @ (Cy - Dy @ E @ Dk @ Cy)
+        Acl[n:, n:] = Ak - Bk @ Dy @ E @ Ck
+        if not np.all(np.isfinite(Acl)):
+            return False
+        ev = np.linalg.eigvals(Acl)
+        return bool(np.max(np.abs(ev)) < 1 - 1e-9) if discrete else bool(np.max(ev.real) < -1e-9)
+
+    return ok

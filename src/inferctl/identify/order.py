@@ -1,8 +1,9 @@
 """Model-order selection by the control-relevant criterion (thesis Sec. 4.5.3: order 9).
 
-The grid H-infinity fit error of eq. (4.9) is computed for a range of orders; the chosen
-order is the smallest one whose error is within ``factor`` of the best error over the range
-(the point where more parameters stop paying), with the reason stated in the result.
+The grid H-infinity fit error of eq. (4.9) is computed for a range of orders
+(:func:`select_order`); the chosen order is the smallest one whose error is within a
+factor of the best over the range, the point where more parameters stop paying
+(:func:`choose_order`, rule :class:`OrderRule`), with the reason stated in the result.
 """
 
 from __future__ import annotations
@@ -10,13 +11,40 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
+import control
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from inferctl.errors import DataError
 from inferctl.identify.crfactors import CRFactors
-from inferctl.identify.fit import CRFit, fit_control_relevant
+from inferctl.identify.fit import CRFit, FitOptions, fit_control_relevant
 from inferctl.lti.frd import FrequencyResponse
+
+__all__ = ["OrderRule", "OrderSelection", "choose_order", "select_order"]
+
+#: Errors below this fraction of the largest data factor count as equal (round-off level).
+_ROUNDOFF_FLOOR = 1e-9
+
+
+@dataclass(frozen=True)
+class OrderRule:
+    """The order-selection rule of :func:`choose_order`.
+
+    Attributes
+    ----------
+    factor : float
+        An order is acceptable when its error is ``<= factor * min(errors)`` (plus a
+        round-off floor of 1e-9 times the largest data factor); ``>= 1``.
+    require_stable : bool
+        Only orders whose fit is stabilized by ``K_exp`` are eligible (when ``K_exp`` is given).
+    """
+
+    factor: float = 1.2
+    require_stable: bool = True
+
+    def __post_init__(self) -> None:
+        if not self.factor >= 1:
+            raise DataError(f"factor must be >= 1, got {self.factor}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -28,7 +56,8 @@ class OrderSelection:
     orders : ndarray of int
         Orders tried.
     hinf_fit_error : ndarray
-        Grid H-infinity fit error (eq. (4.9)) per order (``inf`` if the fit failed).
+        Grid H-infinity fit error (eq. (4.9)) per order (``inf`` if the fit failed or, with
+        ``require_stable``, is not stabilized by ``K_exp``).
     stable_under_K_exp : list of bool or None
         Closed-loop stability of each fit with ``K_exp`` (``None`` if not checked).
     chosen_order : int
@@ -47,6 +76,49 @@ class OrderSelection:
     fits: dict[int, CRFit]
 
 
+def choose_order(
+    orders: NDArray[np.int_],
+    errors: NDArray[np.float64],
+    stable: Sequence[bool | None],
+    rule: OrderRule,
+    *,
+    floor: float = 0.0,
+) -> tuple[int, str]:
+    """Apply the selection rule: the smallest order within ``rule.factor`` of the best error.
+
+    Parameters
+    ----------
+    orders : ndarray of int
+        Orders, ascending.
+    errors : ndarray
+        Error per order (``inf`` for ineligible orders); at least one finite.
+    stable : sequence of bool or None
+        Stability under ``K_exp`` per order (for the reason text).
+    rule : OrderRule
+        The rule.
+    floor : float
+        Absolute round-off floor added to the threshold.
+
+    Returns
+    -------
+    index : int
+        Index of the chosen order in ``orders``.
+    reason : str
+        Why it was chosen.
+    """
+    best = float(np.min(errors))
+    ok = np.flatnonzero(errors <= rule.factor * best + floor)
+    i = int(ok[0])
+    n_best = int(orders[int(np.argmin(errors))])
+    reason = (
+        f"smallest order with grid H-infinity fit error {errors[i]:.4g} within a factor "
+        f"{rule.factor:g} of the best {best:.4g} (order {n_best}) over orders {orders.tolist()}"
+    )
+    if rule.require_stable and any(s is False for s in stable):
+        reason += "; orders not stabilized by K_exp were excluded"
+    return i, reason
+
+
 def select_order(
     factors: CRFactors,
     De: FrequencyResponse,
@@ -54,12 +126,14 @@ def select_order(
     V2: ArrayLike = 1.0,
     *,
     orders: Sequence[int],
-    factor: float = 1.2,
-    require_stable: bool = True,
+    options: FitOptions | None = None,
+    rule: OrderRule | None = None,
+    K_exp: control.LTI | None = None,
+    shaping: ArrayLike | None = None,
+    output_names: Sequence[str] | None = None,
     progress: Callable[[float, float], None] | None = None,
-    **fit_kwargs: object,
 ) -> OrderSelection:
-    """Fit every order in ``orders`` and choose the smallest one within ``factor`` of the best.
+    """Fit every order in ``orders`` and choose one by ``rule`` (:func:`choose_order`).
 
     Parameters
     ----------
@@ -67,57 +141,50 @@ def select_order(
         As for :func:`~inferctl.identify.fit.fit_control_relevant`.
     orders : sequence of int
         Orders to try (ascending after sorting).
-    factor : float
-        An order is acceptable when its error is ``<= factor * min(errors)`` (plus a round-off
-        floor of 1e-9 times the largest data factor).
-    require_stable : bool
-        With ``K_exp`` in ``fit_kwargs``: only orders whose fit is stabilized by ``K_exp``
-        are eligible.
+    options : FitOptions, optional
+        Options of every fit (default :class:`~inferctl.identify.fit.FitOptions`).
+    rule : OrderRule, optional
+        Selection rule (default :class:`OrderRule`: factor 1.2, stabilized fits only).
+    K_exp, shaping, output_names
+        Passed to :func:`~inferctl.identify.fit.fit_control_relevant`.
     progress : callable, optional
         Called as ``progress(done, total)`` after each order.
-    **fit_kwargs
-        Passed to :func:`~inferctl.identify.fit.fit_control_relevant`.
+
+    Returns
+    -------
+    OrderSelection
 
     Raises
     ------
     DataError
-        If no order could be fitted (each failure message is included).
+        If ``orders`` is empty or no order could be fitted (each failure message is included).
     """
+    r = OrderRule() if rule is None else rule
     ords = np.array(sorted({int(o) for o in orders}), dtype=int)
     if ords.size == 0:
         raise DataError("orders must contain at least one order")
-    if factor < 1:
-        raise DataError(f"factor must be >= 1, got {factor}")
     errs = np.full(ords.size, np.inf)
     stab: list[bool | None] = []
     fits: dict[int, CRFit] = {}
     failures: list[str] = []
     for i, n in enumerate(ords):
         try:
-            f = fit_control_relevant(factors, De, Ne2, V2, order=int(n), **fit_kwargs)  # type: ignore[arg-type]
+            f = fit_control_relevant(factors, De, Ne2, V2, order=int(n), options=options, K_exp=K_exp,
+                                     shaping=shaping, output_names=output_names)
         except DataError as exc:
             failures.append(f"order {n}: {exc}")
             stab.append(None)
             continue
         fits[int(n)] = f
-        stab.append(f.stable_under_K_exp_)
-        if not (require_stable and f.stable_under_K_exp_ is False):
-            errs[i] = f.hinf_fit_error_
+        stab.append(f.stable_under_K_exp)
+        if not (r.require_stable and f.stable_under_K_exp is False):
+            errs[i] = f.hinf_fit_error
         if progress is not None:
             progress(i + 1, ords.size + 1)
     if not np.any(np.isfinite(errs)):
         raise DataError("no order could be fitted (or none is stabilized by K_exp): " + "; ".join(failures))
-    best = float(np.min(errs))
     # errors at round-off level are equal: an absolute floor of 1e-9 of the data scale keeps
     # the rule from preferring order n+1 over n for 8e-13 against 1.1e-12 on exact data
-    floor = 1e-9 * float(np.max(np.abs(factors.data.data)))
-    ok = np.flatnonzero(errs <= factor * best + floor)
-    i = int(ok[0])
-    n_best = int(ords[int(np.argmin(errs))])
-    reason = (
-        f"smallest order with grid H-infinity fit error {errs[i]:.4g} within a factor {factor:g} "
-        f"of the best {best:.4g} (order {n_best}) over orders {ords.tolist()}"
-    )
-    if require_stable and any(s is False for s in stab):
-        reason += "; orders not stabilized by K_exp were excluded"
+    floor = _ROUNDOFF_FLOOR * float(np.max(np.abs(factors.data.data)))
+    i, reason = choose_order(ords, errs, stab, r, floor=floor)
     return OrderSelection(ords, errs, stab, int(ords[i]), reason, fits)
