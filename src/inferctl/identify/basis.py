@@ -92,6 +92,11 @@ class OrthonormalBasis:
     def monomial_matrix(self) -> NDArray[np.float64]:
         """Return ``T`` with ``phi_j(x) = sum_i T[i, j] x**i`` (lowest degree first).
 
+        Returns
+        -------
+        ndarray, shape (degree + 1, degree + 1)
+            Upper-triangular change of basis to monomials.
+
         Notes
         -----
         Conversion to monomials is inherently ill-conditioned at high degree; use it for
@@ -109,7 +114,18 @@ class OrthonormalBasis:
         return T
 
     def to_monomial(self, coeffs: ArrayLike) -> NDArray[np.float64]:
-        """Monomial coefficients (lowest degree first) of ``sum_j coeffs[..., j] phi_j``."""
+        """Monomial coefficients (lowest degree first) of ``sum_j coeffs[..., j] phi_j``.
+
+        Parameters
+        ----------
+        coeffs : array_like, shape (..., degree + 1)
+            Basis coefficients.
+
+        Returns
+        -------
+        ndarray, shape (..., degree + 1)
+            Monomial coefficients (ill-conditioned at high degree; see :meth:`monomial_matrix`).
+        """
         c = as_array(coeffs, "coeffs")
         if c.shape[-1] != self.degree + 1:
             raise ShapeError(
@@ -182,6 +198,11 @@ def arnoldi_basis(points: ArrayLike, weights: ArrayLike, degree: int) -> Orthono
     degree : int
         Highest degree ``n``.
 
+    Returns
+    -------
+    OrthonormalBasis
+        ``phi_0 .. phi_n`` on the grid with their recurrence.
+
     Raises
     ------
     DataError
@@ -220,6 +241,18 @@ def arnoldi_basis(points: ArrayLike, weights: ArrayLike, degree: int) -> Orthono
 
 
 def monomial_values(points: ArrayLike, degree: int) -> NDArray[np.complex128]:
-    """Monomials ``xi**j`` on the grid (for comparing condition numbers only, never for fitting)."""
+    """Monomials ``xi**j`` on the grid (for comparing condition numbers only, never for fitting).
+
+    Parameters
+    ----------
+    points : array_like, shape (n_points,)
+        Grid points.
+    degree : int
+        Highest degree.
+
+    Returns
+    -------
+    ndarray, shape (n_points, degree + 1)
+    """
     xi = as_array(points, "points", ndim=1, dtype=complex)
     return np.asarray(xi[:, None] ** np.arange(int(degree) + 1)[None, :], dtype=complex)

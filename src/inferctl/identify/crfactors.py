@@ -173,6 +173,18 @@ def model_factors(
         Constant input weight ``V2`` (scalar or ``n_y x n_y``).
     n_y : int, optional
         Number of measured outputs (last rows of ``G``); default ``Ne2.shape[1]``.
+
+    Returns
+    -------
+    FrequencyResponse
+        ``[Nz; Ny; D]`` of the model on the grid, shape ``(n_out + n_u, n_u)``.
+
+    Raises
+    ------
+    ShapeError
+        If the shapes of ``G``, ``De``, ``Ne2`` or ``V2`` do not fit.
+    DataError
+        If the grids differ.
     """
     Gf = G if isinstance(G, FrequencyResponse) else FrequencyResponse.from_system(G, De.omega_rad_s)
     Gf.at_grid_of(De)

@@ -228,12 +228,13 @@ def fit_control_relevant(
     >>> G = control.ss([[1.6, -0.8], [1.0, 0.0]], [[1.0], [0.0]],
     ...                [[0.1, 0.05], [0.2, -0.1]], [[0.0], [0.0]], dt=ts)
     >>> om = 2 * np.pi * np.linspace(1.0, 499.0, 200)
-    >>> Gf = FrequencyResponse.from_system(G, om).data[:, :, 0]
+    >>> Gfr = FrequencyResponse.from_system(G, om)
+    >>> Gf = Gfr.data[:, :, 0]
     >>> S = 1.0 / (1.0 + k * Gf[:, 1])
-    >>> cl = FrequencyResponse(om, np.stack([Gf[:, 0] * S, Gf[:, 1] * S, S], 1)[:, :, None],
-    ...                        ("z", "y", "u"), ("r_u",), ts)
+    >>> cl = Gfr.with_data(np.stack([Gf[:, 0] * S, Gf[:, 1] * S, S], 1)[:, :, None],
+    ...                    outputs=("z", "y", "u"), inputs=("r_u",))
     >>> de = 1.0 / np.sqrt(1.0 + (1.25**2 + 1.0) * k**2)
-    >>> De = FrequencyResponse(om, np.full((om.size, 1, 1), de + 0j), timebase=ts)
+    >>> De = Gfr.with_data(np.full((om.size, 1, 1), de + 0j), outputs=("h",), inputs=("h",))
     >>> Ne2 = De.with_data(De.data * k)
     >>> fac = control_relevant_factors(cl, De, W=[1.25, 1.0, 1.0])
     >>> fit = fit_control_relevant(fac, De, Ne2, order=2, K_exp=control.ss([], [], [], [[k]], dt=ts))

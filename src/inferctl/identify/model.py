@@ -62,7 +62,21 @@ def plant_state_space(
     outputs: Sequence[str] = ("z", "y"),
     inputs: Sequence[str] = ("u",),
 ) -> control.StateSpace:
-    """Wrap realization matrices as a python-control system ``u -> [z, y]`` with named signals."""
+    """Wrap realization matrices as a python-control system ``u -> [z, y]`` with named signals.
+
+    Parameters
+    ----------
+    A, B, C, D : array_like
+        Realization matrices.
+    timebase : TimeBase
+        Time base of the system.
+    outputs, inputs : sequence of str
+        Signal names (outputs default to ``y0, y1, ...`` if the count does not match).
+
+    Returns
+    -------
+    control.StateSpace
+    """
     C_ = as_array(C, "C", ndim=2)
     outs = list(outputs) if len(outputs) == C_.shape[0] else [f"y{i}" for i in range(C_.shape[0])]
     return control.ss(
@@ -83,6 +97,26 @@ def closed_loop_check(
 
     Negative feedback ``u = -K y + r`` (Sec. 4.5.1); the poles are those of the closed loop
     ``(I + K Gy)^{-1}`` realized in state space.
+
+    Parameters
+    ----------
+    G : control.StateSpace
+        Model ``u -> [z, y]``.
+    K : control.LTI
+        Controller ``u`` from the measured outputs.
+    n_y : int
+        Number of measured outputs (the last rows of ``G``).
+    tol : float
+        Stability margin.
+
+    Returns
+    -------
+    ClosedLoopCheck
+
+    Raises
+    ------
+    ShapeError
+        If ``K`` does not map ``n_y`` outputs to the inputs of ``G``.
     """
     Gss = control.ss(G)
     Kss = control.ss(K)
@@ -110,6 +144,20 @@ def coprime_factors_ss(
     ``v = C_d x_d + C_n x_n + M u + Dn V2^{-1} C_y x_g`` with ``M = D_d + D_n V2^{-1} D_y``
     is solved for ``u``; the states of ``G``, ``De``, ``Ne2`` are kept (no inverse of ``De``,
     no cancellation of unstable modes).  Outputs ``[Gz u; Gy u; u]``.
+
+    Parameters
+    ----------
+    G : control.StateSpace
+        Plant ``u -> [z, y]``.
+    De, Ne2 : control.StateSpace
+        Blocks of the co-inner LCF of the controller row.
+    V2 : array_like
+        Constant weight ``V2`` (scalar or ``n_y x n_y``).
+
+    Returns
+    -------
+    control.StateSpace
+        The factors ``[Nz; Ny; D]``, outputs named ``N<output>`` and ``D``.
     """
     g, d, nn = control.ss(G), control.ss(De), control.ss(Ne2)
     n_u = g.ninputs
@@ -144,7 +192,24 @@ def coprime_factors_ss(
 
 
 def timebase_point(tb: TimeBase, omega_rad_s: NDArray) -> NDArray[np.complex128]:
-    """Grid points ``xi_k``: ``exp(j w ts)`` (discrete) or ``j w`` (continuous), vectorized."""
+    """Grid points ``xi_k``: ``exp(j w ts)`` (discrete) or ``j w`` (continuous), vectorized.
+
+    Parameters
+    ----------
+    tb : TimeBase
+        Time base.
+    omega_rad_s : ndarray
+        Frequencies in rad/s.
+
+    Returns
+    -------
+    ndarray of complex
+
+    Raises
+    ------
+    ShapeError
+        For an unknown time base.
+    """
     w = np.asarray(omega_rad_s, dtype=float)
     if isinstance(tb, Discrete):
         return np.exp(1j * w * tb.ts_s)
