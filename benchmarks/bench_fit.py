@@ -8,7 +8,7 @@ LCF of ``H = [1.25 K, K, 1]`` (``inferctl.lti.coprime.coinner_lcf``); grid 1..49
 * ours: ``fit_control_relevant`` at order 9, up to 50 Lawson iterations then the
   trust-region LP polish of the max error (one common denominator, the RMFD of Sec. 4.4;
   minimizes the grid H-infinity error, eq. (4.9)); also without the polish, and the plain
-  least-squares start (``n_lawson=1``);
+  least-squares start (``LawsonOptions(n_lawson=1)``);
 * scikit-rf ``VectorFitting`` (continuous s, 9 poles: 1 real + 4 complex pairs, common to
   the three responses; least squares);
 * baryrat ``aaa``, one scalar AAA fit *per row* (three different denominators): degree 9
@@ -37,9 +37,15 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "identify"))
-from conftest import make_case
+from identify_support import make_case
 
-from inferctl.identify import control_relevant_factors, fit_control_relevant
+from inferctl.identify import (
+    FitOptions,
+    LawsonOptions,
+    PolishOptions,
+    control_relevant_factors,
+    fit_control_relevant,
+)
 
 ORDER = 9
 W = np.diag([1.25, 1.0, 1.0])
@@ -66,20 +72,18 @@ def main() -> None:
     z = np.exp(1j * case.omega * 1e-3)
     rows = []
 
-    t, fit = timed(
-        lambda: fit_control_relevant(fac, case.De, case.Ne2, 1.0, order=ORDER, n_lawson=50)
-    )
-    rows.append(("inferctl Lawson+SK+GN+polish (RMFD)", t, fit.hinf_fit_error_))
-    t2, fit2 = timed(
-        lambda: fit_control_relevant(fac, case.De, case.Ne2, 1.0, order=ORDER, n_lawson=50,
-                                     max_polish=0)
-    )
-    rows.append(("inferctl Lawson+SK+GN, no polish", t2, fit2.hinf_fit_error_))
-    t1, fit1 = timed(
-        lambda: fit_control_relevant(fac, case.De, case.Ne2, 1.0, order=ORDER, n_lawson=1,
-                                     max_polish=0)
-    )
-    rows.append(("inferctl SK+GN, no Lawson (H2)", t1, fit1.hinf_fit_error_))
+    no_polish = PolishOptions(max_iter=0)
+    variants = [
+        ("inferctl Lawson+SK+GN+polish (RMFD)", FitOptions(lawson=LawsonOptions(n_lawson=50))),
+        ("inferctl Lawson+SK+GN, no polish", FitOptions(lawson=LawsonOptions(n_lawson=50), polish=no_polish)),
+        ("inferctl SK+GN, no Lawson (H2)", FitOptions(lawson=LawsonOptions(n_lawson=1), polish=no_polish)),
+    ]
+    fits = []
+    for name, opts in variants:
+        t, f = timed(lambda o=opts: fit_control_relevant(fac, case.De, case.Ne2, 1.0, order=ORDER, options=o))
+        rows.append((name, t, f.hinf_fit_error))
+        fits.append(f)
+    fit = fits[0]
 
     try:
         import skrf
@@ -115,14 +119,15 @@ def main() -> None:
         print("baryrat not installed: skipped")
 
     ours_t, ours_e = rows[0][1], rows[0][2]
-    print(f"\nControl-relevant factor fit, order {ORDER}, {freqs.size} frequencies, ts = 1 ms")
-    print(f"{'method':36s} {'time [s]':>10s} {'Hinf err':>11s} {'t/ours':>8s} {'err/ours':>9s}")
+    print(f"\nControl-relevant factor fit, order {ORDER}, {freqs.size} frequencies, ts = 1 ms\n")
+    print("| method | time [s] | H-inf error | time / ours | error / ours |")
+    print("|---|---:|---:|---:|---:|")
     for name, t, e in rows:
-        print(f"{name:36s} {t:10.4f} {e:11.4e} {t / ours_t:8.2f} {e / ours_e:9.2f}")
+        print(f"| {name} | {t:.4f} | {e:.4e} | {t / ours_t:.2f} | {e / ours_e:.2f} |")
     print(
-        f"\nours: n_par = {fit.n_par_}, Lawson iterations {fit.n_iter_} (best {fit.best_iteration_}),"
-        f" {fit.n_equiripple_1pct_} local maxima within 1 %, cond = {fit.condition_number_:.3g},"
-        f" polish {fit.hinf_polish_per_iteration_.size} iterations"
+        f"\nours: n_par = {fit.n_par}, Lawson iterations {fit.n_iter} (best {fit.best_iteration}),"
+        f" {fit.n_equiripple_1pct} local maxima within 1 %, cond = {fit.condition_number:.3g},"
+        f" polish {fit.hinf_polish_per_iteration.size} iterations"
     )
 
 
