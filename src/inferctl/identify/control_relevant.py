@@ -198,19 +198,27 @@ def shaping_rows(
     return np.stack([weights.alpha * w1, w1, np.ones_like(w1)], axis=1)
 
 
-def _closed_loop_data(frf: FrequencyResponse | ClosedLoopFRF) -> FrequencyResponse:
+def _closed_loop_data(frf: FrequencyResponse | ClosedLoopFRF, K: control.LTI) -> FrequencyResponse:
+    """Return the closed-loop FRF ``r_u -> [z, y, u]`` (a plant FRF ``u -> [z, y]`` is closed with ``K``)."""
     if isinstance(frf, ClosedLoopFRF):
         return frf.closed_loop
-    if isinstance(frf, FrequencyResponse):
+    if not isinstance(frf, FrequencyResponse):
+        raise DataError(
+            f"frf must be a FrequencyResponse (closed loop r_u -> [z, y, u] or plant u -> [z, y]) "
+            f"or an experiment's ClosedLoopFRF, got {type(frf).__name__}"
+        )
+    if frf.shape != (2, 1):
         return frf
-    raise DataError(
-        f"frf must be a FrequencyResponse r_u -> [z, y, u] or an experiment's ClosedLoopFRF, "
-        f"got {type(frf).__name__}"
-    )
+    # plant data: [Gz S; Gy S; S] with S = 1 / (1 + K Gy) (u = -K y + r_u); no covariance
+    Kf = FrequencyResponse.from_system(K, frf.omega_rad_s).data[:, 0, 0]
+    G = frf.data[:, :, 0]
+    S = 1.0 / (1.0 + Kf * G[:, 1])
+    data = np.stack([G[:, 0] * S, G[:, 1] * S, S], axis=1)[:, :, None]
+    return frf.with_data(data, outputs=("z", "y", "u"), inputs=("r_u",))
 
 
 def _controller(
-    K_exp: ExperimentalController | control.LTI, cl: FrequencyResponse
+    K_exp: ExperimentalController | control.LTI, frf: FrequencyResponse | ClosedLoopFRF
 ) -> tuple[control.LTI, float | None]:
     """Return the controller and the sampling time of ``W1``, checked against the data's time base."""
     ts: float | None
@@ -224,8 +232,9 @@ def _controller(
     else:
         raise DataError(f"K_exp must be a python-control system or an ExperimentalController, got "
                         f"{type(K_exp).__name__}")
-    if not same_timebase(timebase_of(K), cl.timebase):
-        raise DataError(f"K_exp has time base {timebase_of(K)} but the FRF has {cl.timebase}; "
+    tb_data = frf.closed_loop.timebase if isinstance(frf, ClosedLoopFRF) else getattr(frf, "timebase", None)
+    if tb_data is not None and not same_timebase(timebase_of(K), tb_data):
+        raise DataError(f"K_exp has time base {timebase_of(K)} but the FRF has {tb_data}; "
                         "use the controller of the experiment")
     return K, ts
 
@@ -258,8 +267,9 @@ def identify_control_relevant(
     ----------
     frf : FrequencyResponse or ClosedLoopFRF
         Closed-loop FRF ``r_u -> [z, y, u]`` (``[Gz S; Gy S; S]``) of an experiment with
-        ``K_exp`` (shape (3, 1), or more inputs of which ``r_u`` is used), or the
-        experiment's :class:`~inferctl.experiment.frf.ClosedLoopFRF`.
+        ``K_exp`` (shape (3, 1), or more inputs of which ``r_u`` is used, covariance
+        propagated), the experiment's :class:`~inferctl.experiment.frf.ClosedLoopFRF`, or a
+        plant FRF ``u -> [z, y]`` (shape (2, 1)), closed here with ``K_exp`` (no covariance).
     K_exp : ExperimentalController or control.LTI
         The controller of the experiment (``u = -K y``), same time base as ``frf``.
     weights : Weights
@@ -318,8 +328,8 @@ def identify_control_relevant(
         raise DataError(f"order must be a positive integer or 'auto', got {order!r}")
     if order == "auto" and opts.order_range is None:
         raise DataError("order = 'auto' needs an order range (options.order_range = (lo, hi))")
-    cl = _closed_loop_data(frf)
-    K, ts = _controller(K_exp, cl)
+    K, ts = _controller(K_exp, frf)
+    cl = _closed_loop_data(frf, K)
     om = cl.omega_rad_s
     Ks = shaped_controller(K, weights)
     lcf = coinner_lcf(controller_row(Ks, weights.beta1))
