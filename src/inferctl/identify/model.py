@@ -9,7 +9,7 @@ pole-zero cancellation is created.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import control
@@ -17,9 +17,19 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from inferctl._checks import as_array
-from inferctl.errors import ShapeError
+from inferctl.errors import DataError, ShapeError
+from inferctl.identify.basis import OrthonormalBasis
 from inferctl.lti.ssops import stability_of_matrix
 from inferctl.lti.timebase import Continuous, Discrete, TimeBase, timebase_of
+
+__all__ = [
+    "ClosedLoopCheck",
+    "closed_loop_check",
+    "coprime_factors_ss",
+    "plant_state_space",
+    "stabilization_guard",
+    "timebase_point",
+]
 
 
 @dataclass(frozen=True, eq=False)
@@ -52,7 +62,21 @@ def plant_state_space(
     outputs: Sequence[str] = ("z", "y"),
     inputs: Sequence[str] = ("u",),
 ) -> control.StateSpace:
-    """Wrap realization matrices as a python-control system ``u -> [z, y]`` with named signals."""
+    """Wrap realization matrices as a python-control system ``u -> [z, y]`` with named signals.
+
+    Parameters
+    ----------
+    A, B, C, D : array_like
+        Realization matrices.
+    timebase : TimeBase
+        Time base of the system.
+    outputs, inputs : sequence of str
+        Signal names (outputs default to ``y0, y1, ...`` if the count does not match).
+
+    Returns
+    -------
+    control.StateSpace
+    """
     C_ = as_array(C, "C", ndim=2)
     outs = list(outputs) if len(outputs) == C_.shape[0] else [f"y{i}" for i in range(C_.shape[0])]
     return control.ss(
@@ -73,6 +97,26 @@ def closed_loop_check(
 
     Negative feedback ``u = -K y + r`` (Sec. 4.5.1); the poles are those of the closed loop
     ``(I + K Gy)^{-1}`` realized in state space.
+
+    Parameters
+    ----------
+    G : control.StateSpace
+        Model ``u -> [z, y]``.
+    K : control.LTI
+        Controller ``u`` from the measured outputs.
+    n_y : int
+        Number of measured outputs (the last rows of ``G``).
+    tol : float
+        Stability margin.
+
+    Returns
+    -------
+    ClosedLoopCheck
+
+    Raises
+    ------
+    ShapeError
+        If ``K`` does not map ``n_y`` outputs to the inputs of ``G``.
     """
     Gss = control.ss(G)
     Kss = control.ss(K)
@@ -100,6 +144,20 @@ def coprime_factors_ss(
     ``v = C_d x_d + C_n x_n + M u + Dn V2^{-1} C_y x_g`` with ``M = D_d + D_n V2^{-1} D_y``
     is solved for ``u``; the states of ``G``, ``De``, ``Ne2`` are kept (no inverse of ``De``,
     no cancellation of unstable modes).  Outputs ``[Gz u; Gy u; u]``.
+
+    Parameters
+    ----------
+    G : control.StateSpace
+        Plant ``u -> [z, y]``.
+    De, Ne2 : control.StateSpace
+        Blocks of the co-inner LCF of the controller row.
+    V2 : array_like
+        Constant weight ``V2`` (scalar or ``n_y x n_y``).
+
+    Returns
+    -------
+    control.StateSpace
+        The factors ``[Nz; Ny; D]``, outputs named ``N<output>`` and ``D``.
     """
     g, d, nn = control.ss(G), control.ss(De), control.ss(Ne2)
     n_u = g.ninputs
@@ -134,10 +192,85 @@ def coprime_factors_ss(
 
 
 def timebase_point(tb: TimeBase, omega_rad_s: NDArray) -> NDArray[np.complex128]:
-    """Grid points ``xi_k``: ``exp(j w ts)`` (discrete) or ``j w`` (continuous), vectorized."""
+    """Grid points ``xi_k``: ``exp(j w ts)`` (discrete) or ``j w`` (continuous), vectorized.
+
+    Parameters
+    ----------
+    tb : TimeBase
+        Time base.
+    omega_rad_s : ndarray
+        Frequencies in rad/s.
+
+    Returns
+    -------
+    ndarray of complex
+
+    Raises
+    ------
+    ShapeError
+        For an unknown time base.
+    """
     w = np.asarray(omega_rad_s, dtype=float)
     if isinstance(tb, Discrete):
         return np.exp(1j * w * tb.ts_s)
     if isinstance(tb, Continuous):
         return 1j * w
     raise ShapeError(f"unknown time base {tb!r}")
+
+
+def stabilization_guard(
+    K: control.LTI, n_out: int, n_y: int, tb: TimeBase
+) -> Callable[[OrthonormalBasis, list[NDArray]], bool]:
+    """Cheap closed-loop test (numpy only) of ``u = -K y`` on a candidate ``[C; B] / A``.
+
+    Same convention as :func:`closed_loop_check`; used as the admissibility guard of the
+    Lawson and minimax iterations (a denominator whose zeros the grid does not see, near
+    or outside the stability boundary, makes ``K`` fail to stabilize the candidate).
+
+    Parameters
+    ----------
+    K : control.LTI
+        The experimental controller (``u`` from the measured outputs).
+    n_out : int
+        Rows of ``[C; B]`` (plant outputs ``z`` then ``y``).
+    n_y : int
+        Measured outputs (the last ``n_y`` rows).
+    tb : TimeBase
+        Time base of the grid.
+
+    Returns
+    -------
+    callable
+        ``ok(basis, coefs) -> bool``: the closed loop of the realized candidate with ``K``
+        is stable with margin 1e-9.
+    """
+    Ks = control.ss(K)
+    Ak, Bk, Ck, Dk = (np.atleast_2d(np.asarray(m, dtype=float)) for m in (Ks.A, Ks.B, Ks.C, Ks.D))
+    discrete = isinstance(tb, Discrete)
+
+    def ok(basis: OrthonormalBasis, coefs: list[NDArray]) -> bool:
+        n = basis.degree
+        nums = np.zeros((n_out, n + 1))
+        for r in range(n_out):
+            nums[r, : coefs[r].size] = coefs[r]
+        try:
+            A, B, C, D = basis.realize(nums, coefs[-1])
+        except DataError:
+            return False
+        Cy, Dy = C[n_out - n_y :], D[n_out - n_y :]
+        try:
+            E = np.linalg.inv(np.eye(Dk.shape[0]) + Dk @ Dy)
+        except np.linalg.LinAlgError:
+            return False
+        nk = Ak.shape[0]
+        Acl = np.zeros((n + nk, n + nk))
+        Acl[:n, :n] = A - B @ E @ Dk @ Cy
+        Acl[:n, n:] = -B @ E @ Ck
+        Acl[n:, :n] = Bk @ (Cy - Dy @ E @ Dk @ Cy)
+        Acl[n:, n:] = Ak - Bk @ Dy @ E @ Ck
+        if not np.all(np.isfinite(Acl)):
+            return False
+        ev = np.linalg.eigvals(Acl)
+        return bool(np.max(np.abs(ev)) < 1 - 1e-9) if discrete else bool(np.max(ev.real) < -1e-9)
+
+    return ok
