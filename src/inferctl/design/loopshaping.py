@@ -33,24 +33,10 @@ from inferctl.lti.bilinear import c2d_matrices, d2c_matrices, default_scale
 from inferctl.lti.genplant import GeneralizedPlant
 from inferctl.lti.norms import hankel_norm
 from inferctl.lti.riccati import care_stabilizing
+from inferctl.lti.ssops import ss_data
 from inferctl.lti.timebase import Discrete, TimeBase, timebase_of
 
-
-@dataclass(frozen=True)
-class NormalizedCoprimeFactors:
-    """Normalized left coprime factorization ``Gs = M~^{-1} N~`` (Def. 4.2), ``[N~ M~]`` co-inner.
-
-    Attributes
-    ----------
-    NM : control.StateSpace
-        ``[N~ M~]`` (inputs: the ``m`` plant inputs, then the ``p`` plant outputs).
-    X, Z : ndarray
-        Control and filter ARE solutions.
-    """
-
-    NM: control.StateSpace
-    X: NDArray[np.float64]
-    Z: NDArray[np.float64]
+__all__ = ["LoopShapingResult", "loop_shaping_plant", "ncf_gamma_opt", "ncf_synthesis"]
 
 
 @dataclass(frozen=True)
@@ -78,13 +64,26 @@ class LoopShapingResult:
     timebase: TimeBase = field(repr=False)
 
 
-def four_block_plant(G: control.StateSpace) -> GeneralizedPlant:
-    """Four-block generalized plant ``[[0, G, G], [0, I, I], [I, -G, -G]]`` of eq. (3.4).
+def loop_shaping_plant(G: control.StateSpace) -> GeneralizedPlant:
+    """Build the generic four-block loop-shaping plant ``[[0, G, G], [0, I, I], [I, -G, -G]]``.
 
-    Inputs ``[w1 (p), w2 (m), u (m)]``, outputs ``[z1 (p), z2 (m), y (p)]``; a minimal
-    realization (the states of ``G`` once), so ``F_l(P, K) = [G; I] (I + K G)^{-1} [K I]``.
+    This is eq. (3.4).
+
+    For any (MIMO) shaped plant ``G``, without weights; the thesis's weighted four-block
+    problem on ``[Gz; Gy]`` is :func:`inferctl.design.problems.four_block_plant`.
+
+    Parameters
+    ----------
+    G : control.StateSpace
+        Shaped plant (``p`` outputs, ``m`` inputs), continuous or discrete.
+
+    Returns
+    -------
+    GeneralizedPlant
+        Inputs ``[w1 (p), w2 (m), u (m)]``, outputs ``[z1 (p), z2 (m), y (p)]``; a minimal
+        realization (the states of ``G`` once), so ``F_l(P, K) = [G; I] (I + K G)^{-1} [K I]``.
     """
-    A, B, C, D = (np.asarray(M, dtype=float) for M in (G.A, G.B, G.C, G.D))
+    A, B, C, D = ss_data(G)
     n, p, m = A.shape[0], C.shape[0], B.shape[1]
     B1 = np.hstack([np.zeros((n, p)), B])
     C1 = np.vstack([C, np.zeros((m, n))])
@@ -115,11 +114,11 @@ def _ncf_continuous(A: NDArray, B: NDArray, C: NDArray, D: NDArray) -> tuple[NDA
     return rx.X, rz.X
 
 
-def _abcd_ct(Gs: control.StateSpace) -> tuple[NDArray, NDArray, NDArray, NDArray, TimeBase,
+def _continuous_equivalent(Gs: control.StateSpace) -> tuple[NDArray, NDArray, NDArray, NDArray, TimeBase,
                                                float | None]:
     if not isinstance(Gs, control.StateSpace):
         raise DataError(f"shaped plant must be a control.StateSpace, got {type(Gs).__name__}")
-    A, B, C, D = (np.asarray(M, dtype=float) for M in (Gs.A, Gs.B, Gs.C, Gs.D))
+    A, B, C, D = ss_data(Gs)
     tb = timebase_of(Gs)
     a = None
     if isinstance(tb, Discrete):
@@ -128,29 +127,25 @@ def _abcd_ct(Gs: control.StateSpace) -> tuple[NDArray, NDArray, NDArray, NDArray
     return A, B, C, D, tb, a
 
 
-def normalized_lcf(Gs: control.StateSpace) -> NormalizedCoprimeFactors:
-    """Return the normalized left coprime factors ``[N~ M~]`` of a continuous ``Gs``.
-
-    ``H = -(B D^T + Z C^T) R^{-1}``, ``N~ = (A + H C, B + H D, R^{-1/2} C, R^{-1/2} D)``,
-    ``M~ = (A + H C, H, R^{-1/2} C, R^{-1/2})``.
-    """
-    A, B, C, D, tb, _ = _abcd_ct(Gs)
-    if isinstance(tb, Discrete):
-        raise DataError("normalized_lcf: pass a continuous-time plant (use bilinear.d2c first)")
-    X, Z = _ncf_continuous(A, B, C, D)
-    p = C.shape[0]
-    R = np.eye(p) + D @ D.T
-    H = -np.linalg.solve(R.T, (B @ D.T + Z @ C.T).T).T
-    w, V = np.linalg.eigh(R)
-    Rmh = V @ np.diag(w**-0.5) @ V.T
-    NM = control.ss(A + H @ C, np.hstack([B + H @ D, H]), Rmh @ C,
-                    np.hstack([Rmh @ D, Rmh]), 0)
-    return NormalizedCoprimeFactors(NM, X, Z)
-
-
 def ncf_gamma_opt(Gs: control.StateSpace) -> float:
-    """Optimal four-block / NCF robust stabilization level ``sqrt(1 + rho(X Z))`` (eq. (3.6))."""
-    A, B, C, D, _, _ = _abcd_ct(Gs)
+    """Optimal four-block / NCF robust stabilization level ``sqrt(1 + rho(X Z))`` (eq. (3.6)).
+
+    Parameters
+    ----------
+    Gs : control.StateSpace
+        Shaped plant, continuous or discrete.
+
+    Returns
+    -------
+    float
+        ``gamma_opt``.
+
+    Raises
+    ------
+    AssumptionError
+        If the shaped plant is not stabilizable or detectable.
+    """
+    A, B, C, D, _, _ = _continuous_equivalent(Gs)
     X, Z = _ncf_continuous(A, B, C, D)
     return math.sqrt(1.0 + float(np.max(np.abs(np.linalg.eigvals(X @ Z)))) if A.size else 1.0)
 
@@ -170,10 +165,18 @@ def ncf_synthesis(Gs: control.StateSpace, *, factor: float = 1.0) -> LoopShaping
     Returns
     -------
     LoopShapingResult
+        Controller, ``gamma_opt``, ``gamma`` and ``||[N~ M~]||_H``.
+
+    Raises
+    ------
+    DataError
+        If ``factor < 1``.
+    AssumptionError
+        If the shaped plant is not stabilizable or detectable.
     """
     if not (math.isfinite(factor) and factor >= 1.0):
         raise DataError(f"factor must be >= 1, got {factor!r}")
-    A, B, C, D, tb, a = _abcd_ct(Gs)
+    A, B, C, D, tb, a = _continuous_equivalent(Gs)
     n = A.shape[0]
     X, Z = _ncf_continuous(A, B, C, D)
     rho = float(np.max(np.abs(np.linalg.eigvals(X @ Z)))) if n else 0.0

@@ -24,16 +24,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from inferctl.errors import DataError
+from inferctl.lti.ssops import ss_data
 from inferctl.lti.timebase import Continuous, Discrete, timebase_of
 
-
-def _abcd(sys: control.StateSpace) -> tuple[NDArray, NDArray, NDArray, NDArray]:
-    return (
-        np.asarray(sys.A, dtype=float),
-        np.asarray(sys.B, dtype=float),
-        np.asarray(sys.C, dtype=float),
-        np.asarray(sys.D, dtype=float),
-    )
+__all__ = ["c2d", "c2d_matrices", "d2c", "d2c_matrices", "default_scale", "omega_c_from_d", "omega_d_from_c"]
 
 
 def d2c_matrices(
@@ -114,7 +108,7 @@ def d2c(sys: control.StateSpace, *, a: float | None = None) -> control.StateSpac
     if not isinstance(tb, Discrete):
         raise DataError("d2c needs a discrete-time system; got a continuous-time one")
     a = default_scale(tb.ts_s) if a is None else float(a)
-    return control.ss(*d2c_matrices(*_abcd(sys), a), 0)
+    return control.ss(*d2c_matrices(*ss_data(sys), a), 0)
 
 
 def c2d(sys: control.StateSpace, ts_s: float, *, a: float | None = None) -> control.StateSpace:
@@ -133,7 +127,7 @@ def c2d(sys: control.StateSpace, ts_s: float, *, a: float | None = None) -> cont
     if not isinstance(timebase_of(sys), Continuous):
         raise DataError("c2d needs a continuous-time system; got a discrete-time one")
     a = default_scale(ts_s) if a is None else float(a)
-    return control.ss(*c2d_matrices(*_abcd(sys), a), ts_s)
+    return control.ss(*c2d_matrices(*ss_data(sys), a), ts_s)
 
 
 def omega_c_from_d(omega_rad_s: NDArray | float, ts_s: float, a: float) -> NDArray | float:

@@ -23,7 +23,10 @@ from numpy.typing import ArrayLike, NDArray
 
 from inferctl._checks import as_array
 from inferctl.errors import DataError, ShapeError
+from inferctl.lti.ssops import eval_points, freqresp_matrices, ss_data
 from inferctl.lti.timebase import Continuous, Discrete, TimeBase, same_timebase, timebase_of
+
+__all__ = ["FrequencyResponse", "stack"]
 
 _Index = int | str | slice | Sequence[int | str]
 
@@ -124,19 +127,50 @@ class FrequencyResponse:
         outputs: Sequence[str] = (),
         inputs: Sequence[str] = (),
     ) -> FrequencyResponse:
-        """Evaluate a python-control system (``StateSpace``/``TransferFunction``) on a grid in rad/s."""
+        """Evaluate a python-control system on a frequency grid in rad/s (the grid evaluator).
+
+        State space: one batched solve over the grid
+        (:func:`inferctl.lti.ssops.freqresp_matrices`); transfer functions: polynomial
+        evaluation per element.  The numbers do not depend on whether python-control finds
+        slycot.
+
+        Parameters
+        ----------
+        sys : control.StateSpace or control.TransferFunction
+            System, continuous or discrete.
+        omega_rad_s : array_like, shape (n_freq,)
+            Strictly increasing, non-negative frequencies in rad/s (below Nyquist in
+            discrete time).
+        outputs, inputs : sequence of str
+            Signal names (default: the system's labels).
+
+        Returns
+        -------
+        FrequencyResponse
+            ``G(j omega)`` or ``G(exp(j omega ts_s))``, frequency first.
+
+        Raises
+        ------
+        DataError
+            If a grid point lies on a pole.
+
+        Examples
+        --------
+        >>> import control
+        >>> G = control.ss([[-1.0]], [[1.0]], [[1.0]], [[0.0]])
+        >>> F = FrequencyResponse.from_system(G, [0.0, 1.0])
+        >>> F.shape, F.n_freq
+        ((1, 1), 2)
+        >>> complex(F.data[1, 0, 0])
+        (0.5-0.5j)
+        """
         w = as_array(omega_rad_s, "omega_rad_s", ndim=1)
         tb = timebase_of(sys)
-        pts = 1j * w if isinstance(tb, Continuous) else np.exp(1j * w * tb.ts_s)
+        pts = eval_points(tb, w)
         outs = tuple(outputs) or _names_of(sys, "output")
         ins = tuple(inputs) or _names_of(sys, "input")
-        # Our own evaluation (one batched solve, or polynomial evaluation for transfer
-        # functions): the same numbers whether or not python-control finds slycot.
         if isinstance(sys, control.StateSpace):
-            from inferctl.lti.ssops import freqresp_matrices
-
-            A, B, C, D = (np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C, sys.D))
-            return cls(w, freqresp_matrices(A, B, C, D, pts), outs, ins, tb)
+            return cls(w, freqresp_matrices(*ss_data(sys), pts), outs, ins, tb)
         if isinstance(sys, control.TransferFunction):
             data = np.empty((w.size, sys.noutputs, sys.ninputs), dtype=complex)
             for i in range(sys.noutputs):

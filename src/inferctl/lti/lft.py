@@ -19,8 +19,6 @@ For frequency-response data the formula is applied per frequency, vectorized ove
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import control
 import numpy as np
 from numpy.typing import NDArray
@@ -36,97 +34,36 @@ from inferctl.lti.ssops import (
     ss_data,
     stability_of_matrix,
 )
-from inferctl.lti.timebase import TimeBase, timebase_of
+from inferctl.lti.timebase import TimeBase, same_timebase, timebase_of
+
+__all__ = ["WELL_POSED_TOL", "internal_stability", "lft_lower", "lft_upper", "star_product"]
 
 #: Smallest admissible ``sigma_min(I - D22 Dk)`` relative to 1 (well-posedness threshold).
 WELL_POSED_TOL = 1e-10
 
 
-@dataclass(frozen=True)
-class Partition:
-    """Sizes of the lower channels (partition): ``n_u`` last inputs, ``n_y`` last outputs.
-
-    Zero sizes are allowed here (unlike :class:`GeneralizedPlant`), e.g. for a star product
-    partner without exogenous channels.
-    """
-
-    n_u: int
-    n_y: int
-
-    def __post_init__(self) -> None:
-        if int(self.n_u) != self.n_u or int(self.n_y) != self.n_y or self.n_u < 0 or self.n_y < 0:
-            raise ShapeError(
-                f"Partition sizes must be non-negative integers, got n_u={self.n_u}, n_y={self.n_y}"
-            )
-
-
-@dataclass(frozen=True, eq=False)
-class Partitioned:
-    """A state-space system with a partition ``[w; u] -> [z; y]``, zero-size blocks allowed.
-
-    Attributes
-    ----------
-    sys : control.StateSpace
-        The system.
-    n_u, n_y : int
-        Number of lower inputs ``u`` (last) and lower outputs ``y`` (last).
-    """
-
-    sys: control.StateSpace
-    n_u: int
-    n_y: int
-
-    def __post_init__(self) -> None:
-        p, m = self.sys.noutputs, self.sys.ninputs
-        if not (0 <= self.n_u <= m and 0 <= self.n_y <= p):
-            raise ShapeError(
-                f"partition n_u={self.n_u}, n_y={self.n_y} does not fit a {p}x{m} system"
-            )
-
-    @property
-    def n_w(self) -> int:
-        """Number of upper inputs."""
-        return int(self.sys.ninputs - self.n_u)
-
-    @property
-    def n_z(self) -> int:
-        """Number of upper outputs."""
-        return int(self.sys.noutputs - self.n_y)
-
-    def to_generalized_plant(self) -> GeneralizedPlant:
-        """Return a :class:`GeneralizedPlant` (needs all four blocks non-empty)."""
-        return GeneralizedPlant(self.sys, self.n_u, self.n_y)
-
-
-def as_generalized_plant(sys: object, n_u: int, n_y: int) -> GeneralizedPlant:
-    """Wrap a state-space (or transfer-function) system as a :class:`GeneralizedPlant`.
-
-    Parameters
-    ----------
-    sys : control.StateSpace or control.TransferFunction or GeneralizedPlant
-        System with inputs ``[w; u]`` and outputs ``[z; y]`` (thesis eq. (A.2)).
-    n_u, n_y : int
-        Number of control inputs (last) and measured outputs (last).
-    """
-    if isinstance(sys, GeneralizedPlant):
-        if (sys.n_u, sys.n_y) != (n_u, n_y):
-            return GeneralizedPlant(sys.sys, n_u, n_y)
-        return sys
-    return GeneralizedPlant(as_statespace(sys, "sys"), n_u, n_y)
-
-
-def _as_partitioned(obj: object, part: Partition | None, name: str) -> Partitioned:
+def _as_plant(obj: object, n_u: int | None, n_y: int | None, name: str) -> GeneralizedPlant:
+    """Return ``obj`` as a :class:`GeneralizedPlant`; a plain system needs ``n_u`` and ``n_y``."""
     if isinstance(obj, GeneralizedPlant):
-        if part is not None and (part.n_u, part.n_y) != (obj.n_u, obj.n_y):
+        if (n_u is not None and n_u != obj.n_u) or (n_y is not None and n_y != obj.n_y):
             raise ShapeError(
-                f"{name}: partition {part} contradicts the plant's ({obj.n_u}, {obj.n_y})"
+                f"{name}: n_u={n_u}, n_y={n_y} contradict the plant's partition "
+                f"({obj.n_u}, {obj.n_y})"
             )
-        return Partitioned(obj.sys, obj.n_u, obj.n_y)
-    if isinstance(obj, Partitioned):
         return obj
-    if part is None:
-        raise ShapeError(f"{name}: give the partition (Partition(n_u, n_y)) for a plain system")
-    return Partitioned(as_statespace(obj, name), part.n_u, part.n_y)
+    if n_u is None or n_y is None:
+        raise ShapeError(
+            f"{name}: give n_u and n_y for a plain system, or pass a GeneralizedPlant"
+        )
+    return GeneralizedPlant(as_statespace(obj, name), n_u, n_y)
+
+
+def _with_timebase(K: control.StateSpace, tb: TimeBase) -> control.StateSpace:
+    """Give a static gain (which carries no time base of its own) the time base ``tb``."""
+    if K.nstates or same_timebase(timebase_of(K), tb):
+        return K
+    return make_ss(np.zeros((0, 0)), np.zeros((0, K.ninputs)), np.zeros((K.noutputs, 0)),
+                   np.asarray(K.D, dtype=float), tb)
 
 
 # ---------------------------------------------------------------------------- core interconnection
@@ -186,21 +123,7 @@ def _star_matrices(
     return Acl, Bcl, Ccl, Dcl
 
 
-def _check_sizes(outer_u: int, outer_y: int, inner: control.StateSpace, name: str) -> None:
-    if inner.ninputs < outer_y or inner.noutputs < outer_u:
-        raise ShapeError(
-            f"{name} has {inner.noutputs} outputs and {inner.ninputs} inputs, but the loop needs "
-            f"at least {outer_u} outputs (to drive u) and {outer_y} inputs (to read y)"
-        )
-
-
-def star_product(
-    P: object,
-    K: object,
-    *,
-    p_partition: Partition | None = None,
-    k_partition: Partition | None = None,
-) -> Partitioned:
+def star_product(P: GeneralizedPlant, K: GeneralizedPlant) -> GeneralizedPlant:
     """Redheffer star product ``S(P, K)`` of two partitioned state-space systems.
 
     ``P: [w1; u1] -> [z1; y1]`` (lower channels last) and ``K: [y1; w2] -> [u1; z2]``
@@ -215,15 +138,13 @@ def star_product(
 
     Parameters
     ----------
-    P, K : GeneralizedPlant, Partitioned or control.StateSpace
-        Partitioned systems; a plain system needs its ``*_partition``.
-    p_partition, k_partition : Partition, optional
-        Partitions of plain systems.
+    P, K : GeneralizedPlant
+        Partitioned systems (zero-size channels allowed).
 
     Returns
     -------
-    Partitioned
-        ``S(P, K)`` with partition ``(n(w2), n(z2))``.
+    GeneralizedPlant
+        ``S(P, K)`` with partition ``(n(w2), n(z2))``, state ``[x_P; x_K]``.
 
     Raises
     ------
@@ -232,15 +153,15 @@ def star_product(
     DataError
         If the time bases differ or the loop is not well posed.
     """
-    Pp = _as_partitioned(P, p_partition, "P")
-    Kp = _as_partitioned(K, k_partition, "K")
+    Pp = _as_plant(P, None, None, "P")
+    Kp = _as_plant(K, None, None, "K")
     tb = require_same_timebase(Pp.sys, Kp.sys, "star_product")
     if (Kp.n_z, Kp.n_w) != (Pp.n_u, Pp.n_y):
         raise ShapeError(
             f"K's upper block must be {Pp.n_u}x{Pp.n_y} (u1 x y1 of P), got {Kp.n_z}x{Kp.n_w}"
         )
     mats = _star_matrices(ss_data(Pp.sys), Pp.n_u, Pp.n_y, ss_data(Kp.sys), ku=Kp.n_u, ky=Kp.n_y)
-    return Partitioned(make_ss(*mats, tb), Kp.n_u, Kp.n_y)
+    return GeneralizedPlant(make_ss(*mats, tb), Kp.n_u, Kp.n_y)
 
 
 # ---------------------------------------------------------------------------- LFTs
@@ -279,17 +200,22 @@ def _frd_lft(
     return P.with_data(data, outputs=outs, inputs=ins)
 
 
-def lft_lower(P: object, K: object, *, partition: Partition | None = None) -> object:
+def lft_lower(
+    P: object, K: object, *, n_u: int | None = None, n_y: int | None = None
+) -> control.StateSpace | FrequencyResponse:
     """Lower LFT ``F_l(P, K) = P11 + P12 K (I - P22 K)^{-1} P21`` (thesis eq. (3.5), (3.13)).
+
+    The one lower LFT of the package, for state space and for frequency-response data.
 
     Parameters
     ----------
-    P : GeneralizedPlant, Partitioned, control.StateSpace or FrequencyResponse
+    P : GeneralizedPlant, control.StateSpace or FrequencyResponse
         Plant with inputs ``[w; u]`` and outputs ``[z; y]``.
-    K : control.StateSpace (or TransferFunction) or FrequencyResponse
-        Controller ``y -> u`` (``n_u x n_y``), same kind and time base as ``P``.
-    partition : Partition, optional
-        Sizes ``(n_u, n_y)``; required for a plain system or a ``FrequencyResponse``.
+    K : control.StateSpace (or TransferFunction, or a gain matrix) or FrequencyResponse
+        Controller ``y -> u`` (``n_u x n_y``, for ``u = K y``), same kind and time base as
+        ``P``; a static gain takes the plant's time base.
+    n_u, n_y : int, optional
+        Partition; required unless ``P`` is a :class:`GeneralizedPlant`.
 
     Returns
     -------
@@ -303,26 +229,40 @@ def lft_lower(P: object, K: object, *, partition: Partition | None = None) -> ob
     DataError
         Time bases or grids differ, or the loop is not well posed
         (``det(I - D22 Dk) = 0``, or ``I - P22 K`` singular at a frequency).
+
+    Examples
+    --------
+    ``P = [[1, 1], [1, -G]]`` with ``G = 1/(s + 1)`` and ``K = 2``: ``F_l = 1 + 2/(1 + 2 G)``,
+    at ``s = 0`` it is ``1 + 2/3``.
+
+    >>> import control
+    >>> P = GeneralizedPlant(control.ss([[-1.0]], [[0.0, 1.0]], [[0.0], [-1.0]],
+    ...                                 [[1.0, 1.0], [1.0, 0.0]]), n_u=1, n_y=1)
+    >>> cl = lft_lower(P, [[2.0]])
+    >>> round(float(cl.dcgain()), 12)
+    1.666666666667
     """
     if isinstance(P, FrequencyResponse) or isinstance(K, FrequencyResponse):
         if not (isinstance(P, FrequencyResponse) and isinstance(K, FrequencyResponse)):
             raise ShapeError(
                 "lft_lower: give both P and K as FrequencyResponse, or both as state space"
             )
-        if partition is None:
-            raise ShapeError("lft_lower on FrequencyResponse needs partition=Partition(n_u, n_y)")
-        return _frd_lft(P, K, partition.n_u, partition.n_y, lower=True)
-    Pp = _as_partitioned(P, partition, "P")
-    Kss = as_statespace(K, "K")
+        if n_u is None or n_y is None:
+            raise ShapeError("lft_lower on FrequencyResponse needs n_u and n_y")
+        return _frd_lft(P, K, n_u, n_y, lower=True)
+    Pp = _as_plant(P, n_u, n_y, "P")
+    Kss = _with_timebase(as_statespace(K, "K"), Pp.timebase)
     if (Kss.noutputs, Kss.ninputs) != (Pp.n_u, Pp.n_y):
         raise ShapeError(
             f"K must be {Pp.n_u}x{Pp.n_y} (n_u x n_y, maps y -> u), "
             f"got {Kss.noutputs}x{Kss.ninputs}"
         )
-    return star_product(Pp, Kss, k_partition=Partition(0, 0)).sys
+    return star_product(Pp, GeneralizedPlant(Kss, 0, 0)).sys
 
 
-def lft_upper(P: object, Delta: object, *, partition: Partition | None = None) -> object:
+def lft_upper(
+    P: object, Delta: object, *, n_u: int | None = None, n_y: int | None = None
+) -> control.StateSpace | FrequencyResponse:
     """Upper LFT ``F_u(P, Delta) = P22 + P21 Delta (I - P11 Delta)^{-1} P12`` (Fig. 3.4, 3.5).
 
     ``Delta`` closes the *upper* channels: it maps the first ``n_z`` outputs to the first
@@ -330,28 +270,36 @@ def lft_upper(P: object, Delta: object, *, partition: Partition | None = None) -
 
     Parameters
     ----------
-    P : GeneralizedPlant, Partitioned, control.StateSpace or FrequencyResponse
-        Partitioned system; ``partition`` gives the lower sizes ``(n_u, n_y)``.
+    P : GeneralizedPlant, control.StateSpace or FrequencyResponse
+        Partitioned system.
     Delta : control.StateSpace or FrequencyResponse
-        ``n_w x n_z`` perturbation, same kind and time base as ``P``.
-    partition : Partition, optional
-        Lower channel sizes; required for a plain system or a ``FrequencyResponse``.
+        ``n_w x n_z`` perturbation, same kind and time base as ``P`` (a static gain takes the
+        plant's time base).
+    n_u, n_y : int, optional
+        Lower channel sizes; required unless ``P`` is a :class:`GeneralizedPlant`.
 
     Returns
     -------
     control.StateSpace or FrequencyResponse
         ``u -> y``; in state space its state is ``[x_P; x_Delta]``.
+
+    Raises
+    ------
+    ShapeError
+        Sizes do not match.
+    DataError
+        Time bases differ or the loop is not well posed.
     """
     if isinstance(P, FrequencyResponse) or isinstance(Delta, FrequencyResponse):
         if not (isinstance(P, FrequencyResponse) and isinstance(Delta, FrequencyResponse)):
             raise ShapeError(
                 "lft_upper: give both P and Delta as FrequencyResponse, or both as state space"
             )
-        if partition is None:
-            raise ShapeError("lft_upper on FrequencyResponse needs partition=Partition(n_u, n_y)")
-        return _frd_lft(P, Delta, partition.n_u, partition.n_y, lower=False)
-    Pp = _as_partitioned(P, partition, "P")
-    Dss = as_statespace(Delta, "Delta")
+        if n_u is None or n_y is None:
+            raise ShapeError("lft_upper on FrequencyResponse needs n_u and n_y")
+        return _frd_lft(P, Delta, n_u, n_y, lower=False)
+    Pp = _as_plant(P, n_u, n_y, "P")
+    Dss = _with_timebase(as_statespace(Delta, "Delta"), Pp.timebase)
     if (Dss.noutputs, Dss.ninputs) != (Pp.n_w, Pp.n_z):
         raise ShapeError(
             f"Delta must be {Pp.n_w}x{Pp.n_z} (n_w x n_z, maps z -> w), "
@@ -368,41 +316,9 @@ def lft_upper(P: object, Delta: object, *, partition: Partition | None = None) -
 
 
 # ---------------------------------------------------------------------------- internal stability
-@dataclass(frozen=True)
-class InterconnectionStability:
-    """Internal stability of ``F_l(P, K)`` (thesis Def. 3.1, Prop. 3.1).
-
-    Attributes
-    ----------
-    stable : bool
-        All closed-loop poles (eigenvalues of the closed-loop state matrix on ``[x_P; x_K]``)
-        strictly inside the stability region.
-    poles : ndarray of complex
-        Closed-loop poles.
-    max_real_part : float
-        Largest real part (the figure of merit in continuous time).
-    spectral_radius : float
-        Largest modulus (the figure of merit in discrete time).
-    timebase : Continuous or Discrete
-        Time base.
-    result : StabilityResult
-        The underlying eigenvalue test.
-    """
-
-    stable: bool
-    poles: NDArray[np.complex128]
-    max_real_part: float
-    spectral_radius: float
-    timebase: TimeBase
-    result: StabilityResult
-
-    def __bool__(self) -> bool:
-        return self.stable
-
-
 def internal_stability(
-    P: object, K: object, *, partition: Partition | None = None, margin: float = 1e-9
-) -> InterconnectionStability:
+    P: object, K: object, *, n_u: int | None = None, n_y: int | None = None, margin: float = 1e-9
+) -> StabilityResult:
     """Test internal stability of the interconnection ``F_l(P, K)``.
 
     The closed-loop state matrix on ``[x_P; x_K]`` contains every mode of ``P`` and ``K``,
@@ -412,18 +328,20 @@ def internal_stability(
 
     Parameters
     ----------
-    P : GeneralizedPlant, Partitioned or control.StateSpace
+    P : GeneralizedPlant or control.StateSpace
         Generalized plant.
     K : control.StateSpace
         Controller ``y -> u``.
-    partition : Partition, optional
-        Needed for a plain system.
+    n_u, n_y : int, optional
+        Partition; required unless ``P`` is a :class:`GeneralizedPlant`.
     margin : float
-        Stability margin (``max Re < -margin`` or ``rho < 1 - margin``).
+        Required stability margin (``max Re < -margin`` or ``rho < 1 - margin``).
+
+    Returns
+    -------
+    StabilityResult
+        Poles of the interconnection and the verdict.
     """
-    cl = lft_lower(P, K, partition=partition)
-    A = ss_data(cl)[0]
-    res = stability_of_matrix(A, timebase_of(cl), margin=margin)
-    return InterconnectionStability(
-        res.stable, res.poles, res.max_real_part, res.spectral_radius, res.timebase, res
-    )
+    cl = lft_lower(P, K, n_u=n_u, n_y=n_y)
+    assert isinstance(cl, control.StateSpace)
+    return stability_of_matrix(ss_data(cl)[0], timebase_of(cl), margin=margin)

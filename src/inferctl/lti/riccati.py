@@ -20,6 +20,7 @@ equation has no stabilizing solution at a given gamma (eigenvalues on or near th
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,6 +31,17 @@ from numpy.typing import NDArray
 IMAG_AXIS_RTOL = 1e-10
 #: reciprocal condition number of ``X1`` below which the stable subspace is not a graph
 X1_RCOND_MIN = 1e-13
+_EPS = float(np.finfo(float).eps)
+
+__all__ = [
+    "IMAG_AXIS_RTOL",
+    "X1_RCOND_MIN",
+    "RiccatiResult",
+    "care",
+    "care_stabilizing",
+    "psd_within_roundoff",
+    "roundoff_bound",
+]
 
 
 @dataclass(frozen=True)
@@ -49,6 +61,8 @@ class RiccatiResult:
         Smallest ``|Re lambda(H)|`` relative to ``||H||`` (distance to the imaginary axis).
     rcond_X1 : float
         Reciprocal 1-norm condition estimate of ``X1`` (``0`` if not computed).
+    roundoff : float
+        Estimated absolute round-off of ``X`` (:func:`roundoff_bound`); ``0`` if not computed.
     """
 
     X: NDArray[np.float64] | None
@@ -56,6 +70,7 @@ class RiccatiResult:
     reason: str
     min_abs_real: float
     rcond_X1: float
+    roundoff: float = 0.0
 
 
 def _symplectic_scaling(A: NDArray, P: NDArray, Q: NDArray) -> NDArray[np.float64]:
@@ -135,7 +150,72 @@ def care_stabilizing(
     X = Xt * (1.0 / d)[:, None] * (1.0 / d)[None, :]
     if not np.all(np.isfinite(X)):
         return RiccatiResult(None, False, "non-finite", min_re, float(rc))
-    return RiccatiResult(X, True, "", min_re, float(rc))
+    h_norm = float(np.linalg.norm(np.block([[A, -P], [-Q, -A.T]]), 1))
+    err = roundoff_bound(X, h_norm, min_re * hnorm)
+    return RiccatiResult(X, True, "", min_re, float(rc), err)
+
+
+def roundoff_bound(X: NDArray[np.float64], h_norm: float, min_abs_real_abs: float) -> float:
+    """Estimated absolute round-off of a stabilizing ARE solution computed from the Hamiltonian.
+
+    A backward-stable Schur method solves a Hamiltonian ``H + dH`` with ``||dH|| ~ eps ||H||``;
+    the perturbed data change ``X`` by about ``||dH|| (1 + ||X||)^2 / sep``, where ``sep`` is
+    the separation of the closed-loop Lyapunov operator, bounded by ``min |Re lambda(A - P X)|``
+    = the smallest ``|Re lambda(H)|`` (first-order ARE perturbation theory, Sun 1998; Zhou,
+    Doyle & Glover 1996, Sec. 13.1).  The estimate is therefore large exactly when a slow,
+    nearly uncontrollable mode (a near-integrator weight) leaves a direction of ``X`` barely
+    determined by the data.
+
+    Parameters
+    ----------
+    X : ndarray, shape (n, n)
+        Computed solution.
+    h_norm : float
+        1-norm of the (unbalanced) Hamiltonian ``[[A, -P], [-Q, -A^T]]``.
+    min_abs_real_abs : float
+        Smallest ``|Re lambda(H)|`` (absolute).
+
+    Returns
+    -------
+    float
+        ``n eps ||H|| (1 + ||X||)^2 / min |Re lambda(H)|`` (``inf`` if the last is 0).
+    """
+    if min_abs_real_abs <= 0.0:
+        return math.inf
+    n = X.shape[0]
+    xn = float(np.linalg.norm(X, 2)) if X.size else 0.0
+    return max(n, 1) * _EPS * h_norm * (1.0 + xn) ** 2 / min_abs_real_abs
+
+
+def psd_within_roundoff(res: RiccatiResult, *, safety: float = 10.0) -> bool:
+    """Return True if an ARE solution is positive semidefinite up to its own round-off.
+
+    Thesis eq. (A.7)-(A.8) require ``X >= 0``.  A fixed threshold on the eigenvalues (absolute,
+    or relative to ``||X||``) calls round-off indefiniteness when ``X`` has a direction that the
+    data barely determine (a near-integrator weight, states of very different scale), which
+    makes the gamma test of App. A non-monotone.  The threshold here is ``safety`` times the
+    data-scaled estimate :attr:`RiccatiResult.roundoff` (:func:`roundoff_bound`).  A genuine
+    loss of definiteness in the gamma iteration happens through ``X1`` singular, i.e. with a
+    large negative eigenvalue, which no round-off estimate hides.
+
+    Parameters
+    ----------
+    res : RiccatiResult
+        Result of :func:`care_stabilizing`.
+    safety : float
+        Multiple of the round-off estimate tolerated below zero.
+
+    Returns
+    -------
+    bool
+        ``res.ok`` and ``lambda_min(X) >= -safety * res.roundoff``.
+    """
+    if res.X is None or not res.ok:
+        return False
+    if res.X.size == 0:
+        return True
+    lam_min = float(np.linalg.eigvalsh(0.5 * (res.X + res.X.T))[0])
+    return lam_min >= -safety * res.roundoff
 
 
 def _quasi_tri_eigvals(T: NDArray[np.float64]) -> NDArray[np.complex128]:

@@ -1,12 +1,14 @@
-"""Small state-space helpers: grid evaluation, stability, minimal realization, Gramians.
+"""Small state-space helpers: accessors, grid kernels, stability, Gramians.
 
 Everything here is plain numpy/scipy linear algebra on ``(A, B, C, D)``; python-control
 objects are accepted at the boundary and the time base is read once with
-:func:`inferctl.lti.timebase.timebase_of`.
+:func:`inferctl.lti.timebase.timebase_of`.  This module sits below
+:mod:`inferctl.lti.frd` (it does not know :class:`~inferctl.lti.frd.FrequencyResponse`).
 
-Frequency-grid evaluation ``G(p_k) = C (p_k I - A)^{-1} B + D`` at
-``p_k = j*omega_k`` (continuous) or ``p_k = exp(j*omega_k*ts_s)`` (discrete) is done with
-one batched LU solve over the whole grid (no Python loop over frequencies).
+The grid kernel :func:`freqresp_matrices` evaluates ``G(p_k) = C (p_k I - A)^{-1} B + D`` at
+``p_k = j*omega_k`` (continuous) or ``p_k = exp(j*omega_k*ts_s)`` (discrete) with one batched
+LU solve over the whole grid (no Python loop over frequencies); the user-facing evaluator is
+:meth:`inferctl.lti.frd.FrequencyResponse.from_system`.
 """
 
 from __future__ import annotations
@@ -18,10 +20,25 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
-from inferctl._checks import as_array
 from inferctl.errors import AssumptionError, DataError, ShapeError
-from inferctl.lti.frd import FrequencyResponse
 from inferctl.lti.timebase import Continuous, Discrete, TimeBase, same_timebase, timebase_of
+
+__all__ = [
+    "Matrices",
+    "StabilityResult",
+    "as_statespace",
+    "eval_points",
+    "freqresp_matrices",
+    "gramians",
+    "hankel_singular_values",
+    "is_stable",
+    "make_ss",
+    "require_same_timebase",
+    "ss_data",
+    "stability",
+    "stability_of_matrix",
+    "sym_sqrt",
+]
 
 Matrices = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
 
@@ -31,6 +48,18 @@ _CHUNK_ENTRIES = 4_000_000
 
 def as_statespace(sys: object, name: str = "sys") -> control.StateSpace:
     """Return ``sys`` as a ``control.StateSpace`` (TransferFunction/arrays converted).
+
+    Parameters
+    ----------
+    sys : control.StateSpace, control.TransferFunction or array_like
+        System or static gain.
+    name : str
+        Argument name used in error messages.
+
+    Returns
+    -------
+    control.StateSpace
+        The system (``sys`` itself if it already is one).
 
     Raises
     ------
@@ -51,7 +80,18 @@ def as_statespace(sys: object, name: str = "sys") -> control.StateSpace:
 
 
 def ss_data(sys: control.StateSpace) -> Matrices:
-    """Return ``(A, B, C, D)`` of a state-space system as float arrays (2-D, possibly empty)."""
+    """Return ``(A, B, C, D)`` of a state-space system as float arrays (2-D, possibly empty).
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+        System.
+
+    Returns
+    -------
+    tuple of ndarray
+        ``(A, B, C, D)`` with shapes ``(n, n), (n, m), (p, n), (p, m)``.
+    """
     A = np.asarray(sys.A, dtype=float).reshape(sys.nstates, sys.nstates)
     B = np.asarray(sys.B, dtype=float).reshape(sys.nstates, sys.ninputs)
     C = np.asarray(sys.C, dtype=float).reshape(sys.noutputs, sys.nstates)
@@ -62,7 +102,20 @@ def ss_data(sys: control.StateSpace) -> Matrices:
 def make_ss(
     A: ArrayLike, B: ArrayLike, C: ArrayLike, D: ArrayLike, timebase: TimeBase
 ) -> control.StateSpace:
-    """Build a ``control.StateSpace`` from matrices and a time base (handles zero states)."""
+    """Build a ``control.StateSpace`` from matrices and a time base (handles zero states).
+
+    Parameters
+    ----------
+    A, B, C, D : array_like
+        Realization; ``A`` may be empty.
+    timebase : Continuous or Discrete
+        Time base of the result.
+
+    Returns
+    -------
+    control.StateSpace
+        The system.
+    """
     D = np.atleast_2d(np.asarray(D, dtype=float))
     p, m = D.shape
     A = np.asarray(A, dtype=float)
@@ -73,10 +126,33 @@ def make_ss(
     return control.StateSpace(A, B, C, D, timebase.to_control_dt())
 
 
+def _timebase_of_any(x: object) -> TimeBase:
+    tb = getattr(x, "timebase", None)  # FrequencyResponse, GeneralizedPlant
+    return tb if isinstance(tb, (Continuous, Discrete)) else timebase_of(x)
+
+
 def require_same_timebase(a: object, b: object, what: str) -> TimeBase:
-    """Return the common time base of two systems or raise :class:`DataError`."""
-    ta = a.timebase if isinstance(a, FrequencyResponse) else timebase_of(a)
-    tb = b.timebase if isinstance(b, FrequencyResponse) else timebase_of(b)
+    """Return the common time base of two systems or raise :class:`DataError`.
+
+    Parameters
+    ----------
+    a, b : control.LTI, FrequencyResponse or GeneralizedPlant
+        Anything with a python-control ``dt`` or a ``timebase`` attribute.
+    what : str
+        Operation named in the error message.
+
+    Returns
+    -------
+    Continuous or Discrete
+        The time base of ``a``.
+
+    Raises
+    ------
+    DataError
+        If the time bases differ.
+    """
+    ta = _timebase_of_any(a)
+    tb = _timebase_of_any(b)
     if not same_timebase(ta, tb):
         raise DataError(
             f"{what}: time bases differ ({ta} vs {tb}); discretize or convert one of them first"
@@ -86,7 +162,20 @@ def require_same_timebase(a: object, b: object, what: str) -> TimeBase:
 
 # ---------------------------------------------------------------------------- grid evaluation
 def eval_points(timebase: TimeBase, omega_rad_s: NDArray[np.float64]) -> NDArray[np.complex128]:
-    """Return the Laplace/z points ``j*omega`` or ``exp(j*omega*ts_s)`` for a grid in rad/s."""
+    """Return the Laplace/z points ``j*omega`` or ``exp(j*omega*ts_s)`` for a grid in rad/s.
+
+    Parameters
+    ----------
+    timebase : Continuous or Discrete
+        Time base.
+    omega_rad_s : ndarray
+        Frequencies in rad/s.
+
+    Returns
+    -------
+    ndarray of complex
+        Evaluation points, same shape as ``omega_rad_s``.
+    """
     if isinstance(timebase, Discrete):
         return np.exp(1j * omega_rad_s * timebase.ts_s)
     return np.asarray(1j * omega_rad_s, dtype=complex)
@@ -102,6 +191,18 @@ def freqresp_matrices(
     """Evaluate ``C (p I - A)^{-1} B + D`` at every point ``p``; returns ``(n_pts, n_out, n_in)``.
 
     One batched LU solve over the grid (chunked only to bound memory).
+
+    Parameters
+    ----------
+    A, B, C, D : ndarray
+        Realization.
+    points : ndarray of complex
+        Laplace or z points (:func:`eval_points`).
+
+    Returns
+    -------
+    ndarray of complex, shape (n_pts, n_out, n_in)
+        The response, frequency first.
 
     Raises
     ------
@@ -134,65 +235,44 @@ def freqresp_matrices(
     return out
 
 
-def evaluate(
-    sys: object,
-    omega_rad_s: ArrayLike,
-    *,
-    outputs: tuple[str, ...] = (),
-    inputs: tuple[str, ...] = (),
-) -> FrequencyResponse:
-    """Evaluate a state-space (or convertible) system on a frequency grid in rad/s.
-
-    Parameters
-    ----------
-    sys : control.StateSpace or control.TransferFunction
-        System, continuous or discrete.
-    omega_rad_s : array_like, shape (n_freq,)
-        Strictly increasing, non-negative frequencies in rad/s (below Nyquist in discrete time).
-    outputs, inputs : tuple of str
-        Optional signal names (default: the system's labels).
-
-    Returns
-    -------
-    FrequencyResponse
-        ``G(j omega)`` or ``G(exp(j omega ts_s))``, frequency first.
-    """
-    ss = as_statespace(sys)
-    w = as_array(omega_rad_s, "omega_rad_s", ndim=1)
-    tb = timebase_of(ss)
-    data = freqresp_matrices(*ss_data(ss), eval_points(tb, w))
-    outs = tuple(outputs) or tuple(getattr(ss, "output_labels", ()) or ())
-    ins = tuple(inputs) or tuple(getattr(ss, "input_labels", ()) or ())
-    return FrequencyResponse(w, data, outs, ins, tb)
-
-
 # ---------------------------------------------------------------------------- stability
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class StabilityResult:
-    """Eigenvalue test of a state matrix (thesis Def. 3.1, Prop. 3.1).
+    """Eigenvalue test of a state matrix (thesis Def. 3.1, Prop. 3.1): the one stability result.
+
+    Returned by :func:`stability`, :func:`stability_of_matrix` and
+    :func:`inferctl.lti.lft.internal_stability` (poles of the interconnection).
 
     Attributes
     ----------
-    poles : ndarray of complex
-        Eigenvalues of the state matrix.
-    max_real_part : float
-        Largest real part of the poles (continuous time; ``-inf`` without states).
-    spectral_radius : float
-        Largest modulus of the poles (discrete time; 0 without states).
     stable : bool
-        All poles strictly inside the stability region by at least ``margin``.
+        All poles strictly inside the stability region by more than ``required_margin``.
+    poles : ndarray of complex
+        Eigenvalues of the state matrix (s-plane in 1/s, or z-plane).
+    max_real_part : float
+        Largest real part of the poles (``-inf`` without states).
+    spectral_radius : float
+        Largest modulus of the poles (0 without states).
+    stability_margin : float
+        Distance to the stability boundary: ``-max_real_part`` (continuous, 1/s) or
+        ``1 - spectral_radius`` (discrete); ``> required_margin`` iff stable, ``inf`` without
+        states.
+    worst_pole : complex
+        The pole that sets ``stability_margin`` (``nan`` without states).
     timebase : Continuous or Discrete
         Time base the test refers to.
-    margin : float
-        Margin used: ``max_real_part < -margin`` or ``spectral_radius < 1 - margin``.
+    required_margin : float
+        Margin asked for: stable iff ``stability_margin > required_margin``.
     """
 
+    stable: bool
     poles: NDArray[np.complex128]
     max_real_part: float
     spectral_radius: float
-    stable: bool
+    stability_margin: float
+    worst_pole: complex
     timebase: TimeBase
-    margin: float
+    required_margin: float
 
     def __bool__(self) -> bool:
         return self.stable
@@ -201,81 +281,71 @@ class StabilityResult:
 def stability_of_matrix(
     A: NDArray[np.float64], timebase: TimeBase, *, margin: float = 1e-9
 ) -> StabilityResult:
-    """Stability of a state matrix in the given time base (see :class:`StabilityResult`)."""
+    """Stability of a state matrix in the given time base.
+
+    Parameters
+    ----------
+    A : ndarray, shape (n, n)
+        State matrix (may be empty).
+    timebase : Continuous or Discrete
+        Continuous: stable iff ``max Re(p) < -margin``; discrete: iff ``max |p| < 1 - margin``.
+    margin : float
+        Required stability margin.
+
+    Returns
+    -------
+    StabilityResult
+        Poles, figures of merit and the verdict.
+    """
     A = np.asarray(A, dtype=float)
-    poles = np.linalg.eigvals(A) if A.size else np.zeros(0, dtype=complex)
-    mr = float(np.max(poles.real)) if poles.size else -np.inf
-    rho = float(np.max(np.abs(poles))) if poles.size else 0.0
-    stable = rho < 1.0 - margin if isinstance(timebase, Discrete) else mr < -margin
-    return StabilityResult(poles.astype(complex), mr, rho, bool(stable), timebase, float(margin))
+    poles = (np.linalg.eigvals(A) if A.size else np.zeros(0)).astype(complex)
+    disc = isinstance(timebase, Discrete)
+    if poles.size == 0:
+        return StabilityResult(True, poles, -np.inf, 0.0, np.inf, complex("nan"), timebase,
+                               float(margin))
+    mr = float(np.max(poles.real))
+    rho = float(np.max(np.abs(poles)))
+    k = int(np.argmax(np.abs(poles))) if disc else int(np.argmax(poles.real))
+    dist = 1.0 - rho if disc else -mr
+    return StabilityResult(bool(dist > margin), poles, mr, rho, dist, complex(poles[k]), timebase,
+                           float(margin))
 
 
 def stability(sys: object, *, margin: float = 1e-9) -> StabilityResult:
-    """Pole-based stability test of a state-space system (continuous or discrete)."""
+    """Pole-based stability test of a state-space system (continuous or discrete).
+
+    Parameters
+    ----------
+    sys : control.StateSpace or control.TransferFunction
+        System.
+    margin : float
+        Required stability margin (see :func:`stability_of_matrix`).
+
+    Returns
+    -------
+    StabilityResult
+        The test of the system's state matrix.
+    """
     ss = as_statespace(sys)
     return stability_of_matrix(ss_data(ss)[0], timebase_of(ss), margin=margin)
 
 
 def is_stable(sys: object, *, margin: float = 1e-9) -> bool:
-    """Return True if all poles lie in the open left half-plane / open unit disc (by ``margin``)."""
-    return stability(sys, margin=margin).stable
-
-
-# ---------------------------------------------------------------------------- minimal realization
-def _orth_krylov(A: NDArray[np.float64], B: NDArray[np.float64], tol: float) -> NDArray[np.float64]:
-    """Orthonormal basis of the controllable subspace ``span[B, AB, A^2 B, ...]`` (SVD ranks)."""
-    n = A.shape[0]
-    scale = max(
-        1.0, float(np.linalg.norm(A, 2)) if n else 1.0, float(np.linalg.norm(B)) if B.size else 1.0
-    )
-    if B.size == 0 or n == 0:
-        return np.zeros((n, 0))
-    u, s, _ = np.linalg.svd(B, full_matrices=False)
-    V = u[:, s > tol * scale]
-    for _ in range(n):
-        if V.shape[1] in (0, n):
-            break
-        cand = np.hstack([V, A @ V])
-        u, s, _ = np.linalg.svd(cand, full_matrices=False)
-        W = u[:, s > tol * scale]
-        if W.shape[1] == V.shape[1]:
-            break
-        V = W
-    return V
-
-
-def minimal_realization(sys: object, *, tol: float = 1e-10) -> control.StateSpace:
-    """Remove uncontrollable and unobservable states by orthogonal projections.
-
-    The controllable subspace ``V_c`` (orthonormal Krylov basis of ``(A, B)``) is kept
-    (``A <- V_c^T A V_c``), then the observable subspace of the result, computed
-    the same way on ``(A^T, C^T)``; both subspaces are ``A``-invariant complements of
-    invariant subspaces, so the projection is exact (Kalman decomposition, Zhou-Doyle-Glover
-    Sec. 3.3).  Uses no SLICOT.
+    """Return True if all poles lie in the open left half-plane / open unit disc (by ``margin``).
 
     Parameters
     ----------
-    sys : control.StateSpace
-        System (continuous or discrete).
-    tol : float
-        Relative singular-value threshold for the rank decisions.
+    sys : control.StateSpace or control.TransferFunction
+        System.
+    margin : float
+        Required stability margin.
 
     Returns
     -------
-    control.StateSpace
-        A minimal realization with the same transfer function and time base.
+    bool
+        ``stability(sys, margin=margin).stable``.
     """
-    ss = as_statespace(sys)
-    A, B, C, D = ss_data(ss)
-    tb = timebase_of(ss)
-    Vc = _orth_krylov(A, B, tol)
-    A, B, C = Vc.T @ A @ Vc, Vc.T @ B, C @ Vc
-    Vo = _orth_krylov(A.T, C.T, tol)
-    A, B, C = Vo.T @ A @ Vo, Vo.T @ B, C @ Vo
-    out = make_ss(A, B, C, D, tb)
-    out.input_labels = list(ss.input_labels)
-    out.output_labels = list(ss.output_labels)
-    return out
+    return stability(sys, margin=margin).stable
 
 
 # ---------------------------------------------------------------------------- Gramians
@@ -284,6 +354,16 @@ def gramians(sys: object) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
 
     Continuous: ``A P + P A^T + B B^T = 0``, ``A^T Q + Q A + C^T C = 0``; discrete:
     ``A P A^T - P + B B^T = 0``, ``A^T Q A - Q + C^T C = 0``.
+
+    Parameters
+    ----------
+    sys : control.StateSpace or control.TransferFunction
+        Stable system.
+
+    Returns
+    -------
+    tuple of ndarray
+        Symmetric ``(P, Q)``.
 
     Raises
     ------
@@ -312,6 +392,16 @@ def hankel_singular_values(sys: object) -> NDArray[np.float64]:
     """Hankel singular values ``sqrt(lambda_i(P Q))`` of a stable system, in decreasing order.
 
     The largest is the Hankel norm ``||G||_H`` used in thesis eq. (3.6).
+
+    Parameters
+    ----------
+    sys : control.StateSpace or control.TransferFunction
+        Stable system.
+
+    Returns
+    -------
+    ndarray
+        Hankel singular values, largest first.
     """
     P, Q = gramians(sys)
     if P.size == 0:
@@ -322,6 +412,16 @@ def hankel_singular_values(sys: object) -> NDArray[np.float64]:
 
 def sym_sqrt(X: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Return ``(X^{1/2}, X^{-1/2})`` of a symmetric positive definite matrix via ``eigh``.
+
+    Parameters
+    ----------
+    X : ndarray, shape (n, n)
+        Symmetric positive definite matrix.
+
+    Returns
+    -------
+    tuple of ndarray
+        The symmetric square root and its inverse.
 
     Raises
     ------
