@@ -6,10 +6,12 @@ import control
 import numpy as np
 import pytest
 
+from inferctl.design import criteria as cr
 from inferctl.design import problems as pr
 from inferctl.design.kexp import design_kexp
 from inferctl.design.nominal import design_nominal, step_metrics, step_responses
 from inferctl.design.weights import Weights
+from inferctl.lti.frd import FrequencyResponse
 
 TWO_PI = 2 * np.pi
 
@@ -73,12 +75,11 @@ def test_nominal_design_inferential_beats_standard():
     assert nd.improvement > 1.0
     # final controllers: K9 has inputs [r_z, e_y]; both stabilize G; J from the final K9 on data
     assert list(nd.K9.input_labels) == ["r_z", "e_y"]
-    assert pr.internal_stability(G, nd.K9).stable and pr.internal_stability(G, nd.K4).stable
-    from inferctl.lti.frd import FrequencyResponse
-
+    assert pr.inferential_loop_stability(G, nd.K9).stable
+    assert pr.inferential_loop_stability(G, nd.K4).stable
     om = np.geomspace(TWO_PI * 1e-3, TWO_PI * 1e4, 20000)
     Gf = FrequencyResponse.from_system(G, om)
-    assert pr.J9(Gf, nd.K9, wts).value == pytest.approx(nd.gamma9, rel=1e-3)
+    assert cr.J9(Gf, nd.K9, wts).value == pytest.approx(nd.gamma9, rel=1e-3)
     # step responses run for all controllers on the same model
     steps = step_responses(G, {"K_exp": kexp.K_discrete, "K4": nd.K4, "K9": nd.K9})
     assert steps["K4"].metrics_z.overshoot_pct > steps["K9"].metrics_z.overshoot_pct

@@ -4,10 +4,12 @@ import control
 import numpy as np
 import pytest
 
+from inferctl.design import criteria as cr
 from inferctl.design import problems as pr
 from inferctl.design.kexp import design_kexp
 from inferctl.design.weights import Weights
 from inferctl.lti.frd import FrequencyResponse
+from inferctl.lti.lft import internal_stability, lft_lower
 
 TWO_PI = 2 * np.pi
 
@@ -43,7 +45,7 @@ def test_nine_block_lft_equals_eq_3_13(seed, dt):
     G = _stable_rss(rng, 4, 2, 1, dt)
     Ks = _stable_rss(rng, 3, 1, 2, dt)
     wts = Weights(alpha=0.7, beta1=1.3, beta2=1.6, tr_fb_hz=2.0).for_plant(G[1, 0], 1.0)
-    cl = pr.lft_lower_ss(pr.nine_block_plant(G, wts), Ks)
+    cl = lft_lower(pr.nine_block_plant(G, wts), Ks)
     ts = dt
     tb_pts = (lambda w: np.exp(1j * w * ts)) if dt else (lambda w: 1j * w)
     w = np.geomspace(0.05, 0.9 * np.pi / dt if dt else 300, 60)
@@ -68,7 +70,7 @@ def test_four_block_lft_equals_eq_3_2(seed):
     G = _stable_rss(rng, 4, 2, 1, None)
     Ks = _stable_rss(rng, 2, 1, 1, None)
     wts = Weights().for_plant(G[1, 0], 1.0)
-    cl = pr.lft_lower_ss(pr.four_block_plant(G, wts), Ks)
+    cl = lft_lower(pr.four_block_plant(G, wts), Ks)
     gs = control.series(wts.w1_ss(), G[1, 0])
     # oracle: [Gs; 1] S [Ks 1] with S = feedback(1, Ks Gs)
     S = control.feedback(control.ss([], [], [], [[1.0]]), control.series(Ks, gs))
@@ -94,7 +96,7 @@ def test_J_state_space_equals_frd(toy):
     K = kexp.K_continuous
     om = np.geomspace(TWO_PI * 1e-3, TWO_PI * 1e4, 20000)
     Gf = FrequencyResponse.from_system(G, om, outputs=["z", "y"], inputs=["u"])
-    for fun in (pr.J4, pr.J9):
+    for fun in (cr.J4, cr.J9):
         ss_val = fun(G, K, wts)
         frd_val = fun(Gf, K, wts)
         assert ss_val.stable
@@ -102,7 +104,7 @@ def test_J_state_space_equals_frd(toy):
     # K given as FRD data on the same grid (1x2 [K1 K2] with K1 = K2)
     Kf = FrequencyResponse.from_system(control.append(K, K) * control.ss([], [], [], [[1], [1]]), om)
     Kf12 = Kf.with_data(np.swapaxes(Kf.data, 1, 2))
-    assert pr.J9(Gf, Kf12, wts).value == pytest.approx(pr.J9(G, K, wts).value, rel=1e-3)
+    assert cr.J9(Gf, Kf12, wts).value == pytest.approx(cr.J9(G, K, wts).value, rel=1e-3)
 
 
 def test_J_discrete_state_space_equals_frd(toy):
@@ -111,8 +113,8 @@ def test_J_discrete_state_space_equals_frd(toy):
     kd = design_kexp(Gd[1, 0]).K_discrete
     om = np.geomspace(TWO_PI * 1e-3, np.pi / 1e-3 * 0.999, 20000)
     Gf = FrequencyResponse.from_system(Gd, om)
-    assert pr.J9(Gf, kd, wts).value == pytest.approx(pr.J9(Gd, kd, wts).value, rel=1e-3)
-    assert pr.J4(Gf, kd, wts).value == pytest.approx(pr.J4(Gd, kd, wts).value, rel=1e-3)
+    assert cr.J9(Gf, kd, wts).value == pytest.approx(cr.J9(Gd, kd, wts).value, rel=1e-3)
+    assert cr.J4(Gf, kd, wts).value == pytest.approx(cr.J4(Gd, kd, wts).value, rel=1e-3)
 
 
 def test_shaped_controller_and_final_controller(toy):
@@ -129,32 +131,32 @@ def test_shaped_controller_and_final_controller(toy):
 def test_internal_stability_positive_and_negative(toy):
     G, _, kexp = toy
     K = kexp.K_continuous
-    ok = pr.internal_stability(G, K)
-    assert ok.stable and ok.margin > 0
+    ok = pr.inferential_loop_stability(G, K)
+    assert ok.stable and ok.stability_margin > 0
     # oracle: poles of python-control's feedback(Gy K) loop (states of Gy and K)
     ref = control.poles(control.feedback(control.series(K, G[1, 0]), 1))
     assert np.sort_complex(ok.poles) == pytest.approx(np.sort_complex(ref), rel=1e-6, abs=1e-6)
-    bad = pr.internal_stability(G, 30 * K)  # far too much gain: unstable
-    assert not bad.stable and bad.margin < 0
+    bad = pr.inferential_loop_stability(G, 30 * K)  # far too much gain: unstable
+    assert not bad.stable and bad.stability_margin < 0
     assert bad.worst_pole.real > 0
-    pos = pr.internal_stability(G, -1 * K)  # positive feedback: unstable
+    pos = pr.inferential_loop_stability(G, -1 * K)  # positive feedback: unstable
     assert not pos.stable
     # LFT form (Prop. 3.1) on the weighted nine-block plant gives the same verdicts
     wts = Weights().for_plant(G[1, 0], 60.0)
     Ks = pr.shaped_controller(K, wts)
     P9 = pr.nine_block_plant(G, wts)
     Ks12 = control.ss(Ks.A, np.hstack([Ks.B, Ks.B]), Ks.C, np.hstack([Ks.D, Ks.D]))
-    assert pr.lft_stability(P9, Ks12).stable
-    assert not pr.J9(G, 30 * K, wts).stable
+    assert internal_stability(P9, Ks12).stable
+    assert not cr.J9(G, 30 * K, wts).stable
 
 
 def test_closed_loop_rz_ss_equals_frd(toy):
     G, _, kexp = toy
     K = kexp.K_continuous
-    cl = pr.closed_loop_rz(G, K)
+    cl = cr.closed_loop_rz(G, K)
     om = np.geomspace(1, 1e4, 300)
     Gf = FrequencyResponse.from_system(G, om)
-    clf = pr.closed_loop_rz(Gf, K)
+    clf = cr.closed_loop_rz(Gf, K)
     ref = FrequencyResponse.from_system(cl, om)
     assert np.max(np.abs(clf.data - ref.data)) < 1e-10
     # r_z -> y at DC is 1 (integral action)

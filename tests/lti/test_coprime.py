@@ -19,16 +19,11 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from inferctl.errors import AssumptionError
-from inferctl.lti.coprime import (
-    bezout_residual,
-    coinner_lcf,
-    factorization_residual,
-    is_coinner,
-    is_inner,
-    normalized_lcf,
-    normalized_rcf,
-)
-from inferctl.lti.ssops import evaluate, hankel_singular_values, is_stable, make_ss, ss_data
+from inferctl.lti.coprime import coinner_lcf, normalized_lcf, normalized_rcf
+from inferctl.lti.coprime_checks import bezout_residual, factorization_residual, is_coinner, is_inner
+from inferctl.lti.frd import FrequencyResponse
+from inferctl.lti.ssops import hankel_singular_values, is_stable, make_ss, ss_data
+from inferctl.lti.timebase import timebase_of
 
 TS = 1e-3
 TOL = 1e-9
@@ -90,8 +85,6 @@ def test_hankel_norm_of_normalized_lcf_of_integrator() -> None:
 def _hstack(N, M):
     A, B1, C, D1 = ss_data(N)
     _, B2, _, D2 = ss_data(M)
-    from inferctl.lti.timebase import timebase_of
-
     return A, np.hstack([B1, B2]), C, np.hstack([D1, D2]), timebase_of(N)
 
 
@@ -219,7 +212,7 @@ def test_coinner_lcf_project_row(dt: float) -> None:
     assert bezout_residual(fac, w, tol=TOL)
     # spectral factor: |M|^2 (|beta1 K|^2 + |K|^2 + 1) = 1 on the grid
     m = fac.response(w).M.data[:, 0, 0]
-    k = evaluate(K, w).data[:, 0, 0]
+    k = FrequencyResponse.from_system(K, w).data[:, 0, 0]
     assert (
         np.max(np.abs(np.abs(m) ** 2 * (1.25**2 * np.abs(k) ** 2 + np.abs(k) ** 2 + 1) - 1)) < 1e-9
     )

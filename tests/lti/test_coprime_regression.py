@@ -9,7 +9,8 @@ Def. 4.3 (co-inner N N~ = I) and H = M^-1 N, checked on a grid.
 import control
 import numpy as np
 
-from inferctl.lti.coprime import coinner_lcf, factorization_residual, is_coinner
+from inferctl.lti.coprime import coinner_lcf
+from inferctl.lti.coprime_checks import factorization_residual, is_coinner
 
 A = np.array(
     [

@@ -17,16 +17,12 @@ from hypothesis import strategies as st
 
 from inferctl.errors import DataError, ShapeError
 from inferctl.lti.frd import FrequencyResponse
-from inferctl.lti.lft import (
-    Partition,
-    Partitioned,
-    as_generalized_plant,
-    internal_stability,
-    lft_lower,
-    lft_upper,
-    star_product,
-)
-from inferctl.lti.ssops import evaluate
+from inferctl.lti.genplant import GeneralizedPlant
+from inferctl.lti.lft import internal_stability, lft_lower, lft_upper, star_product
+
+
+def evaluate(sys, w):
+    return FrequencyResponse.from_system(sys, w)
 
 TS = 1e-3
 
@@ -91,11 +87,11 @@ def test_lft_lower_ss_frd_and_formula_agree(seed: int, dt: float, stable: bool) 
     P = rand_ss(rng, int(rng.integers(1, 5)), nz + ny, nw + nu, dt, stable)
     K = rand_ss(rng, int(rng.integers(0, 3)), nu, ny, dt, stable)
     w = grid(dt)
-    gp = as_generalized_plant(P, nu, ny)
+    gp = GeneralizedPlant(P, nu, ny)
     Pf, Kf = evaluate(P, w), evaluate(K, w)
     ref = ref_lft_lower(Pf.data, Kf.data, nu, ny)
     cl_ss = lft_lower(gp, K)
-    cl_frd = lft_lower(Pf, Kf, partition=Partition(nu, ny))
+    cl_frd = lft_lower(Pf, Kf, n_u=nu, n_y=ny)
     assert cl_ss.nstates == P.nstates + K.nstates
     assert rel_err(evaluate(cl_ss, w).data, ref) < 1e-8
     assert rel_err(cl_frd.data, ref) < 1e-10
@@ -111,9 +107,9 @@ def test_lft_upper_ss_frd_and_formula_agree(seed: int, dt: float) -> None:
     w = grid(dt)
     Pf, Df = evaluate(P, w), evaluate(Dl, w)
     ref = ref_lft_upper(Pf.data, Df.data, nu, ny)
-    fu = lft_upper(P, Dl, partition=Partition(nu, ny))
+    fu = lft_upper(P, Dl, n_u=nu, n_y=ny)
     assert rel_err(evaluate(fu, w).data, ref) < 1e-8
-    assert rel_err(lft_upper(Pf, Df, partition=Partition(nu, ny)).data, ref) < 1e-10
+    assert rel_err(lft_upper(Pf, Df, n_u=nu, n_y=ny).data, ref) < 1e-10
 
 
 @settings(max_examples=20, deadline=None)
@@ -124,7 +120,7 @@ def test_star_product_blocks(seed: int, dt: float) -> None:
     nw, nu, nz, ny, nw2, nz2 = (int(x) for x in rng.integers(1, 3, size=6))
     P = rand_ss(rng, 3, nz + ny, nw + nu, dt, True)
     K = rand_ss(rng, 2, nu + nz2, ny + nw2, dt, True)
-    S = star_product(P, K, p_partition=Partition(nu, ny), k_partition=Partition(nw2, nz2))
+    S = star_product(GeneralizedPlant(P, nu, ny), GeneralizedPlant(K, nw2, nz2))
     assert (S.n_u, S.n_y) == (nw2, nz2)
     w = grid(dt)
     p, k, s = evaluate(P, w).data, evaluate(K, w).data, evaluate(S.sys, w).data
@@ -144,17 +140,17 @@ def test_star_product_blocks(seed: int, dt: float) -> None:
 @given(seed=seeds, dt=dts)
 def test_star_product_associative_and_consistent_with_lft(seed: int, dt: float) -> None:
     rng = np.random.default_rng(seed)
-    P = Partitioned(rand_ss(rng, 2, 3, 3, dt, True), 1, 1)  # [w1;u1]->[z1;y1]
-    Q = Partitioned(rand_ss(rng, 2, 2, 2, dt, True), 1, 1)  # [y1;w2]->[u1;z2]
-    R = Partitioned(rand_ss(rng, 1, 1, 1, dt, True), 0, 0)  # closes Q's lower channels
+    P = GeneralizedPlant(rand_ss(rng, 2, 3, 3, dt, True), 1, 1)  # [w1;u1]->[z1;y1]
+    Q = GeneralizedPlant(rand_ss(rng, 2, 2, 2, dt, True), 1, 1)  # [y1;w2]->[u1;z2]
+    R = GeneralizedPlant(rand_ss(rng, 1, 1, 1, dt, True), 0, 0)  # closes Q's lower channels
     left = star_product(star_product(P, Q), R)
     right = star_product(P, star_product(Q, R))
     w = grid(dt)
     a, b = evaluate(left.sys, w).data, evaluate(right.sys, w).data
     assert rel_err(a, b) < 1e-8
     # S(P, S(Q, R)) = F_l(P, F_l(Q, R))
-    inner = lft_lower(Q.sys, R.sys, partition=Partition(1, 1))
-    c = evaluate(lft_lower(P.sys, inner, partition=Partition(1, 1)), w).data
+    inner = lft_lower(Q.sys, R.sys, n_u=1, n_y=1)
+    c = evaluate(lft_lower(P.sys, inner, n_u=1, n_y=1), w).data
     assert rel_err(c, b) < 1e-8
 
 
@@ -163,12 +159,12 @@ def test_internal_stability_closed_form_continuous() -> None:
     # u = -2x  ->  closed-loop pole at -1 (hand derivation).
     G = control.ss(1.0, 1.0, 1.0, 0.0)
     P = control.ss(1.0, [[1.0, 1.0]], [[1.0], [-1.0]], np.zeros((2, 2)))
-    r = internal_stability(as_generalized_plant(P, 1, 1), control.ss([], [], [], [[2.0]]))
+    r = internal_stability(GeneralizedPlant(P, 1, 1), control.ss([], [], [], [[2.0]]))
     assert r.stable
     assert r.max_real_part == pytest.approx(-1.0, abs=1e-12)
     # cancelling the unstable pole: K = 2 (s - 1)/(s + 2) -> F_l has a hidden pole at +1
     K = control.ss(control.tf([2.0, -2.0], [1.0, 2.0]))
-    r2 = internal_stability(P, K, partition=Partition(1, 1))
+    r2 = internal_stability(P, K, n_u=1, n_y=1)
     assert not r2.stable
     assert r2.max_real_part == pytest.approx(1.0, abs=1e-9)
     del G
@@ -177,7 +173,7 @@ def test_internal_stability_closed_form_continuous() -> None:
 def test_internal_stability_closed_form_discrete() -> None:
     # x+ = 2x + w + u, y = -x, u = 1.5 y  ->  x+ = 0.5 x: spectral radius 0.5
     P = control.ss(2.0, [[1.0, 1.0]], [[1.0], [-1.0]], np.zeros((2, 2)), TS)
-    r = internal_stability(P, control.ss([], [], [], [[1.5]], TS), partition=Partition(1, 1))
+    r = internal_stability(P, control.ss([], [], [], [[1.5]], TS), n_u=1, n_y=1)
     assert r.stable
     assert r.spectral_radius == pytest.approx(0.5, abs=1e-12)
 
@@ -185,16 +181,18 @@ def test_internal_stability_closed_form_discrete() -> None:
 def test_ill_posed_and_mismatched_raise() -> None:
     P = control.ss([], [], [], np.ones((2, 2)))
     with pytest.raises(DataError, match="not well posed"):
-        lft_lower(P, control.ss([], [], [], [[1.0]]), partition=Partition(1, 1))
+        lft_lower(P, control.ss([], [], [], [[1.0]]), n_u=1, n_y=1)
     with pytest.raises(DataError, match="time bases differ"):
-        lft_lower(P, control.ss([], [], [], [[0.5]], TS), partition=Partition(1, 1))
+        lft_lower(P, control.ss([[0.5]], [[1.0]], [[1.0]], [[0.5]], TS), n_u=1, n_y=1)
+    # a static gain carries no time base: it takes the plant's
+    assert lft_lower(P, control.ss([], [], [], [[0.5]], TS), n_u=1, n_y=1).dt == 0
     with pytest.raises(ShapeError):
-        lft_lower(P, control.ss([], [], [], np.ones((2, 1))), partition=Partition(1, 1))
+        lft_lower(P, control.ss([], [], [], np.ones((2, 1))), n_u=1, n_y=1)
     w = np.array([1.0, 2.0])
     Pf = FrequencyResponse(w, np.ones((2, 2, 2)))
     with pytest.raises(DataError, match="not well posed"):
-        lft_lower(Pf, FrequencyResponse(w, np.ones((2, 1, 1))), partition=Partition(1, 1))
-    with pytest.raises(ShapeError, match="partition"):
+        lft_lower(Pf, FrequencyResponse(w, np.ones((2, 1, 1))), n_u=1, n_y=1)
+    with pytest.raises(ShapeError, match="n_u and n_y"):
         lft_lower(Pf, FrequencyResponse(w, np.ones((2, 1, 1))))
 
 

@@ -1,6 +1,6 @@
-"""State-space helpers: minimal realization, Gramians/Hankel singular values, stability.
+"""State-space helpers: Gramians/Hankel singular values, stability.
 
-References: slycot (SLICOT TB01PD via ``control.minreal``, AB13AD via ``control.hsvd``) as
+References: slycot (SLICOT AB13AD via ``control.hsvd``) as
 oracle where available; closed forms otherwise.
 """
 
@@ -11,12 +11,7 @@ import numpy as np
 import pytest
 
 from inferctl.errors import AssumptionError
-from inferctl.lti.ssops import (
-    evaluate,
-    hankel_singular_values,
-    minimal_realization,
-    stability,
-)
+from inferctl.lti.ssops import hankel_singular_values, stability
 
 TS = 1e-3
 
@@ -26,32 +21,6 @@ def _stable(rng: np.random.Generator, n: int, p: int, m: int) -> control.StateSp
     A = rng.standard_normal((n, n))
     A = A - (max(np.linalg.eigvals(A).real) + 0.5) * np.eye(n)
     return control.ss(A, rng.standard_normal((n, m)), rng.standard_normal((p, n)), np.zeros((p, m)))
-
-
-def test_minimal_realization_removes_copies() -> None:
-    rng = np.random.default_rng(3)
-    G = _stable(rng, 3, 1, 1)
-    A, B, C, D = (np.asarray(x) for x in (G.A, G.B, G.C, G.D))
-    T = rng.standard_normal((6, 6))
-    A2 = np.block([[A, np.zeros((3, 3))], [np.zeros((3, 3)), A]])
-    B2, C2 = np.vstack([B, 2 * B]), np.hstack([C, C])  # = 3 G: 3 states are redundant
-    Ti = np.linalg.inv(T)
-    H = control.ss(T @ A2 @ Ti, T @ B2, C2 @ Ti, 3 * D)
-    Hm = minimal_realization(H)
-    assert Hm.nstates == 3
-    w = np.logspace(-2, 2, 30)
-    assert np.max(np.abs(evaluate(Hm, w).data - 3 * evaluate(G, w).data)) < 1e-9
-
-
-def test_minimal_realization_against_slycot() -> None:
-    pytest.importorskip("slycot")
-    rng = np.random.default_rng(5)
-    A = np.diag([-1.0, -2.0, -3.0, 1.0])
-    B = np.array([[1.0], [0.0], [1.0], [1.0]])
-    C = np.array([[1.0, 1.0, 0.0, 1.0]])
-    H = control.ss(A, B, C, [[0.0]])  # mode -2 uncontrollable, mode -3 unobservable
-    del rng
-    assert minimal_realization(H).nstates == control.minreal(H, verbose=False).nstates == 2
 
 
 @pytest.mark.parametrize("dt", [0.0, TS])

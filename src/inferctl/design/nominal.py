@@ -17,9 +17,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from inferctl._checks import as_positive_float
+from inferctl.design.criteria import J4, J9
 from inferctl.design.problems import (
-    J4,
-    J9,
     final_controller,
     four_block_plant,
     inferential_loop,

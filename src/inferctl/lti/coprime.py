@@ -46,6 +46,9 @@ Bezout partners (ZDG Thm 5.9, "double coprime factorization"): with ``F`` such t
 Imaginary-axis / unit-circle poles of ``H`` (integrators) are allowed: the Riccati equations
 only need ``(C, A)`` detectable and the system matrix ``[A - lambda I, B; C, D]`` of full row
 rank on the stability boundary.
+
+The Riccati core is :mod:`inferctl.lti.coprime_riccati`; grid checks of the identities
+(co-inner, Bezout, factorization residual) are in :mod:`inferctl.lti.coprime_checks`.
 """
 
 from __future__ import annotations
@@ -55,23 +58,24 @@ from typing import cast
 
 import control
 import numpy as np
-import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
 from inferctl._checks import as_array
 from inferctl.errors import AssumptionError, ShapeError
+from inferctl.lti.coprime_riccati import filter_riccati, state_feedback
 from inferctl.lti.frd import FrequencyResponse
-from inferctl.lti.ssops import (
-    as_statespace,
-    eval_points,
-    freqresp_matrices,
-    make_ss,
-    minimal_realization,
-    ss_data,
-    stability_of_matrix,
-    sym_sqrt,
-)
-from inferctl.lti.timebase import Continuous, Discrete, TimeBase, timebase_of
+from inferctl.lti.realization import minimal_realization
+from inferctl.lti.ssops import as_statespace, make_ss, ss_data
+from inferctl.lti.timebase import TimeBase, timebase_of
+
+__all__ = [
+    "CoprimeResponse",
+    "LeftCoprime",
+    "RightCoprime",
+    "coinner_lcf",
+    "normalized_lcf",
+    "normalized_rcf",
+]
 
 Array = NDArray[np.float64]
 
@@ -79,7 +83,15 @@ Array = NDArray[np.float64]
 # ---------------------------------------------------------------------------- result types
 @dataclass(frozen=True)
 class CoprimeResponse:
-    """Factors of a coprime factorization evaluated on a grid (``U``, ``V`` if available)."""
+    """Factors of a coprime factorization evaluated on a grid (``U``, ``V`` if available).
+
+    Attributes
+    ----------
+    N, M : FrequencyResponse
+        Numerator and denominator.
+    U, V : FrequencyResponse or None
+        Bezout partners.
+    """
 
     N: FrequencyResponse
     M: FrequencyResponse
@@ -125,7 +137,18 @@ class LeftCoprime:
         return timebase_of(self.N)
 
     def response(self, omega_rad_s: ArrayLike) -> CoprimeResponse:
-        """Evaluate ``N, M`` (and ``U, V``) on a grid in rad/s (vectorized)."""
+        """Evaluate ``N, M`` (and ``U, V``) on a grid in rad/s (vectorized).
+
+        Parameters
+        ----------
+        omega_rad_s : array_like
+            Grid in rad/s.
+
+        Returns
+        -------
+        CoprimeResponse
+            The factors on the grid.
+        """
         return _responses(self, omega_rad_s)
 
 
@@ -164,188 +187,29 @@ class RightCoprime:
         return timebase_of(self.N)
 
     def response(self, omega_rad_s: ArrayLike) -> CoprimeResponse:
-        """Evaluate ``N, M`` (and ``U, V``) on a grid in rad/s (vectorized)."""
+        """Evaluate ``N, M`` (and ``U, V``) on a grid in rad/s (vectorized).
+
+        Parameters
+        ----------
+        omega_rad_s : array_like
+            Grid in rad/s.
+
+        Returns
+        -------
+        CoprimeResponse
+            The factors on the grid.
+        """
         return _responses(self, omega_rad_s)
 
 
 def _responses(fact: LeftCoprime | RightCoprime, omega_rad_s: ArrayLike) -> CoprimeResponse:
     w = as_array(omega_rad_s, "omega_rad_s", ndim=1)
-    tb = fact.timebase
-    pts = eval_points(tb, w)
 
     def ev(sys: control.StateSpace | None) -> FrequencyResponse | None:
-        if sys is None:
-            return None
-        return FrequencyResponse(w, freqresp_matrices(*ss_data(sys), pts), timebase=tb)
+        return None if sys is None else FrequencyResponse.from_system(sys, w)
 
     N, M = cast(FrequencyResponse, ev(fact.N)), cast(FrequencyResponse, ev(fact.M))
     return CoprimeResponse(N, M, ev(fact.U), ev(fact.V))
-
-
-# ---------------------------------------------------------------------------- Riccati core
-def _pbh_diagnose(
-    A: Array, Bw: Array, C: Array, tb: TimeBase, *, dual: bool
-) -> AssumptionError | None:
-    """Name the violated PBH condition on the closed unstable region, if any.
-
-    For the filter equation of ``(A, Bw, C)`` a mode unobservable from ``C`` violates
-    detectability and a boundary mode not excited by ``Bw`` leaves no stabilizing solution;
-    ``dual=True`` means the data are the transposed (state-feedback) problem, so the labels swap.
-    """
-    n = A.shape[0]
-    lam = np.linalg.eigvals(A) if n else np.zeros(0)
-    bad = np.abs(lam) >= 1 - 1e-9 if isinstance(tb, Discrete) else lam.real >= -1e-9
-    tol = 1e-9 * max(1.0, float(np.linalg.norm(A)) if n else 1.0)
-    obs, exc = ("stabilizable", "detectable") if dual else ("detectable", "stabilizable")
-    for lk in lam[bad]:
-        if np.linalg.svd(np.vstack([A - lk * np.eye(n), C]), compute_uv=False)[-1] < tol:
-            return AssumptionError(
-                obs,
-                f"mode at {lk:.6g} is hidden ({obs} fails); no stable coprime factorization "
-                "with this realization exists (remove hidden modes, e.g. with "
-                "minimal_realization)",
-            )
-        if np.linalg.svd(np.hstack([A - lk * np.eye(n), Bw]), compute_uv=False)[-1] < tol:
-            return AssumptionError(
-                exc,
-                f"mode at {lk:.6g} is hidden ({exc} fails); no stable coprime factorization "
-                "with this realization exists (remove hidden modes, e.g. with "
-                "minimal_realization)",
-            )
-    return None
-
-
-def _are_with_retries(A: Array, C: Array, Q: Array, R: Array, S: Array, tb: TimeBase) -> Array:
-    """Solve the filter ARE with scipy, retrying without balancing.
-
-    scipy's balancing of the symplectic pencil can make the ordered QZ fail on companion-form
-    realizations (seen on the shaped experimental controller W1^{-1} K_exp: "Reordering of
-    (A, B) failed ... very ill-conditioned") although the unbalanced pencil is solved to full
-    accuracy; the second attempt uses ``balanced=False``.  Bounded: two attempts.
-    """
-    solve = scipy.linalg.solve_discrete_are if isinstance(tb, Discrete) else scipy.linalg.solve_continuous_are
-    try:
-        return solve(A.T, C.T, Q, R, s=S)
-    except (np.linalg.LinAlgError, ValueError):
-        return solve(A.T, C.T, Q, R, s=S, balanced=False)
-
-
-def _filter_riccati(
-    A: Array, Bw: Array, C: Array, Dw: Array, tb: TimeBase, *, dual: bool = False
-) -> tuple[Array, Array, Array]:
-    """Solve the filter ARE (2)/(3) of the module notes; return ``(Y, L, Z)``.
-
-    Noise ``w`` enters as ``x' = A x + Bw w``, ``y = C x + Dw w``.  The result makes
-    ``Z [A + L C | Bw + L Dw; C | Dw]`` co-inner and ``A + L C`` stable.
-    """
-    n, p = A.shape[0], C.shape[0]
-    R = Dw @ Dw.T
-    S = Bw @ Dw.T
-    Q = Bw @ Bw.T
-    if n == 0:
-        _, Z = sym_sqrt_or_raise(R)
-        return np.zeros((0, 0)), np.zeros((0, p)), Z
-    if isinstance(tb, Continuous) and np.linalg.matrix_rank(R) < p:
-        raise AssumptionError(
-            "rank D",
-            f"the feedthrough D ({Dw.shape[0]}x{Dw.shape[1]}) must have full row rank {p} for a "
-            "proper co-inner factor in continuous time (rank "
-            f"{np.linalg.matrix_rank(R)}); add a direct term (e.g. the V1 = I channel)",
-        )
-    try:
-        Y = _are_with_retries(A, C, Q, R, S, tb)
-    except (np.linalg.LinAlgError, ValueError) as exc:
-        diag = _pbh_diagnose(A, Bw, C, tb, dual=dual)
-        if diag is not None:
-            raise diag from exc
-        raise AssumptionError(
-            "imaginary-axis zeros",
-            "the Riccati equation has no stabilizing solution: the system matrix "
-            "[A - lambda I, B; C, D] loses row rank on the stability boundary "
-            f"(scipy: {exc})",
-        ) from exc
-    Y = 0.5 * (Y + Y.T)
-    L = _gain(A, C, R, S, Y, tb)
-    if stability_of_matrix(A + L @ C, tb, margin=0.0).stable:
-        Y, L = _refine(A, Bw, C, Dw, Y, L, tb)
-    Ht = R + C @ Y @ C.T if isinstance(tb, Discrete) else R
-    _, Z = sym_sqrt_or_raise(Ht)
-    st = stability_of_matrix(A + L @ C, tb, margin=0.0)
-    if not st.stable:
-        diag = _pbh_diagnose(A, Bw, C, tb, dual=dual)
-        if diag is not None:
-            raise diag
-        raise AssumptionError(
-            "imaginary-axis zeros",
-            "Riccati solution is not stabilizing (A + L C has poles at max real part "
-            f"{st.max_real_part:.3g}, spectral radius {st.spectral_radius:.3g}): the system matrix "
-            "loses row rank on the stability boundary",
-        )
-    return Y, L, Z
-
-
-def _gain(A: Array, C: Array, R: Array, S: Array, Y: Array, tb: TimeBase) -> Array:
-    """Filter gain ``L`` of (2)/(3) for a given ``Y``."""
-    if isinstance(tb, Discrete):
-        Ht = R + C @ Y @ C.T
-        return np.asarray(-np.linalg.solve(Ht.T, (A @ Y @ C.T + S).T).T, dtype=float)
-    return np.asarray(-np.linalg.solve(R.T, (Y @ C.T + S).T).T, dtype=float)
-
-
-def _are_residual(A: Array, Bw: Array, C: Array, Dw: Array, Y: Array, tb: TimeBase) -> float:
-    """Relative residual of the filter ARE (2)/(3) at ``Y``."""
-    L = _gain(A, C, Dw @ Dw.T, Bw @ Dw.T, Y, tb)
-    Al, Bl = A + L @ C, Bw + L @ Dw
-    res = Al @ Y @ Al.T - Y if isinstance(tb, Discrete) else Al @ Y + Y @ Al.T
-    res = res + Bl @ Bl.T
-    return float(np.linalg.norm(res) / max(1.0, float(np.linalg.norm(Y))))
-
-
-def _refine(
-    A: Array, Bw: Array, C: Array, Dw: Array, Y: Array, L: Array, tb: TimeBase, max_iter: int = 3
-) -> tuple[Array, Array]:
-    """Newton (Kleinman / Hewer) refinement of a stabilizing ARE solution.
-
-    Each step solves the Lyapunov equation of the Gramian of ``[A + L C | Bw + L Dw]``
-    (the co-inner condition of the module notes) and recomputes ``L``; a step is kept only
-    if it lowers the ARE residual and keeps ``A + L C`` stable.
-    """
-    R, S = Dw @ Dw.T, Bw @ Dw.T
-    best = _are_residual(A, Bw, C, Dw, Y, tb)
-    for _ in range(max_iter):
-        Al, Bl = A + L @ C, Bw + L @ Dw
-        if isinstance(tb, Discrete):
-            Yn = scipy.linalg.solve_discrete_lyapunov(Al, Bl @ Bl.T)
-        else:
-            Yn = scipy.linalg.solve_continuous_lyapunov(Al, -Bl @ Bl.T)
-        Yn = 0.5 * (Yn + Yn.T)
-        Ln = _gain(A, C, R, S, Yn, tb)
-        rn = _are_residual(A, Bw, C, Dw, Yn, tb)
-        if not (rn < best and stability_of_matrix(A + Ln @ C, tb, margin=0.0).stable):
-            break
-        Y, L, best = Yn, Ln, rn
-    return Y, L
-
-
-def sym_sqrt_or_raise(X: Array) -> tuple[Array, Array]:
-    """Return ``(X^{1/2}, X^{-1/2})``; raise ``AssumptionError("rank D")`` if ``X`` is singular."""
-    try:
-        return sym_sqrt(X)
-    except AssumptionError as exc:
-        raise AssumptionError(
-            "rank D",
-            f"D D^T (+ C Y C^T) is singular (eigenvalues {np.linalg.eigvalsh(X)}); the row of "
-            "transfer functions has no co-inner numerator with a proper denominator",
-        ) from exc
-
-
-def _state_feedback(A: Array, B: Array, C: Array, D: Array, tb: TimeBase) -> Array:
-    """LQR gain ``F`` of ``||C x + D u||^2 + ||u||^2`` (``A + B F`` stable), via the dual filter ARE."""
-    m = B.shape[1]
-    Cz = np.vstack([C, np.zeros((m, A.shape[0]))])
-    Dz = np.vstack([D, np.eye(m)])
-    _, Lt, _ = _filter_riccati(A.T, Cz.T, B.T, Dz.T, tb, dual=True)
-    return Lt.T
 
 
 def _left_factors(
@@ -415,8 +279,8 @@ def coinner_lcf(H: object, *, bezout: bool = False, minimal: bool = False) -> Le
         raise ShapeError(
             f"a co-inner numerator needs p <= m; H is {C.shape[0]}x{B.shape[1]} (outputs x inputs)"
         )
-    Y, L, Z = _filter_riccati(A, B, C, D, tb)
-    F = _state_feedback(A, B, C, D, tb) if bezout else None
+    Y, L, Z = filter_riccati(A, B, C, D, tb)
+    F = state_feedback(A, B, C, D, tb) if bezout else None
     N, M, U, V = _left_factors(A, B, C, D, L, Z, F, tb)
     return LeftCoprime(N, M, U, V, L, Y, Z, F, "coinner")
 
@@ -448,8 +312,8 @@ def normalized_lcf(G: object, *, bezout: bool = False) -> LeftCoprime:
     p = C.shape[0]
     Bw = np.hstack([B, np.zeros((A.shape[0], p))])
     Dw = np.hstack([D, np.eye(p)])
-    Y, L, Z = _filter_riccati(A, Bw, C, Dw, tb)
-    F = _state_feedback(A, B, C, D, tb) if bezout else None
+    Y, L, Z = filter_riccati(A, Bw, C, Dw, tb)
+    F = state_feedback(A, B, C, D, tb) if bezout else None
     N, M, U, V = _left_factors(A, B, C, D, L, Z, F, tb)
     return LeftCoprime(N, M, U, V, L, Y, Z, F, "normalized")
 
@@ -498,115 +362,3 @@ def normalized_rcf(G: object, *, bezout: bool = False) -> RightCoprime:
         None if left.F is None else left.F.T,
         "normalized",
     )
-
-
-# ---------------------------------------------------------------------------- checks
-@dataclass(frozen=True)
-class GridCheck:
-    """Maximum deviation of an identity over a frequency grid.
-
-    Attributes
-    ----------
-    max_deviation : float
-        ``max_k ||E(omega_k)||_2`` of the residual ``E``.
-    at_freq_hz : float
-        Frequency (Hz) where it occurs.
-    tol : float
-        Tolerance used for :attr:`ok`.
-    ok : bool
-        ``max_deviation <= tol``.
-    """
-
-    max_deviation: float
-    at_freq_hz: float
-    tol: float
-    ok: bool
-
-    def __bool__(self) -> bool:
-        return self.ok
-
-
-def _as_frd(X: object, omega_rad_s: ArrayLike | None) -> FrequencyResponse:
-    if isinstance(X, FrequencyResponse):
-        return X
-    if omega_rad_s is None:
-        raise ShapeError("give omega_rad_s to evaluate a state-space system")
-    ss = as_statespace(X, "X")
-    w = as_array(omega_rad_s, "omega_rad_s", ndim=1)
-    tb = timebase_of(ss)
-    return FrequencyResponse(w, freqresp_matrices(*ss_data(ss), eval_points(tb, w)), timebase=tb)
-
-
-def _grid_check(E: NDArray[np.complex128], omega: Array, tol: float) -> GridCheck:
-    s = np.linalg.svd(E, compute_uv=False)[:, 0] if E.size else np.zeros(len(omega))
-    k = int(np.argmax(s)) if s.size else 0
-    dev = float(s[k]) if s.size else 0.0
-    return GridCheck(dev, float(omega[k] / (2 * np.pi)) if s.size else 0.0, tol, dev <= tol)
-
-
-def is_inner(X: object, omega_rad_s: ArrayLike | None = None, *, tol: float = 1e-8) -> GridCheck:
-    """Check ``X~ X = I`` on a grid (``X`` tall or square; ``X`` a system or a response)."""
-    F = _as_frd(X, omega_rad_s)
-    d = F.data
-    E = np.conj(np.swapaxes(d, 1, 2)) @ d - np.eye(d.shape[2])
-    return _grid_check(E, F.omega_rad_s, tol)
-
-
-def is_coinner(X: object, omega_rad_s: ArrayLike | None = None, *, tol: float = 1e-8) -> GridCheck:
-    """Check ``X X~ = I`` on a grid (thesis Def. 4.3; ``X`` wide or square)."""
-    F = _as_frd(X, omega_rad_s)
-    d = F.data
-    E = d @ np.conj(np.swapaxes(d, 1, 2)) - np.eye(d.shape[1])
-    return _grid_check(E, F.omega_rad_s, tol)
-
-
-def bezout_residual(
-    fact: LeftCoprime | RightCoprime, omega_rad_s: ArrayLike, *, tol: float = 1e-8
-) -> GridCheck:
-    """Residual of the Bezout identity on a grid (thesis Def. 4.1, eq. (4.1)).
-
-    Left: ``M V + N U - I``; right: ``V M + U N - I``.
-
-    Raises
-    ------
-    ShapeError
-        If the factorization was computed without ``bezout=True``.
-    """
-    if fact.U is None or fact.V is None:
-        raise ShapeError("factorization has no Bezout partners; compute it with bezout=True")
-    r = fact.response(omega_rad_s)
-    U, V = cast(FrequencyResponse, r.U).data, cast(FrequencyResponse, r.V).data
-    E = (
-        r.M.data @ V + r.N.data @ U
-        if isinstance(fact, LeftCoprime)
-        else V @ r.M.data + U @ r.N.data
-    )
-    E = E - np.eye(E.shape[1])
-    return _grid_check(E, r.N.omega_rad_s, tol)
-
-
-def factorization_residual(
-    fact: LeftCoprime | RightCoprime,
-    G: object,
-    omega_rad_s: ArrayLike,
-    *,
-    tol: float = 1e-8,
-    relative: bool = True,
-) -> GridCheck:
-    """Residual ``M^{-1} N - G`` (left) or ``N M^{-1} - G`` (right) on a grid (Def. 4.2 item 2).
-
-    With ``relative`` the residual at each frequency is divided by ``max(1, sigma_max(G))``
-    (large gains near an integrator otherwise dominate).  The grid must avoid the poles of
-    ``G`` (e.g. 0 rad/s for an integrator).
-    """
-    r = fact.response(omega_rad_s)
-    g = _as_frd(G, omega_rad_s).data
-    if isinstance(fact, LeftCoprime):
-        E = np.linalg.solve(r.M.data, r.N.data) - g
-    else:
-        Mt, Nt = np.swapaxes(r.M.data, 1, 2), np.swapaxes(r.N.data, 1, 2)
-        E = np.swapaxes(np.linalg.solve(Mt, Nt), 1, 2) - g
-    if relative and g.size:
-        scale = np.maximum(1.0, np.linalg.svd(g, compute_uv=False)[:, 0])
-        E = E / scale[:, None, None]
-    return _grid_check(E, r.N.omega_rad_s, tol)

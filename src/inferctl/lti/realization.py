@@ -4,8 +4,8 @@ The rank decisions that find the uncontrollable and unobservable states are only
 the realization is well scaled: a state measured in micrometres next to one in metres makes a
 Krylov basis ``[B, A B, A^2 B, ...]`` lose the small state below any relative threshold.  So
 :func:`minimal_realization` first applies a diagonal (power-of-two, hence exact) state scaling
-that balances the system matrix ``[[A, B], [C, 0]]`` (Osborne/Parlett-Reinsch balancing via
-LAPACK ``gebal``; ControlSystems.jl's ``minreal`` balances first for the same reason), and then
+that balances the system matrix ``[[A, B], [C, 0]]`` (Osborne's iteration run to its fixed
+point; ControlSystems.jl's ``minreal`` balances first for the same reason), and then
 reduces to the controllable and observable part with the orthogonal controllability staircase
 (Van Dooren 1981; Zhou, Doyle & Glover 1996, Sec. 3.3, the Kalman decomposition).  Each rank
 decision is made on one block of the staircase against a threshold relative to the norm of the
@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import control
 import numpy as np
-import scipy.linalg
 from numpy.typing import NDArray
 
 from inferctl.lti.ssops import as_statespace, make_ss, ss_data
@@ -27,12 +26,42 @@ __all__ = ["balance_states", "controllable_subspace", "minimal_realization"]
 Array = NDArray[np.float64]
 
 
+def _osborne(S: Array, max_sweeps: int = 200) -> Array:
+    """Power-of-two diagonal ``d`` with equal off-diagonal row and column 2-norms of ``D^-1 S D``.
+
+    Osborne's iteration run to its fixed point (not stopped when the norm sum stops shrinking,
+    as LAPACK ``gebal`` does): for an irreducible ``S`` the balanced matrix is unique up to a
+    scalar, so it does not depend on how ``S`` was scaled to begin with.  Bounded sweeps.
+    """
+    S = np.abs(S.copy())
+    np.fill_diagonal(S, 0.0)
+    d = np.ones(S.shape[0])
+    for _ in range(max_sweeps):
+        changed = False
+        for i in range(S.shape[0]):
+            c = float(np.linalg.norm(S[:, i]))
+            r = float(np.linalg.norm(S[i, :]))
+            if c == 0.0 or r == 0.0:
+                continue
+            f = float(np.exp2(np.round(0.5 * np.log2(r / c))))
+            if f != 1.0:
+                S[:, i] *= f
+                S[i, :] /= f
+                d[i] *= f
+                changed = True
+        if not changed:
+            break
+    return d
+
+
 def balance_states(A: Array, B: Array, C: Array) -> Array:
     """Return a diagonal state scaling ``t`` (powers of two) that balances ``[[A, B], [C, 0]]``.
 
-    With ``T = diag(t)`` the balanced realization is ``(T^{-1} A T, T^{-1} B, C T)``; the input
-    and output scalings found by the balancing of the (square, zero-padded) system matrix are
-    used only to weigh ``B`` against ``C`` and are discarded.
+    With ``T = diag(t)`` the balanced realization is ``(T^{-1} A T, T^{-1} B, C T)``.  The
+    (zero-padded, square) system matrix is balanced by Osborne's iteration to its fixed point,
+    with the input and output indices balanced along (an input/output scaling changes neither
+    controllability nor observability); only the state part is kept.  For an irreducible
+    system matrix the result does not depend on a prior diagonal scaling of the states.
 
     Parameters
     ----------
@@ -49,13 +78,12 @@ def balance_states(A: Array, B: Array, C: Array) -> Array:
         The state scaling ``t``.
     """
     n, m, p = A.shape[0], B.shape[1], C.shape[0]
+    if n == 0:
+        return np.ones(0)
     k = max(m, p)
     S = np.zeros((n + k, n + k))
     S[:n, :n], S[:n, n : n + m], S[n : n + p, :n] = A, B, C
-    _, (scale, _) = scipy.linalg.matrix_balance(S, permute=False, separate=True)
-    t = np.asarray(scale[:n], dtype=float)
-    # balancing is a similarity x = T x~ of the whole matrix; only relative state scaling matters
-    return t / np.exp2(np.round(np.log2(np.sqrt(np.max(t) * np.min(t))))) if n else t
+    return _osborne(S)[:n]
 
 
 def controllable_subspace(A: Array, B: Array, tol: float) -> Array:
@@ -64,7 +92,9 @@ def controllable_subspace(A: Array, B: Array, tol: float) -> Array:
     Step ``k`` makes an SVD rank decision on the coupling block from the states found so far
     to the remaining ones (initially ``B``), rotates the remaining coordinates so that the
     reachable directions come first, and repeats on the new coupling block; at most ``n``
-    steps.  Singular values ``<= tol * max(||A||, ||B||)`` count as zero.
+    steps.  Singular values of the first block ``<= tol * ||B||`` and of the later (``A``)
+    blocks ``<= tol * ||A||`` count as zero, so the result does not depend on the scaling of
+    the inputs.
 
     Parameters
     ----------
@@ -83,8 +113,8 @@ def controllable_subspace(A: Array, B: Array, tol: float) -> Array:
     n = A.shape[0]
     if n == 0 or B.size == 0:
         return np.zeros((n, 0))
-    thresh = tol * max(float(np.linalg.norm(A, 2)), float(np.linalg.norm(B, 2)),
-                       np.finfo(float).tiny)
+    tiny = np.finfo(float).tiny
+    thresh = tol * max(float(np.linalg.norm(B, 2)), tiny)  # first block: B itself
     Q = np.eye(n)
     At = A.copy()
     block = B.copy()
@@ -104,6 +134,7 @@ def controllable_subspace(A: Array, B: Array, tol: float) -> Array:
             break
         block = At[new:, done:new]
         done = new
+        thresh = tol * max(float(np.linalg.norm(A, 2)), tiny)  # later blocks: parts of A
     return Q[:, :done]
 
 

@@ -150,41 +150,45 @@ def care_stabilizing(
     X = Xt * (1.0 / d)[:, None] * (1.0 / d)[None, :]
     if not np.all(np.isfinite(X)):
         return RiccatiResult(None, False, "non-finite", min_re, float(rc))
-    h_norm = float(np.linalg.norm(np.block([[A, -P], [-Q, -A.T]]), 1))
-    err = roundoff_bound(X, h_norm, min_re * hnorm)
+    err = roundoff_bound(X, A, P, Q, min_re * hnorm)
     return RiccatiResult(X, True, "", min_re, float(rc), err)
 
 
-def roundoff_bound(X: NDArray[np.float64], h_norm: float, min_abs_real_abs: float) -> float:
+def roundoff_bound(
+    X: NDArray[np.float64], A: NDArray[np.float64], P: NDArray[np.float64], Q: NDArray[np.float64],
+    min_abs_real_abs: float,
+) -> float:
     """Estimated absolute round-off of a stabilizing ARE solution computed from the Hamiltonian.
 
-    A backward-stable Schur method solves a Hamiltonian ``H + dH`` with ``||dH|| ~ eps ||H||``;
-    the perturbed data change ``X`` by about ``||dH|| (1 + ||X||)^2 / sep``, where ``sep`` is
-    the separation of the closed-loop Lyapunov operator, bounded by ``min |Re lambda(A - P X)|``
-    = the smallest ``|Re lambda(H)|`` (first-order ARE perturbation theory, Sun 1998; Zhou,
-    Doyle & Glover 1996, Sec. 13.1).  The estimate is therefore large exactly when a slow,
-    nearly uncontrollable mode (a near-integrator weight) leaves a direction of ``X`` barely
-    determined by the data.
+    First-order perturbation of ``X A + A^T X - X P X + Q = 0``: data errors of relative size
+    ``eps`` in ``Q``, ``A`` and ``P`` change ``X`` by about
+    ``eps (||Q|| + ||A|| (1 + 2 ||X||) + ||P|| ||X||^2) / sep``, where ``sep`` is the
+    separation of the closed-loop Lyapunov operator, bounded by ``min |Re lambda(A - P X)|``
+    = the smallest ``|Re lambda(H)|`` (Sun 1998; Zhou, Doyle & Glover 1996, Sec. 13.1).  The
+    ``||A||`` term is an absolute floor for a solution that is (nearly) zero.  The estimate is
+    large exactly when a slow, nearly uncontrollable mode (a near-integrator weight) leaves a
+    direction of ``X`` barely determined by the data.
 
     Parameters
     ----------
     X : ndarray, shape (n, n)
         Computed solution.
-    h_norm : float
-        1-norm of the (unbalanced) Hamiltonian ``[[A, -P], [-Q, -A^T]]``.
+    A, P, Q : ndarray, shape (n, n)
+        Data of the ARE.
     min_abs_real_abs : float
         Smallest ``|Re lambda(H)|`` (absolute).
 
     Returns
     -------
     float
-        ``n eps ||H|| (1 + ||X||)^2 / min |Re lambda(H)|`` (``inf`` if the last is 0).
+        The estimate times ``n`` (``inf`` if ``min_abs_real_abs`` is 0).
     """
     if min_abs_real_abs <= 0.0:
         return math.inf
     n = X.shape[0]
     xn = float(np.linalg.norm(X, 2)) if X.size else 0.0
-    return max(n, 1) * _EPS * h_norm * (1.0 + xn) ** 2 / min_abs_real_abs
+    an, pn, qn = (float(np.linalg.norm(M, 2)) if M.size else 0.0 for M in (A, P, Q))
+    return max(n, 1) * _EPS * (qn + an * (1.0 + 2.0 * xn) + pn * xn * xn) / min_abs_real_abs
 
 
 def psd_within_roundoff(res: RiccatiResult, *, safety: float = 10.0) -> bool:

@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from inferctl.design.nominal import NominalDesign, StepMetrics, design_nominal, step_metrics, step_responses
-from inferctl.design.problems import J4, J9
+from inferctl.design.criteria import J4, J9
 from inferctl.design.weights import Weights, discretize
 from inferctl.lti.frd import FrequencyResponse
 from inferctl.lti.ssops import is_stable
@@ -244,7 +244,7 @@ def dc_prefilter(G: control.StateSpace, K9: control.StateSpace) -> float:
     bandwidth (Sec. 4.5.2: ``Tr`` is one there), so the report also grades
     ``K9_NP_dc = [c K1, K2]`` with ``c = 1 / T_{r_z z}(0)``.
     """
-    from inferctl.design.problems import closed_loop_rz
+    from inferctl.design.criteria import closed_loop_rz
 
     cl = cast(control.StateSpace, closed_loop_rz(G, K9))  # a model G gives a state-space loop
     tb = timebase_of(cl)

@@ -11,7 +11,7 @@ import control
 import numpy as np
 from numpy.typing import NDArray
 
-from inferctl.design.problems import closed_loop_rz
+from inferctl.design.criteria import closed_loop_rz
 from inferctl.lti.frd import FrequencyResponse
 from inferctl.report.document import Section, Table, build_html
 from inferctl.report.plots import Curve, bode, lines, step_plot

@@ -5,12 +5,13 @@ import math
 import control
 import numpy as np
 import pytest
-from conftest import random_plant
+from helpers import random_plant
 
-from inferctl.design.hinfsyn import hinfsyn, hinfsyn_gamma, lft_lower
-from inferctl.design.loopshaping import four_block_plant, ncf_synthesis
+from inferctl.design.hinfsyn import hinfsyn, hinfsyn_gamma
+from inferctl.design.loopshaping import loop_shaping_plant, ncf_synthesis
 from inferctl.errors import AssumptionError, ConvergenceError
 from inferctl.lti.genplant import GeneralizedPlant
+from inferctl.lti.lft import lft_lower
 from inferctl.lti.norms import hinf_norm
 
 
@@ -87,7 +88,7 @@ def test_discrete_via_bilinear_matches_continuous_equivalent():
 def test_four_block_closed_form_integrator():
     # G = 1/s: X = Z = 1 solve the NCF AREs, so gamma_opt = sqrt(1 + rho(XZ)) = sqrt(2) (eq. 3.6)
     G = control.ss([[0.0]], [[1.0]], [[1.0]], [[0.0]])
-    r = hinfsyn(four_block_plant(G), gamma_rel_tol=1e-8)
+    r = hinfsyn(loop_shaping_plant(G), gamma_rel_tol=1e-8)
     assert r.gamma == pytest.approx(math.sqrt(2), rel=1e-7)
     assert r.closed_loop_norm == pytest.approx(math.sqrt(2), rel=1e-6)
     ls = ncf_synthesis(G)
@@ -129,7 +130,7 @@ def test_assumption_errors_name_the_condition():
 
 def test_bounded_failures_raise_convergence_error():
     G = control.ss(control.tf([1], [1, 0.1, 1]))
-    P = four_block_plant(G)
+    P = loop_shaping_plant(G)
     with pytest.raises(ConvergenceError, match="feasibility tests"):
         hinfsyn(P, max_iter=3)
     # gamma_opt of this four-block problem is > 1 (it always is, eq. 3.6), so gamma_max = 1
@@ -140,7 +141,7 @@ def test_bounded_failures_raise_convergence_error():
 
 def test_suboptimal_returns_controller_at_scaled_gamma():
     G = control.ss(control.tf([1, 2], [1, 0.2, 4]))
-    P = four_block_plant(G)
+    P = loop_shaping_plant(G)
     r1 = hinfsyn(P, gamma_rel_tol=1e-6)
     r2 = hinfsyn(P, gamma_rel_tol=1e-6, suboptimal=1.2)
     assert r2.gamma == pytest.approx(1.2 * r1.gamma, rel=1e-12)

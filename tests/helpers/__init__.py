@@ -1,6 +1,11 @@
-"""Shared random generalized plants for the H-infinity tests."""
+"""Shared test helpers, imported as ``from helpers import ...`` (``pythonpath = ["tests"]``).
+
+An importable module instead of ``from conftest import ...``: with several test folders in one
+run, ``conftest`` resolves to whichever folder's conftest was imported first.
+"""
 
 import control
+import numpy as np
 
 from inferctl.lti.genplant import GeneralizedPlant
 
@@ -19,3 +24,9 @@ def random_plant(rng, *, d22=False, n_range=(2, 8)):
     if not d22:
         D[p1:, m1:] = 0.0
     return GeneralizedPlant(control.ss(A, B, C, D), n_u=m2, n_y=p2), (A, B, C, D, n, m1, m2, p1, p2)
+
+
+def rel_err(a, b):
+    """Largest elementwise error relative to the largest magnitude of ``b``."""
+    a, b = np.asarray(a), np.asarray(b)
+    return float(np.max(np.abs(a - b)) / max(float(np.max(np.abs(b))), 1e-300))

@@ -10,11 +10,12 @@ import control
 import numpy as np
 import pytest
 
-from inferctl.design import hinfsyn as hinfsyn_module
-from inferctl.design.hinfsyn import hinfsyn, hinfsyn_gamma, lft_lower
-from inferctl.design.loopshaping import four_block_plant
+from inferctl.design.hinf_plant import gamma_scale, normalize
+from inferctl.design.hinfsyn import hinfsyn, hinfsyn_gamma
+from inferctl.design.loopshaping import loop_shaping_plant
 from inferctl.errors import ConvergenceError
 from inferctl.lti.genplant import GeneralizedPlant
+from inferctl.lti.lft import lft_lower
 from inferctl.lti.norms import hinf_norm
 
 
@@ -46,7 +47,7 @@ def test_ncf_gamma_opt_first_order_closed_form(a):
     G = control.ss([[-a]], [[1.0]], [[1.0]], [[0.0]])
     X = math.sqrt(a * a + 1.0) - a
     want = math.sqrt(1.0 + X * X)
-    P = four_block_plant(G)
+    P = loop_shaping_plant(G)
     r = hinfsyn(P, gamma_rel_tol=1e-8)
     assert r.gamma == pytest.approx(want, rel=1e-6)
     assert _assert_recheck(P, r) == pytest.approx(want, rel=1e-6)
@@ -91,7 +92,7 @@ def test_first_order_discrete_via_bilinear_keeps_gamma_opt():
 # (Youla); Q = -P12^-1 P11 P21^-1 is stable and proper (P12, P21 biproper, minimum phase), so
 # F_l = 0: gamma_opt = 0, not attained by the central controller of Thm A.1 (its gains grow as
 # gamma -> 0).  hinfsyn must return a valid controller at the bracket floor 1e-4 * s (s: sampled
-# ||P11||, hinfsyn._gamma_scale) with gamma_lower = gamma_l = 0 and the re-check passing.
+# ||P11||, hinf_plant.gamma_scale) with gamma_lower = gamma_l = 0 and the re-check passing.
 def _exact_plant(scale_z):
     # P11 = 1/(s+1), P12 = 1 + 1/(s+1) = (s+2)/(s+1), P21 = 1 + 2/(s+1) = (s+3)/(s+1): zeros -2, -3
     return GeneralizedPlant.from_blocks(
@@ -103,7 +104,7 @@ def _exact_plant(scale_z):
 @pytest.mark.parametrize("scale_z", [1e-6, 1.0, 1e3])
 def test_exact_solution_returns_controller_at_scaled_floor(scale_z):
     P = _exact_plant(scale_z)
-    s = hinfsyn_module._gamma_scale(hinfsyn_module._normalize(P))
+    s = gamma_scale(normalize(P))
     # sampled ||P11|| of P11 = scale_z / (s + 1): its peak 1 * scale_z at omega = 0
     assert s == pytest.approx(scale_z, rel=1e-12)
     r = hinfsyn(P)
@@ -133,7 +134,7 @@ def test_exact_solution_random_square_minimum_phase_plants():
             continue
         P = GeneralizedPlant(control.ss(A, B, C, D), n_u=m2, n_y=p2)
         r = hinfsyn(P)
-        s = hinfsyn_module._gamma_scale(hinfsyn_module._normalize(P))
+        s = gamma_scale(normalize(P))
         assert r.gamma_lower == 0.0
         assert 0.0 < r.gamma <= 1e-2 * s
         _assert_recheck(P, r)

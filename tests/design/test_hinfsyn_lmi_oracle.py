@@ -21,10 +21,11 @@ import control
 import numpy as np
 import pytest
 import scipy.linalg
-from conftest import random_plant
+from helpers import random_plant
 
-from inferctl.design.hinfsyn import hinfsyn, lft_lower
+from inferctl.design.hinfsyn import hinfsyn
 from inferctl.lti.genplant import GeneralizedPlant
+from inferctl.lti.lft import lft_lower
 from inferctl.lti.norms import hinf_norm
 
 cp = pytest.importorskip("cvxpy")
