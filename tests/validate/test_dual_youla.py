@@ -16,7 +16,9 @@ from hypothesis import strategies as st
 
 from inferctl.errors import AssumptionError
 from inferctl.identify.model import closed_loop_check
-from inferctl.lti.ssops import evaluate
+from inferctl.lti.frd import FrequencyResponse
+
+evaluate = FrequencyResponse.from_system
 from inferctl.validate.dual_youla import (
     closed_loop_column,
     delta_from_plant,

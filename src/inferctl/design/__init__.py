@@ -14,6 +14,7 @@ designs).  Every function works on the user's own models or frequency-response d
 """
 
 from inferctl.design.best import BestAchievable, best_achievable
+from inferctl.design.criteria import J4, J9, closed_loop_rz
 from inferctl.design.evaluate import (
     ClosedLoopResponses,
     StepRun,
@@ -38,9 +39,6 @@ from inferctl.design.nominal import (
 )
 from inferctl.design.prefilter import dc_prefilter, scale_reference
 from inferctl.design.problems import (
-    J4,
-    J9,
-    closed_loop_rz,
     final_controller,
     four_block_plant,
     inferential_loop,

@@ -16,8 +16,8 @@ import control
 import numpy as np
 from numpy.typing import NDArray
 
+from inferctl.design.criteria import J4, J9, closed_loop_rz
 from inferctl.design.nominal import StepMetrics, StepResponse, step_metrics
-from inferctl.design.problems import J4, J9, closed_loop_rz
 from inferctl.design.weights import Weights, discretize
 from inferctl.lti.frd import FrequencyResponse
 from inferctl.lti.ssops import is_stable

@@ -15,7 +15,7 @@ from typing import cast
 import control
 import numpy as np
 
-from inferctl.design.problems import closed_loop_rz
+from inferctl.design.criteria import closed_loop_rz
 from inferctl.lti.timebase import Continuous, timebase_of
 
 __all__ = ["dc_prefilter", "scale_reference"]

@@ -17,6 +17,7 @@ import control
 import numpy as np
 from numpy.typing import NDArray
 
+from inferctl.design.criteria import J9
 from inferctl.design.evaluate import (
     ClosedLoopResponses,
     StepRun,
@@ -29,7 +30,6 @@ from inferctl.design.evaluate import (
 )
 from inferctl.design.nominal import NominalDesign, StepMetrics, design_nominal, step_responses
 from inferctl.design.prefilter import dc_prefilter, scale_reference
-from inferctl.design.problems import J9
 from inferctl.design.weights import Weights
 from inferctl.lti.frd import FrequencyResponse
 from inferctl.plant.twin import DigitalTwin

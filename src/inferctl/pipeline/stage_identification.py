@@ -63,36 +63,36 @@ def identification_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, 
     """
     ident: IdentificationStage = out["identification"]
     fit = ident.fit
-    F, M = ident.factors.data, fit.factors_model_
+    F, M = ident.factors.data, fit.factors_model
     f = F.freqs_hz
-    eq = np.asarray(fit.equiripple_points_, dtype=int)
+    eq = np.asarray(fit.equiripple_points, dtype=int)
     section = {
-        "order": int(fit.order_),
-        "n_par": int(fit.n_par_),
-        "lawson_iterations": int(fit.n_iter_),
-        "best_iteration": int(fit.best_iteration_),
-        "criterion_per_iteration": fit.criterion_per_iteration_,
-        "hinf_per_iteration": fit.hinf_per_iteration_,
-        "hinf_fit_error": float(fit.hinf_fit_error_),
-        "hinf_fit_freq_hz": float(fit.hinf_fit_freq_hz_),
-        "condition_number": float(fit.condition_number_),
-        "equiripple_freqs_hz": fit.equiripple_freqs_hz_,
-        "n_equiripple_1pct": int(fit.n_equiripple_1pct_),
-        "stable_under_K_exp": fit.stable_under_K_exp_,
+        "order": int(fit.order),
+        "n_par": int(fit.n_par),
+        "lawson_iterations": int(fit.n_iter),
+        "best_iteration": int(fit.best_iteration),
+        "criterion_per_iteration": fit.criterion_per_iteration,
+        "hinf_per_iteration": fit.hinf_per_iteration,
+        "hinf_fit_error": float(fit.hinf_fit_error),
+        "hinf_fit_freq_hz": float(fit.hinf_fit_freq_hz),
+        "condition_number": float(fit.condition_number),
+        "equiripple_freqs_hz": fit.equiripple_freqs_hz,
+        "n_equiripple_1pct": int(fit.n_equiripple_1pct),
+        "stable_under_K_exp": fit.stable_under_K_exp,
         "order_selection": {"orders": ident.orders, "hinf_fit_error": ident.order_errors,
                             "stable_under_K_exp": ident.order_stable, "reason": ident.order_reason},
         "freqs_hz": f,
-        "sigma_final": fit.sigma_,
+        "sigma_final": fit.sigma,
     }
-    it = np.arange(1, len(fit.criterion_per_iteration_) + 1)
+    it = np.arange(1, len(fit.criterion_per_iteration) + 1)
     pm = ident.plant_model_frf
     figures = {
         "fig4_13": {"freqs_hz": f, "data": F.data[:, :, 0], "model": M.data[:, :, 0]},
-        "fig4_14": {"iteration": it, "criterion": fit.criterion_per_iteration_,
-                    "hinf": fit.hinf_per_iteration_},
-        "fig4_15": {"freqs_hz": f, **_snapshots(fit.lawson_weights_)},
-        "fig4_16": {"freqs_hz": f, "final": fit.sigma_, "equiripple_freqs_hz": f[eq],
-                    "equiripple_sigma": fit.sigma_[eq], **_snapshots(fit.error_sigma_)},
+        "fig4_14": {"iteration": it, "criterion": fit.criterion_per_iteration,
+                    "hinf": fit.hinf_per_iteration},
+        "fig4_15": {"freqs_hz": f, **_snapshots(fit.lawson_weights)},
+        "fig4_16": {"freqs_hz": f, "final": fit.sigma, "equiripple_freqs_hz": f[eq],
+                    "equiripple_sigma": fit.sigma[eq], **_snapshots(fit.error_sigma)},
         "fig4_17": {"freqs_hz": f, "Gy_model": pm.response("y", 0), "Gz_model": pm.response("z", 0)},
         "order_selection": {"orders": ident.orders, "hinf_fit_error": ident.order_errors},
     }
