@@ -38,6 +38,18 @@ def d2c_matrices(
     ``Ac = a (A + I)^{-1} (A - I)``, ``Bc = sqrt(2a) (A + I)^{-1} B``,
     ``Cc = sqrt(2a) C (A + I)^{-1}``, ``Dc = D - C (A + I)^{-1} B``.
 
+    Parameters
+    ----------
+    A, B, C, D : ndarray
+        Discrete-time realization.
+    a : float
+        Scaling in rad/s.
+
+    Returns
+    -------
+    tuple of ndarray
+        ``(Ac, Bc, Cc, Dc)``.
+
     Raises
     ------
     DataError
@@ -65,6 +77,18 @@ def c2d_matrices(
     ``Ad = (aI - A)^{-1} (aI + A)``, ``Bd = sqrt(2a) (aI - A)^{-1} B``,
     ``Cd = sqrt(2a) C (aI - A)^{-1}``, ``Dd = D + C (aI - A)^{-1} B``.
 
+    Parameters
+    ----------
+    A, B, C, D : ndarray
+        Continuous-time realization.
+    a : float
+        Scaling in rad/s.
+
+    Returns
+    -------
+    tuple of ndarray
+        ``(Ad, Bd, Cd, Dd)``.
+
     Raises
     ------
     DataError
@@ -85,7 +109,18 @@ def c2d_matrices(
 
 
 def default_scale(ts_s: float) -> float:
-    """Tustin scaling ``a = 2 / ts_s`` in rad/s."""
+    """Return the Tustin scaling ``a = 2 / ts_s`` in rad/s.
+
+    Parameters
+    ----------
+    ts_s : float
+        Sampling time in s.
+
+    Returns
+    -------
+    float
+        ``2 / ts_s``.
+    """
     return 2.0 / ts_s
 
 
@@ -123,6 +158,16 @@ def c2d(sys: control.StateSpace, ts_s: float, *, a: float | None = None) -> cont
     a : float, optional
         Scaling in rad/s; default ``2 / ts_s`` (Tustin). Must match the one used by :func:`d2c`
         for an exact round trip.
+
+    Returns
+    -------
+    control.StateSpace
+        Discrete system with the same H-infinity norm, Hankel singular values and stability.
+
+    Raises
+    ------
+    DataError
+        If ``sys`` is not continuous or has a pole at ``s = a``.
     """
     if not isinstance(timebase_of(sys), Continuous):
         raise DataError("c2d needs a continuous-time system; got a discrete-time one")
@@ -131,10 +176,40 @@ def c2d(sys: control.StateSpace, ts_s: float, *, a: float | None = None) -> cont
 
 
 def omega_c_from_d(omega_rad_s: NDArray | float, ts_s: float, a: float) -> NDArray | float:
-    """Continuous frequency ``a tan(omega ts_s / 2)`` (rad/s) matching discrete ``omega`` (rad/s)."""
+    """Return the continuous frequency ``a tan(omega ts_s / 2)`` matching a discrete one.
+
+    Parameters
+    ----------
+    omega_rad_s : ndarray or float
+        Discrete-time frequency in rad/s.
+    ts_s : float
+        Sampling time in s.
+    a : float
+        Bilinear scaling in rad/s.
+
+    Returns
+    -------
+    ndarray or float
+        Continuous-time frequency in rad/s.
+    """
     return a * np.tan(np.asarray(omega_rad_s) * ts_s / 2.0)
 
 
 def omega_d_from_c(omega_c_rad_s: NDArray | float, ts_s: float, a: float) -> NDArray | float:
-    """Discrete frequency ``(2 / ts_s) atan(omega_c / a)`` in rad/s (``pi/ts_s`` at infinity)."""
+    """Return the discrete frequency ``(2 / ts_s) atan(omega_c / a)`` (``pi/ts_s`` at infinity).
+
+    Parameters
+    ----------
+    omega_c_rad_s : ndarray or float
+        Continuous-time frequency in rad/s.
+    ts_s : float
+        Sampling time in s.
+    a : float
+        Bilinear scaling in rad/s.
+
+    Returns
+    -------
+    ndarray or float
+        Discrete-time frequency in rad/s.
+    """
     return 2.0 / ts_s * np.arctan(np.asarray(omega_c_rad_s) / a)

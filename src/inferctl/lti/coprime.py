@@ -269,6 +269,18 @@ def coinner_lcf(H: object, *, bezout: bool = False, minimal: bool = False) -> Le
         ``"rank D"`` (continuous ``D`` not of full row rank), ``"stabilizable"`` /
         ``"detectable"`` (a hidden unstable mode), ``"imaginary-axis zeros"`` (``H H~`` loses
         rank on the stability boundary).
+
+    Examples
+    --------
+    ``H = [1/(s + 1), 1]``: ``N`` is co-inner, ``M^{-1} N = H``.
+
+    >>> import control, numpy as np
+    >>> from inferctl.lti.coprime_checks import factorization_residual, is_coinner
+    >>> H = control.ss([[-1.0]], [[1.0, 0.0]], [[1.0]], [[0.0, 1.0]])
+    >>> fac = coinner_lcf(H)
+    >>> w = np.logspace(-2, 2, 50)
+    >>> bool(is_coinner(fac.N, w)), bool(factorization_residual(fac, H, w))
+    (True, True)
     """
     ss = as_statespace(H, "H")
     if minimal:
@@ -305,6 +317,17 @@ def normalized_lcf(G: object, *, bezout: bool = False) -> LeftCoprime:
     -------
     LeftCoprime
         ``kind="normalized"``.
+
+    Examples
+    --------
+    ``[N M]`` is co-inner: ``|N|^2 + |M|^2 = 1`` on the axis, here for ``G = 1/s``.
+
+    >>> import control, numpy as np
+    >>> from inferctl.lti.coprime_checks import is_coinner
+    >>> f = normalized_lcf(control.ss([[0.0]], [[1.0]], [[1.0]], [[0.0]]))
+    >>> NM = control.ss(f.N.A, np.hstack([f.N.B, f.M.B]), f.N.C, np.hstack([f.N.D, f.M.D]))
+    >>> bool(is_coinner(NM, np.logspace(-2, 2, 40)))
+    True
     """
     ss = as_statespace(G, "G")
     A, B, C, D = ss_data(ss)
@@ -337,6 +360,15 @@ def normalized_rcf(G: object, *, bezout: bool = False) -> RightCoprime:
     -------
     RightCoprime
         ``kind="normalized"``.
+
+    Examples
+    --------
+    >>> import control, numpy as np
+    >>> from inferctl.lti.coprime_checks import factorization_residual
+    >>> G = control.ss([[1.0]], [[1.0]], [[1.0]], [[0.0]])  # unstable 1/(s - 1)
+    >>> f = normalized_rcf(G, bezout=True)
+    >>> bool(factorization_residual(f, G, np.logspace(-2, 2, 40)))
+    True
     """
     ss = as_statespace(G, "G")
     try:

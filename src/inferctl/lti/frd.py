@@ -190,7 +190,13 @@ class FrequencyResponse:
         return cls(w, np.moveaxis(d, -1, 0), _names_of(frd, "output"), _names_of(frd, "input"), tb)
 
     def to_control(self) -> control.FrequencyResponseData:
-        """Convert to python-control ``FrequencyResponseData`` (covariance is dropped)."""
+        """Convert to python-control ``FrequencyResponseData`` (covariance is dropped).
+
+        Returns
+        -------
+        control.FrequencyResponseData
+            Layout ``(out, in, freq)``.
+        """
         return control.frd(
             np.moveaxis(np.asarray(self.data), 0, -1),
             np.asarray(self.omega_rad_s),
@@ -216,7 +222,13 @@ class FrequencyResponse:
         return int(self.data.shape[1]), int(self.data.shape[2])
 
     def variance(self) -> NDArray[np.float64]:
-        """Per-element variance, shape (n_freq, n_out, n_in) (zeros if no covariance)."""
+        """Return the per-element variance (zeros if no covariance).
+
+        Returns
+        -------
+        ndarray, shape (n_freq, n_out, n_in)
+            Variances.
+        """
         n_out, n_in = self.shape
         if self.covariance is None:
             return np.zeros((self.n_freq, n_out, n_in))
@@ -224,7 +236,13 @@ class FrequencyResponse:
         return diag.reshape(self.n_freq, n_out, n_in)
 
     def std(self) -> NDArray[np.float64]:
-        """Per-element standard deviation, shape (n_freq, n_out, n_in)."""
+        """Return the per-element standard deviation.
+
+        Returns
+        -------
+        ndarray, shape (n_freq, n_out, n_in)
+            Standard deviations.
+        """
         return np.sqrt(np.maximum(self.variance(), 0.0))
 
     # ------------------------------------------------------------------ indexing
@@ -246,7 +264,18 @@ class FrequencyResponse:
         return out
 
     def sel(self, outputs: _Index = slice(None), inputs: _Index = slice(None)) -> FrequencyResponse:
-        """Select outputs and inputs by name or index; keeps the matrix shape."""
+        """Select outputs and inputs by name or index; keeps the matrix shape.
+
+        Parameters
+        ----------
+        outputs, inputs : int, str, slice or sequence of int/str
+            Selection.
+
+        Returns
+        -------
+        FrequencyResponse
+            The sub-response (covariance restricted accordingly).
+        """
         io = self._resolve(outputs, self.outputs, "output")
         ii = self._resolve(inputs, self.inputs, "input")
         d = self.data[:, io][:, :, ii]
@@ -271,13 +300,37 @@ class FrequencyResponse:
         return self.sel(key[0], key[1])
 
     def response(self, output: int | str = 0, input: int | str = 0) -> NDArray[np.complex128]:  # noqa: A002
-        """Return the SISO response from ``input`` to ``output`` as a 1-D complex array."""
+        """Return the SISO response from ``input`` to ``output`` as a 1-D complex array.
+
+        Parameters
+        ----------
+        output, input : int or str
+            Output and input (index or name).
+
+        Returns
+        -------
+        ndarray of complex, shape (n_freq,)
+            The response.
+        """
         io = self._resolve(output, self.outputs, "output")[0]
         ii = self._resolve(input, self.inputs, "input")[0]
         return np.asarray(self.data[:, io, ii])
 
     def at_grid_of(self, other: FrequencyResponse, *, rtol: float = 1e-9) -> None:
-        """Raise :class:`DataError` unless ``other`` lies on the same grid and time base."""
+        """Raise :class:`DataError` unless ``other`` lies on the same grid and time base.
+
+        Parameters
+        ----------
+        other : FrequencyResponse
+            Response to compare with.
+        rtol : float
+            Relative tolerance on the frequencies.
+
+        Raises
+        ------
+        DataError
+            If grids or time bases differ.
+        """
         if self.n_freq != other.n_freq or not np.allclose(
             self.omega_rad_s, other.omega_rad_s, rtol=rtol, atol=0
         ):
@@ -309,7 +362,22 @@ class FrequencyResponse:
         inputs: Sequence[str] = (),
         covariance: ArrayLike | None = None,
     ) -> FrequencyResponse:
-        """Return a response on the same grid and time base with new data (covariance dropped)."""
+        """Return a response on the same grid and time base with new data.
+
+        Parameters
+        ----------
+        data : array_like, shape (n_freq, n_out, n_in)
+            New data.
+        outputs, inputs : sequence of str
+            Names (default ``y0, ...``, ``u0, ...``).
+        covariance : array_like, optional
+            New covariance (default none).
+
+        Returns
+        -------
+        FrequencyResponse
+            The new response.
+        """
         # __post_init__ normalizes data/covariance to complex arrays (the fields' types).
         return FrequencyResponse(
             self.omega_rad_s,
@@ -363,28 +431,52 @@ class FrequencyResponse:
         return -1.0 * self
 
     def inv(self) -> FrequencyResponse:
-        """Inverse per frequency (square responses only)."""
+        """Return the inverse per frequency (square responses only).
+
+        Returns
+        -------
+        FrequencyResponse
+            Inputs and outputs swapped.
+        """
         n_out, n_in = self.shape
         if n_out != n_in:
             raise ShapeError(f"cannot invert a non-square response of shape {self.shape}")
         return self.with_data(np.linalg.inv(self.data), outputs=self.inputs, inputs=self.outputs)
 
     def conj_transpose(self) -> FrequencyResponse:
-        """Pointwise conjugate transpose (para-Hermitian conjugate on the imaginary axis / unit circle)."""
+        """Return the pointwise conjugate transpose (the para-Hermitian conjugate on the boundary).
+
+        Returns
+        -------
+        FrequencyResponse
+            Inputs and outputs swapped.
+        """
         return self.with_data(
             np.conj(np.swapaxes(self.data, 1, 2)), outputs=self.inputs, inputs=self.outputs
         )
 
     # ------------------------------------------------------------------ norms
     def sigma_max(self) -> NDArray[np.float64]:
-        """Largest singular value per frequency, shape (n_freq,)."""
+        """Return the largest singular value per frequency.
+
+        Returns
+        -------
+        ndarray, shape (n_freq,)
+            ``sigma_max`` on the grid.
+        """
         n_out, n_in = self.shape
         if n_out == 1 or n_in == 1:
             return np.sqrt(np.sum(np.abs(self.data) ** 2, axis=(1, 2)))
         return np.asarray(np.linalg.svd(self.data, compute_uv=False)[:, 0], dtype=float)
 
     def hinf_norm_grid(self) -> tuple[float, float]:
-        """Return ``(peak, peak_frequency_hz)``: max singular value over the grid and where it occurs."""
+        """Return the largest singular value over the grid and where it occurs.
+
+        Returns
+        -------
+        tuple of float
+            ``(peak, peak_frequency_hz)``.
+        """
         s = self.sigma_max()
         k = int(np.argmax(s))
         return float(s[k]), float(self.freqs_hz[k])
@@ -407,7 +499,23 @@ def _names_of(sys: object, kind: str) -> tuple[str, ...]:
 def stack(
     blocks: Sequence[Sequence[FrequencyResponse]],
 ) -> FrequencyResponse:
-    """Block matrix of responses on one grid: ``stack([[A, B], [C, D]])`` (covariance dropped)."""
+    """Return the block matrix of responses on one grid: ``stack([[A, B], [C, D]])``.
+
+    Parameters
+    ----------
+    blocks : sequence of sequence of FrequencyResponse
+        Rows of blocks on one grid (covariance dropped).
+
+    Returns
+    -------
+    FrequencyResponse
+        The block matrix.
+
+    Raises
+    ------
+    ShapeError
+        If block sizes do not fit.
+    """
     if not blocks or not blocks[0]:
         raise ShapeError("stack needs a non-empty list of rows of FrequencyResponse")
     ref = blocks[0][0]

@@ -238,7 +238,7 @@ def lft_lower(
     >>> import control
     >>> P = GeneralizedPlant(control.ss([[-1.0]], [[0.0, 1.0]], [[0.0], [-1.0]],
     ...                                 [[1.0, 1.0], [1.0, 0.0]]), n_u=1, n_y=1)
-    >>> cl = lft_lower(P, [[2.0]])
+    >>> cl = lft_lower(P, control.ss([], [], [], [[2.0]]))
     >>> round(float(cl.dcgain()), 12)
     1.666666666667
     """

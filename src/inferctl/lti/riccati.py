@@ -257,6 +257,24 @@ def care(
 
     ``R`` only needs to be invertible (indefinite allowed).  This is eq. (A.5) with
     ``A -> A - B R^{-1} S^T``, ``P = B R^{-1} B^T``, ``Q -> Q - S R^{-1} S^T``.
+
+    Parameters
+    ----------
+    A : ndarray, shape (n, n)
+        State matrix.
+    B : ndarray, shape (n, m)
+        Input matrix.
+    Q : ndarray, shape (n, n)
+        Symmetric state weight.
+    R : ndarray, shape (m, m)
+        Symmetric invertible input weight.
+    S : ndarray, shape (n, m), optional
+        Cross weight (default 0).
+
+    Returns
+    -------
+    RiccatiResult
+        Solution and diagnostics (see :func:`care_stabilizing`).
     """
     A = np.asarray(A, dtype=float)
     B = np.asarray(B, dtype=float)

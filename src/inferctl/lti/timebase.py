@@ -13,17 +13,42 @@ from dataclasses import dataclass
 
 from inferctl.errors import DataError
 
+__all__ = ["Continuous", "Discrete", "TimeBase", "same_timebase", "timebase_of"]
+
 
 @dataclass(frozen=True)
 class Continuous:
-    """Continuous time (Laplace variable ``s``; frequency response at ``s = j*omega``)."""
+    """Continuous time (Laplace variable ``s``; frequency response at ``s = j*omega``).
+
+    Attributes
+    ----------
+    nyquist_rad_s : float
+        ``inf``.
+    """
 
     def to_control_dt(self) -> float:
-        """Return python-control's ``dt`` for this time base (``0``)."""
+        """Return python-control's ``dt`` for this time base.
+
+        Returns
+        -------
+        float
+            ``0``.
+        """
         return 0.0
 
     def point(self, omega_rad_s: float | complex) -> complex:
-        """Return the Laplace/z-domain point where a frequency ``omega_rad_s`` (rad/s) is evaluated."""
+        """Return the Laplace point ``s = j omega`` where a frequency is evaluated.
+
+        Parameters
+        ----------
+        omega_rad_s : float or complex
+            Frequency in rad/s.
+
+        Returns
+        -------
+        complex
+            ``j * omega_rad_s``.
+        """
         return 1j * omega_rad_s
 
     @property
@@ -34,7 +59,18 @@ class Continuous:
 
 @dataclass(frozen=True)
 class Discrete:
-    """Discrete time with sampling time ``ts_s`` in seconds (``z = exp(j*omega*ts_s)``)."""
+    """Discrete time with sampling time ``ts_s`` in seconds (``z = exp(j*omega*ts_s)``).
+
+    Parameters
+    ----------
+    ts_s : float
+        Sampling time in seconds, finite and ``> 0``.
+
+    Raises
+    ------
+    DataError
+        If ``ts_s`` is not a finite positive number.
+    """
 
     ts_s: float
 
@@ -43,11 +79,28 @@ class Discrete:
             raise DataError(f"Discrete time base needs a finite sampling time ts_s > 0 s, got {self.ts_s!r}")
 
     def to_control_dt(self) -> float:
-        """Return python-control's ``dt`` for this time base (the sampling time in s)."""
+        """Return python-control's ``dt`` for this time base.
+
+        Returns
+        -------
+        float
+            The sampling time in s.
+        """
         return float(self.ts_s)
 
     def point(self, omega_rad_s: float | complex) -> complex:
-        """Return ``z = exp(j*omega*ts_s)`` for a frequency ``omega_rad_s`` in rad/s."""
+        """Return ``z = exp(j*omega*ts_s)`` for a frequency in rad/s.
+
+        Parameters
+        ----------
+        omega_rad_s : float or complex
+            Frequency in rad/s.
+
+        Returns
+        -------
+        complex
+            The z-plane point.
+        """
         return complex(math.e ** (1j * omega_rad_s * self.ts_s))
 
     @property
@@ -67,6 +120,16 @@ TimeBase = Continuous | Discrete
 def timebase_of(sys: object) -> TimeBase:
     """Return the time base of a python-control system.
 
+    Parameters
+    ----------
+    sys : object
+        Anything with python-control's ``dt`` attribute (missing: continuous).
+
+    Returns
+    -------
+    Continuous or Discrete
+        The time base.
+
     Raises
     ------
     DataError
@@ -84,7 +147,20 @@ def timebase_of(sys: object) -> TimeBase:
 
 
 def same_timebase(a: TimeBase, b: TimeBase, *, rtol: float = 1e-9) -> bool:
-    """Return True if two time bases are equal (sampling times equal to ``rtol``)."""
+    """Return True if two time bases are equal (sampling times equal to ``rtol``).
+
+    Parameters
+    ----------
+    a, b : Continuous or Discrete
+        Time bases.
+    rtol : float
+        Relative tolerance on the sampling times.
+
+    Returns
+    -------
+    bool
+        Both continuous, or both discrete with equal sampling times.
+    """
     if isinstance(a, Continuous) and isinstance(b, Continuous):
         return True
     if isinstance(a, Discrete) and isinstance(b, Discrete):
