@@ -38,7 +38,6 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "identify"))
 from conftest import make_case
-
 from inferctl.identify import control_relevant_factors, fit_control_relevant
 
 ORDER = 9

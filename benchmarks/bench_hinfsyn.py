@@ -25,11 +25,12 @@ import time
 import control
 import numpy as np
 
-from inferctl.design.hinfsyn import hinfsyn, lft_lower
+from inferctl.design.hinfsyn import hinfsyn
 from inferctl.design.problems import nine_block_plant
 from inferctl.design.weights import Weights
 from inferctl.lti.bilinear import c2d_matrices, d2c_matrices, default_scale
 from inferctl.lti.genplant import GeneralizedPlant
+from inferctl.lti.lft import lft_lower
 from inferctl.lti.norms import hinf_norm
 from inferctl.lti.timebase import Discrete
 from inferctl.plant.fem import engineer_model

@@ -5,8 +5,8 @@ import math
 import control
 import numpy as np
 import pytest
-from helpers import random_plant
 
+from helpers import random_plant
 from inferctl.design.hinfsyn import hinfsyn, hinfsyn_gamma
 from inferctl.design.loopshaping import loop_shaping_plant, ncf_synthesis
 from inferctl.errors import AssumptionError, ConvergenceError

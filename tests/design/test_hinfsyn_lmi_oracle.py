@@ -21,8 +21,8 @@ import control
 import numpy as np
 import pytest
 import scipy.linalg
-from helpers import random_plant
 
+from helpers import random_plant
 from inferctl.design.hinfsyn import hinfsyn
 from inferctl.lti.genplant import GeneralizedPlant
 from inferctl.lti.lft import lft_lower

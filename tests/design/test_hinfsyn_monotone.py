@@ -11,6 +11,7 @@ References:
 """
 
 import math
+from itertools import pairwise
 
 import control
 import numpy as np
@@ -34,7 +35,7 @@ def test_dc_servo_feasibility_is_monotone_and_gamma_optimal():
     P = _dc_servo()
     grid = np.linspace(4.4625, 4.49, 120)
     feas = [hinfsyn_gamma(P, float(g)).feasible for g in grid]
-    flips = sum(a != b for a, b in zip(feas, feas[1:], strict=False))
+    flips = sum(a != b for a, b in pairwise(feas))
     assert flips <= 1  # was 7 and more with the absolute X, Y >= 0 threshold
     assert feas[-1] and not feas[0]
     # an independent controller reaches 4.4640 (hinf_norm re-check of the central controller)
@@ -83,11 +84,11 @@ def test_random_mixed_sensitivity_gamma_equals_fixed_gamma_bisection(seed, log_d
     assert not hinfsyn_gamma(P, r.gamma_lower, check=False).feasible
     assert r.gamma / r.gamma_lower - 1 <= tol * (1 + 1e-9)
     # the returned gamma equals an independent fixed-gamma bisection to the tolerance
-    lo, hi = _bisect_reference(P, r.gamma_lower / 8, r.gamma * 8, 1e-6)
+    _, hi = _bisect_reference(P, r.gamma_lower / 8, r.gamma * 8, 1e-6)
     assert abs(r.gamma - hi) <= 2 * tol * hi
     assert r.closed_loop_norm <= r.gamma * (1 + 1e-6)
     # the fixed-gamma test is monotone on a fine grid around the optimum
     grid = hi * np.geomspace(0.98, 1.02, 41)
     feas = [hinfsyn_gamma(P, float(g), check=False).feasible for g in grid]
-    assert sum(a != b for a, b in zip(feas, feas[1:], strict=False)) <= 1
+    assert sum(a != b for a, b in pairwise(feas)) <= 1
     assert feas[-1] and not feas[0]

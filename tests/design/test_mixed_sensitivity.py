@@ -65,7 +65,7 @@ def test_equals_augw_mimo():
 
 
 def test_bad_input_raises():
-    G, W1, _, _ = _siso_case()
+    G, _, _, _ = _siso_case()
     with pytest.raises(ShapeError, match="at least one"):
         mixed_sensitivity_plant(G)
     with pytest.raises(ShapeError, match="SISO or 1x1"):

@@ -15,8 +15,8 @@ import control
 import numpy as np
 from numpy.typing import NDArray
 
-from inferctl.design.nominal import NominalDesign, StepMetrics, design_nominal, step_metrics, step_responses
 from inferctl.design.criteria import J4, J9
+from inferctl.design.nominal import NominalDesign, StepMetrics, design_nominal, step_metrics, step_responses
 from inferctl.design.weights import Weights, discretize
 from inferctl.lti.frd import FrequencyResponse
 from inferctl.lti.ssops import is_stable
