@@ -11,6 +11,18 @@ import inspect
 
 import pytest
 
+from inferctl.design.hinfsyn import hinfsyn
+from inferctl.design.mixed_sensitivity import mixed_sensitivity_plant
+from inferctl.lti import (
+    FrequencyResponse,
+    GeneralizedPlant,
+    coinner_lcf,
+    lft_lower,
+    minimal_realization,
+    normalized_lcf,
+    normalized_rcf,
+)
+
 MODULES = [
     "inferctl.lti",
     "inferctl.lti.bilinear",
@@ -23,6 +35,7 @@ MODULES = [
     "inferctl.lti.realization",
     "inferctl.lti.riccati",
     "inferctl.lti.ssops",
+    "inferctl.lti.stability",
     "inferctl.lti.timebase",
     "inferctl.design.criteria",
     "inferctl.design.hinf_gamma",
@@ -84,18 +97,6 @@ def test_doctests(modname):
 
 def test_doctested_entry_points():
     # the entry points named in issue 7 carry a doctested Examples section
-    from inferctl.design.hinfsyn import hinfsyn
-    from inferctl.design.mixed_sensitivity import mixed_sensitivity_plant
-    from inferctl.lti import (
-        FrequencyResponse,
-        GeneralizedPlant,
-        coinner_lcf,
-        lft_lower,
-        minimal_realization,
-        normalized_lcf,
-        normalized_rcf,
-    )
-
     for obj in (FrequencyResponse.from_system, GeneralizedPlant, lft_lower, hinfsyn,
                 mixed_sensitivity_plant, minimal_realization, coinner_lcf, normalized_lcf,
                 normalized_rcf):

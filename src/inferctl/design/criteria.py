@@ -28,7 +28,8 @@ from inferctl.lti.frd import FrequencyResponse
 from inferctl.lti.genplant import GeneralizedPlant
 from inferctl.lti.lft import lft_lower
 from inferctl.lti.norms import hinf_norm
-from inferctl.lti.ssops import ss_data, stability_of_matrix
+from inferctl.lti.ssops import ss_data
+from inferctl.lti.stability import stability_of_matrix
 from inferctl.lti.timebase import Discrete, TimeBase, timebase_of
 
 __all__ = ["J4", "J9", "Criterion", "closed_loop_rz"]

@@ -32,7 +32,8 @@ from inferctl.design.weights import Weights
 from inferctl.errors import AssumptionError, ConvergenceError, ShapeError
 from inferctl.lti.genplant import GeneralizedPlant
 from inferctl.lti.lft import lft_lower
-from inferctl.lti.ssops import StabilityResult, ss_data, stability_of_matrix
+from inferctl.lti.ssops import ss_data
+from inferctl.lti.stability import StabilityResult, stability_of_matrix
 from inferctl.lti.timebase import Discrete, TimeBase, timebase_of
 
 __all__ = [

@@ -18,7 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from inferctl._checks import as_array
 from inferctl.errors import ShapeError
-from inferctl.lti.ssops import stability_of_matrix
+from inferctl.lti.stability import stability_of_matrix
 from inferctl.lti.timebase import Continuous, Discrete, TimeBase, timebase_of
 
 

@@ -26,7 +26,6 @@ from inferctl.lti.norms import h2_norm, hankel_norm, hinf_norm
 from inferctl.lti.realization import minimal_realization
 from inferctl.lti.riccati import RiccatiResult, care, care_stabilizing
 from inferctl.lti.ssops import (
-    StabilityResult,
     as_statespace,
     gramians,
     hankel_singular_values,
@@ -35,6 +34,7 @@ from inferctl.lti.ssops import (
     ss_data,
     stability,
 )
+from inferctl.lti.stability import StabilityResult, stability_of_matrix
 from inferctl.lti.timebase import Continuous, Discrete, TimeBase, same_timebase, timebase_of
 
 __all__ = [
@@ -74,6 +74,7 @@ __all__ = [
     "same_timebase",
     "ss_data",
     "stability",
+    "stability_of_matrix",
     "stack",
     "star_product",
     "timebase_of",

@@ -14,7 +14,8 @@ import scipy.linalg
 from numpy.typing import NDArray
 
 from inferctl.errors import AssumptionError
-from inferctl.lti.ssops import stability_of_matrix, sym_sqrt
+from inferctl.lti.ssops import sym_sqrt
+from inferctl.lti.stability import stability_of_matrix
 from inferctl.lti.timebase import Continuous, Discrete, TimeBase
 
 __all__ = ["filter_riccati", "state_feedback", "sym_sqrt_or_raise"]

@@ -26,14 +26,8 @@ from numpy.typing import NDArray
 from inferctl.errors import DataError, ShapeError
 from inferctl.lti.frd import FrequencyResponse
 from inferctl.lti.genplant import GeneralizedPlant
-from inferctl.lti.ssops import (
-    StabilityResult,
-    as_statespace,
-    make_ss,
-    require_same_timebase,
-    ss_data,
-    stability_of_matrix,
-)
+from inferctl.lti.ssops import as_statespace, make_ss, require_same_timebase, ss_data
+from inferctl.lti.stability import StabilityResult, stability_of_matrix
 from inferctl.lti.timebase import TimeBase, same_timebase, timebase_of
 
 __all__ = ["WELL_POSED_TOL", "internal_stability", "lft_lower", "lft_upper", "star_product"]

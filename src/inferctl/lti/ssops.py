@@ -1,9 +1,10 @@
-"""Small state-space helpers: accessors, grid kernels, stability, Gramians.
+"""Small state-space helpers: accessors, grid kernels, Gramians.
 
 Everything here is plain numpy/scipy linear algebra on ``(A, B, C, D)``; python-control
 objects are accepted at the boundary and the time base is read once with
 :func:`inferctl.lti.timebase.timebase_of`.  This module sits below
-:mod:`inferctl.lti.frd` (it does not know :class:`~inferctl.lti.frd.FrequencyResponse`).
+:mod:`inferctl.lti.frd` (it does not know :class:`~inferctl.lti.frd.FrequencyResponse`); the
+stability test is :mod:`inferctl.lti.stability`.
 
 The grid kernel :func:`freqresp_matrices` evaluates ``G(p_k) = C (p_k I - A)^{-1} B + D`` at
 ``p_k = j*omega_k`` (continuous) or ``p_k = exp(j*omega_k*ts_s)`` (discrete) with one batched
@@ -13,19 +14,17 @@ LU solve over the whole grid (no Python loop over frequencies); the user-facing 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import control
 import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
 from inferctl.errors import AssumptionError, DataError, ShapeError
+from inferctl.lti.stability import StabilityResult, stability_of_matrix
 from inferctl.lti.timebase import Continuous, Discrete, TimeBase, same_timebase, timebase_of
 
 __all__ = [
     "Matrices",
-    "StabilityResult",
     "as_statespace",
     "eval_points",
     "freqresp_matrices",
@@ -36,7 +35,6 @@ __all__ = [
     "require_same_timebase",
     "ss_data",
     "stability",
-    "stability_of_matrix",
     "sym_sqrt",
 ]
 
@@ -235,82 +233,7 @@ def freqresp_matrices(
     return out
 
 
-# ---------------------------------------------------------------------------- stability
-@dataclass(frozen=True, eq=False)
-class StabilityResult:
-    """Eigenvalue test of a state matrix (thesis Def. 3.1, Prop. 3.1): the one stability result.
-
-    Returned by :func:`stability`, :func:`stability_of_matrix` and
-    :func:`inferctl.lti.lft.internal_stability` (poles of the interconnection).
-
-    Attributes
-    ----------
-    stable : bool
-        All poles strictly inside the stability region by more than ``required_margin``.
-    poles : ndarray of complex
-        Eigenvalues of the state matrix (s-plane in 1/s, or z-plane).
-    max_real_part : float
-        Largest real part of the poles (``-inf`` without states).
-    spectral_radius : float
-        Largest modulus of the poles (0 without states).
-    stability_margin : float
-        Distance to the stability boundary: ``-max_real_part`` (continuous, 1/s) or
-        ``1 - spectral_radius`` (discrete); ``> required_margin`` iff stable, ``inf`` without
-        states.
-    worst_pole : complex
-        The pole that sets ``stability_margin`` (``nan`` without states).
-    timebase : Continuous or Discrete
-        Time base the test refers to.
-    required_margin : float
-        Margin asked for: stable iff ``stability_margin > required_margin``.
-    """
-
-    stable: bool
-    poles: NDArray[np.complex128]
-    max_real_part: float
-    spectral_radius: float
-    stability_margin: float
-    worst_pole: complex
-    timebase: TimeBase
-    required_margin: float
-
-    def __bool__(self) -> bool:
-        return self.stable
-
-
-def stability_of_matrix(
-    A: NDArray[np.float64], timebase: TimeBase, *, margin: float = 1e-9
-) -> StabilityResult:
-    """Stability of a state matrix in the given time base.
-
-    Parameters
-    ----------
-    A : ndarray, shape (n, n)
-        State matrix (may be empty).
-    timebase : Continuous or Discrete
-        Continuous: stable iff ``max Re(p) < -margin``; discrete: iff ``max |p| < 1 - margin``.
-    margin : float
-        Required stability margin.
-
-    Returns
-    -------
-    StabilityResult
-        Poles, figures of merit and the verdict.
-    """
-    A = np.asarray(A, dtype=float)
-    poles = (np.linalg.eigvals(A) if A.size else np.zeros(0)).astype(complex)
-    disc = isinstance(timebase, Discrete)
-    if poles.size == 0:
-        return StabilityResult(True, poles, -np.inf, 0.0, np.inf, complex("nan"), timebase,
-                               float(margin))
-    mr = float(np.max(poles.real))
-    rho = float(np.max(np.abs(poles)))
-    k = int(np.argmax(np.abs(poles))) if disc else int(np.argmax(poles.real))
-    dist = 1.0 - rho if disc else -mr
-    return StabilityResult(bool(dist > margin), poles, mr, rho, dist, complex(poles[k]), timebase,
-                           float(margin))
-
-
+# ---------------------------------------------------------------------------- stability of a system
 def stability(sys: object, *, margin: float = 1e-9) -> StabilityResult:
     """Pole-based stability test of a state-space system (continuous or discrete).
 
@@ -319,7 +242,7 @@ def stability(sys: object, *, margin: float = 1e-9) -> StabilityResult:
     sys : control.StateSpace or control.TransferFunction
         System.
     margin : float
-        Required stability margin (see :func:`stability_of_matrix`).
+        Required stability margin (see :func:`inferctl.lti.stability.stability_of_matrix`).
 
     Returns
     -------
@@ -371,7 +294,8 @@ def gramians(sys: object) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         ``"stable"`` if the system is not stable (the Gramians do not exist).
     """
     ss = as_statespace(sys)
-    st = stability(ss)
+    A = ss_data(ss)[0]
+    st = stability_of_matrix(A, timebase_of(ss))
     if not st.stable:
         raise AssumptionError(
             "stable",
