@@ -30,6 +30,7 @@ MODULES = [
     "inferctl.lti.coprime_checks",
     "inferctl.lti.coprime_riccati",
     "inferctl.lti.frd",
+    "inferctl.lti.frd_algebra",
     "inferctl.lti.genplant",
     "inferctl.lti.lft",
     "inferctl.lti.realization",

@@ -14,7 +14,7 @@ Sec. 2.2.2, eq. (2.9)-(2.14)).
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import cast
 
 import control
@@ -23,8 +23,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from inferctl._checks import as_array
 from inferctl.errors import DataError, ShapeError
+from inferctl.lti.frd_algebra import ResponseAlgebra
 from inferctl.lti.ssops import eval_points, freqresp_matrices, ss_data
-from inferctl.lti.timebase import Continuous, Discrete, TimeBase, same_timebase, timebase_of
+from inferctl.lti.timebase import Continuous, Discrete, TimeBase, timebase_of
 
 __all__ = ["FrequencyResponse", "stack"]
 
@@ -36,7 +37,7 @@ def _default_names(prefix: str, n: int) -> tuple[str, ...]:
 
 
 @dataclass(frozen=True, eq=False)
-class FrequencyResponse:
+class FrequencyResponse(ResponseAlgebra):
     """Frequency-response data of a MIMO system on a frequency grid.
 
     Parameters
@@ -206,21 +207,6 @@ class FrequencyResponse:
         )
 
     # ------------------------------------------------------------------ basic properties
-    @property
-    def freqs_hz(self) -> NDArray[np.float64]:
-        """Frequencies in Hz."""
-        return self.omega_rad_s / (2 * np.pi)
-
-    @property
-    def n_freq(self) -> int:
-        """Number of frequencies."""
-        return int(self.data.shape[0])
-
-    @property
-    def shape(self) -> tuple[int, int]:
-        """``(n_out, n_in)``."""
-        return int(self.data.shape[1]), int(self.data.shape[2])
-
     def variance(self) -> NDArray[np.float64]:
         """Return the per-element variance (zeros if no covariance).
 
@@ -316,44 +302,7 @@ class FrequencyResponse:
         ii = self._resolve(input, self.inputs, "input")[0]
         return np.asarray(self.data[:, io, ii])
 
-    def at_grid_of(self, other: FrequencyResponse, *, rtol: float = 1e-9) -> None:
-        """Raise :class:`DataError` unless ``other`` lies on the same grid and time base.
-
-        Parameters
-        ----------
-        other : FrequencyResponse
-            Response to compare with.
-        rtol : float
-            Relative tolerance on the frequencies.
-
-        Raises
-        ------
-        DataError
-            If grids or time bases differ.
-        """
-        if self.n_freq != other.n_freq or not np.allclose(
-            self.omega_rad_s, other.omega_rad_s, rtol=rtol, atol=0
-        ):
-            raise DataError(
-                f"frequency grids do not match ({self.n_freq} vs {other.n_freq} points, "
-                f"{self.freqs_hz[:1]}..{self.freqs_hz[-1:]} Hz vs "
-                f"{other.freqs_hz[:1]}..{other.freqs_hz[-1:]} Hz)"
-            )
-        if not same_timebase(self.timebase, other.timebase):
-            raise DataError(f"time bases differ: {self.timebase} vs {other.timebase}")
-
-    # ------------------------------------------------------------------ algebra
-    def _coerce(self, other: object) -> NDArray[np.complex128]:
-        if isinstance(other, FrequencyResponse):
-            self.at_grid_of(other)
-            return np.asarray(other.data)
-        if isinstance(other, control.LTI):
-            return np.asarray(FrequencyResponse.from_system(other, self.omega_rad_s).data)
-        arr = np.asarray(other, dtype=complex)
-        if arr.ndim <= 2:
-            arr = np.broadcast_to(np.atleast_2d(arr), (self.n_freq, *np.atleast_2d(arr).shape))
-        return arr
-
+    # ------------------------------------------------------------------ algebra (ResponseAlgebra)
     def with_data(
         self,
         data: ArrayLike,
@@ -387,99 +336,6 @@ class FrequencyResponse:
             self.timebase,
             cast("NDArray[np.complex128] | None", covariance),
         )
-
-    def __matmul__(self, other: object) -> FrequencyResponse:
-        """Series connection ``self @ other`` (matrix product per frequency)."""
-        b = self._coerce(other)
-        if b.shape[1] != self.shape[1]:
-            raise ShapeError(f"cannot multiply {self.shape} by {b.shape[1:]} per frequency")
-        ins = other.inputs if isinstance(other, FrequencyResponse) else ()
-        return self.with_data(self.data @ b, outputs=self.outputs, inputs=ins)
-
-    def __rmatmul__(self, other: object) -> FrequencyResponse:
-        a = self._coerce(other)
-        if a.shape[2] != self.shape[0]:
-            raise ShapeError(f"cannot multiply {a.shape[1:]} by {self.shape} per frequency")
-        return self.with_data(a @ self.data, inputs=self.inputs)
-
-    def __add__(self, other: object) -> FrequencyResponse:
-        b = self._coerce(other)
-        if b.shape[1:] != self.data.shape[1:]:
-            raise ShapeError(f"cannot add {self.shape} and {b.shape[1:]}")
-        return self.with_data(self.data + b, outputs=self.outputs, inputs=self.inputs)
-
-    __radd__ = __add__
-
-    def __sub__(self, other: object) -> FrequencyResponse:
-        b = self._coerce(other)
-        if b.shape[1:] != self.data.shape[1:]:
-            raise ShapeError(f"cannot subtract {b.shape[1:]} from {self.shape}")
-        return self.with_data(self.data - b, outputs=self.outputs, inputs=self.inputs)
-
-    def __rsub__(self, other: object) -> FrequencyResponse:
-        return (-1.0 * self) + other
-
-    def __mul__(self, scalar: complex) -> FrequencyResponse:
-        """Scale by a scalar (keeps names; covariance scales by ``|scalar|**2``)."""
-        s = complex(scalar)
-        cov = None if self.covariance is None else self.covariance * abs(s) ** 2
-        return replace(self, data=self.data * s, covariance=cov)
-
-    __rmul__ = __mul__
-
-    def __neg__(self) -> FrequencyResponse:
-        return -1.0 * self
-
-    def inv(self) -> FrequencyResponse:
-        """Return the inverse per frequency (square responses only).
-
-        Returns
-        -------
-        FrequencyResponse
-            Inputs and outputs swapped.
-        """
-        n_out, n_in = self.shape
-        if n_out != n_in:
-            raise ShapeError(f"cannot invert a non-square response of shape {self.shape}")
-        return self.with_data(np.linalg.inv(self.data), outputs=self.inputs, inputs=self.outputs)
-
-    def conj_transpose(self) -> FrequencyResponse:
-        """Return the pointwise conjugate transpose (the para-Hermitian conjugate on the boundary).
-
-        Returns
-        -------
-        FrequencyResponse
-            Inputs and outputs swapped.
-        """
-        return self.with_data(
-            np.conj(np.swapaxes(self.data, 1, 2)), outputs=self.inputs, inputs=self.outputs
-        )
-
-    # ------------------------------------------------------------------ norms
-    def sigma_max(self) -> NDArray[np.float64]:
-        """Return the largest singular value per frequency.
-
-        Returns
-        -------
-        ndarray, shape (n_freq,)
-            ``sigma_max`` on the grid.
-        """
-        n_out, n_in = self.shape
-        if n_out == 1 or n_in == 1:
-            return np.sqrt(np.sum(np.abs(self.data) ** 2, axis=(1, 2)))
-        return np.asarray(np.linalg.svd(self.data, compute_uv=False)[:, 0], dtype=float)
-
-    def hinf_norm_grid(self) -> tuple[float, float]:
-        """Return the largest singular value over the grid and where it occurs.
-
-        Returns
-        -------
-        tuple of float
-            ``(peak, peak_frequency_hz)``.
-        """
-        s = self.sigma_max()
-        k = int(np.argmax(s))
-        return float(s[k]), float(self.freqs_hz[k])
 
     def __repr__(self) -> str:
         f = self.freqs_hz
