@@ -30,6 +30,7 @@ from numpy.typing import NDArray
 
 from inferctl.design.weights import Weights
 from inferctl.errors import AssumptionError, ConvergenceError, ShapeError
+from inferctl.lti.frd import FrequencyResponse
 from inferctl.lti.genplant import GeneralizedPlant
 from inferctl.lti.lft import lft_lower
 from inferctl.lti.ssops import ss_data
@@ -277,9 +278,9 @@ def shaped_controller(
     Ks = cols[0] if len(cols) == 1 else _hstack_ss(cols[0], cols[1])
     # check against K / W1 on a grid
     w = np.geomspace(2 * np.pi * 0.1, (tb.nyquist_rad_s * 0.9) if ts else 2 * np.pi * 1e4, n_check)
-    pts = np.array([tb.point(x) for x in w])
-    want = np.asarray(K(pts, squeeze=False)) / np.asarray(w1(pts)).reshape(1, 1, -1)
-    got = np.asarray(Ks(pts, squeeze=False))
+    w1_fr = FrequencyResponse.from_system(w1, w).data
+    want = FrequencyResponse.from_system(K, w).data / w1_fr
+    got = FrequencyResponse.from_system(Ks, w).data
     err = np.max(np.abs(got - want) / np.maximum(np.abs(want), 1e-300))
     if err > rtol:
         raise ConvergenceError(
