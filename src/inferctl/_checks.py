@@ -9,6 +9,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from inferctl.errors import DataError, ShapeError
 
+__all__ = ["as_array", "as_positive_float"]
+
 
 def as_array(
     x: ArrayLike,

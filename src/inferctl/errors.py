@@ -5,6 +5,8 @@ matching built-in (``ValueError`` or ``RuntimeError``), so callers can catch eit
 Messages say what is wrong, with shapes and values, and what to do about it.
 """
 
+__all__ = ["AssumptionError", "ConvergenceError", "DataError", "InferctlError", "ShapeError"]
+
 
 class InferctlError(Exception):
     """Base class of all inferctl errors."""

@@ -30,6 +30,16 @@ from inferctl.experiment.frf import ClosedLoopFRF, Periodicity, closed_loop_frf
 from inferctl.experiment.multisine import Multisine, PhaseMethod, design_multisine
 from inferctl.experiment.protocol import Plant, Record, check_ts
 
+__all__ = [
+    "DATASET_NAMES",
+    "ExperimentResult",
+    "MultisineSpec",
+    "experiment_seeds",
+    "run_experiment",
+    "run_validation_experiments",
+    "validation_experiments",
+]
+
 DATASET_NAMES: tuple[str, ...] = ("identification", "new_noise", "new_phases", "offset_grid")
 
 Progress = Callable[[str, float], None]

@@ -35,6 +35,19 @@ from inferctl.experiment.protocol import check_ts, validate_record
 from inferctl.lti.frd import FrequencyResponse
 from inferctl.lti.timebase import Discrete
 
+__all__ = [
+    "OUTPUTS",
+    "REFERENCES",
+    "ClosedLoopFRF",
+    "PeriodSpectra",
+    "PeriodicityWarning",
+    "closed_loop_frf",
+    "dtft",
+    "nine_block_frf",
+    "rect_window_spectrum",
+    "spectra",
+]
+
 Periodicity = Literal["warn", "raise", "ignore"]
 OUTPUTS: tuple[str, ...] = ("z", "y", "u")
 REFERENCES: tuple[str, ...] = ("r_z", "r_y", "r_u")

@@ -27,6 +27,8 @@ from numpy.typing import ArrayLike, NDArray
 from inferctl._checks import as_array, as_positive_float
 from inferctl.errors import DataError
 
+__all__ = ["Multisine", "design_multisine", "schroeder_phases"]
+
 PhaseMethod = Literal["random", "schroeder", "crest"]
 
 _INT_TOL = 1e-9

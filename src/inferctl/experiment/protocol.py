@@ -28,6 +28,18 @@ from numpy.typing import ArrayLike, NDArray
 from inferctl._checks import as_positive_float
 from inferctl.errors import DataError
 
+__all__ = [
+    "SIGNALS",
+    "Plant",
+    "Record",
+    "RecordedPlant",
+    "SignalRecord",
+    "check_ts",
+    "load_record",
+    "save_record",
+    "validate_record",
+]
+
 SIGNALS: tuple[str, ...] = ("r_z", "r_y", "r_u", "u", "y", "z")
 """Names of the recorded signals, in file order."""
 

@@ -15,6 +15,8 @@ from typing import Any
 
 from inferctl.errors import DataError
 
+__all__ = ["RunConfig", "default_config", "load_config"]
+
 _DEFAULT = "default.toml"
 
 

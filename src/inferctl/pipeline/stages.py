@@ -61,7 +61,15 @@ def seed_for(cfg: RunConfig, stream: str) -> int:
     -------
     int
         A seed independent of the other streams' (``numpy.random.SeedSequence``).
+
+    Raises
+    ------
+    DataError
+        For an unknown stream.
     """
+    if stream not in _SEED_OFFSETS:
+        raise DataError(f"unknown random stream {stream!r}; add it to _SEED_OFFSETS "
+                        f"(known: {sorted(_SEED_OFFSETS)})")
     return int(np.random.SeedSequence([cfg.seed, _SEED_OFFSETS[stream]]).generate_state(1)[0])
 
 

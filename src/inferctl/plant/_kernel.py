@@ -25,6 +25,8 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import NDArray
 
+__all__ = ["loop_py"]
+
 try:
     from numba import njit
 

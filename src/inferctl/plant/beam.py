@@ -26,6 +26,17 @@ from scipy.optimize import brentq
 from inferctl._checks import as_array, as_positive_float
 from inferctl.errors import ConvergenceError, DataError
 
+__all__ = [
+    "STEEL",
+    "Beam",
+    "BeamGeometry",
+    "Material",
+    "eigenfrequencies_hz",
+    "free_free_roots",
+    "modal_frf",
+    "mode_shapes",
+]
+
 
 @dataclass(frozen=True)
 class Material:

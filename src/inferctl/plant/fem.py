@@ -37,6 +37,29 @@ from inferctl.errors import DataError, ShapeError
 from inferctl.plant import params as nominal
 from inferctl.plant.beam import Beam, BeamGeometry, Material
 
+__all__ = [
+    "FORCE_CONSTANT_N_A",
+    "NOMINAL_ACTUATORS_M",
+    "NOMINAL_MATERIAL",
+    "NOMINAL_SENSORS_M",
+    "EngineerModelOptions",
+    "FemBeam",
+    "GroundSpring",
+    "ModalDamping",
+    "ModalModel",
+    "Oscillator",
+    "PointMass",
+    "RayleighDamping",
+    "assemble",
+    "engineer_model",
+    "engineer_modes_hz",
+    "modal_analysis",
+    "modal_blocks",
+    "modal_state_space",
+    "nominal_masses",
+    "nominal_springs",
+]
+
 
 @dataclass(frozen=True)
 class PointMass:

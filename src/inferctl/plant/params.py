@@ -18,6 +18,18 @@ masses at 50/450 mm alone would push that node onto the actuators.
 
 from __future__ import annotations
 
+__all__ = [
+    "ADDED_MASS_PER_LENGTH_KG_M",
+    "DENSITY_KG_M3",
+    "MASS_CLAMP_KG",
+    "MASS_MIDDLE_KG",
+    "MASS_OUTER_KG",
+    "SPRING_K_ROT_NM_RAD",
+    "SPRING_K_TRANS_N_M",
+    "SPRING_POSITIONS_M",
+    "YOUNGS_MODULUS_PA",
+]
+
 YOUNGS_MODULUS_PA = 194.8e9
 """Effective Young's modulus in Pa (handbook steel 190-210 GPa); fitted."""
 DENSITY_KG_M3 = 7850.0

@@ -55,6 +55,8 @@ from inferctl.plant.fem import (
     modal_analysis,
 )
 
+__all__ = ["REFERENCE_EXCITATION", "ClosedLoopRecord", "DigitalTwin", "TwinParams"]
+
 REFERENCE_EXCITATION = {"rms_a": 1.25, "f_min_hz": 1.0, "f_max_hz": 499.0, "period_s": 1.0}
 """Identification excitation for which the default noise gives ~50 dB output SNR."""
 

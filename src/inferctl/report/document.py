@@ -18,6 +18,8 @@ import matplotlib as mpl
 mpl.use("Agg")
 from matplotlib.figure import Figure
 
+__all__ = ["FigureBlock", "Section", "Table", "build_html", "render_png"]
+
 
 @dataclass(frozen=True)
 class Table:

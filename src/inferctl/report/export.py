@@ -18,6 +18,8 @@ from inferctl._io import atomic_write_json, atomic_write_text
 from inferctl.errors import DataError
 from inferctl.lti.timebase import Discrete, timebase_of
 
+__all__ = ["c_header", "controller_dict", "export_controllers"]
+
 
 def controller_dict(K: control.StateSpace, name: str) -> dict[str, Any]:
     """JSON-ready description of a discrete-time state-space controller.

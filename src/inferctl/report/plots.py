@@ -14,6 +14,8 @@ import numpy as np
 from matplotlib.figure import Figure
 from numpy.typing import ArrayLike, NDArray
 
+__all__ = ["Curve", "bode", "db", "lines", "step_plot"]
+
 
 @dataclass(frozen=True)
 class Curve:
