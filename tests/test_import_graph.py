@@ -149,3 +149,46 @@ def test_lower_layers_never_import_upper_ones():
 def test_no_module_imports_the_facade():
     bad = [a for a, deps in GRAPH.items() if "inferctl" in deps]
     assert not bad, bad
+
+
+#: TEMPORARY (issue 7): modules of other helpers without ``__all__`` yet; remove as they comply.
+PENDING_ALL = frozenset({
+    "inferctl.identify.model", "inferctl.identify.fit", "inferctl.identify.lawson",
+    "inferctl.identify.order", "inferctl.identify.crfactors", "inferctl.identify.basis",
+    "inferctl.design.hinfsyn", "inferctl.design.loopshaping", "inferctl.pipeline.identify_stage",
+    "inferctl.lti", "inferctl.lti.riccati", "inferctl.lti.coprime", "inferctl.lti.bilinear",
+    "inferctl.lti.genplant", "inferctl.lti.frd", "inferctl.lti.lft", "inferctl.lti.timebase",
+    "inferctl.lti.ssops", "inferctl.lti.norms",
+})
+
+
+def _has_all(path: Path) -> bool:
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    return any(isinstance(n, (ast.Assign, ast.AnnAssign)) and "__all__" in ast.unparse(n).split("=")[0]
+               for n in tree.body)
+
+
+def test_every_module_declares_all():
+    missing = sorted(m for m, p in MODULES.items()
+                     if not _has_all(p) and m not in PENDING_ALL)
+    assert not missing, missing
+    fixed = sorted(m for m in PENDING_ALL if m in MODULES and _has_all(MODULES[m]))
+    assert not fixed, f"remove from PENDING_ALL: {fixed}"
+
+
+def _all_names(path: Path) -> list[str]:
+    for node in ast.parse(path.read_text(encoding="utf-8")).body:
+        if isinstance(node, ast.Assign) and any(getattr(t, "id", "") == "__all__" for t in node.targets):
+            return list(ast.literal_eval(node.value))
+    return []
+
+
+def test_no_public_name_shadows_a_submodule():
+    # ``from inferctl.design import hinfsyn`` must give the module: a function of the same name
+    # in the package's __all__ would replace the package attribute
+    bad = []
+    for init in PKG.rglob("__init__.py"):
+        children = {p.stem for p in init.parent.glob("*.py")} | {
+            p.name for p in init.parent.iterdir() if (p / "__init__.py").is_file()}
+        bad += [f"{_module_name(init)}.{n}" for n in _all_names(init) if n in children]
+    assert not bad, bad

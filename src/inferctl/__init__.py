@@ -30,10 +30,10 @@ from inferctl.design import (
     design_kexp,
     design_nominal,
     four_block_plant,
-    hinfsyn,
-    margins,
     nine_block_plant,
 )
+from inferctl.design.hinfsyn import hinfsyn
+from inferctl.design.margins import margins
 from inferctl.errors import (
     AssumptionError,
     ConvergenceError,

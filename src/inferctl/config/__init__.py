@@ -1,1 +1,3 @@
-"""Packaged configuration files (the default TOML of the thesis setup)."""
+"""inferctl.config: the default configuration (``default.toml``, read by :mod:`inferctl.pipeline.config`)."""
+
+__all__: list[str] = []

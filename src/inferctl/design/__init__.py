@@ -4,9 +4,14 @@ Thesis Ch. 3 (the inferential problem), Sec. 4.5 (weights, ``K_exp``) and Ch. 5 
 designs).  Every function works on the user's own models or frequency-response data:
 
 - :func:`design_kexp`: the experimental controller of eq. (4.19) for a chosen crossover.
-- :func:`margins`: gain, phase and modulus margins (Table 4.1).
-- :func:`four_block_plant`, :func:`nine_block_plant`, :func:`hinfsyn`: the H-infinity problems
-  (eq. 3.4, 3.12) and their synthesis; :func:`design_nominal` does both (Ch. 5).
+- :func:`margins_from_frd`, :func:`margins_from_model`: gain, phase and modulus margins
+  (Table 4.1).
+- :func:`four_block_plant`, :func:`nine_block_plant`: the H-infinity problems (eq. 3.4, 3.12);
+  :func:`design_nominal` synthesizes both (Ch. 5).
+
+The functions :func:`inferctl.design.hinfsyn.hinfsyn` and :func:`inferctl.design.margins.margins`
+are not re-exported here: their names are those of their modules (``inferctl.design.hinfsyn``
+must stay the module); the package top level has them (``inferctl.hinfsyn``, ``inferctl.margins``).
 - :func:`J4`, :func:`J9`, :func:`criteria_on_frd`, :func:`refined_criterion`: the criteria
   (eq. 3.5, 3.14) on models or data.
 - :func:`dc_prefilter`, :func:`best_achievable`: the static reference prefilter and the best
@@ -25,9 +30,9 @@ from inferctl.design.evaluate import (
     step_on_twin,
     to_sampling_time,
 )
-from inferctl.design.hinfsyn import GammaFeasibility, HinfSynthesisResult, hinfsyn, hinfsyn_gamma
+from inferctl.design.hinfsyn import GammaFeasibility, HinfSynthesisResult, hinfsyn_gamma
 from inferctl.design.kexp import KEXP_PARAMS, ExperimentalController, design_kexp, gy_magnitude_at
-from inferctl.design.margins import Margins, loop_frd, margins, margins_from_frd, margins_from_model
+from inferctl.design.margins import Margins, loop_frd, margins_from_frd, margins_from_model
 from inferctl.design.nominal import (
     NominalDesign,
     StepMetrics,
@@ -77,11 +82,9 @@ __all__ = [
     "final_controller",
     "four_block_plant",
     "gy_magnitude_at",
-    "hinfsyn",
     "hinfsyn_gamma",
     "inferential_loop",
     "loop_frd",
-    "margins",
     "margins_from_frd",
     "margins_from_model",
     "nine_block_plant",
