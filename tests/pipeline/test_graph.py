@@ -10,6 +10,7 @@ import re
 import stat
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from inferctl._io import atomic_write_bytes, atomic_write_json, current_umask
@@ -18,6 +19,7 @@ from inferctl.errors import DataError
 from inferctl.pipeline.config import load_config
 from inferctl.pipeline.graph import STAGES, check_graph, stage_names, stage_table_markdown, stages_until
 from inferctl.pipeline.stage import stage_inputs
+from inferctl.pipeline.stages import seed_for
 from inferctl.pipeline.store import StageCache
 
 README = Path(__file__).resolve().parents[2] / "README.md"
@@ -91,3 +93,15 @@ def test_cli_lists_the_stages(capsys):
         main(["run", "--until", "bogus"])
     assert exc.value.code == 2
     assert "invalid choice: 'bogus'" in capsys.readouterr().err
+
+
+def test_seed_streams_are_independent_and_stable():
+    from_name = seed_for(load_config(), "validation")
+    assert from_name == seed_for(load_config(), "validation")  # deterministic
+    known = {seed_for(load_config(), s) for s in ("pilot_phases", "pilot_noise", "id_phases",
+                                                  "id_noise", "step_noise")}
+    assert len(known) == 5 and from_name not in known
+    # the registered streams are those of the baseline run (SeedSequence([2010, 1..5]))
+    assert seed_for(load_config(), "id_noise") == int(np.random.SeedSequence([2010, 4]).generate_state(1)[0])
+    with pytest.raises(DataError, match="identifier"):
+        seed_for(load_config(), "no such")

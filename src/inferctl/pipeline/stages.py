@@ -8,6 +8,7 @@ Frequencies in the configuration are in Hz; the functions convert to rad/s.
 from __future__ import annotations
 
 import dataclasses
+import zlib
 from dataclasses import dataclass, replace
 from typing import Any, cast
 
@@ -55,7 +56,9 @@ def seed_for(cfg: RunConfig, stream: str) -> int:
     cfg : RunConfig
         The configuration (its master seed).
     stream : str
-        One of ``pilot_phases``, ``pilot_noise``, ``id_phases``, ``id_noise``, ``step_noise``.
+        ``pilot_phases``, ``pilot_noise``, ``id_phases``, ``id_noise``, ``step_noise``, or the
+        name of a new stream (a new stage's): its offset is derived from the name (CRC-32), so
+        adding a stream changes no other stream.
 
     Returns
     -------
@@ -65,12 +68,12 @@ def seed_for(cfg: RunConfig, stream: str) -> int:
     Raises
     ------
     DataError
-        For an unknown stream.
+        If ``stream`` is not an identifier.
     """
-    if stream not in _SEED_OFFSETS:
-        raise DataError(f"unknown random stream {stream!r}; add it to _SEED_OFFSETS "
-                        f"(known: {sorted(_SEED_OFFSETS)})")
-    return int(np.random.SeedSequence([cfg.seed, _SEED_OFFSETS[stream]]).generate_state(1)[0])
+    if not stream or not stream.isidentifier():
+        raise DataError(f"a random stream needs an identifier as its name, got {stream!r}")
+    offset = _SEED_OFFSETS.get(stream, 1000 + zlib.crc32(stream.encode("ascii", "replace")))
+    return int(np.random.SeedSequence([cfg.seed, offset]).generate_state(1)[0])
 
 
 # ----------------------------------------------------------------------------- plant (Ch. 2)
