@@ -110,7 +110,10 @@ class Overbound:
         """
         ts = float(self.weight.dt)
         zs, ps = np.roots(self.numerator), np.roots(self.denominator)
-        conv = lambda r: [[float(v.real), float(v.imag)] for v in np.log(r.astype(complex)) / (2 * np.pi * ts)]  # noqa: E731
+        def conv(r: NDArray[np.generic]) -> list[list[float]]:
+            s_hz = np.log(r.astype(complex)) / (2 * np.pi * ts)
+            return [[float(v.real), float(v.imag)] for v in s_hz]
+
         return {"zeros_hz": conv(zs), "poles_hz": conv(ps),
                 "gain": float(self.numerator[0] / self.denominator[0]), "ts_s": ts}
 
@@ -150,7 +153,7 @@ def spectral_factor(c: FArray) -> FArray:
 
 def _lp(Vd: FArray, g2: FArray, Vobj: FArray, w_r: FArray, w_q: FArray, Vg: FArray,
         r_min: float, q_min: float) -> FArray | None:
-    """One LP in ``[r; q]``: minimize ``sum w_r R_i - w_q Q_i`` subject to the overbound; None if infeasible."""
+    """Solve one LP in ``[r; q]``: minimize ``sum w_r R_i - w_q Q_i`` (None: infeasible)."""
     n1 = Vd.shape[1]
     cost = np.concatenate([w_r @ Vobj, -(w_q @ Vobj)])
     A_ub = np.vstack([
@@ -171,7 +174,7 @@ def _order_fit(n: int, xd: FArray, g2d: FArray, xo: FArray, g2o: FArray, xg: FAr
                opt: OverboundOptions, r_min: float, q_min: float
                ) -> tuple[float, FArray, FArray] | None:
     """Best ``(median ratio, num, den)`` of order ``n`` over the re-weighting iterations."""
-    Vd, Vo, Vg = (cheb.chebvander(x, n) for x in (xd, xo, xg))
+    Vd, Vo, Vg = (np.asarray(cheb.chebvander(x, n), dtype=np.float64) for x in (xd, xo, xg))
     w_r, w_q = 1.0 / g2o, np.ones(xo.size)  # first pass: mean of |W|^2 / gamma^2 - 1
     best = None
     for _ in range(opt.n_reweight):
