@@ -4,8 +4,28 @@
   on a grid, its inverse map (6.15) and the Bezout check.
 - :mod:`~inferctl.validate.interconnect`: the model set in state space: the upper LFT for
   synthesis and the weighted interconnection ``M_hat`` (6.26).
+- :mod:`~inferctl.validate.disturbance`: validation data sets and the deterministic disturbance
+  model (Def. 6.2, eq. 6.29-6.34).
+- :mod:`~inferctl.validate.perturbation`, :mod:`~inferctl.validate.discs`: smallest and
+  consistent ``|Delta|`` per frequency, exactly (disc geometry).
+- :mod:`~inferctl.validate.gssv`: generalized structured singular value (Def. 6.3, Prop. 6.1)
+  and the bisection for the smallest ``gamma``.
+- :mod:`~inferctl.validate.overbound`: automatic parametric overbounds (Sec. 6.3, 8.2).
+- :mod:`~inferctl.validate.bands`: model-set bands (App. B, Fig. 6.10-6.12).
+- :mod:`~inferctl.validate.truth`: the twin's true perturbation against the set.
+- :mod:`~inferctl.validate.api`: :func:`validate_model`, the one entry point;
+  :func:`validation_to_json` gives the ``validation`` section of ``results.json``.
 """
 
+from inferctl.validate.api import datasets_from_experiments, validate_model
+from inferctl.validate.bands import ModelSetBands, model_set_bands
+from inferctl.validate.disturbance import (
+    DisturbanceModel,
+    ValidationData,
+    disturbance_model,
+    validation_data,
+    validation_data_from_record,
+)
 from inferctl.validate.dual_youla import (
     DeltaPair,
     DualYoula,
@@ -18,24 +38,51 @@ from inferctl.validate.dual_youla import (
     plant_from_delta,
     youla_grid,
 )
+from inferctl.validate.gssv import GssvBlock, bisection_gamma, gssv
 from inferctl.validate.interconnect import (
     plant_from_delta_ss,
     uncertain_plant,
     weighted_interconnection,
 )
+from inferctl.validate.overbound import Overbound, OverboundOptions, fit_overbound
+from inferctl.validate.perturbation import GammaResult, block_problem, exact_gamma
+from inferctl.validate.result import ValidationOptions, ValidationResult, validation_to_json
+from inferctl.validate.truth import true_deltas
 
 __all__ = [
     "DeltaPair",
+    "DisturbanceModel",
     "DualYoula",
+    "GammaResult",
+    "GssvBlock",
+    "ModelSetBands",
+    "Overbound",
+    "OverboundOptions",
     "Shaping",
+    "ValidationData",
+    "ValidationOptions",
+    "ValidationResult",
     "YoulaGrid",
+    "bisection_gamma",
+    "block_problem",
     "closed_loop_column",
+    "datasets_from_experiments",
     "delta_from_plant",
+    "disturbance_model",
     "dual_youla",
     "dual_youla_identified",
+    "exact_gamma",
+    "fit_overbound",
+    "gssv",
+    "model_set_bands",
     "plant_from_delta",
     "plant_from_delta_ss",
+    "true_deltas",
     "uncertain_plant",
+    "validate_model",
+    "validation_data",
+    "validation_data_from_record",
+    "validation_to_json",
     "weighted_interconnection",
     "youla_grid",
 ]

@@ -368,13 +368,15 @@ def bisection_gamma(problem: BlockProblem, discs: DiscSet, *, rtol: float = 1e-9
             hi = np.where(ok, hi, 2 * hi)
             ok = validation_mu(c, a, vb, hi) >= thr
         never = ~ok
-        ok0 = validation_mu(c, a, vb, lo) >= thr
+        ok0 = validation_mu(c, a, vb, lo) >= thr  # gamma = 0 already passes
+        run = ~never & ~ok0
         for _ in range(max_iter):
-            if np.all((hi - lo <= rtol * hi) | never):
+            run &= hi - lo > rtol * hi
+            if not np.any(run):
                 break
-            mid = 0.5 * (lo + hi)
-            ok = validation_mu(c, a, vb, mid) >= thr
-            hi = np.where(ok, mid, hi)
-            lo = np.where(ok, lo, mid)
+            mid = 0.5 * (lo[run] + hi[run])
+            ok = validation_mu(c[run], a[run], vb[run], mid) >= thr
+            hi[run] = np.where(ok, mid, hi[run])
+            lo[run] = np.where(ok, lo[run], mid)
         out[sel] = np.where(never, np.inf, np.where(ok0, 0.0, hi))
     return out

@@ -1,0 +1,190 @@
+r"""One entry point: validate a model against the four data sets of Sec. 6.2.2 (thesis Ch. 6).
+
+:func:`validate_model` chains the steps of Ch. 6 and of the issue: per data set the disturbance
+model (6.29-6.34) and the exact smallest / consistent ``gamma`` of both blocks (disc geometry),
+checked by the GSSV bisection (Def. 6.3, Prop. 6.1); the envelope over the data sets (Sec. 6.3);
+the parametric overbounds; the model-set bands (App. B); and, for a twin, the truth.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+
+import numpy as np
+from numpy.typing import NDArray
+
+from inferctl.errors import DataError
+from inferctl.experiment.datasets import ExperimentResult
+from inferctl.validate.bands import model_set_bands
+from inferctl.validate.disturbance import ValidationData, chi2_radius_factor, validation_data
+from inferctl.validate.dual_youla import DualYoula, YoulaGrid, youla_grid
+from inferctl.validate.gssv import bisection_gamma
+from inferctl.validate.overbound import OverboundOptions, fit_overbound
+from inferctl.validate.perturbation import GammaResult, block_problem, exact_gamma
+from inferctl.validate.result import (
+    DataPoints,
+    DatasetGammas,
+    Envelope,
+    TruthCheck,
+    ValidationOptions,
+    ValidationResult,
+)
+from inferctl.validate.truth import TruthFrf, coverage, outside_bands, true_deltas
+
+__all__ = ["datasets_from_experiments", "validate_model"]
+
+FArray = NDArray[np.float64]
+
+
+def datasets_from_experiments(experiments: Mapping[str, ExperimentResult]) -> dict[str, ValidationData]:
+    """Build validation data sets from experiment results (e.g. ``run_validation_experiments``)."""
+    return {name: validation_data(r.frf, r.multisine, name) for name, r in experiments.items()}
+
+
+def _per_dataset(dy: DualYoula, data: ValidationData, opt: ValidationOptions
+                 ) -> tuple[DatasetGammas, dict[str, GammaResult], YoulaGrid, dict[str, float], DataPoints]:
+    g = youla_grid(dy, data.omega_rad_s)
+    ds = data if g.shaping is None else data.shaped(g.shaping)
+    res: dict[str, GammaResult] = {}
+    gssv: dict[str, FArray] = {}
+    diff: dict[str, float] = {}
+    for blk in ("u", "z"):
+        pb = block_problem(g, ds, blk, probability=opt.probability, simultaneous=opt.simultaneous)
+        ex = exact_gamma(pb)
+        res[blk] = ex
+        if opt.check_gssv:
+            gb = bisection_gamma(pb, ex.discs, rtol=opt.gssv_rtol)
+            scale = np.max(np.where(np.isfinite(ex.discs.radii),
+                                    np.abs(ex.discs.centres) + ex.discs.radii, 0.0), axis=1)
+            ok = np.isfinite(gb)
+            diff[blk] = float(np.max(np.abs(gb[ok] - ex.smallest[ok]) / scale[ok], initial=0.0))
+            gssv[blk] = gb
+        else:
+            gssv[blk] = np.zeros(0)
+    fac = chi2_radius_factor(opt.probability)
+    var = np.real(np.diagonal(data.covariance, axis1=1, axis2=2))
+    col = data.column
+    G = col[:, :2] / col[:, 2:3]
+    jac_var = (var[:, :2] + np.abs(G) ** 2 * var[:, 2:3]) / np.abs(col[:, 2:3]) ** 2  # delta method
+    out = DatasetGammas(data.name, data.freqs_hz, res["u"].smallest, res["z"].smallest,
+                        res["u"].consistent, res["z"].consistent, res["u"].kappa, res["z"].kappa,
+                        gssv["u"], gssv["z"], data.n_periods, fac * np.sqrt(var), G,
+                        fac * np.sqrt(jac_var))
+    dk = g.Ne[:, 2]
+    points = DataPoints(data.freqs_hz, G, ds.column / dk[:, None])
+    return out, res, g, diff, points
+
+
+def _envelope(per: Mapping[str, DatasetGammas]) -> Envelope:
+    f_all = np.concatenate([d.freqs_hz for d in per.values()])
+    key = np.round(f_all * 1e6).astype(np.int64)
+    uniq, inv = np.unique(key, return_inverse=True)
+    fields = ("gamma_u", "gamma_z", "gamma_u_consistent", "gamma_z_consistent")
+    vals = {}
+    for name in fields:
+        v = np.concatenate([getattr(d, name) for d in per.values()])
+        env = np.full(uniq.size, -np.inf)
+        np.maximum.at(env, inv, v)
+        vals[name] = env
+    freqs = np.zeros(uniq.size)
+    np.maximum.at(freqs, inv, f_all)
+    return Envelope(freqs, vals["gamma_u"], vals["gamma_z"], vals["gamma_u_consistent"],
+                    vals["gamma_z_consistent"])
+
+
+def _truth(dy: DualYoula, truth: TruthFrf, env: Envelope, per: Mapping[str, DatasetGammas],
+           obu: object, obz: object, opt: ValidationOptions) -> TruthCheck:
+    w_env = 2 * np.pi * env.freqs_hz
+    d_env = true_deltas(dy, truth, w_env)
+    du, dz = np.abs(d_env.delta_u), np.abs(d_env.delta_z)
+    first = next(iter(per.values())).freqs_hz
+    step = float(np.median(np.diff(first))) / opt.fine_factor
+    f_fine = np.arange(env.freqs_hz.min(), env.freqs_hz.max() + step / 2, step)
+    d_fine = true_deltas(dy, truth, 2 * np.pi * f_fine)
+    fu, fz = np.abs(d_fine.delta_u), np.abs(d_fine.delta_z)
+    wu = obu.magnitude(2 * np.pi * f_fine)  # type: ignore[attr-defined]
+    wz = obz.magnitude(2 * np.pi * f_fine)  # type: ignore[attr-defined]
+    checks = {"gamma_u": (env.freqs_hz, du, env.gamma_u), "gamma_z": (env.freqs_hz, dz, env.gamma_z),
+              "gamma_u_consistent": (env.freqs_hz, du, env.gamma_u_consistent),
+              "gamma_z_consistent": (env.freqs_hz, dz, env.gamma_z_consistent),
+              "overbound_u": (f_fine, fu, wu), "overbound_z": (f_fine, fz, wz)}
+    cov = {k: coverage(t, b) for k, (_, t, b) in checks.items()}
+    outside = {k: outside_bands(f, t, b) for k, (f, t, b) in checks.items()}
+    per_ds = {}
+    for name, d in per.items():
+        dd = true_deltas(dy, truth, 2 * np.pi * d.freqs_hz)
+        tu, tz = np.abs(dd.delta_u), np.abs(dd.delta_z)
+        per_ds[name] = {"gamma_u": coverage(tu, d.gamma_u), "gamma_z": coverage(tz, d.gamma_z),
+                        "gamma_u_consistent": coverage(tu, d.gamma_u_consistent),
+                        "gamma_z_consistent": coverage(tz, d.gamma_z_consistent)}
+    return TruthCheck(env.freqs_hz, du, dz, f_fine, fu, fz, cov, per_ds, outside)
+
+
+def validate_model(dy: DualYoula, datasets: Mapping[str, ValidationData], *,
+                   options: ValidationOptions | None = None,
+                   truth: TruthFrf | None = None) -> ValidationResult:
+    """Validate the model set of ``dy`` against periodic closed-loop data sets (thesis Ch. 6).
+
+    Parameters
+    ----------
+    dy : DualYoula
+        The parametrization around the identified model (:func:`dual_youla_identified`).
+    datasets : mapping of str to ValidationData
+        The data sets in physical coordinates (e.g. :func:`datasets_from_experiments` of the
+        four experiments of Sec. 6.2.2), each on its own grid.
+    options : ValidationOptions, optional
+        Probability level, selected bound, overbound orders.
+    truth : callable, optional
+        Exact FRF of the plant, ``truth(omega_rad_s) -> FrequencyResponse`` (2x1, physical),
+        e.g. ``twin.frf``; enables :attr:`ValidationResult.truth`.
+
+    Returns
+    -------
+    ValidationResult
+
+    Raises
+    ------
+    DataError
+        No data sets, an unknown ``bound``, or bad data (see the data-set constructors).
+    """
+    opt = options or ValidationOptions()
+    if opt.bound not in ("consistent", "smallest"):
+        raise DataError(f"bound must be 'consistent' or 'smallest', got {opt.bound!r}")
+    if not datasets:
+        raise DataError("validate_model needs at least one data set")
+    t0 = time.perf_counter()
+    per, grids_bez, diffs, points = {}, [], {"u": 0.0, "z": 0.0}, {}
+    for name, data in datasets.items():
+        d, _, g, diff, pts = _per_dataset(dy, data, opt)
+        per[name], points[name] = d, pts
+        grids_bez.append(g.bezout_max)
+        for k, v in diff.items():
+            diffs[k] = max(diffs[k], v)
+    t1 = time.perf_counter()
+    env = _envelope(per)
+    gu_sel, gz_sel = env.selected(opt.bound)
+    ts = float(dy.dt)
+    w_all = np.concatenate([2 * np.pi * d.freqs_hz for d in per.values()])
+    sel_u = "gamma_u" if opt.bound == "smallest" else "gamma_u_consistent"
+    sel_z = "gamma_z" if opt.bound == "smallest" else "gamma_z_consistent"
+    gu_all = np.concatenate([getattr(d, sel_u) for d in per.values()])
+    gz_all = np.concatenate([getattr(d, sel_z) for d in per.values()])
+    w_env = 2 * np.pi * env.freqs_hz
+    obu = fit_overbound(w_all, gu_all, ts, envelope_omega_rad_s=w_env, envelope_gamma=gu_sel,
+                        options=OverboundOptions(opt.max_order_u, opt.tightness_target))
+    obz = fit_overbound(w_all, gz_all, ts, envelope_omega_rad_s=w_env, envelope_gamma=gz_sel,
+                        options=OverboundOptions(opt.max_order_z, opt.tightness_target))
+    t2 = time.perf_counter()
+    bands = model_set_bands(youla_grid(dy, w_env), gu_sel, gz_sel)
+    first = next(iter(per.values())).freqs_hz
+    step = float(np.median(np.diff(first))) / opt.fine_factor
+    f_fine = np.arange(env.freqs_hz.min(), env.freqs_hz.max() + step / 2, step)
+    w_fine = 2 * np.pi * f_fine
+    bands_par = model_set_bands(youla_grid(dy, w_fine), obu.magnitude(w_fine), obz.magnitude(w_fine))
+    tc = None if truth is None else _truth(dy, truth, env, per, obu, obz, opt)
+    t3 = time.perf_counter()
+    return ValidationResult(
+        opt.probability, opt.bound, tuple(datasets), per, env, obu, obz, bands, bands_par, points,
+        tc, diffs, float(max(grids_bez)),
+        {"gammas": t1 - t0, "overbounds": t2 - t1, "bands_truth": t3 - t2, "total": t3 - t0})
