@@ -38,7 +38,18 @@ FArray = NDArray[np.float64]
 
 
 def datasets_from_experiments(experiments: Mapping[str, ExperimentResult]) -> dict[str, ValidationData]:
-    """Build validation data sets from experiment results (e.g. ``run_validation_experiments``)."""
+    """Build validation data sets from experiment results (e.g. ``run_validation_experiments``).
+
+    Parameters
+    ----------
+    experiments : mapping of str to ExperimentResult
+        The closed-loop experiments (``r_u`` excited), keyed by data-set name.
+
+    Returns
+    -------
+    dict of str to ValidationData
+        In physical coordinates, each on its own grid.
+    """
     return {name: validation_data(r.frf, r.multisine, name) for name, r in experiments.items()}
 
 

@@ -71,8 +71,19 @@ def _phase_ref(nominal: CArray) -> FArray:
 def disc_band(centre: ArrayLike, radius: ArrayLike, nominal: ArrayLike | None = None) -> Band:
     """Magnitude/phase range of discs ``|G - centre| <= radius`` (eq. B.4-B.7).
 
-    ``nominal`` (default the centre) fixes the phase branch: the phase range is reported around
-    the nominal's unwrapped phase.
+    Parameters
+    ----------
+    centre : array_like, shape (F,)
+        Disc centres (complex).
+    radius : array_like, shape (F,)
+        Radii.
+    nominal : array_like, shape (F,), optional
+        Fixes the phase branch (default the centre): phases are reported around the nominal's
+        unwrapped phase.
+
+    Returns
+    -------
+    Band
     """
     c = as_array(centre, "centre", ndim=1, dtype=complex)
     r = as_array(radius, "radius", shape=c.shape)
@@ -87,13 +98,33 @@ def disc_band(centre: ArrayLike, radius: ArrayLike, nominal: ArrayLike | None = 
 
 
 def product_band(a: Band, b: Band) -> Band:
-    """Range of ``g h`` for independent ``g`` in ``a``, ``h`` in ``b`` (eq. B.19-B.26)."""
+    """Range of ``g h`` for independent ``g`` in ``a``, ``h`` in ``b`` (eq. B.19-B.26).
+
+    Parameters
+    ----------
+    a, b : Band
+        The factors' bands.
+
+    Returns
+    -------
+    Band
+    """
     return Band(a.mag_min * b.mag_min, a.mag_max * b.mag_max, a.phase_min + b.phase_min,
                 a.phase_max + b.phase_max, a.nominal * b.nominal)
 
 
 def inverse_band(d: Band) -> Band:
-    """Range of ``1 / g`` for ``g`` in ``d`` (eq. B.30-B.37)."""
+    """Range of ``1 / g`` for ``g`` in ``d`` (eq. B.30-B.37).
+
+    Parameters
+    ----------
+    d : Band
+        Band of the set to invert (``mag_max = inf`` where ``d`` covers the origin).
+
+    Returns
+    -------
+    Band
+    """
     with np.errstate(divide="ignore"):
         return Band(1.0 / d.mag_max, np.where(d.mag_min > 0, 1.0 / d.mag_min, np.inf),
                     -d.phase_max, -d.phase_min, 1.0 / d.nominal)
@@ -105,6 +136,11 @@ def moebius_disc(A: CArray, B: CArray, C: CArray, D: CArray) -> tuple[CArray, FA
     For ``|C| > |D|`` (the pole ``-C/D`` outside the disc) the image is the disc with centre
     ``(A conj(C) - B conj(D)) / (|C|^2 - |D|^2)`` and radius ``|A D - B C| / (|C|^2 - |D|^2)``
     (write the map as ``B/D + (A - B C / D) / (C + D u)`` and invert the disc ``C + D u``).
+
+    Parameters
+    ----------
+    A, B, C, D : ndarray, shape (F,)
+        Coefficients of the map per frequency.
 
     Returns
     -------

@@ -35,7 +35,7 @@ _RTOL = 1e-9
 
 
 def circle_intersections(p: CArray, rho: FArray) -> CArray:
-    """Pairwise intersection points of the circles, shape (F, 2 * n (n - 1) / 2); NaN where none.
+    """Pairwise intersection points of the circles; NaN where two circles do not meet.
 
     Parameters
     ----------
@@ -43,6 +43,11 @@ def circle_intersections(p: CArray, rho: FArray) -> CArray:
         Centres.
     rho : ndarray, shape (F, n)
         Radii (``inf`` for inactive discs, which have no circle).
+
+    Returns
+    -------
+    ndarray, shape (F, n (n - 1))
+        Two points per pair.
     """
     F, n = p.shape
     pts: list[CArray] = []
@@ -79,15 +84,36 @@ def _candidates(p: CArray, rho: FArray) -> CArray:
 
 
 def intersection_nonempty(p: CArray, rho: FArray) -> NDArray[np.bool_]:
-    """Whether the discs have a common point, per frequency (F,)."""
+    """Whether the discs have a common point, per frequency.
+
+    Parameters
+    ----------
+    p, rho : ndarray, shape (F, n)
+        Centres and radii (``inf``: inactive).
+
+    Returns
+    -------
+    ndarray of bool, shape (F,)
+    """
     return np.asarray(np.any(_inside_all(_candidates(p, rho), p, rho), axis=1))
 
 
 def inflation(p: CArray, rho: FArray, *, n_iter: int = 200, rtol: float = 1e-12) -> FArray:
     """Smallest ``kappa >= 1`` with a nonempty intersection of the discs ``(p, kappa rho)``.
 
-    Radii must be positive (zero radii are given a floor by the caller).  Returns 1 where
-    the discs already intersect; bisection on ``log kappa`` (at most ``n_iter`` steps).
+    Parameters
+    ----------
+    p, rho : ndarray, shape (F, n)
+        Centres and positive radii (zero radii are given a floor by the caller).
+    n_iter : int
+        Bisection steps on ``log kappa`` at most.
+    rtol : float
+        Relative width of the final bracket (the feasible end is returned).
+
+    Returns
+    -------
+    ndarray, shape (F,)
+        ``kappa`` (1 where the discs already intersect).
     """
     F = p.shape[0]
     kappa = np.ones(F)
@@ -121,7 +147,18 @@ def _radial_points(p: CArray, rho: FArray, sign: float) -> CArray:
 
 
 def nearest_modulus(p: CArray, rho: FArray) -> FArray:
-    """``min |Delta|`` over the intersection (F,); ``inf`` where it is empty."""
+    """``min |Delta|`` over the intersection of the discs.
+
+    Parameters
+    ----------
+    p, rho : ndarray, shape (F, n)
+        Centres and radii (``inf``: inactive).
+
+    Returns
+    -------
+    ndarray, shape (F,)
+        ``inf`` where the intersection is empty.
+    """
     cand = np.concatenate([_radial_points(p, rho, -1.0), circle_intersections(p, rho)], axis=1)
     ok = _inside_all(cand, p, rho)
     val = np.min(np.where(ok, np.abs(cand), np.inf), axis=1, initial=np.inf)
@@ -130,7 +167,18 @@ def nearest_modulus(p: CArray, rho: FArray) -> FArray:
 
 
 def farthest_modulus(p: CArray, rho: FArray) -> FArray:
-    """``max |Delta|`` over the intersection (F,); ``-inf`` where empty, ``inf`` if unbounded."""
+    """``max |Delta|`` over the intersection of the discs.
+
+    Parameters
+    ----------
+    p, rho : ndarray, shape (F, n)
+        Centres and radii (``inf``: inactive).
+
+    Returns
+    -------
+    ndarray, shape (F,)
+        ``-inf`` where the intersection is empty, ``inf`` where no disc is active.
+    """
     cand = np.concatenate([_radial_points(p, rho, 1.0), circle_intersections(p, rho)], axis=1)
     ok = _inside_all(cand, p, rho)
     val = np.max(np.where(ok, np.abs(cand), -np.inf), axis=1, initial=-np.inf)

@@ -79,7 +79,17 @@ class ValidationData:
         return self.omega_rad_s / (2 * np.pi)
 
     def shaped(self, shaping: CArray) -> ValidationData:
-        """Rows scaled by a known per-frequency diagonal (e.g. ``[alpha W1, W1, 1]``), shape (F, 3)."""
+        """Rows scaled by a known per-frequency diagonal (e.g. ``[alpha W1, W1, 1]``).
+
+        Parameters
+        ----------
+        shaping : ndarray, shape (F, 3)
+            Row scaling per frequency.
+
+        Returns
+        -------
+        ValidationData
+        """
         s = as_array(shaping, "shaping", shape=(self.omega_rad_s.size, 3), dtype=complex)
         cov = s[:, :, None] * self.covariance * np.conj(s[:, None, :])
         return ValidationData(self.name, self.omega_rad_s, self.column * s, cov, self.n_periods)
@@ -114,6 +124,10 @@ def validation_data(frf: ClosedLoopFRF, multisine: Multisine, name: str) -> Vali
     name : str
         Data set name.
 
+    Returns
+    -------
+    ValidationData
+
     Raises
     ------
     DataError
@@ -145,6 +159,24 @@ def validation_data_from_record(record: object, multisine: Multisine, name: str,
 
     Recomputes the period-wise spectra (eq. 2.4) of ``r_u, z, y, u``; the excitation must put
     (numerically) all its energy on the multisine's lines.
+
+    Parameters
+    ----------
+    record : Record
+        Object with ``ts_s, r_z, r_y, r_u, u, y, z`` (equal lengths, an integer number of
+        periods).
+    multisine : Multisine
+        The excitation.
+    name : str
+        Data set name.
+    n_transient : int
+        Leading periods to drop.
+    off_grid_tol : float
+        Largest admissible fraction of the excitation energy off the multisine grid.
+
+    Returns
+    -------
+    ValidationData
 
     Raises
     ------
@@ -181,7 +213,23 @@ def validation_data_from_record(record: object, multisine: Multisine, name: str,
 def chi2_radius_factor(probability: float, n_components: int = 1, *, simultaneous: bool = False) -> float:
     """``sqrt(chi2_2(p) / 2)``: radius of one rotated component per unit standard deviation (6.31).
 
-    With ``simultaneous`` the per-component probability is ``p^(1/n)``.
+    Parameters
+    ----------
+    probability : float
+        Level ``p`` in (0, 1).
+    n_components : int
+        Number of components of the box.
+    simultaneous : bool
+        Use ``p^(1/n)`` per component (box probability ``p``).
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    DataError
+        If ``probability`` is not in (0, 1).
     """
     p = float(probability)
     if not 0.0 < p < 1.0:
@@ -218,7 +266,17 @@ class DisturbanceModel:
     simultaneous: bool
 
     def contains(self, noise: ArrayLike) -> NDArray[np.bool_]:
-        """Per frequency and component: ``|(T_v^* noise)_q| <= vbar_q``; ``noise`` shape (F, n)."""
+        """Per frequency and component: ``|(T_v^* noise)_q| <= vbar_q``.
+
+        Parameters
+        ----------
+        noise : array_like, shape (F, n)
+            A noise realization of the selected rows.
+
+        Returns
+        -------
+        ndarray of bool, shape (F, n)
+        """
         v = as_array(noise, "noise", shape=self.radius.shape, dtype=complex)
         rot = np.einsum("fqi,fq->fi", np.conj(self.Tv), v)
         return np.asarray(np.abs(rot) <= self.radius)
@@ -242,6 +300,10 @@ def disturbance_model(data: ValidationData, rows: tuple[str, ...] = ROWS, *,
     psd_tol : float
         Eigenvalues below ``-psd_tol * max eigenvalue`` are an error; smaller negative ones
         (rounding) are set to zero.
+
+    Returns
+    -------
+    DisturbanceModel
 
     Raises
     ------

@@ -271,6 +271,19 @@ class YoulaGrid:
 def youla_grid(dy: DualYoula, omega_rad_s: ArrayLike, *, bezout_tol: float = 1e-8) -> YoulaGrid:
     """Evaluate the parametrization on a grid and check the Bezout identity (6.8, 6.13).
 
+    Parameters
+    ----------
+    dy : DualYoula
+        The parametrization.
+    omega_rad_s : array_like
+        Grid in rad/s (strictly increasing, below Nyquist).
+    bezout_tol : float
+        Largest admissible ``|Dk D + Nk Ny - 1|``.
+
+    Returns
+    -------
+    YoulaGrid
+
     Raises
     ------
     AssumptionError
@@ -313,6 +326,18 @@ def plant_from_delta(grid: YoulaGrid, delta_z: ArrayLike, delta_u: ArrayLike) ->
     """Return the plant of the model set (6.25) for given perturbations (parametrization's coordinates).
 
     ``[Gz; Gy] = [Nz + Delta_z; Ny + Dk Delta_u] / (D - Nk Delta_u)`` per frequency.
+
+    Parameters
+    ----------
+    grid : YoulaGrid
+        The parametrization on a grid.
+    delta_z, delta_u : array_like or FrequencyResponse
+        Perturbations on that grid (scalars broadcast).
+
+    Returns
+    -------
+    FrequencyResponse
+        ``[Gz; Gy]`` (2x1).
     """
     n = grid.omega_rad_s.size
     dz, du = _vec(delta_z, n, "delta_z"), _vec(delta_u, n, "delta_u")
@@ -351,8 +376,18 @@ def delta_from_plant(grid: YoulaGrid, plant: FrequencyResponse) -> DeltaPair:
 def closed_loop_column(grid: YoulaGrid, delta_z: ArrayLike, delta_u: ArrayLike) -> CArray:
     """Closed-loop response ``r_u -> [z, y, u]`` of a plant in the set (eq. 6.41-6.45).
 
-    Returns ``[Nz + Delta_z; Ny + Dk Delta_u; D - Nk Delta_u] Dk``, shape (n_freq, 3): the
-    ``z`` row does not depend on ``Delta_u``.
+    Parameters
+    ----------
+    grid : YoulaGrid
+        The parametrization on a grid.
+    delta_z, delta_u : array_like or FrequencyResponse
+        Perturbations on that grid.
+
+    Returns
+    -------
+    ndarray, shape (n_freq, 3)
+        ``[Nz + Delta_z; Ny + Dk Delta_u; D - Nk Delta_u] Dk``: the ``z`` row does not depend
+        on ``Delta_u``.
     """
     n = grid.omega_rad_s.size
     dz, du = _vec(delta_z, n, "delta_z"), _vec(delta_u, n, "delta_u")

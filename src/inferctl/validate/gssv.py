@@ -275,6 +275,25 @@ def validation_matrices(c: CArray, a_over_dk: CArray, dk: complex, Tv: CArray, v
 
     Inputs ``[w_v (n), w_Delta, 1]``, outputs ``[z_v (n), z_Delta, e (n)]``;
     ``M_bar = [[0, 0, 1_n], [0, 0, Dk], [-T_v diag(vbar), -gamma a / Dk, c]]``.
+
+    Parameters
+    ----------
+    c : ndarray, shape (n,)
+        Residual of the nominal model in the block's rows.
+    a_over_dk : ndarray, shape (n,)
+        Direction of ``Delta`` divided by the signal into it (``[Dk; -Nk]`` or ``1``).
+    dk : complex
+        Signal into the perturbation for a unit ``r_u`` (top rows of eq. 6.26).
+    Tv : ndarray, shape (n, n)
+        Eigenvectors of the disturbance covariance.
+    vbar : ndarray, shape (n,)
+        Disturbance radii.
+    gamma : float
+        Perturbation bound absorbed into ``M_bar`` (then ``||Delta|| <= 1``).
+
+    Returns
+    -------
+    ndarray, shape (2 n + 1, n + 2)
     """
     n = c.size
     Mb = np.zeros((2 * n + 1, n + 2), dtype=complex)
@@ -294,6 +313,20 @@ def validation_mu(c: CArray, a: CArray, vbar: FArray, gamma: FArray) -> FArray:
     ``M_bar21 = [-diag(vbar), -gamma a]``, ``M_bar22 = c``; ``X22 = c^* / |c|^2``; then
     ``M = -M12 X22 M21 = u v^*`` (rank one), ``N = (I - c X22) M21``; all blocks are scalar, so
     ``w = diag(u) delta`` and ``1/mu = min max|delta|`` over ``N w = 0, v^* w = 1``.
+
+    Parameters
+    ----------
+    c, a : ndarray, shape (F, n)
+        Rotated residual and direction.
+    vbar : ndarray, shape (F, n)
+        Positive disturbance radii.
+    gamma : ndarray, shape (F,)
+        Perturbation bounds.
+
+    Returns
+    -------
+    ndarray, shape (F,)
+        ``mu`` (``inf`` where the nominal model fits exactly).
     """
     F, n = c.shape
     m21 = np.concatenate([-vbar[:, :, None] * np.eye(n)[None], -(gamma[:, None] * a)[:, :, None]],

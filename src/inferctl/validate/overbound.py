@@ -98,7 +98,17 @@ class Overbound:
     method: str
 
     def magnitude(self, omega_rad_s: ArrayLike) -> FArray:
-        """``|W(exp(j omega ts))|`` on a grid in rad/s."""
+        """``|W(exp(j omega ts))|`` on a grid.
+
+        Parameters
+        ----------
+        omega_rad_s : array_like
+            Grid in rad/s.
+
+        Returns
+        -------
+        ndarray
+        """
         w = as_array(omega_rad_s, "omega_rad_s", ndim=1)
         z = np.exp(1j * w * float(self.weight.dt))
         return np.abs(np.polyval(self.numerator, z) / np.polyval(self.denominator, z))

@@ -95,6 +95,10 @@ def block_problem(grid: YoulaGrid, data: ValidationData, block: Block, *,
     probability, simultaneous
         Passed to :func:`~inferctl.validate.disturbance.disturbance_model`.
 
+    Returns
+    -------
+    BlockProblem
+
     Raises
     ------
     ShapeError
@@ -151,6 +155,10 @@ def disc_set(problem: BlockProblem, *, degenerate_tol: float = 1e-6,
     radius_floor : float
         Radii below ``radius_floor * max|centre|`` are raised to it (noise-free data give zero
         radii; the floor keeps the inflation well defined when they disagree by rounding).
+
+    Returns
+    -------
+    DiscSet
 
     Raises
     ------
@@ -217,7 +225,16 @@ class GammaResult:
 def exact_gamma(problem: BlockProblem, **kwargs: float) -> GammaResult:
     """Smallest and consistent ``|Delta(w_i)|`` by the disc geometry (exact, per frequency).
 
-    ``kwargs`` go to :func:`disc_set`.
+    Parameters
+    ----------
+    problem : BlockProblem
+        The validation equation.
+    **kwargs : float
+        ``degenerate_tol``, ``radius_floor`` of :func:`disc_set`.
+
+    Returns
+    -------
+    GammaResult
     """
     ds = disc_set(problem, **kwargs)
     return GammaResult(problem.block, problem.dataset, problem.omega_rad_s,

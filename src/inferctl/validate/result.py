@@ -200,7 +200,20 @@ def _overbound_json(ob: Overbound) -> dict[str, Any]:
 
 
 def validation_to_json(res: ValidationResult) -> dict[str, Any]:
-    """Return the ``validation`` section of ``results.json`` (issue 8, item 8), JSON-ready."""
+    """Return the ``validation`` section of ``results.json`` (issue 8, item 8), JSON-ready.
+
+    Parameters
+    ----------
+    res : ValidationResult
+        The result of :func:`~inferctl.validate.api.validate_model`.
+
+    Returns
+    -------
+    dict
+        Keys ``probability, bound, datasets, per_dataset, overbound_u, overbound_z, envelope,
+        gssv_max_abs_diff, bezout_max, timings_s`` and, with a truth, ``coverage_truth,
+        coverage_truth_per_dataset, truth_outside_hz``; inf/NaN become ``None`` (strict JSON).
+    """
     out: dict[str, Any] = {
         "probability": res.probability,
         "bound": res.bound,

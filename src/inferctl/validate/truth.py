@@ -40,6 +40,10 @@ def true_deltas(dy: DualYoula, truth: TruthFrf, omega_rad_s: ArrayLike) -> Delta
         Exact FRF of the physical plant, ``truth(omega_rad_s)`` of shape (2, 1).
     omega_rad_s : array_like
         Grid in rad/s.
+
+    Returns
+    -------
+    DeltaPair
     """
     w = as_array(omega_rad_s, "omega_rad_s", ndim=1)
     g = youla_grid(dy, w)
@@ -49,7 +53,19 @@ def true_deltas(dy: DualYoula, truth: TruthFrf, omega_rad_s: ArrayLike) -> Delta
 
 
 def coverage(true_abs: ArrayLike, bound: ArrayLike, *, rtol: float = 1e-9) -> float:
-    """Fraction of points where ``|Delta_true| <= bound`` (``rtol`` for rounding)."""
+    """Fraction of points where ``|Delta_true| <= bound``.
+
+    Parameters
+    ----------
+    true_abs, bound : array_like, shape (F,)
+        True ``|Delta|`` and the bound.
+    rtol : float
+        Relative slack for rounding.
+
+    Returns
+    -------
+    float
+    """
     t = as_array(true_abs, "true_abs", ndim=1)
     b = as_array(bound, "bound", shape=t.shape, finite=False)
     return float(np.mean(t <= b * (1 + rtol))) if t.size else float("nan")
@@ -79,7 +95,20 @@ def outside_bands(freqs_hz: ArrayLike, true_abs: ArrayLike, bound: ArrayLike, *,
                   merge_hz: float = 3.0, rtol: float = 1e-9) -> list[OutsideBand]:
     """Group the frequencies where the truth exceeds the bound into bands.
 
-    Outside points closer than ``merge_hz`` to each other belong to one band.
+    Parameters
+    ----------
+    freqs_hz : array_like, shape (F,)
+        Frequencies in Hz.
+    true_abs, bound : array_like, shape (F,)
+        True ``|Delta|`` and the bound.
+    merge_hz : float
+        Outside points closer than this to each other belong to one band.
+    rtol : float
+        Relative slack for rounding.
+
+    Returns
+    -------
+    list of OutsideBand
     """
     f = as_array(freqs_hz, "freqs_hz", ndim=1)
     t = as_array(true_abs, "true_abs", shape=f.shape)
