@@ -26,10 +26,10 @@ from inferctl.validate.gssv import (
     GssvBlock,
     bisection_gamma,
     gssv,
-    min_weighted_max,
     validation_matrices,
     validation_mu,
 )
+from inferctl.validate.onecentre import min_weighted_max
 from inferctl.validate.perturbation import BlockProblem, block_problem, exact_gamma
 
 
@@ -170,6 +170,25 @@ def test_gssv_full_block_against_cvxpy():
     t = cp.Variable()
     w = cp.hstack([w1, d * u[2]])
     cons = [N @ w == 0, v.conj() @ w == 1, cp.norm(w1) <= t * np.linalg.norm(u[:2]), cp.abs(d) <= t]
+    ref = cp.Problem(cp.Minimize(t), cons).solve()
+    assert 1 / mu == pytest.approx(ref, rel=1e-5)
+
+
+def test_gssv_repeated_scalar_against_cvxpy():
+    """A repeated scalar block ``delta I_2`` and a full 1x2 block (Def. 6.3 structures)."""
+    cp = pytest.importorskip("cvxpy")
+    rng = np.random.default_rng(11)
+    u = rng.standard_normal(4) + 1j * rng.standard_normal(4)
+    v = rng.standard_normal(3) + 1j * rng.standard_normal(3)
+    N = rng.standard_normal((1, 3)) + 1j * rng.standard_normal((1, 3))
+    # blocks: delta I_2 maps u[0:2] -> w[0:2]; full 1x2 maps u[2:4] -> w[2]
+    M = np.outer(u, v.conj())  # (4 x 3): columns = block outputs
+    mu = gssv(M, N, [GssvBlock.scalar(2), GssvBlock.full(1, 2)])
+    d = cp.Variable(complex=True)
+    w2 = cp.Variable(complex=True)
+    t = cp.Variable()
+    w = cp.hstack([d * u[0], d * u[1], w2])
+    cons = [N @ w == 0, v.conj() @ w == 1, cp.abs(d) <= t, cp.abs(w2) <= t * np.linalg.norm(u[2:])]
     ref = cp.Problem(cp.Minimize(t), cons).solve()
     assert 1 / mu == pytest.approx(ref, rel=1e-5)
 

@@ -17,7 +17,7 @@
   :func:`validation_to_json` gives the ``validation`` section of ``results.json``.
 """
 
-from inferctl.validate.api import datasets_from_experiments, validate_model
+from inferctl.validate.api import datasets_from_experiments, validate_identified, validate_model
 from inferctl.validate.bands import ModelSetBands, model_set_bands
 from inferctl.validate.disturbance import (
     DisturbanceModel,
@@ -79,6 +79,7 @@ __all__ = [
     "plant_from_delta_ss",
     "true_deltas",
     "uncertain_plant",
+    "validate_identified",
     "validate_model",
     "validation_data",
     "validation_data_from_record",

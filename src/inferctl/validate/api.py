@@ -14,11 +14,12 @@ from collections.abc import Mapping
 import numpy as np
 from numpy.typing import NDArray
 
+from inferctl.design.weights import Weights
 from inferctl.errors import DataError
 from inferctl.experiment.datasets import ExperimentResult
 from inferctl.validate.bands import model_set_bands
 from inferctl.validate.disturbance import ValidationData, chi2_radius_factor, validation_data
-from inferctl.validate.dual_youla import DualYoula, YoulaGrid, youla_grid
+from inferctl.validate.dual_youla import DualYoula, YoulaGrid, dual_youla_identified, youla_grid
 from inferctl.validate.gssv import bisection_gamma
 from inferctl.validate.overbound import OverboundOptions, fit_overbound
 from inferctl.validate.perturbation import GammaResult, block_problem, exact_gamma
@@ -32,7 +33,7 @@ from inferctl.validate.result import (
 )
 from inferctl.validate.truth import TruthFrf, coverage, outside_bands, true_deltas
 
-__all__ = ["datasets_from_experiments", "validate_model"]
+__all__ = ["datasets_from_experiments", "validate_identified", "validate_model"]
 
 FArray = NDArray[np.float64]
 
@@ -199,3 +200,37 @@ def validate_model(dy: DualYoula, datasets: Mapping[str, ValidationData], *,
         opt.probability, opt.bound, tuple(datasets), per, env, obu, obz, bands, bands_par, points,
         tc, diffs, float(max(grids_bez)),
         {"gammas": t1 - t0, "overbounds": t2 - t1, "bands_truth": t3 - t2, "total": t3 - t0})
+
+
+def validate_identified(model: object, shaped_controller: object, weights: Weights,
+                        experiments: Mapping[str, ExperimentResult], *,
+                        options: ValidationOptions | None = None,
+                        truth: TruthFrf | None = None) -> ValidationResult:
+    """Validate an identified model in the coordinates of its identification (pipeline helper).
+
+    Parameters
+    ----------
+    model : control.StateSpace
+        Identified physical model ``u -> [z, y]`` (``IdentificationStage.model``).
+    shaped_controller : control.StateSpace
+        ``Ks = W1^{-1} K_exp`` (``IdentificationStage.Ks_exp``).
+    weights : Weights
+        The identification weights.
+    experiments : mapping of str to ExperimentResult
+        The validation experiments (``run_validation_experiments``), any number.
+    options : ValidationOptions, optional
+        See :class:`ValidationOptions`.
+    truth : callable, optional
+        Exact FRF of the physical plant (``twin.frf``); None for recorded data.
+
+    Returns
+    -------
+    ValidationResult
+
+    Raises
+    ------
+    AssumptionError
+        ``"K_exp stabilizes the model"`` if Thm 6.1's premise fails.
+    """
+    dy = dual_youla_identified(model, shaped_controller, weights)
+    return validate_model(dy, datasets_from_experiments(experiments), options=options, truth=truth)
