@@ -16,6 +16,7 @@ from hypothesis import strategies as st
 
 from inferctl.errors import AssumptionError
 from inferctl.identify.model import closed_loop_check
+from inferctl.lti.lft import Partition, lft_upper
 from inferctl.lti.ssops import evaluate
 from inferctl.validate.dual_youla import (
     closed_loop_column,
@@ -27,6 +28,7 @@ from inferctl.validate.dual_youla import (
 from inferctl.validate.interconnect import (
     plant_from_delta_ss,
     uncertain_plant,
+    uncertain_plant_weighted,
     weighted_interconnection,
 )
 
@@ -115,6 +117,13 @@ def test_state_space_lft_matches_grid(dy_d):
     np.testing.assert_allclose(evaluate(P, w).data, want.data, rtol=1e-8)
     Q = uncertain_plant(dy_d)
     assert Q.input_labels == ["w_z", "w_u", "u"] and Q.output_labels == ["v_z", "v_u", "z", "y"]
+    # with overbounds absorbed: Delta = W Delta_bar
+    Wz, Wu = _delta(TS, 0.3, 0.0, 0.5), _delta(TS, 0.1, -0.2, 0.2)
+    QW = uncertain_plant_weighted(dy_d, Wz, Wu)
+    PW = lft_upper(QW, control.append(dz, du), partition=Partition(1, 2))
+    ev = lambda s: evaluate(s, w).data[:, 0, 0]  # noqa: E731
+    want = plant_from_delta(g, ev(Wz) * ev(dz), ev(Wu) * ev(du))
+    np.testing.assert_allclose(evaluate(PW, w).data, want.data, rtol=1e-8)
 
 
 def test_weighted_interconnection_6_26(dy_d):

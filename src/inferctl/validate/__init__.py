@@ -42,6 +42,7 @@ from inferctl.validate.gssv import GssvBlock, bisection_gamma, gssv
 from inferctl.validate.interconnect import (
     plant_from_delta_ss,
     uncertain_plant,
+    uncertain_plant_weighted,
     weighted_interconnection,
 )
 from inferctl.validate.overbound import Overbound, OverboundOptions, fit_overbound
@@ -79,6 +80,7 @@ __all__ = [
     "plant_from_delta_ss",
     "true_deltas",
     "uncertain_plant",
+    "uncertain_plant_weighted",
     "validate_identified",
     "validate_model",
     "validation_data",

@@ -21,7 +21,7 @@ from inferctl.validate.bands import model_set_bands
 from inferctl.validate.disturbance import ValidationData, chi2_radius_factor, validation_data
 from inferctl.validate.dual_youla import DualYoula, YoulaGrid, dual_youla_identified, youla_grid
 from inferctl.validate.gssv import bisection_gamma
-from inferctl.validate.overbound import OverboundOptions, fit_overbound
+from inferctl.validate.overbound import Overbound, OverboundOptions, fit_overbound
 from inferctl.validate.perturbation import GammaResult, block_problem, exact_gamma
 from inferctl.validate.result import (
     DataPoints,
@@ -78,7 +78,11 @@ def _per_dataset(dy: DualYoula, data: ValidationData, opt: ValidationOptions
     var = np.real(np.diagonal(data.covariance, axis1=1, axis2=2))
     col = data.column
     G = col[:, :2] / col[:, 2:3]
-    jac_var = (var[:, :2] + np.abs(G) ** 2 * var[:, 2:3]) / np.abs(col[:, 2:3]) ** 2  # delta method
+    # delta method: dG = (dc_zy - G dc_u) / c_u, with the (zy, u) cross covariance
+    cross = data.covariance[:, :2, 2]
+    jac_var = (var[:, :2] + np.abs(G) ** 2 * var[:, 2:3] - 2 * np.real(np.conj(G) * cross)) \
+        / np.abs(col[:, 2:3]) ** 2
+    jac_var = np.maximum(jac_var, 0.0)
     out = DatasetGammas(data.name, data.freqs_hz, res["u"].smallest, res["z"].smallest,
                         res["u"].consistent, res["z"].consistent, res["u"].kappa, res["z"].kappa,
                         gssv["u"], gssv["z"], data.n_periods, fac * np.sqrt(var), G,
@@ -106,7 +110,7 @@ def _envelope(per: Mapping[str, DatasetGammas]) -> Envelope:
 
 
 def _truth(dy: DualYoula, truth: TruthFrf, env: Envelope, per: Mapping[str, DatasetGammas],
-           obu: object, obz: object, opt: ValidationOptions) -> TruthCheck:
+           obu: Overbound, obz: Overbound, opt: ValidationOptions) -> TruthCheck:
     w_env = 2 * np.pi * env.freqs_hz
     d_env = true_deltas(dy, truth, w_env)
     du, dz = np.abs(d_env.delta_u), np.abs(d_env.delta_z)
@@ -115,8 +119,8 @@ def _truth(dy: DualYoula, truth: TruthFrf, env: Envelope, per: Mapping[str, Data
     f_fine = np.arange(env.freqs_hz.min(), env.freqs_hz.max() + step / 2, step)
     d_fine = true_deltas(dy, truth, 2 * np.pi * f_fine)
     fu, fz = np.abs(d_fine.delta_u), np.abs(d_fine.delta_z)
-    wu = obu.magnitude(2 * np.pi * f_fine)  # type: ignore[attr-defined]
-    wz = obz.magnitude(2 * np.pi * f_fine)  # type: ignore[attr-defined]
+    wu = obu.magnitude(2 * np.pi * f_fine)
+    wz = obz.magnitude(2 * np.pi * f_fine)
     checks = {"gamma_u": (env.freqs_hz, du, env.gamma_u), "gamma_z": (env.freqs_hz, dz, env.gamma_z),
               "gamma_u_consistent": (env.freqs_hz, du, env.gamma_u_consistent),
               "gamma_z_consistent": (env.freqs_hz, dz, env.gamma_z_consistent),

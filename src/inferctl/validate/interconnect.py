@@ -28,7 +28,26 @@ from inferctl.lti.ssops import as_statespace
 from inferctl.validate._chain import Chain
 from inferctl.validate.dual_youla import DualYoula
 
-__all__ = ["plant_from_delta_ss", "uncertain_plant", "weighted_interconnection"]
+__all__ = ["plant_from_delta_ss", "uncertain_plant", "uncertain_plant_weighted",
+           "weighted_interconnection"]
+
+
+def _lft_form(dy: DualYoula, w_z: object | None, w_u: object | None) -> control.StateSpace:
+    """``Q`` of :func:`uncertain_plant`, optionally with weights on the perturbation inputs."""
+    ch = Chain(3, dy.dt)
+    wz_in, wu_in, u = ch.input(0), ch.input(1), ch.input(2)
+    nk_w = ch.feed(dy.Nk, wu_in, "Nk")
+    u1 = ch.combine((1.0, u), (1.0, nk_w))  # u' = u + Nk w_u
+    g = ch.feed(dy.plant, u1, "plant")
+    gz = ch.combine((np.array([[1.0, 0.0]]), g))
+    gy = ch.combine((np.array([[0.0, 1.0]]), g))
+    v = ch.combine((1.0, ch.feed(dy.Dk, u1, "Dk")), (1.0, ch.feed(dy.Nk, gy, "Nk")))  # D^{-1} u'
+    vz = v if w_z is None else ch.feed(w_z, v, "W_z")
+    vu = v if w_u is None else ch.feed(w_u, v, "W_u")
+    y = ch.combine((1.0, ch.feed(dy.Dk, wu_in, "Dk")), (1.0, gy))
+    z = ch.combine((1.0, wz_in), (1.0, gz))
+    return ch.system(ch.vstack(vz, vu, z, y), inputs=["w_z", "w_u", "u"],
+                     outputs=["v_z", "v_u", "z", "y"])
 
 
 def uncertain_plant(dy: DualYoula) -> control.StateSpace:
@@ -45,18 +64,29 @@ def uncertain_plant(dy: DualYoula) -> control.StateSpace:
         Inputs ``["w_z", "w_u", "u"]``, outputs ``["v_z", "v_u", "z", "y"]``; stable when the
         nominal model and the controller factors are (the model's own poles are kept).
     """
-    ch = Chain(3, dy.dt)
-    w_z, w_u, u = ch.input(0), ch.input(1), ch.input(2)
-    nk_w = ch.feed(dy.Nk, w_u, "Nk")
-    u1 = ch.combine((1.0, u), (1.0, nk_w))
-    g = ch.feed(dy.plant, u1, "plant")
-    gz = ch.combine((np.array([[1.0, 0.0]]), g))
-    gy = ch.combine((np.array([[0.0, 1.0]]), g))
-    v = ch.combine((1.0, ch.feed(dy.Dk, u1, "Dk")), (1.0, ch.feed(dy.Nk, gy, "Nk")))
-    y = ch.combine((1.0, ch.feed(dy.Dk, w_u, "Dk")), (1.0, gy))
-    z = ch.combine((1.0, w_z), (1.0, gz))
-    return ch.system(ch.vstack(v, v, z, y), inputs=["w_z", "w_u", "u"],
-                     outputs=["v_z", "v_u", "z", "y"])
+    return _lft_form(dy, None, None)
+
+
+def uncertain_plant_weighted(dy: DualYoula, w_z: object, w_u: object) -> control.StateSpace:
+    """Upper-LFT form of the model set with the overbounds absorbed (``Delta = W Delta_bar``).
+
+    Parameters
+    ----------
+    dy : DualYoula
+        The parametrization.
+    w_z, w_u : control.StateSpace or control.TransferFunction
+        Stable SISO overbounds ``W_z``, ``W_u`` in the time base of ``dy.plant`` (e.g.
+        ``ValidationResult.overbound_z.weight``).
+
+    Returns
+    -------
+    control.StateSpace
+        Inputs ``["w_z", "w_u", "u"]``, outputs ``["v_z", "v_u", "z", "y"]`` with the weights on
+        the perturbation inputs ``v``: ``F_u(Q_W, diag(Delta_bar_z, Delta_bar_u))`` is the plant
+        of the set for ``Delta_z = W_z Delta_bar_z``, ``Delta_u = W_u Delta_bar_u`` (SISO
+        blocks commute with their weights).
+    """
+    return _lft_form(dy, w_z, w_u)
 
 
 def plant_from_delta_ss(dy: DualYoula, delta_z: object, delta_u: object) -> control.StateSpace:
