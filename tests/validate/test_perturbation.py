@@ -215,3 +215,21 @@ def test_exactness_noise_free_twin():
         ex = exact_gamma(block_problem(g, d, blk))
         np.testing.assert_allclose(ex.smallest, np.abs(true), rtol=1e-6)
         np.testing.assert_allclose(ex.consistent, np.abs(true), rtol=1e-6)
+
+
+def test_bad_covariance_and_absent_delta():
+    """A covariance that is not positive semidefinite is an error; so is a block whose
+    perturbation does not enter the data (``a = 0``)."""
+    from inferctl.errors import DataError
+    from inferctl.validate.disturbance import ValidationData, disturbance_model
+
+    F = 4
+    cov = np.tile(np.diag([1.0, -0.5, 1.0]).astype(complex), (F, 1, 1))
+    d = ValidationData("bad", np.linspace(1, 4, F), np.ones((F, 3), complex), cov, 10)
+    with pytest.raises(DataError, match="positive semidefinite"):
+        disturbance_model(d, ("z", "y", "u"))
+    rng = np.random.default_rng(12)
+    pb = _problem(rng, F, 2)
+    pb0 = BlockProblem("u", "zero", pb.omega_rad_s, pb.c, 0 * pb.a, pb.disturbance)
+    with pytest.raises(DataError, match="does not enter"):
+        exact_gamma(pb0)
