@@ -12,6 +12,8 @@ from __future__ import annotations
 import control
 import numpy as np
 
+from inferctl.lti.frd import FrequencyResponse
+
 TS = 1e-3
 
 
@@ -32,3 +34,8 @@ def controller(dt: float = 0.0) -> control.StateSpace:
 def grid_rad_s(n: int = 60, dt: float = 0.0) -> np.ndarray:
     """Log grid from 0.05 Hz to 200 Hz (below Nyquist for 1 kHz)."""
     return 2 * np.pi * np.geomspace(0.05, 200.0 if dt else 500.0, n)
+
+
+def evaluate(sys: control.LTI, omega_rad_s: np.ndarray) -> FrequencyResponse:
+    """Response of a python-control system on a grid in rad/s (``FrequencyResponse.from_system``)."""
+    return FrequencyResponse.from_system(sys, omega_rad_s)

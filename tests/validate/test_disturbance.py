@@ -14,6 +14,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from _vsetup import evaluate
 from scipy import stats
 
 from inferctl.errors import DataError
@@ -141,7 +142,6 @@ def test_twin_noise_coverage():
 
     from inferctl.design.kexp import KEXP_PARAMS, design_kexp
     from inferctl.experiment.datasets import run_experiment
-    from inferctl.lti.ssops import evaluate
     from inferctl.plant.twin import DigitalTwin, TwinParams
 
     twin = DigitalTwin.build(replace(TwinParams(), bracket_k3_n_m3=0.0))

@@ -10,14 +10,13 @@ from __future__ import annotations
 import control
 import numpy as np
 import pytest
-from _vsetup import TS, controller, grid_rad_s, plant
+from _vsetup import TS, controller, evaluate, grid_rad_s, plant
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from inferctl.errors import AssumptionError
 from inferctl.identify.model import closed_loop_check
-from inferctl.lti.lft import Partition, lft_upper
-from inferctl.lti.ssops import evaluate
+from inferctl.lti.lft import lft_upper
 from inferctl.validate.dual_youla import (
     closed_loop_column,
     delta_from_plant,
@@ -120,7 +119,7 @@ def test_state_space_lft_matches_grid(dy_d):
     # with overbounds absorbed: Delta = W Delta_bar
     Wz, Wu = _delta(TS, 0.3, 0.0, 0.5), _delta(TS, 0.1, -0.2, 0.2)
     QW = uncertain_plant_weighted(dy_d, Wz, Wu)
-    PW = lft_upper(QW, control.append(dz, du), partition=Partition(1, 2))
+    PW = lft_upper(QW, control.append(dz, du), n_u=1, n_y=2)
     ev = lambda s: evaluate(s, w).data[:, 0, 0]  # noqa: E731
     want = plant_from_delta(g, ev(Wz) * ev(dz), ev(Wu) * ev(du))
     np.testing.assert_allclose(evaluate(PW, w).data, want.data, rtol=1e-8)

@@ -35,7 +35,7 @@ from inferctl.errors import AssumptionError, ShapeError
 from inferctl.identify.model import closed_loop_check, coprime_factors_ss
 from inferctl.lti.coprime import coinner_lcf
 from inferctl.lti.frd import FrequencyResponse
-from inferctl.lti.ssops import as_statespace, evaluate
+from inferctl.lti.ssops import as_statespace
 from inferctl.lti.timebase import timebase_of
 
 __all__ = [
@@ -56,7 +56,7 @@ CArray = NDArray[np.complex128]
 
 def _ev(sys: object, omega_rad_s: NDArray[np.float64]) -> CArray:
     """Response of a system on a grid as a plain array (n_freq, n_out, n_in)."""
-    return np.asarray(evaluate(sys, omega_rad_s).data)
+    return np.asarray(FrequencyResponse.from_system(as_statespace(sys), omega_rad_s).data)
 
 
 @dataclass(frozen=True, eq=False)

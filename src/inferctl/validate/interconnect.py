@@ -23,7 +23,7 @@ from __future__ import annotations
 import control
 import numpy as np
 
-from inferctl.lti.lft import Partition, lft_upper
+from inferctl.lti.lft import lft_upper
 from inferctl.lti.ssops import as_statespace
 from inferctl.validate._chain import Chain
 from inferctl.validate.dual_youla import DualYoula
@@ -107,7 +107,7 @@ def plant_from_delta_ss(dy: DualYoula, delta_z: object, delta_u: object) -> cont
     dz = as_statespace(delta_z, "delta_z")
     du = as_statespace(delta_u, "delta_u")
     delta = control.append(dz, du)
-    return lft_upper(uncertain_plant(dy), delta, partition=Partition(1, 2))
+    return lft_upper(uncertain_plant(dy), delta, n_u=1, n_y=2)
 
 
 def weighted_interconnection(dy: DualYoula) -> control.StateSpace:
