@@ -307,7 +307,13 @@ def youla_grid(dy: DualYoula, omega_rad_s: ArrayLike, *, bezout_tol: float = 1e-
 
 @dataclass(frozen=True)
 class DeltaPair:
-    """Perturbations ``(Delta_z, Delta_u)`` on a grid (eq. 6.15), 1-D complex arrays."""
+    """Perturbations ``(Delta_z, Delta_u)`` on a grid (eq. 6.15).
+
+    Attributes
+    ----------
+    delta_z, delta_u : ndarray, shape (n_freq,)
+        Complex perturbations of the ``z`` and ``u`` blocks.
+    """
 
     delta_z: CArray
     delta_u: CArray

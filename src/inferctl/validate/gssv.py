@@ -41,7 +41,15 @@ FArray = NDArray[np.float64]
 
 @dataclass(frozen=True)
 class GssvBlock:
-    """One block of the structure: ``"scalar"`` (``delta I_size``) or ``"full"`` (``rows x cols``)."""
+    """One block of the structure of Def. 6.3.
+
+    Attributes
+    ----------
+    kind : {"scalar", "full"}
+        Repeated scalar ``delta I_rows`` (``rows == cols``) or a full complex ``rows x cols`` block.
+    rows, cols : int
+        Outputs and inputs of the block.
+    """
 
     kind: Literal["scalar", "full"]
     rows: int
