@@ -10,15 +10,13 @@ from __future__ import annotations
 import control
 import numpy as np
 import pytest
-from _vsetup import TS, controller, grid_rad_s, plant
+from _vsetup import TS, controller, evaluate, grid_rad_s, plant
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from inferctl.errors import AssumptionError
 from inferctl.identify.model import closed_loop_check
-from inferctl.lti.frd import FrequencyResponse
-
-evaluate = FrequencyResponse.from_system
+from inferctl.lti.lft import lft_upper
 from inferctl.validate.dual_youla import (
     closed_loop_column,
     delta_from_plant,
@@ -29,6 +27,7 @@ from inferctl.validate.dual_youla import (
 from inferctl.validate.interconnect import (
     plant_from_delta_ss,
     uncertain_plant,
+    uncertain_plant_weighted,
     weighted_interconnection,
 )
 
@@ -117,6 +116,13 @@ def test_state_space_lft_matches_grid(dy_d):
     np.testing.assert_allclose(evaluate(P, w).data, want.data, rtol=1e-8)
     Q = uncertain_plant(dy_d)
     assert Q.input_labels == ["w_z", "w_u", "u"] and Q.output_labels == ["v_z", "v_u", "z", "y"]
+    # with overbounds absorbed: Delta = W Delta_bar
+    Wz, Wu = _delta(TS, 0.3, 0.0, 0.5), _delta(TS, 0.1, -0.2, 0.2)
+    QW = uncertain_plant_weighted(dy_d, Wz, Wu)
+    PW = lft_upper(QW, control.append(dz, du), n_u=1, n_y=2)
+    ev = lambda s: evaluate(s, w).data[:, 0, 0]  # noqa: E731
+    want = plant_from_delta(g, ev(Wz) * ev(dz), ev(Wu) * ev(du))
+    np.testing.assert_allclose(evaluate(PW, w).data, want.data, rtol=1e-8)
 
 
 def test_weighted_interconnection_6_26(dy_d):
