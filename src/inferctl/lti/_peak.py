@@ -20,23 +20,31 @@ Array = NDArray[np.float64]
 
 #: condition number of the eigenvector matrix above which the modal evaluator is not trusted
 _MODAL_COND_MAX = 1e6
+#: largest estimated relative rounding error of the modal evaluator that is accepted
+_MODAL_RTOL = 1e-9
 #: number of candidates that are refined locally
-_N_REFINE = 8
+_N_REFINE = 5
 #: points per zoom round (odd: the centre is kept)
 _ZOOM_POINTS = 17
-#: relative half-width (in log-frequency) at which the zoom stops
-_ZOOM_STOP = 1e-11
+#: the zoom stops when its half-width (in log omega) is below this fraction of the initial one,
+#: or below ``_ZOOM_FLOOR``; two parabolic steps follow (docs/norms.md, "peak refinement")
+_ZOOM_SHRINK = 1e-4
+_ZOOM_FLOOR = 1e-13
 _ZOOM_ROUNDS = 40
 
 
 @dataclass(frozen=True)
 class Model:
-    """Balanced continuous-time realization with its poles and modal residues.
+    """Continuous-time realization, its balanced copy, poles and modal residues.
 
     Attributes
     ----------
     A, B, C, D : ndarray
-        State-space matrices after diagonal state scaling (``G`` unchanged).
+        State-space matrices after diagonal state scaling and a scalar ``B``/``C`` scaling
+        (``G`` unchanged); used for the Hamiltonian.
+    raw : tuple of ndarray
+        The original ``(A, B, C)``; used for the exact evaluations (as given, no rounding
+        from the scaling).
     poles : ndarray of complex
         Eigenvalues of ``A`` (rad/s).
     residues : ndarray of complex, shape (n, p*m) or None
@@ -48,12 +56,13 @@ class Model:
     B: Array
     C: Array
     D: Array
+    raw: tuple[Array, Array, Array]
     poles: NDArray[np.complex128]
     residues: NDArray[np.complex128] | None
 
 
 def prepare(A: Array, B: Array, C: Array, D: Array) -> Model:
-    """Balance the state coordinates (``scipy.linalg.matrix_balance``) and diagonalize ``A``.
+    """Balance the state coordinates (``scipy.linalg.matrix_balance``), diagonalize ``A``.
 
     Parameters
     ----------
@@ -67,22 +76,42 @@ def prepare(A: Array, B: Array, C: Array, D: Array) -> Model:
     """
     n = A.shape[0]
     if n == 0:
-        return Model(A, B, C, D, np.zeros(0, dtype=complex), np.zeros((0, D.size), dtype=complex))
+        return Model(A, B, C, D, (A, B, C), np.zeros(0, dtype=complex), np.zeros((0, D.size), dtype=complex))
     Ab, (s, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
     Bb, Cb = B / s[:, None], C * s[None, :]
     nb, nc = float(np.linalg.norm(Bb)), float(np.linalg.norm(Cb))
     if nb > 0 and nc > 0:  # equal weight of B B^T and C^T C in the Hamiltonian
         beta = np.sqrt(nc / nb)
         Bb, Cb = Bb * beta, Cb / beta
-    lam, V = np.linalg.eig(Ab)
+    lam, V = np.linalg.eig(A)
     residues = None
     lu = scipy.linalg.lu_factor(V, check_finite=False)
     rcond = _rcond(lu, V)
     if rcond > 1.0 / _MODAL_COND_MAX:
-        WB = scipy.linalg.lu_solve(lu, Bb.astype(complex), check_finite=False)
-        CV = Cb @ V
+        WB = scipy.linalg.lu_solve(lu, B.astype(complex), check_finite=False)
+        CV = C @ V
         residues = (CV.T[:, :, None] * WB[:, None, :]).reshape(n, -1)
-    return Model(Ab, Bb, Cb, D, lam, residues)
+        if not _modal_accurate(lam, residues, D, rcond):
+            residues = None
+    return Model(Ab, Bb, Cb, D, (A, B, C), lam, residues)
+
+
+def _modal_accurate(lam: NDArray[np.complex128], K: NDArray[np.complex128], D: Array, rcond: float) -> bool:
+    """Return True if the modal sum has no damaging cancellation at the poles' frequencies.
+
+    The rounding error of ``sum_k K_k / (j omega - lambda_k)`` is about
+    ``eps cond(V) sum_k |K_k| / |j omega - lambda_k|``; the evaluator is trusted if that is below
+    ``_MODAL_RTOL`` times the value at every candidate frequency ``|lambda_k|``, ``|Im lambda_k|``, 0
+    (stiff systems with huge residues that cancel fail this and are evaluated exactly).
+    """
+    w = np.unique(np.concatenate([[0.0], np.abs(lam), np.abs(lam.imag)]))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = 1.0 / (1j * w[:, None] - lam[None, :])
+    G = r @ K + D.reshape(1, -1)
+    amp = np.abs(r) @ np.abs(K).max(axis=1)
+    scale = np.maximum(np.abs(G).max(axis=1), 1e-300)
+    err = np.finfo(float).eps * amp / (rcond * scale)
+    return bool(np.all(np.isfinite(err)) and np.max(err) < _MODAL_RTOL)
 
 
 def _rcond(lu: tuple[NDArray, NDArray], M: NDArray) -> float:
@@ -93,7 +122,7 @@ def _rcond(lu: tuple[NDArray, NDArray], M: NDArray) -> float:
 
 def _smax(G: NDArray[np.complex128]) -> Array:
     """Largest singular value of each matrix in a stack ``(k, p, m)``."""
-    k, p, m = G.shape
+    _, p, m = G.shape
     if p == 1 or m == 1:
         return np.sqrt(np.sum(G.real**2 + G.imag**2, axis=(1, 2)))
     if min(p, m) == 2:  # closed form: largest eigenvalue of the 2 x 2 Gram matrix
@@ -118,14 +147,26 @@ def sigma_modal(mod: Model, omega: Array) -> Array:
 
 
 def sigma_exact(mod: Model, omega: Array) -> Array:
-    """``sigma_max(G(j omega))`` by batched LU solves of ``(j omega I - A) X = B``."""
+    """``sigma_max(G(j omega))`` by batched LU solves of ``(j omega I - A) X = B``.
+
+    One step of iterative refinement with the residual and ``C X`` formed in extended precision
+    (``numpy.longdouble``) makes the value accurate for the given matrices even when
+    ``j omega I - A`` is badly conditioned (closed loops with poles at ``-1e10``).
+    """
     w = np.asarray(omega, dtype=float).reshape(-1)
-    n = mod.A.shape[0]
+    A, B, C = mod.raw
+    n = A.shape[0]
     if n == 0:
         return _smax(np.broadcast_to(mod.D.astype(complex), (w.size, *mod.D.shape)))
-    lhs = 1j * w[:, None, None] * np.eye(n) - mod.A
-    X = np.linalg.solve(lhs, np.broadcast_to(mod.B.astype(complex), (w.size, *mod.B.shape)))
-    return _smax(mod.C @ X + mod.D)
+    lhs = 1j * w[:, None, None] * np.eye(n) - A
+    Bc = np.broadcast_to(B.astype(complex), (w.size, *B.shape))
+    X = np.linalg.solve(lhs, Bc)
+    ext = np.clongdouble
+    lhs_x = 1j * w.astype(np.longdouble)[:, None, None] * np.eye(n, dtype=np.longdouble) - A.astype(ext)
+    R = B.astype(ext) - lhs_x @ X.astype(ext)
+    Xr = X.astype(ext) + np.linalg.solve(lhs, R.astype(complex)).astype(ext)
+    G = C.astype(ext) @ Xr + mod.D.astype(ext)
+    return _smax(G.astype(complex))
 
 
 def candidates(mod: Model) -> tuple[Array, Array]:
@@ -172,13 +213,14 @@ def refine(mod: Model, w0: Array, h0: Array, sig0: Array) -> tuple[float, float]
     best = int(order[0])
     w_best, s_best = float(w0[best]), float(sig0[best])
     sel = order[w0[order] > 0]
-    if sel.size == 0:
+    if sel.size == 0 or mod.residues is None:  # no cheap evaluator: the level sets do the work
         return w_best, s_best
     c, h, s_c = w0[sel].astype(float), h0[sel].astype(float), sig0[sel].astype(float)
+    h_stop = np.maximum(_ZOOM_SHRINK * h, _ZOOM_FLOOR)
     t = np.linspace(-1.0, 1.0, _ZOOM_POINTS)
     mid = _ZOOM_POINTS // 2
     for _ in range(_ZOOM_ROUNDS):  # bounded zoom
-        active = h > _ZOOM_STOP
+        active = h > h_stop
         if not np.any(active):
             break
         ca, ha = c[active], h[active]
@@ -191,6 +233,18 @@ def refine(mod: Model, w0: Array, h0: Array, sig0: Array) -> tuple[float, float]
         c[active] = W[rows, i]
         s_c[active] = S[rows, i]
         h[active] = np.where(edge, ha, ha * (2.0 / (_ZOOM_POINTS - 1)))
+    for _ in range(2):  # parabola through (-h, 0, +h) in log omega
+        W = c[:, None] * np.exp(h[:, None] * np.array([-1.0, 1.0])[None, :])
+        S = sigma_modal(mod, W.reshape(-1)).reshape(W.shape)
+        curv = S[:, 0] + S[:, 1] - 2.0 * s_c
+        with np.errstate(divide="ignore", invalid="ignore"):
+            step = np.where(curv < 0, 0.5 * h * (S[:, 0] - S[:, 1]) / curv, 0.0)
+        step = np.clip(np.nan_to_num(step), -h, h)
+        wv = c * np.exp(step)
+        sv = sigma_modal(mod, wv)
+        better = sv > s_c
+        c, s_c = np.where(better, wv, c), np.where(better, sv, s_c)
+        h = np.maximum(np.abs(step), _ZOOM_FLOOR)
     k = int(np.argmax(s_c))
     if s_c[k] > s_best:
         w_best, s_best = float(c[k]), float(s_c[k])

@@ -18,6 +18,7 @@ but slow: callers use LAPACK on the full matrix instead, see :data:`HAVE_NUMBA`)
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -25,8 +26,16 @@ from numpy.typing import NDArray
 __all__ = ["HAVE_NUMBA", "pvl_reduce"]
 
 try:
-    from numba import njit
+    import llvmlite.binding as _llvm
+    from llvmlite import ir as _ir
+    from numba import njit, types
+    from numba.core import cgutils
+    from numba.extending import get_cython_function_address, intrinsic
 
+    # BLAS level 2 from scipy's LAPACK/BLAS (the library numpy/scipy already use), called by
+    # symbol name so that the compiled kernel can be cached on disk.
+    for _name in ("dgemv", "dger"):
+        _llvm.add_symbol(f"inferctl_{_name}", get_cython_function_address("scipy.linalg.cython_blas", _name))
     HAVE_NUMBA = True
 except ImportError:  # pragma: no cover - exercised only without numba
     HAVE_NUMBA = False
@@ -38,6 +47,65 @@ except ImportError:  # pragma: no cover - exercised only without numba
             return f
 
         return wrap
+
+    def intrinsic(f: Callable) -> Callable:  # type: ignore[no-redef]
+        """Stand-in decorator: return the function unchanged."""
+        return f
+
+
+def _codegen(symbol: str, nargs: int) -> Callable:
+    """LLVM code calling a Fortran BLAS routine whose arguments are all pointers (given as ints)."""
+
+    def codegen(context: Any, builder: Any, signature: Any, args: list) -> None:
+        ptr = _ir.IntType(8).as_pointer()
+        fn = cgutils.get_or_insert_function(builder.module, _ir.FunctionType(_ir.VoidType(), [ptr] * nargs),
+                                            symbol)
+        builder.call(fn, [builder.inttoptr(a, ptr) for a in args])
+
+    return codegen
+
+
+@intrinsic
+def _blas_dgemv(typingctx, a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10):  # noqa: ANN001, ANN202
+    """Typed call of Fortran ``dgemv`` (all 11 arguments are addresses)."""
+    return types.void(a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10), _codegen("inferctl_dgemv", 11)
+
+
+@intrinsic
+def _blas_dger(typingctx, a0, a1, a2, a3, a4, a5, a6, a7, a8):  # noqa: ANN001, ANN202
+    """Typed call of Fortran ``dger`` (all 9 arguments are addresses)."""
+    return types.void(a0, a1, a2, a3, a4, a5, a6, a7, a8), _codegen("inferctl_dger", 9)
+
+
+@njit(cache=True)
+def _gemv(trans: int, m: int, n: int, alpha: float, a: int, lda: int, x: NDArray[np.float64],
+          y: NDArray[np.float64], ib: NDArray[np.int32], db: NDArray[np.float64]) -> None:
+    """Compute ``y = alpha op(A) x``, ``A`` column-major ``m x n`` at address ``a``, leading dim ``lda``."""
+    ib[0] = m
+    ib[1] = n
+    ib[2] = lda
+    ib[3] = 1
+    ib[4] = trans
+    db[0] = alpha
+    db[1] = 0.0
+    p = ib.ctypes.data
+    d = db.ctypes.data
+    _blas_dgemv(p + 16, p, p + 4, d, a, p + 8, x.ctypes.data, p + 12, d + 8,  # type: ignore[call-arg]
+                y.ctypes.data, p + 12)
+
+
+@njit(cache=True)
+def _ger(m: int, n: int, alpha: float, x: NDArray[np.float64], y: NDArray[np.float64], a: int, lda: int,
+         ib: NDArray[np.int32], db: NDArray[np.float64]) -> None:
+    """Update ``A += alpha x y^T`` for the column-major ``m x n`` matrix at address ``a``."""
+    ib[0] = m
+    ib[1] = n
+    ib[2] = lda
+    ib[3] = 1
+    db[0] = alpha
+    p = ib.ctypes.data
+    _blas_dger(p, p + 4, db.ctypes.data, x.ctypes.data, p + 12,  # type: ignore[call-arg]
+               y.ctypes.data, p + 12, a, p + 8)
 
 
 @njit(cache=True)
@@ -59,48 +127,40 @@ def _householder(x: NDArray[np.float64]) -> tuple[NDArray[np.float64], float]:
     return v, (beta - x[0]) / beta
 
 
-@njit(cache=True, fastmath=True)
-def _reflect_general(X: NDArray[np.float64], lo: int, v: NDArray[np.float64], tau: float, c0: int) -> None:
-    """``X <- P X P`` for a general ``X``; ``P`` acts on indices ``lo..``; rows ``lo..`` from column ``c0``."""
+_N_CHAR = 78  # ord("N")
+_T_CHAR = 84  # ord("T")
+
+
+@njit(cache=True)
+def _reflect_general(X: NDArray[np.float64], lo: int, v: NDArray[np.float64], tau: float, c0: int,
+                     w: NDArray[np.float64], ib: NDArray[np.int32], db: NDArray[np.float64]) -> None:
+    """``X <- P X P`` for a general ``X``; ``P`` acts on indices ``lo..``; rows ``lo..`` from column ``c0``.
+
+    Row-major ``X[i, j]`` is the column-major matrix ``X^T``: the left product is a ``gemv`` with
+    ``"N"`` on ``X^T``, the right one with ``"T"``.
+    """
     L = v.shape[0]
     N = X.shape[1]
-    w = np.zeros(N)
-    for i in range(L):
-        vi = v[i]
-        for j in range(c0, N):
-            w[j] += vi * X[lo + i, j]
-    for i in range(L):
-        t = tau * v[i]
-        for j in range(c0, N):
-            X[lo + i, j] -= t * w[j]
-    for i in range(X.shape[0]):
-        s = 0.0
-        for j in range(L):
-            s += X[i, lo + j] * v[j]
-        s *= tau
-        for j in range(L):
-            X[i, lo + j] -= s * v[j]
+    base = X.ctypes.data
+    a = base + 8 * (lo * N + c0)  # X[lo:, c0:]
+    _gemv(_N_CHAR, N - c0, L, 1.0, a, N, v, w, ib, db)  # w = v^T X[lo:, c0:]
+    _ger(N - c0, L, -tau, w, v, a, N, ib, db)  # X[lo:, c0:] -= tau v w^T
+    a = base + 8 * lo  # X[0:, lo:]
+    _gemv(_T_CHAR, L, X.shape[0], 1.0, a, N, v, w, ib, db)  # w = X[:, lo:] v
+    _ger(L, X.shape[0], -tau, v, w, a, N, ib, db)  # X[:, lo:] -= tau w v^T
 
 
-@njit(cache=True, fastmath=True)
-def _reflect_skew(X: NDArray[np.float64], lo: int, v: NDArray[np.float64], tau: float, r0: int) -> None:
-    """``X <- P X P`` for a skew-symmetric ``X`` supported on ``[r0:, r0:]`` (rank-2 update)."""
+@njit(cache=True)
+def _reflect_skew(X: NDArray[np.float64], lo: int, v: NDArray[np.float64], tau: float, r0: int,
+                  u: NDArray[np.float64], ib: NDArray[np.int32], db: NDArray[np.float64]) -> None:
+    """``X <- P X P = X + v u^T - u v^T``, ``u = tau X v``, for a skew ``X`` supported on ``[r0:, r0:]``."""
     L = v.shape[0]
     N = X.shape[0]
-    u = np.zeros(N)
-    for i in range(r0, N):
-        s = 0.0
-        for j in range(L):
-            s += X[i, lo + j] * v[j]
-        u[i] = tau * s
-    for i in range(L):
-        vi = v[i]
-        for j in range(r0, N):
-            X[lo + i, j] += vi * u[j]
-    for i in range(r0, N):
-        ui = u[i]
-        for j in range(L):
-            X[i, lo + j] -= ui * v[j]
+    base = X.ctypes.data
+    a = base + 8 * (r0 * N + lo)  # X[r0:, lo:]
+    _gemv(_T_CHAR, L, N - r0, tau, a, N, v, u, ib, db)  # u = tau X[r0:, lo:] v
+    _ger(N - r0, L, 1.0, u, v, base + 8 * (lo * N + r0), N, ib, db)  # X[lo:, r0:] += v u^T
+    _ger(L, N - r0, -1.0, v, u, a, N, ib, db)  # X[r0:, lo:] -= u v^T
 
 
 @njit(cache=True)
@@ -164,14 +224,17 @@ def pvl_reduce(M: NDArray[np.float64], G: NDArray[np.float64], Q: NDArray[np.flo
         ``M`` holds the Hessenberg block whose eigenvalues are those of ``W``.
     """
     n = M.shape[0]
+    w = np.zeros(n)
+    ib = np.zeros(8, dtype=np.int32)
+    db = np.zeros(4)
     for k in range(n - 1):
         lo = k + 1
         if n - lo > 1:  # 1. zero Q[k+2:, k] with diag(P, P)
             v, tau = _householder(Q[lo:, k].copy())
             if tau != 0.0:
-                _reflect_general(M, lo, v, tau, k)
-                _reflect_skew(G, lo, v, tau, 0)
-                _reflect_skew(Q, lo, v, tau, k)
+                _reflect_general(M, lo, v, tau, k, w, ib, db)
+                _reflect_skew(G, lo, v, tau, 0, w, ib, db)
+                _reflect_skew(Q, lo, v, tau, k, w, ib, db)
         a = M[lo, k]  # 2. zero Q[k+1, k] against M[k+1, k] (symplectic Givens)
         b = Q[lo, k]
         if b != 0.0:
@@ -180,6 +243,6 @@ def pvl_reduce(M: NDArray[np.float64], G: NDArray[np.float64], Q: NDArray[np.flo
         if n - lo > 1:  # 3. zero M[k+2:, k] with diag(P, P)
             v, tau = _householder(M[lo:, k].copy())
             if tau != 0.0:
-                _reflect_general(M, lo, v, tau, k)
-                _reflect_skew(G, lo, v, tau, 0)
-                _reflect_skew(Q, lo, v, tau, k)
+                _reflect_general(M, lo, v, tau, k, w, ib, db)
+                _reflect_skew(G, lo, v, tau, 0, w, ib, db)
+                _reflect_skew(Q, lo, v, tau, k, w, ib, db)

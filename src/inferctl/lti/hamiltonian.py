@@ -79,7 +79,7 @@ def square_reduced_eigvals(A: Array, G: Array, Q: Array) -> NDArray[np.complex12
 
 
 def hamiltonian_eigvals(A: Array, G: Array, Q: Array) -> NDArray[np.complex128]:
-    """The ``n`` eigenvalues with ``Re >= 0`` of the Hamiltonian ``H = [[A, G], [Q, -A^T]]``.
+    """Return the ``n`` eigenvalues with ``Re >= 0`` of the Hamiltonian ``H = [[A, G], [Q, -A^T]]``.
 
     Parameters
     ----------

@@ -223,7 +223,7 @@ def norm_of_matrices(A: Array, B: Array, C: Array, D: Array, tb: TimeBase, *, rt
         Value, peak frequency (rad/s, Hz), stability flag, Hamiltonian tests used.
     """
     if isinstance(tb, Discrete):
-        poles = np.linalg.eigvals(A) if A.shape[0] else np.zeros(0, dtype=complex)
+        poles = np.asarray(np.linalg.eigvals(A), dtype=complex)
         stable, boundary = classify_poles(poles, tb)
         if boundary or (require_stable and not stable):
             return NormResult(math.inf, math.nan, math.nan, stable, 0)
