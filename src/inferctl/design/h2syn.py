@@ -72,7 +72,7 @@ class H2SynthesisResult:
 def _full_rank(M: Array, rows: bool) -> bool:
     s = np.linalg.svd(M, compute_uv=False)
     need = M.shape[0] if rows else M.shape[1]
-    return bool(s.size >= need and need > 0 and s[need - 1] > _RANK_RTOL * max(s[0], 1e-300))
+    return bool(s.size >= need > 0 and s[need - 1] > _RANK_RTOL * max(s[0], 1e-300))
 
 
 def _check(A: Array, B1: Array, B2: Array, C1: Array, C2: Array, D11: Array, D12: Array,
@@ -157,7 +157,7 @@ def h2syn(P: GeneralizedPlant) -> H2SynthesisResult:
     Y = _riccati(A.T, C2.T, B1 @ B1.T, R2, B1 @ D21.T, "filter")
     F = -np.linalg.solve(R1, B2.T @ X + D12.T @ C1)
     L = -np.linalg.solve(R2, C2 @ Y + D21 @ B1.T).T
-    Ak = A + B2 @ F + L @ C2 - L @ D22 @ F  # loop shift: K = K0 (I + D22 K0)^{-1}
+    Ak = A + B2 @ F + L @ C2 + L @ D22 @ F  # loop shift: K = K0 (I + D22 K0)^{-1}
     Bk, Ck = -L, F
     K = control.ss(Ak, Bk, Ck, np.zeros((F.shape[0], C2.shape[0])))
     gamma2 = float(np.trace(B1.T @ X @ B1) + np.trace(R1 @ F @ Y @ F.T))

@@ -122,7 +122,7 @@ def four_block_loop(P: object, K: object, *, sign: Literal["negative", "positive
 
 def ncf_margin(P: object, K: object, *, sign: Literal["negative", "positive"] = "negative",
                rtol: float = 1e-10) -> NcfMargin:
-    """Normalized coprime factor stability margin ``b(P, K)`` (Vinnicombe), continuous or discrete.
+    """Return the normalized coprime factor stability margin ``b(P, K)`` (Vinnicombe).
 
     Parameters
     ----------

@@ -105,12 +105,12 @@ def _modal_accurate(lam: NDArray[np.complex128], K: NDArray[np.complex128], D: A
     (stiff systems with huge residues that cancel fail this and are evaluated exactly).
     """
     w = np.unique(np.concatenate([[0.0], np.abs(lam), np.abs(lam.imag)]))
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         r = 1.0 / (1j * w[:, None] - lam[None, :])
-    G = r @ K + D.reshape(1, -1)
-    amp = np.abs(r) @ np.abs(K).max(axis=1)
-    scale = np.maximum(np.abs(G).max(axis=1), 1e-300)
-    err = np.finfo(float).eps * amp / (rcond * scale)
+        G = r @ K + D.reshape(1, -1)
+        amp = np.abs(r) @ np.abs(K).max(axis=1)
+        scale = np.maximum(np.abs(G).max(axis=1), 1e-300)
+        err = np.finfo(float).eps * amp / (rcond * scale)
     return bool(np.all(np.isfinite(err)) and np.max(err) < _MODAL_RTOL)
 
 
