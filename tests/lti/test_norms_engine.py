@@ -92,6 +92,6 @@ def test_exact_evaluation_is_refined_in_extended_precision():
     mod = prepare(A, B, C, np.zeros((1, 1)))
     w = 0.7
     s = mpmath.mpc(0, w)
-    ref = abs(mpmath.mpf(10) ** 8 / (s + mpmath.mpf(10) ** 8) - mpmath.mpf(10) ** 8 / (s + mpmath.mpf(10) ** 8 + 1)
-              + 1 / (s + 1))
+    big = mpmath.mpf(10) ** 8
+    ref = abs(big / (s + big) - big / (s + big + 1) + 1 / (s + 1))
     assert float(sigma_exact(mod, np.array([w]))[0]) == pytest.approx(float(ref), rel=1e-12)
