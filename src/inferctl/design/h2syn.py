@@ -140,9 +140,10 @@ def h2syn(P: GeneralizedPlant) -> H2SynthesisResult:
     >>> # x' = -x + w + u, z = x + u, y = x + w (python-control's h2syn test plant)
     >>> P = GeneralizedPlant(control.ss(-1, [[1, 1]], [[1], [1]], [[0, 1], [1, 0]]), n_u=1, n_y=1)
     >>> r = h2syn(P)
-    >>> control.ss2tf(r.controller)      # K = -1 / (s + 3)
-    TransferFunction(array([-1.]), array([1., 3.]))
-    >>> round(r.gamma, 12)
+    >>> K = r.controller                    # K = -1 / (s + 3)
+    >>> [round(float(M[0, 0]), 10) for M in (K.A, K.B, K.C)]
+    [-3.0, 1.0, -1.0]
+    >>> round(r.gamma, 12)                  # the closed loop is identically zero
     0.0
     """
     if isinstance(P.timebase, Discrete):
