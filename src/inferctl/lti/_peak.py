@@ -136,7 +136,20 @@ def _smax(G: NDArray[np.complex128]) -> Array:
 
 
 def sigma_modal(mod: Model, omega: Array) -> Array:
-    """``sigma_max(G(j omega))`` from the modal residues (exact evaluation if none)."""
+    """Largest singular value of ``G(j omega)`` from the modal residues.
+
+    Parameters
+    ----------
+    mod : Model
+        Prepared model.
+    omega : ndarray
+        Frequencies in rad/s.
+
+    Returns
+    -------
+    ndarray
+        ``sigma_max`` per frequency (exact evaluation if the model has no trusted residues).
+    """
     if mod.residues is None:
         return sigma_exact(mod, omega)
     p, m = mod.D.shape
@@ -147,11 +160,23 @@ def sigma_modal(mod: Model, omega: Array) -> Array:
 
 
 def sigma_exact(mod: Model, omega: Array) -> Array:
-    """``sigma_max(G(j omega))`` by batched LU solves of ``(j omega I - A) X = B``.
+    """Largest singular value of ``G(j omega)`` by batched LU solves of ``(j omega I - A) X = B``.
 
     One step of iterative refinement with the residual and ``C X`` formed in extended precision
     (``numpy.longdouble``) makes the value accurate for the given matrices even when
     ``j omega I - A`` is badly conditioned (closed loops with poles at ``-1e10``).
+
+    Parameters
+    ----------
+    mod : Model
+        Prepared model (its original matrices are used).
+    omega : ndarray
+        Frequencies in rad/s (not on a pole).
+
+    Returns
+    -------
+    ndarray
+        ``sigma_max`` per frequency.
     """
     w = np.asarray(omega, dtype=float).reshape(-1)
     A, B, C = mod.raw
@@ -176,6 +201,16 @@ def candidates(mod: Model) -> tuple[Array, Array]:
     second-order resonance ``|lambda| sqrt(1 - 2 zeta^2)``, ``|Im lambda|`` and ``|lambda|``;
     ``0`` is always a candidate.  The half-width (in ``log omega``) is ``4 zeta``, clipped to
     ``[1e-9, 0.7]``: a few bandwidths of the mode.
+
+    Parameters
+    ----------
+    mod : Model
+        Prepared model.
+
+    Returns
+    -------
+    tuple of ndarray
+        Sorted unique frequencies in rad/s and their half-widths in ``log omega``.
     """
     lam = mod.poles
     mag = np.abs(lam)

@@ -43,6 +43,8 @@ Array = NDArray[np.float64]
 _BOUNDARY_RTOL = 1e-12
 #: |Re lambda| / ||H|| below which a Hamiltonian eigenvalue counts as imaginary
 _IMAG_RTOL = 1e-9
+#: safety factor on the error estimate eps ||H||^2 / |lambda| of the square-reduced eigenvalues
+_SR_SAFETY = 1e4
 
 
 @dataclass(frozen=True)
@@ -87,12 +89,22 @@ def _hamiltonian_blocks(mod: Model, g: float) -> tuple[Array, Array, Array]:
 
 
 def _crossings(mod: Model, g: float) -> Array:
-    """Frequencies (rad/s, sorted, >= 0) where ``g`` is a singular value of ``G(j omega)``."""
+    """Frequencies (rad/s, sorted, >= 0) where ``g`` is a singular value of ``G(j omega)``.
+
+    The square-reduced eigenvalues are accurate to about ``eps ||H||^2 / |lambda|`` (times a
+    condition number).  Whenever one of them is within ``_SR_SAFETY`` times that of the imaginary
+    axis - a crossing, or a pair that rounding might have pushed off the axis - the eigenvalues
+    are recomputed by LAPACK on the full ``2n x 2n`` matrix (accurate to ``eps ||H||``), so a
+    crossing is neither lost nor misplaced (docs/norms.md, "square-reduced method").
+    """
     Ah, Gh, Qh = _hamiltonian_blocks(mod, g)
-    lam = hamiltonian_eigvals(Ah, Gh, Qh)
     scale = max(float(np.max(np.sum(np.abs(Ah), axis=1) + np.sum(np.abs(Gh), axis=1))), 1.0)
+    lam = hamiltonian_eigvals(Ah, Gh, Qh)
+    err = _SR_SAFETY * np.finfo(float).eps * scale * scale / np.maximum(np.abs(lam), 1e-300)
+    if np.any(np.abs(lam.real) <= np.maximum(err, _IMAG_RTOL * scale)):
+        lam = np.linalg.eigvals(np.block([[Ah, Gh], [Qh, -Ah.T]]))
     on_axis = np.abs(lam.real) <= _IMAG_RTOL * scale
-    return np.sort(np.abs(lam[on_axis].imag))
+    return np.unique(np.abs(lam[on_axis].imag))
 
 
 def _midpoints(w: Array) -> Array:
