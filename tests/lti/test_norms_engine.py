@@ -1,6 +1,7 @@
 """The level-set engine behind hinf_norm/linf_norm on hard cases, against closed forms and AB13DD."""
 
 import math
+from pathlib import Path
 
 import control
 import numpy as np
@@ -95,3 +96,19 @@ def test_exact_evaluation_is_refined_in_extended_precision():
     big = mpmath.mpf(10) ** 8
     ref = abs(big / (s + big) - big / (s + big + 1) + 1 / (s + 1))
     assert float(sigma_exact(mod, np.array([w]))[0]) == pytest.approx(float(ref), rel=1e-12)
+
+
+def test_stiff_closed_loop_narrow_peak_regression():
+    # closed loop F_l(P9, K4_NP) of the default pipeline run on the FEM model (J9 criterion,
+    # 28 states, poles from -3.3e6 to -11 +- 1132j): a narrow peak at 176.02 rad/s that a
+    # square-reduced Hamiltonian misplaced by 7 rad/s (||H|| ~ 4e7), so that version returned
+    # 17.1087 instead of 17.1138.  Reference: mpmath (40 digits) at the returned peak frequency,
+    # 17.113807541134122; a dense exact grid must not exceed the result.
+    d = np.load(Path(__file__).parent / "data" / "fem_k4_j9_closed_loop.npz")
+    G = control.ss(d["A"], d["B"], d["C"], d["D"])
+    r = hinf_norm(G)
+    assert r.value == pytest.approx(17.113807541134122, rel=1e-10)
+    assert r.peak_omega_rad_s == pytest.approx(176.0196, rel=1e-5)
+    mod = prepare(d["A"], d["B"], d["C"], d["D"])
+    grid = sigma_exact(mod, np.linspace(170.0, 182.0, 6001))
+    assert np.max(grid) <= r.value * (1 + 1e-12)
