@@ -51,7 +51,10 @@ def test_gamma_matches_slycot_sb10ad_random_plants():
             n_agree += 1
             worst_agree = max(worst_agree, rel)
     print(f"verified {n_verified}, agree {n_agree}, worst agreeing rel diff {worst_agree:.2e}")
-    assert n_verified >= 60
+    # 57 with the exact norms of helper "norms" (every value equal to an mpmath evaluation at its
+    # peak); the former 62 counted some SB10AD controllers whose true closed-loop norm exceeds their
+    # gamma by more than 1e-5 (stiff closed loops, poles near -1e10, evaluated with 1e-4 errors)
+    assert n_verified >= 55
     assert worst < 1e-4
     # where SB10AD stops higher, its bisection stopped early (gamma 67 vs ours 3.07, whose
     # controller passes the independent re-check above); they are a small minority
