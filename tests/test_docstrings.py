@@ -21,16 +21,7 @@ SUBPACKAGES = ("inferctl", "inferctl.lti", "inferctl.plant", "inferctl.experimen
 
 #: TEMPORARY: public names of packages owned by other helpers whose docstrings do not comply
 #: yet (issue 7).  Remove entries as they are fixed; the test fails if an entry passes.
-PENDING_OTHER_HELPERS: frozenset[str] = frozenset({
-    # design/problems.py, design/hinfsyn.py (helper "lticore")
-    "inferctl.J9", "inferctl.design.J9", "inferctl.design.closed_loop_rz",
-    "inferctl.design.final_controller", "inferctl.design.hinfsyn_gamma",
-    "inferctl.design.inferential_loop", "inferctl.design.shaped_controller",
-    # identify/ (helper "identify")
-    "inferctl.select_order", "inferctl.identify.select_order", "inferctl.identify.arnoldi_basis",
-    "inferctl.identify.closed_loop_check", "inferctl.identify.coprime_factors_ss",
-    "inferctl.identify.lawson_fit", "inferctl.identify.model_factors",
-})
+PENDING_OTHER_HELPERS: frozenset[str] = frozenset()
 #: TEMPORARY: subpackages of other helpers without ``__all__`` yet (issue 7).
 PENDING_WITHOUT_ALL: frozenset[str] = frozenset({"inferctl.lti"})
 
