@@ -50,7 +50,7 @@ from inferctl.validate import (
     validate_model,
     youla_grid,
 )
-from inferctl.validate.gssv import bisection_gamma
+from inferctl.validate.ssv import bisection_gamma
 
 
 @dataclass

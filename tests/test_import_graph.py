@@ -152,14 +152,7 @@ def test_no_module_imports_the_facade():
 
 
 #: TEMPORARY (issue 7): modules of other helpers without ``__all__`` yet; remove as they comply.
-PENDING_ALL = frozenset({
-    "inferctl.identify.model", "inferctl.identify.fit", "inferctl.identify.lawson",
-    "inferctl.identify.order", "inferctl.identify.crfactors", "inferctl.identify.basis",
-    "inferctl.design.hinfsyn", "inferctl.design.loopshaping", "inferctl.pipeline.identify_stage",
-    "inferctl.lti", "inferctl.lti.riccati", "inferctl.lti.coprime", "inferctl.lti.bilinear",
-    "inferctl.lti.genplant", "inferctl.lti.frd", "inferctl.lti.lft", "inferctl.lti.timebase",
-    "inferctl.lti.ssops", "inferctl.lti.norms",
-})
+PENDING_ALL: frozenset[str] = frozenset()
 
 
 def _has_all(path: Path) -> bool:

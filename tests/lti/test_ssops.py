@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from inferctl.errors import AssumptionError
-from inferctl.lti.ssops import hankel_singular_values, stability
+from inferctl.lti.ssops import hankel_singular_values, system_stability
 
 TS = 1e-3
 
@@ -41,9 +41,9 @@ def test_hankel_first_order_closed_form() -> None:
 
 
 def test_stability_measures() -> None:
-    r = stability(control.ss(np.diag([-1.0, 0.5]), np.ones((2, 1)), np.ones((1, 2)), 0.0))
+    r = system_stability(control.ss(np.diag([-1.0, 0.5]), np.ones((2, 1)), np.ones((1, 2)), 0.0))
     assert not r.stable
     assert r.max_real_part == pytest.approx(0.5)
-    rd = stability(control.ss(np.diag([0.2, -0.9]), np.ones((2, 1)), np.ones((1, 2)), 0.0, TS))
+    rd = system_stability(control.ss(np.diag([0.2, -0.9]), np.ones((2, 1)), np.ones((1, 2)), 0.0, TS))
     assert rd.stable
     assert rd.spectral_radius == pytest.approx(0.9)

@@ -14,9 +14,8 @@ there (or a tighter one where the peer value has more digits).  Sources:
   examples/hinf_example_MIT.jl;
 - ``ROC-h2``: JuliaControl/RobustAndOptimalControl.jl, test/test_h2_design.jl.
 
-H-infinity synthesis rows that fail on this branch are marked ``xfail`` (not strict): the two
-``hinfsyn`` bugs of issue 7 (early stop of the bisection, non-monotone feasibility test) are fixed on
-branch ``lticore``; the coordinator flips them after the merge.
+The rows in ``HINFSYN_BROKEN`` failed before the two ``hinfsyn`` fixes of issue 7 (early stop of the
+bisection, non-monotone feasibility test); they are regression cases now.
 """
 
 import math
@@ -33,10 +32,6 @@ from inferctl.design.loopshaping import ncf_gamma_opt
 from inferctl.design.ncf_margin import ncf_margin
 from inferctl.lti.genplant import GeneralizedPlant
 from inferctl.lti.norms import h2_norm, hinf_norm, linf_norm
-
-HINFSYN_XFAIL = pytest.mark.xfail(reason="hinfsyn bisection/monotonicity bug, fixed on branch lticore",
-                                  strict=False)
-
 
 @dataclass(frozen=True)
 class Ref:
@@ -204,15 +199,9 @@ def _check(ref: Ref) -> None:
     assert got == pytest.approx(ref.expected, rel=ref.rel, abs=ref.abs), f"{ref.name} ({ref.source})"
 
 
-@pytest.mark.parametrize("ref", NORMS + MARGINS + SYNTHESIS + HINFSYN_OK,
+@pytest.mark.parametrize("ref", NORMS + MARGINS + SYNTHESIS + HINFSYN_OK + HINFSYN_BROKEN,
                          ids=lambda r: f"{r.source}: {r.name}")
 def test_reference_value(ref):
-    _check(ref)
-
-
-@pytest.mark.parametrize("ref", [pytest.param(r, marks=HINFSYN_XFAIL) for r in HINFSYN_BROKEN],
-                         ids=lambda r: f"{r.source}: {r.name}")
-def test_hinfsyn_reference_value(ref):
     _check(ref)
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 from _vsetup import TS, controller, plant
 
-from inferctl.validate.dual_youla import DualYoula, dual_youla
+from inferctl.validate.youla import DualYoula, dual_youla
 
 
 @pytest.fixture(scope="module")

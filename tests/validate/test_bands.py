@@ -12,7 +12,7 @@ import pytest
 from _vsetup import grid_rad_s
 
 from inferctl.validate.bands import disc_band, inverse_band, model_set_bands, moebius_disc
-from inferctl.validate.dual_youla import plant_from_delta, youla_grid
+from inferctl.validate.youla import plant_from_delta, youla_grid
 
 
 def test_disc_band_closed_form():

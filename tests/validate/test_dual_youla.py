@@ -17,18 +17,18 @@ from hypothesis import strategies as st
 from inferctl.errors import AssumptionError
 from inferctl.identify.model import closed_loop_check
 from inferctl.lti.lft import lft_upper
-from inferctl.validate.dual_youla import (
-    closed_loop_column,
-    delta_from_plant,
-    dual_youla,
-    plant_from_delta,
-    youla_grid,
-)
 from inferctl.validate.interconnect import (
     plant_from_delta_ss,
     uncertain_plant,
     uncertain_plant_weighted,
     weighted_interconnection,
+)
+from inferctl.validate.youla import (
+    closed_loop_column,
+    delta_from_plant,
+    dual_youla,
+    plant_from_delta,
+    youla_grid,
 )
 
 coef = st.floats(-0.9, 0.9)

@@ -21,16 +21,16 @@ from inferctl.plant.fem import engineer_model
 from inferctl.plant.twin import DigitalTwin, TwinParams
 from inferctl.validate.discs import farthest_modulus, inflation, nearest_modulus
 from inferctl.validate.disturbance import DisturbanceModel, validation_data
-from inferctl.validate.dual_youla import delta_from_plant, dual_youla, youla_grid
-from inferctl.validate.gssv import (
+from inferctl.validate.onecentre import min_weighted_max
+from inferctl.validate.perturbation import BlockProblem, block_problem, exact_gamma
+from inferctl.validate.ssv import (
     GssvBlock,
     bisection_gamma,
     gssv,
     validation_matrices,
     validation_mu,
 )
-from inferctl.validate.onecentre import min_weighted_max
-from inferctl.validate.perturbation import BlockProblem, block_problem, exact_gamma
+from inferctl.validate.youla import delta_from_plant, dual_youla, youla_grid
 
 
 def _random_discs(rng: np.random.Generator, F: int, n: int) -> tuple[np.ndarray, np.ndarray]:

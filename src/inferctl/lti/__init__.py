@@ -32,7 +32,7 @@ from inferctl.lti.ssops import (
     is_stable,
     make_ss,
     ss_data,
-    stability,
+    system_stability,
 )
 from inferctl.lti.stability import StabilityResult, stability_of_matrix
 from inferctl.lti.timebase import Continuous, Discrete, TimeBase, same_timebase, timebase_of
@@ -73,9 +73,9 @@ __all__ = [
     "normalized_rcf",
     "same_timebase",
     "ss_data",
-    "stability",
     "stability_of_matrix",
     "stack",
     "star_product",
+    "system_stability",
     "timebase_of",
 ]

@@ -34,8 +34,8 @@ __all__ = [
     "make_ss",
     "require_same_timebase",
     "ss_data",
-    "stability",
     "sym_sqrt",
+    "system_stability",
 ]
 
 Matrices = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
@@ -234,7 +234,7 @@ def freqresp_matrices(
 
 
 # ---------------------------------------------------------------------------- stability of a system
-def stability(sys: object, *, margin: float = 1e-9) -> StabilityResult:
+def system_stability(sys: object, *, margin: float = 1e-9) -> StabilityResult:
     """Pole-based stability test of a state-space system (continuous or discrete).
 
     Parameters
@@ -266,9 +266,9 @@ def is_stable(sys: object, *, margin: float = 1e-9) -> bool:
     Returns
     -------
     bool
-        ``stability(sys, margin=margin).stable``.
+        ``system_stability(sys, margin=margin).stable``.
     """
-    return stability(sys, margin=margin).stable
+    return system_stability(sys, margin=margin).stable
 
 
 # ---------------------------------------------------------------------------- Gramians

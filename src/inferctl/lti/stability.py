@@ -2,7 +2,7 @@
 
 :func:`stability_of_matrix` tests a state matrix in a time base (continuous: open left
 half-plane; discrete: open unit disc, both by a required margin) and returns a
-:class:`StabilityResult`; :func:`inferctl.lti.ssops.stability` and
+:class:`StabilityResult`; :func:`inferctl.lti.ssops.system_stability` and
 :func:`inferctl.lti.ssops.is_stable` do the same for a system, and
 :func:`inferctl.lti.lft.internal_stability` for an interconnection ``F_l(P, K)``.
 """

@@ -1,6 +1,6 @@
 """Model validation for robust control (thesis Ch. 6, App. B).
 
-- :mod:`~inferctl.validate.dual_youla`: the dual-Youla model set (Def. 6.1, Thm 6.1, eq. 6.25)
+- :mod:`~inferctl.validate.youla`: the dual-Youla model set (Def. 6.1, Thm 6.1, eq. 6.25)
   on a grid, its inverse map (6.15) and the Bezout check.
 - :mod:`~inferctl.validate.interconnect`: the model set in state space: the upper LFT for
   synthesis and the weighted interconnection ``M_hat`` (6.26).
@@ -8,7 +8,7 @@
   model (Def. 6.2, eq. 6.29-6.34).
 - :mod:`~inferctl.validate.perturbation`, :mod:`~inferctl.validate.discs`: smallest and
   consistent ``|Delta|`` per frequency, exactly (disc geometry).
-- :mod:`~inferctl.validate.gssv`: generalized structured singular value (Def. 6.3, Prop. 6.1)
+- :mod:`~inferctl.validate.ssv`: generalized structured singular value (Def. 6.3, Prop. 6.1)
   and the bisection for the smallest ``gamma``.
 - :mod:`~inferctl.validate.overbound`: automatic parametric overbounds (Sec. 6.3, 8.2).
 - :mod:`~inferctl.validate.bands`: model-set bands (App. B, Fig. 6.10-6.12).
@@ -26,7 +26,18 @@ from inferctl.validate.disturbance import (
     validation_data,
     validation_data_from_record,
 )
-from inferctl.validate.dual_youla import (
+from inferctl.validate.interconnect import (
+    plant_from_delta_ss,
+    uncertain_plant,
+    uncertain_plant_weighted,
+    weighted_interconnection,
+)
+from inferctl.validate.overbound import Overbound, OverboundOptions, fit_overbound
+from inferctl.validate.perturbation import GammaResult, block_problem, exact_gamma
+from inferctl.validate.result import ValidationOptions, ValidationResult, validation_to_json
+from inferctl.validate.ssv import GssvBlock, bisection_gamma, gssv
+from inferctl.validate.truth import true_deltas
+from inferctl.validate.youla import (
     DeltaPair,
     DualYoula,
     Shaping,
@@ -38,17 +49,6 @@ from inferctl.validate.dual_youla import (
     plant_from_delta,
     youla_grid,
 )
-from inferctl.validate.gssv import GssvBlock, bisection_gamma, gssv
-from inferctl.validate.interconnect import (
-    plant_from_delta_ss,
-    uncertain_plant,
-    uncertain_plant_weighted,
-    weighted_interconnection,
-)
-from inferctl.validate.overbound import Overbound, OverboundOptions, fit_overbound
-from inferctl.validate.perturbation import GammaResult, block_problem, exact_gamma
-from inferctl.validate.result import ValidationOptions, ValidationResult, validation_to_json
-from inferctl.validate.truth import true_deltas
 
 __all__ = [
     "DeltaPair",

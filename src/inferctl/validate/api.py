@@ -19,8 +19,6 @@ from inferctl.errors import DataError
 from inferctl.experiment.datasets import ExperimentResult
 from inferctl.validate.bands import model_set_bands
 from inferctl.validate.disturbance import ValidationData, chi2_radius_factor, validation_data
-from inferctl.validate.dual_youla import DualYoula, YoulaGrid, dual_youla_identified, youla_grid
-from inferctl.validate.gssv import bisection_gamma
 from inferctl.validate.overbound import Overbound, OverboundOptions, fit_overbound
 from inferctl.validate.perturbation import GammaResult, block_problem, exact_gamma
 from inferctl.validate.result import (
@@ -31,7 +29,9 @@ from inferctl.validate.result import (
     ValidationOptions,
     ValidationResult,
 )
+from inferctl.validate.ssv import bisection_gamma
 from inferctl.validate.truth import TruthFrf, coverage, outside_bands, true_deltas
+from inferctl.validate.youla import DualYoula, YoulaGrid, dual_youla_identified, youla_grid
 
 __all__ = ["datasets_from_experiments", "validate_identified", "validate_model"]
 

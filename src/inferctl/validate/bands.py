@@ -24,7 +24,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from inferctl._checks import as_array
-from inferctl.validate.dual_youla import YoulaGrid
+from inferctl.validate.youla import YoulaGrid
 
 __all__ = ["Band", "ModelSetBands", "disc_band", "inverse_band", "model_set_bands", "moebius_disc",
            "product_band"]

@@ -26,7 +26,7 @@ import numpy as np
 from inferctl.lti.lft import lft_upper
 from inferctl.lti.ssops import as_statespace
 from inferctl.validate._chain import Chain
-from inferctl.validate.dual_youla import DualYoula
+from inferctl.validate.youla import DualYoula
 
 __all__ = ["plant_from_delta_ss", "uncertain_plant", "uncertain_plant_weighted",
            "weighted_interconnection"]

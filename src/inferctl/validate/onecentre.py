@@ -1,6 +1,6 @@
 r"""Weighted one-centre problem ``min_x max_i wt_i |x - p_i|`` over complex ``x``, exactly.
 
-Used by the GSSV (:mod:`inferctl.validate.gssv`): when the feasible perturbations of the
+Used by the GSSV (:mod:`inferctl.validate.ssv`): when the feasible perturbations of the
 validation test form a complex line, ``1 / mu`` is a weighted one-centre problem of the points
 where each block's cost vanishes.  The optimum has one, two or three active terms, so it is one
 of finitely many candidates (vectorized over frequencies).

@@ -34,7 +34,7 @@ from numpy.typing import NDArray
 from inferctl.errors import DataError, ShapeError
 from inferctl.validate.discs import farthest_modulus, inflation, nearest_modulus
 from inferctl.validate.disturbance import DisturbanceModel, ValidationData, disturbance_model
-from inferctl.validate.dual_youla import YoulaGrid
+from inferctl.validate.youla import YoulaGrid
 
 __all__ = ["BLOCK_ROWS", "BlockProblem", "DiscSet", "GammaResult", "block_problem", "disc_set",
            "exact_gamma"]

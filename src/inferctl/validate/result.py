@@ -1,7 +1,7 @@
 """Result objects of the validation and their ``results.json`` section (issue 8, item 8).
 
 Frequencies are in Hz in every field whose name says so (``freqs_hz``), the perturbations are
-in the coordinates of the identification (shaped plant, see :mod:`inferctl.validate.dual_youla`).
+in the coordinates of the identification (shaped plant, see :mod:`inferctl.validate.youla`).
 """
 
 from __future__ import annotations

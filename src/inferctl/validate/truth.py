@@ -19,7 +19,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from inferctl._checks import as_array
 from inferctl.lti.frd import FrequencyResponse
-from inferctl.validate.dual_youla import DeltaPair, DualYoula, delta_from_plant, youla_grid
+from inferctl.validate.youla import DeltaPair, DualYoula, delta_from_plant, youla_grid
 
 __all__ = ["OutsideBand", "TruthFrf", "coverage", "outside_bands", "true_deltas"]
 
