@@ -33,6 +33,7 @@ from inferctl.design.ncf_margin import ncf_margin
 from inferctl.lti.genplant import GeneralizedPlant
 from inferctl.lti.norms import h2_norm, hinf_norm, linf_norm
 
+
 @dataclass(frozen=True)
 class Ref:
     """One reference value: what is computed, the expected value and its tolerance."""
