@@ -18,7 +18,7 @@ identified model depends on the input signal.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -129,7 +129,8 @@ def experiment_seeds(seed: int) -> dict[str, int]:
 
 
 def validation_experiments(
-    base: MultisineSpec | Mapping[str, Any] | Any = None, seed: int = 0
+    base: MultisineSpec | Mapping[str, Any] | Any = None, seed: int = 0, *,
+    identification: Multisine | None = None,
 ) -> dict[str, Multisine]:
     """Return the four excitation signals of Sec. 6.2.2, keyed by :data:`DATASET_NAMES`.
 
@@ -146,6 +147,9 @@ def validation_experiments(
         The identification design (default :class:`MultisineSpec`, thesis values).
     seed : int
         Master seed (see :func:`experiment_seeds`).
+    identification : Multisine, optional
+        The identification input actually used (e.g. that of an experiment already run); it
+        is then also the ``"new_noise"`` input.  Default: designed from ``base`` and ``seed``.
 
     Returns
     -------
@@ -154,7 +158,7 @@ def validation_experiments(
     """
     spec = _spec_of(MultisineSpec() if base is None else base)
     seeds = experiment_seeds(seed)
-    ident = spec.design(seeds["identification.phase"])
+    ident = spec.design(seeds["identification.phase"]) if identification is None else identification
     new_phases = spec.design(seeds["new_phases.phase"], phases="random")
     line_hz = spec.harmonic_step / spec.period_s
     offset = spec.design(
@@ -273,8 +277,10 @@ def run_validation_experiments(
     amplitude: float = 1.0,
     periodicity: Periodicity = "warn",
     progress: Progress | None = None,
+    names: Sequence[str] | None = None,
+    identification: Multisine | None = None,
 ) -> dict[str, ExperimentResult]:
-    """Run the four experiments of Sec. 6.2.2 (keys :data:`DATASET_NAMES`).
+    """Run the four experiments of Sec. 6.2.2 (keys :data:`DATASET_NAMES`), or some of them.
 
     ``n_periods`` and ``n_transient`` count periods of the identification signal; the
     offset-grid signal has a period twice as long and is run for half as many periods
@@ -298,16 +304,31 @@ def run_validation_experiments(
         Transient check of :func:`spectra`.
     progress : callable, optional
         ``progress(message, fraction_done)``.
+    names : sequence of str, optional
+        Run only these data sets (in the order of :data:`DATASET_NAMES`), e.g. all but
+        ``"identification"`` when the identification experiment has already been run.
+    identification : Multisine, optional
+        The identification input actually used (see :func:`validation_experiments`).
 
     Returns
     -------
     dict of ExperimentResult
-        One experiment per name of :data:`DATASET_NAMES`.
+        One experiment per name of :data:`DATASET_NAMES` (or of ``names``).
+
+    Raises
+    ------
+    DataError
+        For a name not in :data:`DATASET_NAMES`.
     """
-    signals = validation_experiments(base, seed)
+    wanted = DATASET_NAMES if names is None else tuple(names)
+    unknown = [n for n in wanted if n not in DATASET_NAMES]
+    if unknown or not wanted:
+        raise DataError(f"names must be a non-empty subset of {list(DATASET_NAMES)}, got {list(wanted)}")
+    signals = validation_experiments(base, seed, identification=identification)
     seeds = experiment_seeds(seed)
     out: dict[str, ExperimentResult] = {}
-    for i, name in enumerate(DATASET_NAMES):
+    todo = [n for n in DATASET_NAMES if n in wanted]
+    for i, name in enumerate(todo):
         ms = signals[name]
         ratio = max(1, round(ms.period_samples / signals["identification"].period_samples))
         n_tr = -(-int(n_transient) // ratio)
@@ -315,7 +336,7 @@ def run_validation_experiments(
         sub = None
         if progress is not None:
             def sub(msg: str, frac: float, _i: int = i, _n: str = name) -> None:
-                progress(f"{_n}: {msg}", (_i + frac) / len(DATASET_NAMES))
+                progress(f"{_n}: {msg}", (_i + frac) / len(todo))
         out[name] = run_experiment(
             plant, controller, ms, n_periods=n_p, n_transient=n_tr,
             seed=seeds[f"{name}.noise"], amplitude=amplitude, periodicity=periodicity,

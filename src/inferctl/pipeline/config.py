@@ -156,3 +156,26 @@ def _validate(cfg: dict[str, Any]) -> None:
         raise DataError(f'identification.order must be an integer >= 1 or "auto", got {order!r}')
     if order == "auto" and not ident["order_range"]:
         raise DataError('identification.order = "auto" needs identification.order_range = [lo, hi]')
+    _validate_validation(cfg["validation"], int(ex["n_transient_periods"]))
+
+
+def _is_int(v: Any) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _validate_validation(v: dict[str, Any], n_transient: int) -> None:
+    """Check the ``[validation]`` section (thesis Ch. 6)."""
+    if not 0 < v["probability"] < 1:
+        raise DataError(f"validation.probability must be in (0, 1), e.g. 0.99; got {v['probability']!r}")
+    if v["bound"] not in ("consistent", "smallest"):
+        raise DataError(f'validation.bound must be "consistent" or "smallest", got {v["bound"]!r}')
+    if not _is_int(v["n_periods"]) or v["n_periods"] < n_transient + 2:
+        raise DataError(f"validation.n_periods must be an integer >= experiment.n_transient_periods "
+                        f"+ 2 = {n_transient + 2} (two periods for a covariance), got "
+                        f"{v['n_periods']!r}")
+    for k in ("max_order_u", "max_order_z"):
+        if not _is_int(v[k]) or not 1 <= v[k] <= 30:
+            raise DataError(f"validation.{k} must be an integer in 1..30, got {v[k]!r}")
+    if not v["tightness_target"] >= 1:
+        raise DataError(f"validation.tightness_target must be >= 1 (a ratio |W| / gamma), got "
+                        f"{v['tightness_target']!r}")

@@ -1,0 +1,211 @@
+"""Stage ``validation``: model validation for robust control (thesis Ch. 6, App. B).
+
+The identification experiment of the ``experiment`` stage is the first data set of Sec. 6.2.2
+(the thesis reuses it); the other three are run here on the twin with ``K_exp``: the same
+input with new noise, new random phases, and the 0.5 Hz offset grid with a 2 s period
+(:func:`~inferctl.experiment.run_validation_experiments`).  The library call
+:func:`~inferctl.validate.validate_model` then gives the smallest and the consistent ``gamma``
+per data set, the envelope, the parametric overbounds, the model-set bands and the twin's truth
+against them.  This module only wires the configuration to those calls and converts the result
+to ``results.json`` (the ``validation`` section and the data of Fig. 6.5-6.12).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from inferctl.experiment.datasets import DATASET_NAMES, run_validation_experiments
+from inferctl.lti.frd import FrequencyResponse
+from inferctl.pipeline.config import RunConfig
+from inferctl.pipeline.stage import Stage, StageInputs
+from inferctl.pipeline.stages import multisine_spec, seed_for
+from inferctl.report.sections_validation import validation_section
+from inferctl.validate import (
+    ValidationData,
+    ValidationOptions,
+    ValidationResult,
+    datasets_from_experiments,
+    dual_youla_identified,
+    validate_model,
+    validation_data,
+    validation_to_json,
+)
+from inferctl.validate.bands import Band
+
+__all__ = ["VALIDATION", "ValidationStage", "compute_validation", "validation_options",
+           "validation_results"]
+
+FArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True, eq=False)
+class ValidationStage:
+    """Result of the validation stage.
+
+    Attributes
+    ----------
+    result : ValidationResult
+        The library's result (:func:`~inferctl.validate.validate_model`).
+    model_frf : FrequencyResponse
+        The identified model ``[Gz; Gy]`` on the identification data set's grid (Fig. 6.6).
+    n_periods : dict of str to int
+        Periods applied per data set (the offset grid's periods are 2 s long).
+    experiments_s : float
+        Wall time of the three validation experiments (s).
+    validation_s : float
+        Wall time of the validation proper (s).
+    """
+
+    result: ValidationResult
+    model_frf: FrequencyResponse
+    n_periods: dict[str, int]
+    experiments_s: float
+    validation_s: float
+
+
+def validation_options(cfg: RunConfig) -> ValidationOptions:
+    """Options of the validation from the ``[validation]`` section.
+
+    Parameters
+    ----------
+    cfg : RunConfig
+        Reads ``[validation]``.
+
+    Returns
+    -------
+    ValidationOptions
+        Probability, selected bound, overbound orders and tightness target.
+    """
+    v = cfg.section("validation")
+    return ValidationOptions(probability=float(v["probability"]), bound=str(v["bound"]),
+                             max_order_u=int(v["max_order_u"]), max_order_z=int(v["max_order_z"]),
+                             tightness_target=float(v["tightness_target"]))
+
+
+def compute_validation(inp: StageInputs) -> ValidationStage:
+    """Run the three further experiments of Sec. 6.2.2 and validate the identified model.
+
+    Parameters
+    ----------
+    inp : StageInputs
+        Needs ``plant``, ``kexp``, ``experiment``, ``weights``, ``identification``; reads
+        ``[validation]``, ``[experiment]`` and the seed.
+
+    Returns
+    -------
+    ValidationStage
+        The validation result and what its figures need.
+    """
+    cfg = inp.cfg
+    twin, kexp = inp.up["plant"].twin, inp.up["kexp"].kexp
+    exp, ident = inp.up["experiment"], inp.up["identification"]
+    n_periods = int(cfg.section("validation")["n_periods"])
+    n_tr = int(cfg.section("experiment")["n_transient_periods"])
+    spec = multisine_spec(cfg, twin.ts_s)
+    others = tuple(n for n in DATASET_NAMES if n != "identification")
+    # the identification experiment itself is the first data set (Sec. 6.2.2)
+    data: dict[str, ValidationData] = {"identification": validation_data(exp.frf, exp.multisine,
+                                                                         "identification")}
+    periods = {"identification": int(exp.n_periods)}
+    t0 = time.perf_counter()
+    for k, name in enumerate(others):
+        # one experiment at a time: only its validation data set (no raw record) is kept
+        run = run_validation_experiments(
+            twin, kexp.K_discrete, spec, seed=seed_for(cfg, "validation"), n_periods=n_periods,
+            n_transient=n_tr, names=(name,), identification=exp.multisine)
+        data.update(datasets_from_experiments(run))
+        periods[name] = int(run[name].record.u.size // run[name].multisine.period_samples)
+        inp.progress(0.6 * (k + 1) / len(others), 1.0)
+    t1 = time.perf_counter()
+    dy = dual_youla_identified(ident.model, ident.Ks_exp, inp.up["weights"])
+    res = validate_model(dy, data, options=validation_options(cfg), truth=twin.frf)
+    t2 = time.perf_counter()
+    inp.progress(1.0, 1.0)
+    model_frf = FrequencyResponse.from_system(ident.model, data["identification"].omega_rad_s)
+    return ValidationStage(res, model_frf, periods, t1 - t0, t2 - t1)
+
+
+def _band_json(b: Band) -> dict[str, Any]:
+    """Return a band in JSON-ready form (phases in degrees)."""
+    return {"nominal": b.nominal, "mag_min": b.mag_min, "mag_max": b.mag_max,
+            "phase_min_deg": np.degrees(b.phase_min), "phase_max_deg": np.degrees(b.phase_max)}
+
+
+def _figures(v: ValidationStage) -> dict[str, Any]:
+    """Return the data of Fig. 6.5, 6.6, 6.9-6.12 (frequencies in Hz)."""
+    res = v.result
+    ds = res.datasets
+    ident = ds["identification"] if "identification" in ds else next(iter(ds.values()))
+    figs: dict[str, Any] = {
+        "fig6_5": {name: {"freqs_hz": d.freqs_hz, "z": d.disturbance_bound[:, 0],
+                          "y": d.disturbance_bound[:, 1], "u": d.disturbance_bound[:, 2]}
+                   for name, d in ds.items()},
+        "fig6_6": {"dataset": ident.name, "freqs_hz": ident.freqs_hz, "Gz": ident.plant[:, 0],
+                   "Gy": ident.plant[:, 1], "Gz_radius": ident.plant_radius[:, 0],
+                   "Gy_radius": ident.plant_radius[:, 1],
+                   "Gz_model": v.model_frf.response(0, 0), "Gy_model": v.model_frf.response(1, 0)},
+    }
+    f_fine = res.bands_parametric.freqs_hz
+    w_fine = 2 * np.pi * f_fine
+    fig69: dict[str, Any] = {"fine_freqs_hz": f_fine, "overbound_u": res.overbound_u.magnitude(w_fine),
+                             "overbound_z": res.overbound_z.magnitude(w_fine)}
+    if res.truth is not None:
+        fig69.update({"truth_freqs_hz": res.truth.fine_freqs_hz,
+                      "truth_delta_u": res.truth.fine_delta_u, "truth_delta_z": res.truth.fine_delta_z,
+                      "truth_envelope_delta_u": res.truth.delta_u,
+                      "truth_envelope_delta_z": res.truth.delta_z})
+    figs["fig6_9"] = fig69
+    b, bp = res.bands, res.bands_parametric
+    figs["fig6_10"] = {"freqs_hz": b.freqs_hz, **{k: _band_json(x) for k, x in b.factors.items()},
+                       "data": {n: {"freqs_hz": p.freqs_hz, "Nz": p.factors[:, 0],
+                                    "Ny": p.factors[:, 1], "D": p.factors[:, 2]}
+                                for n, p in res.data_points.items()}}
+    for fig_id, bands in (("fig6_11", b), ("fig6_12", bp)):
+        figs[fig_id] = {"freqs_hz": bands.freqs_hz,
+                        "exact": {k: _band_json(x) for k, x in bands.exact.items()},
+                        "appendix_b": {k: _band_json(x) for k, x in bands.appendix_b.items()}}
+    figs["fig6_11"]["data"] = {n: {"freqs_hz": p.freqs_hz, "Gz": p.plant[:, 0], "Gy": p.plant[:, 1]}
+                               for n, p in res.data_points.items()}
+    return figs
+
+
+def validation_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
+    """``results.json``: ``validation`` (issue 8, item 8) and the data of Fig. 6.5-6.12.
+
+    Parameters
+    ----------
+    cfg : RunConfig
+        Unused.
+    out : Mapping
+        Stage results; reads ``out["validation"]``.
+
+    Returns
+    -------
+    dict
+        Top-level results sections ``validation`` and ``figures``.
+    """
+    v: ValidationStage = out["validation"]
+    section = validation_to_json(v.result)
+    section["n_periods"] = dict(v.n_periods)
+    section["identification_dataset"] = "the identification experiment (stage experiment)"
+    section["stage_timings_s"] = {"experiments": v.experiments_s, "validation": v.validation_s}
+    return {"validation": section, "figures": _figures(v)}
+
+
+VALIDATION = Stage(
+    name="validation", version="1", label="model validation (3 more experiments)", thesis="Ch. 6, App. B",
+    what="the identification data set and three more closed-loop experiments (same input, new "
+         "noise; new phases; 0.5 Hz offset grid), disturbance model (eq. 6.29-6.34), dual-Youla "
+         "perturbations: smallest (Prop. 6.1, GSSV-checked) and largest consistent gamma per "
+         "frequency, automatic overbounds W_u, W_z, model-set bands (App. B), the twin's true "
+         "Delta against them",
+    needs=("plant", "kexp", "experiment", "weights", "identification"),
+    config=("validation", "experiment", "seed", "twin"),
+    compute=compute_validation, results=validation_results, report=validation_section,
+)
