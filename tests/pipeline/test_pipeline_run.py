@@ -17,6 +17,7 @@ SHORT = {
     "experiment": {"duration_s": 40.0, "n_transient_periods": 5},
     "identification": {"order": 13, "n_lawson": 10, "order_range": [12, 13]},
     "step": {"t_end_s": 0.4},
+    "validation": {"n_periods": 40},
 }
 
 
@@ -65,7 +66,7 @@ def test_results_json_has_the_issue_fields(first_run):
     assert set(r["figures"]) >= {"fig2_3", "fig4_13", "fig4_16", "fig5_4_5_5"}
     assert [s["name"] for s in r["stages"]] == ["plant", "kexp", "experiment", "kexp_margins",
                                                  "weights", "fem_design", "identification",
-                                                 "best_achievable", "nominal"]
+                                                 "best_achievable", "nominal", "validation"]
     html = (out / "report.html").read_text()
     assert "Table 5.1" in html
     assert "Table 4.1" in html
@@ -77,7 +78,8 @@ def test_changing_a_weight_recomputes_only_downstream_stages(first_run):
     cfg = load_config(overrides={**SHORT, "weights": {"beta1": 1.5}})
     res = run_pipeline(cfg, out, progress=False)
     assert set(res.cache_hits) == {"kexp", "experiment"}
-    assert set(res.cache_misses) == {"fem_design", "identification", "nominal", "best_achievable"}
+    assert set(res.cache_misses) == {"fem_design", "identification", "nominal", "best_achievable",
+                                     "validation"}
     res2 = run_pipeline(cfg, out, progress=False)
     assert set(res2.cache_misses) == set()
 

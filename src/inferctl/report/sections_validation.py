@@ -149,10 +149,12 @@ def _band_column(axes: Any, f: FArray, band: Mapping[str, Any], outline: Mapping
     nom = _c(band["nominal"])
     na = np.abs(nom)
     ax_a, ax_r = axes[0], axes[1]
-    ax_a.fill_between(f, _dbm(_f(band["mag_min"])), _dbm(_f(band["mag_max"])), color=_BAND, lw=0,
-                      label=label)
-    ax_r.fill_between(f, _rel_db(band["mag_min"], na), _rel_db(band["mag_max"], na), color=_BAND,
-                      lw=0, label=label)
+    # a set that reaches the origin has no lower magnitude and no phase bound: fill to the edge
+    lo_abs, hi_abs = _f(band["mag_min"]), _f(band["mag_max"])
+    lo_rel = np.where(lo_abs > 0, _rel_db(lo_abs, na), -400.0)
+    hi_rel = np.where(np.isfinite(hi_abs), _rel_db(hi_abs, na), 400.0)
+    ax_a.fill_between(f, db(na) + lo_rel, db(na) + hi_rel, color=_BAND, lw=0, label=label)
+    ax_r.fill_between(f, lo_rel, hi_rel, color=_BAND, lw=0, label=label)
     if outline is not None:
         for k in ("mag_min", "mag_max"):
             ax_r.plot(f, _rel_db(outline[k], na), "--", color="C9", lw=0.7,
@@ -160,8 +162,9 @@ def _band_column(axes: Any, f: FArray, band: Mapping[str, Any], outline: Mapping
     ref = np.degrees(np.unwrap(np.angle(nom)))
     if phase:
         ax_p = axes[2]
-        ax_p.fill_between(f, _f(band["phase_min_deg"]) - ref, _f(band["phase_max_deg"]) - ref,
-                          color=_BAND, lw=0)
+        pmin, pmax = _f(band["phase_min_deg"]) - ref, _f(band["phase_max_deg"]) - ref
+        ax_p.fill_between(f, np.where(np.isnan(pmin), -180.0, pmin),
+                          np.where(np.isnan(pmax), 180.0, pmax), color=_BAND, lw=0)
         if outline is not None:
             for k in ("phase_min_deg", "phase_max_deg"):
                 ax_p.plot(f, _f(outline[k]) - ref, "--", color="C9", lw=0.7)
@@ -173,16 +176,17 @@ def _band_column(axes: Any, f: FArray, band: Mapping[str, Any], outline: Mapping
         fd, g = _f(p["freqs_hz"]), _c(p[name])
         gn = nom[_nearest(fd, f)]
         lab = "data, four data sets" if i == 0 else None
-        ax_a.plot(fd, _dbm(np.abs(g)), ".", color="C0", ms=1.2, label=lab)
+        ax_a.plot(fd, _dbm(np.abs(g)), ".", color="C0", ms=1.0, alpha=0.7, label=lab)
         rel = _dbm(np.abs(g) / np.abs(gn))
-        ax_r.plot(fd, rel, ".", color="C0", ms=1.2, label=lab)
+        ax_r.plot(fd, rel, ".", color="C0", ms=1.0, alpha=0.7, label=lab)
         rel_lo.append(np.nanpercentile(rel, 0.5))
         rel_hi.append(np.nanpercentile(rel, 99.5))
         if phase:
-            axes[2].plot(fd, np.degrees(np.angle(g / gn)), ".", color="C0", ms=1.2)
+            axes[2].plot(fd, np.degrees(np.angle(g / gn)), ".", color="C0", ms=1.0, alpha=0.7)
     hi = max(*rel_hi, float(np.nanpercentile(_rel_db(band["mag_max"], na), 99)))
     lo = min(*rel_lo, float(np.nanpercentile(_rel_db(band["mag_min"], na), 1)))
     ax_r.set_ylim(max(lo, -40.0) - 2.0, min(hi, 40.0) + 2.0)
+    ax_a.set_ylim(float(np.nanmin(db(na))) - 15.0, float(np.nanmax(db(na))) + 10.0)
     if phase:
         axes[2].set_ylim(-90.0, 90.0)
 
@@ -247,7 +251,7 @@ _CAUSES = {
                  "the same bias",
     "between lines": "the truth peaks between two validation lines, where no data constrain the "
                      "overbound (the fine grid has ten points per line)",
-    "isolated": "isolated points: at the probability level p, a fraction of about 1 - p of the "
+    "isolated": "at the probability level p, a fraction of about 1 - p of the "
                 "frequencies is expected outside",
 }
 
