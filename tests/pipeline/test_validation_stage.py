@@ -69,14 +69,14 @@ def test_results_have_the_validation_section_of_issue_8(first_run):
     gy_frf = r["frf"]["Gy"]
     np.testing.assert_allclose(np.asarray(gy["real"]) + 1j * np.asarray(gy["imag"]),
                                np.asarray(gy_frf["real"]) + 1j * np.asarray(gy_frf["imag"]),
-                               rtol=1e-12)
+                               rtol=1e-5)  # figure data: 6 significant digits
     np.testing.assert_allclose(_arr(v["per_dataset"]["offset_grid"]["freqs_hz"]),
                                np.arange(1.0, 499.0) + 0.5)
     assert v["n_periods"] == {"identification": 40, "new_noise": 40, "new_phases": 40,
                               "offset_grid": 20}
     for blk, max_order in (("u", 8), ("z", 15)):
         ob = v[f"overbound_{blk}"]
-        assert OVERBOUND_KEYS <= set(ob)
+        assert set(ob) >= OVERBOUND_KEYS
         assert 1 <= ob["order"] <= max_order
         assert ob["min_ratio"] >= 1.0 - 1e-9          # |W| >= gamma at every data point
         assert ob["tightness_p90"] >= ob["tightness_median"] >= ob["min_ratio"] - 1e-9

@@ -131,10 +131,38 @@ def compute_validation(inp: StageInputs) -> ValidationStage:
     return ValidationStage(res, model_frf, periods, t1 - t0, t2 - t1)
 
 
-def _band_json(b: Band) -> dict[str, Any]:
-    """Return a band in JSON-ready form (phases in degrees)."""
-    return {"nominal": b.nominal, "mag_min": b.mag_min, "mag_max": b.mag_max,
-            "phase_min_deg": np.degrees(b.phase_min), "phase_max_deg": np.degrees(b.phase_max)}
+#: Significant digits of the figure data in ``results.json`` (plots need no more).
+_FIG_DIGITS = 6
+
+
+def _round_sig(x: NDArray[Any]) -> NDArray[Any]:
+    """Round a real or complex array to :data:`_FIG_DIGITS` significant digits (shorter JSON)."""
+    if np.iscomplexobj(x):
+        out = np.empty(x.shape, dtype=complex)
+        out.real, out.imag = _round_sig(x.real), _round_sig(x.imag)
+        return out
+    a = np.asarray(x, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        e = np.where(np.isfinite(a) & (a != 0), np.floor(np.log10(np.abs(a))), 0.0)
+        scale = 10.0 ** (_FIG_DIGITS - 1 - e)
+        return np.where(np.isfinite(a), np.round(a * scale) / scale, a)
+
+
+def _compact(obj: Any) -> Any:
+    """Apply :func:`_round_sig` to every float array of a nested figure-data dict."""
+    if isinstance(obj, dict):
+        return {k: _compact(v) for k, v in obj.items()}
+    if isinstance(obj, np.ndarray) and obj.dtype.kind in "fc":
+        return _round_sig(obj)
+    return obj
+
+
+def _band_json(b: Band, *, nominal: bool = True) -> dict[str, Any]:
+    """Return a band in JSON-ready form (phases in degrees; the nominal only if asked)."""
+    out: dict[str, Any] = {"nominal": b.nominal} if nominal else {}
+    out.update({"mag_min": b.mag_min, "mag_max": b.mag_max,
+                "phase_min_deg": np.degrees(b.phase_min), "phase_max_deg": np.degrees(b.phase_max)})
+    return out
 
 
 def _figures(v: ValidationStage) -> dict[str, Any]:
@@ -169,10 +197,11 @@ def _figures(v: ValidationStage) -> dict[str, Any]:
     for fig_id, bands in (("fig6_11", b), ("fig6_12", bp)):
         figs[fig_id] = {"freqs_hz": bands.freqs_hz,
                         "exact": {k: _band_json(x) for k, x in bands.exact.items()},
-                        "appendix_b": {k: _band_json(x) for k, x in bands.appendix_b.items()}}
+                        "appendix_b": {k: _band_json(x, nominal=False)
+                                       for k, x in bands.appendix_b.items()}}
     figs["fig6_11"]["data"] = {n: {"freqs_hz": p.freqs_hz, "Gz": p.plant[:, 0], "Gy": p.plant[:, 1]}
                                for n, p in res.data_points.items()}
-    return figs
+    return {k: _compact(x) for k, x in figs.items()}
 
 
 def validation_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:

@@ -66,6 +66,13 @@ def _style(ax: Axes, ylabel: str, *, legend: bool = True, xlabel: bool = True) -
         ax.legend(fontsize=8, loc="best")
 
 
+def _layout(fig: Figure) -> None:
+    """Fixed inner spacing (the PNG is cropped to its content; cheaper than ``tight_layout``)."""
+    two_cols = fig.axes[0].get_subplotspec().get_gridspec().ncols == 2
+    fig.subplots_adjust(left=0.1, right=0.98, bottom=0.08, top=0.95, hspace=0.12,
+                        wspace=0.28 if two_cols else 0.2)
+
+
 def _fig6_5(d: Mapping[str, Any]) -> Figure:
     fig = Figure(figsize=(8.0, 7.2))
     axes = fig.subplots(3, 1, sharex=True)
@@ -77,7 +84,7 @@ def _fig6_5(d: Mapping[str, Any]) -> Figure:
             ax.plot(_f(v["freqs_hz"]), _dbm(_f(v[row])), ls, color=col, lw=0.8,
                     label=_DS_LABEL.get(name, name))
         _style(ax, label, legend=row == "z", xlabel=row == "u")
-    fig.tight_layout()
+    _layout(fig)
     return fig
 
 
@@ -92,7 +99,7 @@ def _fig6_6(d: Mapping[str, Any], probability: float) -> Figure:
         ax.plot(f, _dbm(g), "C0-", lw=1.0, label=f"{name} data ({d['dataset']})")
         ax.plot(f, _dbm(np.abs(_c(d[f"{name}_model"]))), "C2--", lw=1.0, label=f"{name} identified model")
         _style(ax, f"|{name}| [dB re 1 m/A]", legend=name == "Gz", xlabel=name == "Gy")
-    fig.tight_layout()
+    _layout(fig)
     return fig
 
 
@@ -125,7 +132,7 @@ def _fig6_9(v: Mapping[str, Any], d: Mapping[str, Any]) -> Figure:
         top = max(*highs, float(np.nanmax(_dbm(_f(d[f"overbound_{blk}"])))))
         ax.set_ylim(min(lows) - 10.0, top + 6.0)
         _style(ax, f"gamma_{blk}, |Delta_{blk}| [dB re 1]", legend=True, xlabel=blk == "z")
-    fig.tight_layout()
+    _layout(fig)
     return fig
 
 
@@ -203,7 +210,7 @@ def _fig6_10(d: Mapping[str, Any]) -> Figure:
         _style(axes[row, 1], f"|{name}| / |{name} nominal| [dB]", legend=False, xlabel=last)
     axes[0, 0].set_title("coprime factors (shaped coordinates)", fontsize=10)
     axes[0, 1].set_title("relative to the nominal factor", fontsize=10)
-    fig.tight_layout()
+    _layout(fig)
     return fig
 
 
@@ -218,7 +225,7 @@ def _fig_plants(d: Mapping[str, Any], data: Mapping[str, Any], band_label: str) 
         _style(axes[0, col], f"|{name}| [dB re 1 m/A]", legend=col == 0, xlabel=False)
         _style(axes[1, col], f"|{name}| / |{name} nominal| [dB]", legend=col == 0, xlabel=False)
         _style(axes[2, col], f"arg {name} - arg {name} nominal [deg]", legend=False)
-    fig.tight_layout()
+    _layout(fig)
     return fig
 
 
@@ -237,7 +244,7 @@ def _fig6_9_ratio(v: Mapping[str, Any], d: Mapping[str, Any]) -> Figure:
         ax.axhline(0.0, color="k", lw=0.8)
         ax.set_ylim(-30.0, 25.0)
         _style(ax, f"ratio {blk} [dB re 1]", legend=True, xlabel=blk == "z")
-    fig.tight_layout()
+    _layout(fig)
     return fig
 
 
