@@ -67,10 +67,8 @@ def _style(ax: Axes, ylabel: str, *, legend: bool = True, xlabel: bool = True) -
 
 
 def _layout(fig: Figure) -> None:
-    """Fixed inner spacing (the PNG is cropped to its content; cheaper than ``tight_layout``)."""
-    two_cols = fig.axes[0].get_subplotspec().get_gridspec().ncols == 2
-    fig.subplots_adjust(left=0.1, right=0.98, bottom=0.08, top=0.95, hspace=0.12,
-                        wspace=0.28 if two_cols else 0.2)
+    """Set a fixed inner spacing (the PNG is cropped to its content; cheaper than ``tight_layout``)."""
+    fig.subplots_adjust(left=0.1, right=0.98, bottom=0.08, top=0.95, hspace=0.12, wspace=0.28)
 
 
 def _fig6_5(d: Mapping[str, Any]) -> Figure:
