@@ -20,6 +20,7 @@ from hypothesis import strategies as st
 
 from inferctl.design.hinfsyn import hinfsyn, hinfsyn_gamma
 from inferctl.design.mixed_sensitivity import mixed_sensitivity_plant
+from inferctl.lti.genplant import GeneralizedPlant
 from inferctl.lti.lft import lft_lower
 from inferctl.lti.norms import hinf_norm
 
@@ -92,3 +93,23 @@ def test_random_mixed_sensitivity_gamma_equals_fixed_gamma_bisection(seed, log_d
     feas = [hinfsyn_gamma(P, float(g), check=False).feasible for g in grid]
     assert sum(a != b for a, b in pairwise(feas)) <= 1
     assert feas[-1] and not feas[0]
+
+
+def test_dc_servo_bracket_does_not_depend_on_the_units_of_the_states():
+    # a diagonal state scaling is a similarity: same problem, same gamma_opt.  The bracket (a true
+    # lower bound and the feasibility verdicts) is now the same for every realization; before, the
+    # absolute X, Y >= 0 threshold gave gamma_lower = 4.6833 for one of these (a level that the
+    # independent 4.464 controller beats).  gamma itself may be raised by the bounded re-check
+    # bumps (+0.1 .. 1 %) where the central controller of a badly scaled realization is too
+    # inaccurate at the optimum.
+    P = _dc_servo()
+    ref = hinfsyn(P).gamma_lower
+    for scales in ((1e-3, 1.0, 1e3), (1e3, 1e-3, 1.0), (1.0, 1e4, 1e-4)):
+        T = np.diag(scales)
+        Ps = GeneralizedPlant(control.ss(np.linalg.solve(T, P.A @ T), np.linalg.solve(T, P.B),
+                                         P.C @ T, P.D), n_u=P.n_u, n_y=P.n_y)
+        r = hinfsyn(Ps)
+        assert abs(r.gamma_lower - ref) <= 1e-4 * ref
+        assert not hinfsyn_gamma(Ps, r.gamma_lower).feasible
+        assert r.gamma <= 1.02 * 4.464
+        assert r.closed_loop_norm <= r.gamma * (1 + 1e-6)

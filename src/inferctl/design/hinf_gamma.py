@@ -74,20 +74,24 @@ def _test_gamma_raw(N: NormalizedPlant, gamma: float, *, want_controller: bool) 
     # X_inf, eq. (A.7): Ric([A - B R^-1 D1.' C1, -B R^-1 B'; -C1'(I - D1. R^-1 D1.')C1, ...])
     RiS = np.linalg.solve(R, np.hstack([D1d.T @ C1, B.T]))
     RiDC, RiB = RiS[:, :n], RiS[:, n:]
-    rx = care_stabilizing(A - B @ RiDC, B @ RiB, C1.T @ C1 - C1.T @ D1d @ RiDC)
+    xdata = (A - B @ RiDC, B @ RiB, C1.T @ C1 - C1.T @ D1d @ RiDC)
+    rx = care_stabilizing(*xdata)
     if not rx.ok:
         return False, f"X: {rx.reason}", math.nan, None
     # Y_inf, eq. (A.8), the dual
     RtiS = np.linalg.solve(Rt, np.hstack([Dd1 @ B1.T, C]))
     RtiDB, RtiC = RtiS[:, :n], RtiS[:, n:]
-    ry = care_stabilizing(A.T - C.T @ RtiDB, C.T @ RtiC, B1 @ B1.T - B1 @ Dd1.T @ RtiDB)
+    ydata = (A.T - C.T @ RtiDB, C.T @ RtiC, B1 @ B1.T - B1 @ Dd1.T @ RtiDB)
+    ry = care_stabilizing(*ydata)
     if not ry.ok:
         return False, f"Y: {ry.reason}", math.nan, None
     X, Y = rx.X, ry.X
     assert X is not None and Y is not None
-    # X, Y >= 0 up to their data-scaled round-off (a fixed threshold is not monotone in gamma)
-    for name, res in (("X", rx), ("Y", ry)):
-        if not psd_within_roundoff(res):
+    # X, Y >= 0 up to their data-scaled round-off (a fixed threshold is not monotone in gamma),
+    # judged in balanced state coordinates: X transforms with t, the dual Y with 1/t
+    t = N.state_scaling
+    for name, res, data, sc in (("X", rx, xdata, t), ("Y", ry, ydata, 1.0 / t)):
+        if not psd_within_roundoff(res, *data, scaling=sc):
             return False, f"{name} not >= 0", math.nan, None
     rho = float(np.max(np.abs(np.linalg.eigvals(X @ Y)))) if n else 0.0
     if not rho < g2 * (1.0 - 1e-12):

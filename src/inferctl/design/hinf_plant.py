@@ -16,7 +16,7 @@ and 6 of App. A are checked by scale-invariant PBH tests (:func:`check_assumptio
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg
@@ -25,6 +25,7 @@ from numpy.typing import NDArray
 from inferctl.errors import AssumptionError, DataError, ShapeError
 from inferctl.lti.bilinear import d2c_matrices, default_scale, omega_d_from_c
 from inferctl.lti.genplant import GeneralizedPlant
+from inferctl.lti.realization import balance_states
 from inferctl.lti.timebase import Discrete
 
 __all__ = [
@@ -61,6 +62,10 @@ class NormalizedPlant:
         Sampling time if the original plant is discrete.
     a : float or None
         Bilinear scaling in rad/s.
+    state_scaling : ndarray
+        Diagonal state scaling ``t`` that balances the normalized plant
+        (:func:`inferctl.lti.realization.balance_states`); used to judge ``X, Y >= 0``
+        independently of the units of the states.
     """
 
     A: NDArray
@@ -74,6 +79,7 @@ class NormalizedPlant:
     D22: NDArray  # original D22 (continuous equivalent), undone by the loop shift
     ts_s: float | None  # sampling time if the original plant is discrete
     a: float | None  # bilinear scaling (rad/s)
+    state_scaling: NDArray = field(default_factory=lambda: np.ones(0))
 
     @property
     def dims(self) -> tuple[int, int, int, int, int]:
@@ -172,7 +178,8 @@ def normalize(P: GeneralizedPlant) -> NormalizedPlant:
     Wr = np.hstack([V[:, p2:], V[:, :p2]])  # w = Wr w~: Ty D21 Wr = [0 I]
     Ty = (U2 / s2[None, :]).T
     return NormalizedPlant(A=A, B1=B1 @ Wr, B2=B2 @ Tu, C1=Th12 @ C1, C2=Ty @ C2,
-                       D11=Th12 @ D11 @ Wr, Tu=Tu, Ty=Ty, D22=D22, ts_s=ts_s, a=a)
+                       D11=Th12 @ D11 @ Wr, Tu=Tu, Ty=Ty, D22=D22, ts_s=ts_s, a=a,
+                       state_scaling=balance_states(A, np.hstack([B1, B2]), np.vstack([C1, C2])))
 
 
 def check_assumptions(N: NormalizedPlant) -> None:

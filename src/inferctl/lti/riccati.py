@@ -61,8 +61,9 @@ class RiccatiResult:
         Smallest ``|Re lambda(H)|`` relative to ``||H||`` (distance to the imaginary axis).
     rcond_X1 : float
         Reciprocal 1-norm condition estimate of ``X1`` (``0`` if not computed).
-    roundoff : float
-        Estimated absolute round-off of ``X`` (:func:`roundoff_bound`); ``0`` if not computed.
+    sep : float
+        Smallest ``|Re lambda(H)|`` (absolute), the separation used by :func:`roundoff_bound`;
+        ``0`` if not computed.
     """
 
     X: NDArray[np.float64] | None
@@ -70,7 +71,7 @@ class RiccatiResult:
     reason: str
     min_abs_real: float
     rcond_X1: float
-    roundoff: float = 0.0
+    sep: float = 0.0
 
 
 def _symplectic_scaling(A: NDArray, P: NDArray, Q: NDArray) -> NDArray[np.float64]:
@@ -150,8 +151,7 @@ def care_stabilizing(
     X = Xt * (1.0 / d)[:, None] * (1.0 / d)[None, :]
     if not np.all(np.isfinite(X)):
         return RiccatiResult(None, False, "non-finite", min_re, float(rc))
-    err = roundoff_bound(X, A, P, Q, min_re * hnorm)
-    return RiccatiResult(X, True, "", min_re, float(rc), err)
+    return RiccatiResult(X, True, "", min_re, float(rc), min_re * hnorm)
 
 
 def roundoff_bound(
@@ -191,35 +191,54 @@ def roundoff_bound(
     return max(n, 1) * _EPS * (qn + an * (1.0 + 2.0 * xn) + pn * xn * xn) / min_abs_real_abs
 
 
-def psd_within_roundoff(res: RiccatiResult, *, safety: float = 10.0) -> bool:
+def psd_within_roundoff(
+    res: RiccatiResult,
+    A: NDArray[np.float64],
+    P: NDArray[np.float64],
+    Q: NDArray[np.float64],
+    *,
+    scaling: NDArray[np.float64] | None = None,
+    safety: float = 10.0,
+) -> bool:
     """Return True if an ARE solution is positive semidefinite up to its own round-off.
 
     Thesis eq. (A.7)-(A.8) require ``X >= 0``.  A fixed threshold on the eigenvalues (absolute,
     or relative to ``||X||``) calls round-off indefiniteness when ``X`` has a direction that the
     data barely determine (a near-integrator weight, states of very different scale), which
     makes the gamma test of App. A non-monotone.  The threshold here is ``safety`` times the
-    data-scaled estimate :attr:`RiccatiResult.roundoff` (:func:`roundoff_bound`).  A genuine
-    loss of definiteness in the gamma iteration happens through ``X1`` singular, i.e. with a
-    large negative eigenvalue, which no round-off estimate hides.
+    data-scaled estimate of :func:`roundoff_bound`, evaluated in the state coordinates
+    ``x = diag(scaling) x_b`` (a congruence ``X_b = T X T``: same inertia), so that a badly
+    scaled realization does not inflate it.  A genuine loss of definiteness in the gamma
+    iteration happens through ``X1`` singular, i.e. with a large negative eigenvalue.
 
     Parameters
     ----------
     res : RiccatiResult
-        Result of :func:`care_stabilizing`.
+        Result of :func:`care_stabilizing` for ``X A + A^T X - X P X + Q = 0``.
+    A, P, Q : ndarray, shape (n, n)
+        The data of that equation.
+    scaling : ndarray, shape (n,), optional
+        Diagonal state scaling ``t`` (e.g. :func:`inferctl.lti.realization.balance_states`);
+        default none.
     safety : float
         Multiple of the round-off estimate tolerated below zero.
 
     Returns
     -------
     bool
-        ``res.ok`` and ``lambda_min(X) >= -safety * res.roundoff``.
+        ``res.ok`` and ``lambda_min(T X T) >= -safety * roundoff_bound(T X T, ...)``.
     """
     if res.X is None or not res.ok:
         return False
     if res.X.size == 0:
         return True
-    lam_min = float(np.linalg.eigvalsh(0.5 * (res.X + res.X.T))[0])
-    return lam_min >= -safety * res.roundoff
+    t = np.ones(res.X.shape[0]) if scaling is None else np.asarray(scaling, dtype=float)
+    Xb = res.X * t[:, None] * t[None, :]
+    Ab = A * (1.0 / t)[:, None] * t[None, :]
+    Pb = P * (1.0 / t)[:, None] * (1.0 / t)[None, :]
+    Qb = Q * t[:, None] * t[None, :]
+    lam_min = float(np.linalg.eigvalsh(0.5 * (Xb + Xb.T))[0])
+    return lam_min >= -safety * roundoff_bound(Xb, Ab, Pb, Qb, res.sep)
 
 
 def _quasi_tri_eigvals(T: NDArray[np.float64]) -> NDArray[np.complex128]:
