@@ -31,6 +31,8 @@ _ZOOM_POINTS = 17
 _ZOOM_SHRINK = 1e-4
 _ZOOM_FLOOR = 1e-13
 _ZOOM_ROUNDS = 40
+#: largest half-width (in log omega) of a zoom that has hit its edge
+_ZOOM_MAX_WIDTH = 4.0
 
 
 @dataclass(frozen=True)
@@ -132,7 +134,9 @@ def _smax(G: NDArray[np.complex128]) -> Array:
         b = np.sum(np.conj(X[:, :, 0]) * X[:, :, 1], axis=1)
         h = 0.5 * (a - d)
         return np.sqrt(0.5 * (a + d) + np.sqrt(h * h + np.abs(b) ** 2))
-    return np.asarray(np.linalg.svd(G, compute_uv=False)[:, 0], dtype=float)
+    X = G if m <= p else np.conj(np.swapaxes(G, 1, 2))  # Gram matrix on the smaller side
+    gram = np.conj(np.swapaxes(X, 1, 2)) @ X
+    return np.sqrt(np.maximum(np.linalg.eigvalsh(gram)[:, -1], 0.0))
 
 
 def sigma_modal(mod: Model, omega: Array) -> Array:
@@ -252,10 +256,13 @@ def refine(mod: Model, w0: Array, h0: Array, sig0: Array) -> tuple[float, float]
         return w_best, s_best
     c, h, s_c = w0[sel].astype(float), h0[sel].astype(float), sig0[sel].astype(float)
     h_stop = np.maximum(_ZOOM_SHRINK * h, _ZOOM_FLOOR)
+    mag = np.abs(mod.poles)
+    # below this frequency sigma_max is its DC value (a candidate of its own): stop walking there
+    w_floor = 1e-6 * float(np.min(mag[mag > 0])) if np.any(mag > 0) else 0.0
     t = np.linspace(-1.0, 1.0, _ZOOM_POINTS)
     mid = _ZOOM_POINTS // 2
     for _ in range(_ZOOM_ROUNDS):  # bounded zoom
-        active = h > h_stop
+        active = (h > h_stop) & (c > w_floor)
         if not np.any(active):
             break
         ca, ha = c[active], h[active]
@@ -267,7 +274,8 @@ def refine(mod: Model, w0: Array, h0: Array, sig0: Array) -> tuple[float, float]
         edge = (i == 0) | (i == _ZOOM_POINTS - 1)
         c[active] = W[rows, i]
         s_c[active] = S[rows, i]
-        h[active] = np.where(edge, ha, ha * (2.0 / (_ZOOM_POINTS - 1)))
+        # at an edge the maximum lies outside: move there and widen (geometric search)
+        h[active] = np.where(edge, np.minimum(2.0 * ha, _ZOOM_MAX_WIDTH), ha * (2.0 / (_ZOOM_POINTS - 1)))
     for _ in range(2):  # parabola through (-h, 0, +h) in log omega
         W = c[:, None] * np.exp(h[:, None] * np.array([-1.0, 1.0])[None, :])
         S = sigma_modal(mod, W.reshape(-1)).reshape(W.shape)

@@ -45,6 +45,8 @@ _BOUNDARY_RTOL = 1e-12
 _IMAG_RTOL = 1e-9
 #: safety factor on the error estimate eps ||H||^2 / |lambda| of the square-reduced eigenvalues
 _SR_SAFETY = 1e4
+#: up to this many states the full 2n x 2n eigenvalue problem is cheaper than the reduction
+_SR_MIN_STATES = 40
 
 
 @dataclass(frozen=True)
@@ -99,9 +101,10 @@ def _crossings(mod: Model, g: float) -> Array:
     """
     Ah, Gh, Qh = _hamiltonian_blocks(mod, g)
     scale = max(float(np.max(np.sum(np.abs(Ah), axis=1) + np.sum(np.abs(Gh), axis=1))), 1.0)
-    lam = hamiltonian_eigvals(Ah, Gh, Qh)
+    n = Ah.shape[0]
+    lam = hamiltonian_eigvals(Ah, Gh, Qh) if n > _SR_MIN_STATES else np.zeros(0, dtype=complex)
     err = _SR_SAFETY * np.finfo(float).eps * scale * scale / np.maximum(np.abs(lam), 1e-300)
-    if np.any(np.abs(lam.real) <= np.maximum(err, _IMAG_RTOL * scale)):
+    if n <= _SR_MIN_STATES or np.any(np.abs(lam.real) <= np.maximum(err, _IMAG_RTOL * scale)):
         lam = np.linalg.eigvals(np.block([[Ah, Gh], [Qh, -Ah.T]]))
     on_axis = np.abs(lam.real) <= _IMAG_RTOL * scale
     return np.unique(np.abs(lam[on_axis].imag))
