@@ -37,7 +37,7 @@ try:
     for _name in ("dgemv", "dger"):
         _llvm.add_symbol(f"inferctl_{_name}", get_cython_function_address("scipy.linalg.cython_blas", _name))
     HAVE_NUMBA = True
-except ImportError:  # pragma: no cover - exercised only without numba
+except (ImportError, ValueError, AttributeError):  # pragma: no cover - only without numba/BLAS
     HAVE_NUMBA = False
 
     def njit(*_args: object, **_kwargs: object) -> Callable:  # type: ignore[no-redef]

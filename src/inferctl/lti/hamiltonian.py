@@ -93,7 +93,7 @@ def hamiltonian_eigvals(A: Array, G: Array, Q: Array) -> NDArray[np.complex128]:
     ndarray of complex, shape (n,)
         ``lambda_i = sqrt(mu_i)`` (principal branch) for ``mu`` from
         :func:`square_reduced_eigvals`; the spectrum of ``H`` is ``{lambda_i, -lambda_i}``.
-        Imaginary-axis eigenvalues come out with real part exactly ``0``.
+        With the compiled reduction, imaginary-axis eigenvalues come out with real part exactly ``0``.
 
     Raises
     ------
