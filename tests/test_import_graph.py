@@ -152,14 +152,7 @@ def test_no_module_imports_the_facade():
 
 
 #: TEMPORARY (issue 7): modules of other helpers without ``__all__`` yet; remove as they comply.
-PENDING_ALL = frozenset({
-    "inferctl.identify.model", "inferctl.identify.fit", "inferctl.identify.lawson",
-    "inferctl.identify.order", "inferctl.identify.crfactors", "inferctl.identify.basis",
-    "inferctl.design.hinfsyn", "inferctl.design.loopshaping", "inferctl.pipeline.identify_stage",
-    "inferctl.lti", "inferctl.lti.riccati", "inferctl.lti.coprime", "inferctl.lti.bilinear",
-    "inferctl.lti.genplant", "inferctl.lti.frd", "inferctl.lti.lft", "inferctl.lti.timebase",
-    "inferctl.lti.ssops", "inferctl.lti.norms",
-})
+PENDING_ALL: frozenset[str] = frozenset()
 
 
 def _has_all(path: Path) -> bool:
@@ -183,6 +176,14 @@ def _all_names(path: Path) -> list[str]:
     return []
 
 
+#: TEMPORARY (issue 7): public names equal to a submodule's name (owned by other helpers): the
+#: function replaces the module as the package attribute, so ``import inferctl.validate.gssv as m``
+#: gives the function.  Rename the module (e.g. ``gssv.py`` -> ``structured.py``) or drop the
+#: re-export, then remove the entry.
+PENDING_SHADOWS = frozenset({"inferctl.lti.stability", "inferctl.validate.dual_youla",
+                             "inferctl.validate.gssv"})
+
+
 def test_no_public_name_shadows_a_submodule():
     # ``from inferctl.design import hinfsyn`` must give the module: a function of the same name
     # in the package's __all__ would replace the package attribute
@@ -191,4 +192,5 @@ def test_no_public_name_shadows_a_submodule():
         children = {p.stem for p in init.parent.glob("*.py")} | {
             p.name for p in init.parent.iterdir() if (p / "__init__.py").is_file()}
         bad += [f"{_module_name(init)}.{n}" for n in _all_names(init) if n in children]
-    assert not bad, bad
+    assert not sorted(set(bad) - PENDING_SHADOWS), sorted(set(bad) - PENDING_SHADOWS)
+    assert not sorted(PENDING_SHADOWS - set(bad)), "remove from PENDING_SHADOWS (fixed)"

@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 
 from inferctl.design.best import best_achievable
+from inferctl.design.criteria import closed_loop_rz
 from inferctl.design.evaluate import criteria_on_frd, to_sampling_time
 from inferctl.design.nominal import design_nominal
 from inferctl.design.prefilter import dc_prefilter, scale_reference
-from inferctl.design.criteria import closed_loop_rz
 from inferctl.design.weights import Weights
 from inferctl.lti.frd import FrequencyResponse
 
