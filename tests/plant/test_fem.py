@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from inferctl.errors import DataError
-from inferctl.plant.beam import Beam, eigenfrequencies_hz, mode_shapes
+from inferctl.plant.beam import Beam, BeamGeometry, eigenfrequencies_hz, mode_shapes
 from inferctl.plant.fem import (
     GroundSpring,
     Oscillator,
@@ -72,8 +72,6 @@ def test_point_masses_off_node_give_exact_rigid_mass_and_inertia():
 
 def test_single_spring_mass_oscillator_frequency():
     # rigid beam limit: a very stiff beam on one spring at its centre -> sqrt(k/M)
-    from inferctl.plant.beam import BeamGeometry
-
     beam = Beam(BeamGeometry(0.5, 0.02, 0.05))
     k = 500.0
     fem = assemble(beam, 4, springs=[GroundSpring(0.25, k)])
