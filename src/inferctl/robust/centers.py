@@ -1,0 +1,249 @@
+"""Optimal D-scaling by the method of centers (generalized-eigenvalue form), vectorized.
+
+The D-scaled upper bound of ``mu`` is a generalized eigenvalue problem (Doyle 1982; Fan, Tits &
+Doyle 1991; Boyd & El Ghaoui 1993)::
+
+    mu_ub(M)^2 = min t   s.t.   M^H X_L M <= t X_R,   X = D^H D > 0 commuting with Delta.
+
+For skewed ``mu`` (thesis Def. 7.1, eq. (7.5)) only the free (performance) columns carry ``t``::
+
+    mu_s_ub(M)^2 = min t   s.t.   M^H X_L M <= diag(t X_R,free, X_R,fixed).
+
+Both are quasi-convex in ``X``.  The method of centers (Boyd & El Ghaoui 1993) solves them: at a
+level ``t_k`` above the optimum, Newton's method (damped, so it stays feasible; the log-det
+barrier is self-concordant) finds the analytic center ``X_k`` of the feasible set; the smallest
+``t`` feasible at ``X_k`` (a generalized eigenvalue, or a Schur complement of the fixed columns
+for skewed ``mu``) is an upper bound attained by ``D_k``; the next level is
+``t_{k+1} = t(X_k) + theta (t_k - t(X_k))``.  Every frequency is one problem; all frequencies are
+advanced together in one batch (numpy), converged ones are frozen.  Derivation: docs/robust.md.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from inferctl.robust.blocks import BlockStructure
+from inferctl.robust.scalings import ScalingBasis
+
+__all__ = ["CentersOptions", "CentersResult", "level_of", "solve_centers"]
+
+Array = NDArray[np.float64]
+CArray = NDArray[np.complex128]
+
+
+@dataclass(frozen=True)
+class CentersOptions:
+    """Options of the method of centers.
+
+    Attributes
+    ----------
+    rtol : float
+        Stop when ``t_k - t(X_k) <= rtol * t(X_k)`` (the level gap, relative).
+    max_outer : int
+        Bound on level updates.
+    max_newton : int
+        Bound on Newton steps per level.
+    theta : float
+        Level update ``t_{k+1} = t(X_k) + theta (t_k - t(X_k))``, in ``(0, 1)``.
+    weight : float
+        Weight of the level constraint's barrier relative to the positivity barriers (a larger
+        weight pushes the center away from the level constraint: faster decrease).
+    kappa : float
+        Box ``X <= kappa`` on the scalings (relative to the normalized one) that keeps the
+        feasible set bounded, so the analytic center exists.
+    """
+
+    rtol: float = 1e-7
+    max_outer: int = 400
+    max_newton: int = 40
+    theta: float = 0.2
+    weight: float = 8.0
+    kappa: float = 1e10
+
+
+@dataclass(frozen=True)
+class CentersResult:
+    """Result of :func:`solve_centers` (per frequency).
+
+    Attributes
+    ----------
+    t : ndarray, shape (n_freq,)
+        Level ``t(X)`` attained by the returned scalings (``inf`` if none is feasible).
+    p : ndarray, shape (n_freq, q)
+        Scaling parameters (``X = sum p_i E_i``).
+    outer : ndarray of int, shape (n_freq,)
+        Level updates used.
+    converged : ndarray of bool, shape (n_freq,)
+        Gap below ``rtol`` within the bounds.
+    """
+
+    t: Array
+    p: Array
+    outer: NDArray[np.intp]
+    converged: NDArray[np.bool_]
+
+
+def _isqrt_h(X: CArray) -> tuple[CArray, Array]:
+    """``X^{-1/2}`` of Hermitian matrices and their smallest eigenvalues (nan-safe)."""
+    lam, V = np.linalg.eigh(X)
+    ok = lam > 0
+    lp = np.where(ok, lam, 1.0)
+    Xi = (V * (1.0 / np.sqrt(lp))[..., None, :]) @ np.conj(np.swapaxes(V, -1, -2))
+    return Xi, lam[..., 0]
+
+
+def _split(structure: BlockStructure) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    free = structure.indices(False)
+    fixed = structure.indices(True)
+    pc = structure.col_index(free) if free else np.zeros(0, np.intp)
+    fc = structure.col_index(fixed) if fixed else np.zeros(0, np.intp)
+    return pc, fc
+
+
+def level_of(M: CArray, p: Array, structure: BlockStructure, basis: ScalingBasis) -> Array:
+    """Smallest level ``t`` feasible at the scalings ``p`` (``inf`` where none is).
+
+    Parameters
+    ----------
+    M : ndarray, shape (n_freq, n_z, n_w)
+        Matrices.
+    p : ndarray, shape (n_freq, q)
+        Scaling parameters.
+    structure : BlockStructure
+        Structure (fixed blocks make it the skewed problem).
+    basis : ScalingBasis
+        Its basis.
+
+    Returns
+    -------
+    ndarray, shape (n_freq,)
+    """
+    XL = np.einsum("fi,iab->fab", p, basis.E_L)
+    XR = np.einsum("fi,iab->fab", p, basis.E_R)
+    C = np.conj(np.swapaxes(M, 1, 2)) @ XL @ M
+    pc, fc = _split(structure)
+    if fc.size == 0:
+        Ri, _ = _isqrt_h(XR)
+        return np.asarray(np.linalg.eigvalsh(Ri @ C @ Ri)[:, -1])
+    Bf = XR[:, fc][:, :, fc] - C[:, fc][:, :, fc]
+    lamB, VB = np.linalg.eigh(Bf)
+    ok = lamB[:, 0] > 1e-14 * np.maximum(1.0, np.abs(lamB[:, -1]))
+    lb = np.where(ok[:, None], lamB, 1.0)
+    Binv = (VB * (1.0 / lb)[:, None, :]) @ np.conj(np.swapaxes(VB, 1, 2))
+    Cpf = C[:, pc][:, :, fc]
+    Sch = C[:, pc][:, :, pc] + Cpf @ Binv @ np.conj(np.swapaxes(Cpf, 1, 2))
+    Ri, _ = _isqrt_h(XR[:, pc][:, :, pc])
+    t = np.linalg.eigvalsh(Ri @ Sch @ Ri)[:, -1]
+    return np.asarray(np.where(ok, np.maximum(t, 0.0), np.inf))
+
+
+def _barrier_parts(M: CArray, G: CArray, p: Array, t: Array, structure: BlockStructure,
+                   basis: ScalingBasis, opt: CentersOptions, kap: Array
+                   ) -> tuple[Array, Array, NDArray[np.bool_]]:
+    """Gradient and Hessian (free parameters) of the weighted log-det barrier; feasibility."""
+    ER = basis.E_R
+    c = np.where(basis.fixed_param[None, :], 1.0, t[:, None])  # (f, q)
+    F1i = c[:, :, None, None] * ER[None] - G  # (f, q, n, n)
+    F1 = np.einsum("fi,fiab->fab", p, F1i)
+    Fi, lam1 = _isqrt_h(F1)
+    Xp = np.einsum("fi,iab->fab", p, basis.E_par)
+    Xi, lam2 = _isqrt_h(Xp)
+    S = Xp.shape[-1]
+    Yi, lam3 = _isqrt_h(kap[:, None, None] * np.eye(S) - Xp)
+    ok = (lam1 > 0) & (lam2 > 0) & (lam3 > 0)
+    fr = basis.free
+    A = Fi[:, None] @ F1i[:, fr] @ Fi[:, None]
+    B = Xi[:, None] @ basis.E_par[None, fr] @ Xi[:, None]
+    Cm = Yi[:, None] @ (-basis.E_par[None, fr]) @ Yi[:, None]
+    w = opt.weight
+    g = -(w * np.einsum("fiaa->fi", A) + np.einsum("fiaa->fi", B) + np.einsum("fiaa->fi", Cm)).real
+    H = (w * np.einsum("fiab,fkba->fik", A, A) + np.einsum("fiab,fkba->fik", B, B)
+         + np.einsum("fiab,fkba->fik", Cm, Cm)).real
+    return g, H, ok
+
+
+def _newton_center(M: CArray, G: CArray, p: Array, t: Array, structure: BlockStructure,
+                   basis: ScalingBasis, opt: CentersOptions, kap: Array) -> Array:
+    """Damped Newton steps to the analytic center at level ``t`` (feasibility kept)."""
+    fr = basis.free
+    act = np.ones(p.shape[0], dtype=bool)
+    for _ in range(opt.max_newton):
+        idx = np.nonzero(act)[0]
+        if idx.size == 0:
+            break
+        g, H, _ = _barrier_parts(M[idx], G[idx], p[idx], t[idx], structure, basis, opt, kap[idx])
+        H = H + 1e-14 * np.trace(H, axis1=1, axis2=2)[:, None, None] * np.eye(fr.size)
+        try:
+            dp = -np.linalg.solve(H, g[..., None])[..., 0]
+        except np.linalg.LinAlgError:
+            dp = -g / np.maximum(np.einsum("fii->fi", H), 1e-300)
+        dec = np.sqrt(np.maximum(-np.einsum("fi,fi->f", g, dp), 0.0))
+        step = np.where(dec < 0.25, 1.0, 1.0 / (1.0 + dec))
+        for _h in range(30):  # guard against round-off leaving the domain
+            pn = p[idx].copy()
+            pn[:, fr] += step[:, None] * dp
+            _, _, ok = _barrier_parts(M[idx], G[idx], pn, t[idx], structure, basis, opt, kap[idx])
+            if ok.all():
+                break
+            step = np.where(ok, step, 0.5 * step)
+        pn = p[idx].copy()
+        pn[:, fr] += np.where(ok, step, 0.0)[:, None] * dp
+        p[idx] = pn
+        act[idx[dec < 1e-7]] = False
+    return p
+
+
+def solve_centers(M: CArray, structure: BlockStructure, basis: ScalingBasis, p0: Array,
+                  opt: CentersOptions) -> CentersResult:
+    """Minimize the level ``t`` over the commuting scalings from a feasible start ``p0``.
+
+    Parameters
+    ----------
+    M : ndarray, shape (n_freq, n_z, n_w)
+        Matrices.
+    structure : BlockStructure
+        Structure (fixed blocks: skewed problem).
+    basis : ScalingBasis
+        Its basis.
+    p0 : ndarray, shape (n_freq, q)
+        Start with ``p0[:, i0] = 1`` and ``level_of(p0) < inf``.
+    opt : CentersOptions
+        Options.
+
+    Returns
+    -------
+    CentersResult
+    """
+    nf = M.shape[0]
+    p = p0.copy()
+    t_at = level_of(M, p, structure, basis)
+    best_t, best_p = t_at.copy(), p.copy()
+    outer = np.zeros(nf, dtype=np.intp)
+    conv = np.zeros(nf, dtype=bool)
+    scale = np.max(np.abs(M), axis=(1, 2)) ** 2
+    conv |= ~np.isfinite(t_at) | (t_at <= 1e-28 * np.maximum(scale, 1e-300))
+    if basis.free.size == 0:
+        return CentersResult(t_at, p, outer, np.ones(nf, dtype=bool))
+    Xd = np.einsum("fi,iaa->fa", p, basis.E_par).real
+    kap = opt.kappa * np.maximum(1.0, np.max(Xd, axis=1))
+    t = t_at * (1.0 + 1e-2) + 1e-300
+    G = np.einsum("fab,iac,fcd->fibd", np.conj(M), basis.E_L, M)  # M^H E_i M
+    for _ in range(opt.max_outer):
+        idx = np.nonzero(~conv)[0]
+        if idx.size == 0:
+            break
+        pi = _newton_center(M[idx], G[idx], p[idx], t[idx], structure, basis, opt, kap[idx])
+        ti = level_of(M[idx], pi, structure, basis)
+        p[idx] = pi
+        outer[idx] += 1
+        better = ti < best_t[idx]
+        best_t[idx[better]] = ti[better]
+        best_p[idx[better]] = pi[better]
+        gap = t[idx] - ti
+        done = gap <= opt.rtol * ti
+        conv[idx[done]] = True
+        t[idx] = ti + opt.theta * np.maximum(gap, 0.0)
+    return CentersResult(best_t, best_p, outer, conv)
