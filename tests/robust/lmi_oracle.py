@@ -2,11 +2,13 @@
 
 ``mu_ub(M)^2 = min t`` s.t. ``M^H X_L M <= t X_R`` with ``X`` commuting with the structure
 (Doyle 1982; Packard & Doyle 1993, Sec. 9).  Solved by bisection on ``t``: at each level the SDP
-``min s  s.t.  M^H X_L M - t X_R <= s I,  I <= X <= kappa I`` is feasible (``s < 0``) iff the
+``min s  s.t.  M^H X_L M - t X_R <= s I,  X >= 0,  tr X_R = n_w`` is feasible (``s < 0``) iff the
 level is strictly attainable.  With fixed blocks (skewed mu) only the free columns carry ``t``.
 """
 
 from __future__ import annotations
+
+import warnings
 
 import cvxpy as cp
 import numpy as np
@@ -31,7 +33,7 @@ def _blockdiag(parts: list[object]) -> object:
 
 
 def lmi_upper_bound(M: np.ndarray, structure: BlockStructure, *, rtol: float = 1e-7,
-                    kappa: float = 1e4, skewed: bool = False) -> float:
+                    skewed: bool = False) -> float:
     """Upper bound ``min_D sigma(D_L M D_R^-1)`` (or the skewed level) by cvxpy/Clarabel."""
     L, R, RP, RF = [], [], [], []
     for b in structure.blocks:
@@ -49,12 +51,12 @@ def lmi_upper_bound(M: np.ndarray, structure: BlockStructure, *, rtol: float = 1
         RF.append(Rb if fixed else Rb * 0)
     XL, XR = _blockdiag(L), _blockdiag(R)
     XRp, XRf = _blockdiag(RP), _blockdiag(RF)
-    nz, nw = M.shape
+    nw = M.shape[1]
     s = cp.Variable()
     t = cp.Parameter(nonneg=True)
     C = M.conj().T @ XL @ M
     lhs = C - t * XRp - XRf
-    cons = [lhs << s * np.eye(nw), XL >> np.eye(nz), XL << kappa * np.eye(nz)]
+    cons = [lhs << s * np.eye(nw), XL >> 0, cp.real(cp.trace(XR)) == nw]
     prob = cp.Problem(cp.Minimize(s), cons)
     lo, hi = 0.0, float(np.linalg.norm(M, 2) ** 2) * 1.001 + 1e-12
     if skewed:
@@ -63,10 +65,12 @@ def lmi_upper_bound(M: np.ndarray, structure: BlockStructure, *, rtol: float = 1
         if hi - lo <= rtol * hi:
             break
         t.value = 0.5 * (lo + hi)
-        try:
-            prob.solve(solver="CLARABEL")
-        except cp.error.SolverError:
-            prob.solve(solver="SCS", eps=1e-10, max_iters=200000)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # "solution may be inaccurate": the status is checked
+            try:
+                prob.solve(solver="CLARABEL")
+            except cp.error.SolverError:
+                prob.solve(solver="SCS", eps=1e-9, max_iters=100000)
         if prob.status in ("optimal", "optimal_inaccurate") and s.value is not None and s.value < 0:
             hi = float(t.value)
         else:

@@ -1,0 +1,1 @@
+"""Robust inferential control: structured singular value, skewed mu, D-K iteration (thesis Ch. 7)."""

@@ -22,7 +22,7 @@ from numpy.typing import NDArray
 
 from inferctl.errors import DataError, ShapeError
 
-__all__ = ["Block", "BlockStructure", "full_block", "repeated_scalar", "as_matrix_stack"]
+__all__ = ["Block", "BlockStructure", "as_matrix_stack", "full_block", "repeated_scalar"]
 
 
 @dataclass(frozen=True)
@@ -185,7 +185,7 @@ class BlockStructure:
         return _slices([b.n_w for b in self.blocks])
 
     def indices(self, fixed: bool) -> tuple[int, ...]:
-        """Indices of the fixed (``True``) or the free (``False``) blocks."""
+        """Return the indices of the fixed (``True``) or the free (``False``) blocks."""
         return tuple(j for j, b in enumerate(self.blocks) if b.fixed == fixed)
 
     def sub(self, idx: Sequence[int], *, unfix: bool = False) -> BlockStructure:

@@ -60,7 +60,7 @@ class CentersOptions:
     max_outer: int = 400
     max_newton: int = 40
     theta: float = 0.2
-    weight: float = 8.0
+    weight: float = 30.0
     kappa: float = 1e10
 
 
@@ -140,33 +140,63 @@ def level_of(M: CArray, p: Array, structure: BlockStructure, basis: ScalingBasis
     return np.asarray(np.where(ok, np.maximum(t, 0.0), np.inf))
 
 
-def _barrier_parts(M: CArray, G: CArray, p: Array, t: Array, structure: BlockStructure,
-                   basis: ScalingBasis, opt: CentersOptions, kap: Array
-                   ) -> tuple[Array, Array, NDArray[np.bool_]]:
-    """Gradient and Hessian (free parameters) of the weighted log-det barrier; feasibility."""
-    ER = basis.E_R
+def _chol_inv(X: CArray) -> tuple[CArray, NDArray[np.bool_]]:
+    """``L^{-1}`` with ``X = L L^H`` per matrix; ``ok`` False where ``X`` is not positive definite."""
+    try:
+        L = np.linalg.cholesky(X)
+        ok = np.ones(X.shape[0], dtype=bool)
+    except np.linalg.LinAlgError:
+        lam = np.linalg.eigvalsh(X)[:, 0]
+        ok = np.asarray(lam > 0)
+        L = np.linalg.cholesky(np.where(ok[:, None, None], X, np.eye(X.shape[-1])))
+    n = X.shape[-1]
+    Li = np.linalg.solve(L, np.broadcast_to(np.eye(n, dtype=complex), L.shape))
+    return np.asarray(Li, dtype=complex), ok
+
+
+def _matrices(G: CArray, p: Array, t: Array, basis: ScalingBasis, kap: Array
+              ) -> tuple[CArray, CArray, CArray, CArray]:
+    """Level constraint pieces ``F1_i``, ``F1 = sum p_i F1_i``, ``X`` and ``kappa I - X``."""
     c = np.where(basis.fixed_param[None, :], 1.0, t[:, None])  # (f, q)
-    F1i = c[:, :, None, None] * ER[None] - G  # (f, q, n, n)
+    F1i = c[:, :, None, None] * basis.E_R[None] - G  # (f, q, n, n)
     F1 = np.einsum("fi,fiab->fab", p, F1i)
-    Fi, lam1 = _isqrt_h(F1)
     Xp = np.einsum("fi,iab->fab", p, basis.E_par)
-    Xi, lam2 = _isqrt_h(Xp)
     S = Xp.shape[-1]
-    Yi, lam3 = _isqrt_h(kap[:, None, None] * np.eye(S) - Xp)
-    ok = (lam1 > 0) & (lam2 > 0) & (lam3 > 0)
+    return F1i, F1, Xp, kap[:, None, None] * np.eye(S) - Xp
+
+
+def _feasible(G: CArray, p: Array, t: Array, basis: ScalingBasis, kap: Array) -> NDArray[np.bool_]:
+    _, F1, Xp, Y = _matrices(G, p, t, basis, kap)
+    return np.asarray((np.linalg.eigvalsh(F1)[:, 0] > 0) & (np.linalg.eigvalsh(Xp)[:, 0] > 0)
+                      & (np.linalg.eigvalsh(Y)[:, 0] > 0))
+
+
+def _barrier_derivatives(G: CArray, p: Array, t: Array, basis: ScalingBasis, opt: CentersOptions,
+                         kap: Array) -> tuple[Array, Array]:
+    """Gradient and Hessian (free parameters) of the weighted log-det barrier.
+
+    With ``F = L L^H`` and ``A_i = L^{-1} F_i L^{-H}``: ``d(-log det F)/dp_i = -tr A_i`` and
+    ``d^2/dp_i dp_k = tr(A_i A_k)``, summed over the three barriers (level constraint weighted).
+    """
+    F1i, F1, Xp, Y = _matrices(G, p, t, basis, kap)
     fr = basis.free
-    A = Fi[:, None] @ F1i[:, fr] @ Fi[:, None]
-    B = Xi[:, None] @ basis.E_par[None, fr] @ Xi[:, None]
-    Cm = Yi[:, None] @ (-basis.E_par[None, fr]) @ Yi[:, None]
+    L1, _ = _chol_inv(F1)
+    L2, _ = _chol_inv(Xp)
+    L3, _ = _chol_inv(Y)
+    L1H = np.conj(np.swapaxes(L1, 1, 2))[:, None]
+    A = L1[:, None] @ F1i[:, fr] @ L1H
+    E = basis.E_par[None, fr]
+    B = L2[:, None] @ E @ np.conj(np.swapaxes(L2, 1, 2))[:, None]
+    Cm = -(L3[:, None] @ E @ np.conj(np.swapaxes(L3, 1, 2))[:, None])
     w = opt.weight
     g = -(w * np.einsum("fiaa->fi", A) + np.einsum("fiaa->fi", B) + np.einsum("fiaa->fi", Cm)).real
     H = (w * np.einsum("fiab,fkba->fik", A, A) + np.einsum("fiab,fkba->fik", B, B)
          + np.einsum("fiab,fkba->fik", Cm, Cm)).real
-    return g, H, ok
+    return g, H
 
 
-def _newton_center(M: CArray, G: CArray, p: Array, t: Array, structure: BlockStructure,
-                   basis: ScalingBasis, opt: CentersOptions, kap: Array) -> Array:
+def _newton_center(G: CArray, p: Array, t: Array, basis: ScalingBasis, opt: CentersOptions,
+                   kap: Array) -> Array:
     """Damped Newton steps to the analytic center at level ``t`` (feasibility kept)."""
     fr = basis.free
     act = np.ones(p.shape[0], dtype=bool)
@@ -174,18 +204,20 @@ def _newton_center(M: CArray, G: CArray, p: Array, t: Array, structure: BlockStr
         idx = np.nonzero(act)[0]
         if idx.size == 0:
             break
-        g, H, _ = _barrier_parts(M[idx], G[idx], p[idx], t[idx], structure, basis, opt, kap[idx])
+        g, H = _barrier_derivatives(G[idx], p[idx], t[idx], basis, opt, kap[idx])
         H = H + 1e-14 * np.trace(H, axis1=1, axis2=2)[:, None, None] * np.eye(fr.size)
         try:
             dp = -np.linalg.solve(H, g[..., None])[..., 0]
         except np.linalg.LinAlgError:
             dp = -g / np.maximum(np.einsum("fii->fi", H), 1e-300)
         dec = np.sqrt(np.maximum(-np.einsum("fi,fi->f", g, dp), 0.0))
+        # damped step 1/(1+dec) stays in the Dikin ellipsoid (self-concordance)
         step = np.where(dec < 0.25, 1.0, 1.0 / (1.0 + dec))
+        ok = np.ones(idx.size, dtype=bool)
         for _h in range(30):  # guard against round-off leaving the domain
             pn = p[idx].copy()
             pn[:, fr] += step[:, None] * dp
-            _, _, ok = _barrier_parts(M[idx], G[idx], pn, t[idx], structure, basis, opt, kap[idx])
+            ok = _feasible(G[idx], pn, t[idx], basis, kap[idx])
             if ok.all():
                 break
             step = np.where(ok, step, 0.5 * step)
@@ -235,7 +267,7 @@ def solve_centers(M: CArray, structure: BlockStructure, basis: ScalingBasis, p0:
         idx = np.nonzero(~conv)[0]
         if idx.size == 0:
             break
-        pi = _newton_center(M[idx], G[idx], p[idx], t[idx], structure, basis, opt, kap[idx])
+        pi = _newton_center(G[idx], p[idx], t[idx], basis, opt, kap[idx])
         ti = level_of(M[idx], pi, structure, basis)
         p[idx] = pi
         outer[idx] += 1

@@ -68,7 +68,8 @@ def scaled_singular_start(M: CArray, up: MuUpperBound) -> tuple[CArray, CArray]:
     B = DL @ M @ np.linalg.inv(DR)
     _, _, Vh = np.linalg.svd(B)
     v = np.conj(Vh[:, 0, :])
-    return np.linalg.solve(DR, v[..., None])[..., 0], np.einsum("fij,fj->fi", DR, v)
+    b = np.asarray(np.linalg.solve(DR, v[..., None])[..., 0], dtype=complex)
+    return b, np.asarray(np.einsum("fij,fj->fi", DR, v), dtype=complex)
 
 
 def mu_bounds(

@@ -59,7 +59,7 @@ def _bnorm(x: CArray, sl: slice) -> Array:
 
 
 def unit_perturbation(a: CArray, w: CArray, structure: BlockStructure) -> CArray:
-    """Unit perturbation ``Q(a, w)`` of the structure aligned with ``a`` (rows) and ``w`` (columns).
+    """Build the unit perturbation ``Q(a, w)`` of the structure aligned with ``a`` (rows) and ``w`` (columns).
 
     Parameters
     ----------

@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 
 from inferctl.robust.blocks import BlockStructure
 
-__all__ = ["ScalingBasis", "scaling_basis", "osborne_start", "scaling_matrices", "d_from_params"]
+__all__ = ["ScalingBasis", "d_from_params", "osborne_start", "scaling_basis", "scaling_matrices"]
 
 Array = NDArray[np.float64]
 CArray = NDArray[np.complex128]
