@@ -148,7 +148,8 @@ def _chol_inv(X: CArray) -> tuple[CArray, NDArray[np.bool_]]:
     except np.linalg.LinAlgError:
         lam = np.linalg.eigvalsh(X)[:, 0]
         ok = np.asarray(lam > 0)
-        L = np.linalg.cholesky(np.where(ok[:, None, None], X, np.eye(X.shape[-1])))
+        L = np.asarray(np.linalg.cholesky(np.where(ok[:, None, None], X, np.eye(X.shape[-1]))),
+                       dtype=complex)
     n = X.shape[-1]
     Li = np.linalg.solve(L, np.broadcast_to(np.eye(n, dtype=complex), L.shape))
     return np.asarray(Li, dtype=complex), ok

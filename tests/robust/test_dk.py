@@ -1,0 +1,106 @@
+"""D-K iteration on a published problem, its bookkeeping, and the error cases."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import control
+import numpy as np
+import pytest
+import sp_distillation as sp
+
+from inferctl.errors import ConvergenceError, ShapeError
+from inferctl.lti.genplant import GeneralizedPlant
+from inferctl.robust.blocks import BlockStructure, full_block
+from inferctl.robust.dk import DKOptions, closed_loop_response, dk_iteration, scaled_plant
+from inferctl.robust.dscale_fit import fit_dscale
+from inferctl.robust.mu_upper import mu_upper_bound
+
+GRID = tuple(np.logspace(-3, 3, 61))
+
+
+@pytest.fixture(scope="module")
+def sp_result():  # type: ignore[no-untyped-def]
+    P, st = sp.plant()
+    return P, st, dk_iteration(P, st, DKOptions(omega_rad_s=GRID, max_iter=4))
+
+
+def test_skogestad_table_8_2_within_5_percent(sp_result) -> None:  # type: ignore[no-untyped-def]
+    # S&P 2005 Table 8.2: peak mu 1.019 after three D-K iterations (reference in sp_distillation)
+    P, st, res = sp_result
+    K, mu_peak, info = res
+    assert mu_peak == pytest.approx(sp.REFERENCE_PEAK_MU, rel=0.05)
+    # first iteration: the H-infinity controller of the unscaled problem, S&P: gamma = 1.1823
+    assert info.iterations[0].gamma == pytest.approx(1.1823, rel=0.01)
+    # the returned peak is that of the returned controller, recomputed independently
+    M = closed_loop_response(P, K, np.asarray(GRID))
+    assert mu_upper_bound(M, st).peak == pytest.approx(mu_peak, rel=1e-6)
+
+
+def test_returned_peak_never_increases(sp_result) -> None:  # type: ignore[no-untyped-def]
+    _, _, res = sp_result
+    peaks = res.info.best_peaks
+    assert all(b <= a for a, b in itertools.pairwise(peaks))
+    assert res.mu_peak == min(it.mu_peak for it in res.info.iterations)
+    assert res.info.stop_reason
+
+
+def test_stop_reasons() -> None:
+    P, st = sp.plant()
+    r = dk_iteration(P, st, DKOptions(omega_rad_s=GRID, max_iter=3, rel_tol=0.5))
+    assert r.info.stop_reason.startswith("converged")
+    # a D-step that cannot help (order-0 scales): the iteration stalls and keeps the best
+    r = dk_iteration(P, st, DKOptions(omega_rad_s=GRID, max_iter=6, max_order=0, max_stall=1,
+                                      rel_tol=0.0))
+    assert r.info.stop_reason.startswith(("stalled", "max_iter", "converged"))
+    assert r.mu_peak == min(it.mu_peak for it in r.info.iterations)
+
+
+def test_scaled_plant_is_d_m_dinv() -> None:
+    # scaled plant with the fitted D's: F_l(P_s, K) = D_L F_l(P, K) D_R^{-1} (identity on a grid)
+    P, st = sp.plant()
+    w = np.logspace(-2, 2, 30)
+    d = 1.0 + 3.0 * w / (1 + w)
+    f = fit_dscale(w, d, P.timebase, max_order=2)
+    Ps = scaled_plant(P, st, {2: f}, 1.0)
+    K = control.ss([[-1.0]], np.ones((1, 2)), np.ones((2, 1)), np.zeros((2, 2))) * 0.01
+    M = closed_loop_response(P, K, w)
+    Ms = closed_loop_response(Ps, K, w)
+    dv = np.asarray(f.sys(1j * w)).reshape(-1)
+    ref = M.copy()
+    ref[:, 2:, :] *= dv[:, None, None]
+    ref[:, :, 2:] /= dv[:, None, None]
+    np.testing.assert_allclose(Ms, ref, rtol=1e-9, atol=1e-12)
+
+
+def _unstable_plant(w_i: float) -> tuple[GeneralizedPlant, BlockStructure]:
+    # G = 1/(s - 1), input uncertainty W_I = w_i (constant), performance 0.1 (y + d), 0.01 u:
+    # robust stability needs ||W_I T||_inf < 1, but ||T||_inf >= 1 for an unstable pole, so no
+    # controller meets w_i >= 1 (closed form: best margin -> 1/w_i)
+    A = np.array([[1.0]])
+    B = np.array([[1.0, 0.0, 1.0]])  # inputs [u_Delta, d, u]
+    C = np.array([[0.0], [0.1], [0.0], [-1.0]])  # outputs [y_Delta, z1, z2, v]
+    D = np.array([[0, 0, w_i], [0, 0.1, 0], [0, 0, 0.01], [0, -1.0, 0]])
+    P = GeneralizedPlant(control.ss(A, B, C, D), n_u=1, n_y=1)
+    st = BlockStructure((full_block(1, fixed=True), full_block(2, 1)))
+    return P, st
+
+
+def test_skewed_synthesis_with_feasible_bound() -> None:
+    P, st = _unstable_plant(0.5)
+    _, mu_s, info = dk_iteration(P, st, DKOptions(n_freq=60, max_iter=4))
+    assert info.skewed and math.isfinite(mu_s)
+    assert info.iterations[info.best_iteration].rs_peak < 1.0
+
+
+def test_uncertainty_bound_no_controller_meets() -> None:
+    P, st = _unstable_plant(2.0)
+    with pytest.raises(ConvergenceError, match=r"robust-stability margin 0\.\d+"):
+        dk_iteration(P, st, DKOptions(n_freq=60, max_iter=3))
+
+
+def test_structure_mismatch() -> None:
+    P, _ = sp.plant()
+    with pytest.raises(ShapeError, match="n_z=3"):
+        dk_iteration(P, BlockStructure((full_block(1), full_block(2))))
