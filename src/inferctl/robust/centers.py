@@ -51,17 +51,21 @@ class CentersOptions:
     weight : float
         Weight of the level constraint's barrier relative to the positivity barriers (a larger
         weight pushes the center away from the level constraint: faster decrease).
+    newton_tol : float
+        Newton decrement at which a center counts as found (an approximate center only slows
+        the level decrease; every returned level is attained by its scalings).
     kappa : float
         Box ``X <= kappa`` on the scalings (relative to the normalized one) that keeps the
         feasible set bounded, so the analytic center exists.
     """
 
-    rtol: float = 1e-7
+    rtol: float = 1e-6
     max_outer: int = 400
     max_newton: int = 40
     theta: float = 0.2
     weight: float = 30.0
     kappa: float = 1e10
+    newton_tol: float = 0.1
 
 
 @dataclass(frozen=True)
@@ -166,10 +170,29 @@ def _matrices(G: CArray, p: Array, t: Array, basis: ScalingBasis, kap: Array
     return F1i, F1, Xp, kap[:, None, None] * np.eye(S) - Xp
 
 
-def _feasible(G: CArray, p: Array, t: Array, basis: ScalingBasis, kap: Array) -> NDArray[np.bool_]:
-    _, F1, Xp, Y = _matrices(G, p, t, basis, kap)
-    return np.asarray((np.linalg.eigvalsh(F1)[:, 0] > 0) & (np.linalg.eigvalsh(Xp)[:, 0] > 0)
-                      & (np.linalg.eigvalsh(Y)[:, 0] > 0))
+def _diagonal(basis: ScalingBasis) -> bool:
+    """Return True when every block is full: ``X = diag(p)``, separable positivity barriers."""
+    return bool(basis.E_par.shape[0] == basis.E_par.shape[1])
+
+
+def _phi(G: CArray, p: Array, t: Array, basis: ScalingBasis, opt: CentersOptions, kap: Array
+         ) -> tuple[Array, NDArray[np.bool_]]:
+    """Barrier value ``-w log det F1 - log det X - log det(kappa - X)`` and feasibility."""
+    c = np.where(basis.fixed_param[None, :], 1.0, t[:, None])
+    F1 = np.einsum("fi,iab->fab", p * c, basis.E_R) - np.einsum("fi,fiab->fab", p, G)
+    lam1 = np.linalg.eigvalsh(F1)
+    if _diagonal(basis):
+        lam2, lam3 = p, kap[:, None] - p
+    else:
+        Xp = np.einsum("fi,iab->fab", p, basis.E_par)
+        lam2 = np.linalg.eigvalsh(Xp)
+        lam3 = np.linalg.eigvalsh(kap[:, None, None] * np.eye(Xp.shape[-1]) - Xp)
+    ok = (lam1[:, 0] > 0) & np.all(lam2 > 0, axis=1) & np.all(lam3 > 0, axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        val = -(opt.weight * np.sum(np.log(np.where(lam1 > 0, lam1, 1.0)), axis=1)
+                + np.sum(np.log(np.where(lam2 > 0, lam2, 1.0)), axis=1)
+                + np.sum(np.log(np.where(lam3 > 0, lam3, 1.0)), axis=1))
+    return np.where(ok, val, np.inf), ok
 
 
 def _barrier_derivatives(G: CArray, p: Array, t: Array, basis: ScalingBasis, opt: CentersOptions,
@@ -179,8 +202,21 @@ def _barrier_derivatives(G: CArray, p: Array, t: Array, basis: ScalingBasis, opt
     With ``F = L L^H`` and ``A_i = L^{-1} F_i L^{-H}``: ``d(-log det F)/dp_i = -tr A_i`` and
     ``d^2/dp_i dp_k = tr(A_i A_k)``, summed over the three barriers (level constraint weighted).
     """
-    F1i, F1, Xp, Y = _matrices(G, p, t, basis, kap)
     fr = basis.free
+    w = opt.weight
+    if _diagonal(basis):
+        c = np.where(basis.fixed_param[None, :], 1.0, t[:, None])
+        F1i = c[:, :, None, None] * basis.E_R[None] - G
+        F1 = np.einsum("fi,fiab->fab", p, F1i)
+        L1, _ = _chol_inv(F1)
+        A = L1[:, None] @ F1i[:, fr] @ np.conj(np.swapaxes(L1, 1, 2))[:, None]
+        x = p[:, fr]
+        y = kap[:, None] - x
+        g = -w * np.einsum("fiaa->fi", A).real - 1.0 / x + 1.0 / y
+        H = w * np.einsum("fiab,fkba->fik", A, A).real
+        H[:, np.arange(fr.size), np.arange(fr.size)] += 1.0 / x**2 + 1.0 / y**2
+        return g, H
+    F1i, F1, Xp, Y = _matrices(G, p, t, basis, kap)
     L1, _ = _chol_inv(F1)
     L2, _ = _chol_inv(Xp)
     L3, _ = _chol_inv(Y)
@@ -189,7 +225,6 @@ def _barrier_derivatives(G: CArray, p: Array, t: Array, basis: ScalingBasis, opt
     E = basis.E_par[None, fr]
     B = L2[:, None] @ E @ np.conj(np.swapaxes(L2, 1, 2))[:, None]
     Cm = -(L3[:, None] @ E @ np.conj(np.swapaxes(L3, 1, 2))[:, None])
-    w = opt.weight
     g = -(w * np.einsum("fiaa->fi", A) + np.einsum("fiaa->fi", B) + np.einsum("fiaa->fi", Cm)).real
     H = (w * np.einsum("fiab,fkba->fik", A, A) + np.einsum("fiab,fkba->fik", B, B)
          + np.einsum("fiab,fkba->fik", Cm, Cm)).real
@@ -211,21 +246,25 @@ def _newton_center(G: CArray, p: Array, t: Array, basis: ScalingBasis, opt: Cent
             dp = -np.linalg.solve(H, g[..., None])[..., 0]
         except np.linalg.LinAlgError:
             dp = -g / np.maximum(np.einsum("fii->fi", H), 1e-300)
-        dec = np.sqrt(np.maximum(-np.einsum("fi,fi->f", g, dp), 0.0))
-        # damped step 1/(1+dec) stays in the Dikin ellipsoid (self-concordance)
-        step = np.where(dec < 0.25, 1.0, 1.0 / (1.0 + dec))
-        ok = np.ones(idx.size, dtype=bool)
-        for _h in range(30):  # guard against round-off leaving the domain
+        slope = np.einsum("fi,fi->f", g, dp)
+        dec = np.sqrt(np.maximum(-slope, 0.0))
+        # backtracking (Armijo) line search on the barrier, from the full Newton step; it
+        # never leaves the domain (the barrier is +inf outside)
+        phi0, _ = _phi(G[idx], p[idx], t[idx], basis, opt, kap[idx])
+        step = np.ones(idx.size)
+        ok = np.zeros(idx.size, dtype=bool)
+        for _h in range(40):
             pn = p[idx].copy()
             pn[:, fr] += step[:, None] * dp
-            ok = _feasible(G[idx], pn, t[idx], basis, kap[idx])
+            phi, feas = _phi(G[idx], pn, t[idx], basis, opt, kap[idx])
+            ok = feas & (phi <= phi0 + 0.25 * step * slope)
             if ok.all():
                 break
             step = np.where(ok, step, 0.5 * step)
         pn = p[idx].copy()
         pn[:, fr] += np.where(ok, step, 0.0)[:, None] * dp
         p[idx] = pn
-        act[idx[dec < 1e-7]] = False
+        act[idx[dec < opt.newton_tol]] = False
     return p
 
 

@@ -51,15 +51,21 @@ class ReducedController:
     error_bound: float
 
 
+def _psd_factor(X: Array) -> Array:
+    lam, V = np.linalg.eigh(0.5 * (X + X.T))
+    return np.asarray(V * np.sqrt(np.clip(lam, 0.0, None)))
+
+
 def _balanced_truncation(A: Array, B: Array, C: Array, D: Array, dt: float | None, order: int
                          ) -> tuple[tuple[Array, Array, Array, Array], Array]:
     sysf = control.ss(A, B, C, D) if dt is None else control.ss(A, B, C, D, dt)
     P, Q = gramians(sysf)
-    # square-root balancing: P = R R^T, Q = S S^T, svd(S^T R) = U Sigma V^T
-    R = np.linalg.cholesky(P + 1e-300 * np.eye(P.shape[0])) if P.size else P
-    S = np.linalg.cholesky(Q + 1e-300 * np.eye(Q.shape[0])) if Q.size else Q
+    # square-root balancing: P = R R^T, Q = S S^T (symmetric square roots, which exist for
+    # semidefinite Gramians of non-minimal realizations), svd(S^T R) = U Sigma V^T
+    R = _psd_factor(P)
+    S = _psd_factor(Q)
     U, sig, Vt = np.linalg.svd(S.T @ R)
-    r = order
+    r = min(order, int(np.sum(sig > 1e-14 * max(float(sig[0]) if sig.size else 0.0, 1e-300))))
     s = sig[:r]
     Tl = (U[:, :r] / np.sqrt(s)).T @ S.T  # W^T
     Tr = R @ (Vt[:r].T / np.sqrt(s))  # V
@@ -114,7 +120,7 @@ def coprime_balanced_truncation(K: control.StateSpace, order: int) -> ReducedCon
     Dk = DMi @ DN
     Kr = control.ss(Ak, Bk, Ck, Dk) if dt is None else control.ss(Ak, Bk, Ck, Dk, dt)
     bound = 2.0 * float(np.sum(sig[order:])) if sig.size else 0.0
-    return ReducedController(Kr, order, sig, bound)
+    return ReducedController(Kr, int(Kr.nstates), sig, bound)
 
 
 @dataclass(frozen=True, eq=False)
