@@ -55,6 +55,8 @@ from inferctl.plant.fem import (
     modal_analysis,
 )
 
+__all__ = ["REFERENCE_EXCITATION", "ClosedLoopRecord", "DigitalTwin", "TwinParams"]
+
 REFERENCE_EXCITATION = {"rms_a": 1.25, "f_min_hz": 1.0, "f_max_hz": 499.0, "period_s": 1.0}
 """Identification excitation for which the default noise gives ~50 dB output SNR."""
 
@@ -296,6 +298,13 @@ class DigitalTwin:
         Returns
         -------
         DigitalTwin
+            The twin, ready to run closed-loop experiments.
+
+        Examples
+        --------
+        >>> twin = DigitalTwin.build()
+        >>> twin.fs_hz, [round(float(f), 1) for f in twin.modes_hz()[:3]]   # thesis Fig. 2.3: 4-5, 10, 35 Hz
+        (1000.0, [4.5, 10.0, 34.7])
         """
         p = params if params is not None else TwinParams()
         ts = as_positive_float(p.ts_s, "ts_s")
