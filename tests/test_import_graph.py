@@ -180,8 +180,7 @@ def _all_names(path: Path) -> list[str]:
 #: function replaces the module as the package attribute, so ``import inferctl.validate.gssv as m``
 #: gives the function.  Rename the module (e.g. ``gssv.py`` -> ``structured.py``) or drop the
 #: re-export, then remove the entry.
-PENDING_SHADOWS = frozenset({"inferctl.lti.stability", "inferctl.validate.dual_youla",
-                             "inferctl.validate.gssv"})
+PENDING_SHADOWS: frozenset[str] = frozenset()
 
 
 def test_no_public_name_shadows_a_submodule():
