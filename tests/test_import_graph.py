@@ -176,6 +176,13 @@ def _all_names(path: Path) -> list[str]:
     return []
 
 
+#: TEMPORARY (issue 7): public names equal to a submodule's name (owned by other helpers): the
+#: function replaces the module as the package attribute, so ``import inferctl.validate.gssv as m``
+#: gives the function.  Rename the module (e.g. ``gssv.py`` -> ``structured.py``) or drop the
+#: re-export, then remove the entry.
+PENDING_SHADOWS: frozenset[str] = frozenset()
+
+
 def test_no_public_name_shadows_a_submodule():
     # ``from inferctl.design import hinfsyn`` must give the module: a function of the same name
     # in the package's __all__ would replace the package attribute
@@ -184,4 +191,5 @@ def test_no_public_name_shadows_a_submodule():
         children = {p.stem for p in init.parent.glob("*.py")} | {
             p.name for p in init.parent.iterdir() if (p / "__init__.py").is_file()}
         bad += [f"{_module_name(init)}.{n}" for n in _all_names(init) if n in children]
-    assert not bad, bad
+    assert not sorted(set(bad) - PENDING_SHADOWS), sorted(set(bad) - PENDING_SHADOWS)
+    assert not sorted(PENDING_SHADOWS - set(bad)), "remove from PENDING_SHADOWS (fixed)"
