@@ -300,7 +300,20 @@ def _pct(x: Any) -> str:
     return "-" if x is None else f"{100 * x:.1f} %"
 
 
-def _table(v: Mapping[str, Any]) -> Table:
+def _coverage_outside(v: Mapping[str, Any], d: Mapping[str, Any], blk: str,
+                      lo_hz: float = 120.0, hi_hz: float = 200.0) -> str:
+    """Coverage of the consistent gamma by the truth away from the bracket's band (Hz)."""
+    key = f"truth_envelope_delta_{blk}"
+    if key not in d:
+        return "-"
+    env = v["envelope"]
+    f = _f(env["freqs_hz"])
+    keep = (f < lo_hz) | (f > hi_hz)
+    inside = _f(d[key])[keep] <= _f(env[f"gamma_{blk}_consistent"])[keep] * (1 + 1e-9)
+    return _pct(float(np.mean(inside)))
+
+
+def _table(v: Mapping[str, Any], fig69: Mapping[str, Any]) -> Table:
     cov = v.get("coverage_truth", {})
     ou, oz = v["overbound_u"], v["overbound_z"]
     per = v["per_dataset"]
@@ -325,6 +338,8 @@ def _table(v: Mapping[str, Any]) -> Table:
          f"{_pct(cov.get('gamma_u'))}, {_pct(cov.get('gamma_z'))}"),
         ("truth inside the consistent gamma (u, z)", "-",
          f"{_pct(cov.get('gamma_u_consistent'))}, {_pct(cov.get('gamma_z_consistent'))}"),
+        ("truth inside the consistent gamma away from the bracket, 120-200 Hz left out (u, z)", "-",
+         f"{_coverage_outside(v, fig69, 'u')}, {_coverage_outside(v, fig69, 'z')}"),
         ("truth inside the overbound, 10x finer grid (u, z)", "-",
          f"{_pct(cov.get('overbound_u'))}, {_pct(cov.get('overbound_z'))}"),
         ("frequencies where the data contradict the disturbance model (kappa > 1)", "-", str(n_inc)),
@@ -393,5 +408,5 @@ def validation_section(r: Mapping[str, Any]) -> Section:
              _fig_plants(figs["fig6_12"], figs["fig6_11"]["data"], "model set (overbounds), exact"))
     for line in _outside_text(v):
         s.text(line)
-    s.table(_table(v))
+    s.table(_table(v, figs["fig6_9"]))
     return s
