@@ -6,7 +6,8 @@ damping uniform in [1e-4, 1e-2], random B and C, seed 0), both continuous and di
 zero-order hold, and two smaller systems.  Times are the minimum over repeated calls in one
 process (ms, single-threaded BLAS); "ratio" is AB13DD time / ours (> 1: ours faster); "rel. diff"
 is ``|ours - AB13DD| / AB13DD``.  python-control's ``norm(sys, "inf", method="scipy")`` (its own
-Hamiltonian bisection, used when slycot is absent; ``tol=1e-10``) is timed once per row.
+Hamiltonian bisection, used when slycot is absent; ``tol=1e-10``) is timed once per row; it
+returns ``inf`` when a pole is within ``1e-8`` of the unit circle (``numpy.isclose``).
 
 Run: ``OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 .venv-dev/bin/python benchmarks/bench_norms.py``.
 """
@@ -87,8 +88,9 @@ def pc_norm_ms(sys):
 
 
 def main():
-    print("| case | states | ours [ms] | AB13DD [ms] | ratio | rel. diff | python-control scipy [ms] |")
-    print("|---|---|---|---|---|---|---|")
+    print("| case | states | ours [ms] | AB13DD [ms] | ratio | rel. diff | python-control scipy [ms] "
+          "| its rel. diff |")
+    print("|---|---|---|---|---|---|---|---|")
     for name, sys in cases():
         ours = hinf_norm(sys).value
         t_ours = best_ms(lambda s=sys: hinf_norm(s))
@@ -98,9 +100,10 @@ def main():
             ref = ab13dd(sys)
             t_ref = best_ms(lambda s=sys: ab13dd(s))
             ratio, diff = t_ref / t_ours, abs(ours - ref) / ref
-        t_pc, _ = pc_norm_ms(sys)
+        t_pc, v_pc = pc_norm_ms(sys)
+        pc_diff = "inf returned" if math.isinf(v_pc) else f"{abs(v_pc - ours) / ours:.1e}"
         print(f"| {name} | {sys.nstates} | {t_ours:.2f} | {t_ref:.2f} | {ratio:.2f}x | {diff:.1e} | "
-              f"{t_pc:.0f} |")
+              f"{t_pc:.0f} | {pc_diff} |")
 
 
 if __name__ == "__main__":

@@ -190,11 +190,12 @@ def sigma_exact(mod: Model, omega: Array) -> Array:
     lhs = 1j * w[:, None, None] * np.eye(n) - A
     Bc = np.broadcast_to(B.astype(complex), (w.size, *B.shape))
     X = np.linalg.solve(lhs, Bc)
-    ext = np.clongdouble
-    lhs_x = 1j * w.astype(np.longdouble)[:, None, None] * np.eye(n, dtype=np.longdouble) - A.astype(ext)
-    R = B.astype(ext) - lhs_x @ X.astype(ext)
-    Xr = X.astype(ext) + np.linalg.solve(lhs, R.astype(complex)).astype(ext)
-    G = C.astype(ext) @ Xr + mod.D.astype(ext)
+    # residual B - (j w I - A) X = B - j w X + A X, and C X, in extended precision
+    Xe = X.astype(np.clongdouble)
+    Ae = A.astype(np.longdouble)
+    R = B.astype(np.longdouble) - 1j * w.astype(np.longdouble)[:, None, None] * Xe + Ae @ Xe
+    Xr = Xe + np.linalg.solve(lhs, R.astype(complex)).astype(np.clongdouble)
+    G = C.astype(np.longdouble) @ Xr + mod.D.astype(np.longdouble)
     return _smax(G.astype(complex))
 
 

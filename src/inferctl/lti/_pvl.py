@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["HAVE_NUMBA", "pvl_reduce"]
+__all__ = ["HAVE_NUMBA", "hessenberg_eigvals", "pvl_reduce"]
 
 try:
     import llvmlite.binding as _llvm
@@ -36,6 +36,7 @@ try:
     # symbol name so that the compiled kernel can be cached on disk.
     for _name in ("dgemv", "dger"):
         _llvm.add_symbol(f"inferctl_{_name}", get_cython_function_address("scipy.linalg.cython_blas", _name))
+    _llvm.add_symbol("inferctl_dhseqr", get_cython_function_address("scipy.linalg.cython_lapack", "dhseqr"))
     HAVE_NUMBA = True
 except (ImportError, ValueError, AttributeError):  # pragma: no cover - only without numba/BLAS
     HAVE_NUMBA = False
@@ -75,6 +76,55 @@ def _blas_dgemv(typingctx, a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10):  # noqa
 def _blas_dger(typingctx, a0, a1, a2, a3, a4, a5, a6, a7, a8):  # noqa: ANN001, ANN202
     """Typed call of Fortran ``dger`` (all 9 arguments are addresses)."""
     return types.void(a0, a1, a2, a3, a4, a5, a6, a7, a8), _codegen("inferctl_dger", 9)
+
+
+@intrinsic
+def _lapack_dhseqr(typingctx, a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11, a12, a13):  # noqa: ANN001, ANN202
+    """Typed call of Fortran ``dhseqr`` (all 14 arguments are addresses)."""
+    return (types.void(a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11, a12, a13),
+            _codegen("inferctl_dhseqr", 14))
+
+
+@njit(cache=True)
+def hessenberg_eigvals(Mt: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64], int]:
+    """Eigenvalues of an upper Hessenberg ``M`` by LAPACK ``dhseqr`` (no balancing, no reduction).
+
+    Parameters
+    ----------
+    Mt : ndarray, shape (n, n), C-contiguous
+        ``M^T`` (row-major ``M^T`` is column-major ``M``); overwritten.
+
+    Returns
+    -------
+    tuple
+        ``(real parts, imaginary parts, info)``; ``info != 0``: the QR iteration failed.
+    """
+    n = Mt.shape[0]
+    ib = np.zeros(8, dtype=np.int32)
+    ib[0] = n
+    ib[1] = 1
+    ib[2] = n
+    ib[3] = n  # ldh
+    ib[4] = 1  # ldz
+    ib[5] = -1  # lwork: query
+    ch = np.zeros(2, dtype=np.uint8)
+    ch[0] = 69  # "E": eigenvalues only
+    ch[1] = 78  # "N": no Schur vectors
+    wr = np.zeros(n)
+    wi = np.zeros(n)
+    z = np.zeros(1)
+    work = np.zeros(max(1, 11 * n))
+    p = ib.ctypes.data
+    c = ch.ctypes.data
+    _lapack_dhseqr(c, c + 1, p, p + 4, p + 8, Mt.ctypes.data, p + 12, wr.ctypes.data,  # type: ignore[call-arg]
+                   wi.ctypes.data, z.ctypes.data, p + 16, work.ctypes.data, p + 20, p + 24)
+    need = int(work[0])
+    if need > work.shape[0]:
+        work = np.zeros(need)
+    ib[5] = work.shape[0]
+    _lapack_dhseqr(c, c + 1, p, p + 4, p + 8, Mt.ctypes.data, p + 12, wr.ctypes.data,
+                   wi.ctypes.data, z.ctypes.data, p + 16, work.ctypes.data, p + 20, p + 24)
+    return wr, wi, int(ib[6])
 
 
 @njit(cache=True)

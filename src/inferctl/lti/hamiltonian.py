@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from inferctl.errors import ShapeError
-from inferctl.lti._pvl import HAVE_NUMBA, pvl_reduce
+from inferctl.lti._pvl import HAVE_NUMBA, hessenberg_eigvals, pvl_reduce
 
 __all__ = ["hamiltonian_eigvals", "square_reduced_eigvals"]
 
@@ -74,7 +74,8 @@ def square_reduced_eigvals(A: Array, G: Array, Q: Array) -> NDArray[np.complex12
     Gw = np.ascontiguousarray(ag - ag.T)
     Qw = np.ascontiguousarray(qa - qa.T)
     pvl_reduce(M, Gw, Qw)
-    mu = np.linalg.eigvals(M)
+    wr, wi, info = hessenberg_eigvals(np.ascontiguousarray(np.triu(M, -1).T))
+    mu = wr + 1j * wi if info == 0 else np.linalg.eigvals(M)
     return np.asarray(mu * (scale * scale), dtype=complex)
 
 
