@@ -29,7 +29,6 @@ __all__ = [
     "NormResult",
     "h2_norm",
     "hankel_norm",
-    "hankel_singular_values",
     "hinf_norm",
     "is_stable",
     "linf_norm",
