@@ -45,8 +45,8 @@ _BOUNDARY_RTOL = 1e-12
 _IMAG_RTOL = 1e-9
 #: safety factor on the error estimate eps ||H||^2 / |lambda| of the square-reduced eigenvalues
 _SR_SAFETY = 1e4
-#: up to this many states the full 2n x 2n eigenvalue problem is cheaper than the reduction
-_SR_MIN_STATES = 40
+#: up to this many states the full 2n x 2n eigenvalue problem is used (cheap; no JIT compilation)
+_SR_MIN_STATES = 60
 
 
 @dataclass(frozen=True)
