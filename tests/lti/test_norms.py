@@ -51,6 +51,7 @@ def _ab13dd(sys, dico):
 @pytest.mark.oracle
 def test_against_slycot_ab13dd_continuous_and_discrete():
     rng = np.random.default_rng(11)
+    np.random.seed(11)  # noqa: NPY002 - control.rss draws from numpy's global generator
     worst = 0.0
     for k in range(100):
         n = int(rng.integers(2, 12))
