@@ -15,8 +15,10 @@ each subpackage lists its own in ``__all__``:
 - design: :class:`Weights`, :func:`design_kexp`, :func:`margins`, :func:`four_block_plant`,
   :func:`nine_block_plant`, :func:`hinfsyn`, :func:`design_nominal`, :func:`J4`, :func:`J9`,
   :func:`dc_prefilter`, :func:`best_achievable`;
-- identification: :func:`control_relevant_factors`, :func:`fit_control_relevant`,
-  :func:`select_order`;
+- identification: :func:`identify_control_relevant` (the whole Ch. 4 on a user's FRF),
+  :func:`control_relevant_factors`, :func:`fit_control_relevant`, :func:`select_order`;
+- norms and robustness: :func:`hinf_norm`, :func:`linf_norm`, :func:`ncf_margin`, :func:`h2syn`,
+  :func:`mixed_sensitivity_plant`;
 - the main job: :func:`load_config`, :func:`run_pipeline`.
 """
 
@@ -32,8 +34,11 @@ from inferctl.design import (
     four_block_plant,
     nine_block_plant,
 )
+from inferctl.design.h2syn import H2SynthesisResult, h2syn
 from inferctl.design.hinfsyn import hinfsyn
 from inferctl.design.margins import margins
+from inferctl.design.mixed_sensitivity import mixed_sensitivity_plant
+from inferctl.design.ncf_margin import NcfMargin, ncf_margin
 from inferctl.errors import (
     AssumptionError,
     ConvergenceError,
@@ -42,11 +47,19 @@ from inferctl.errors import (
     ShapeError,
 )
 from inferctl.experiment import RecordedPlant, design_multisine, load_record, run_experiment, save_record
-from inferctl.identify import CRFit, control_relevant_factors, fit_control_relevant, select_order
+from inferctl.identify import (
+    CRFit,
+    FitOptions,
+    IdentificationOptions,
+    control_relevant_factors,
+    fit_control_relevant,
+    identify_control_relevant,
+    select_order,
+)
 from inferctl.lti.frd import FrequencyResponse
 from inferctl.lti.genplant import GeneralizedPlant
 from inferctl.lti.lft import lft_lower
-from inferctl.lti.norms import hinf_norm
+from inferctl.lti.norms import hinf_norm, linf_norm
 from inferctl.pipeline import RunConfig, load_config, run_pipeline
 from inferctl.plant import DigitalTwin, TwinParams
 
@@ -58,9 +71,13 @@ __all__ = [
     "ConvergenceError",
     "DataError",
     "DigitalTwin",
+    "FitOptions",
     "FrequencyResponse",
     "GeneralizedPlant",
+    "H2SynthesisResult",
+    "IdentificationOptions",
     "InferctlError",
+    "NcfMargin",
     "RecordedPlant",
     "RunConfig",
     "ShapeError",
@@ -75,12 +92,17 @@ __all__ = [
     "design_nominal",
     "fit_control_relevant",
     "four_block_plant",
+    "h2syn",
     "hinf_norm",
     "hinfsyn",
+    "identify_control_relevant",
     "lft_lower",
+    "linf_norm",
     "load_config",
     "load_record",
     "margins",
+    "mixed_sensitivity_plant",
+    "ncf_margin",
     "nine_block_plant",
     "run_experiment",
     "run_pipeline",
