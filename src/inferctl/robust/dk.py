@@ -28,7 +28,8 @@ from inferctl.design import hinfsyn as _hinf
 from inferctl.errors import AssumptionError, ConvergenceError, DataError, ShapeError
 from inferctl.lti import lft as _lft
 from inferctl.lti.genplant import GeneralizedPlant
-from inferctl.lti.ssops import evaluate, is_stable
+from inferctl.lti.frd import FrequencyResponse
+from inferctl.lti.ssops import is_stable
 from inferctl.lti.timebase import Discrete
 from inferctl.robust.blocks import BlockStructure
 from inferctl.robust.centers import CentersOptions
@@ -226,10 +227,10 @@ def closed_loop_response(P: GeneralizedPlant, K: control.StateSpace, omega_rad_s
     -------
     ndarray
     """
-    Pf = evaluate(P.sys, omega_rad_s)
-    Kf = evaluate(K, omega_rad_s)
-    cl = _lft.lft_lower(Pf, Kf, partition=_lft.Partition(P.n_u, P.n_y))
-    return np.asarray(cl.data)  # type: ignore[attr-defined]
+    Pf = FrequencyResponse.from_system(P.sys, omega_rad_s)
+    Kf = FrequencyResponse.from_system(K, omega_rad_s)
+    cl = _lft.lft_lower(Pf, Kf, n_u=P.n_u, n_y=P.n_y)
+    return np.asarray(cl.data)
 
 
 def _static(n: int, dt: object, gains: Array | None = None) -> control.StateSpace:
