@@ -1,1 +1,38 @@
-"""Robust inferential control: structured singular value, skewed mu, D-K iteration (thesis Ch. 7)."""
+"""Robust inferential control (thesis Ch. 7): structured singular value, skewed mu, D-K iteration.
+
+- :mod:`~inferctl.robust.blocks`: block structures (eq. 3.9, 7.2), fixed (uncertainty) marks.
+- :mod:`~inferctl.robust.mu_upper`, :mod:`~inferctl.robust.mu_lower`, :mod:`~inferctl.robust.mu`:
+  D-scaled upper bound (method of centers, :mod:`~inferctl.robust.centers`), power-iteration
+  lower bound, both with the gap per frequency.
+- :mod:`~inferctl.robust.skewed`: skewed mu (Def. 7.1, eq. 7.5).
+- :mod:`~inferctl.robust.dscale_fit`, :mod:`~inferctl.robust.dk`: D-scale fits and D-K iteration
+  (eq. 7.4, 7.6).
+- :mod:`~inferctl.robust.worst_case`: ``J_WC`` (Table 7.1).
+- :mod:`~inferctl.robust.reduce`: controller reduction (coprime balanced truncation).
+- :mod:`~inferctl.robust.plants`, :mod:`~inferctl.robust.design`: robust four-/nine-block plants
+  from the validated model set and :func:`design_robust`.
+
+Derivations: ``docs/robust.md``.
+"""
+
+from inferctl.robust.blocks import Block, BlockStructure, full_block, repeated_scalar
+from inferctl.robust.centers import CentersOptions
+from inferctl.robust.design import RobustDesign, RobustOptions, design_robust
+from inferctl.robust.dk import DKInfo, DKIteration, DKOptions, DKResult, dk_iteration
+from inferctl.robust.dscale_fit import DScaleFit, fit_dscale
+from inferctl.robust.mu import MuBounds, mu_bounds
+from inferctl.robust.mu_lower import MuLowerBound, mu_lower_bound
+from inferctl.robust.mu_upper import MuUpperBound, mu_upper_bound
+from inferctl.robust.plants import robust_four_block_plant, robust_nine_block_plant
+from inferctl.robust.reduce import ReductionResult, coprime_balanced_truncation, reduce_controller
+from inferctl.robust.skewed import SkewedMu, skewed_mu
+from inferctl.robust.worst_case import WorstCase, worst_case_of_response, worst_case_performance
+
+__all__ = [
+    "Block", "BlockStructure", "CentersOptions", "DKInfo", "DKIteration", "DKOptions", "DKResult",
+    "DScaleFit", "MuBounds", "MuLowerBound", "MuUpperBound", "ReductionResult", "RobustDesign",
+    "RobustOptions", "SkewedMu", "WorstCase", "coprime_balanced_truncation", "design_robust",
+    "dk_iteration", "fit_dscale", "full_block", "mu_bounds", "mu_lower_bound", "mu_upper_bound",
+    "reduce_controller", "repeated_scalar", "robust_four_block_plant", "robust_nine_block_plant",
+    "skewed_mu", "worst_case_of_response", "worst_case_performance",
+]

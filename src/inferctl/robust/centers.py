@@ -64,7 +64,7 @@ class CentersOptions:
     max_newton: int = 40
     theta: float = 0.2
     weight: float = 30.0
-    kappa: float = 1e10
+    kappa: float = 1e8
     newton_tol: float = 0.1
 
 
@@ -300,7 +300,7 @@ def solve_centers(M: CArray, structure: BlockStructure, basis: ScalingBasis, p0:
     if basis.free.size == 0:
         return CentersResult(t_at, p, outer, np.ones(nf, dtype=bool))
     Xd = np.einsum("fi,iaa->fa", p, basis.E_par).real
-    kap = opt.kappa * np.maximum(1.0, np.max(Xd, axis=1))
+    kap = np.maximum(opt.kappa, 10.0 * np.max(Xd, axis=1))
     t = t_at * (1.0 + 1e-2) + 1e-300
     G = np.einsum("fab,iac,fcd->fibd", np.conj(M), basis.E_L, M)  # M^H E_i M
     for _ in range(opt.max_outer):

@@ -27,8 +27,8 @@ from numpy.typing import NDArray
 from inferctl.design import hinfsyn as _hinf
 from inferctl.errors import AssumptionError, ConvergenceError, DataError, ShapeError
 from inferctl.lti import lft as _lft
-from inferctl.lti.genplant import GeneralizedPlant
 from inferctl.lti.frd import FrequencyResponse
+from inferctl.lti.genplant import GeneralizedPlant
 from inferctl.lti.ssops import is_stable
 from inferctl.lti.timebase import Discrete
 from inferctl.robust.blocks import BlockStructure

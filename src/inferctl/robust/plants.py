@@ -32,8 +32,12 @@ from inferctl.lti.ssops import ss_data
 from inferctl.lti.timebase import Discrete, timebase_of
 from inferctl.robust.blocks import BlockStructure, full_block
 
-__all__ = ["robust_nine_block_plant", "robust_four_block_plant", "NINE_BLOCK_STRUCTURE",
-           "FOUR_BLOCK_STRUCTURE"]
+__all__ = [
+    "FOUR_BLOCK_STRUCTURE",
+    "NINE_BLOCK_STRUCTURE",
+    "robust_four_block_plant",
+    "robust_nine_block_plant",
+]
 
 #: ``Delta_bar_z``, ``Delta_bar_u`` (fixed, unit bound) and the 3x3 performance block (eq. 6.27).
 NINE_BLOCK_STRUCTURE = BlockStructure((full_block(1, fixed=True), full_block(1, fixed=True),

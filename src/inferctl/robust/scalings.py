@@ -160,7 +160,7 @@ def osborne_start(M: CArray, structure: BlockStructure, basis: ScalingBasis, *,
             c = np.exp(2 * (logd - logd[:, i : i + 1])) * N2[:, :, i]  # column i
             rn, cn = r.sum(axis=1) + tiny[:, 0], c.sum(axis=1) + tiny[:, 0]
             logd[:, i] += 0.25 * (np.log(cn) - np.log(rn))
-        logd = np.clip(logd - logd[:, :1], -15.0, 15.0)
+        logd = np.clip(logd - logd[:, :1], -7.0, 7.0)  # d^2 within 1e+-6, inside the box
     d2 = np.exp(2 * logd)  # X_j = d_j^2 I
     p = np.zeros((nf, basis.q))
     for i in range(basis.q):

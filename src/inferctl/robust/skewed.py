@@ -134,7 +134,9 @@ def _start(M: CArray, st: BlockStructure, rs: MuUpperBound) -> tuple[Array, NDAr
     p = osborne_start(M, st, basis)
     fixed = st.indices(True)
     # copy the fixed blocks' scalings of the sub-problem (same parameter order within blocks)
-    sub_params = rs.params
+    # where the fixed blocks' mu is negligible (e.g. 0 for the dual-Youla set with K_exp) any
+    # scaling certifies it: take 1 rather than the arbitrary (possibly extreme) optimizer output
+    sub_params = np.where((rs.value <= 1e-8)[:, None], 1.0, rs.params)
     k_sub = 0
     for j in fixed:
         idx = np.nonzero(basis.block_of == j)[0]

@@ -1,0 +1,229 @@
+"""Robust controllers ``K4_RP``, ``K9_RP`` by skewed-mu D-K iteration and Table 7.1 (thesis Ch. 7).
+
+:func:`design_robust` takes the identified model, ``K_exp``, the synthesis weights and the
+validated overbounds ``W_u``, ``W_z`` (Ch. 6), builds the model set in the coordinates of the
+identification (:func:`inferctl.validate.youla.dual_youla_identified`,
+:func:`inferctl.validate.interconnect.uncertain_plant_weighted`), the robust four- and nine-block
+plants (:mod:`inferctl.robust.plants`), and runs skewed-mu D-K iteration (eq. (7.6)) on both.
+Every controller is graded by ``J`` on the nominal model (``P4_CR``, ``P9_CR``, eq. (3.5),
+(3.14)) and by ``J_WC`` on the sets (``P4``, ``P9``): the columns of Table 7.1.  Optionally the
+DC-tracking variant ``K9_RP_dc = [c K1, K2]`` and reduced-order controllers are added.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+import control
+import numpy as np
+from numpy.typing import NDArray
+
+from inferctl.design.criteria import J4, J9
+from inferctl.design.prefilter import dc_prefilter, scale_reference
+from inferctl.design.problems import as_controller_12, final_controller, shaped_controller
+from inferctl.design.weights import Weights
+from inferctl.lti.genplant import GeneralizedPlant
+from inferctl.lti.timebase import Discrete, timebase_of
+from inferctl.robust.blocks import BlockStructure
+from inferctl.robust.dk import DKInfo, DKOptions, dk_iteration
+from inferctl.robust.plants import robust_four_block_plant, robust_nine_block_plant
+from inferctl.robust.reduce import ReductionResult, reduce_controller
+from inferctl.robust.worst_case import WorstCase, worst_case_performance
+from inferctl.validate.interconnect import uncertain_plant_weighted
+from inferctl.validate.youla import dual_youla_identified
+
+__all__ = ["TABLE_7_1_ROWS", "RobustDesign", "RobustOptions", "design_robust", "robust_grid_rad_s"]
+
+Array = NDArray[np.float64]
+TABLE_7_1_ROWS = ("K_exp", "K4_NP", "K9_NP", "K4_RP", "K9_RP")
+
+
+@dataclass(frozen=True)
+class RobustOptions:
+    """Options of :func:`design_robust`.
+
+    Attributes
+    ----------
+    dk : DKOptions
+        D-K iteration options (its grid defaults to :attr:`freqs_hz`).
+    freqs_hz : tuple of float, optional
+        Analysis grid in Hz (default: ``n_freq`` log-spaced from 0.1 Hz to just below Nyquist,
+        or to 1 kHz in continuous time).
+    n_freq : int
+        Points of the default grid.
+    dc_tracking : bool
+        Also grade ``K9_RP_dc = [c K1, K2]`` with ``c`` from the model's DC gain.
+    reduce : bool
+        Also reduce ``K4_RP`` and ``K9_RP`` (coprime balanced truncation) to the lowest order
+        within ``reduce_rel_tol`` of their ``J_WC``.
+    reduce_rel_tol : float
+        Issue 9: 2 %.
+    """
+
+    dk: DKOptions = field(default_factory=lambda: DKOptions(max_iter=6))
+    freqs_hz: tuple[float, ...] | None = None
+    n_freq: int = 150
+    dc_tracking: bool = True
+    reduce: bool = True
+    reduce_rel_tol: float = 0.02
+
+
+@dataclass(frozen=True, eq=False)
+class RobustDesign:
+    """Result of :func:`design_robust`.
+
+    Attributes
+    ----------
+    controllers : dict of str to control.StateSpace
+        Final controllers ``W1 K_s`` (``"K4_RP"``, ``"K9_RP"``, optional ``"K9_RP_dc"``,
+        ``"K4_RP_red"``, ``"K9_RP_red"``).
+    shaped : dict of str to control.StateSpace
+        Their shaped versions ``K_s``, and those of the graded input controllers.
+    dk4, dk9 : DKInfo
+        D-K diagnostics (mu peak per iteration, D-scale orders, stop reason, time).
+    J_model : dict
+        ``{name: {"J4": float or None, "J9": float}}`` on the nominal model (``P4_CR``, ``P9_CR``).
+    J_wc : dict
+        ``{name: {"P4": float or None, "P9": float}}`` worst case over the sets.
+    worst_case : dict
+        ``{name: {"P4": WorstCase or None, "P9": WorstCase}}`` with the curves and reasons.
+    reductions : dict of str to ReductionResult
+        Reduction outcomes (orders tried, Hankel singular values).
+    omega_rad_s : ndarray
+        Analysis grid (rad/s).
+    plants : dict of str to GeneralizedPlant
+        ``"P4"``, ``"P9"``: the robust generalized plants.
+    """
+
+    controllers: dict[str, control.StateSpace]
+    shaped: dict[str, control.StateSpace]
+    dk4: DKInfo
+    dk9: DKInfo
+    J_model: dict[str, dict[str, float | None]]
+    J_wc: dict[str, dict[str, float | None]]
+    worst_case: dict[str, dict[str, WorstCase | None]]
+    reductions: dict[str, ReductionResult]
+    omega_rad_s: Array = field(repr=False)
+    plants: dict[str, GeneralizedPlant] = field(repr=False, default_factory=dict)
+
+    def table_7_1(self) -> list[tuple[str, float | None, float | None, float | None, float | None]]:
+        """Rows ``(name, J(P4_CR), J(P9_CR), J_WC(P4), J_WC(P9))`` in the order of Table 7.1.
+
+        Returns
+        -------
+        list of tuple
+            ``None`` where a column does not apply (1x2 controllers on the four-block problem).
+        """
+        names = [n for n in (*TABLE_7_1_ROWS, "K9_RP_dc", "K4_RP_red", "K9_RP_red")
+                 if n in self.J_wc]
+        return [(n, self.J_model[n]["J4"], self.J_model[n]["J9"], self.J_wc[n]["P4"],
+                 self.J_wc[n]["P9"]) for n in names]
+
+
+def robust_grid_rad_s(model: control.StateSpace, n_freq: int) -> Array:
+    """Default analysis grid (rad/s): 0.1 Hz to just below Nyquist (or 1 kHz), log-spaced.
+
+    Parameters
+    ----------
+    model : control.StateSpace
+        The model (its time base sets the top).
+    n_freq : int
+        Number of points.
+
+    Returns
+    -------
+    ndarray
+    """
+    tb = timebase_of(model)
+    top_hz = 0.98 * tb.nyquist_rad_s / (2 * np.pi) if isinstance(tb, Discrete) else 1e3
+    return 2 * np.pi * np.geomspace(0.1, top_hz, n_freq)
+
+
+def _wc(P: GeneralizedPlant, st: BlockStructure, Ks: control.StateSpace, om: Array) -> WorstCase:
+    return worst_case_performance(P, Ks, st, om)
+
+
+def design_robust(
+    model: control.StateSpace,
+    kexp: control.StateSpace,
+    weights: Weights,
+    W_u: control.LTI,
+    W_z: control.LTI,
+    options: RobustOptions | None = None,
+    *,
+    nominal_shaped: dict[str, control.StateSpace] | None = None,
+) -> RobustDesign:
+    """Robust controllers by skewed-mu D-K iteration on the validated model set (Ch. 7).
+
+    Parameters
+    ----------
+    model : control.StateSpace
+        Identified physical model ``u -> [z, y]`` (the nominal model of the set).
+    kexp : control.StateSpace
+        Experimental controller (final, SISO; the controller of the dual-Youla set, Thm 6.1).
+    weights : Weights
+        Synthesis weights (as for the nominal designs).
+    W_u, W_z : control.LTI
+        Stable overbounds of ``|Delta_u|``, ``|Delta_z|`` (Sec. 6.3), model time base.
+    options : RobustOptions, optional
+        Grid, D-K options, variants.
+    nominal_shaped : dict, optional
+        Shaped nominal controllers to grade as well, e.g. ``{"K4_NP": K4_s, "K9_NP": K9_s}``.
+
+    Returns
+    -------
+    RobustDesign
+
+    Raises
+    ------
+    ConvergenceError
+        No controller is robustly stable for the validated bound (message: best margin found).
+    AssumptionError
+        ``K_exp`` does not stabilize the model (the dual-Youla premise, Thm 6.1).
+    """
+    opt = options or RobustOptions()
+    om = (2 * np.pi * np.asarray(opt.freqs_hz, dtype=float) if opt.freqs_hz is not None
+          else robust_grid_rad_s(model, opt.n_freq))
+    dko = (opt.dk if opt.dk.omega_rad_s is not None
+           else dataclasses.replace(opt.dk, omega_rad_s=tuple(om[:: max(1, om.size // 100)])))
+    ks_exp = shaped_controller(kexp, weights)
+    dy = dual_youla_identified(model, ks_exp, weights)
+    Q = uncertain_plant_weighted(dy, W_z, W_u)
+    P4, st4 = robust_four_block_plant(Q, weights)
+    P9, st9 = robust_nine_block_plant(Q, weights)
+    r4 = dk_iteration(P4, st4, dko)
+    r9 = dk_iteration(P9, st9, dko)
+    K4s, K9s, dk4, dk9 = r4.controller, r9.controller, r4.info, r9.info
+    tb = timebase_of(model)
+    shaped: dict[str, control.StateSpace] = {"K_exp": ks_exp, **(nominal_shaped or {}),
+                                             "K4_RP": K4s, "K9_RP": K9s}
+    if opt.dc_tracking:
+        shaped["K9_RP_dc"] = scale_reference(K9s, dc_prefilter(model, final_controller(K9s, weights, tb)))
+    reductions: dict[str, ReductionResult] = {}
+    if opt.reduce:
+        om_red = om[:: max(1, om.size // 80)]
+        for name, P, st in (("K4_RP", P4, st4), ("K9_RP", P9, st9)):
+            def j(Kr: control.StateSpace, P: GeneralizedPlant = P, st: BlockStructure = st) -> float:
+                Kc = as_controller_12(Kr, Kr.dt) if P is P9 else Kr
+                return _wc(P, st, Kc, om_red).value
+            if math.isfinite(j(shaped[name])):
+                red = reduce_controller(shaped[name], j, rel_tol=opt.reduce_rel_tol)
+                reductions[name] = red
+                shaped[name + "_red"] = red.reduced.controller
+    J_model: dict[str, dict[str, float | None]] = {}
+    J_wc: dict[str, dict[str, float | None]] = {}
+    wcs: dict[str, dict[str, WorstCase | None]] = {}
+    for name, Ks in shaped.items():
+        siso = Ks.ninputs == 1
+        w4 = _wc(P4, st4, Ks, om) if siso else None
+        w9 = _wc(P9, st9, as_controller_12(Ks, Ks.dt), om)
+        wcs[name] = {"P4": w4, "P9": w9}
+        J_wc[name] = {"P4": None if w4 is None else w4.value, "P9": w9.value}
+        J_model[name] = {"J4": J4(model, None, weights, K_s=Ks).value if siso else None,
+                         "J9": J9(model, None, weights, K_s=Ks).value}
+    finals = {n: final_controller(k, weights, tb) for n, k in shaped.items()
+              if n.startswith(("K4_RP", "K9_RP"))}
+    return RobustDesign(finals, shaped, dk4, dk9, J_model, J_wc, wcs, reductions, om,
+                        {"P4": P4, "P9": P9})
