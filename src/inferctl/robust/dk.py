@@ -76,6 +76,9 @@ class DKOptions:
         Bisection tolerance of the K-step.
     centers : CentersOptions
         Options of the mu upper bound.
+    rs_boost : float
+        Skewed synthesis: factor on ``alpha`` (the weight of the uncertainty channels) after an
+        iteration whose controller is not robustly stable for the fixed bound.
     """
 
     omega_rad_s: tuple[float, ...] | None = None
@@ -87,6 +90,7 @@ class DKOptions:
     max_stall: int = 2
     gamma_rel_tol: float = 1e-3
     centers: CentersOptions = field(default_factory=lambda: CentersOptions(rtol=1e-6))
+    rs_boost: float = 10.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -360,9 +364,12 @@ def dk_iteration(P: GeneralizedPlant, structure: BlockStructure,
         else:
             curve, rs_peak = mu_upper_bound(M, plain, opt.centers).value, math.nan
         peak = float(np.max(curve)) if stable else math.inf
-        # D-step at the skewing of this controller's peak (eq. (7.6))
+        # D-step at the skewing of this controller's peak (eq. (7.6)); while the controller is
+        # not robustly stable for the fixed bound, weight the uncertainty channels up instead
         if skewed and math.isfinite(peak):
             alpha = peak
+        elif skewed:
+            alpha = min(alpha * opt.rs_boost, 1e6)
         Mu = skew_columns(M, structure, alpha) if skewed else M
         ub = mu_upper_bound(Mu, plain, opt.centers)
         try:
