@@ -8,8 +8,8 @@ Plant ``G = 1/(75 s + 1) [[87.8, -86.4], [108.2, -109.6]]``, diagonal input unce
     y_Delta = W_I u,   e = G (u + u_Delta) + w,   z = W_P e,   v = -e.
 
 Structure: two 1x1 full blocks (input uncertainty) and a 2x2 full performance block.
-Reference: Table 8.2 gives the peak mu after three D-K iterations (4th-order D-scales) as
-1.019 (controller of 22 states); the book's final mu-optimal controller has 1.019 too.
+Reference: Table 8.2 gives the peak mu after three D-K iterations with 4th-order D-scales as
+1.019 (the first K-step: gamma 1.1823).
 """
 
 from __future__ import annotations

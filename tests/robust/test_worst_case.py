@@ -87,4 +87,7 @@ def test_reduction_keeps_worst_case_within_2_percent(design) -> None:  # type: i
     res = reduce_controller(K, j, rel_tol=0.02, min_order=2)
     assert res.reduced.order < K.nstates
     assert res.value <= 1.02 * res.full_value
-    assert all(v > 1.02 * res.full_value for r, v in res.tried[:-1])
+    tried = dict(res.tried)
+    assert tried[res.reduced.order] == res.value
+    below = res.reduced.order - 1
+    assert below < 2 or tried[below] > 1.02 * res.full_value  # one state fewer is out of tolerance

@@ -281,13 +281,12 @@ def _fit_scales(omega: Array, ub_val: Array, d_blocks: tuple[CArray, ...], struc
                 P: GeneralizedPlant, opt: DKOptions) -> dict[int, DScaleFit]:
     fits: dict[int, DScaleFit] = {}
     wt = (ub_val / max(float(np.max(ub_val)), 1e-300)) ** 4 + 1e-3
-    for j, b in enumerate(structure.blocks):
+    for j in range(structure.n_blocks):
         d = np.abs(d_blocks[j][:, 0, 0])
         if np.allclose(d, 1.0, rtol=1e-9):
             continue  # the normalized block
         fits[j] = fit_dscale(omega, np.clip(d, 1e-8, 1e8), P.timebase, weight=wt,
                              max_order=opt.max_order, tol_log10=opt.fit_tol_log10)
-        del b
     return fits
 
 

@@ -149,8 +149,12 @@ def reduce_controller(K: control.StateSpace, j_wc: Callable[[control.StateSpace]
                       rel_tol: float = 0.02, min_order: int = 1) -> ReductionResult:
     """Lowest-order coprime balanced truncation with ``J_WC(K_r) <= (1 + rel_tol) J_WC(K)``.
 
-    Orders are tried from ``min_order`` upwards (bounded by the controller order); the Hankel
-    singular values of the full factorization are reported with the result.
+    Bisection on the order in ``[min_order, n]`` (about ``log2 n`` evaluations of ``J_WC``):
+    it assumes that an order within tolerance stays within tolerance when states are added,
+    which holds for balanced truncation up to the non-monotone cases near the error bound; every
+    tested ``(order, J_WC)`` is reported, and the returned order ``r`` has ``r - 1`` tested and
+    out of tolerance (or ``r = min_order``).  The Hankel singular values of the full
+    factorization come with the result.
 
     Parameters
     ----------
@@ -178,16 +182,24 @@ def reduce_controller(K: control.StateSpace, j_wc: Callable[[control.StateSpace]
         raise DataError("the full controller has J_WC = inf (not robustly stable): nothing to "
                         "preserve by reduction")
     n = int(K.nstates)
-    tried: list[tuple[int, float]] = []
-    for r in range(max(0, min_order), n):
-        red = coprime_balanced_truncation(K, r)
-        try:
-            v = float(j_wc(red.controller))
-        except (DataError, np.linalg.LinAlgError, ValueError):
-            v = math.inf
-        tried.append((r, v))
-        if v <= (1.0 + rel_tol) * full:
-            return ReductionResult(red, full, v, tuple(tried))
-    red = coprime_balanced_truncation(K, n)
-    tried.append((n, full))
-    return ReductionResult(red, full, full, tuple(tried))
+    tried: dict[int, tuple[float, ReducedController]] = {n: (full, coprime_balanced_truncation(K, n))}
+
+    def ok(r: int) -> bool:
+        if r not in tried:
+            red = coprime_balanced_truncation(K, r)
+            try:
+                v = float(j_wc(red.controller))
+            except (DataError, np.linalg.LinAlgError, ValueError):
+                v = math.inf
+            tried[r] = (v, red)
+        return tried[r][0] <= (1.0 + rel_tol) * full
+
+    lo, hi = max(0, min(min_order, n)), n
+    while lo < hi:  # invariant: hi is within tolerance
+        mid = (lo + hi) // 2
+        if ok(mid):
+            hi = mid
+        else:
+            lo = mid + 1
+    v, red = tried[hi]
+    return ReductionResult(red, full, v, tuple((r, tried[r][0]) for r in sorted(tried)))
