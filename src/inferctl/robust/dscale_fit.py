@@ -8,7 +8,8 @@ minimum-phase, biproper transfer function of low order::
 parametrized by ``log k``, ``log z_i``, ``log p_i``, so stability, minimum phase and a stable
 inverse ``1/d(s)`` hold by construction.  Only ``|d(j omega)|`` matters for the scaled upper
 bound, so the fit is a weighted nonlinear least-squares fit of ``log |d|`` (scipy
-``least_squares``); the weights emphasize the frequencies where ``mu`` is near its peak.
+``least_squares``), with poles and zeros within a decade of the grid; the weights
+emphasize the frequencies where ``mu`` is near its peak.
 The order is chosen automatically: the lowest order (up to ``max_order``) whose weighted
 root-mean-square error in ``log10 |d|`` is below ``tol_log10``, else the most accurate one.
 For a discrete-time plant the fit is done on the bilinear prewarped frequencies
@@ -112,15 +113,19 @@ def _model(theta: Array, w: Array, n: int) -> Array:
 
 
 def _fit_order(w: Array, y: Array, sw: Array, n: int, starts: list[Array]) -> tuple[Array, float]:
-    best, best_cost = starts[0], math.inf
-    for th0 in starts:
+    # poles and zeros within a decade of the grid: a fitted pole far below the grid (an almost
+    # marginal D-scale state) would make the scaled plant numerically undetectable for hinfsyn
+    lo_b = np.concatenate([[-60.0], np.full(2 * n, math.log(w[0] / 10.0))])
+    hi_b = np.concatenate([[60.0], np.full(2 * n, math.log(w[-1] * 10.0))])
+    best, best_cost = np.clip(starts[0], lo_b, hi_b), math.inf
+    for th_start in starts:
+        th0 = np.clip(th_start, lo_b + 1e-9, hi_b - 1e-9)
         def res(th: Array) -> Array:
             return sw * (_model(th, w, n) - y)
 
         try:
             sol = scipy.optimize.least_squares(res, th0, method="trf", max_nfev=200 * (n + 1),
-                                               bounds=(np.full(th0.size, -60.0),
-                                                       np.full(th0.size, 60.0)))
+                                               bounds=(lo_b, hi_b))
         except (ValueError, np.linalg.LinAlgError):
             continue
         if sol.cost < best_cost:
