@@ -1,7 +1,11 @@
 """Run configuration: TOML file merged over the thesis's defaults (``config/default.toml``).
 
 All frequencies in the configuration are in Hz, times in s (the user-facing surface);
-stages convert to rad/s inside.
+stages convert to rad/s inside.  Every key is checked against a typed schema
+(:mod:`inferctl.pipeline.config_schema`) before anything is computed: strict types (no bool,
+string or float where an integer goes; no NaN or infinity), ranges, and the cross-field rules
+(band below Nyquist, crossover inside the excited grid, enough periods for a covariance, the
+model order within the grid).  Every message names the key, the value, the rule and a fix.
 """
 
 from __future__ import annotations
@@ -14,10 +18,35 @@ from pathlib import Path
 from typing import Any
 
 from inferctl.errors import DataError
+from inferctl.pipeline.config_schema import check_config, describe_key
 
-__all__ = ["RunConfig", "default_config", "load_config"]
+__all__ = ["ConfigError", "RunConfig", "default_config", "default_config_text", "load_config"]
 
 _DEFAULT = "default.toml"
+
+
+class ConfigError(DataError):
+    """An invalid configuration: one message per problem, each naming key, value, rule and fix.
+
+    Parameters
+    ----------
+    problems : sequence of str
+        The problems found (at least one).
+
+    Attributes
+    ----------
+    problems : tuple of str
+        The problems, in the order of the keys.
+    """
+
+    def __init__(self, problems: tuple[str, ...] | list[str]) -> None:
+        self.problems = tuple(problems)
+        more = f" (and {len(self.problems) - 1} more problem(s))" if len(self.problems) > 1 else ""
+        super().__init__(self.problems[0] + more)
+
+
+def _default_text() -> str:
+    return resources.files("inferctl.config").joinpath(_DEFAULT).read_text(encoding="utf-8")
 
 
 def default_config() -> dict[str, Any]:
@@ -28,28 +57,39 @@ def default_config() -> dict[str, Any]:
     dict
         The nested dict of ``config/default.toml``.
     """
-    text = resources.files("inferctl.config").joinpath(_DEFAULT).read_text(encoding="utf-8")
-    return tomllib.loads(text)
+    return tomllib.loads(_default_text())
 
 
-def _merge(base: dict[str, Any], over: dict[str, Any], path: str = "") -> dict[str, Any]:
+def _fmt(val: Any) -> str:
+    """A value as TOML would show it (short)."""
+    if isinstance(val, bool):
+        return "true" if val else "false"
+    if isinstance(val, str):
+        return f'"{val}"'
+    if isinstance(val, dict):
+        return "a table"
+    return repr(val)
+
+
+def _merge(base: dict[str, Any], over: dict[str, Any], problems: list[str], path: str = "") -> dict[str, Any]:
     out = copy.deepcopy(base)
     for key, val in over.items():
         where = f"{path}.{key}" if path else key
         if key not in base:
-            raise DataError(
-                f"unknown configuration key {where!r}; known keys here: {sorted(base)}"
-            )
+            problems.append(f"{where} = {_fmt(val)}: unknown configuration key; fix: use one of "
+                            f"{sorted(base)} here (see 'inferctl config')")
+            continue
         if isinstance(base[key], dict):
             if not isinstance(val, dict):
-                raise DataError(f"configuration key {where!r} must be a table")
-            # an empty default table is open (e.g. twin.params): its keys are checked by the
-            # stage that reads it
-            out[key] = copy.deepcopy(val) if not base[key] else _merge(base[key], val, where)
+                problems.append(f"{where} = {_fmt(val)}: must be a table [{where}]; fix: write it as "
+                                f"a [{where}] section")
+                continue
+            # an empty default table is open (twin.params): its keys are checked by the schema
+            out[key] = copy.deepcopy(val) if not base[key] else _merge(base[key], val, problems, where)
+        elif isinstance(val, dict):
+            problems.append(f"{where} = a table: must be a value, not a table; fix: write "
+                            f"{where} = {_fmt(base[key])}")
         else:
-            if isinstance(base[key], (int, float)) and not isinstance(base[key], bool):
-                if isinstance(val, bool) or not isinstance(val, (int, float)):
-                    raise DataError(f"configuration key {where!r} must be a number, got {val!r}")
             out[key] = val
     return out
 
@@ -61,10 +101,14 @@ class RunConfig:
     Attributes
     ----------
     data : dict
-        The merged nested dict (read-only by convention).
+        The merged nested dict (read-only by convention); values are of their schema's type
+        (integers given for a float key are converted to float).
+    warnings : tuple of str
+        Valid but doubtful settings (e.g. few periods for the FRF covariance).
     """
 
     data: dict[str, Any]
+    warnings: tuple[str, ...] = ()
 
     def section(self, name: str) -> dict[str, Any]:
         """Return a copy of one top-level section.
@@ -87,13 +131,28 @@ class RunConfig:
         return int(self.data["seed"])
 
 
+def _read_toml(path: str | Path) -> dict[str, Any]:
+    p = Path(path)
+    if not p.is_file():
+        raise ConfigError([f"configuration file {str(p)!r} does not exist (or is not a file); fix: "
+                           "pass an existing TOML file ('inferctl config > my.toml' writes one)"])
+    try:
+        return tomllib.loads(p.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ConfigError([f"configuration file {str(p)!r} is not valid TOML ({exc}); fix: correct "
+                           "the syntax (compare with 'inferctl config')"]) from exc
+    except OSError as exc:
+        raise ConfigError([f"configuration file {str(p)!r} cannot be read ({exc.strerror}); fix: "
+                           "check its permissions"]) from exc
+
+
 def load_config(path: str | Path | None = None, *, overrides: dict[str, Any] | None = None) -> RunConfig:
-    """Load a TOML configuration merged over the defaults.
+    """Load a TOML configuration merged over the defaults, and validate it.
 
     Parameters
     ----------
     path : str or Path, optional
-        User TOML file; unknown keys raise :class:`~inferctl.errors.DataError`.
+        User TOML file; unknown keys are errors.
     overrides : dict, optional
         Further overrides (e.g. from the command line), merged last.
 
@@ -104,8 +163,9 @@ def load_config(path: str | Path | None = None, *, overrides: dict[str, Any] | N
 
     Raises
     ------
-    DataError
-        For a missing or invalid file, unknown keys or inconsistent values.
+    ConfigError
+        For a missing or invalid file, unknown keys, wrong types, values out of range or
+        inconsistent values (a :class:`~inferctl.errors.DataError`).
 
     Examples
     --------
@@ -113,46 +173,53 @@ def load_config(path: str | Path | None = None, *, overrides: dict[str, Any] | N
     >>> cfg.data["weights"]["beta1"], cfg.data["kexp"]["crossover_hz"]
     (2.0, 11.0)
     """
-    cfg = default_config()
+    base = default_config()
+    problems: list[str] = []
+    cfg = base
     if path is not None:
-        p = Path(path)
-        if not p.is_file():
-            raise DataError(f"configuration file {str(p)!r} does not exist")
-        try:
-            user = tomllib.loads(p.read_text(encoding="utf-8"))
-        except tomllib.TOMLDecodeError as exc:
-            raise DataError(f"configuration file {str(p)!r} is not valid TOML: {exc}") from exc
-        cfg = _merge(cfg, user)
+        cfg = _merge(cfg, _read_toml(path), problems)
     if overrides:
-        cfg = _merge(cfg, overrides)
-    _validate(cfg)
-    return RunConfig(cfg)
+        cfg = _merge(cfg, overrides, problems)
+    if problems:
+        raise ConfigError(problems)
+    data, errors, warnings = check_config(cfg, base)
+    if errors:
+        raise ConfigError(errors)
+    return RunConfig(data, tuple(warnings))
 
 
-def _validate(cfg: dict[str, Any]) -> None:
-    ex = cfg["experiment"]
-    n = ex["duration_s"] / ex["period_s"]
-    if abs(n - round(n)) > 1e-9 or round(n) < 1:
-        raise DataError(
-            f"experiment.duration_s={ex['duration_s']} is not an integer number of periods of "
-            f"experiment.period_s={ex['period_s']} ({n:.6g} periods)"
-        )
-    if round(n) <= ex["n_transient_periods"] + 1:
-        raise DataError(
-            f"experiment has {round(n)} periods; need more than n_transient_periods + 1 = "
-            f"{ex['n_transient_periods'] + 1} to estimate a covariance"
-        )
-    if not 0 < ex["f_min_hz"] < ex["f_max_hz"]:
-        raise DataError("experiment needs 0 < f_min_hz < f_max_hz")
-    for sec, keys in {"kexp": ("fz_hz", "fp_hz", "fi_hz", "fr_hz", "crossover_hz"),
-                      "weights": ("w1_fz_hz", "w1_fp_hz", "w1_fi_hz", "w1_fr_hz",
-                                  "w1_bandwidth_hz", "tr_fb_hz", "alpha", "beta1", "beta2")}.items():
-        for k in keys:
-            if not cfg[sec][k] > 0:
-                raise DataError(f"{sec}.{k} must be > 0, got {cfg[sec][k]!r}")
-    ident = cfg["identification"]
-    order = ident["order"]
-    if order != "auto" and not (isinstance(order, int) and not isinstance(order, bool) and order >= 1):
-        raise DataError(f'identification.order must be an integer >= 1 or "auto", got {order!r}')
-    if order == "auto" and not ident["order_range"]:
-        raise DataError('identification.order = "auto" needs identification.order_range = [lo, hi]')
+def default_config_text() -> str:
+    """The default configuration as TOML with a comment per key (unit, meaning, allowed range).
+
+    ``[twin.params]`` lists every scalar parameter of the twin, commented out, with its
+    default.
+
+    Returns
+    -------
+    str
+        TOML text; ``tomllib.loads`` of it equals :func:`default_config`.
+    """
+    lines: list[str] = []
+    for raw in _default_text().splitlines():
+        stripped = raw.strip()
+        if stripped.startswith("[") or not stripped or stripped.startswith("#") or "=" not in raw:
+            lines.append(raw)
+            if stripped == "[twin.params]":
+                lines.extend(describe_key("twin.params"))
+            continue
+        lines.append(raw)
+    # key lines get their comment from the schema: rebuild with the section context
+    out: list[str] = []
+    section = ""
+    for raw in lines:
+        stripped = raw.strip()
+        if stripped.startswith("[") and stripped.endswith("]"):
+            section = stripped[1:-1]
+        elif stripped and not stripped.startswith("#") and "=" in stripped:
+            key = stripped.split("=", 1)[0].strip()
+            full = f"{section}.{key}" if section else key
+            doc = describe_key(full)
+            if doc:
+                out.extend(doc)
+        out.append(raw)
+    return "\n".join(out) + "\n"

@@ -7,7 +7,9 @@ recomputes only its downstream stages.  ``inferctl run --stages`` prints the gra
 
 from __future__ import annotations
 
+import os
 import platform
+import secrets
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -20,13 +22,53 @@ from inferctl._io import atomic_write_json, atomic_write_text
 from inferctl._version import __version__
 from inferctl.pipeline.config import RunConfig
 from inferctl.pipeline.graph import check_graph, stages_until
+from inferctl.pipeline.outputs import (
+    commit_output,
+    output_lock,
+    prepare_output_dir,
+    recover_output,
+    remove_orphans,
+    staging_dir,
+    write_manifest,
+)
 from inferctl.pipeline.progress import Reporter
+from inferctl.pipeline.results_format import finalize_results
 from inferctl.pipeline.stage import Stage, StageInputs, stage_inputs
-from inferctl.pipeline.store import StageCache, source_digest
+from inferctl.pipeline.store import DEFAULT_CACHE_MAX_MB, StageCache, prune_cache, source_digest
 from inferctl.report.build import build_report
 from inferctl.report.export import export_controllers
 
-__all__ = ["RunResult", "run_pipeline"]
+__all__ = ["RunInterrupted", "RunResult", "new_run_id", "run_pipeline"]
+
+
+class RunInterrupted(KeyboardInterrupt):
+    """Ctrl-C during a run; ``stage`` names the stage that was running.
+
+    Parameters
+    ----------
+    stage : str
+        Label of the interrupted stage (``"startup"`` before the first one).
+
+    Attributes
+    ----------
+    stage : str
+        The same.
+    """
+
+    def __init__(self, stage: str) -> None:
+        super().__init__(f"interrupted during {stage}; cached stages kept")
+        self.stage = stage
+
+
+def new_run_id() -> str:
+    """A unique id of a run: UTC time, pid and 24 random bits.
+
+    Returns
+    -------
+    str
+        E.g. ``"20261215T134501Z-4242-a1b2c3"``.
+    """
+    return f"{time.strftime('%Y%m%dT%H%M%SZ', time.gmtime())}-{os.getpid()}-{secrets.token_hex(3)}"
 
 
 @dataclass(frozen=True)
@@ -43,6 +85,8 @@ class RunResult:
         Seconds per stage label.
     stages : tuple of str
         The stages that ran, in order.
+    run_id : str
+        The id carried by ``results.json``, ``report.html`` and ``manifest.json``.
     """
 
     report_path: Path
@@ -51,6 +95,7 @@ class RunResult:
     cache_misses: tuple[str, ...]
     timings_s: dict[str, float]
     stages: tuple[str, ...] = ()
+    run_id: str = ""
 
 
 def _compute_stage(stage: Stage, cfg: RunConfig, outputs: Mapping[str, Any], keys: Mapping[str, str],
@@ -59,8 +104,13 @@ def _compute_stage(stage: Stage, cfg: RunConfig, outputs: Mapping[str, Any], key
     key = cache.key(stage.name, stage.version, stage_inputs(stage, cfg, keys))
     with rep.stage(stage.label) as update:
         inp = StageInputs(cfg, {n: outputs[n] for n in stage.needs}, update)
-        result = cache.fetch(stage.name, key, lambda: stage.compute(inp)) if stage.cached \
-            else stage.compute(inp)
+        if stage.cached:
+            n_hits = len(cache.hits)
+            result = cache.fetch(stage.name, key, lambda: stage.compute(inp))
+            if len(cache.hits) > n_hits:
+                rep.mark_cached(stage.label)
+        else:
+            result = stage.compute(inp)
     return result, key
 
 
@@ -95,10 +145,11 @@ def _assemble_results(stages: tuple[Stage, ...], cfg: RunConfig, outputs: Mappin
     return results
 
 
-def _run_info(cache: StageCache, rep: Reporter) -> dict[str, Any]:
-    return {"version": __version__, "python": platform.python_version(),
+def _run_info(cache: StageCache, rep: Reporter, run_id: str) -> dict[str, Any]:
+    return {"run_id": run_id, "version": __version__, "python": platform.python_version(),
             "machine": platform.machine(), "cache_hits": list(cache.hits),
-            "cache_misses": list(cache.misses), "timings_s": dict(rep.timings_s)}
+            "cache_misses": list(cache.misses), "timings_s": dict(rep.timings_s),
+            "stage_sources": dict(rep.sources)}
 
 
 def _exports(stages: tuple[Stage, ...], outputs: Mapping[str, Any]) -> dict[str, control.StateSpace]:
@@ -110,8 +161,13 @@ def _exports(stages: tuple[Stage, ...], outputs: Mapping[str, Any]) -> dict[str,
 
 
 def run_pipeline(cfg: RunConfig, out_dir: str | Path, *, use_cache: bool = True,
-                 progress: bool = True, until: str | None = None) -> RunResult:
+                 progress: bool = True, until: str | None = None,
+                 cache_max_mb: float | None = DEFAULT_CACHE_MAX_MB) -> RunResult:
     """Run the method (thesis Ch. 2-5) on the digital twin; write ``report.html`` and ``results.json``.
+
+    The output folder is checked for writability and locked before any computing; the
+    outputs are staged and committed as one unit (:mod:`inferctl.pipeline.outputs`), so the
+    folder holds either the previous run's complete output or this one's.
 
     Parameters
     ----------
@@ -119,24 +175,31 @@ def run_pipeline(cfg: RunConfig, out_dir: str | Path, *, use_cache: bool = True,
         Configuration (``inferctl config`` prints the defaults).
     out_dir : str or Path
         Output folder; ``out_dir/cache`` holds the stage cache, ``out_dir/controllers`` the
-        exported controllers.
+        exported controllers, ``out_dir/manifest.json`` the run id and file digests.
     use_cache : bool
         Reuse cached stage results whose inputs are unchanged.
     progress : bool
-        Draw progress bars on stderr.
+        Report progress on stderr (bars on a terminal, timestamped lines otherwise).
     until : str, optional
         Name of the last stage to run (:data:`~inferctl.pipeline.graph.STAGES`); the results
         and the report then hold the stages up to it.
+    cache_max_mb : float or None
+        Size cap of ``out_dir/cache`` in MB: least recently used entries beyond it are removed
+        after the run (never this run's); ``None`` for no cap.
 
     Returns
     -------
     RunResult
-        Paths of the outputs, cache hits and timings.
+        Paths of the outputs, cache hits, timings and the run id.
 
     Raises
     ------
     DataError
         For an unknown stage name in ``until``.
+    OutputError
+        If the output folder is not a writable folder or another run holds its lock.
+    RunInterrupted
+        On Ctrl-C (a ``KeyboardInterrupt`` naming the stage); finished stages stay cached.
 
     Examples
     --------
@@ -149,22 +212,44 @@ def run_pipeline(cfg: RunConfig, out_dir: str | Path, *, use_cache: bool = True,
     """
     stages = stages_until(until)
     check_graph(stages)
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    cache = StageCache(out / "cache", enabled=use_cache, code_digest=source_digest())
+    out = prepare_output_dir(Path(out_dir))
     rep = Reporter(enabled=progress)
+    try:
+        with output_lock(out):
+            recover_output(out)
+            remove_orphans(out)
+            return _run_locked(stages, cfg, out, rep, use_cache=use_cache, cache_max_mb=cache_max_mb)
+    except RunInterrupted:
+        raise
+    except KeyboardInterrupt as exc:
+        raise RunInterrupted(rep.current or "writing the outputs") from exc
+
+
+def _run_locked(stages: tuple[Stage, ...], cfg: RunConfig, out: Path, rep: Reporter, *,
+                use_cache: bool, cache_max_mb: float | None) -> RunResult:
+    """The run itself, with the output folder locked and clean."""
+    run_id = new_run_id()
+    cache = StageCache(out / "cache", enabled=use_cache, code_digest=source_digest())
     t_start = time.perf_counter()
     with rep.session():
         outputs, keys = _compute_all(stages, cfg, cache, rep)
         results = _assemble_results(stages, cfg, outputs, keys)
-        results["run"] = _run_info(cache, rep)
+        results["run"] = _run_info(cache, rep, run_id)
+        results = finalize_results(results)
         with rep.stage("report"):
             html = build_report(results, [s.report for s in stages if s.report is not None])
     results["run"]["total_s"] = time.perf_counter() - t_start
     results["run"]["timings_s"] = dict(rep.timings_s)
-    exported = export_controllers(_exports(stages, outputs), out / "controllers")
-    results["run"]["controllers_exported"] = [str(p.relative_to(out)) for p in exported]
-    results_path = atomic_write_json(out / "results.json", results)
-    report_path = atomic_write_text(out / "report.html", html)
-    return RunResult(report_path, results_path, tuple(cache.hits), tuple(cache.misses),
-                     dict(rep.timings_s), tuple(s.name for s in stages))
+    results["run"]["stage_sources"] = dict(rep.sources)
+    staging = staging_dir(out, run_id)
+    exported = export_controllers(_exports(stages, outputs), staging / "controllers")
+    (staging / "controllers").mkdir(exist_ok=True)
+    results["run"]["controllers_exported"] = [str(p.relative_to(staging)) for p in exported]
+    atomic_write_json(staging / "results.json", results)
+    atomic_write_text(staging / "report.html", html)
+    write_manifest(staging, run_id)
+    commit_output(out, staging, run_id)
+    if use_cache and cache_max_mb is not None:
+        prune_cache(out / "cache", max_bytes=cache_max_mb * 1e6, keep=frozenset(keys.values()))
+    return RunResult(out / "report.html", out / "results.json", tuple(cache.hits), tuple(cache.misses),
+                     dict(rep.timings_s), tuple(s.name for s in stages), run_id)

@@ -8,10 +8,12 @@ stages downstream of the weights.
 
 from __future__ import annotations
 
+import contextlib
 import copyreg
 import hashlib
 import io
 import json
+import os
 import pickle
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -23,7 +25,12 @@ import numpy as np
 
 from inferctl._io import atomic_write_bytes, json_default
 
-__all__ = ["StageCache", "dumps", "source_digest", "stable_hash"]
+__all__ = ["DEFAULT_CACHE_MAX_MB", "StageCache", "cache_size_bytes", "dumps", "prune_cache", "source_digest",
+           "stable_hash"]
+
+#: Default size cap of a cache folder: after each run the least recently used entries beyond
+#: it are removed (never those the run used).  One default configuration takes about 40 MB.
+DEFAULT_CACHE_MAX_MB = 500.0
 
 T = TypeVar("T")
 
@@ -172,6 +179,8 @@ class StageCache:
                 path.unlink(missing_ok=True)
             else:
                 self.hits.append(name)
+                with contextlib.suppress(OSError):
+                    os.utime(path)  # least-recently-used order for prune_cache
                 return result
         result = compute()
         self.misses.append(name)
@@ -200,3 +209,56 @@ class StageCache:
         """
         key = self.key(name, version, inputs)
         return self.fetch(name, key, compute), key
+
+
+def cache_size_bytes(root: Path) -> int:
+    """Total size of the cache files under ``root``.
+
+    Parameters
+    ----------
+    root : Path
+        Cache folder.
+
+    Returns
+    -------
+    int
+        Bytes (0 if the folder does not exist).
+    """
+    return sum(p.stat().st_size for p in Path(root).glob("*.pkl")) if Path(root).is_dir() else 0
+
+
+def prune_cache(root: Path, *, max_bytes: float | None = None, keep: frozenset[str] = frozenset()
+                ) -> list[Path]:
+    """Remove cache entries: all but ``keep``, or the least recently used beyond ``max_bytes``.
+
+    Parameters
+    ----------
+    root : Path
+        Cache folder.
+    max_bytes : float, optional
+        Size cap; ``None`` removes every entry not in ``keep``.
+    keep : frozenset of str
+        Keys (file stems) never removed, e.g. those of the last run.
+
+    Returns
+    -------
+    list of Path
+        The removed files.
+    """
+    root = Path(root)
+    if not root.is_dir():
+        return []
+    for tmp in root.glob(".*.tmp"):
+        tmp.unlink(missing_ok=True)
+    entries = sorted(root.glob("*.pkl"), key=lambda p: p.stat().st_mtime)  # oldest first
+    removed: list[Path] = []
+    total = sum(p.stat().st_size for p in entries)
+    for p in entries:
+        if p.stem in keep:
+            continue
+        if max_bytes is not None and total <= max_bytes:
+            break
+        total -= p.stat().st_size
+        p.unlink(missing_ok=True)
+        removed.append(p)
+    return removed

@@ -78,8 +78,12 @@ def run_section(r: Mapping[str, Any]) -> Section:
     """
     s = Section("Run")
     run = r.get("run", {})
-    rows = tuple((k, f"{v:.2f}") for k, v in run.get("timings_s", {}).items())
-    s.table(Table("Stage timings [s]", ("stage", "time"), rows))
+    sources = run.get("stage_sources", {})
+    what = {"cached": "from the cache (time to load)", "computed": "computed",
+            "interrupted": "interrupted", "failed": "failed"}
+    rows = tuple((k, f"{v:.2f}", what.get(sources.get(k, ""), "computed"))
+                 for k, v in run.get("timings_s", {}).items())
+    s.table(Table("Stage timings [s]", ("stage", "time", "source"), rows))
     stages = ", ".join(st["name"] for st in r.get("stages", []))
     s.text(f"Stages run: {stages or 'none'}. Cache hits: {', '.join(run.get('cache_hits', [])) or 'none'}; "
            f"recomputed: {', '.join(run.get('cache_misses', [])) or 'none'}. "
@@ -106,8 +110,10 @@ def build_report(results: Mapping[str, Any], sections: Sequence[SectionRenderer]
     body = [summary_section(results), *(render(results) for render in sections),
             run_section(results)]
     seed = _get(results, "config", "seed")
+    run_id = _get(results, "run", "run_id")
+    ident = f", run {run_id}" if run_id else ""
     return build_html(
         "inferctl: identification for robust inferential control on the beam twin",
         body,
-        meta=f"Seed {seed}. Method of Grassens (2010), TU/e. Frequencies in Hz.",
+        meta=f"Seed {seed}{ident}. Method of Grassens (2010), TU/e. Frequencies in Hz.",
     )

@@ -9,6 +9,7 @@ from __future__ import annotations
 import base64
 import html
 import io
+import re
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from typing import Any
@@ -18,7 +19,24 @@ import matplotlib as mpl
 mpl.use("Agg")
 from matplotlib.figure import Figure
 
-__all__ = ["FigureBlock", "Section", "Table", "build_html", "render_png"]
+__all__ = ["FigureBlock", "Section", "Table", "build_html", "html_id", "render_png"]
+
+
+def html_id(text: str) -> str:
+    """A valid HTML id from a figure name: ``"Fig. 4.14"`` -> ``"fig-4-14"``.
+
+    Parameters
+    ----------
+    text : str
+        Any text.
+
+    Returns
+    -------
+    str
+        Lower case letters, digits and hyphens, starting with a letter.
+    """
+    slug = re.sub(r"[^a-z0-9]+", "-", text.lower()).strip("-")
+    return slug if slug[:1].isalpha() else f"id-{slug}"
 
 
 @dataclass(frozen=True)
@@ -98,7 +116,7 @@ class FigureBlock:
         """
         b64 = base64.b64encode(self.png).decode("ascii")
         return (
-            f"<figure id='{html.escape(self.fig_id)}'><img alt='{html.escape(self.caption)}' "
+            f"<figure id='{html_id(self.fig_id)}'><img alt='{html.escape(self.caption)}' "
             f"src='data:image/png;base64,{b64}'/><figcaption><b>{html.escape(self.fig_id)}.</b> "
             f"{html.escape(self.caption)}</figcaption></figure>"
         )

@@ -14,7 +14,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["Curve", "bode", "db", "lines", "step_plot"]
+__all__ = ["Curve", "bode", "db", "lines", "magnitude_limits_db", "step_plot"]
 
 
 @dataclass(frozen=True)
@@ -63,6 +63,36 @@ def db(x: ArrayLike) -> NDArray[np.float64]:
     return 20 * np.log10(np.maximum(np.abs(np.asarray(x)), 1e-300))
 
 
+def magnitude_limits_db(responses: Sequence[ArrayLike], *, margin_db: float = 10.0,
+                        max_span_db: float = 200.0) -> tuple[float, float]:
+    """Magnitude axis limits (dB) from the data: its range plus a margin, at most ``max_span_db``.
+
+    Confidence bands are clipped to these limits, so a lower bound at zero does not stretch
+    the axis to -600 dB.
+
+    Parameters
+    ----------
+    responses : sequence of array_like
+        The plotted responses (complex or magnitudes).
+    margin_db : float
+        Added below and above.
+    max_span_db : float
+        Largest span; the top of the data is kept.
+
+    Returns
+    -------
+    tuple of float
+        ``(low, high)`` in dB.
+    """
+    vals = [db(r) for r in responses if np.size(r)]
+    finite = np.concatenate([v[np.isfinite(v) & (v > -290)] for v in vals]) if vals else np.zeros(0)
+    if finite.size == 0:
+        return -100.0, 0.0
+    hi = float(np.max(finite)) + margin_db
+    lo = max(float(np.min(finite)) - margin_db, hi - max_span_db)
+    return lo, hi
+
+
 def bode(
     curves: Sequence[Curve],
     *,
@@ -97,21 +127,26 @@ def bode(
     fig = Figure(figsize=(8.0, 5.6 if phase else 3.6))
     axes = fig.subplots(2, 1, sharex=True) if phase else [fig.subplots(1, 1)]
     ax_m = axes[0]
+    lo_db, hi_db = magnitude_limits_db([c.response for c in curves])
     for c in curves:
         (line,) = ax_m.semilogx(c.freqs_hz, db(c.response), c.style, label=c.label, lw=1.2)
         if c.band is not None:
+            # a lower 3-sigma bound at zero is -inf dB: clip the band to the data's axis range
             ax_m.fill_between(
-                c.freqs_hz, db(c.band[0]), db(c.band[1]), color=line.get_color(), alpha=0.25, lw=0
+                c.freqs_hz, np.clip(db(c.band[0]), lo_db, hi_db), np.clip(db(c.band[1]), lo_db, hi_db),
+                color=line.get_color(), alpha=0.25, lw=0,
             )
         if phase:
             ph = np.degrees(np.unwrap(np.angle(c.response)))
             axes[1].semilogx(c.freqs_hz, ph, _no_color(c.style), color=line.get_color(), lw=1.0)
+    ax_m.set_ylim(lo_db, hi_db)
     for f in marks_hz:
         for ax in axes:
             ax.axvline(f, color="0.6", lw=0.7, ls=":")
     ax_m.set_ylabel(ylabel)
     ax_m.grid(True, which="both", alpha=0.3)
-    ax_m.legend(fontsize=8, loc="best")
+    if curves:
+        ax_m.legend(fontsize=8, loc="best")
     if title:
         ax_m.set_title(title)
     if phase:

@@ -24,7 +24,7 @@ def _controller_fig(d: Mapping[str, Any]) -> Figure:
             out.append(Curve(f"{name} K2 (e_y)", f, d[f"{name}_K2"], COLORS[name] + ":"))
         elif name in d:
             out.append(Curve(name, f, d[name], STYLES[name]))
-    return bode(out)
+    return bode(out, ylabel="magnitude [dB re 1 A/m]")
 
 
 def _closed_loop_fig(d: Mapping[str, Any]) -> Figure:
@@ -33,7 +33,7 @@ def _closed_loop_fig(d: Mapping[str, Any]) -> Figure:
         curves.append(Curve(f"{name}: r_z -> z (model)", f, d[f"{name}_rz_z_model"], STYLES[name]))
         curves.append(Curve(f"{name}: r_z -> z (twin truth)", f, d[f"{name}_rz_z_truth_mag"],
                             COLORS[name] + ":"))
-    return bode(curves, phase=False)
+    return bode(curves, phase=False, ylabel="magnitude [dB re 1 m/m]")
 
 
 def _runs(d: Mapping[str, Any], where: str) -> dict[str, tuple[Any, Any]]:

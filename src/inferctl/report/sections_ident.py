@@ -6,6 +6,8 @@ import re
 from collections.abc import Mapping
 from typing import Any
 
+import numpy as np
+
 from inferctl.report.document import Section, Table
 from inferctl.report.plots import Curve, bode, lines
 
@@ -18,12 +20,19 @@ def _iterations(d: Mapping[str, Any]) -> list[tuple[int, Any]]:
     return sorted(its, key=lambda kv: kv[0])
 
 
+def _complex(x: Any) -> Any:
+    """A response stored as ``{"real", "imag"}`` (``results.json``) or as an array."""
+    if isinstance(x, Mapping):
+        return np.asarray(x["real"]) + 1j * np.asarray(x["imag"])
+    return np.asarray(x)
+
+
 def _factors_fig(d: Mapping[str, Any]) -> Any:
     f, curves = d["freqs_hz"], []
-    for k, name in enumerate(("N_z", "N_y", "D")):
-        curves.append(Curve(f"{name} data", f, d["data"][:, k], "-"))
-        curves.append(Curve(f"{name} model", f, d["model"][:, k], "--"))
-    return bode(curves, phase=False)
+    for name in d["data"]:
+        curves.append(Curve(f"{name} data", f, _complex(d["data"][name]), "-"))
+        curves.append(Curve(f"{name} model", f, _complex(d["model"][name]), "--"))
+    return bode(curves, phase=False, ylabel="magnitude [dB re 1]")
 
 
 def _convergence_figs(s: Section, figs: Mapping[str, Any], idr: Mapping[str, Any]) -> None:
@@ -37,8 +46,9 @@ def _convergence_figs(s: Section, figs: Mapping[str, Any], idr: Mapping[str, Any
     d15 = figs["fig4_15"]
     snaps_w = _iterations(d15)
     its = ", ".join(str(k) for k, _ in snaps_w)
-    s.figure("Fig. 4.15", f"Lawson weights w_i after iterations {its} (thesis: 4, 5, 15, 50; a "
-             "snapshot beyond the last iteration holds the final weights).",
+    s.figure("Fig. 4.15", f"Lawson weights w_i after iterations {its} (thesis: 4, 5, 15, 50; this "
+             f"run stopped after {idr['lawson_iterations']} iterations, so only the snapshots of "
+             "iterations that ran are shown).",
              lines([(f"iteration {k}", d15["freqs_hz"], v, "-") for k, v in snaps_w],
                    xlabel="frequency [Hz]", ylabel="w_i", logx=True, logy=True))
     d16 = figs["fig4_16"]
@@ -88,7 +98,7 @@ def identification_section(r: Mapping[str, Any]) -> Section:
     s.figure("Fig. 4.17", "Measured FRF, identified plant and the twin's truth.",
              bode([Curve("Gy FRF", f, frf["Gy"]), Curve("Gy identified", f, pm["Gy_model"], "--"),
                    Curve("Gz FRF", f, frf["Gz"]), Curve("Gz identified", f, pm["Gz_model"], "--"),
-                   Curve("Gy truth", f, frf["Gy_true"], ":")]))
+                   Curve("Gy truth", f, frf["Gy_true"], ":")], ylabel="magnitude [dB re 1 m/A]"))
     osel = figs["order_selection"]
     s.figure("Order selection", f"H-infinity fit error against model order (20 Lawson "
              f"iterations each): {idr['order_selection']['reason']}. Order used: {idr['order']} "

@@ -64,7 +64,7 @@ def _fig2_3(r: Mapping[str, Any]) -> Figure:
         g, std = d[f"G{name}"], d[f"G{name}_std"]
         band = (np.maximum(np.abs(g) - 3 * std, 1e-30), np.abs(g) + 3 * std)
         curves.append(Curve(f"G{name} estimate (3 sigma band)", d["freqs_hz"], g, "-", band))
-    return bode(curves)
+    return bode(curves, ylabel="magnitude [dB re 1 m/A]")
 
 
 def experiment_section(r: Mapping[str, Any]) -> Section:
@@ -103,7 +103,8 @@ def experiment_section(r: Mapping[str, Any]) -> Section:
         s.figure("Fig. 2.5", "Engineer's FEM model against the measured FRF: rotational modes, "
                  "aliasing, delay and the nonlinearity are what the FEM model lacks.",
                  bode([Curve("Gy FRF", f, acc["Gy"]), Curve("Gy FEM model", f, fem["Gy_fem"], "--"),
-                       Curve("Gz FRF", f, acc["Gz"]), Curve("Gz FEM model", f, fem["Gz_fem"], "--")]))
+                       Curve("Gz FRF", f, acc["Gz"]), Curve("Gz FEM model", f, fem["Gz_fem"], "--")],
+                      ylabel="magnitude [dB re 1 m/A]"))
     s.text(f"Output SNR of the raw record: y {r['twin']['snr_y_db']:.1f} dB, z "
            f"{r['twin']['snr_z_db']:.1f} dB (thesis: about 50 dB).")
     return s
@@ -128,7 +129,8 @@ def kexp_section(r: Mapping[str, Any]) -> Section:
     fc = kx["margins"]["crossover_hz"]
     fig = bode([Curve("Gy K_exp (FRF)", f, L), Curve("Gy K_exp (FEM model)", f, d["L_fem"], "--"),
                 Curve("S = 1/(1 + Gy K_exp) (FRF)", f, d["S"], "-"),
-                Curve("S (twin truth)", f, d["S_truth"], ":")], phase=True, marks_hz=(fc,))
+                Curve("S (twin truth)", f, d["S_truth"], ":")], phase=True, marks_hz=(fc,),
+               ylabel="magnitude [dB re 1]")
     s.figure("Fig. 4.6", f"Loop shape and sensitivity with K_exp (gain {kx['gain']:.4g} A/m, first "
              f"crossover {fc:.2f} Hz).", fig)
     th = THESIS["margins"]

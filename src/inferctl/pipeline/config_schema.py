@@ -1,0 +1,420 @@
+"""Typed schema of the run configuration: types, ranges and cross-field rules.
+
+Own validator rather than pydantic/msgspec: the configuration is one small nested TOML table,
+and one table of :class:`Key` records drives three things at once: the strict type and range
+checks, the cross-field rules (which need the twin's sampling time and the excitation grid),
+and the comment of each key in ``inferctl config``.  A library model would duplicate the
+descriptions and still need the cross-field code; no runtime dependency is added.
+
+Every message reads ``key = value: rule; fix: what to write instead``.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import Any
+
+from inferctl.plant.twin import TwinParams
+
+__all__ = ["KEYS", "MIN_USEFUL_PERIODS", "Key", "check_config", "describe_key"]
+
+#: Periods used for the FRF covariance below which a warning is given: with fewer, the
+#: sample covariance of the periods is too noisy to weight the fit (2 periods gave an FRF
+#: error of 0.40 against the truth, Sec. 2.2.3 used 1190).
+MIN_USEFUL_PERIODS = 10
+
+
+@dataclass(frozen=True)
+class Key:
+    """Schema of one configuration key.
+
+    Attributes
+    ----------
+    kind : str
+        ``"int"``, ``"float"``, ``"bool"``, ``"choice"``, ``"order"`` (integer or ``"auto"``)
+        or ``"int_pair"`` (``[lo, hi]`` or ``[]``).
+    unit : str
+        Unit shown in ``inferctl config`` (``"Hz"``, ``"s"``, ``"-"``, ...).
+    meaning : str
+        One line.
+    lo, hi : float or None
+        Bounds; ``lo_open``/``hi_open`` make them strict.
+    choices : tuple of str
+        Allowed strings of a ``"choice"`` key.
+    """
+
+    kind: str
+    unit: str
+    meaning: str
+    lo: float | None = None
+    hi: float | None = None
+    lo_open: bool = False
+    hi_open: bool = False
+    choices: tuple[str, ...] = ()
+
+    def range_text(self) -> str:
+        """The allowed range as text, e.g. ``"> 0"`` or ``"0 <= x <= 1"``."""
+        if self.kind == "bool":
+            return "true or false"
+        if self.kind == "choice":
+            return " | ".join(f'"{c}"' for c in self.choices)
+        parts = []
+        if self.lo is not None:
+            parts.append(f"{'>' if self.lo_open else '>='} {_num(self.lo)}")
+        if self.hi is not None:
+            parts.append(f"{'<' if self.hi_open else '<='} {_num(self.hi)}")
+        text = " and ".join(parts) or "any"
+        if self.kind == "order":
+            return f'"auto" or an integer {text}'
+        if self.kind == "int_pair":
+            return f"[lo, hi] of integers {text}, lo <= hi"
+        return ("an integer " if self.kind == "int" else "a finite number ") + text
+
+
+def _num(x: float) -> str:
+    return str(int(x)) if float(x).is_integer() and abs(x) < 1e16 else f"{x:g}"
+
+
+_POS = {"lo": 0.0, "lo_open": True}
+KEYS: dict[str, Key] = {
+    "seed": Key("int", "-", "master seed; same seed, same results", lo=0, hi=2**32 - 1),
+    "twin.noise": Key("bool", "-", "sensor noise, quantization and drift of the twin on/off"),
+    "twin.nonlinearity": Key("bool", "-", "hardening bracket spring of the twin on/off"),
+    "experiment.period_s": Key("float", "s", "multisine period (frequency resolution 1/period)",
+                               **_POS, hi=3600.0),
+    "experiment.duration_s": Key("float", "s", "identification experiment length, an integer "
+                                 "number of periods", **_POS, hi=1e6),
+    "experiment.n_transient_periods": Key("int", "periods", "leading periods dropped as transient",
+                                          lo=0, hi=10**5),
+    "experiment.f_min_hz": Key("float", "Hz", "lowest excited harmonic", **_POS),
+    "experiment.f_max_hz": Key("float", "Hz", "highest excited harmonic, below Nyquist", **_POS),
+    "experiment.rms_a": Key("float", "A", "rms of the excitation of r_u", **_POS, hi=100.0),
+    "experiment.phases": Key("choice", "-", "multisine phases",
+                             choices=("random", "schroeder", "crest")),
+    "experiment.frf_error_f_max_hz": Key("float", "Hz", "upper frequency of the FRF error vs the "
+                                         "twin's truth (report only)", **_POS),
+    "kexp.fz_hz": Key("float", "Hz", "K_exp lead zero (eq. 4.19)", **_POS),
+    "kexp.fp_hz": Key("float", "Hz", "K_exp lead pole (eq. 4.19)", **_POS),
+    "kexp.fi_hz": Key("float", "Hz", "K_exp integrator zero (eq. 4.19)", **_POS),
+    "kexp.fr_hz": Key("float", "Hz", "K_exp roll-off pole (eq. 4.19)", **_POS),
+    "kexp.crossover_hz": Key("float", "Hz", "first crossover of |Gy K_exp| (Sec. 4.5.2)", **_POS),
+    "weights.w1_fz_hz": Key("float", "Hz", "W1 lead zero (Sec. 4.5.2)", **_POS),
+    "weights.w1_fp_hz": Key("float", "Hz", "W1 lead pole", **_POS),
+    "weights.w1_fi_hz": Key("float", "Hz", "W1 integrator zero", **_POS),
+    "weights.w1_fr_hz": Key("float", "Hz", "W1 roll-off pole", **_POS),
+    "weights.w1_bandwidth_hz": Key("float", "Hz", "crossover the W1 gain is set for", **_POS),
+    "weights.alpha": Key("float", "-", "scaling of the r_y channel (eq. 3.14)", **_POS),
+    "weights.tr_fb_hz": Key("float", "Hz", "bandwidth of the reference filter Tr", **_POS),
+    "weights.beta1": Key("float", "-", "W scaling beta1 (Sec. 4.5.2)", **_POS),
+    "weights.beta2": Key("float", "-", "V scaling beta2 (Sec. 4.5.2)", **_POS),
+    "synthesis.gamma_rel_tol": Key("float", "-", "relative tolerance of the gamma bisection",
+                                   **_POS, hi=0.1),
+    "identification.order": Key("order", "-", "model order (thesis: 9) or \"auto\" (order scan)", lo=1),
+    "identification.n_lawson": Key("int", "iterations", "Lawson iterations of the final fit "
+                                   "(eq. 4.10)", lo=1, hi=10000),
+    "identification.order_range": Key("int_pair", "-", "orders of the scan for order = \"auto\"", lo=1),
+    "step.step_m": Key("float", "m", "reference step in r_z (Fig. 5.4)", **_POS, hi=1.0),
+    "step.t_step_s": Key("float", "s", "time of the step", lo=0.0),
+    "step.t_end_s": Key("float", "s", "end of the step simulation", **_POS, hi=100.0),
+}
+
+#: Twin parameters that must be strictly positive (all others: >= 0; 0 disables an effect).
+_TWIN_POSITIVE = {"ts_s", "n_elements", "n_substeps", "f_max_hz", "nl_modes_max_hz", "bracket_k3_cap",
+                  "force_constant_n_a", "bracket_freq_hz", "bracket_mass_kg", "mass_outer_kg",
+                  "mass_middle_kg", "mass_clamp_kg", "spring_k_trans_n_m", "spring_k_rot_nm_rad",
+                  "drift_corner_hz", "added_mass_per_length_kg_m"}
+
+
+def _twin_scalars() -> dict[str, Any]:
+    p = TwinParams()
+    return {f.name: getattr(p, f.name) for f in dataclasses.fields(TwinParams)
+            if isinstance(getattr(p, f.name), (int, float)) and not isinstance(getattr(p, f.name), bool)}
+
+
+def _unit_of(name: str) -> str:
+    for suffix, unit in (("_hz", "Hz"), ("_s", "s"), ("_m", "m"), ("_kg", "kg"), ("_n_m3", "N/m^3"),
+                         ("_n_m", "N/m"), ("_nm_rad", "N m/rad"), ("_n_a", "N/A"), ("_kg_m", "kg/m")):
+        if name.endswith(suffix):
+            return unit
+    return "-"
+
+
+def describe_key(full: str) -> list[str]:
+    """Comment lines for one key of ``inferctl config`` (unit, meaning, allowed range).
+
+    Parameters
+    ----------
+    full : str
+        Dotted key, e.g. ``"experiment.f_max_hz"``; ``"twin.params"`` gives the commented-out
+        list of the twin's scalar parameters.
+
+    Returns
+    -------
+    list of str
+        TOML comment lines (empty for a key without a schema entry).
+    """
+    if full == "twin.params":
+        out = ["# Every scalar parameter of the twin, with its default (uncomment to change):"]
+        for name, val in _twin_scalars().items():
+            rng = "> 0" if name in _TWIN_POSITIVE else ">= 0"
+            kind = "integer" if isinstance(val, int) else "number"
+            out.append(f"# {name} = {val!r}    # [{_unit_of(name)}] {kind} {rng}")
+        return out
+    k = KEYS.get(full)
+    if k is None:
+        return []
+    return [f"# {full.rsplit('.', 1)[-1]}: {k.meaning} [{k.unit}]; allowed: {k.range_text()}"]
+
+
+def _show(val: Any) -> str:
+    if isinstance(val, bool):
+        return "true" if val else "false"
+    if isinstance(val, str):
+        return f'"{val}"'
+    if isinstance(val, float) and not math.isfinite(val):
+        return {math.inf: "inf", -math.inf: "-inf"}.get(val, "nan")
+    if isinstance(val, dict):
+        return "a table"
+    return repr(val)
+
+
+def _type_name(v: Any) -> str:
+    names = {bool: "a boolean", str: "a string", float: "a float", list: "a list", dict: "a table"}
+    return names.get(type(v), type(v).__name__)
+
+
+def _is_int(v: Any) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _is_num(v: Any) -> bool:
+    return (isinstance(v, (int, float)) and not isinstance(v, bool)
+            and math.isfinite(v) and abs(v) < 1e300)
+
+
+def _in_range(k: Key, v: float) -> bool:
+    if k.lo is not None and (v <= k.lo if k.lo_open else v < k.lo):
+        return False
+    return not (k.hi is not None and (v >= k.hi if k.hi_open else v > k.hi))
+
+
+def _check_key(full: str, k: Key, v: Any, default: Any) -> tuple[Any, str | None]:
+    """Return ``(converted value, problem or None)``."""
+    bad = f"{full} = {_show(v)}: must be {k.range_text()}"
+    fix = f"; fix: e.g. {full} = {_show(default)}"
+    if k.kind == "bool":
+        return (v, None) if isinstance(v, bool) else (v, bad + fix)
+    if k.kind == "choice":
+        return (v, None) if isinstance(v, str) and v in k.choices else (v, bad + fix)
+    if k.kind == "order":
+        if v == "auto":
+            return v, None
+        if not _is_int(v):
+            return v, f"{bad} (got {_type_name(v)}){fix}"
+        return (v, None) if _in_range(k, v) else (v, bad + fix)
+    if k.kind == "int_pair":
+        if not isinstance(v, list) or (v and (len(v) != 2 or not all(_is_int(x) for x in v))):
+            return v, f"{bad}{fix}"
+        if v and not (_in_range(k, v[0]) and v[0] <= v[1]):
+            lo, hi = v
+            return v, f"{bad} (order_range must be ascending); fix: {full} = [{min(lo, hi)}, {max(lo, hi)}]"
+        return v, None
+    if k.kind == "int":
+        if not _is_int(v):
+            if isinstance(v, float):
+                hint = " (got a float; it would be truncated)" if math.isfinite(v) else ""
+            else:
+                hint = f" (got {_type_name(v)})"
+            return v, bad + hint + fix
+        return (v, None) if _in_range(k, v) else (v, bad + fix)
+    # float: integers accepted and converted
+    if not _is_num(v):
+        return v, bad + fix
+    return (float(v), None) if _in_range(k, float(v)) else (v, bad + fix)
+
+
+def _generic(full: str, v: Any, default: Any) -> tuple[Any, str | None]:
+    """A key without a schema entry: same type as its default, finite numbers."""
+    fix = f"; fix: e.g. {full} = {_show(default)}"
+    if isinstance(default, bool):
+        return (v, None) if isinstance(v, bool) else (v, f"{full} = {_show(v)}: must be true or false{fix}")
+    if _is_int(default):
+        return (v, None) if _is_int(v) else (v, f"{full} = {_show(v)}: must be an integer{fix}")
+    if isinstance(default, float):
+        return ((float(v), None) if _is_num(v)
+                else (v, f"{full} = {_show(v)}: must be a finite number{fix}"))
+    if isinstance(default, str):
+        return (v, None) if isinstance(v, str) else (v, f"{full} = {_show(v)}: must be a string{fix}")
+    if isinstance(default, list):
+        return (v, None) if isinstance(v, list) else (v, f"{full} = {_show(v)}: must be a list{fix}")
+    return v, None
+
+
+def _check_twin_params(params: dict[str, Any], errors: list[str]) -> dict[str, Any]:
+    scalars = _twin_scalars()
+    out = {}
+    for name, v in params.items():
+        full = f"twin.params.{name}"
+        if name not in scalars:
+            errors.append(f"{full} = {_show(v)}: not a scalar parameter of the twin; fix: use one of "
+                          f"{sorted(scalars)} (listed by 'inferctl config')")
+            continue
+        default = scalars[name]
+        positive = name in _TWIN_POSITIVE
+        key = Key("int" if _is_int(default) else "float", _unit_of(name), name, lo=0.0, lo_open=positive)
+        conv, problem = _check_key(full, key, v, default)
+        if problem:
+            errors.append(problem)
+        out[name] = conv
+    return out
+
+
+def _walk(cfg: dict[str, Any], base: dict[str, Any], errors: list[str], path: str = "") -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, v in cfg.items():
+        full = f"{path}.{key}" if path else key
+        default = base.get(key)
+        if full == "twin.params":
+            out[key] = _check_twin_params(v, errors)
+        elif isinstance(default, dict):
+            out[key] = _walk(v, default, errors, full)
+        else:
+            spec = KEYS.get(full)
+            conv, problem = _check_key(full, spec, v, default) if spec else _generic(full, v, default)
+            if problem:
+                errors.append(problem)
+            out[key] = conv
+    return out
+
+
+def _nyquist_hz(cfg: dict[str, Any]) -> float:
+    ts = cfg["twin"].get("params", {}).get("ts_s", TwinParams().ts_s)
+    return 0.5 / float(ts)
+
+
+def _cross_experiment(cfg: dict[str, Any], nyq: float, errors: list[str], warnings: list[str]) -> None:
+    ex = cfg["experiment"]
+    per, dur, ntr = ex["period_s"], ex["duration_s"], ex["n_transient_periods"]
+    ts = 0.5 / nyq
+    spp = per / ts
+    if abs(spp - round(spp)) > 1e-6 * max(1.0, spp):
+        errors.append(f"experiment.period_s = {per!r}: must be a whole number of samples of "
+                      f"{ts:g} s; fix: e.g. experiment.period_s = {max(round(spp), 2) * ts:g}")
+    n = dur / per
+    if abs(n - round(n)) > 1e-9 * max(1.0, n) or round(n) < 1:
+        errors.append(f"experiment.duration_s = {dur!r}: must be an integer number of periods of "
+                      f"experiment.period_s = {per!r} ({n:.6g} periods); fix: e.g. "
+                      f"experiment.duration_s = {max(round(n), 1) * per:g}")
+        return
+    n_cov = round(n) - ntr
+    if n_cov < 2:
+        need = (ntr + 2) * per
+        errors.append(f"experiment.duration_s = {dur!r}: gives {round(n)} periods, {n_cov} after the "
+                      f"{ntr} transient periods; the FRF covariance needs at least 2; fix: "
+                      f"experiment.duration_s >= {need:g} (or fewer experiment.n_transient_periods)")
+    elif n_cov < MIN_USEFUL_PERIODS:
+        warnings.append(f"experiment.duration_s = {dur!r}: only {n_cov} periods for the FRF covariance "
+                        f"(fewer than {MIN_USEFUL_PERIODS}: noisy weights, large FRF error); consider "
+                        f"experiment.duration_s >= {(ntr + MIN_USEFUL_PERIODS) * per:g}")
+    fmin, fmax = ex["f_min_hz"], ex["f_max_hz"]
+    if fmax >= nyq:
+        errors.append(f"experiment.f_max_hz = {fmax!r}: must be below the Nyquist frequency {nyq:g} Hz "
+                      f"(sampling {2 * nyq:g} Hz); fix: experiment.f_max_hz = {nyq - 1 / per:g}")
+    if fmin >= fmax:
+        errors.append(f"experiment.f_min_hz = {fmin!r}: must be below experiment.f_max_hz = {fmax!r}; "
+                      f"fix: e.g. experiment.f_min_hz = {1 / per:g}")
+    elif math.floor(min(fmax, nyq) * per + 1e-9) < math.ceil(fmin * per - 1e-9):
+        errors.append(f"experiment.f_min_hz = {fmin!r}: no harmonic of 1/period_s = {1 / per:g} Hz lies "
+                      f"in [{fmin:g}, {fmax:g}] Hz; fix: widen the band or lengthen experiment.period_s")
+
+
+def _grid(ex: dict[str, Any], nyq: float) -> tuple[float, float, int]:
+    """First and last excited harmonic (Hz) and their number."""
+    per = ex["period_s"]
+    lo = max(math.ceil(ex["f_min_hz"] * per - 1e-9), 1)
+    hi = math.floor(min(ex["f_max_hz"], nyq * (1 - 1e-12)) * per + 1e-9)
+    if 2 * hi >= round(2 * nyq * per):
+        hi -= 1
+    return lo / per, hi / per, max(hi - lo + 1, 0)
+
+
+def _cross_frequencies(cfg: dict[str, Any], nyq: float, errors: list[str]) -> None:
+    for sec, keys in {"kexp": ("fz_hz", "fp_hz", "fi_hz", "fr_hz"),
+                      "weights": ("w1_fz_hz", "w1_fp_hz", "w1_fi_hz", "w1_fr_hz", "w1_bandwidth_hz",
+                                  "tr_fb_hz")}.items():
+        for k in keys:
+            v = cfg[sec][k]
+            if v >= nyq:
+                errors.append(f"{sec}.{k} = {v!r}: must be below the Nyquist frequency {nyq:g} Hz; "
+                              f"fix: choose a frequency below {nyq:g} Hz")
+    ex = cfg["experiment"]
+    f_lo, f_hi, _ = _grid(ex, nyq)
+    fc = cfg["kexp"]["crossover_hz"]
+    if fc >= nyq:
+        errors.append(f"kexp.crossover_hz = {fc!r}: must be below the Nyquist frequency {nyq:g} Hz and "
+                      f"inside the excited grid {f_lo:g}..{f_hi:g} Hz; fix: e.g. kexp.crossover_hz = 11")
+    elif not f_lo <= fc <= f_hi:
+        errors.append(f"kexp.crossover_hz = {fc!r}: must lie inside the excited FRF grid {f_lo:g}..{f_hi:g} "
+                      f"Hz (experiment.f_min_hz..f_max_hz); fix: a crossover in that band, e.g. 11")
+    fe = ex["frf_error_f_max_hz"]
+    if fe > ex["f_max_hz"]:
+        errors.append(f"experiment.frf_error_f_max_hz = {fe!r}: must be at most experiment.f_max_hz = "
+                      f"{ex['f_max_hz']!r}; fix: experiment.frf_error_f_max_hz = {ex['f_max_hz']!r}")
+
+
+def _cross_identification(cfg: dict[str, Any], nyq: float, errors: list[str]) -> None:
+    ident = cfg["identification"]
+    _, _, n_f = _grid(cfg["experiment"], nyq)
+    max_order = max(n_f // 2, 1)
+    order, rng = ident["order"], ident["order_range"]
+    if _is_int(order) and order > max_order:
+        errors.append(f"identification.order = {order!r}: must be at most {max_order}, half the {n_f} "
+                      f"excited frequencies (the fit must stay overdetermined); fix: "
+                      f"identification.order = 9 (the thesis's) or \"auto\"")
+    if order == "auto" and not rng:
+        errors.append('identification.order_range = []: order = "auto" needs a range [lo, hi]; fix: '
+                      "identification.order_range = [5, 14]")
+    if isinstance(rng, list) and len(rng) == 2 and all(_is_int(x) for x in rng) and rng[1] > max_order:
+        errors.append(f"identification.order_range = {rng!r}: the highest order must be at most "
+                      f"{max_order}, half the {n_f} excited frequencies; fix: identification."
+                      f"order_range = [{min(rng[0], max_order)}, {max_order}]")
+
+
+def _cross_step(cfg: dict[str, Any], errors: list[str]) -> None:
+    st = cfg["step"]
+    if st["t_step_s"] >= st["t_end_s"]:
+        errors.append(f"step.t_step_s = {st['t_step_s']!r}: must be before step.t_end_s = "
+                      f"{st['t_end_s']!r}; fix: e.g. step.t_step_s = 0.1, step.t_end_s = 1.0")
+
+
+def check_config(cfg: dict[str, Any], base: dict[str, Any]) -> tuple[dict[str, Any], list[str], list[str]]:
+    """Check a merged configuration against the schema and the cross-field rules.
+
+    Parameters
+    ----------
+    cfg : dict
+        The merged configuration (user file over the defaults; keys known).
+    base : dict
+        The defaults (give the type of keys without a schema entry).
+
+    Returns
+    -------
+    tuple
+        ``(data, errors, warnings)``: the configuration with float keys converted to float,
+        the problems (each naming key, value, rule and a fix) and the warnings.
+    """
+    errors: list[str] = []
+    warnings: list[str] = []
+    data = _walk(copy.deepcopy(cfg), base, errors)
+    if errors:
+        return data, errors, warnings
+    nyq = _nyquist_hz(data)
+    _cross_experiment(data, nyq, errors, warnings)
+    if not errors:
+        _cross_frequencies(data, nyq, errors)
+        _cross_identification(data, nyq, errors)
+    _cross_step(data, errors)
+    return data, errors, warnings
