@@ -29,11 +29,11 @@ def test_user_file_merge_and_unknown_keys(tmp_path):
     p.write_text("[weights]\nbeta1 = 2.0\n")
     assert load_config(p).data["weights"]["beta1"] == 2.0
     p.write_text("[weights]\nbeta3 = 2.0\n")
-    with pytest.raises(DataError, match=r"unknown configuration key .weights\.beta3."):
+    with pytest.raises(DataError, match=r"weights\.beta3 = 2\.0: unknown configuration key"):
         load_config(p)
     with pytest.raises(DataError, match="integer number of periods"):
         load_config(overrides={"experiment": {"duration_s": 10.5}})
-    with pytest.raises(DataError, match="must be a number"):
+    with pytest.raises(DataError, match="must be a finite number"):
         load_config(overrides={"weights": {"alpha": "one"}})
 
 
@@ -80,5 +80,5 @@ def test_twin_params_override_and_errors():
     assert isinstance(p.delay_samples, int)
     with pytest.raises(DataError, match="not a scalar parameter"):
         twin_params(load_config(overrides={"twin": {"params": {"zeta": 0.01}}}))
-    with pytest.raises(DataError, match="must be a number"):
+    with pytest.raises(DataError, match="must be a finite number"):
         twin_params(load_config(overrides={"twin": {"params": {"zeta_flexible": "high"}}}))

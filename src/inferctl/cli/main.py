@@ -1,26 +1,44 @@
-"""Command-line interface: ``inferctl run | config | twin``.
+"""Command-line interface: ``inferctl run | config | twin | cache``.
 
-Frequencies on the command line and in the configuration are in Hz.
+Frequencies on the command line and in the configuration are in Hz.  A user's mistake never
+shows a traceback: every failure is one line ``inferctl CMD: error: ...`` and an exit code
+from :data:`EXIT_CODES` (``--debug`` shows the traceback).
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import sys
-from collections.abc import Sequence
+import traceback
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
 import tomli_w
 
 from inferctl._version import __version__
-from inferctl.errors import DataError, InferctlError
-from inferctl.pipeline.config import load_config
+from inferctl.errors import InferctlError
+from inferctl.pipeline.config import ConfigError, default_config_text, load_config
 from inferctl.pipeline.graph import stage_names, stage_table_text
-from inferctl.pipeline.run import run_pipeline
+from inferctl.pipeline.outputs import OutputError, output_lock, prepare_output_dir, read_json
+from inferctl.pipeline.run import RunInterrupted, run_pipeline
 from inferctl.pipeline.stages import build_twin, engineer_model_stage
+from inferctl.pipeline.store import DEFAULT_CACHE_MAX_MB, cache_size_bytes, prune_cache
 
-__all__ = ["main"]
+__all__ = ["EXIT_CODES", "main"]
+
+#: Exit codes of the ``inferctl`` command (also in ``--help`` and the README).
+EXIT_CODES = {
+    0: "success",
+    1: "the computation failed (an inferctl error while running a stage)",
+    2: "usage error (unknown command or option, bad option value)",
+    3: "invalid configuration (file or value), found before any computing",
+    4: "output folder unusable (a file, not writable, or locked by another run)",
+    70: "internal error (a bug: please report it with the output of --debug)",
+    130: "interrupted (Ctrl-C); finished stages stay cached",
+}
+_EXIT_TEXT = "exit codes:\n" + "\n".join(f"  {k:<4} {v}" for k, v in EXIT_CODES.items())
 
 _DESCRIPTION = """\
 inferctl: identification for robust inferential control (Grassens 2010) on a digital twin
@@ -30,6 +48,8 @@ and controlled for the unmeasured point z = s2.
   inferctl run          the whole method on the twin, writes report.html and results.json
   inferctl config       print the default configuration (TOML, frequencies in Hz)
   inferctl twin         print the twin's eigenfrequencies and features
+
+  inferctl cache        show or prune the stage cache of an output folder
 
 Run 'inferctl <command> --help' for the options of each command.
 """
@@ -41,65 +61,110 @@ Run the method end to end on the digital twin (thesis Ch. 2-5), stage by stage:
 
 Stage results are cached in OUT/cache keyed by their inputs, so a changed weight recomputes
 only what depends on it ('--stages' lists the graph, '--until STAGE' stops after a stage).
-Writes OUT/report.html (self-contained), OUT/results.json and OUT/controllers/.
+Writes OUT/report.html (self-contained), OUT/results.json, OUT/controllers/ and
+OUT/manifest.json (run id and SHA-256 of each file) as one unit: they are staged and swapped in
+together, so OUT holds either the previous complete output or the new one.  OUT is locked while
+a run uses it.  Default OUT: ./out (of the current folder); 'bash scripts/run' uses the
+repository's out/ unless --out is given.
 """
 
 
-def _build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="inferctl",
-        description=_DESCRIPTION,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
-    parser.add_argument("--version", action="store_true", help="print the version and exit")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+class _Parser(argparse.ArgumentParser):
+    """argparse with the exit codes in every help and usage errors as one line, exit 2."""
 
-    run = sub.add_parser(
-        "run",
-        help="run the whole method on the twin and write the report",
-        description=_RUN_HELP,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
+    def error(self, message: str) -> Any:  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
+
+
+def _help(parser: argparse.ArgumentParser, **kw: Any) -> dict[str, Any]:
+    return {"epilog": _EXIT_TEXT, "formatter_class": argparse.RawDescriptionHelpFormatter, **kw}
+
+
+def _common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--debug", action="store_true", help="show the full traceback of an error")
+
+
+def _build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="inferctl", description=_DESCRIPTION, epilog=_EXIT_TEXT,
+                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--version", action="store_true", help="print the version and exit")
+    _common(parser)
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+
+    run = sub.add_parser("run", help="run the whole method on the twin and write the report",
+                         **_help(parser, description=_RUN_HELP))
+    _common(run)
     run.add_argument("--out", type=Path, default=Path("out"),
-                     help="output folder for report.html, results.json and the cache (default: out)")
+                     help="output folder for report.html, results.json and the cache (default: ./out)")
     run.add_argument("--config", type=Path, default=None,
                      help="TOML file merged over the defaults (see 'inferctl config')")
-    run.add_argument("--seed", type=int, default=None,
-                     help="master seed (default: the config's, 2010); same seed, same results")
-    run.add_argument("--duration", type=float, default=None, metavar="SECONDS",
-                     help="identification experiment length in s (default 1200, as in the thesis)")
+    run.add_argument("--seed", default=None, metavar="INT",
+                     help="master seed, an integer >= 0 (default: the config's, 2010); same seed, "
+                          "same results")
+    run.add_argument("--duration", default=None, metavar="SECONDS",
+                     help="identification experiment length in s, a whole number of periods "
+                          "(default 1200, as in the thesis)")
     run.add_argument("--order", default=None,
                      help="identified model order, an integer (the thesis used 9) or 'auto' "
                           "(default: chosen by the order scan over identification.order_range)")
     run.add_argument("--no-cache", action="store_true", help="recompute every stage")
+    run.add_argument("--cache-max-mb", default=str(DEFAULT_CACHE_MAX_MB), metavar="MB",
+                     help="size cap of OUT/cache: least recently used entries beyond it are removed "
+                          f"after the run (default {DEFAULT_CACHE_MAX_MB:g}; 0 keeps only this run's)")
     run.add_argument("--until", choices=stage_names(), default=None, metavar="STAGE",
                      help="stop after this stage; results and report hold the stages run "
                           f"(one of: {', '.join(stage_names())})")
     run.add_argument("--stages", action="store_true",
                      help="list the stages (name, thesis reference, what each needs) and exit")
-    run.add_argument("--quiet", action="store_true", help="no progress bars")
+    run.add_argument("--quiet", action="store_true", help="no progress output")
 
     cfg = sub.add_parser(
-        "config",
-        help="print the default configuration",
-        description="Print the default configuration as TOML (frequencies in Hz, times in s). "
-        "Save it, edit it, and pass it with 'inferctl run --config FILE'.",
-    )
+        "config", help="print the default configuration, or check a file",
+        **_help(parser, description="Print the default configuration as TOML with a comment per key "
+                "(unit, meaning, allowed range; frequencies in Hz, times in s). Save it, edit it, and "
+                "pass it with 'inferctl run --config FILE'."))
+    _common(cfg)
     cfg.add_argument("--config", type=Path, default=None,
                      help="print this file merged over the defaults instead")
+    cfg.add_argument("--check", type=Path, default=None, metavar="FILE",
+                     help="only validate FILE (every problem on its own line); exit 0 if valid, 3 if not")
 
     twin = sub.add_parser(
-        "twin",
-        help="print the digital twin's modes and features",
-        description="Print the eigenfrequencies (Hz) of the digital twin and of the engineer's "
-        "FEM model, and the twin's main parameters.",
-    )
+        "twin", help="print the digital twin's modes and features",
+        **_help(parser, description="Print the eigenfrequencies (Hz) of the digital twin and of the "
+                "engineer's FEM model, and the twin's main parameters."))
+    _common(twin)
     twin.add_argument("--config", type=Path, default=None, help="configuration file")
+
+    cache = sub.add_parser(
+        "cache", help="show the size of the stage cache or prune it",
+        **_help(parser, description="OUT/cache holds one pickle per stage and configuration (about "
+                "40 MB for the default run). 'inferctl cache prune' removes every entry the last "
+                "run of OUT did not use (or, with --max-mb, the least recently used beyond the cap)."))
+    _common(cache)
+    cache.add_argument("action", choices=("info", "prune"), help="info: print the size; prune: remove")
+    cache.add_argument("--out", type=Path, default=Path("out"), help="output folder (default: ./out)")
+    cache.add_argument("--max-mb", default=None, metavar="MB",
+                       help="keep the most recently used entries up to this size")
     return parser
 
 
 def _cmd_config(args: argparse.Namespace) -> int:
-    sys.stdout.write(tomli_w.dumps(load_config(args.config).data))
+    if args.check is not None:
+        try:
+            cfg = load_config(args.check)
+        except ConfigError as exc:
+            for problem in exc.problems:
+                sys.stderr.write(f"{args.check}: {problem}\n")
+            return 3
+        for w in cfg.warnings:
+            sys.stderr.write(f"{args.check}: warning: {w}\n")
+        sys.stdout.write(f"{args.check}: valid\n")
+        return 0
+    if args.config is None:
+        sys.stdout.write(default_config_text())
+    else:
+        sys.stdout.write(tomli_w.dumps(load_config(args.config).data))
     return 0
 
 
@@ -115,30 +180,84 @@ def _cmd_twin(args: argparse.Namespace) -> int:
     return 0
 
 
+def _int_option(text: str, name: str, key: str) -> int:
+    try:
+        return int(text, 10)
+    except ValueError as exc:
+        raise ConfigError([f"{name} {text}: {key} must be an integer; fix: e.g. {name} 2010"]) from exc
+
+
+def _float_option(text: str, name: str, key: str, *, allow_zero: bool = False) -> float:
+    try:
+        val = float(text)
+    except ValueError as exc:
+        raise ConfigError([f"{name} {text}: {key} must be a number; fix: e.g. {name} 1200"]) from exc
+    if not math.isfinite(val) or val < 0 or (val == 0 and not allow_zero):
+        raise ConfigError([f"{name} {text}: {key} must be a finite number > 0; fix: e.g. {name} 1200"])
+    return val
+
+
+def _run_overrides(args: argparse.Namespace) -> dict[str, Any]:
+    overrides: dict[str, Any] = {}
+    if args.seed is not None:
+        overrides["seed"] = _int_option(args.seed, "--seed", "seed")
+    if args.duration is not None:
+        overrides.setdefault("experiment", {})["duration_s"] = _float_option(
+            args.duration, "--duration", "experiment.duration_s")
+    if args.order is not None:
+        overrides.setdefault("identification", {})["order"] = (
+            "auto" if args.order == "auto" else _int_option(args.order, "--order", "identification.order"))
+    return overrides
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
     if args.stages:
         sys.stdout.write("stages of 'inferctl run', in order:\n" + stage_table_text() + "\n")
         return 0
-    overrides: dict[str, Any] = {}
-    if args.seed is not None:
-        overrides["seed"] = args.seed
-    if args.duration is not None:
-        overrides.setdefault("experiment", {})["duration_s"] = args.duration
-    if args.order is not None:
-        overrides.setdefault("identification", {})["order"] = (
-            args.order if args.order == "auto" else _int_arg(args.order, "--order"))
-    cfg = load_config(args.config, overrides=overrides)
+    cap = _float_option(args.cache_max_mb, "--cache-max-mb", "the cache size cap", allow_zero=True)
+    cfg = load_config(args.config, overrides=_run_overrides(args))
+    for w in cfg.warnings:
+        sys.stderr.write(f"inferctl run: warning: {w}\n")
+    prepare_output_dir(args.out)
     result = run_pipeline(cfg, args.out, use_cache=not args.no_cache, progress=not args.quiet,
-                          until=args.until)
+                          until=args.until, cache_max_mb=cap)
     sys.stdout.write(f"report:  {result.report_path}\nresults: {result.results_path}\n")
     return 0
 
 
-def _int_arg(text: str, name: str) -> int:
-    try:
-        return int(text)
-    except ValueError as exc:
-        raise DataError(f"{name} must be an integer or 'auto', got {text!r}") from exc
+def _cmd_cache(args: argparse.Namespace) -> int:
+    root = Path(args.out) / "cache"
+    if args.action == "info":
+        n = len(list(root.glob("*.pkl"))) if root.is_dir() else 0
+        sys.stdout.write(f"{root}: {n} entries, {cache_size_bytes(root) / 1e6:.1f} MB\n")
+        return 0
+    cap = None if args.max_mb is None else _float_option(args.max_mb, "--max-mb", "the size cap",
+                                                         allow_zero=True)
+    out = prepare_output_dir(args.out)
+    keep: frozenset[str] = frozenset()
+    if (out / "results.json").is_file():
+        try:
+            keep = frozenset(st["key"] for st in read_json(out / "results.json").get("stages", []))
+        except (ValueError, KeyError, TypeError, AttributeError):
+            keep = frozenset()
+    before = cache_size_bytes(root)
+    with output_lock(out):
+        removed = prune_cache(root, max_bytes=None if cap is None else cap * 1e6, keep=keep)
+    sys.stdout.write(f"{root}: removed {len(removed)} entries, "
+                     f"{(before - cache_size_bytes(root)) / 1e6:.1f} MB freed, "
+                     f"{cache_size_bytes(root) / 1e6:.1f} MB left\n")
+    return 0
+
+
+_HANDLERS: dict[str, Callable[[argparse.Namespace], int]] = {
+    "run": _cmd_run, "config": _cmd_config, "twin": _cmd_twin, "cache": _cmd_cache}
+
+
+def _fail(args: argparse.Namespace, exc: BaseException, code: int, text: str) -> int:
+    if getattr(args, "debug", False):
+        traceback.print_exception(exc)
+    sys.stderr.write(f"inferctl {args.command}: {text}\n")
+    return code
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -152,22 +271,33 @@ def main(argv: Sequence[str] | None = None) -> int:
     Returns
     -------
     int
-        Exit status: 0 on success, 1 on a reported error, 2 without a command.
+        Exit status, one of :data:`EXIT_CODES` (argparse exits with 2 itself on a usage error).
     """
     parser = _build_parser()
     args = parser.parse_args(argv)
     if args.version:
         sys.stdout.write(f"inferctl {__version__}\n")
         return 0
-    handlers = {"run": _cmd_run, "config": _cmd_config, "twin": _cmd_twin}
     if args.command is None:
         parser.print_help()
         return 2
     try:
-        return handlers[args.command](args)
+        return _HANDLERS[args.command](args)
+    except ConfigError as exc:
+        return _fail(args, exc, 3, f"error: {exc}")
+    except OutputError as exc:
+        return _fail(args, exc, 4, f"error: {exc}")
     except InferctlError as exc:
-        sys.stderr.write(f"inferctl {args.command}: error: {exc}\n")
-        return 1
+        return _fail(args, exc, 1, f"error: {exc}")
+    except RunInterrupted as exc:
+        return _fail(args, exc, 130, f"{exc}")
+    except KeyboardInterrupt as exc:
+        return _fail(args, exc, 130, "interrupted; cached stages kept")
+    except BrokenPipeError:
+        return 0
+    except Exception as exc:  # noqa: BLE001 - the last line of defence: one line, not a traceback
+        return _fail(args, exc, 70, f"internal error: {type(exc).__name__}: {exc} (a bug; rerun with "
+                     "--debug for the traceback and report it)")
 
 
 if __name__ == "__main__":

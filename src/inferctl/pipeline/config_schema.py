@@ -135,8 +135,9 @@ def _twin_scalars() -> dict[str, Any]:
 
 
 def _unit_of(name: str) -> str:
-    for suffix, unit in (("_hz", "Hz"), ("_s", "s"), ("_m", "m"), ("_kg", "kg"), ("_n_m3", "N/m^3"),
-                         ("_n_m", "N/m"), ("_nm_rad", "N m/rad"), ("_n_a", "N/A"), ("_kg_m", "kg/m")):
+    for suffix, unit in (("_per_length_kg_m", "kg/m"), ("_nm_rad", "N m/rad"), ("_n_m3", "N/m^3"),
+                         ("_n_m", "N/m"), ("_n_a", "N/A"), ("_hz", "Hz"), ("_kg", "kg"), ("_s", "s"),
+                         ("_m", "m")):
         if name.endswith(suffix):
             return unit
     return "-"

@@ -180,7 +180,8 @@ class Reporter:
             dt = time.perf_counter() - t0
             self.timings_s[name] = dt
             self.sources[name] = outcome
-            self.current = None
+            if outcome in ("computed", "cached"):
+                self.current = None  # a stage that raised stays current: it names the interruption
             if prog is not None and task is not None:
                 if outcome in ("computed", "cached"):
                     t = prog.tasks[task].total or 1.0

@@ -214,10 +214,12 @@ def run_pipeline(cfg: RunConfig, out_dir: str | Path, *, use_cache: bool = True,
     check_graph(stages)
     out = prepare_output_dir(Path(out_dir))
     rep = Reporter(enabled=progress)
+    rep.current = "startup"
     try:
         with output_lock(out):
             recover_output(out)
             remove_orphans(out)
+            rep.current = None
             return _run_locked(stages, cfg, out, rep, use_cache=use_cache, cache_max_mb=cache_max_mb)
     except RunInterrupted:
         raise
