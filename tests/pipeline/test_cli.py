@@ -81,7 +81,8 @@ FILE_CASES = [
     ("seed = 7.9\n", "seed = 7.9: must be an integer"),
     ("seed = nan\n", "seed = nan: must be an integer"),
     ("[experiment]\nperiod_s = 0\n", "experiment.period_s = 0: must be a finite number > 0"),
-    ("[experiment]\nf_max_hz = 600\n", "experiment.f_max_hz = 600.0: must be below the Nyquist frequency 500 Hz"),
+    ("[experiment]\nf_max_hz = 600\n",
+     "experiment.f_max_hz = 600.0: must be below the Nyquist frequency 500 Hz"),
     ('[twin]\nnoise = "no"\n', 'twin.noise = "no": must be true or false'),
     ("[identification]\nn_lawson = 2.5\n", "identification.n_lawson = 2.5: must be an integer"),
     ("[kexp]\ncrossover_hz = 600\n",
@@ -123,7 +124,7 @@ def test_out_is_a_file_or_unwritable(tmp_path, capsys, monkeypatch):
     ro.mkdir()
     ro.chmod(0o555)
     if os.geteuid() == 0:  # root writes anyway: simulate the kernel's refusal
-        import inferctl.pipeline.outputs as outputs
+        from inferctl.pipeline import outputs
 
         def refuse(*_a, **_k):
             raise PermissionError(13, "Permission denied")

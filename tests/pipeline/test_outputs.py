@@ -119,7 +119,9 @@ def test_a_failure_at_any_write_leaves_one_complete_output(fake_graph, monkeypat
             recover_output(out)
             remove_orphans(out)
         run_id = verify_output(out)  # complete, digests match, one run id everywhere
-        assert (run_id, _seed_of(out)) in {(first.run_id, 1)} | ({(run_id, 2)} if run_id != first.run_id else set())
+        # either the previous output (run 1, seed 1) or the new one (seed 2), never a mix
+        assert (run_id == first.run_id and _seed_of(out) == 1) or (run_id != first.run_id
+                                                                   and _seed_of(out) == 2)
         third = _run(out, 3)
         assert verify_output(out) == third.run_id and _seed_of(out) == 3
         assert _orphans(out) == [], (k, _orphans(out))
@@ -131,7 +133,7 @@ def test_a_mix_is_detected_on_read(fake_graph, tmp_path):
     report = (out / "report.html").read_text()
     _run(out, 2)
     (out / "report.html").write_text(report)  # the old report beside new results
-    with pytest.raises(OutputError, match="report.html differs from the manifest"):
+    with pytest.raises(OutputError, match=r"report\.html differs from the manifest"):
         verify_output(out)
 
 
@@ -151,10 +153,11 @@ def test_second_run_stops_naming_the_first_runs_pid(fake_graph, tmp_path):
     out = tmp_path / "o"
     out.mkdir()
     holder = subprocess.Popen(
-        [sys.executable, "-c", "import fcntl, os, sys, time\n"
-         f"f = open({str(out / '.lock')!r}, 'a+'); fcntl.flock(f, fcntl.LOCK_EX)\n"
-         "f.seek(0); f.truncate(); f.write(str(os.getpid())); f.flush()\n"
-         "print('locked', flush=True); time.sleep(60)"], stdout=subprocess.PIPE, text=True)
+        [sys.executable, "-c", ("import fcntl, os, sys, time\n"
+                                f"f = open({str(out / '.lock')!r}, 'a+'); fcntl.flock(f, fcntl.LOCK_EX)\n"
+                                "f.seek(0); f.truncate(); f.write(str(os.getpid())); f.flush()\n"
+                                "print('locked', flush=True); time.sleep(60)")],
+        stdout=subprocess.PIPE, text=True)
     try:
         assert holder.stdout.readline().strip() == "locked"
         with pytest.raises(OutputError, match=rf"in use by another inferctl run \(pid {holder.pid}\)"):

@@ -72,7 +72,7 @@ repository's out/ unless --out is given.
 class _Parser(argparse.ArgumentParser):
     """argparse with the exit codes in every help and usage errors as one line, exit 2."""
 
-    def error(self, message: str) -> Any:  # type: ignore[override]
+    def error(self, message: str) -> Any:
         self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
 
 

@@ -61,7 +61,7 @@ def default_config() -> dict[str, Any]:
 
 
 def _fmt(val: Any) -> str:
-    """A value as TOML would show it (short)."""
+    """Show a value as TOML would (short)."""
     if isinstance(val, bool):
         return "true" if val else "false"
     if isinstance(val, str):
@@ -134,16 +134,16 @@ class RunConfig:
 def _read_toml(path: str | Path) -> dict[str, Any]:
     p = Path(path)
     if not p.is_file():
-        raise ConfigError([f"configuration file {str(p)!r} does not exist (or is not a file); fix: "
-                           "pass an existing TOML file ('inferctl config > my.toml' writes one)"])
+        raise ConfigError([(f"configuration file {str(p)!r} does not exist (or is not a file); fix: "
+                            "pass an existing TOML file ('inferctl config > my.toml' writes one)")])
     try:
         return tomllib.loads(p.read_text(encoding="utf-8"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise ConfigError([f"configuration file {str(p)!r} is not valid TOML ({exc}); fix: correct "
-                           "the syntax (compare with 'inferctl config')"]) from exc
+        raise ConfigError([(f"configuration file {str(p)!r} is not valid TOML ({exc}); fix: correct "
+                            "the syntax (compare with 'inferctl config')")]) from exc
     except OSError as exc:
-        raise ConfigError([f"configuration file {str(p)!r} cannot be read ({exc.strerror}); fix: "
-                           "check its permissions"]) from exc
+        raise ConfigError([(f"configuration file {str(p)!r} cannot be read ({exc.strerror}); fix: "
+                            "check its permissions")]) from exc
 
 
 def load_config(path: str | Path | None = None, *, overrides: dict[str, Any] | None = None) -> RunConfig:
@@ -189,7 +189,7 @@ def load_config(path: str | Path | None = None, *, overrides: dict[str, Any] | N
 
 
 def default_config_text() -> str:
-    """The default configuration as TOML with a comment per key (unit, meaning, allowed range).
+    """Return the default configuration as TOML with a comment per key (unit, meaning, range).
 
     ``[twin.params]`` lists every scalar parameter of the twin, commented out, with its
     default.
@@ -202,7 +202,7 @@ def default_config_text() -> str:
     lines: list[str] = []
     for raw in _default_text().splitlines():
         stripped = raw.strip()
-        if stripped.startswith("[") or not stripped or stripped.startswith("#") or "=" not in raw:
+        if not stripped or stripped.startswith(("[", "#")) or "=" not in raw:
             lines.append(raw)
             if stripped == "[twin.params]":
                 lines.extend(describe_key("twin.params"))

@@ -56,7 +56,7 @@ class Key:
     choices: tuple[str, ...] = ()
 
     def range_text(self) -> str:
-        """The allowed range as text, e.g. ``"> 0"`` or ``"0 <= x <= 1"``."""
+        """Return the allowed range as text, e.g. ``"> 0"`` or ``">= 0 and <= 1"``."""
         if self.kind == "bool":
             return "true or false"
         if self.kind == "choice":
@@ -78,47 +78,48 @@ def _num(x: float) -> str:
     return str(int(x)) if float(x).is_integer() and abs(x) < 1e16 else f"{x:g}"
 
 
-_POS = {"lo": 0.0, "lo_open": True}
 KEYS: dict[str, Key] = {
     "seed": Key("int", "-", "master seed; same seed, same results", lo=0, hi=2**32 - 1),
     "twin.noise": Key("bool", "-", "sensor noise, quantization and drift of the twin on/off"),
     "twin.nonlinearity": Key("bool", "-", "hardening bracket spring of the twin on/off"),
     "experiment.period_s": Key("float", "s", "multisine period (frequency resolution 1/period)",
-                               **_POS, hi=3600.0),
+                               lo=0.0, lo_open=True, hi=3600.0),
     "experiment.duration_s": Key("float", "s", "identification experiment length, an integer "
-                                 "number of periods", **_POS, hi=1e6),
+                                 "number of periods", lo=0.0, lo_open=True, hi=1e6),
     "experiment.n_transient_periods": Key("int", "periods", "leading periods dropped as transient",
                                           lo=0, hi=10**5),
-    "experiment.f_min_hz": Key("float", "Hz", "lowest excited harmonic", **_POS),
-    "experiment.f_max_hz": Key("float", "Hz", "highest excited harmonic, below Nyquist", **_POS),
-    "experiment.rms_a": Key("float", "A", "rms of the excitation of r_u", **_POS, hi=100.0),
+    "experiment.f_min_hz": Key("float", "Hz", "lowest excited harmonic", lo=0.0, lo_open=True),
+    "experiment.f_max_hz": Key("float", "Hz", "highest excited harmonic, below Nyquist",
+                               lo=0.0, lo_open=True),
+    "experiment.rms_a": Key("float", "A", "rms of the excitation of r_u", lo=0.0, lo_open=True, hi=100.0),
     "experiment.phases": Key("choice", "-", "multisine phases",
                              choices=("random", "schroeder", "crest")),
     "experiment.frf_error_f_max_hz": Key("float", "Hz", "upper frequency of the FRF error vs the "
-                                         "twin's truth (report only)", **_POS),
-    "kexp.fz_hz": Key("float", "Hz", "K_exp lead zero (eq. 4.19)", **_POS),
-    "kexp.fp_hz": Key("float", "Hz", "K_exp lead pole (eq. 4.19)", **_POS),
-    "kexp.fi_hz": Key("float", "Hz", "K_exp integrator zero (eq. 4.19)", **_POS),
-    "kexp.fr_hz": Key("float", "Hz", "K_exp roll-off pole (eq. 4.19)", **_POS),
-    "kexp.crossover_hz": Key("float", "Hz", "first crossover of |Gy K_exp| (Sec. 4.5.2)", **_POS),
-    "weights.w1_fz_hz": Key("float", "Hz", "W1 lead zero (Sec. 4.5.2)", **_POS),
-    "weights.w1_fp_hz": Key("float", "Hz", "W1 lead pole", **_POS),
-    "weights.w1_fi_hz": Key("float", "Hz", "W1 integrator zero", **_POS),
-    "weights.w1_fr_hz": Key("float", "Hz", "W1 roll-off pole", **_POS),
-    "weights.w1_bandwidth_hz": Key("float", "Hz", "crossover the W1 gain is set for", **_POS),
-    "weights.alpha": Key("float", "-", "scaling of the r_y channel (eq. 3.14)", **_POS),
-    "weights.tr_fb_hz": Key("float", "Hz", "bandwidth of the reference filter Tr", **_POS),
-    "weights.beta1": Key("float", "-", "W scaling beta1 (Sec. 4.5.2)", **_POS),
-    "weights.beta2": Key("float", "-", "V scaling beta2 (Sec. 4.5.2)", **_POS),
+                                         "twin's truth (report only)", lo=0.0, lo_open=True),
+    "kexp.fz_hz": Key("float", "Hz", "K_exp lead zero (eq. 4.19)", lo=0.0, lo_open=True),
+    "kexp.fp_hz": Key("float", "Hz", "K_exp lead pole (eq. 4.19)", lo=0.0, lo_open=True),
+    "kexp.fi_hz": Key("float", "Hz", "K_exp integrator zero (eq. 4.19)", lo=0.0, lo_open=True),
+    "kexp.fr_hz": Key("float", "Hz", "K_exp roll-off pole (eq. 4.19)", lo=0.0, lo_open=True),
+    "kexp.crossover_hz": Key("float", "Hz", "first crossover of |Gy K_exp| (Sec. 4.5.2)",
+                             lo=0.0, lo_open=True),
+    "weights.w1_fz_hz": Key("float", "Hz", "W1 lead zero (Sec. 4.5.2)", lo=0.0, lo_open=True),
+    "weights.w1_fp_hz": Key("float", "Hz", "W1 lead pole", lo=0.0, lo_open=True),
+    "weights.w1_fi_hz": Key("float", "Hz", "W1 integrator zero", lo=0.0, lo_open=True),
+    "weights.w1_fr_hz": Key("float", "Hz", "W1 roll-off pole", lo=0.0, lo_open=True),
+    "weights.w1_bandwidth_hz": Key("float", "Hz", "crossover the W1 gain is set for", lo=0.0, lo_open=True),
+    "weights.alpha": Key("float", "-", "scaling of the r_y channel (eq. 3.14)", lo=0.0, lo_open=True),
+    "weights.tr_fb_hz": Key("float", "Hz", "bandwidth of the reference filter Tr", lo=0.0, lo_open=True),
+    "weights.beta1": Key("float", "-", "W scaling beta1 (Sec. 4.5.2)", lo=0.0, lo_open=True),
+    "weights.beta2": Key("float", "-", "V scaling beta2 (Sec. 4.5.2)", lo=0.0, lo_open=True),
     "synthesis.gamma_rel_tol": Key("float", "-", "relative tolerance of the gamma bisection",
-                                   **_POS, hi=0.1),
-    "identification.order": Key("order", "-", "model order (thesis: 9) or \"auto\" (order scan)", lo=1),
+                                   lo=0.0, lo_open=True, hi=0.1),
+    "identification.order": Key("order", "-", 'model order (thesis: 9) or "auto" (order scan)', lo=1),
     "identification.n_lawson": Key("int", "iterations", "Lawson iterations of the final fit "
                                    "(eq. 4.10)", lo=1, hi=10000),
-    "identification.order_range": Key("int_pair", "-", "orders of the scan for order = \"auto\"", lo=1),
-    "step.step_m": Key("float", "m", "reference step in r_z (Fig. 5.4)", **_POS, hi=1.0),
+    "identification.order_range": Key("int_pair", "-", 'orders of the scan for order = "auto"', lo=1),
+    "step.step_m": Key("float", "m", "reference step in r_z (Fig. 5.4)", lo=0.0, lo_open=True, hi=1.0),
     "step.t_step_s": Key("float", "s", "time of the step", lo=0.0),
-    "step.t_end_s": Key("float", "s", "end of the step simulation", **_POS, hi=100.0),
+    "step.t_end_s": Key("float", "s", "end of the step simulation", lo=0.0, lo_open=True, hi=100.0),
 }
 
 #: Twin parameters that must be strictly positive (all others: >= 0; 0 disables an effect).
@@ -238,7 +239,7 @@ def _check_key(full: str, k: Key, v: Any, default: Any) -> tuple[Any, str | None
 
 
 def _generic(full: str, v: Any, default: Any) -> tuple[Any, str | None]:
-    """A key without a schema entry: same type as its default, finite numbers."""
+    """Check a key without a schema entry: same type as its default, finite numbers."""
     fix = f"; fix: e.g. {full} = {_show(default)}"
     if isinstance(default, bool):
         return (v, None) if isinstance(v, bool) else (v, f"{full} = {_show(v)}: must be true or false{fix}")

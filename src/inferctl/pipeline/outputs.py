@@ -130,7 +130,7 @@ def _rmtree(p: Path) -> None:
 
 
 def _move(src: Path, dst: Path) -> None:
-    os.replace(src, dst)
+    src.replace(dst)
 
 
 def recover_output(out: Path) -> str | None:

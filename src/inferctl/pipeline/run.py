@@ -61,7 +61,7 @@ class RunInterrupted(KeyboardInterrupt):
 
 
 def new_run_id() -> str:
-    """A unique id of a run: UTC time, pid and 24 random bits.
+    """Return a unique id of a run: UTC time, pid and 24 random bits.
 
     Returns
     -------
@@ -229,7 +229,7 @@ def run_pipeline(cfg: RunConfig, out_dir: str | Path, *, use_cache: bool = True,
 
 def _run_locked(stages: tuple[Stage, ...], cfg: RunConfig, out: Path, rep: Reporter, *,
                 use_cache: bool, cache_max_mb: float | None) -> RunResult:
-    """The run itself, with the output folder locked and clean."""
+    """Run the stages and write the outputs, with the output folder locked and clean."""
     run_id = new_run_id()
     cache = StageCache(out / "cache", enabled=use_cache, code_digest=source_digest())
     t_start = time.perf_counter()

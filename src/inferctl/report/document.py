@@ -23,7 +23,7 @@ __all__ = ["FigureBlock", "Section", "Table", "build_html", "html_id", "render_p
 
 
 def html_id(text: str) -> str:
-    """A valid HTML id from a figure name: ``"Fig. 4.14"`` -> ``"fig-4-14"``.
+    """Return a valid HTML id for a figure name: ``"Fig. 4.14"`` -> ``"fig-4-14"``.
 
     Parameters
     ----------

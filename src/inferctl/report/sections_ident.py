@@ -21,7 +21,7 @@ def _iterations(d: Mapping[str, Any]) -> list[tuple[int, Any]]:
 
 
 def _complex(x: Any) -> Any:
-    """A response stored as ``{"real", "imag"}`` (``results.json``) or as an array."""
+    """Return a response stored as ``{"real", "imag"}`` (``results.json``) or as an array."""
     if isinstance(x, Mapping):
         return np.asarray(x["real"]) + 1j * np.asarray(x["imag"])
     return np.asarray(x)
