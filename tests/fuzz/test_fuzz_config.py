@@ -7,7 +7,6 @@ never another exception; and a configuration that loads gives the cheap downstre
 stubbed after validation, so no example computes anything.
 """
 
-import datetime as dt
 import math
 import tomllib
 
@@ -73,6 +72,35 @@ def overrides(draw):
     return out
 
 
+@st.composite
+def near_valid(draw):
+    """One or two keys set near their defaults: about half of these configurations are valid."""
+    out: dict = {}
+    for _ in range(draw(st.integers(1, 2))):
+        path = draw(st.sampled_from(sorted({*KEYS, *(f"twin.params.{k}" for k in _twin_scalars())})))
+        cur = _DEFAULTS
+        for part in path.split("."):
+            cur = cur.get(part) if isinstance(cur, dict) else None
+        if cur is None:
+            cur = _twin_scalars()[path.rsplit(".", 1)[-1]]
+        if isinstance(cur, bool):
+            value = draw(st.booleans())
+        elif isinstance(cur, (int, float)):
+            factor = draw(st.sampled_from([0.5, 0.9, 1.0, 1.1, 2.0, 10.0]))
+            value = type(cur)(cur * factor) if cur else draw(st.integers(0, 3))
+        elif isinstance(cur, list):
+            lo = draw(st.integers(1, 20))
+            value = [lo, lo + draw(st.integers(0, 10))]
+        else:
+            value = draw(st.sampled_from(["auto", 9, 13, "random", "crest", "schroeder"]))
+        parts = path.split(".")
+        node = out
+        for part in parts[:-1]:
+            node = node.setdefault(part, {})
+        node[parts[-1]] = value
+    return out
+
+
 def _downstream(cfg: RunConfig) -> None:
     """Cheap consumers of a valid configuration must accept it."""
     p = twin_params(cfg)
@@ -87,7 +115,7 @@ def _downstream(cfg: RunConfig) -> None:
 
 
 @FUZZ
-@given(overrides())
+@given(st.one_of(overrides(), near_valid()))
 def test_any_value_at_any_key_is_clean(ov):
     res = expect_clean(load_config, overrides=ov)
     if isinstance(res, RunConfig):
@@ -147,5 +175,3 @@ def test_toml_round_trip_of_the_defaults_is_valid():
     text = tomli_w.dumps(default_config())
     assert load_config(overrides=tomllib.loads(text)).data == load_config().data
 
-
-_ = (dt,)

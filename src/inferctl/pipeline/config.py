@@ -84,8 +84,11 @@ def _merge(base: dict[str, Any], over: dict[str, Any], problems: list[str], path
                 problems.append(f"{where} = {_fmt(val)}: must be a table [{where}]; fix: write it as "
                                 f"a [{where}] section")
                 continue
-            # an empty default table is open (twin.params): its keys are checked by the schema
-            out[key] = copy.deepcopy(val) if not base[key] else _merge(base[key], val, problems, where)
+            # twin.params (and any empty default table) is open: its keys are checked by the schema
+            if where == "twin.params" or not base[key]:
+                out[key] = {**copy.deepcopy(base[key]), **copy.deepcopy(val)}
+            else:
+                out[key] = _merge(base[key], val, problems, where)
         elif isinstance(val, dict):
             problems.append(f"{where} = a table: must be a value, not a table; fix: write "
                             f"{where} = {_fmt(base[key])}")
