@@ -20,8 +20,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from inferctl.errors import DataError
+from inferctl.lti.bilinear import c2d, d2c
 from inferctl.lti.coprime import normalized_lcf
+from inferctl.lti.realization import balance_states
 from inferctl.lti.ssops import gramians
+from inferctl.lti.timebase import Discrete, timebase_of
 
 __all__ = ["ReducedController", "ReductionResult", "coprime_balanced_truncation",
            "reduce_controller"]
@@ -94,6 +97,16 @@ def coprime_balanced_truncation(K: control.StateSpace, order: int) -> ReducedCon
     n = int(K.nstates)
     if not (0 <= order <= n):
         raise DataError(f"order must lie in [0, {n}] (the controller's states), got {order}")
+    tb = timebase_of(K)
+    if isinstance(tb, Discrete):
+        # reduce the bilinear continuous equivalent (same Hankel singular values, better
+        # conditioned Gramians for the slow D-scale and integrator modes) and map back
+        red = coprime_balanced_truncation(d2c(K), order)
+        return ReducedController(c2d(red.controller, tb.ts_s), red.order,
+                                 red.hankel_singular_values, red.error_bound)
+    t = balance_states(np.asarray(K.A), np.asarray(K.B), np.asarray(K.C)) if n else np.ones(0)
+    K = control.ss(np.asarray(K.A) * (1 / t)[:, None] * t[None, :], np.asarray(K.B) / t[:, None],
+                   np.asarray(K.C) * t[None, :], K.D)
     lcf = normalized_lcf(K)
     N, M = lcf.N, lcf.M
     A = np.asarray(N.A)
@@ -103,7 +116,7 @@ def coprime_balanced_truncation(K: control.StateSpace, order: int) -> ReducedCon
     B = np.hstack([np.asarray(N.B), np.asarray(M.B)])
     C = np.asarray(N.C)
     D = np.hstack([np.asarray(N.D), np.asarray(M.D)])
-    dt = None if K.dt in (0, None) else float(K.dt)
+    dt = None
     if order == n:
         (Ar, Br, Cr, Dr), sig = (A, B, C, D), np.zeros(0)
         if n:
