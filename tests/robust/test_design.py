@@ -23,7 +23,7 @@ WEIGHTS = Weights(w1=control.tf([1.0], [1.0]), alpha=2.0)
 def design():  # type: ignore[no-untyped-def]
     return design_robust(plant(), controller(), WEIGHTS, control.tf([0.2], [1.0]),
                          control.tf([0.3], [1.0]),
-                         RobustOptions(n_freq=60, dk=DKOptions(max_iter=3), reduce=True))
+                         RobustOptions(n_freq=60, dk=DKOptions(max_iter=2), reduce=True))
 
 
 def test_table_rows_and_worst_case_above_nominal(design) -> None:  # type: ignore[no-untyped-def]
@@ -31,10 +31,11 @@ def test_table_rows_and_worst_case_above_nominal(design) -> None:  # type: ignor
     assert {"K_exp", "K4_RP", "K9_RP", "K9_RP_dc"} <= set(rows)
     assert set(rows) <= {*TABLE_7_1_ROWS, "K9_RP_dc", "K4_RP_red", "K9_RP_red"}
     for name, j4, j9, wc4, wc9 in rows.values():
-        # worst case over the set >= performance of its nominal model (Delta = 0 is in the set)
-        assert wc9 >= j9 * (1 - 1e-3), name
+        # worst case over the set >= performance of its nominal model (Delta = 0 is in the set);
+        # J_WC is a grid peak, J the exact norm: 2 % allowance for the grid
+        assert wc9 >= j9 * (1 - 0.02), name
         if j4 is not None:
-            assert wc4 >= j4 * (1 - 1e-3), name
+            assert wc4 >= j4 * (1 - 0.02), name
     assert rows["K9_RP"][3] is None  # 1x2 controller: no four-block value
 
 

@@ -91,3 +91,15 @@ def test_reduction_keeps_worst_case_within_2_percent(design) -> None:  # type: i
     assert tried[res.reduced.order] == res.value
     below = res.reduced.order - 1
     assert below < 2 or tried[below] > 1.02 * res.full_value  # one state fewer is out of tolerance
+
+
+def test_discrete_full_order_truncation_is_identity(design) -> None:  # type: ignore[no-untyped-def]
+    # discrete controllers are reduced on their bilinear continuous equivalent and mapped back
+    _, K, _ = design
+    Kd = control.c2d(K, 0.5, "tustin")
+    red = coprime_balanced_truncation(Kd, int(Kd.nstates))
+    z = np.exp(1j * np.logspace(-3, np.log10(3.0), 25))
+    a = np.asarray(Kd(z))
+    np.testing.assert_allclose(np.asarray(red.controller(z)), a, rtol=1e-6, atol=1e-8 * np.abs(a).max())
+    assert red.controller.dt == 0.5
+    assert np.all(red.hankel_singular_values < 1.0)
