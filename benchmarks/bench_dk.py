@@ -54,7 +54,7 @@ def main() -> None:
         t = time.perf_counter() - t0
         rows.append((label, t, mu, grade(P, st, K), int(K.nstates), info.stop_reason))
     try:
-        import dkpy
+        import dkpy  # noqa: PLC0415 -- optional dependency
     except ImportError:
         dkpy = None
     if dkpy is not None:

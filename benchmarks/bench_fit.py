@@ -86,8 +86,8 @@ def main() -> None:
     fit = fits[0]
 
     try:
-        import skrf
-        from skrf.vectorFitting import VectorFitting
+        import skrf  # noqa: PLC0415 -- optional dependency
+        from skrf.vectorFitting import VectorFitting  # noqa: PLC0415 -- optional dependency
 
         s = np.zeros((freqs.size, 3, 3), dtype=complex)
         s[:, :, 0] = F
@@ -106,7 +106,7 @@ def main() -> None:
         print("scikit-rf not installed: skipped")
 
     try:
-        import baryrat
+        import baryrat  # noqa: PLC0415 -- optional dependency
 
         def aaa(deg: int):
             return np.stack([baryrat.aaa(z, F[:, i], tol=0, mmax=deg + 1)(z) for i in range(3)], 1)

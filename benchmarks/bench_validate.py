@@ -77,7 +77,7 @@ def _setup():
 
 
 def _cvxpy_smallest(pb) -> np.ndarray:
-    import cvxpy as cp
+    import cvxpy as cp  # noqa: PLC0415 -- optional dependency
 
     ct, at, vb = pb.rotated()
     F, n = ct.shape
@@ -90,7 +90,7 @@ def _cvxpy_smallest(pb) -> np.ndarray:
 def _aaa_peer(w: np.ndarray, g: np.ndarray, w_env: np.ndarray, g_env: np.ndarray,
               degree: int) -> tuple[float, float]:
     """AAA (``degree``) of the upper envelope as a real function of omega, lifted to cover."""
-    import baryrat
+    import baryrat  # noqa: PLC0415 -- optional dependency
 
     idx = np.argsort(w_env)
     we, ge = w_env[idx], g_env[idx]

@@ -102,7 +102,7 @@ def test_skogestad_distillation_decoupling_controller() -> None:
 @pytest.mark.parametrize("name", list(STRUCTURES))
 def test_upper_bound_equals_lmi_oracle(name: str) -> None:
     pytest.importorskip("cvxpy")
-    from lmi_oracle import lmi_upper_bound
+    from lmi_oracle import lmi_upper_bound  # noqa: PLC0415 -- optional dependency
 
     st = STRUCTURES[name]
     M = _rand(3, st.n_z, st.n_w, 4)

@@ -61,7 +61,7 @@ def test_lower_bound_is_a_worst_case_and_tight() -> None:
 
 def test_upper_equals_lmi_oracle() -> None:
     pytest.importorskip("cvxpy")
-    from lmi_oracle import lmi_upper_bound
+    from lmi_oracle import lmi_upper_bound  # noqa: PLC0415 -- optional dependency
 
     M = _rand(2, 13)
     r = skewed_mu(M, ST)

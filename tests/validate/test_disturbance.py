@@ -10,6 +10,7 @@ true coverage slightly lower; the issue asks for agreement within two percentage
 
 from __future__ import annotations
 
+from dataclasses import replace
 from types import SimpleNamespace
 
 import numpy as np
@@ -17,10 +18,13 @@ import pytest
 from _vsetup import evaluate
 from scipy import stats
 
+from inferctl.design.kexp import KEXP_PARAMS, design_kexp
 from inferctl.errors import DataError
+from inferctl.experiment.datasets import run_experiment
 from inferctl.experiment.frf import closed_loop_frf
 from inferctl.experiment.multisine import design_multisine
 from inferctl.experiment.protocol import SignalRecord
+from inferctl.plant.twin import DigitalTwin, TwinParams
 from inferctl.validate.disturbance import (
     chi2_radius_factor,
     disturbance_model,
@@ -138,11 +142,7 @@ def test_twin_noise_coverage():
     """Small twin check: the averaged noise of a twin experiment (nonlinearity off) lies inside
     the 99 % disturbance model at about 99 % of the (frequency, component) pairs, the truth being
     the twin's exact closed loop ``[Gz S; Gy S; S]``."""
-    from dataclasses import replace
 
-    from inferctl.design.kexp import KEXP_PARAMS, design_kexp
-    from inferctl.experiment.datasets import run_experiment
-    from inferctl.plant.twin import DigitalTwin, TwinParams
 
     twin = DigitalTwin.build(replace(TwinParams(), bracket_k3_n_m3=0.0))
     g = twin.frf(2 * np.pi * np.geomspace(1.0, 400.0, 300))

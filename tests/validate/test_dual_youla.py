@@ -16,6 +16,7 @@ from hypothesis import strategies as st
 
 from inferctl.errors import AssumptionError
 from inferctl.identify.model import closed_loop_check
+from inferctl.lti.frd import FrequencyResponse
 from inferctl.lti.lft import lft_upper
 from inferctl.validate.interconnect import (
     plant_from_delta_ss,
@@ -149,7 +150,6 @@ def test_truth_delta_of_a_stabilized_plant_is_recovered(dy_c):
     g = youla_grid(dy_c, w)
     other = control.ss(control.tf([[[4, 20]], [[12]]], [[[1, 3, 12]], [[1, 3, 12]]]))
     assert closed_loop_check(other, controller()).stable
-    from inferctl.lti.frd import FrequencyResponse
 
     G0 = FrequencyResponse(w, evaluate(other, w).data, ("z", "y"), ("u",))
     d = delta_from_plant(g, G0)

@@ -15,12 +15,13 @@ import numpy as np
 import pytest
 
 from inferctl.design.kexp import KEXP_PARAMS, design_kexp
+from inferctl.errors import DataError
 from inferctl.experiment.datasets import run_experiment
 from inferctl.experiment.multisine import design_multisine
 from inferctl.plant.fem import engineer_model
 from inferctl.plant.twin import DigitalTwin, TwinParams
 from inferctl.validate.discs import farthest_modulus, inflation, nearest_modulus
-from inferctl.validate.disturbance import DisturbanceModel, validation_data
+from inferctl.validate.disturbance import DisturbanceModel, ValidationData, disturbance_model, validation_data
 from inferctl.validate.onecentre import min_weighted_max
 from inferctl.validate.perturbation import BlockProblem, block_problem, exact_gamma
 from inferctl.validate.ssv import (
@@ -220,8 +221,6 @@ def test_exactness_noise_free_twin():
 def test_bad_covariance_and_absent_delta():
     """A covariance that is not positive semidefinite is an error; so is a block whose
     perturbation does not enter the data (``a = 0``)."""
-    from inferctl.errors import DataError
-    from inferctl.validate.disturbance import ValidationData, disturbance_model
 
     F = 4
     cov = np.tile(np.diag([1.0, -0.5, 1.0]).astype(complex), (F, 1, 1))
