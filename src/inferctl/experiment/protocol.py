@@ -17,6 +17,7 @@ import io
 import math
 import os
 import tempfile
+import zipfile
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -260,12 +261,35 @@ def load_record(path: str | os.PathLike[str]) -> SignalRecord:
     if not p.is_file():
         raise DataError(f"record file {p} does not exist")
     suffix = p.suffix.lower()
+    if p.stat().st_size == 0:
+        raise DataError(f"record file {p} is empty (0 bytes); the experiment was not saved, "
+                        "record it again")
     if suffix == ".npz":
-        with np.load(p, allow_pickle=False) as data:
-            return SignalRecord.from_mapping({k: data[k] for k in data.files}, source=str(p))
+        return _load_npz(p)
     if suffix == ".csv":
         return _load_csv(p)
     raise DataError(f"record file {p} must end in .npz or .csv, got {p.suffix!r}")
+
+
+def _load_npz(p: Path) -> SignalRecord:
+    """Read an ``.npz`` record; a truncated or corrupt archive raises :class:`DataError` naming it."""
+    try:
+        with np.load(p, allow_pickle=False) as data:
+            arrays = {}
+            for k in data.files:
+                try:
+                    arrays[k] = data[k]
+                except (zipfile.BadZipFile, EOFError, OSError, ValueError) as exc:
+                    raise DataError(f"record file {p}: channel {k!r} cannot be read "
+                                    f"({type(exc).__name__}: {exc}); the file is truncated or "
+                                    "corrupt, copy it again from the target") from exc
+    except DataError:
+        raise
+    except (zipfile.BadZipFile, EOFError, OSError, ValueError) as exc:
+        raise DataError(f"record file {p} is not a readable .npz archive ({type(exc).__name__}: "
+                        f"{exc}); the file is truncated or corrupt, copy it again from the "
+                        "target") from exc
+    return SignalRecord.from_mapping(arrays, source=str(p))
 
 
 def _load_csv(p: Path) -> SignalRecord:

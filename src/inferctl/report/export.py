@@ -1,70 +1,118 @@
-"""Export discrete-time controllers for real-time targets: JSON and a C header.
+"""Export discrete-time controllers for real-time targets: JSON, a C header and a MATLAB ``.mat``.
 
-Both describe ``x[k+1] = A x[k] + B e[k]``, ``u[k] = C x[k] + D e[k]`` at the sampling time
-``ts_s`` with the input order of the controller (``[r_z, e_y]`` for inferential controllers,
-``[e_y]`` for standard ones, ``e_y = r_y - y``).  Files are written atomically.
+Every file carries what a target engineer needs without asking (thesis Fig. 3.9 conventions):
+the sampling time, the signal names ``r_z`` (reference of the performance output z), ``e_y =
+r_y - y`` (tracking error of the measured output) and ``u_c`` (controller output), their units
+(m, A), the sign convention ``u = u_c + r_u`` (the excitation ``r_u`` is added at the plant
+input), and two forms of the controller: the state space ``x[k+1] = A x + B e``, ``u_c = C x +
+D e``, and second-order sections per input (:mod:`inferctl.report.export_sos`; use these in
+single precision).  Files are written atomically.
 """
 
 from __future__ import annotations
 
-import re
+import io
 from pathlib import Path
 from typing import Any
 
 import control
 import numpy as np
+import scipy.io
 
-from inferctl._io import atomic_write_json, atomic_write_text
+from inferctl._io import atomic_write_bytes, atomic_write_json, atomic_write_text
+from inferctl._version import __version__
 from inferctl.errors import DataError
 from inferctl.lti.timebase import Discrete, timebase_of
+from inferctl.report.export_c import c_header_text
+from inferctl.report.export_sos import controller_sos
 
-__all__ = ["c_header", "controller_dict", "export_controllers"]
+__all__ = ["SIGN_CONVENTION", "UNITS", "c_header", "controller_dict", "export_controllers",
+           "input_names", "mat_dict"]
+
+#: Units of the controller's signals.
+UNITS: dict[str, str] = {"r_z": "m", "e_y": "m", "u_c": "A"}
+
+#: How the controller sits in the loop.
+SIGN_CONVENTION = ("e_y = r_y - y (reference minus measurement); u = u_c + r_u is the plant "
+                   "input (r_u: excitation, zero in operation); a two-input controller is "
+                   "u_c = K1 r_z + K2 e_y; a one-input controller is u_c = K e_y with e_y = "
+                   "r_y - y (for a reference of z, set r_y = r_z)")
 
 
-def controller_dict(K: control.StateSpace, name: str) -> dict[str, Any]:
-    """JSON-ready description of a discrete-time state-space controller.
+def input_names(K: control.StateSpace) -> tuple[str, ...]:
+    """Thesis names of a controller's inputs: ``(r_z, e_y)`` for two, ``(e_y,)`` for one.
 
     Parameters
     ----------
     K : control.StateSpace
-        Discrete controller.
+        The controller (one output).
+
+    Returns
+    -------
+    tuple of str
+        The input names.
+
+    Raises
+    ------
+    DataError
+        For other than one output and one or two inputs.
+    """
+    if K.noutputs != 1 or K.ninputs not in (1, 2):
+        raise DataError(f"a controller for export has one output and one or two inputs, got "
+                        f"{K.noutputs} output(s) and {K.ninputs} input(s)")
+    return ("r_z", "e_y") if K.ninputs == 2 else ("e_y",)
+
+
+def controller_dict(K: control.StateSpace, name: str) -> dict[str, Any]:
+    """JSON-ready description of a discrete controller: signals, units, convention, both forms.
+
+    Parameters
+    ----------
+    K : control.StateSpace
+        Discrete controller, one output, inputs ``[r_z, e_y]`` or ``[e_y]``.
     name : str
         Its name.
 
     Returns
     -------
     dict
-        Sampling time, labels, ``A, B, C, D`` and the equations.
+        ``name, ts_s, fs_hz, inputs, outputs, units, sign_convention, n_states, A, B, C, D,
+        equations, sos`` (per input: ``input``, ``sections`` rows ``[b0 b1 b2 1 a1 a2]``,
+        ``max_rel_error_vs_ss``).
 
     Raises
     ------
     DataError
-        If ``K`` is continuous-time.
+        If ``K`` is continuous-time or not one-output with one or two inputs.
     """
     tb = timebase_of(K)
     if not isinstance(tb, Discrete):
         raise DataError(f"controller {name!r} is continuous-time; discretize it before export")
+    names = input_names(K)
+    sos = controller_sos(K, names)
     return {
         "name": name,
+        "version": __version__,
         "ts_s": tb.ts_s,
-        "inputs": list(K.input_labels),
-        "outputs": list(K.output_labels),
+        "fs_hz": 1.0 / tb.ts_s,
+        "inputs": list(names),
+        "outputs": ["u_c"],
+        "units": {k: UNITS[k] for k in (*names, "u_c")},
+        "sign_convention": SIGN_CONVENTION,
         "n_states": int(K.nstates),
-        "A": np.asarray(K.A).tolist(),
-        "B": np.asarray(K.B).tolist(),
-        "C": np.asarray(K.C).tolist(),
-        "D": np.asarray(K.D).tolist(),
-        "equations": "x[k+1] = A x[k] + B e[k];  u[k] = C x[k] + D e[k]",
+        "A": np.asarray(K.A, dtype=float).tolist(),
+        "B": np.asarray(K.B, dtype=float).tolist(),
+        "C": np.asarray(K.C, dtype=float).tolist(),
+        "D": np.asarray(K.D, dtype=float).tolist(),
+        "equations": "x[k+1] = A x[k] + B e[k];  u_c[k] = C x[k] + D e[k];  e = [" +
+                     ", ".join(names) + "]",
+        "sos": [{"input": ch.input_name, "sections": ch.sos.tolist(),
+                 "max_rel_error_vs_ss": ch.max_rel_error} for ch in sos],
     }
 
 
-def _c_array(name: str, M: np.ndarray) -> str:
-    flat = ", ".join(f"{v:.17g}" for v in np.asarray(M, dtype=float).ravel())
-    return f"static const double {name}[{max(M.size, 1)}] = {{{flat or '0.0'}}};"
-
-
 def c_header(K: control.StateSpace, name: str) -> str:
-    """C header with the controller matrices (row-major) and a step function.
+    """C header with both forms in double and float (:mod:`inferctl.report.export_c`).
 
     Parameters
     ----------
@@ -78,48 +126,41 @@ def c_header(K: control.StateSpace, name: str) -> str:
     str
         The header text.
     """
-    d = controller_dict(K, name)
-    ident = re.sub(r"\W", "_", name).upper()
-    n, m, p = d["n_states"], len(d["inputs"]), len(d["outputs"])
-    A, B, C, D = (np.asarray(K.A), np.asarray(K.B), np.asarray(K.C), np.asarray(K.D))
-    low = ident.lower()
-    return f"""/* {name}: discrete-time controller exported by inferctl.
- * x[k+1] = A x[k] + B e[k];  u[k] = C x[k] + D e[k];  ts = {d['ts_s']:.9g} s
- * inputs: {', '.join(d['inputs'])};  outputs: {', '.join(d['outputs'])}
- */
-#ifndef INFERCTL_{ident}_H
-#define INFERCTL_{ident}_H
-#define {ident}_N {n}
-#define {ident}_M {m}
-#define {ident}_P {p}
-#define {ident}_TS {d['ts_s']:.17g}
-{_c_array(ident + '_A', A)}
-{_c_array(ident + '_B', B)}
-{_c_array(ident + '_C', C)}
-{_c_array(ident + '_D', D)}
-/* One sample: reads e[{m}], writes u[{p}], updates x[{n}] in place (xtmp[{n}] is scratch). */
-static inline void {low}_step(double *x, double *xtmp, const double *e, double *u) {{
-    int i, j;
-    for (i = 0; i < {p}; ++i) {{
-        double acc = 0.0;
-        for (j = 0; j < {n}; ++j) acc += {ident}_C[i * {n} + j] * x[j];
-        for (j = 0; j < {m}; ++j) acc += {ident}_D[i * {m} + j] * e[j];
-        u[i] = acc;
-    }}
-    for (i = 0; i < {n}; ++i) {{
-        double acc = 0.0;
-        for (j = 0; j < {n}; ++j) acc += {ident}_A[i * {n} + j] * x[j];
-        for (j = 0; j < {m}; ++j) acc += {ident}_B[i * {m} + j] * e[j];
-        xtmp[i] = acc;
-    }}
-    for (i = 0; i < {n}; ++i) x[i] = xtmp[i];
-}}
-#endif
-"""
+    return c_header_text(controller_dict(K, name))
+
+
+def mat_dict(d: dict[str, Any]) -> dict[str, Any]:
+    """The MATLAB variables of a controller description (for :func:`scipy.io.savemat`).
+
+    Parameters
+    ----------
+    d : dict
+        :func:`controller_dict` output.
+
+    Returns
+    -------
+    dict
+        ``A, B, C, D, Ts, inputs, outputs, units, sign_convention, name`` and ``sos_<input>``
+        (``ss(A, B, C, D, Ts)`` and ``sosfilt`` / ``dfilt.df2tsos`` in MATLAB).
+    """
+    out: dict[str, Any] = {
+        "name": d["name"], "Ts": float(d["ts_s"]),
+        "A": np.asarray(d["A"], dtype=float).reshape(d["n_states"], d["n_states"]),
+        "B": np.asarray(d["B"], dtype=float).reshape(d["n_states"], len(d["inputs"])),
+        "C": np.asarray(d["C"], dtype=float).reshape(1, d["n_states"]),
+        "D": np.asarray(d["D"], dtype=float).reshape(1, len(d["inputs"])),
+        "inputs": np.array(d["inputs"], dtype=object),
+        "outputs": np.array(d["outputs"], dtype=object),
+        "units": "; ".join(f"{k} in {v}" for k, v in d["units"].items()),
+        "sign_convention": d["sign_convention"],
+    }
+    for ch in d["sos"]:
+        out[f"sos_{ch['input']}"] = np.asarray(ch["sections"], dtype=float).reshape(-1, 6)
+    return out
 
 
 def export_controllers(controllers: dict[str, control.StateSpace], out_dir: str | Path) -> list[Path]:
-    """Write ``<name>.json`` and ``<name>.h`` for every controller (atomically).
+    """Write ``<name>.json``, ``<name>.h`` and ``<name>.mat`` for every controller (atomically).
 
     Parameters
     ----------
@@ -136,8 +177,12 @@ def export_controllers(controllers: dict[str, control.StateSpace], out_dir: str 
     out = Path(out_dir)
     paths = []
     for name, K in controllers.items():
-        pj, ph = out / f"{name}.json", out / f"{name}.h"
-        atomic_write_json(pj, controller_dict(K, name))
-        atomic_write_text(ph, c_header(K, name))
-        paths += [pj, ph]
+        d = controller_dict(K, name)
+        pj, ph, pm = out / f"{name}.json", out / f"{name}.h", out / f"{name}.mat"
+        atomic_write_json(pj, d)
+        atomic_write_text(ph, c_header_text(d))
+        buf = io.BytesIO()
+        scipy.io.savemat(buf, mat_dict(d), do_compression=True)
+        atomic_write_bytes(pm, buf.getvalue())
+        paths += [pj, ph, pm]
     return paths
