@@ -13,6 +13,7 @@ methods of :class:`Plant` is a plant: the twin, a user's hardware driver, or the
 from __future__ import annotations
 
 import csv
+import hashlib
 import io
 import math
 import os
@@ -382,9 +383,13 @@ class RecordedPlant:
         Named records; all must share one sampling time.
     rtol : float
         Relative tolerance of the reference matching.
+    checks : mapping, optional
+        Results of consistency checks of the records (``{name: RecordCheck}``), kept for the
+        report (:func:`inferctl.experiment.plan.load_recorded` fills it).
     """
 
-    def __init__(self, records: Mapping[str, Record], *, rtol: float = 1e-6) -> None:
+    def __init__(self, records: Mapping[str, Record], *, rtol: float = 1e-6,
+                 checks: Mapping[str, Any] | None = None) -> None:
         if not records:
             raise DataError("RecordedPlant needs at least one record")
         clean = {str(k): validate_record(v, name=f"record {k!r}") for k, v in records.items()}
@@ -395,6 +400,23 @@ class RecordedPlant:
         self._ts_s = rec0.ts_s
         self._rtol = float(rtol)
         self._served: dict[str, int] = dict.fromkeys(clean, 0)
+        self._checks = dict(checks or {})
+        h = hashlib.sha256(f"{self._ts_s!r}:{self._rtol!r}".encode())
+        for k, r in clean.items():
+            h.update(k.encode())
+            for name in SIGNALS:
+                h.update(np.ascontiguousarray(getattr(r, name)).tobytes())
+        self._digest = h.hexdigest()
+
+    @property
+    def digest(self) -> str:
+        """SHA-256 of the records (names, sampling time, samples): the run's cache key."""
+        return self._digest
+
+    @property
+    def checks(self) -> dict[str, Any]:
+        """Consistency-check results of the records (empty unless given)."""
+        return dict(self._checks)
 
     @classmethod
     def from_files(cls, files: Mapping[str, str | os.PathLike[str]], **kwargs: Any) -> RecordedPlant:

@@ -18,10 +18,12 @@ import control
 
 from inferctl._io import atomic_write_json, atomic_write_text
 from inferctl._version import __version__
+from inferctl.experiment.protocol import Plant
 from inferctl.pipeline.config import RunConfig
 from inferctl.pipeline.graph import check_graph, stages_until
 from inferctl.pipeline.progress import Reporter
 from inferctl.pipeline.stage import Stage, StageInputs, stage_inputs
+from inferctl.pipeline.stage_recorded import external_plant_graph
 from inferctl.pipeline.store import StageCache, source_digest
 from inferctl.report.build import build_report
 from inferctl.report.export import export_controllers
@@ -110,7 +112,8 @@ def _exports(stages: tuple[Stage, ...], outputs: Mapping[str, Any]) -> dict[str,
 
 
 def run_pipeline(cfg: RunConfig, out_dir: str | Path, *, use_cache: bool = True,
-                 progress: bool = True, until: str | None = None) -> RunResult:
+                 progress: bool = True, until: str | None = None,
+                 plant: Plant | None = None) -> RunResult:
     """Run the method (thesis Ch. 2-5) on the digital twin; write ``report.html`` and ``results.json``.
 
     Parameters
@@ -127,6 +130,11 @@ def run_pipeline(cfg: RunConfig, out_dir: str | Path, *, use_cache: bool = True,
     until : str, optional
         Name of the last stage to run (:data:`~inferctl.pipeline.graph.STAGES`); the results
         and the report then hold the stages up to it.
+    plant : Plant, optional
+        Run the method on this plant instead of the twin: a
+        :class:`~inferctl.experiment.RecordedPlant` (e.g. from
+        :func:`~inferctl.experiment.plan.load_recorded`) or a hardware driver.  Stages that
+        need the twin's truth are left out (:func:`~inferctl.pipeline.stage_recorded.external_plant_graph`).
 
     Returns
     -------
@@ -148,6 +156,8 @@ def run_pipeline(cfg: RunConfig, out_dir: str | Path, *, use_cache: bool = True,
     (('plant',), 'report.html')
     """
     stages = stages_until(until)
+    if plant is not None:
+        stages = external_plant_graph(stages, plant)
     check_graph(stages)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

@@ -88,7 +88,7 @@ def identification_section(r: Mapping[str, Any]) -> Section:
     s.figure("Fig. 4.17", "Measured FRF, identified plant and the twin's truth.",
              bode([Curve("Gy FRF", f, frf["Gy"]), Curve("Gy identified", f, pm["Gy_model"], "--"),
                    Curve("Gz FRF", f, frf["Gz"]), Curve("Gz identified", f, pm["Gz_model"], "--"),
-                   Curve("Gy truth", f, frf["Gy_true"], ":")]))
+                   *([Curve("Gy truth", f, frf["Gy_true"], ":")] if "Gy_true" in frf else [])]))
     osel = figs["order_selection"]
     s.figure("Order selection", f"H-infinity fit error against model order (20 Lawson "
              f"iterations each): {idr['order_selection']['reason']}. Order used: {idr['order']} "

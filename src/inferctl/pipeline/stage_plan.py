@@ -1,0 +1,248 @@
+"""``inferctl plan``: everything a real setup's target needs for the experiments (Sec. 2.2.3, 4.5.2, 6.2.2).
+
+:func:`plan_experiments` writes, from the configuration, the excitation of the pilot, the
+identification experiment and the validation data sets of Sec. 6.2.2 (the same signals, periods
+and transients the twin run uses, so a recorded run reproduces it), the experimental
+controller ``K_exp`` (tuned on the engineer's FEM model for the pilot, then on the pilot's FRF
+once its record is in ``records/pilot.npz``, or given by the user) and the manifest of
+:mod:`inferctl.experiment.plan`.  :func:`simulate_plan` runs the plan on the digital twin and
+writes the records a target would return (a dry run of the whole workflow).
+"""
+
+from __future__ import annotations
+
+import io
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import control
+import numpy as np
+
+from inferctl._io import atomic_write_bytes, atomic_write_json, atomic_write_text
+from inferctl._version import __version__
+from inferctl.design.kexp import ExperimentalController, design_kexp
+from inferctl.experiment.datasets import experiment_seeds, validation_experiments
+from inferctl.experiment.multisine import Multisine
+from inferctl.experiment.plan import (
+    MANIFEST_FORMAT,
+    MANIFEST_NAME,
+    load_controller,
+    load_manifest,
+)
+from inferctl.experiment.protocol import RecordedPlant, load_record, save_record
+from inferctl.pipeline.config import RunConfig
+from inferctl.pipeline.stages import (
+    engineer_model_stage,
+    kexp_params,
+    kexp_stage,
+    multisine_spec,
+    seed_for,
+    twin_params,
+)
+from inferctl.plant.twin import DigitalTwin
+from inferctl.report.export import SIGN_CONVENTION, export_controllers
+
+__all__ = ["PILOT_PERIODS", "ExperimentPlan", "plan_experiments", "simulate_plan"]
+
+#: Periods of the pilot experiment (as in :func:`~inferctl.pipeline.stages.kexp_stage`).
+PILOT_PERIODS = 24
+
+
+@dataclass(frozen=True, eq=False)
+class ExperimentPlan:
+    """What :func:`plan_experiments` wrote.
+
+    Attributes
+    ----------
+    directory : Path
+        The plan folder.
+    manifest : dict
+        The manifest (also in ``directory / "manifest.json"``).
+    kexp : ExperimentalController or None
+        ``K_exp`` of the main experiments (``None`` until the pilot record exists).
+    kexp_pilot : ExperimentalController
+        ``K_exp`` tuned on the FEM model, for the pilot.
+    files : tuple of Path
+        Every file written.
+    """
+
+    directory: Path
+    manifest: dict[str, Any]
+    kexp: ExperimentalController | None
+    kexp_pilot: ExperimentalController
+    files: tuple[Path, ...]
+
+
+def _signals(cfg: RunConfig, ts_s: float) -> dict[str, tuple[Multisine, int, int, str]]:
+    """``{name: (multisine, n_periods, n_transient, purpose)}`` of the twin run's experiments."""
+    ex = cfg.section("experiment")
+    spec = multisine_spec(cfg, ts_s)
+    n_tr = int(ex["n_transient_periods"])
+    n_id = round(ex["duration_s"] / ex["period_s"])
+    ident = spec.design(seed_for(cfg, "id_phases"))
+    n_val = int(cfg.data.get("validation", {}).get("n_periods", n_id))
+    val = validation_experiments(spec, seed_for(cfg, "validation"))
+    tr2 = -(-n_tr // 2)
+    return {
+        "pilot": (spec.design(seed_for(cfg, "pilot_phases")), PILOT_PERIODS, n_tr,
+                  "first FRF, to tune K_exp (Sec. 4.5.2); run with K_exp_pilot"),
+        "identification": (ident, n_id, n_tr, "identification data (Sec. 2.2.3, 4.5.3)"),
+        "new_noise": (ident, n_val, n_tr, "validation: same input, new noise (Sec. 6.2.2)"),
+        "new_phases": (val["new_phases"], n_val, n_tr,
+                       "validation: same lines, new random phases (Sec. 6.2.2)"),
+        "offset_grid": (val["offset_grid"], max(n_val // 2, tr2 + 2), tr2,
+                        "validation: lines between the identification lines, 2x period (Sec. 6.2.2)"),
+    }
+
+
+def _pilot_kexp(cfg: RunConfig, root: Path, pilot: Any) -> ExperimentalController | None:
+    """``K_exp`` from the pilot record (given, or found in ``records/``), else ``None``."""
+    if pilot is None:
+        for cand in (root / "records" / "pilot.npz", root / "records" / "pilot.csv"):
+            if cand.is_file():
+                pilot = cand
+                break
+    if pilot is None:
+        return None
+    rec = load_record(pilot) if isinstance(pilot, (str, os.PathLike)) else pilot
+    return kexp_stage(cfg, RecordedPlant({"pilot": rec}), engineer_model_stage(cfg),  # type: ignore[arg-type]
+                      pilot_periods=PILOT_PERIODS).kexp
+
+
+def _write_signal(root: Path, name: str, ms: Multisine, n_p: int, n_tr: int) -> tuple[Path, Path]:
+    per = ms.one_period()
+    t = np.arange(per.size) * ms.ts_s
+    lines = [f"# {name}: one period of r_u [A] at ts = {ms.ts_s:.9g} s; repeat it {n_p} times "
+             f"({n_p * ms.period_s:g} s); the first {n_tr} periods are transient",
+             "t_s,r_u"]
+    lines += [f"{a:.17g},{b:.17g}" for a, b in zip(t, per, strict=True)]
+    pc = atomic_write_text(root / "signals" / f"{name}.csv", "\n".join(lines) + "\n")
+    pn = root / "signals" / f"{name}.npz"
+    pn.parent.mkdir(parents=True, exist_ok=True)
+    buf = io.BytesIO()
+    np.savez(buf, ts_s=np.float64(ms.ts_s), r_u=per, period_samples=np.int64(per.size),
+             n_periods=np.int64(n_p), n_transient_periods=np.int64(n_tr))
+    atomic_write_bytes(pn, buf.getvalue())
+    return pc, pn
+
+
+def plan_experiments(cfg: RunConfig, out_dir: str | os.PathLike[str], *,
+                     pilot: Any = None, kexp: ExperimentalController | None = None,
+                     u_resolution_a: float = 0.0) -> ExperimentPlan:
+    """Write the experiment plan of a real setup (signals, ``K_exp``, manifest).
+
+    Parameters
+    ----------
+    cfg : RunConfig
+        Reads ``[experiment]``, ``[kexp]``, ``[twin]`` (the sampling time) and the seed.
+    out_dir : str or PathLike
+        The plan folder (``signals/``, ``controllers/``, ``records/``, ``manifest.json``).
+    pilot : Record or path, optional
+        The pilot record; default ``out_dir/records/pilot.npz`` (or ``.csv``) if it exists.
+        With it, ``K_exp`` is tuned on its FRF for the crossover of ``[kexp]``.
+    kexp : ExperimentalController, optional
+        A ``K_exp`` given by the user (takes precedence over the pilot).
+    u_resolution_a : float
+        Resolution of the target's recorded ``u`` in A (0 for float logging); sets the
+        tolerance of the controller check of the records.
+
+    Returns
+    -------
+    ExperimentPlan
+        The manifest, the controllers and the written files.
+    """
+    root = Path(out_dir)
+    ts = float(twin_params(cfg).ts_s)
+    fem = engineer_model_stage(cfg)
+    k = cfg.section("kexp")
+    k_pilot = design_kexp(fem.sys[1, 0], params=kexp_params(cfg), crossover_hz=k["crossover_hz"],
+                          ts_s=ts)
+    k_main = kexp if kexp is not None else _pilot_kexp(cfg, root, pilot)
+    ctrls = {"K_exp_pilot": k_pilot.K_discrete}
+    if k_main is not None:
+        ctrls["K_exp"] = k_main.K_discrete
+    files = export_controllers(ctrls, root / "controllers")
+    (root / "records").mkdir(parents=True, exist_ok=True)
+    experiments: dict[str, Any] = {}
+    for name, (ms, n_p, n_tr, purpose) in _signals(cfg, ts).items():
+        pc, pn = _write_signal(root, name, ms, n_p, n_tr)
+        files += [pc, pn]
+        experiments[name] = {
+            "purpose": purpose, "signal_csv": str(pc.relative_to(root)),
+            "signal_npz": str(pn.relative_to(root)), "excite": "r_u",
+            "period_samples": int(ms.period_samples), "period_s": float(ms.period_s),
+            "n_periods": int(n_p), "n_transient_periods": int(n_tr),
+            "duration_s": float(n_p * ms.period_s), "rms_a": float(ms.rms),
+            "controller": "K_exp_pilot" if name == "pilot" else "K_exp",
+            "record": f"records/{name}.npz"}
+    manifest = {
+        "format": MANIFEST_FORMAT, "created_by": f"inferctl {__version__}",
+        "ts_s": ts, "fs_hz": 1.0 / ts,
+        "units": {"r_z": "m", "r_y": "m", "r_u": "A", "u": "A", "y": "m", "z": "m", "t_s": "s"},
+        "sign_convention": SIGN_CONVENTION,
+        "channels": {"r_u": "the excitation: add it to the controller output, u = u_c + r_u",
+                     "r_z": "zero in these experiments", "r_y": "zero in these experiments",
+                     "u": "plant input as applied (A)",
+                     "y": "measured output (m); the controller's input is e_y = r_y - y",
+                     "z": "performance output (m), measured by the extra sensor"},
+        "record_format": {"npz": "keys ts_s, r_z, r_y, r_u, u, y, z (one sample per row of ts_s)",
+                          "csv": "header t_s,r_z,r_y,r_u,u,y,z"},
+        "u_resolution_a": float(u_resolution_a),
+        "kexp": {"source": "user" if kexp is not None else
+                 ("pilot FRF" if k_main is not None else "pending: run the pilot, save "
+                  "records/pilot.npz, run 'inferctl plan' again"),
+                 "gain": None if k_main is None else float(k_main.k),
+                 "gain_pilot": float(k_pilot.k)},
+        "controllers": {n: {"json": f"controllers/{n}.json", "c_header": f"controllers/{n}.h",
+                            "mat": f"controllers/{n}.mat"} for n in ctrls},
+        "experiments": experiments,
+    }
+    files.append(atomic_write_json(root / MANIFEST_NAME, manifest))
+    return ExperimentPlan(root, manifest, k_main, k_pilot, tuple(files))
+
+
+def _noise_seeds(cfg: RunConfig) -> dict[str, int]:
+    val = experiment_seeds(seed_for(cfg, "validation"))
+    return {"pilot": seed_for(cfg, "pilot_noise"), "identification": seed_for(cfg, "id_noise"),
+            **{n: val[f"{n}.noise"] for n in ("new_noise", "new_phases", "offset_grid")}}
+
+
+def simulate_plan(cfg: RunConfig, plan_dir: str | os.PathLike[str], twin: DigitalTwin, *,
+                  experiments: tuple[str, ...] | None = None) -> tuple[Path, ...]:
+    """Run a plan's experiments on the twin and save the records where the manifest says.
+
+    The noise seeds are the twin run's, so the records reproduce its experiments exactly.
+
+    Parameters
+    ----------
+    cfg : RunConfig
+        The configuration the plan was made with (the seed).
+    plan_dir : str or PathLike
+        The plan folder.
+    twin : DigitalTwin
+        The plant to run.
+    experiments : tuple of str, optional
+        Which experiments (default: all whose controller file exists).
+
+    Returns
+    -------
+    tuple of Path
+        The records written.
+    """
+    root = Path(plan_dir)
+    _, planned = load_manifest(root)
+    seeds = _noise_seeds(cfg)
+    out = []
+    for name, exp in planned.items():
+        cfile = root / "controllers" / f"{exp.controller}.json"
+        if (experiments is not None and name not in experiments) or not cfile.is_file():
+            continue
+        c = load_controller(cfile)
+        K = control.ss(c.A, c.B, c.C, c.D, c.ts_s)
+        r_u = np.tile(exp.r_u_period, exp.n_periods)
+        zeros = np.zeros_like(r_u)
+        rec = twin.run_closed_loop(K, zeros, zeros, r_u, seed=seeds.get(name, 0))
+        out.append(save_record(root / exp.record, rec))
+    return tuple(out)

@@ -1,0 +1,309 @@
+"""The method on a plant without a known truth: recorded data or a user's hardware (issue 10).
+
+:func:`external_plant_graph` turns the stage graph of the twin into the graph for any
+:class:`~inferctl.experiment.protocol.Plant` (a :class:`~inferctl.experiment.RecordedPlant`
+loaded from a plan's records, or a hardware driver).  The twin is one plant among others; what
+only the twin has, its exact FRF, full linear model and the runs of new controllers, is an
+optional capability.  Without it:
+
+* ``plant`` holds the plant, the engineer's FEM model and what the records are (no modes);
+* ``kexp``, ``experiment`` (FRFs, no truth), ``weights``, ``identification`` run as on the twin;
+* ``kexp_margins`` gives the margins on the measured FRF and the FEM model;
+* ``fem_design`` and ``nominal`` design and grade on the model, with step responses
+  "predicted on the model" (a recorded plant cannot run a new controller);
+* ``best_achievable`` (it needs the twin's full linear model) is left out.
+
+The stages that stay keep their compute and results functions, so the same records give the
+same identification and designs as the twin run (to rounding: the FRF is bit-identical).
+The truth-only figures and table rows are left out with a note.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from collections.abc import Mapping
+from dataclasses import dataclass, replace
+from typing import Any, cast
+
+import control
+import numpy as np
+
+from inferctl.design.margins import Margins, loop_frd, margins_from_frd, margins_from_model
+from inferctl.experiment.datasets import run_experiment
+from inferctl.experiment.frf import ClosedLoopFRF
+from inferctl.experiment.multisine import Multisine
+from inferctl.experiment.protocol import Plant
+from inferctl.lti.frd import FrequencyResponse
+from inferctl.pipeline.config import RunConfig
+from inferctl.pipeline.progress import fraction_progress
+from inferctl.pipeline.stage import Stage, StageInputs
+from inferctl.pipeline.stage_recorded_control import model_stages
+from inferctl.pipeline.stage_recorded_report import (
+    recorded_experiment_section,
+    recorded_margins_section,
+    recorded_plant_section,
+)
+from inferctl.pipeline.stages import (
+    EngineerModel,
+    KexpStage,
+    engineer_model_stage,
+    kexp_stage,
+    multisine_spec,
+    seed_for,
+)
+from inferctl.plant.twin import DigitalTwin
+
+__all__ = ["ExternalExperiment", "ExternalMargins", "ExternalPlantStage", "TRUTH_ONLY_STAGES",
+           "external_plant_graph", "plant_digest"]
+
+#: Stages that need the twin's truth and are left out for other plants.
+TRUTH_ONLY_STAGES: tuple[str, ...] = ("best_achievable",)
+
+
+def plant_digest(plant: Plant) -> str:
+    """A digest of a plant for the cache keys: the records' digest, or a unique one.
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant; a :class:`~inferctl.experiment.RecordedPlant` has a ``digest``.
+
+    Returns
+    -------
+    str
+        Hex digest (a plant without ``digest``, such as hardware, gets ``id``-based
+        digests, so its stages are never served from an old cache).
+    """
+    dig = getattr(plant, "digest", None)
+    if isinstance(dig, str):
+        return dig
+    return hashlib.sha256(f"{type(plant).__qualname__}:{id(plant)}:{np.random.SeedSequence().entropy}"
+                          .encode()).hexdigest()
+
+
+@dataclass(frozen=True, eq=False)
+class ExternalPlantStage:
+    """The plant of a run without the twin.
+
+    Attributes
+    ----------
+    plant : Plant
+        Runs (or serves) the closed-loop experiments.
+    fem : EngineerModel
+        The engineer's FEM model (Sec. 2.3).
+    info : dict
+        What the plant is: ``kind``, ``ts_s``, the records and their checks (JSON-ready).
+    """
+
+    plant: Plant
+    fem: EngineerModel
+    info: dict[str, Any]
+
+
+@dataclass(frozen=True, eq=False)
+class ExternalExperiment:
+    """The identification experiment on a plant without truth (fields as the twin's, no truth).
+
+    Attributes
+    ----------
+    frf : ClosedLoopFRF
+        Closed-loop FRFs and plant FRF with covariance.
+    multisine : Multisine
+        The excitation.
+    excerpt : dict
+        First two periods of the record: ``t_s, r_u, u, y, z``.
+    snr_y_db, snr_z_db : float
+        Output SNR of the record (dB).
+    n_periods : int
+        Periods applied.
+    fem_frf : FrequencyResponse
+        The engineer's FEM model on the FRF grid.
+    truth : None
+        No truth (the attribute exists so that code asking for it finds ``None``).
+    """
+
+    frf: ClosedLoopFRF
+    multisine: Multisine
+    excerpt: dict[str, Any]
+    snr_y_db: float
+    snr_z_db: float
+    n_periods: int
+    fem_frf: FrequencyResponse
+    truth: None = None
+
+
+@dataclass(frozen=True, eq=False)
+class ExternalMargins:
+    """Margins of ``K_exp`` on the measured FRF and the FEM model (Table 4.1 without the truth).
+
+    Attributes
+    ----------
+    from_frf, from_fem_model : Margins
+        The margins.
+    freqs_hz : ndarray
+        Grid (Hz).
+    loop, loop_fem : ndarray
+        ``Gy K_exp`` measured and on the FEM model.
+    """
+
+    from_frf: Margins
+    from_fem_model: Margins
+    freqs_hz: Any
+    loop: Any
+    loop_fem: Any
+
+
+def _plant_info(plant: Plant) -> dict[str, Any]:
+    info: dict[str, Any] = {"kind": type(plant).__name__, "ts_s": float(plant.ts_s),
+                            "truth": False}
+    names = getattr(plant, "names", None)
+    if names is not None:
+        info["records"] = {n: {"n_samples": int(plant.record(n).u.size)}  # type: ignore[attr-defined]
+                           for n in names}
+    checks = getattr(plant, "checks", None) or {}
+    for n, c in checks.items():
+        info.setdefault("records", {}).setdefault(n, {}).update(
+            {"file": c.file, "controller_residual_a": c.controller_residual_a,
+             "controller_tolerance_a": c.controller_tolerance_a,
+             "periodicity_y_max": float(np.max(c.periodicity["y"][1:], initial=0.0))})
+    return info
+
+
+def _periodicity_figure(plant: Plant) -> dict[str, Any]:
+    checks = getattr(plant, "checks", None) or {}
+    return {n: {ch: c.periodicity[ch] for ch in ("u", "y", "z")} for n, c in checks.items()}
+
+
+def _experiment(cfg: RunConfig, plant: Plant, kx: KexpStage, fem: EngineerModel,
+                progress: Any) -> ExternalExperiment:
+    """The identification experiment of :func:`~inferctl.pipeline.stages.identification_experiment`
+    on any plant (same signal, periods and seed), without the truth."""
+    ex = cfg.section("experiment")
+    ms = multisine_spec(cfg, plant.ts_s).design(seed_for(cfg, "id_phases"))
+    n_periods = round(ex["duration_s"] / ex["period_s"])
+    n_tr = int(ex["n_transient_periods"])
+    res = run_experiment(plant, kx.kexp.K_discrete, ms, n_periods=n_periods, n_transient=n_tr,
+                         seed=seed_for(cfg, "id_noise"), progress=progress)
+    rec, n2 = res.record, 2 * ms.period_samples
+    excerpt = {"t_s": np.arange(n2) * rec.ts_s, "r_u": rec.r_u[:n2], "u": rec.u[:n2],
+               "y": rec.y[:n2], "z": rec.z[:n2]}
+    snr = {}
+    for name in ("y", "z"):
+        x = np.asarray(getattr(rec, name))
+        per = x[n_tr * ms.period_samples: (x.size // ms.period_samples) * ms.period_samples]
+        per = per.reshape(-1, ms.period_samples)
+        mean = per.mean(axis=0)
+        p_noise = float(np.mean((per - mean) ** 2)) * per.shape[0] / max(per.shape[0] - 1, 1)
+        p_sig = float(np.mean((mean - mean.mean()) ** 2))
+        snr[name] = 10 * np.log10(p_sig / p_noise) if p_noise > 0 else float("inf")
+    fem_frf = FrequencyResponse.from_system(fem.sys, res.frf.plant.omega_rad_s)
+    return ExternalExperiment(res.frf, ms, excerpt, snr["y"], snr["z"], n_periods, fem_frf)
+
+
+def _experiment_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
+    exp: ExternalExperiment = out["experiment"]
+    plant = exp.frf.plant
+    std = plant.std()
+    f = plant.freqs_hz
+    gy, gz = plant.response("y", 0), plant.response("z", 0)
+    return {
+        "plant_source": {"snr_y_db": exp.snr_y_db, "snr_z_db": exp.snr_z_db},
+        "experiment": {"n_periods": exp.n_periods, "n_periods_used": exp.frf.n_periods_used,
+                       "period_s": exp.multisine.period_s, "n_freq": int(exp.multisine.n_freq),
+                       "crest_factor": float(exp.multisine.crest_factor),
+                       "rms_a": float(exp.multisine.rms)},
+        "frf": {"freqs_hz": f, "Gy": gy, "Gz": gz, "Gy_std": std[:, 1, 0], "Gz_std": std[:, 0, 0]},
+        "figures": {
+            "fig2_3": {"freqs_hz": f, "Gz": gz, "Gy": gy, "Gz_std": std[:, 0, 0],
+                       "Gy_std": std[:, 1, 0]},
+            "fig2_5": {"freqs_hz": f, "Gy_fem": exp.fem_frf.response("y", 0),
+                       "Gz_fem": exp.fem_frf.response("z", 0)}},
+    }
+
+
+def _margins(inp: StageInputs) -> ExternalMargins:
+    exp: ExternalExperiment = inp.up["experiment"]
+    kexp, fem = inp.up["kexp"].kexp, inp.up["plant"].fem
+    plant = exp.frf.plant
+    om = plant.omega_rad_s
+    m_frf = margins_from_frd(loop_frd(plant["y", "u"], kexp.K_discrete))
+    m_fem = margins_from_model(control.series(kexp.K_continuous, fem.sys[1, 0]))
+    k_d = FrequencyResponse.from_system(kexp.K_discrete, om).data[:, 0, 0]
+    k_c = FrequencyResponse.from_system(kexp.K_continuous, om).data[:, 0, 0]
+    return ExternalMargins(m_frf, m_fem, plant.freqs_hz, plant.response("y", 0) * k_d,
+                           exp.fem_frf.response("y", 0) * k_c)
+
+
+def _margins_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
+    m: ExternalMargins = out["kexp_margins"]
+
+    def js(x: Margins) -> dict[str, Any]:
+        return {k: getattr(x, k) for k in x.__dataclass_fields__ if k != "phase_crossovers_hz"}
+    return {"kexp": {"margins": js(m.from_frf), "margins_fem_model": js(m.from_fem_model)},
+            "figures": {"fig4_6": {"freqs_hz": m.freqs_hz, "L": m.loop, "S": 1 / (1 + m.loop),
+                                   "L_fem": m.loop_fem}}}
+
+
+def _plant_stage(base: Stage, plant: Plant) -> Stage:
+    def compute(inp: StageInputs) -> ExternalPlantStage:
+        return ExternalPlantStage(plant, engineer_model_stage(inp.cfg), _plant_info(plant))
+
+    def results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
+        p: ExternalPlantStage = out["plant"]
+        return {"plant_source": dict(p.info),
+                "engineer_model": {"modes_hz": [float(f) for f in p.fem.modes_hz],
+                                   "n_states": int(p.fem.sys.nstates)},
+                "figures": {"periodicity": _periodicity_figure(plant)}}
+    return replace(base, version=f"{base.version}+plant.{plant_digest(plant)[:32]}",
+                   label="recorded plant and engineer's FEM model", compute=compute,
+                   results=results, report=recorded_plant_section, cached=False)
+
+
+def _kexp_compute(inp: StageInputs) -> KexpStage:
+    p: ExternalPlantStage = inp.up["plant"]
+    # kexp_stage only runs experiments and reads ts_s: any Plant will do
+    return kexp_stage(inp.cfg, cast(DigitalTwin, p.plant), p.fem,
+                      progress=fraction_progress(inp.progress))
+
+
+def _experiment_compute(inp: StageInputs) -> ExternalExperiment:
+    p: ExternalPlantStage = inp.up["plant"]
+    return _experiment(inp.cfg, p.plant, inp.up["kexp"], p.fem, fraction_progress(inp.progress))
+
+
+def external_plant_graph(stages: tuple[Stage, ...], plant: Plant) -> tuple[Stage, ...]:
+    """The stage graph for a plant without the twin's truth (see the module docstring).
+
+    Parameters
+    ----------
+    stages : tuple of Stage
+        The twin's graph (or a prefix of it).
+    plant : Plant
+        The plant: a :class:`~inferctl.experiment.RecordedPlant` or a hardware driver.
+
+    Returns
+    -------
+    tuple of Stage
+        The graph: stages replaced where they read the twin, truth-only stages left out.
+    """
+    control_stages = model_stages()
+    out = []
+    for st in stages:
+        if st.name in TRUTH_ONLY_STAGES:
+            continue
+        if st.name == "plant":
+            st = _plant_stage(st, plant)
+        elif st.name == "kexp":
+            st = replace(st, compute=_kexp_compute)
+        elif st.name == "experiment":
+            st = replace(st, compute=_experiment_compute, results=_experiment_results,
+                         report=recorded_experiment_section)
+        elif st.name == "kexp_margins":
+            st = replace(st, compute=_margins, results=_margins_results,
+                         report=recorded_margins_section)
+        elif st.name in control_stages:
+            compute, results, report = control_stages[st.name]
+            st = replace(st, compute=compute, results=results, report=report,
+                         needs=tuple(n for n in st.needs if n not in TRUTH_ONLY_STAGES))
+        out.append(st)
+    return tuple(out)
