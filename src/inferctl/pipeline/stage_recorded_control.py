@@ -109,7 +109,7 @@ def _metrics(m: Any) -> dict[str, float] | None:
 def _summary(st: ModelControllerStage) -> dict[str, Any]:
     d, J = st.design, st.J_model
     return {
-        "gamma4": d.gamma4, "gamma9": d.gamma9, "J_model": J, "dc_prefilter": st.dc_prefilter,
+        "gamma4": d.gamma4, "gamma9": d.gamma9, "J_model": J, "J": d.J_table, "dc_prefilter": st.dc_prefilter,
         "ratio_model": float(J["K4_NP"]["J9"] or np.nan) / float(J["K9_NP"]["J9"] or np.nan),
         "ratio_model_dc": float(J["K4_NP"]["J9"] or np.nan) / float(J["K9_NP_dc"]["J9"] or np.nan),
         "controller_orders": {k: int(K.nstates) for k, K in st.controllers_discrete.items()},

@@ -5,8 +5,8 @@ the sampling time, the signal names ``r_z`` (reference of the performance output
 r_y - y`` (tracking error of the measured output) and ``u_c`` (controller output), their units
 (m, A), the sign convention ``u = u_c + r_u`` (the excitation ``r_u`` is added at the plant
 input), and two forms of the controller: the state space ``x[k+1] = A x + B e``, ``u_c = C x +
-D e``, and second-order sections per input (:mod:`inferctl.report.export_sos`; use these in
-single precision).  Files are written atomically.
+D e``, and second-order sections per input (:mod:`inferctl.report.export_sos`; not for
+unstable two-input controllers, whose per-input cascades would be internally unstable).  Files are written atomically.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ from inferctl._version import __version__
 from inferctl.errors import DataError
 from inferctl.lti.timebase import Discrete, timebase_of
 from inferctl.report.export_c import c_header_text
-from inferctl.report.export_sos import controller_sos
+from inferctl.report.export_sos import ChannelSOS, controller_sos
 
 __all__ = ["SIGN_CONVENTION", "UNITS", "c_header", "controller_dict", "export_controllers",
            "input_names", "mat_dict"]
@@ -89,7 +89,19 @@ def controller_dict(K: control.StateSpace, name: str) -> dict[str, Any]:
     if not isinstance(tb, Discrete):
         raise DataError(f"controller {name!r} is continuous-time; discretize it before export")
     names = input_names(K)
-    sos = controller_sos(K, names)
+    sos: tuple[ChannelSOS, ...] = ()
+    rho = float(np.max(np.abs(np.linalg.eigvals(np.asarray(K.A))), initial=0.0))
+    if len(names) == 2 and rho >= 1.0:
+        sos_note = (f"no second-order sections: the controller is unstable (spectral radius "
+                    f"{rho:.4g}) and has two inputs; a cascade per input would duplicate the "
+                    "unstable modes outside the feedback loop (internally unstable); use the "
+                    "state space")
+    else:
+        try:
+            sos = controller_sos(K, names)
+            sos_note = "checked against the state space (max_rel_error_vs_ss per input)"
+        except DataError as exc:  # a realization too ill-conditioned for poles and zeros
+            sos_note = f"no second-order sections: {exc}"
     return {
         "name": name,
         "version": __version__,
@@ -108,6 +120,7 @@ def controller_dict(K: control.StateSpace, name: str) -> dict[str, Any]:
                      ", ".join(names) + "]",
         "sos": [{"input": ch.input_name, "sections": ch.sos.tolist(),
                  "max_rel_error_vs_ss": ch.max_rel_error} for ch in sos],
+        "sos_note": sos_note,
     }
 
 

@@ -126,8 +126,9 @@ def c_header_text(d: dict[str, Any]) -> str:
  * State space: x[k+1] = A x[k] + B e[k];  u_c[k] = C x[k] + D e[k]  (D != 0: no delay).
  * Second-order sections: one cascade per input, u_c = sum over inputs; rows
  *   [b0 b1 b2 1 a1 a2], H(z) = (b0 + b1 z^-1 + b2 z^-2) / (1 + a1 z^-1 + a2 z^-2).
- * Use the sections in single precision (they keep about 1e-5 relative on the step response
- * where the state space does not).
+ * Sections: {d.get('sos_note', '')}
+ * Single precision: tests/pipeline/test_export_target.py closes the loop with the identified
+ * model in C and reports the float error of each form against the double state space.
  */
 #ifndef INFERCTL_{ident}_H
 #define INFERCTL_{ident}_H
@@ -145,6 +146,7 @@ def c_header_text(d: dict[str, Any]) -> str:
             body.append(_arr(ctype, f"{ident}_SOS{j}{s}", sj, fmt))
     funcs = [_ss_function(low, ident, "double", "", (n, m, p)),
              _ss_function(low, ident, "float", "_f", (n, m, p)),
-             _sos_function(low, ident, "double", "", [s.shape[0] for s in sos]),
-             _sos_function(low, ident, "float", "_f", [s.shape[0] for s in sos])]
+             *((_sos_function(low, ident, "double", "", [s.shape[0] for s in sos]),
+                _sos_function(low, ident, "float", "_f", [s.shape[0] for s in sos])) if sos
+               else ("/* " + d.get("sos_note", "no second-order sections") + " */\n",))]
     return head + "\n".join(body) + "\n" + "\n".join(funcs) + "#endif\n"

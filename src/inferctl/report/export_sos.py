@@ -21,7 +21,7 @@ from numpy.typing import NDArray
 from inferctl.errors import DataError
 from inferctl.lti.timebase import Discrete, timebase_of
 
-__all__ = ["ChannelSOS", "controller_sos", "sos_frequency_response"]
+__all__ = ["ChannelSOS", "controller_sos", "schur_form", "sos_frequency_response"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -149,3 +149,28 @@ def controller_sos(K: control.StateSpace, input_names: tuple[str, ...], *,
                             f"space by {err:.3g} (relative); export the state-space form only")
         out.append(ChannelSOS(name, sos, err))
     return tuple(out)
+
+
+def schur_form(K: control.StateSpace) -> control.StateSpace:
+    """The same controller in real Schur coordinates (``A`` upper quasi-triangular).
+
+    An orthogonal similarity ``x = Z x'`` keeps the input-output map and the norms; the
+    quasi-triangular ``A`` is a cascade of first- and second-order blocks, the best-conditioned
+    state-space form for a target in single precision.
+
+    Parameters
+    ----------
+    K : control.StateSpace
+        Discrete controller.
+
+    Returns
+    -------
+    control.StateSpace
+        ``(Z^T A Z, Z^T B, C Z, D)`` with the same sampling time and signal names.
+    """
+    A = np.asarray(K.A, dtype=float)
+    if A.shape[0] == 0:
+        return K
+    T, Z = scipy.linalg.schur(A, output="real")
+    return control.ss(T, Z.T @ np.asarray(K.B), np.asarray(K.C) @ Z, np.asarray(K.D), K.dt,
+                      inputs=K.input_labels, outputs=K.output_labels)
