@@ -151,7 +151,7 @@ def load_manifest(plan_dir: str | os.PathLike[str]) -> tuple[dict[str, Any], dic
 
 
 def record_path(plan_dir: str | os.PathLike[str], exp: PlannedExperiment) -> Path:
-    """The record file of an experiment: the manifest's name, or the same stem with ``.csv``.
+    """Return the record file of an experiment: the manifest's name, or its ``.csv`` twin.
 
     Parameters
     ----------

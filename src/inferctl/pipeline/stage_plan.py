@@ -114,9 +114,8 @@ def _pilot_kexp(cfg: RunConfig, root: Path, pilot: Any) -> ExperimentalControlle
 def _write_signal(root: Path, name: str, ms: Multisine, n_p: int, n_tr: int) -> tuple[Path, Path]:
     per = ms.one_period()
     t = np.arange(per.size) * ms.ts_s
-    lines = [f"# {name}: one period of r_u [A] at ts = {ms.ts_s:.9g} s; repeat it {n_p} times "
-             f"({n_p * ms.period_s:g} s); the first {n_tr} periods are transient",
-             "t_s,r_u"]
+    lines = [(f"# {name}: one period of r_u [A] at ts = {ms.ts_s:.9g} s; repeat it {n_p} times "
+              f"({n_p * ms.period_s:g} s); the first {n_tr} periods are transient"), "t_s,r_u"]
     lines += [f"{a:.17g},{b:.17g}" for a, b in zip(t, per, strict=True)]
     pc = atomic_write_text(root / "signals" / f"{name}.csv", "\n".join(lines) + "\n")
     pn = root / "signals" / f"{name}.npz"

@@ -53,15 +53,21 @@ from inferctl.pipeline.stages import (
 )
 from inferctl.plant.twin import DigitalTwin
 
-__all__ = ["ExternalExperiment", "ExternalMargins", "ExternalPlantStage", "TRUTH_ONLY_STAGES",
-           "external_plant_graph", "plant_digest"]
+__all__ = [
+    "TRUTH_ONLY_STAGES",
+    "ExternalExperiment",
+    "ExternalMargins",
+    "ExternalPlantStage",
+    "external_plant_graph",
+    "plant_digest",
+]
 
 #: Stages that need the twin's truth and are left out for other plants.
 TRUTH_ONLY_STAGES: tuple[str, ...] = ("best_achievable",)
 
 
 def plant_digest(plant: Plant) -> str:
-    """A digest of a plant for the cache keys: the records' digest, or a unique one.
+    """Return a digest of a plant for the cache keys: the records' digest, or a unique one.
 
     Parameters
     ----------
@@ -176,8 +182,7 @@ def _periodicity_figure(plant: Plant) -> dict[str, Any]:
 
 def _experiment(cfg: RunConfig, plant: Plant, kx: KexpStage, fem: EngineerModel,
                 progress: Any) -> ExternalExperiment:
-    """The identification experiment of :func:`~inferctl.pipeline.stages.identification_experiment`
-    on any plant (same signal, periods and seed), without the truth."""
+    """Run the identification experiment on any plant (same signal, periods, seed), no truth."""
     ex = cfg.section("experiment")
     ms = multisine_spec(cfg, plant.ts_s).design(seed_for(cfg, "id_phases"))
     n_periods = round(ex["duration_s"] / ex["period_s"])
@@ -272,7 +277,7 @@ def _experiment_compute(inp: StageInputs) -> ExternalExperiment:
 
 
 def external_plant_graph(stages: tuple[Stage, ...], plant: Plant) -> tuple[Stage, ...]:
-    """The stage graph for a plant without the twin's truth (see the module docstring).
+    """Return the stage graph for a plant without the twin's truth (see the module docstring).
 
     Parameters
     ----------
@@ -287,23 +292,24 @@ def external_plant_graph(stages: tuple[Stage, ...], plant: Plant) -> tuple[Stage
         The graph: stages replaced where they read the twin, truth-only stages left out.
     """
     control_stages = model_stages()
-    out = []
-    for st in stages:
-        if st.name in TRUTH_ONLY_STAGES:
-            continue
-        if st.name == "plant":
-            st = _plant_stage(st, plant)
-        elif st.name == "kexp":
-            st = replace(st, compute=_kexp_compute)
-        elif st.name == "experiment":
-            st = replace(st, compute=_experiment_compute, results=_experiment_results,
-                         report=recorded_experiment_section)
-        elif st.name == "kexp_margins":
-            st = replace(st, compute=_margins, results=_margins_results,
-                         report=recorded_margins_section)
-        elif st.name in control_stages:
-            compute, results, report = control_stages[st.name]
-            st = replace(st, compute=compute, results=results, report=report,
-                         needs=tuple(n for n in st.needs if n not in TRUTH_ONLY_STAGES))
-        out.append(st)
-    return tuple(out)
+    return tuple(_external_stage(st, plant, control_stages) for st in stages
+                 if st.name not in TRUTH_ONLY_STAGES)
+
+
+def _external_stage(st: Stage, plant: Plant, control_stages: Mapping[str, Any]) -> Stage:
+    """Return one stage of :func:`external_plant_graph`."""
+    if st.name == "plant":
+        return _plant_stage(st, plant)
+    if st.name == "kexp":
+        return replace(st, compute=_kexp_compute)
+    if st.name == "experiment":
+        return replace(st, compute=_experiment_compute, results=_experiment_results,
+                       report=recorded_experiment_section)
+    if st.name == "kexp_margins":
+        return replace(st, compute=_margins, results=_margins_results,
+                       report=recorded_margins_section)
+    if st.name in control_stages:
+        compute, results, report = control_stages[st.name]
+        return replace(st, compute=compute, results=results, report=report,
+                       needs=tuple(n for n in st.needs if n not in TRUTH_ONLY_STAGES))
+    return st

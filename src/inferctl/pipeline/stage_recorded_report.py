@@ -25,7 +25,7 @@ NO_TRUTH_NOTE = ("Recorded data: the plant's exact frequency response is unknown
 
 
 def recorded_plant_section(r: Mapping[str, Any]) -> Section:
-    """The records, their consistency checks and the periodicity figure.
+    """Render the records, their consistency checks and the periodicity figure.
 
     Parameters
     ----------
@@ -61,7 +61,7 @@ def recorded_plant_section(r: Mapping[str, Any]) -> Section:
 
 
 def recorded_experiment_section(r: Mapping[str, Any]) -> Section:
-    """The measured plant FRF with its confidence band and the FEM model (Fig. 2.3, 2.5).
+    """Render the measured plant FRF, its confidence band and the FEM model (Fig. 2.3, 2.5).
 
     Parameters
     ----------
@@ -91,7 +91,7 @@ def recorded_experiment_section(r: Mapping[str, Any]) -> Section:
 
 
 def recorded_margins_section(r: Mapping[str, Any]) -> Section:
-    """Margins of ``K_exp`` on the measured FRF and the FEM model (Table 4.1, Fig. 4.6).
+    """Render the margins of ``K_exp`` on the measured FRF and the FEM model (Table 4.1, Fig. 4.6).
 
     Parameters
     ----------
@@ -120,7 +120,7 @@ def recorded_margins_section(r: Mapping[str, Any]) -> Section:
 
 def model_controller_section(r: Mapping[str, Any], name: str, title: str,
                              fig_ids: tuple[str, str, str]) -> Section:
-    """Controllers designed and graded on a model: J table, responses, predicted steps.
+    """Render controllers designed and graded on a model: J table, responses, predicted steps.
 
     Parameters
     ----------

@@ -6,7 +6,8 @@ r_y - y`` (tracking error of the measured output) and ``u_c`` (controller output
 (m, A), the sign convention ``u = u_c + r_u`` (the excitation ``r_u`` is added at the plant
 input), and two forms of the controller: the state space ``x[k+1] = A x + B e``, ``u_c = C x +
 D e``, and second-order sections per input (:mod:`inferctl.report.export_sos`; not for
-unstable two-input controllers, whose per-input cascades would be internally unstable).  Files are written atomically.
+unstable two-input controllers, whose per-input cascades would be internally unstable).
+Files are written atomically.
 """
 
 from __future__ import annotations
@@ -143,7 +144,7 @@ def c_header(K: control.StateSpace, name: str) -> str:
 
 
 def mat_dict(d: dict[str, Any]) -> dict[str, Any]:
-    """The MATLAB variables of a controller description (for :func:`scipy.io.savemat`).
+    """Return the MATLAB variables of a controller description (for :func:`scipy.io.savemat`).
 
     Parameters
     ----------

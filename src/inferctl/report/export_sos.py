@@ -21,7 +21,7 @@ from numpy.typing import NDArray
 from inferctl.errors import DataError
 from inferctl.lti.timebase import Discrete, timebase_of
 
-__all__ = ["ChannelSOS", "controller_sos", "schur_form", "sos_frequency_response"]
+__all__ = ["ChannelSOS", "controller_sos", "sos_frequency_response"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -66,9 +66,11 @@ def sos_frequency_response(sos: NDArray[np.float64], omega_rad_s: NDArray[np.flo
 
 
 def _zeros_poles_gain(A: NDArray[np.float64], B: NDArray[np.float64], C: NDArray[np.float64],
-                      D: NDArray[np.float64], ts_s: float) -> tuple[NDArray, NDArray, float]:
-    """Invariant zeros (Rosenbrock pencil), poles and gain of a SISO state space, without a
-    transfer-function polynomial (which loses digits at high order)."""
+                      D: NDArray[np.float64]) -> tuple[NDArray, NDArray, float]:
+    """Return invariant zeros (Rosenbrock pencil), poles and gain of a discrete SISO state space.
+
+    No transfer-function polynomial is formed (it loses digits at high order).
+    """
     n = A.shape[0]
     M = np.block([[A, B], [C, D]])
     N = np.zeros_like(M)
@@ -81,7 +83,6 @@ def _zeros_poles_gain(A: NDArray[np.float64], B: NDArray[np.float64], C: NDArray
     h = np.array([(C @ np.linalg.solve(zk * np.eye(n) - A, B) + D)[0, 0] for zk in zz])
     shape = np.array([np.prod(zk - zeros) / np.prod(zk - poles) for zk in zz])
     k = complex(np.vdot(shape, h) / np.vdot(shape, shape))
-    del ts_s
     return zeros, poles, float(k.real)
 
 
@@ -91,8 +92,8 @@ def _channel_sos(K: control.StateSpace, j: int) -> NDArray[np.float64]:
     sub = control.minreal(control.ss(A, B[:, [j]], C, D[:, [j]], ts), verbose=False)
     if sub.nstates == 0:
         return np.array([[float(np.asarray(sub.D)[0, 0]), 0.0, 0.0, 1.0, 0.0, 0.0]])
-    z, p, k = _zeros_poles_gain(*(np.asarray(M, dtype=float) for M in (sub.A, sub.B, sub.C, sub.D)),
-                                ts)
+    z, p, k = _zeros_poles_gain(np.asarray(sub.A, dtype=float), np.asarray(sub.B, dtype=float),
+                                np.asarray(sub.C, dtype=float), np.asarray(sub.D, dtype=float))
     sos = np.asarray(scipy.signal.zpk2sos(z, p, k, pairing="nearest"), dtype=float)
     # zpk2sos pads missing zeros at the origin, i.e. returns H(z) z^(n-m); put the delay back
     delay = p.size - z.size
@@ -150,27 +151,3 @@ def controller_sos(K: control.StateSpace, input_names: tuple[str, ...], *,
         out.append(ChannelSOS(name, sos, err))
     return tuple(out)
 
-
-def schur_form(K: control.StateSpace) -> control.StateSpace:
-    """The same controller in real Schur coordinates (``A`` upper quasi-triangular).
-
-    An orthogonal similarity ``x = Z x'`` keeps the input-output map and the norms; the
-    quasi-triangular ``A`` is a cascade of first- and second-order blocks, the best-conditioned
-    state-space form for a target in single precision.
-
-    Parameters
-    ----------
-    K : control.StateSpace
-        Discrete controller.
-
-    Returns
-    -------
-    control.StateSpace
-        ``(Z^T A Z, Z^T B, C Z, D)`` with the same sampling time and signal names.
-    """
-    A = np.asarray(K.A, dtype=float)
-    if A.shape[0] == 0:
-        return K
-    T, Z = scipy.linalg.schur(A, output="real")
-    return control.ss(T, Z.T @ np.asarray(K.B), np.asarray(K.C) @ Z, np.asarray(K.D), K.dt,
-                      inputs=K.input_labels, outputs=K.output_labels)
