@@ -15,9 +15,11 @@ import tomli_w
 
 from inferctl._version import __version__
 from inferctl.errors import DataError, InferctlError
+from inferctl.experiment.plan import load_recorded
 from inferctl.pipeline.config import load_config
 from inferctl.pipeline.graph import stage_names, stage_table_text
 from inferctl.pipeline.run import run_pipeline
+from inferctl.pipeline.stage_plan import plan_experiments, simulate_plan
 from inferctl.pipeline.stages import build_twin, engineer_model_stage
 
 __all__ = ["main"]
@@ -30,6 +32,7 @@ and controlled for the unmeasured point z = s2.
   inferctl run          the whole method on the twin, writes report.html and results.json
   inferctl config       print the default configuration (TOML, frequencies in Hz)
   inferctl twin         print the twin's eigenfrequencies and features
+  inferctl plan         write the experiments for your own setup (signals, K_exp, manifest)
 
 Run 'inferctl <command> --help' for the options of each command.
 """
@@ -78,6 +81,12 @@ def _build_parser() -> argparse.ArgumentParser:
     run.add_argument("--stages", action="store_true",
                      help="list the stages (name, thesis reference, what each needs) and exit")
     run.add_argument("--quiet", action="store_true", help="no progress bars")
+    run.add_argument("--plant", choices=("twin", "recorded"), default="twin",
+                     help="run on the digital twin (default) or on recorded data (--data)")
+    run.add_argument("--data", type=Path, default=None, metavar="DIR",
+                     help="with --plant recorded: the plan folder of 'inferctl plan' with the "
+                          "records in DIR/records/ (checked against the plan before the run)")
+    _add_plan_parser(sub)
 
     cfg = sub.add_parser(
         "config",
@@ -96,6 +105,50 @@ def _build_parser() -> argparse.ArgumentParser:
     )
     twin.add_argument("--config", type=Path, default=None, help="configuration file")
     return parser
+
+
+def _add_plan_parser(sub: Any) -> None:
+    plan = sub.add_parser(
+        "plan",
+        help="write the experiments for a real setup (signals, K_exp, manifest)",
+        description="Write everything the real-time target needs: the excitation r_u of the "
+        "pilot, identification and validation experiments (Sec. 2.2.3, 6.2.2) as CSV and .npz, "
+        "K_exp as a controller file (JSON, C header, .mat) and manifest.json (which signal goes "
+        "where, sampling time, units, sign convention, the record file each experiment must "
+        "come back as).  Run it once, run the pilot with K_exp_pilot, save records/pilot.npz, "
+        "and run it again: K_exp is then tuned on the pilot's FRF.",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    plan.add_argument("--out", type=Path, default=Path("plan"), help="plan folder (default: plan)")
+    plan.add_argument("--config", type=Path, default=None, help="configuration file")
+    plan.add_argument("--seed", type=int, default=None, help="master seed (default: the config's)")
+    plan.add_argument("--duration", type=float, default=None, metavar="SECONDS",
+                      help="identification experiment length in s (default 1200)")
+    plan.add_argument("--u-resolution", type=float, default=0.0, metavar="AMPERE",
+                      help="resolution of the recorded u in A (0: float logging)")
+    plan.add_argument("--simulate", choices=("pilot", "all"), default=None,
+                      help="dry run without a target: let the digital twin play the pilot (or "
+                           "every experiment whose controller exists) and write the records")
+
+
+def _overrides(args: argparse.Namespace) -> dict[str, Any]:
+    overrides: dict[str, Any] = {}
+    if args.seed is not None:
+        overrides["seed"] = args.seed
+    if args.duration is not None:
+        overrides.setdefault("experiment", {})["duration_s"] = args.duration
+    return overrides
+
+
+def _cmd_plan(args: argparse.Namespace) -> int:
+    cfg = load_config(args.config, overrides=_overrides(args))
+    plan = plan_experiments(cfg, args.out, u_resolution_a=args.u_resolution)
+    if args.simulate is not None:
+        names = ("pilot",) if args.simulate == "pilot" else None
+        written = simulate_plan(cfg, args.out, build_twin(cfg), experiments=names)
+        sys.stdout.write("".join(f"record (twin): {p}\n" for p in written))
+    sys.stdout.write(f"plan:    {args.out / 'manifest.json'}\nK_exp:   {plan.manifest['kexp']['source']}\n")
+    return 0
 
 
 def _cmd_config(args: argparse.Namespace) -> int:
@@ -128,8 +181,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
         overrides.setdefault("identification", {})["order"] = (
             args.order if args.order == "auto" else _int_arg(args.order, "--order"))
     cfg = load_config(args.config, overrides=overrides)
+    plant = None
+    if args.plant == "recorded":
+        if args.data is None:
+            raise DataError("--plant recorded needs --data DIR, the plan folder with the records")
+        plant = load_recorded(args.data)
     result = run_pipeline(cfg, args.out, use_cache=not args.no_cache, progress=not args.quiet,
-                          until=args.until)
+                          until=args.until, plant=plant)
     sys.stdout.write(f"report:  {result.report_path}\nresults: {result.results_path}\n")
     return 0
 
@@ -159,7 +217,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.version:
         sys.stdout.write(f"inferctl {__version__}\n")
         return 0
-    handlers = {"run": _cmd_run, "config": _cmd_config, "twin": _cmd_twin}
+    handlers = {"run": _cmd_run, "config": _cmd_config, "twin": _cmd_twin, "plan": _cmd_plan}
     if args.command is None:
         parser.print_help()
         return 2
