@@ -50,7 +50,7 @@ def test_distortion_shows_at_the_bracket_only(bla_on):
     med = np.median(ratio[band], axis=0)
     print(f"\nvar_total/var_noise: 170-190 Hz median (z, y) {med}, below 100 Hz mean "
           f"{ratio[low].mean(axis=0)}")
-    assert np.all(med >= 10)                          # measured: z 61, y 19.5
+    assert np.all(med >= 10)                          # measured: z 54, y 15
     assert np.all(ratio[low].mean(axis=0) < 2)        # measured: about 1
     # the single-realization FRF (the thesis's) against the truth in the bracket band:
     # many noise stds off, but inside the noise + distortion band

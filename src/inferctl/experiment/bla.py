@@ -163,7 +163,7 @@ def run_bla_experiments(plant: Plant, controller: object, multisines: Sequence[M
 
 
 def bla_from_experiments(results: Sequence[ExperimentResult]) -> BestLinearApproximation:
-    """The robust BLA estimate from ``M >= 2`` realizations on one grid (see the module docstring).
+    """Estimate the robust BLA from ``M >= 2`` realizations on one grid (see the module docstring).
 
     Parameters
     ----------
