@@ -26,6 +26,7 @@ SHORT = {
     "experiment": {"duration_s": 40.0, "n_transient_periods": 5},
     "identification": {"order": 13, "n_lawson": 10, "order_range": [12, 13]},
     "step": {"t_end_s": 0.4},
+    "validation": {"n_periods": 40},
 }
 
 LOOP_C = r"""

@@ -44,6 +44,7 @@ def test_readme_section_runs_as_written(tmp_path, monkeypatch, capsys):
             toml = re.sub(r"n_lawson = \d+", "n_lawson = 10", toml)
             toml = re.sub(r"n_transient_periods = \d+", "n_transient_periods = 5", toml)
             toml = re.sub(r"t_end_s = [\d.]+", "t_end_s = 0.4", toml)
+            toml = re.sub(r"n_periods = 1200\b", "n_periods = 40", toml)
             Path(target.strip()).write_text(toml)
     man = json.loads((tmp_path / "myplan" / "manifest.json").read_text())
     assert man["kexp"]["source"] == "pilot FRF"

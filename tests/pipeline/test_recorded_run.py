@@ -24,6 +24,7 @@ SHORT = {
     "experiment": {"duration_s": 40.0, "n_transient_periods": 5},
     "identification": {"order": 13, "n_lawson": 10, "order_range": [12, 13]},
     "step": {"t_end_s": 0.4},
+    "validation": {"n_periods": 40},
 }
 
 
@@ -55,7 +56,7 @@ def runs(tmp_path_factory):
 def _diff(a, b, path, out):
     """Every value present in both, numbers to 1e-9 relative."""
     if isinstance(a, dict) and isinstance(b, dict):
-        for k in a.keys() & b.keys():
+        for k in a.keys() & b.keys() - {"timings_s", "stage_timings_s"}:  # seconds, not results
             _diff(a[k], b[k], f"{path}/{k}", out)
     elif isinstance(a, list) and isinstance(b, list):
         if len(a) != len(b):
@@ -72,7 +73,7 @@ def _diff(a, b, path, out):
 def test_recorded_run_reproduces_the_twin_run(runs):
     _, twin, rec, _, plan = runs
     for section in ("kexp", "experiment", "weights", "identification", "fem_design", "nominal",
-                    "frf", "figures"):
+                    "validation", "frf", "figures"):
         bad = []
         _diff(twin[section], rec[section], section, bad)
         assert bad == [], bad[:10]

@@ -43,6 +43,7 @@ from inferctl.pipeline.stage_recorded_report import (
     recorded_margins_section,
     recorded_plant_section,
 )
+from inferctl.pipeline.stage_validation import ValidationStage, compute_validation
 from inferctl.pipeline.stages import (
     EngineerModel,
     KexpStage,
@@ -276,6 +277,42 @@ def _experiment_compute(inp: StageInputs) -> ExternalExperiment:
     return _experiment(inp.cfg, p.plant, inp.up["kexp"], p.fem, fraction_progress(inp.progress))
 
 
+def _validation_compute(inp: StageInputs) -> ValidationStage:
+    """Run :func:`~inferctl.pipeline.stage_validation.compute_validation` on the run's plant.
+
+    The same experiments (signals, periods, seeds) and the same library call, with the plant
+    of the run in place of the twin and no truth: the stage reads ``plant.twin`` (its
+    ``ts_s``, its experiments and ``frf``, the truth), here a view of the run's plant whose
+    ``frf`` is ``None``.
+    """
+    p: ExternalPlantStage = inp.up["plant"]
+    up = {**inp.up, "plant": _PlantStageView(_NoTruthPlant(p.plant))}
+    return compute_validation(StageInputs(inp.cfg, up, inp.progress))
+
+
+@dataclass(frozen=True, eq=False)
+class _NoTruthPlant:
+    """A plant without the truth capability (``frf`` is ``None``)."""
+
+    plant: Plant
+    frf: None = None
+
+    @property
+    def ts_s(self) -> float:
+        return float(self.plant.ts_s)
+
+    def run_closed_loop(self, controller: Any, r_z: Any, r_y: Any, r_u: Any, *,
+                        seed: int) -> Any:
+        return self.plant.run_closed_loop(controller, r_z, r_y, r_u, seed=seed)
+
+
+@dataclass(frozen=True, eq=False)
+class _PlantStageView:
+    """The plant stage as :func:`compute_validation` reads it (``twin``)."""
+
+    twin: _NoTruthPlant
+
+
 def external_plant_graph(stages: tuple[Stage, ...], plant: Plant) -> tuple[Stage, ...]:
     """Return the stage graph for a plant without the twin's truth (see the module docstring).
 
@@ -308,6 +345,8 @@ def _external_stage(st: Stage, plant: Plant, control_stages: Mapping[str, Any]) 
     if st.name == "kexp_margins":
         return replace(st, compute=_margins, results=_margins_results,
                        report=recorded_margins_section)
+    if st.name == "validation":
+        return replace(st, compute=_validation_compute)
     if st.name in control_stages:
         compute, results, report = control_stages[st.name]
         return replace(st, compute=compute, results=results, report=report,
