@@ -52,7 +52,8 @@ def compute_bla(inp: StageInputs) -> tuple[BestLinearApproximation, Any]:
     p, exp, kx = inp.up["plant"], inp.up["experiment"], inp.up["kexp"].kexp
     plant = getattr(p, "plant", None) or p.twin
     n_tr = int(inp.cfg.section("experiment")["n_transient_periods"])
-    seeds = np.random.SeedSequence(seed_for(inp.cfg, "bla_phases")).generate_state(N_REALIZATIONS)
+    seeds = [int(s) for s in
+             np.random.SeedSequence(seed_for(inp.cfg, "bla_phases")).generate_state(N_REALIZATIONS)]
     res = run_bla_experiments(plant, kx.K_discrete, random_phase_realizations(exp.multisine, seeds),
                               n_periods=int(exp.n_periods), n_transient=n_tr,
                               seed=seed_for(inp.cfg, "bla_noise"))
