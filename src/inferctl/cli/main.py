@@ -18,11 +18,13 @@ from typing import Any
 import tomli_w
 
 from inferctl._version import __version__
-from inferctl.errors import InferctlError
+from inferctl.errors import DataError, InferctlError
+from inferctl.experiment.plan import load_recorded
 from inferctl.pipeline.config import ConfigError, default_config_text, load_config
 from inferctl.pipeline.graph import stage_names, stage_table_text
 from inferctl.pipeline.outputs import OutputError, output_lock, prepare_output_dir, read_json
 from inferctl.pipeline.run import RunInterrupted, run_pipeline
+from inferctl.pipeline.stage_plan import plan_experiments, simulate_plan
 from inferctl.pipeline.stages import build_twin, engineer_model_stage
 from inferctl.pipeline.store import DEFAULT_CACHE_MAX_MB, cache_size_bytes, prune_cache
 
@@ -48,6 +50,7 @@ and controlled for the unmeasured point z = s2.
   inferctl run          the whole method on the twin, writes report.html and results.json
   inferctl config       print the default configuration (TOML, frequencies in Hz)
   inferctl twin         print the twin's eigenfrequencies and features
+  inferctl plan         write the experiments for your own setup (signals, K_exp, manifest)
 
   inferctl cache        show or prune the stage cache of an output folder
 
@@ -117,6 +120,12 @@ def _build_parser() -> argparse.ArgumentParser:
     run.add_argument("--stages", action="store_true",
                      help="list the stages (name, thesis reference, what each needs) and exit")
     run.add_argument("--quiet", action="store_true", help="no progress output")
+    run.add_argument("--plant", choices=("twin", "recorded"), default="twin",
+                     help="run on the digital twin (default) or on recorded data (--data)")
+    run.add_argument("--data", type=Path, default=None, metavar="DIR",
+                     help="with --plant recorded: the plan folder of 'inferctl plan' with the "
+                          "records in DIR/records/ (checked against the plan before the run)")
+    _add_plan_parser(sub, parser)
 
     cfg = sub.add_parser(
         "config", help="print the default configuration, or check a file",
@@ -147,6 +156,42 @@ def _build_parser() -> argparse.ArgumentParser:
     cache.add_argument("--max-mb", default=None, metavar="MB",
                        help="keep the most recently used entries up to this size")
     return parser
+
+
+def _add_plan_parser(sub: Any, parser: argparse.ArgumentParser) -> None:
+    plan = sub.add_parser(
+        "plan", help="write the experiments for a real setup (signals, K_exp, manifest)",
+        **_help(parser, description="Write everything the real-time target needs: the excitation "
+                "r_u of the pilot, identification and validation experiments (Sec. 2.2.3, 6.2.2) "
+                "as CSV and .npz, K_exp as a controller file (JSON, C header, .mat) and "
+                "manifest.json (which signal goes where, sampling time, units, sign convention, "
+                "the record file each experiment must come back as).  Run it once, run the pilot "
+                "with K_exp_pilot, save records/pilot.npz, and run it again: K_exp is then tuned "
+                "on the pilot's FRF."))
+    _common(plan)
+    plan.add_argument("--out", type=Path, default=Path("plan"), help="plan folder (default: plan)")
+    plan.add_argument("--config", type=Path, default=None, help="configuration file")
+    plan.add_argument("--seed", default=None, metavar="INT", help="master seed (default: the config's)")
+    plan.add_argument("--duration", default=None, metavar="SECONDS",
+                      help="identification experiment length in s (default 1200)")
+    plan.add_argument("--order", default=None, help=argparse.SUPPRESS)
+    plan.add_argument("--u-resolution", type=float, default=0.0, metavar="AMPERE",
+                      help="resolution of the recorded u in A (0: float logging)")
+    plan.add_argument("--simulate", choices=("pilot", "all"), default=None,
+                      help="dry run without a target: let the digital twin play the pilot (or "
+                           "every experiment whose controller exists) and write the records")
+
+
+def _cmd_plan(args: argparse.Namespace) -> int:
+    cfg = load_config(args.config, overrides=_run_overrides(args))
+    plan = plan_experiments(cfg, args.out, u_resolution_a=args.u_resolution)
+    if args.simulate is not None:
+        names = ("pilot",) if args.simulate == "pilot" else None
+        written = simulate_plan(cfg, args.out, build_twin(cfg), experiments=names)
+        sys.stdout.write("".join(f"record (twin): {p}\n" for p in written))
+    sys.stdout.write(f"plan:    {args.out / 'manifest.json'}\n"
+                     f"K_exp:   {plan.manifest['kexp']['source']}\n")
+    return 0
 
 
 def _cmd_config(args: argparse.Namespace) -> int:
@@ -219,8 +264,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
     for w in cfg.warnings:
         sys.stderr.write(f"inferctl run: warning: {w}\n")
     prepare_output_dir(args.out)
+    plant = None
+    if args.plant == "recorded":
+        if args.data is None:
+            raise DataError("--plant recorded needs --data DIR, the plan folder with the records")
+        plant = load_recorded(args.data)
     result = run_pipeline(cfg, args.out, use_cache=not args.no_cache, progress=not args.quiet,
-                          until=args.until, cache_max_mb=cap)
+                          until=args.until, cache_max_mb=cap, plant=plant)
     sys.stdout.write(f"report:  {result.report_path}\nresults: {result.results_path}\n")
     return 0
 
@@ -250,7 +300,8 @@ def _cmd_cache(args: argparse.Namespace) -> int:
 
 
 _HANDLERS: dict[str, Callable[[argparse.Namespace], int]] = {
-    "run": _cmd_run, "config": _cmd_config, "twin": _cmd_twin, "cache": _cmd_cache}
+    "run": _cmd_run, "config": _cmd_config, "twin": _cmd_twin, "cache": _cmd_cache,
+    "plan": _cmd_plan}
 
 
 def _fail(args: argparse.Namespace, exc: BaseException, code: int, text: str) -> int:

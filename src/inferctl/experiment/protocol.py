@@ -13,10 +13,12 @@ methods of :class:`Plant` is a plant: the twin, a user's hardware driver, or the
 from __future__ import annotations
 
 import csv
+import hashlib
 import io
 import math
 import os
 import tempfile
+import zipfile
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -260,12 +262,35 @@ def load_record(path: str | os.PathLike[str]) -> SignalRecord:
     if not p.is_file():
         raise DataError(f"record file {p} does not exist")
     suffix = p.suffix.lower()
+    if p.stat().st_size == 0:
+        raise DataError(f"record file {p} is empty (0 bytes); the experiment was not saved, "
+                        "record it again")
     if suffix == ".npz":
-        with np.load(p, allow_pickle=False) as data:
-            return SignalRecord.from_mapping({k: data[k] for k in data.files}, source=str(p))
+        return _load_npz(p)
     if suffix == ".csv":
         return _load_csv(p)
     raise DataError(f"record file {p} must end in .npz or .csv, got {p.suffix!r}")
+
+
+def _load_npz(p: Path) -> SignalRecord:
+    """Read an ``.npz`` record; a truncated or corrupt archive raises :class:`DataError` naming it."""
+    try:
+        with np.load(p, allow_pickle=False) as data:
+            arrays = {}
+            for k in data.files:
+                try:
+                    arrays[k] = data[k]
+                except (zipfile.BadZipFile, EOFError, OSError, ValueError) as exc:
+                    raise DataError(f"record file {p}: channel {k!r} cannot be read "
+                                    f"({type(exc).__name__}: {exc}); the file is truncated or "
+                                    "corrupt, copy it again from the target") from exc
+    except DataError:
+        raise
+    except (zipfile.BadZipFile, EOFError, OSError, ValueError) as exc:
+        raise DataError(f"record file {p} is not a readable .npz archive ({type(exc).__name__}: "
+                        f"{exc}); the file is truncated or corrupt, copy it again from the "
+                        "target") from exc
+    return SignalRecord.from_mapping(arrays, source=str(p))
 
 
 def _load_csv(p: Path) -> SignalRecord:
@@ -358,9 +383,13 @@ class RecordedPlant:
         Named records; all must share one sampling time.
     rtol : float
         Relative tolerance of the reference matching.
+    checks : mapping, optional
+        Results of consistency checks of the records (``{name: RecordCheck}``), kept for the
+        report (:func:`inferctl.experiment.plan.load_recorded` fills it).
     """
 
-    def __init__(self, records: Mapping[str, Record], *, rtol: float = 1e-6) -> None:
+    def __init__(self, records: Mapping[str, Record], *, rtol: float = 1e-6,
+                 checks: Mapping[str, Any] | None = None) -> None:
         if not records:
             raise DataError("RecordedPlant needs at least one record")
         clean = {str(k): validate_record(v, name=f"record {k!r}") for k, v in records.items()}
@@ -371,6 +400,23 @@ class RecordedPlant:
         self._ts_s = rec0.ts_s
         self._rtol = float(rtol)
         self._served: dict[str, int] = dict.fromkeys(clean, 0)
+        self._checks = dict(checks or {})
+        h = hashlib.sha256(f"{self._ts_s!r}:{self._rtol!r}".encode())
+        for k, r in clean.items():
+            h.update(k.encode())
+            for name in SIGNALS:
+                h.update(np.ascontiguousarray(getattr(r, name)).tobytes())
+        self._digest = h.hexdigest()
+
+    @property
+    def digest(self) -> str:
+        """SHA-256 of the records (names, sampling time, samples): the run's cache key."""
+        return self._digest
+
+    @property
+    def checks(self) -> dict[str, Any]:
+        """Consistency-check results of the records (empty unless given)."""
+        return dict(self._checks)
 
     @classmethod
     def from_files(cls, files: Mapping[str, str | os.PathLike[str]], **kwargs: Any) -> RecordedPlant:

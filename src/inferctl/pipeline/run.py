@@ -20,6 +20,7 @@ import control
 
 from inferctl._io import atomic_write_json, atomic_write_text
 from inferctl._version import __version__
+from inferctl.experiment.protocol import Plant
 from inferctl.pipeline.config import RunConfig
 from inferctl.pipeline.graph import check_graph, stages_until
 from inferctl.pipeline.outputs import (
@@ -34,6 +35,7 @@ from inferctl.pipeline.outputs import (
 from inferctl.pipeline.progress import Reporter
 from inferctl.pipeline.results_format import finalize_results
 from inferctl.pipeline.stage import Stage, StageInputs, stage_inputs
+from inferctl.pipeline.stage_recorded import external_plant_graph
 from inferctl.pipeline.store import DEFAULT_CACHE_MAX_MB, StageCache, prune_cache, source_digest
 from inferctl.report.build import build_report
 from inferctl.report.export import export_controllers
@@ -162,7 +164,8 @@ def _exports(stages: tuple[Stage, ...], outputs: Mapping[str, Any]) -> dict[str,
 
 def run_pipeline(cfg: RunConfig, out_dir: str | Path, *, use_cache: bool = True,
                  progress: bool = True, until: str | None = None,
-                 cache_max_mb: float | None = DEFAULT_CACHE_MAX_MB) -> RunResult:
+                 cache_max_mb: float | None = DEFAULT_CACHE_MAX_MB,
+                 plant: Plant | None = None) -> RunResult:
     """Run the method (thesis Ch. 2-5) on the digital twin; write ``report.html`` and ``results.json``.
 
     The output folder is checked for writability and locked before any computing; the
@@ -186,6 +189,11 @@ def run_pipeline(cfg: RunConfig, out_dir: str | Path, *, use_cache: bool = True,
     cache_max_mb : float or None
         Size cap of ``out_dir/cache`` in MB: least recently used entries beyond it are removed
         after the run (never this run's); ``None`` for no cap.
+    plant : Plant, optional
+        Run the method on this plant instead of the twin: a
+        :class:`~inferctl.experiment.RecordedPlant` (e.g. from
+        :func:`~inferctl.experiment.plan.load_recorded`) or a hardware driver.  Stages that
+        need the twin's truth are left out (:func:`~inferctl.pipeline.stage_recorded.external_plant_graph`).
 
     Returns
     -------
@@ -211,6 +219,8 @@ def run_pipeline(cfg: RunConfig, out_dir: str | Path, *, use_cache: bool = True,
     (('plant',), 'report.html')
     """
     stages = stages_until(until)
+    if plant is not None:
+        stages = external_plant_graph(stages, plant)
     check_graph(stages)
     out = prepare_output_dir(Path(out_dir))
     rep = Reporter(enabled=progress)
