@@ -36,6 +36,7 @@ def expect_clean(call, *args, **kwargs):
     except Exception as exc:
         if COUNT_ONLY:
             where = traceback.extract_tb(exc.__traceback__)[-1]
-            FOUND[f"{type(exc).__name__} at {where.filename.rsplit('/', 1)[-1]}:{where.lineno}"] += 1
+            test = os.environ.get("PYTEST_CURRENT_TEST", "?").split("::")[-1].split(" ")[0]
+            FOUND[f"{test}: {type(exc).__name__} at {where.filename.rsplit('/', 1)[-1]}:{where.lineno}"] += 1
             return exc
         raise
