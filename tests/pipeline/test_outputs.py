@@ -253,14 +253,19 @@ def test_finalize_results_renames_and_drops():
 def test_bars_mark_cached_and_never_complete_an_interrupted_stage():
     buf = io.StringIO()
     rep = Reporter(stream=buf, plain=False)  # the rich bars of a terminal
-    with pytest.raises(KeyboardInterrupt), rep.session():
-        with rep.stage("fast") as upd:
-            upd(1, 1)
-        with rep.stage("cached one"):
-            rep.mark_cached("cached one")
-        with rep.stage("slow") as upd:
-            upd(3, 10)
-            raise KeyboardInterrupt
+
+    def session():
+        with rep.session():
+            with rep.stage("fast") as upd:
+                upd(1, 1)
+            with rep.stage("cached one"):
+                rep.mark_cached("cached one")
+            with rep.stage("slow") as upd:
+                upd(3, 10)
+                raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        session()
     lines = buf.getvalue().splitlines()
     assert "cached one (cached)" in lines[1] and "100%" in lines[1]
     assert "slow (interrupted)" in lines[2] and "30%" in lines[2] and "100%" not in lines[2]
