@@ -120,6 +120,19 @@ KEYS: dict[str, Key] = {
     "step.step_m": Key("float", "m", "reference step in r_z (Fig. 5.4)", lo=0.0, lo_open=True, hi=1.0),
     "step.t_step_s": Key("float", "s", "time of the step", lo=0.0),
     "step.t_end_s": Key("float", "s", "end of the step simulation", lo=0.0, lo_open=True, hi=100.0),
+    "validation.probability": Key("float", "-", "probability level of the disturbance model "
+                                  "(eq. 6.32; thesis 0.99)", lo=0.0, hi=1.0, lo_open=True, hi_open=True),
+    "validation.bound": Key("choice", "-", "gamma the overbounds cover: the largest consistent "
+                            "|Delta| or the thesis's smallest (Prop. 6.1)",
+                            choices=("consistent", "smallest")),
+    "validation.n_periods": Key("int", "periods", "periods per validation data set (Sec. 6.2.2)",
+                                lo=2, hi=10**6),
+    "validation.max_order_u": Key("int", "-", "highest order of the overbound W_u (thesis: 8)",
+                                  lo=1, hi=40),
+    "validation.max_order_z": Key("int", "-", "highest order of the overbound W_z (thesis: 15)",
+                                  lo=1, hi=40),
+    "validation.tightness_target": Key("float", "-", "median |W|/gamma at which the order search "
+                                       "stops", lo=1.0, lo_open=True, hi=100.0),
 }
 
 #: Twin parameters that must be strictly positive (all others: >= 0; 0 disables an effect).
@@ -385,6 +398,14 @@ def _cross_identification(cfg: dict[str, Any], nyq: float, errors: list[str]) ->
                       f"order_range = [{min(rng[0], max_order)}, {max_order}]")
 
 
+def _cross_validation(cfg: dict[str, Any], errors: list[str]) -> None:
+    v, n_tr = cfg["validation"], cfg["experiment"]["n_transient_periods"]
+    if v["n_periods"] < n_tr + 2:
+        errors.append(f"validation.n_periods = {v['n_periods']!r}: must be at least experiment."
+                      f"n_transient_periods + 2 = {n_tr + 2} (two periods for a covariance, eq. 6.30); "
+                      f"fix: validation.n_periods = {max(n_tr + 2, 120)}")
+
+
 def _cross_step(cfg: dict[str, Any], errors: list[str]) -> None:
     st = cfg["step"]
     if st["t_step_s"] >= st["t_end_s"]:
@@ -419,4 +440,5 @@ def check_config(cfg: dict[str, Any], base: dict[str, Any]) -> tuple[dict[str, A
         _cross_frequencies(data, nyq, errors)
         _cross_identification(data, nyq, errors)
     _cross_step(data, errors)
+    _cross_validation(data, errors)
     return data, errors, warnings

@@ -27,8 +27,9 @@ from numpy.typing import NDArray
 from inferctl.design import hinfsyn as _hinf
 from inferctl.errors import AssumptionError, ConvergenceError, DataError, ShapeError
 from inferctl.lti import lft as _lft
+from inferctl.lti.frd import FrequencyResponse
 from inferctl.lti.genplant import GeneralizedPlant
-from inferctl.lti.ssops import evaluate, is_stable
+from inferctl.lti.ssops import is_stable
 from inferctl.lti.timebase import Discrete
 from inferctl.robust.blocks import BlockStructure
 from inferctl.robust.centers import CentersOptions
@@ -75,6 +76,9 @@ class DKOptions:
         Bisection tolerance of the K-step.
     centers : CentersOptions
         Options of the mu upper bound.
+    rs_boost : float
+        Skewed synthesis: factor on ``alpha`` (the weight of the uncertainty channels) after an
+        iteration whose controller is not robustly stable for the fixed bound.
     """
 
     omega_rad_s: tuple[float, ...] | None = None
@@ -86,6 +90,7 @@ class DKOptions:
     max_stall: int = 2
     gamma_rel_tol: float = 1e-3
     centers: CentersOptions = field(default_factory=lambda: CentersOptions(rtol=1e-6))
+    rs_boost: float = 10.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -226,10 +231,10 @@ def closed_loop_response(P: GeneralizedPlant, K: control.StateSpace, omega_rad_s
     -------
     ndarray
     """
-    Pf = evaluate(P.sys, omega_rad_s)
-    Kf = evaluate(K, omega_rad_s)
-    cl = _lft.lft_lower(Pf, Kf, partition=_lft.Partition(P.n_u, P.n_y))
-    return np.asarray(cl.data)  # type: ignore[attr-defined]
+    Pf = FrequencyResponse.from_system(P.sys, omega_rad_s)
+    Kf = FrequencyResponse.from_system(K, omega_rad_s)
+    cl = _lft.lft_lower(Pf, Kf, n_u=P.n_u, n_y=P.n_y)
+    return np.asarray(cl.data)
 
 
 def _static(n: int, dt: object, gains: Array | None = None) -> control.StateSpace:
@@ -276,13 +281,12 @@ def _fit_scales(omega: Array, ub_val: Array, d_blocks: tuple[CArray, ...], struc
                 P: GeneralizedPlant, opt: DKOptions) -> dict[int, DScaleFit]:
     fits: dict[int, DScaleFit] = {}
     wt = (ub_val / max(float(np.max(ub_val)), 1e-300)) ** 4 + 1e-3
-    for j, b in enumerate(structure.blocks):
+    for j in range(structure.n_blocks):
         d = np.abs(d_blocks[j][:, 0, 0])
         if np.allclose(d, 1.0, rtol=1e-9):
             continue  # the normalized block
         fits[j] = fit_dscale(omega, np.clip(d, 1e-8, 1e8), P.timebase, weight=wt,
                              max_order=opt.max_order, tol_log10=opt.fit_tol_log10)
-        del b
     return fits
 
 
@@ -359,9 +363,12 @@ def dk_iteration(P: GeneralizedPlant, structure: BlockStructure,
         else:
             curve, rs_peak = mu_upper_bound(M, plain, opt.centers).value, math.nan
         peak = float(np.max(curve)) if stable else math.inf
-        # D-step at the skewing of this controller's peak (eq. (7.6))
+        # D-step at the skewing of this controller's peak (eq. (7.6)); while the controller is
+        # not robustly stable for the fixed bound, weight the uncertainty channels up instead
         if skewed and math.isfinite(peak):
             alpha = peak
+        elif skewed:
+            alpha = min(alpha * opt.rs_boost, 1e6)
         Mu = skew_columns(M, structure, alpha) if skewed else M
         ub = mu_upper_bound(Mu, plain, opt.centers)
         try:
