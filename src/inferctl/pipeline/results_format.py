@@ -51,6 +51,11 @@ UNITS: dict[str, str] = {
     "kexp.gain": "A/m", "kexp.gain_from_fem_model": "A/m", "weights.w1.gain": "A/m",
     "*.J_model.*": "1", "*.J_truth.*": "1", "*.gamma4": "1", "*.gamma9": "1",
     "experiment.crest_factor": "1",
+    "figures.fig6_6.*": "m/A (plant FRF, its radius and the model)",
+    "figures.fig6_10.*": "1 (control-relevant coprime factor bands, eq. 4.8)",
+    "figures.fig6_11.exact.*": "m/A (magnitude bounds; phases in deg)",
+    "figures.fig6_11.appendix_b.*": "m/A (magnitude bounds; phases in deg)",
+    "figures.fig6_11.data.*.Gz": "m/A", "figures.fig6_11.data.*.Gy": "m/A",
 }
 
 #: What ``null`` means where it can occur.
