@@ -157,6 +157,7 @@ def _validate(cfg: dict[str, Any]) -> None:
     if order == "auto" and not ident["order_range"]:
         raise DataError('identification.order = "auto" needs identification.order_range = [lo, hi]')
     _validate_validation(cfg["validation"], int(ex["n_transient_periods"]))
+    _validate_robust(cfg["robust"])
 
 
 def _is_int(v: Any) -> bool:
@@ -179,3 +180,18 @@ def _validate_validation(v: dict[str, Any], n_transient: int) -> None:
     if not v["tightness_target"] >= 1:
         raise DataError(f"validation.tightness_target must be >= 1 (a ratio |W| / gamma), got "
                         f"{v['tightness_target']!r}")
+
+
+def _validate_robust(r: dict[str, Any]) -> None:
+    """Check the ``[robust]`` section (thesis Ch. 7, D-K iteration options)."""
+    ranges = {"dk_max_iter": (1, 30), "dscale_max_order": (0, 8), "dk_max_stall": (1, 30),
+              "n_freq": (20, 2000)}
+    for k, (lo, hi) in ranges.items():
+        if not _is_int(r[k]) or not lo <= r[k] <= hi:
+            raise DataError(f"robust.{k} must be an integer in {lo}..{hi}, got {r[k]!r}")
+    for k in ("dk_rel_tol", "kstep_gamma_rel_tol", "reduce_rel_tol"):
+        if not 0 < r[k] < 1:
+            raise DataError(f"robust.{k} must be in (0, 1), e.g. 0.02 for 2 %; got {r[k]!r}")
+    for k in ("dc_tracking", "reduce"):
+        if not isinstance(r[k], bool):
+            raise DataError(f"robust.{k} must be true or false, got {r[k]!r}")

@@ -16,6 +16,7 @@ from inferctl.pipeline.stage_experiment import EXPERIMENT, WEIGHTS
 from inferctl.pipeline.stage_identification import IDENTIFICATION
 from inferctl.pipeline.stage_kexp import KEXP, MARGINS
 from inferctl.pipeline.stage_plant import STAGE as PLANT
+from inferctl.pipeline.stage_robust import ROBUST
 from inferctl.pipeline.stage_validation import VALIDATION
 
 __all__ = ["STAGES", "check_graph", "stage_names", "stage_table_markdown", "stage_table_text",
@@ -33,6 +34,7 @@ STAGES: tuple[Stage, ...] = (
     BEST,
     NOMINAL,
     VALIDATION,
+    ROBUST,
 )
 
 

@@ -1,0 +1,287 @@
+"""Report section of robust inferential control (thesis Ch. 7: Table 7.1, Fig. 7.1-7.4).
+
+Reads only ``results["robust"]`` and ``results["figures"]["fig7_*"]`` (frequencies in Hz).
+Beyond the thesis: the mu curves of every D-K iteration, the worst-case curves, the Hankel
+singular values of the reduction and the guarantee ``J(truth, K) <= J_WC(P, K)`` checked
+against the twin's exact FRF, with a red line where it fails.
+"""
+
+from __future__ import annotations
+
+import html
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+from matplotlib.figure import Figure
+from numpy.typing import NDArray
+
+from inferctl.report.common import fmt, step_height_m, step_time_s
+from inferctl.report.document import Section, Table
+from inferctl.report.plots import Curve, bode, db, step_plot
+
+__all__ = ["ROBUST_NAMES", "THESIS_TABLE_7_1", "robust_section"]
+
+FArray = NDArray[np.float64]
+
+#: Thesis Table 7.1: ``J(P4_CR), J(P9_CR), J_WC(P4), J_WC(P9)``.
+THESIS_TABLE_7_1: dict[str, tuple[float | None, ...]] = {
+    "K_exp": (123.01, 196.82, 125.50, 201.38), "K4_NP": (3.12, 32.44, 5.37, 39.30),
+    "K9_NP": (None, 7.80, None, 70.54), "K4_RP": (4.09, 41.18, 4.10, 49.45),
+    "K9_RP": (None, 9.34, None, 10.88)}
+#: Thesis ratios (Sec. 7.2) and conservatism 10.88 / 9.34.
+THESIS_RATIOS = {"ratio_wc": 4.55, "ratio_wc_np": 6.48, "conservatism": 1.16}
+#: Controllers in table order.
+ROBUST_NAMES = ("K_exp", "K4_NP", "K9_NP", "K4_RP", "K9_RP", "K9_RP_dc", "K4_RP_red", "K9_RP_red")
+#: Style per controller (thesis Fig. 7.1: K_exp blue -., K4_RP cyan --, K9_RP magenta -).
+_STYLES = {"K_exp": "C0-.", "K4_NP": "C1--", "K9_NP": "C2-", "K4_RP": "c--", "K9_RP": "m-",
+           "K9_RP_dc": "C3-", "K4_RP_red": "C7--", "K9_RP_red": "C8-"}
+_RED = '<p style="color:#c00000;font-weight:bold">{}</p>'
+
+
+def _color(name: str) -> str:
+    st = _STYLES.get(name, "k-")
+    return st[:2] if st.startswith("C") else st[0]
+
+
+def _f(x: Any) -> FArray:
+    """Float array (``None`` from strict JSON becomes NaN)."""
+    if isinstance(x, np.ndarray):
+        return np.asarray(x, dtype=float)
+    return np.array([np.nan if v is None else v for v in x], dtype=float)
+
+
+def _fig7_1(d: Mapping[str, Any]) -> Figure:
+    f, out = d["freqs_hz"], []
+    for name in ROBUST_NAMES:
+        if name.endswith("_red"):
+            continue
+        if f"{name}_K1" in d:
+            out.append(Curve(f"{name} K1 (r_z)", f, d[f"{name}_K1"], _STYLES[name]))
+            out.append(Curve(f"{name} K2 (e_y)", f, d[f"{name}_K2"], _color(name) + ":"))
+        elif name in d:
+            out.append(Curve(name, f, d[name], _STYLES[name]))
+    return bode(out, ylabel="|K| [dB re 1 A/m]")
+
+
+def _fig7_2(d: Mapping[str, Any]) -> Figure:
+    f, curves = d["freqs_hz"], []
+    for name in ("K_exp", "K4_RP", "K9_RP", "K9_NP"):
+        if f"{name}_rz_z_model" not in d:
+            continue
+        curves.append(Curve(f"{name}: r_z -> z (model)", f, d[f"{name}_rz_z_model"], _STYLES[name]))
+        curves.append(Curve(f"{name}: r_z -> y (model)", f, d[f"{name}_rz_y_model"],
+                            _color(name) + ":"))
+    return bode(curves, phase=False, ylabel="|T| [dB re 1 m/m]")
+
+
+def _runs(d: Mapping[str, Any], where: str, names: tuple[str, ...]) -> dict[str, tuple[Any, Any]]:
+    return {k: (d[f"{k}_z_{where}"], d[f"{k}_y_{where}"]) for k in names if f"{k}_z_{where}" in d}
+
+
+def _steps_fig(r: Mapping[str, Any], d: Mapping[str, Any], *, twin: bool) -> Figure:
+    names = ("K4_RP", "K9_RP", "K9_RP_dc", "K9_NP")
+    t = _f(d["t_s"])
+    ref = np.where(t >= step_time_s(r) - 1e-12, step_height_m(r), 0.0)
+    model = _runs(d, "model", names)
+    on = "the twin" if twin else "the identified model"
+    title = f"Step of {1e3 * step_height_m(r):.3g} mm in r_z on {on}"
+    if twin:
+        meas = _runs(d, "twin", names)
+        return step_plot(t, meas, reference=ref, title=title, styles=_STYLES,
+                         overlay={k: v for k, v in model.items() if k in meas} or None,
+                         overlay_label="model")
+    return step_plot(t, model, reference=ref, title=title, styles=_STYLES)
+
+
+def _mu_fig(d: Mapping[str, Any]) -> Figure:
+    fig = Figure(figsize=(8.0, 6.0))
+    axes = fig.subplots(2, 1, sharex=True)
+    for ax, key in zip(axes, ("K4_RP", "K9_RP"), strict=True):
+        if key not in d:
+            continue
+        f = _f(d[key]["freqs_hz"])
+        curves = d[key]["curves"]
+        for i, c in enumerate(curves):
+            best = i == d[key]["best_iteration"]
+            ax.plot(f, _f(c), "-", lw=1.8 if best else 0.9,
+                    color=f"C{i % 10}", label=f"iteration {i}" + (" (kept)" if best else ""))
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.set_ylabel(f"skewed mu upper bound [-]\n({'four' if key == 'K4_RP' else 'nine'}-block)")
+        ax.set_title(f"{key}: D-K iterations", fontsize=10)
+        ax.legend(fontsize=8, loc="best")
+    axes[-1].set_xlabel("frequency [Hz]")
+    fig.tight_layout()
+    return fig
+
+
+def _wc_fig(d: Mapping[str, Any]) -> Figure:
+    fig = Figure(figsize=(8.0, 4.2))
+    ax = fig.subplots(1, 1)
+    for name in ROBUST_NAMES:
+        key = f"{name}_P9"
+        if key not in d or name.endswith("_red"):
+            continue
+        up = _f(d[key]["upper"])
+        ax.plot(_f(d[key]["freqs_hz"]), db(np.where(np.isfinite(up), up, np.nan)), _STYLES[name],
+                lw=1.2, label=name)
+    ax.set_xscale("log")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.set_xlabel("frequency [Hz]")
+    ax.set_ylabel("skewed mu on P9 [dB re 1]")
+    ax.legend(fontsize=8, loc="best", ncol=2)
+    fig.tight_layout()
+    return fig
+
+
+def _hsv_fig(d: Mapping[str, Any]) -> Figure:
+    fig = Figure(figsize=(8.0, 3.8))
+    ax = fig.subplots(1, 1)
+    for name, v in d.items():
+        s = _f(v["hankel_singular_values"])
+        k = np.arange(1, s.size + 1)
+        ax.semilogy(k, np.maximum(s, 1e-16), "o-", ms=3, color=_color(name), lw=0.8,
+                    label=f"{name} (kept order {v['order']})")
+        ax.axvline(v["order"] + 0.5, color=_color(name), ls=":", lw=1.0)
+    ax.set_xlabel("state index of [N~ M~] (coprime factors of K_s)")
+    ax.set_ylabel("Hankel singular value [-]")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8, loc="best")
+    fig.tight_layout()
+    return fig
+
+
+def _table_7_1(rb: Mapping[str, Any]) -> Table:
+    rows = []
+    for name in ROBUST_NAMES:
+        if name not in rb["J"]:
+            continue
+        j = rb["J"][name]
+        jm, jw, jt = j["J_model"], j["J_wc"], j.get("J_truth") or {}
+        th = THESIS_TABLE_7_1.get(name, (None,) * 4)
+        rows.append((name, fmt(jm.get("J4")), fmt(jm.get("J9")), fmt(jw.get("P4")),
+                     fmt(jw.get("P9")), fmt(jt.get("J4")), fmt(jt.get("J9")),
+                     " / ".join(fmt(x, "{:.2f}") for x in th) if name in THESIS_TABLE_7_1 else "-"))
+    head = ("controller", "J(P4_CR)", "J(P9_CR)", "J_WC(P4)", "J_WC(P9)", "J4 truth", "J9 truth",
+            "thesis: P4_CR / P9_CR / WC P4 / WC P9")
+    return Table("Table 7.1: criteria on the nominal model (P4_CR, P9_CR), worst case over the "
+                 "validated sets (P4, P9) and on the twin's exact FRF", head, tuple(rows),
+                 note="J(P4_CR) = J4 (eq. 3.5), J(P9_CR) = J9 (eq. 3.14); J_WC: peak over the "
+                      "analysis grid of the skewed-mu upper bound with the uncertainty fixed at "
+                      "|Delta_u| <= |W_u|, |Delta_z| <= |W_z| (Def. 7.1; inf: not robustly "
+                      "stable). '_red': reduced to the lowest order within 2 % of J_WC.")
+
+
+def _guarantee_table(rb: Mapping[str, Any]) -> Table:
+    rows = []
+    for name in ROBUST_NAMES:
+        g = rb["guarantee"].get(name)
+        if not g:
+            continue
+        for pset, r in (("P9", g), ("P4", g.get("P4"))):
+            if not r:
+                continue
+            verdict = ("no guarantee (J_WC infinite)" if not r["applies"] else
+                       "holds" if r["holds"] else "FAILS")
+            rows.append((name, pset, "yes" if r["stable_on_truth"] else "NO", fmt(r["J_truth"]),
+                         fmt(r["J_wc"]), fmt(r["slack"]), fmt(r["slack_rel"], "{:.1%}"
+                                                             ) if r["slack_rel"] is not None else "-",
+                         verdict))
+    return Table("The guarantee on the twin: stable and J(truth, K) <= J_WC(P, K)",
+                 ("controller", "set", "stable on twin", "J truth", "J_WC", "slack J_WC - J",
+                  "slack rel.", "guarantee"), tuple(rows),
+                 note="J truth: the same criterion (J9 for P9, J4 for P4) on the twin's exact FRF "
+                      "(2000 frequencies, refined near the peaks). It holds whenever the twin is "
+                      "in the validated model set.")
+
+
+def _dk_table(rb: Mapping[str, Any]) -> Table:
+    rows = []
+    for key, d in rb["dk"].items():
+        peaks = ", ".join(fmt(x, "{:.4g}") for x in d["mu_peak_per_iteration"])
+        orders = "; ".join(",".join(str(o) for o in x) or "-" for x in d["dscale_orders"])
+        rows.append((key, d["iterations"], d["best_iteration"], peaks, orders,
+                     ", ".join(str(o) for o in d["controller_order_per_iteration"]),
+                     d["stop_reason"], fmt(d["time_s"], "{:.1f}")))
+    return Table("Skewed-mu D-K iteration (eq. 7.6)", ("design", "iterations", "kept", "peak mu_s "
+                 "per iteration", "D-scale orders per iteration", "controller orders", "stop reason",
+                 "time [s]"), tuple(rows),
+                 note=f"Analysis grid of the D-K iteration: {rb['dk']['K9_RP']['n_freq']} "
+                      "frequencies; the kept controller has the lowest peak.")
+
+
+def _red_table(rb: Mapping[str, Any]) -> Table:
+    rows = [(name, r["full_order"], r["order"], fmt(r["J_wc_full"], "{:.4g}"),
+             fmt(r["J_wc_reduced"], "{:.4g}"), fmt(r["error_bound"], "{:.3g}"),
+             ", ".join(f"{int(o)}: {fmt(v, '{:.4g}')}" for o, v in r["tried"]))
+            for name, r in rb["reduction"].items()]
+    return Table("Controller reduction (coprime balanced truncation)",
+                 ("controller", "full order", "reduced order", "J_WC full", "J_WC reduced",
+                  "HSV error bound", "orders tried: J_WC"), tuple(rows))
+
+
+def _summary(rb: Mapping[str, Any]) -> str:
+    th = THESIS_RATIOS
+    return (f"Worst case on P9: J_WC(K4_RP)/J_WC(K9_RP) = {fmt(rb['ratio_wc'])} (thesis "
+            f"{th['ratio_wc']}), J_WC(K9_NP)/J_WC(K9_RP) = {fmt(rb['ratio_wc_np'])} (thesis "
+            f"{th['ratio_wc_np']}). Conservatism J_WC(P9, K9_RP)/J9(truth, K9_RP) = "
+            f"{fmt(rb['conservatism'])} (thesis, against its nominal model: 10.88/9.34 = "
+            f"{th['conservatism']}; ours against the nominal model: "
+            f"{fmt(rb.get('conservatism_model'))}).")
+
+
+def robust_section(r: Mapping[str, Any]) -> Section:
+    """Render Table 7.1, Fig. 7.1-7.4, the D-K diagnostics, the reduction and the guarantee.
+
+    Parameters
+    ----------
+    r : Mapping
+        Results with ``robust`` and ``figures.fig7_*``.
+
+    Returns
+    -------
+    Section
+        The section.
+    """
+    rb, figs = r["robust"], r["figures"]
+    s = Section("Robust control (Ch. 7)")
+    s.text("Skewed-mu synthesis (Def. 7.1, eq. 7.6) on the model set validated in Ch. 6: the "
+           "identified model with dual-Youla perturbations bounded by the automatic overbounds "
+           "W_u, W_z. K4_RP minimizes the worst case of the four-block criterion over P4 (Delta_u "
+           "only), K9_RP that of the nine-block inferential criterion over P9 (Delta_z, Delta_u).")
+    for w in rb.get("warnings", []):
+        s.blocks.append(_RED.format(html.escape(w)))
+    if not rb.get("warnings"):
+        s.text("The guarantee holds on the twin for every controller with a finite J_WC: each "
+               "is stable on the twin and its criterion on the twin's exact FRF is at most its "
+               "worst case.")
+    s.table(_table_7_1(rb))
+    s.text(_summary(rb))
+    s.table(_guarantee_table(rb))
+    s.figure("Fig. 7.1", "Controllers: K_exp, the nominal K4_NP, K9_NP (Ch. 5) and the robust "
+             "K4_RP, K9_RP (K9: columns K1 for r_z and, dotted, K2 for e_y).", _fig7_1(figs["fig7_1"]))
+    s.figure("Fig. 7.2", "Closed loops r_z -> z (solid/dashed) and r_z -> y (dotted) on the "
+             "identified model.", _fig7_2(figs["fig7_2"]))
+    steps = figs["fig7_3_7_4"]
+    s.figure("Fig. 7.3", "Simulated step responses on the identified model (K9_NP for "
+             "comparison).", _steps_fig(r, steps, twin=False))
+    if _runs(steps, "twin", ("K4_RP", "K9_RP", "K9_RP_dc", "K9_NP")):
+        s.figure("Fig. 7.4", "Step responses measured on the twin (noise, quantization, "
+                 "nonlinearity), the model's prediction dotted.", _steps_fig(r, steps, twin=True))
+    s.figure("Fig. 7.5 (mu per D-K iteration)", "Skewed-mu upper bound of the closed loop per "
+             "D-K iteration (iteration 0: the unscaled H-infinity design); the kept controller "
+             "bold.", _mu_fig(figs["fig7_mu"]))
+    s.figure("Fig. 7.6 (worst case)", "Skewed mu on the nine-block set P9 per frequency: its "
+             "peak is J_WC(P9, K).", _wc_fig(figs["fig7_wc"]))
+    s.table(_dk_table(rb))
+    if figs.get("fig7_hsv"):
+        s.figure("Fig. 7.7 (reduction)", "Hankel singular values of the normalized coprime "
+                 "factors [N~ M~] of the robust controllers; dotted: the kept order.",
+                 _hsv_fig(figs["fig7_hsv"]))
+        s.table(_red_table(rb))
+    t = rb.get("stage_timings_s", {})
+    s.text(f"Stage time: design (D-K, Table 7.1, reduction) {fmt(t.get('design'), '{:.1f}')} s, "
+           f"grading on the twin {fmt(t.get('grading'), '{:.1f}')} s.")
+    return s
