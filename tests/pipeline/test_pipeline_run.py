@@ -24,7 +24,7 @@ SHORT = {
 @pytest.fixture(scope="module")
 def first_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("run")
-    res = run_pipeline(load_config(overrides=SHORT), out, progress=False)
+    res = run_pipeline(load_config(overrides=SHORT), out, progress=False, until="validation")
     return out, res
 
 
@@ -76,11 +76,11 @@ def test_results_json_has_the_issue_fields(first_run):
 def test_changing_a_weight_recomputes_only_downstream_stages(first_run):
     out, _ = first_run
     cfg = load_config(overrides={**SHORT, "weights": {"beta1": 1.5}})
-    res = run_pipeline(cfg, out, progress=False)
+    res = run_pipeline(cfg, out, progress=False, until="validation")
     assert set(res.cache_hits) == {"kexp", "experiment"}
     assert set(res.cache_misses) == {"fem_design", "identification", "nominal", "best_achievable",
                                      "validation"}
-    res2 = run_pipeline(cfg, out, progress=False)
+    res2 = run_pipeline(cfg, out, progress=False, until="validation")
     assert set(res2.cache_misses) == set()
 
 

@@ -40,7 +40,7 @@ COVERAGE_KEYS = {"gamma_u", "gamma_z", "gamma_u_consistent", "gamma_z_consistent
 @pytest.fixture(scope="module")
 def first_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("val")
-    res = run_pipeline(load_config(overrides=SHORT), out, progress=False)
+    res = run_pipeline(load_config(overrides=SHORT), out, progress=False, until="validation")
     return out, res, json.loads((out / "results.json").read_text())
 
 
@@ -99,7 +99,7 @@ def test_changing_the_probability_recomputes_only_the_validation(first_run):
     out, first, r0 = first_run
     assert "validation" in first.cache_misses
     cfg = load_config(overrides={**SHORT, "validation": {"n_periods": 40, "probability": 0.9}})
-    res = run_pipeline(cfg, out, progress=False)
+    res = run_pipeline(cfg, out, progress=False, until="validation")
     assert set(res.cache_misses) == {"validation"}
     assert set(res.cache_hits) == set(first.cache_hits) | set(first.cache_misses) - {"validation"}
     r = json.loads((out / "results.json").read_text())

@@ -169,7 +169,7 @@ def _num(x: float | None) -> float | None:
 
 
 def guarantee_table(st: RobustStage) -> dict[str, dict[str, Any]]:
-    """The guarantee of Sec. 7.2 checked on the twin: ``J(truth, K) <= J_WC(P, K)``.
+    """Check the guarantee of Sec. 7.2 on the twin: ``J(truth, K) <= J_WC(P, K)``.
 
     For every controller and model set (``P4`` with ``J4``, ``P9`` with ``J9``) with a finite
     ``J_WC``: the twin must be stabilized and its criterion must not exceed the worst case.
@@ -250,7 +250,7 @@ def _ratio(a: float | None, b: float | None) -> float | None:
 
 
 def _figures(st: RobustStage, nom: ControllerStage) -> dict[str, Any]:
-    """Data of Fig. 7.1-7.4, the mu curves per D-K iteration, the worst-case curves, the HSVs."""
+    """Return the data of Fig. 7.1-7.4, the mu curves per D-K iteration, the worst-case curves, the HSVs."""
     rd = st.design
     r, rn = st.responses, nom.responses
     f = r.omega_rad_s / (2 * np.pi)

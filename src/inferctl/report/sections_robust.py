@@ -205,9 +205,9 @@ def _dk_table(rb: Mapping[str, Any]) -> Table:
         rows.append((key, d["iterations"], d["best_iteration"], peaks, orders,
                      ", ".join(str(o) for o in d["controller_order_per_iteration"]),
                      d["stop_reason"], fmt(d["time_s"], "{:.1f}")))
-    return Table("Skewed-mu D-K iteration (eq. 7.6)", ("design", "iterations", "kept", "peak mu_s "
-                 "per iteration", "D-scale orders per iteration", "controller orders", "stop reason",
-                 "time [s]"), tuple(rows),
+    head = ("design", "iterations", "kept", "peak mu_s per iteration",
+            "D-scale orders per iteration", "controller orders", "stop reason", "time [s]")
+    return Table("Skewed-mu D-K iteration (eq. 7.6)", head, tuple(rows),
                  note=f"Analysis grid of the D-K iteration: {rb['dk']['K9_RP']['n_freq']} "
                       "frequencies; the kept controller has the lowest peak.")
 
