@@ -35,7 +35,7 @@ def test_readme_stage_table_is_rendered_from_the_graph():
 def test_graph_is_consistent_and_ordered():
     check_graph()
     names = stage_names()
-    assert names[0] == "plant" and names[-1] == "validation"
+    assert names[0] == "plant" and names[-1] == "robust"
     for k, st in enumerate(STAGES):
         assert set(st.needs) <= set(names[:k]), st.name
         assert st.thesis and st.what and st.label

@@ -110,7 +110,8 @@ def test_guarantee_fields_are_consistent(run):
                 failed.append(name)
     assert rb["guarantee_holds"] == (not failed)
     assert len(rb["warnings"]) >= len(set(failed))
-    assert all("GUARANTEE FAILS" in w for w in rb["warnings"])
+    assert len(rb["warnings"]) == len(rb["twin_run_errors"]) + sum(
+        "GUARANTEE FAILS" in w for w in rb["warnings"])
 
 
 def test_changing_a_robust_option_recomputes_only_the_robust_stage(run):

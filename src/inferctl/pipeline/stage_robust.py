@@ -68,6 +68,8 @@ class RobustStage:
         Closed-loop stability with the twin's exact linear model.
     steps_model, steps_twin : dict of StepRun
         Step responses of the robust controllers on the model and on the twin (Fig. 7.3, 7.4).
+    twin_run_errors : dict of str to str
+        Controllers whose step run on the twin diverged, with the reason.
     responses : ClosedLoopResponses
         Closed loops and controller FRFs of the robust controllers (Fig. 7.1, 7.2).
     design_s, grading_s : float
@@ -80,6 +82,7 @@ class RobustStage:
     stable_on_twin: dict[str, bool]
     steps_model: dict[str, StepRun]
     steps_twin: dict[str, StepRun]
+    twin_run_errors: dict[str, str]
     responses: ClosedLoopResponses
     design_s: float
     grading_s: float
@@ -109,19 +112,31 @@ def robust_options(cfg: RunConfig) -> RobustOptions:
 
 def _steps(inp: StageInputs, model: Mapping[str, control.StateSpace],
            discrete: Mapping[str, control.StateSpace], stable: Mapping[str, bool]
-           ) -> tuple[dict[str, StepRun], dict[str, StepRun]]:
-    """Step of ``r_z`` on the identified model (simulated) and on the twin (run, if stable)."""
+           ) -> tuple[dict[str, StepRun], dict[str, StepRun], dict[str, str]]:
+    """Step of ``r_z`` on the identified model (simulated) and on the twin (run, if stable).
+
+    A twin run that diverges is reported in the third return value (name: reason), not raised.
+    """
     s = inp.cfg.section("step")
     twin = inp.up["plant"].twin
     G = inp.up["identification"].model
     sm = step_responses(G, model, step_m=s["step_m"], t_step_s=s["t_step_s"],
                         t_end_s=s["t_end_s"], ts_s=twin.ts_s)
     on_model = {k: step_run_from_response(v) for k, v in sm.items()}
-    on_twin = {k: step_on_twin(twin, K, step_m=s["step_m"], t_step_s=s["t_step_s"],
-                               t_end_s=s["t_end_s"], seed=seed_for(inp.cfg, "step_noise"),
-                               stable=stable[k])
-               for k, K in discrete.items()}
-    return on_model, on_twin
+    on_twin: dict[str, StepRun] = {}
+    errors: dict[str, str] = {}
+    for k, K in discrete.items():
+        try:
+            on_twin[k] = step_on_twin(twin, K, step_m=s["step_m"], t_step_s=s["t_step_s"],
+                                      t_end_s=s["t_end_s"], seed=seed_for(inp.cfg, "step_noise"),
+                                      stable=stable[k])
+        except (ZeroDivisionError, FloatingPointError, OverflowError, ValueError) as exc:
+            # the compiled twin kernel (fastmath) raises on a non-finite state: the run diverged
+            e = np.empty(0)
+            on_twin[k] = StepRun(e, e, e, e, e, None, None, stable=False)
+            errors[k] = (f"the step run on the (nonlinear) twin diverged ({type(exc).__name__}) "
+                         "although the linear closed loop with the twin's exact model is stable")
+    return on_model, on_twin, errors
 
 
 def compute_robust(inp: StageInputs) -> RobustStage:
@@ -155,13 +170,13 @@ def compute_robust(inp: StageInputs) -> RobustStage:
     J_truth = {**{k: nom.J_truth[k] for k in NOMINAL_NAMES},
                **criteria_on_frd(p.truth_dense, robust_discrete, w, twin.frf)}
     stable_all = {**{k: nom.stable_on_twin[k] for k in NOMINAL_NAMES}, **stable}
-    steps_model, steps_twin = _steps(inp, robust_model, robust_discrete, stable)
+    steps_model, steps_twin, twin_errors = _steps(inp, robust_model, robust_discrete, stable)
     responses = closed_loop_responses(G, p.truth_dense, robust_model, robust_discrete,
                                       inp.up["experiment"].frf.plant.omega_rad_s)
     discrete = {**{k: nom.controllers_discrete[k] for k in NOMINAL_NAMES}, **robust_discrete}
     inp.progress(1.0, 1.0)
-    return RobustStage(rd, discrete, J_truth, stable_all, steps_model, steps_twin, responses,
-                       t1 - t0, time.perf_counter() - t1)
+    return RobustStage(rd, discrete, J_truth, stable_all, steps_model, steps_twin, twin_errors,
+                       responses, t1 - t0, time.perf_counter() - t1)
 
 
 def _num(x: float | None) -> float | None:
@@ -348,7 +363,8 @@ def robust_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
         "rms_model_vs_twin_rel_step": {k: rms_step_difference(st.steps_model[k], st.steps_twin[k],
                                                               step) for k in st.steps_model},
         "analysis_n_freq": int(rd.omega_rad_s.size),
-        "warnings": _failures(g),
+        "twin_run_errors": st.twin_run_errors,
+        "warnings": _failures(g) + [f"{k}: {v}" for k, v in st.twin_run_errors.items()],
         "stage_timings_s": {"design": st.design_s, "grading": st.grading_s},
     }
     return {"robust": section, "figures": _figures(st, out["nominal"])}
