@@ -22,6 +22,7 @@ from typing import Any
 
 import control
 import numpy as np
+import scipy.linalg
 
 from inferctl.design.evaluate import (
     ClosedLoopResponses,
@@ -42,8 +43,8 @@ from inferctl.pipeline.stages import seed_for
 from inferctl.report.sections_robust import robust_section
 from inferctl.robust import DKInfo, DKOptions, RobustDesign, RobustOptions, design_robust
 
-__all__ = ["ROBUST", "RobustStage", "compute_robust", "guarantee_table", "robust_options",
-           "robust_results"]
+__all__ = ["ROBUST", "RobustStage", "balanced_realization", "compute_robust", "guarantee_table",
+           "robust_options", "robust_results"]
 
 #: Controllers graded in the robust stage that come from the ``nominal`` stage.
 NOMINAL_NAMES = ("K_exp", "K4_NP", "K9_NP")
@@ -110,6 +111,38 @@ def robust_options(cfg: RunConfig) -> RobustOptions:
                          reduce=bool(r["reduce"]), reduce_rel_tol=float(r["reduce_rel_tol"]))
 
 
+def balanced_realization(K: control.StateSpace) -> control.StateSpace:
+    """Rescale the states of ``K`` so that its realization is well conditioned (same transfer function).
+
+    The D-K controllers come out of the scaled-plant synthesis with input and output matrices
+    up to ~1e9 (plant, weights and D-scales absorbed); run sample by sample on the twin
+    (real Schur form, double precision) such a realization diverges although the closed loop
+    is stable.  A diagonal similarity ``T`` from the Parlett-Reinsch balancing of the system
+    matrix ``[[A, B], [C, 0]]`` (:func:`scipy.linalg.matrix_balance`, states only) gives
+    ``(T^-1 A T, T^-1 B, C T, D)``.
+
+    Parameters
+    ----------
+    K : control.StateSpace
+        Controller (any time base).
+
+    Returns
+    -------
+    control.StateSpace
+        The same controller, states rescaled; input/output labels kept.
+    """
+    n, m, p = K.nstates, K.ninputs, K.noutputs
+    if n == 0:
+        return K
+    q = max(m, p)
+    M = np.zeros((n + q, n + q))
+    M[:n, :n], M[:n, n:n + m], M[n:n + p, :n] = K.A, K.B, K.C
+    _, (scale, _perm) = scipy.linalg.matrix_balance(M, permute=False, separate=True)
+    t = np.asarray(scale[:n], dtype=float)
+    return control.ss(K.A * t[None, :] / t[:, None], K.B / t[:, None], K.C * t[None, :], K.D, K.dt,
+                      inputs=K.input_labels, outputs=K.output_labels)
+
+
 def _steps(inp: StageInputs, model: Mapping[str, control.StateSpace],
            discrete: Mapping[str, control.StateSpace], stable: Mapping[str, bool]
            ) -> tuple[dict[str, StepRun], dict[str, StepRun], dict[str, str]]:
@@ -165,7 +198,9 @@ def compute_robust(inp: StageInputs) -> RobustStage:
     inp.progress(0.8, 1.0)
     twin = p.twin
     robust_model = dict(rd.controllers)
-    robust_discrete = {k: to_sampling_time(K, twin.ts_s) for k, K in robust_model.items()}
+    # well-conditioned realizations (the library's are scaled up to ~1e9, see balanced_realization)
+    robust_discrete = {k: balanced_realization(to_sampling_time(K, twin.ts_s))
+                       for k, K in robust_model.items()}
     stable = {k: stable_on_twin(twin, K) for k, K in robust_discrete.items()}
     J_truth = {**{k: nom.J_truth[k] for k in NOMINAL_NAMES},
                **criteria_on_frd(p.truth_dense, robust_discrete, w, twin.frf)}
