@@ -34,7 +34,7 @@ THESIS_RATIOS = {"ratio_wc": 4.55, "ratio_wc_np": 6.48, "conservatism": 1.16}
 #: Controllers in table order.
 ROBUST_NAMES = ("K_exp", "K4_NP", "K9_NP", "K4_RP", "K9_RP", "K9_RP_dc", "K4_RP_red", "K9_RP_red")
 #: Style per controller (thesis Fig. 7.1: K_exp blue -., K4_RP cyan --, K9_RP magenta -).
-_STYLES = {"K_exp": "C0-.", "K4_NP": "C1--", "K9_NP": "C2-", "K4_RP": "c--", "K9_RP": "m-",
+_STYLES = {"K_exp": "C0-.", "K4_NP": "C1--", "K9_NP": "C2-", "K4_RP": "C9--", "K9_RP": "C6-",
            "K9_RP_dc": "C3-", "K4_RP_red": "C7--", "K9_RP_red": "C8-"}
 _RED = '<p style="color:#c00000;font-weight:bold">{}</p>'
 
@@ -53,9 +53,7 @@ def _f(x: Any) -> FArray:
 
 def _fig7_1(d: Mapping[str, Any]) -> Figure:
     f, out = d["freqs_hz"], []
-    for name in ROBUST_NAMES:
-        if name.endswith("_red"):
-            continue
+    for name in ("K_exp", "K4_RP", "K9_RP"):  # as thesis Fig. 7.1 (the nominal ones: Fig. 5.1)
         if f"{name}_K1" in d:
             out.append(Curve(f"{name} K1 (r_z)", f, d[f"{name}_K1"], _STYLES[name]))
             out.append(Curve(f"{name} K2 (e_y)", f, d[f"{name}_K2"], _color(name) + ":"))
@@ -161,8 +159,9 @@ def _table_7_1(rb: Mapping[str, Any]) -> Table:
         j = rb["J"][name]
         jm, jw, jt = j["J_model"], j["J_wc"], j.get("J_truth") or {}
         th = THESIS_TABLE_7_1.get(name, (None,) * 4)
-        rows.append((name, fmt(jm.get("J4")), fmt(jm.get("J9")), fmt(jw.get("P4")),
-                     fmt(jw.get("P9")), fmt(jt.get("J4")), fmt(jt.get("J9")),
+        g4 = "{:.4g}"
+        rows.append((name, fmt(jm.get("J4"), g4), fmt(jm.get("J9"), g4), fmt(jw.get("P4"), g4),
+                     fmt(jw.get("P9"), g4), fmt(jt.get("J4"), g4), fmt(jt.get("J9"), g4),
                      " / ".join(fmt(x, "{:.2f}") for x in th) if name in THESIS_TABLE_7_1 else "-"))
     head = ("controller", "J(P4_CR)", "J(P9_CR)", "J_WC(P4)", "J_WC(P9)", "J4 truth", "J9 truth",
             "thesis: P4_CR / P9_CR / WC P4 / WC P9")
@@ -185,9 +184,9 @@ def _guarantee_table(rb: Mapping[str, Any]) -> Table:
                 continue
             verdict = ("no guarantee (J_WC infinite)" if not r["applies"] else
                        "holds" if r["holds"] else "FAILS")
-            rows.append((name, pset, "yes" if r["stable_on_truth"] else "NO", fmt(r["J_truth"]),
-                         fmt(r["J_wc"]), fmt(r["slack"]), fmt(r["slack_rel"], "{:.1%}"
-                                                             ) if r["slack_rel"] is not None else "-",
+            rel = "-" if r["slack_rel"] is None else f"{r['slack_rel']:.2%}"
+            rows.append((name, pset, "yes" if r["stable_on_truth"] else "NO",
+                         fmt(r["J_truth"], "{:.5g}"), fmt(r["J_wc"], "{:.5g}"), fmt(r["slack"]), rel,
                          verdict))
     return Table("The guarantee on the twin: stable and J(truth, K) <= J_WC(P, K)",
                  ("controller", "set", "stable on twin", "J truth", "J_WC", "slack J_WC - J",
@@ -227,9 +226,9 @@ def _summary(rb: Mapping[str, Any]) -> str:
     return (f"Worst case on P9: J_WC(K4_RP)/J_WC(K9_RP) = {fmt(rb['ratio_wc'])} (thesis "
             f"{th['ratio_wc']}), J_WC(K9_NP)/J_WC(K9_RP) = {fmt(rb['ratio_wc_np'])} (thesis "
             f"{th['ratio_wc_np']}). Conservatism J_WC(P9, K9_RP)/J9(truth, K9_RP) = "
-            f"{fmt(rb['conservatism'])} (thesis, against its nominal model: 10.88/9.34 = "
+            f"{fmt(rb['conservatism'], '{:.4f}')} (thesis, against its nominal model: 10.88/9.34 = "
             f"{th['conservatism']}; ours against the nominal model: "
-            f"{fmt(rb.get('conservatism_model'))}).")
+            f"{fmt(rb.get('conservatism_model'), '{:.4f}')}).")
 
 
 def robust_section(r: Mapping[str, Any]) -> Section:
@@ -260,8 +259,8 @@ def robust_section(r: Mapping[str, Any]) -> Section:
     s.table(_table_7_1(rb))
     s.text(_summary(rb))
     s.table(_guarantee_table(rb))
-    s.figure("Fig. 7.1", "Controllers: K_exp, the nominal K4_NP, K9_NP (Ch. 5) and the robust "
-             "K4_RP, K9_RP (K9: columns K1 for r_z and, dotted, K2 for e_y).", _fig7_1(figs["fig7_1"]))
+    s.figure("Fig. 7.1", "Controllers: K_exp and the robust K4_RP, K9_RP (K9_RP: columns K1 for "
+             "r_z and, dotted, K2 for e_y); the nominal ones are in Fig. 5.1.", _fig7_1(figs["fig7_1"]))
     s.figure("Fig. 7.2", "Closed loops r_z -> z (solid/dashed) and r_z -> y (dotted) on the "
              "identified model.", _fig7_2(figs["fig7_2"]))
     steps = figs["fig7_3_7_4"]
@@ -281,6 +280,11 @@ def robust_section(r: Mapping[str, Any]) -> Section:
                  "factors [N~ M~] of the robust controllers; dotted: the kept order.",
                  _hsv_fig(figs["fig7_hsv"]))
         s.table(_red_table(rb))
+        same = [n for n, x in rb["reduction"].items() if x["order"] == x["full_order"]]
+        if same:
+            s.text(f"Not reduced: {', '.join(same)}. Every lower order tried (bisection on the "
+                   "order) gives a controller that is not robustly stable (J_WC = inf), so the "
+                   "'_red' rows are the full controllers.")
     t = rb.get("stage_timings_s", {})
     s.text(f"Stage time: design (D-K, Table 7.1, reduction) {fmt(t.get('design'), '{:.1f}')} s, "
            f"grading on the twin {fmt(t.get('grading'), '{:.1f}')} s.")
