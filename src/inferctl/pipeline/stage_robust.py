@@ -14,6 +14,7 @@ its model).  It only wires the configuration to those calls and converts the res
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Mapping
@@ -24,6 +25,7 @@ import control
 import numpy as np
 import scipy.linalg
 
+from inferctl.design.criteria import J4, J9
 from inferctl.design.evaluate import (
     ClosedLoopResponses,
     StepRun,
@@ -36,15 +38,30 @@ from inferctl.design.evaluate import (
     to_sampling_time,
 )
 from inferctl.design.nominal import StepMetrics, step_responses
+from inferctl.design.problems import as_controller_12, final_controller, shaped_controller
 from inferctl.pipeline.config import RunConfig
 from inferctl.pipeline.control_stages import ControllerStage
 from inferctl.pipeline.stage import Stage, StageInputs
 from inferctl.pipeline.stages import seed_for
 from inferctl.report.sections_robust import robust_section
-from inferctl.robust import DKInfo, DKOptions, RobustDesign, RobustOptions, design_robust
+from inferctl.robust import (
+    BlockStructure,
+    DKInfo,
+    DKOptions,
+    ReductionResult,
+    RobustDesign,
+    RobustOptions,
+    design_robust,
+    reduce_controller,
+    robust_four_block_plant,
+    robust_nine_block_plant,
+    worst_case_performance,
+)
+from inferctl.validate.interconnect import uncertain_plant_weighted
+from inferctl.validate.youla import dual_youla_identified
 
 __all__ = ["ROBUST", "RobustStage", "balanced_realization", "compute_robust", "guarantee_table",
-           "robust_options", "robust_results"]
+           "reduce_robust", "robust_options", "robust_results"]
 
 #: Controllers graded in the robust stage that come from the ``nominal`` stage.
 NOMINAL_NAMES = ("K_exp", "K4_NP", "K9_NP")
@@ -143,6 +160,71 @@ def balanced_realization(K: control.StateSpace) -> control.StateSpace:
                       inputs=K.input_labels, outputs=K.output_labels)
 
 
+def _structures(inp: StageInputs) -> dict[str, tuple[Any, BlockStructure]]:
+    """Build the robust plants and block structures as :func:`design_robust` does."""
+    w, v = inp.up["weights"], inp.up["validation"].result
+    dy = dual_youla_identified(inp.up["identification"].model,
+                               shaped_controller(inp.up["kexp"].kexp.K_discrete, w), w)
+    Q = uncertain_plant_weighted(dy, v.overbound_z.weight, v.overbound_u.weight)
+    return {"K4_RP": robust_four_block_plant(Q, w), "K9_RP": robust_nine_block_plant(Q, w)}
+
+
+def reduce_robust(inp: StageInputs, rd: RobustDesign, rel_tol: float) -> RobustDesign:
+    """Reduce ``K4_RP``, ``K9_RP`` from a balanced realization and grade the reduced ones (item 7).
+
+    The library's reduction (:func:`~inferctl.robust.reduce_controller`, coprime balanced
+    truncation) is applied to :func:`balanced_realization` of the shaped controllers: from the
+    D-K realization as it comes (entries up to ~1e9) the computed "normalized" coprime factors
+    have Hankel singular values up to 1e6 (they must be below 1) and every truncation loses
+    robust stability.  Grid and tolerance as in :func:`design_robust`.
+
+    Parameters
+    ----------
+    inp : StageInputs
+        As for :func:`compute_robust`.
+    rd : RobustDesign
+        The design (made with ``reduce=False``).
+    rel_tol : float
+        ``J_WC(K_r) <= (1 + rel_tol) J_WC(K)`` (issue 9: 2 %).
+
+    Returns
+    -------
+    RobustDesign
+        ``rd`` with ``K4_RP_red``, ``K9_RP_red`` graded like the others and the reductions.
+    """
+    G, w = inp.up["identification"].model, inp.up["weights"]
+    om = rd.omega_rad_s
+    om_red = om[:: max(1, om.size // 80)]
+    shaped, finals = dict(rd.shaped), dict(rd.controllers)
+    J_model, J_wc, wcs = dict(rd.J_model), dict(rd.J_wc), dict(rd.worst_case)
+    reductions: dict[str, ReductionResult] = dict(rd.reductions)
+    plants = _structures(inp)
+    P9, st9 = plants["K9_RP"]
+    for name, (P, st) in plants.items():
+        nine = name == "K9_RP"
+
+        def j(Kr: control.StateSpace, P: Any = P, st: BlockStructure = st, nine: bool = nine,
+              om: Any = om_red) -> float:
+            return worst_case_performance(P, as_controller_12(Kr, Kr.dt) if nine else Kr, st,
+                                          om).value
+
+        if not math.isfinite(j(shaped[name])):
+            continue
+        red = reduce_controller(balanced_realization(shaped[name]), j, rel_tol=rel_tol)
+        Kr = red.reduced.controller
+        key = f"{name}_red"
+        reductions[name], shaped[key] = red, Kr
+        finals[key] = final_controller(Kr, w, G.dt)
+        w9 = worst_case_performance(P9, as_controller_12(Kr, Kr.dt), st9, om)
+        w4 = None if nine else worst_case_performance(P, Kr, st, om)
+        wcs[key] = {"P4": w4, "P9": w9}
+        J_wc[key] = {"P4": None if w4 is None else w4.value, "P9": w9.value}
+        J_model[key] = {"J4": None if nine else J4(G, None, w, K_s=Kr).value,
+                        "J9": J9(G, None, w, K_s=Kr).value}
+    return dataclasses.replace(rd, controllers=finals, shaped=shaped, J_model=J_model, J_wc=J_wc,
+                               worst_case=wcs, reductions=reductions)
+
+
 def _steps(inp: StageInputs, model: Mapping[str, control.StateSpace],
            discrete: Mapping[str, control.StateSpace], stable: Mapping[str, bool]
            ) -> tuple[dict[str, StepRun], dict[str, StepRun], dict[str, str]]:
@@ -191,9 +273,14 @@ def compute_robust(inp: StageInputs) -> RobustStage:
     nom: ControllerStage = inp.up["nominal"]
     val = inp.up["validation"].result
     t0 = time.perf_counter()
+    opt = robust_options(inp.cfg)
+    # the reduction is done here, from balanced realizations (see reduce_robust)
     rd = design_robust(G, kx.K_discrete, w, val.overbound_u.weight, val.overbound_z.weight,
-                       robust_options(inp.cfg),
+                       dataclasses.replace(opt, reduce=False),
                        nominal_shaped={"K4_NP": nom.design.K4_s, "K9_NP": nom.design.K9_s})
+    inp.progress(0.6, 1.0)
+    if opt.reduce:
+        rd = reduce_robust(inp, rd, opt.reduce_rel_tol)
     t1 = time.perf_counter()
     inp.progress(0.8, 1.0)
     twin = p.twin

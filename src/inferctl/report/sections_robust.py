@@ -277,7 +277,8 @@ def robust_section(r: Mapping[str, Any]) -> Section:
     s.table(_dk_table(rb))
     if figs.get("fig7_hsv"):
         s.figure("Fig. 7.7 (reduction)", "Hankel singular values of the normalized coprime "
-                 "factors [N~ M~] of the robust controllers; dotted: the kept order.",
+                 "factors [N~ M~] of the robust controllers (from a balanced realization); "
+                 "dotted: the kept order, the lowest with J_WC within 2 % of the full controller.",
                  _hsv_fig(figs["fig7_hsv"]))
         s.table(_red_table(rb))
         same = [n for n, x in rb["reduction"].items() if x["order"] == x["full_order"]]
