@@ -411,21 +411,18 @@ def _figures(st: RobustStage, nom: ControllerStage) -> dict[str, Any]:
         steps[f"{k}_z_model"], steps[f"{k}_y_model"] = m.z, m.y
         if tw.stable and tw.z.size == t.size:
             steps[f"{k}_z_twin"], steps[f"{k}_y_twin"] = tw.z, tw.y
+    # flat figure dicts of arrays (the results schema: a figure maps names to arrays)
     mu: dict[str, Any] = {}
     for key, d in (("K4_RP", rd.dk4), ("K9_RP", rd.dk9)):
-        mu[key] = {"freqs_hz": d.omega_rad_s / (2 * np.pi),
-                   "curves": [it.mu_curve for it in d.iterations],
-                   "best_iteration": d.best_iteration}
+        mu[f"{key}_freqs_hz"] = d.omega_rad_s / (2 * np.pi)
+        mu[f"{key}_curves"] = [it.mu_curve for it in d.iterations]
     wc: dict[str, Any] = {}
     for name, sets in rd.worst_case.items():
         for pset, w in sets.items():
             if w is not None:
-                wc[f"{name}_{pset}"] = {"freqs_hz": w.omega_rad_s / (2 * np.pi),
-                                        "upper": w.upper_curve,
-                                        "lower": getattr(w, "lower_curve", None)}
-    hsv = {name: {"hankel_singular_values": red.reduced.hankel_singular_values,
-                  "order": red.reduced.order, "tried": [list(x) for x in red.tried]}
-           for name, red in rd.reductions.items()}
+                wc[f"{name}_{pset}_freqs_hz"] = w.omega_rad_s / (2 * np.pi)
+                wc[f"{name}_{pset}_upper"] = w.upper_curve
+    hsv = {f"{name}_hsv": red.reduced.hankel_singular_values for name, red in rd.reductions.items()}
     return {"fig7_1": ctrl, "fig7_2": cl, "fig7_3_7_4": steps, "fig7_mu": mu, "fig7_wc": wc,
             "fig7_hsv": hsv}
 

@@ -92,16 +92,16 @@ def _steps_fig(r: Mapping[str, Any], d: Mapping[str, Any], *, twin: bool) -> Fig
     return step_plot(t, model, reference=ref, title=title, styles=_STYLES)
 
 
-def _mu_fig(d: Mapping[str, Any]) -> Figure:
+def _mu_fig(d: Mapping[str, Any], dk: Mapping[str, Any]) -> Figure:
     fig = Figure(figsize=(8.0, 6.0))
     axes = fig.subplots(2, 1, sharex=True)
     for ax, key in zip(axes, ("K4_RP", "K9_RP"), strict=True):
-        if key not in d:
+        if f"{key}_curves" not in d:
             continue
-        f = _f(d[key]["freqs_hz"])
-        curves = d[key]["curves"]
-        for i, c in enumerate(curves):
-            best = i == d[key]["best_iteration"]
+        f = _f(d[f"{key}_freqs_hz"])
+        kept = dk[key]["best_iteration"]
+        for i, c in enumerate(d[f"{key}_curves"]):
+            best = i == kept
             ax.plot(f, _f(c), "-", lw=1.8 if best else 0.9,
                     color=f"C{i % 10}", label=f"iteration {i}" + (" (kept)" if best else ""))
         ax.set_xscale("log")
@@ -120,10 +120,10 @@ def _wc_fig(d: Mapping[str, Any]) -> Figure:
     ax = fig.subplots(1, 1)
     for name in ROBUST_NAMES:
         key = f"{name}_P9"
-        if key not in d or name.endswith("_red"):
+        if f"{key}_upper" not in d or name.endswith("_red"):
             continue
-        up = _f(d[key]["upper"])
-        ax.plot(_f(d[key]["freqs_hz"]), db(np.where(np.isfinite(up), up, np.nan)), _STYLES[name],
+        up = _f(d[f"{key}_upper"])
+        ax.plot(_f(d[f"{key}_freqs_hz"]), db(np.where(np.isfinite(up), up, np.nan)), _STYLES[name],
                 lw=1.2, label=name)
     ax.set_xscale("log")
     ax.grid(True, which="both", alpha=0.3)
@@ -134,15 +134,17 @@ def _wc_fig(d: Mapping[str, Any]) -> Figure:
     return fig
 
 
-def _hsv_fig(d: Mapping[str, Any]) -> Figure:
+def _hsv_fig(d: Mapping[str, Any], red: Mapping[str, Any]) -> Figure:
     fig = Figure(figsize=(8.0, 3.8))
     ax = fig.subplots(1, 1)
-    for name, v in d.items():
-        s = _f(v["hankel_singular_values"])
+    for name, r in red.items():
+        if f"{name}_hsv" not in d:
+            continue
+        s = _f(d[f"{name}_hsv"])
         k = np.arange(1, s.size + 1)
         ax.semilogy(k, np.maximum(s, 1e-16), "o-", ms=3, color=_color(name), lw=0.8,
-                    label=f"{name} (kept order {v['order']})")
-        ax.axvline(v["order"] + 0.5, color=_color(name), ls=":", lw=1.0)
+                    label=f"{name} (order {r['full_order']}, kept {r['order']})")
+        ax.axvline(r["order"] + 0.5, color=_color(name), ls=":", lw=1.0)
     ax.set_xlabel("state index of [N~ M~] (coprime factors of K_s)")
     ax.set_ylabel("Hankel singular value [-]")
     ax.grid(True, which="both", alpha=0.3)
@@ -271,7 +273,7 @@ def robust_section(r: Mapping[str, Any]) -> Section:
                  "nonlinearity), the model's prediction dotted.", _steps_fig(r, steps, twin=True))
     s.figure("Fig. 7.5 (mu per D-K iteration)", "Skewed-mu upper bound of the closed loop per "
              "D-K iteration (iteration 0: the unscaled H-infinity design); the kept controller "
-             "bold.", _mu_fig(figs["fig7_mu"]))
+             "bold.", _mu_fig(figs["fig7_mu"], rb["dk"]))
     s.figure("Fig. 7.6 (worst case)", "Skewed mu on the nine-block set P9 per frequency: its "
              "peak is J_WC(P9, K).", _wc_fig(figs["fig7_wc"]))
     s.table(_dk_table(rb))
@@ -279,7 +281,7 @@ def robust_section(r: Mapping[str, Any]) -> Section:
         s.figure("Fig. 7.7 (reduction)", "Hankel singular values of the normalized coprime "
                  "factors [N~ M~] of the robust controllers (from a balanced realization); "
                  "dotted: the kept order, the lowest with J_WC within 2 % of the full controller.",
-                 _hsv_fig(figs["fig7_hsv"]))
+                 _hsv_fig(figs["fig7_hsv"], rb["reduction"]))
         s.table(_red_table(rb))
         same = [n for n, x in rb["reduction"].items() if x["order"] == x["full_order"]]
         if same:
