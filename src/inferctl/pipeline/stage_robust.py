@@ -39,6 +39,7 @@ from inferctl.design.evaluate import (
 )
 from inferctl.design.nominal import StepMetrics, step_responses
 from inferctl.design.problems import as_controller_12, final_controller, shaped_controller
+from inferctl.lti.timebase import timebase_of
 from inferctl.pipeline.config import RunConfig
 from inferctl.pipeline.control_stages import ControllerStage
 from inferctl.pipeline.stage import Stage, StageInputs
@@ -214,7 +215,7 @@ def reduce_robust(inp: StageInputs, rd: RobustDesign, rel_tol: float) -> RobustD
         Kr = red.reduced.controller
         key = f"{name}_red"
         reductions[name], shaped[key] = red, Kr
-        finals[key] = final_controller(Kr, w, G.dt)
+        finals[key] = final_controller(Kr, w, timebase_of(G))
         w9 = worst_case_performance(P9, as_controller_12(Kr, Kr.dt), st9, om)
         w4 = None if nine else worst_case_performance(P, Kr, st, om)
         wcs[key] = {"P4": w4, "P9": w9}
