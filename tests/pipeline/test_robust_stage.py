@@ -53,7 +53,11 @@ def test_results_have_the_robust_section_of_issue_9(run):
     assert set(rb) >= ROBUST_KEYS
     assert set(NAMES) <= set(rb["J"])
     for name in NAMES:
-        assert set(rb["J"][name]) == {"J_model", "J_wc", "J_truth"}
+        assert set(rb["J"][name]) == {"J_model", "J_wc", "J_truth", "J_wc_grid"}
+        for pset in ("P4", "P9"):  # the refinement near the peaks never lowers J_WC
+            grid = rb["J"][name]["J_wc_grid"][pset]
+            if grid is not None:
+                assert _inf(rb["J"][name]["J_wc"][pset]) >= grid
     assert [row[0] for row in rb["table_7_1"]][:5] == ["K_exp", "K4_NP", "K9_NP", "K4_RP", "K9_RP"]
     wc = {n: _inf(rb["J"][n]["J_wc"]["P9"]) for n in NAMES}
     assert rb["ratio_wc"] == pytest.approx(wc["K4_RP"] / wc["K9_RP"], rel=1e-12)

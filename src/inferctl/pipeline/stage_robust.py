@@ -62,7 +62,7 @@ from inferctl.validate.interconnect import uncertain_plant_weighted
 from inferctl.validate.youla import dual_youla_identified
 
 __all__ = ["ROBUST", "RobustStage", "balanced_realization", "compute_robust", "guarantee_table",
-           "reduce_robust", "robust_options", "robust_results"]
+           "reduce_robust", "refine_worst_case", "robust_options", "robust_results"]
 
 #: Controllers graded in the robust stage that come from the ``nominal`` stage.
 NOMINAL_NAMES = ("K_exp", "K4_NP", "K9_NP")
@@ -77,7 +77,10 @@ class RobustStage:
     Attributes
     ----------
     design : RobustDesign
-        The library's result (controllers, D-K diagnostics, Table 7.1, reductions).
+        The library's result (controllers, D-K diagnostics, Table 7.1, reductions), with
+        ``J_wc`` refined near its peaks (:func:`refine_worst_case`).
+    J_wc_grid : dict
+        ``J_wc`` on the analysis grid alone, before the refinement.
     controllers_discrete : dict of str to control.StateSpace
         Every graded controller at the twin's rate (``K_exp``, ``K4_NP``, ``K9_NP`` from the
         ``nominal`` stage, the robust ones from :attr:`design`).
@@ -96,6 +99,7 @@ class RobustStage:
     """
 
     design: RobustDesign
+    J_wc_grid: dict[str, dict[str, float | None]]
     controllers_discrete: dict[str, control.StateSpace]
     J_truth: dict[str, dict[str, float | None]]
     stable_on_twin: dict[str, bool]
@@ -226,6 +230,51 @@ def reduce_robust(inp: StageInputs, rd: RobustDesign, rel_tol: float) -> RobustD
                                worst_case=wcs, reductions=reductions)
 
 
+def refine_worst_case(inp: StageInputs, rd: RobustDesign, *, n_peaks: int = 3,
+                      n_fine: int = 16) -> RobustDesign:
+    """Refine every finite ``J_WC`` near the peaks of its skewed-mu curve (as :func:`refined_criterion`).
+
+    ``J_WC`` is the peak of the skewed-mu upper bound over a grid; a lightly damped peak
+    between two grid points is missed (on the default grid ``J_WC(P9, K9_NP)`` moved from 7.1 to
+    8.8 between 120 and 150 points).  Around the ``n_peaks`` largest local maxima the bound is
+    evaluated again on ``n_fine`` log-spaced points between the neighbouring grid frequencies;
+    the value never decreases.  Each refined value is an upper bound on the worst case at
+    more frequencies, which is what the guarantee against the twin needs.
+
+    Parameters
+    ----------
+    inp : StageInputs
+        As for :func:`compute_robust`.
+    rd : RobustDesign
+        The graded design.
+    n_peaks, n_fine : int
+        Local maxima refined, points per refined interval.
+
+    Returns
+    -------
+    RobustDesign
+        ``rd`` with the refined ``J_wc`` (the curves in ``worst_case`` stay on the grid).
+    """
+    built = _structures(inp)
+    plants = {"P4": built["K4_RP"], "P9": built["K9_RP"]}
+    J_wc = {n: dict(v) for n, v in rd.J_wc.items()}
+    for name, sets in rd.worst_case.items():
+        for pset, w in sets.items():
+            if w is None or not math.isfinite(w.value):
+                continue
+            P, st = plants[pset]
+            Ks = rd.shaped[name]
+            K = as_controller_12(Ks, Ks.dt) if pset == "P9" else Ks
+            sig, om = np.asarray(w.upper_curve, dtype=float), np.asarray(w.omega_rad_s, dtype=float)
+            inner = np.flatnonzero((sig[1:-1] >= sig[:-2]) & (sig[1:-1] >= sig[2:])) + 1
+            top = np.argsort(np.where(np.isfinite(sig), sig, -np.inf))[::-1][:1]
+            peaks = np.unique(np.concatenate([inner[np.argsort(sig[inner])[::-1][:n_peaks]], top]))
+            fine = np.concatenate([np.geomspace(om[max(k - 1, 0)], om[min(k + 1, om.size - 1)],
+                                                n_fine) for k in peaks])
+            J_wc[name][pset] = max(w.value, worst_case_performance(P, K, st, np.unique(fine)).value)
+    return dataclasses.replace(rd, J_wc=J_wc)
+
+
 def _steps(inp: StageInputs, model: Mapping[str, control.StateSpace],
            discrete: Mapping[str, control.StateSpace], stable: Mapping[str, bool]
            ) -> tuple[dict[str, StepRun], dict[str, StepRun], dict[str, str]]:
@@ -282,6 +331,8 @@ def compute_robust(inp: StageInputs) -> RobustStage:
     inp.progress(0.6, 1.0)
     if opt.reduce:
         rd = reduce_robust(inp, rd, opt.reduce_rel_tol)
+    J_wc_grid = {n: dict(v) for n, v in rd.J_wc.items()}
+    rd = refine_worst_case(inp, rd)
     t1 = time.perf_counter()
     inp.progress(0.8, 1.0)
     twin = p.twin
@@ -298,8 +349,8 @@ def compute_robust(inp: StageInputs) -> RobustStage:
                                       inp.up["experiment"].frf.plant.omega_rad_s)
     discrete = {**{k: nom.controllers_discrete[k] for k in NOMINAL_NAMES}, **robust_discrete}
     inp.progress(1.0, 1.0)
-    return RobustStage(rd, discrete, J_truth, stable_all, steps_model, steps_twin, twin_errors,
-                       responses, t1 - t0, time.perf_counter() - t1)
+    return RobustStage(rd, J_wc_grid, discrete, J_truth, stable_all, steps_model, steps_twin,
+                       twin_errors, responses, t1 - t0, time.perf_counter() - t1)
 
 
 def _num(x: float | None) -> float | None:
@@ -446,8 +497,8 @@ def robust_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
     st: RobustStage = out["robust"]
     rd = st.design
     names = list(rd.J_wc)
-    J = {n: {"J_model": rd.J_model[n], "J_wc": rd.J_wc[n], "J_truth": st.J_truth.get(n)}
-         for n in names}
+    J = {n: {"J_model": rd.J_model[n], "J_wc": rd.J_wc[n], "J_truth": st.J_truth.get(n),
+             "J_wc_grid": st.J_wc_grid.get(n)} for n in names}
     g = guarantee_table(st)
     wc9 = {n: rd.J_wc[n]["P9"] for n in names}
     j9_truth_rp = st.J_truth.get("K9_RP", {}).get("J9")

@@ -169,8 +169,9 @@ def _table_7_1(rb: Mapping[str, Any]) -> Table:
             "thesis: P4_CR / P9_CR / WC P4 / WC P9")
     return Table("Table 7.1: criteria on the nominal model (P4_CR, P9_CR), worst case over the "
                  "validated sets (P4, P9) and on the twin's exact FRF", head, tuple(rows),
-                 note="J(P4_CR) = J4 (eq. 3.5), J(P9_CR) = J9 (eq. 3.14); J_WC: peak over the "
-                      "analysis grid of the skewed-mu upper bound with the uncertainty fixed at "
+                 note="J(P4_CR) = J4 (eq. 3.5), J(P9_CR) = J9 (eq. 3.14); J_WC: peak of the "
+                      "skewed-mu upper bound over the analysis grid, refined near its three "
+                      "largest peaks, with the uncertainty fixed at "
                       "|Delta_u| <= |W_u|, |Delta_z| <= |W_z| (Def. 7.1; inf: not robustly "
                       "stable). '_red': reduced to the lowest order within 2 % of J_WC.")
 
