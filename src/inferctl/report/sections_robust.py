@@ -105,7 +105,6 @@ def _mu_fig(d: Mapping[str, Any], dk: Mapping[str, Any]) -> Figure:
             ax.plot(f, _f(c), "-", lw=1.8 if best else 0.9,
                     color=f"C{i % 10}", label=f"iteration {i}" + (" (kept)" if best else ""))
         ax.set_xscale("log")
-        ax.set_yscale("log")
         ax.grid(True, which="both", alpha=0.3)
         ax.set_ylabel(f"skewed mu upper bound [-]\n({'four' if key == 'K4_RP' else 'nine'}-block)")
         ax.set_title(f"{key}: D-K iterations", fontsize=10)
