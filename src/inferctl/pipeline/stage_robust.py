@@ -25,7 +25,6 @@ import control
 import numpy as np
 import scipy.linalg
 
-from inferctl.design.criteria import J4, J9
 from inferctl.design.evaluate import (
     ClosedLoopResponses,
     StepRun,
@@ -38,8 +37,7 @@ from inferctl.design.evaluate import (
     to_sampling_time,
 )
 from inferctl.design.nominal import StepMetrics, step_responses
-from inferctl.design.problems import as_controller_12, final_controller, shaped_controller
-from inferctl.lti.timebase import timebase_of
+from inferctl.design.problems import as_controller_12, shaped_controller
 from inferctl.pipeline.config import RunConfig
 from inferctl.pipeline.control_stages import ControllerStage
 from inferctl.pipeline.stage import Stage, StageInputs
@@ -49,11 +47,9 @@ from inferctl.robust import (
     BlockStructure,
     DKInfo,
     DKOptions,
-    ReductionResult,
     RobustDesign,
     RobustOptions,
     design_robust,
-    reduce_controller,
     robust_four_block_plant,
     robust_nine_block_plant,
     worst_case_performance,
@@ -62,7 +58,7 @@ from inferctl.validate.interconnect import uncertain_plant_weighted
 from inferctl.validate.youla import dual_youla_identified
 
 __all__ = ["ROBUST", "RobustStage", "balanced_realization", "compute_robust", "guarantee_table",
-           "reduce_robust", "refine_worst_case", "robust_options", "robust_results"]
+           "refine_worst_case", "robust_options", "robust_results"]
 
 #: Controllers graded in the robust stage that come from the ``nominal`` stage.
 NOMINAL_NAMES = ("K_exp", "K4_NP", "K9_NP")
@@ -174,62 +170,6 @@ def _structures(inp: StageInputs) -> dict[str, tuple[Any, BlockStructure]]:
     return {"K4_RP": robust_four_block_plant(Q, w), "K9_RP": robust_nine_block_plant(Q, w)}
 
 
-def reduce_robust(inp: StageInputs, rd: RobustDesign, rel_tol: float) -> RobustDesign:
-    """Reduce ``K4_RP``, ``K9_RP`` from a balanced realization and grade the reduced ones (item 7).
-
-    The library's reduction (:func:`~inferctl.robust.reduce_controller`, coprime balanced
-    truncation) is applied to :func:`balanced_realization` of the shaped controllers: from the
-    D-K realization as it comes (entries up to ~1e9) the computed "normalized" coprime factors
-    have Hankel singular values up to 1e6 (they must be below 1) and every truncation loses
-    robust stability.  Grid and tolerance as in :func:`design_robust`.
-
-    Parameters
-    ----------
-    inp : StageInputs
-        As for :func:`compute_robust`.
-    rd : RobustDesign
-        The design (made with ``reduce=False``).
-    rel_tol : float
-        ``J_WC(K_r) <= (1 + rel_tol) J_WC(K)`` (issue 9: 2 %).
-
-    Returns
-    -------
-    RobustDesign
-        ``rd`` with ``K4_RP_red``, ``K9_RP_red`` graded like the others and the reductions.
-    """
-    G, w = inp.up["identification"].model, inp.up["weights"]
-    om = rd.omega_rad_s
-    om_red = om[:: max(1, om.size // 80)]
-    shaped, finals = dict(rd.shaped), dict(rd.controllers)
-    J_model, J_wc, wcs = dict(rd.J_model), dict(rd.J_wc), dict(rd.worst_case)
-    reductions: dict[str, ReductionResult] = dict(rd.reductions)
-    plants = _structures(inp)
-    P9, st9 = plants["K9_RP"]
-    for name, (P, st) in plants.items():
-        nine = name == "K9_RP"
-
-        def j(Kr: control.StateSpace, P: Any = P, st: BlockStructure = st, nine: bool = nine,
-              om: Any = om_red) -> float:
-            return worst_case_performance(P, as_controller_12(Kr, Kr.dt) if nine else Kr, st,
-                                          om).value
-
-        if not math.isfinite(j(shaped[name])):
-            continue
-        red = reduce_controller(balanced_realization(shaped[name]), j, rel_tol=rel_tol)
-        Kr = red.reduced.controller
-        key = f"{name}_red"
-        reductions[name], shaped[key] = red, Kr
-        finals[key] = final_controller(Kr, w, timebase_of(G))
-        w9 = worst_case_performance(P9, as_controller_12(Kr, Kr.dt), st9, om)
-        w4 = None if nine else worst_case_performance(P, Kr, st, om)
-        wcs[key] = {"P4": w4, "P9": w9}
-        J_wc[key] = {"P4": None if w4 is None else w4.value, "P9": w9.value}
-        J_model[key] = {"J4": None if nine else J4(G, None, w, K_s=Kr).value,
-                        "J9": J9(G, None, w, K_s=Kr).value}
-    return dataclasses.replace(rd, controllers=finals, shaped=shaped, J_model=J_model, J_wc=J_wc,
-                               worst_case=wcs, reductions=reductions)
-
-
 def refine_worst_case(inp: StageInputs, rd: RobustDesign, *, n_peaks: int = 3,
                       n_fine: int = 16) -> RobustDesign:
     """Refine every finite ``J_WC`` near the peaks of its skewed-mu curve (as :func:`refined_criterion`).
@@ -323,14 +263,10 @@ def compute_robust(inp: StageInputs) -> RobustStage:
     nom: ControllerStage = inp.up["nominal"]
     val = inp.up["validation"].result
     t0 = time.perf_counter()
-    opt = robust_options(inp.cfg)
-    # the reduction is done here, from balanced realizations (see reduce_robust)
     rd = design_robust(G, kx.K_discrete, w, val.overbound_u.weight, val.overbound_z.weight,
-                       dataclasses.replace(opt, reduce=False),
+                       robust_options(inp.cfg),
                        nominal_shaped={"K4_NP": nom.design.K4_s, "K9_NP": nom.design.K9_s})
     inp.progress(0.6, 1.0)
-    if opt.reduce:
-        rd = reduce_robust(inp, rd, opt.reduce_rel_tol)
     J_wc_grid = {n: dict(v) for n, v in rd.J_wc.items()}
     rd = refine_worst_case(inp, rd)
     t1 = time.perf_counter()
