@@ -133,6 +133,21 @@ KEYS: dict[str, Key] = {
                                   lo=1, hi=40),
     "validation.tightness_target": Key("float", "-", "median |W|/gamma at which the order search "
                                        "stops", lo=1.0, lo_open=True, hi=100.0),
+    # [robust] (thesis Ch. 7; stage robust)
+    "robust.dk_max_iter": Key("int", "iterations", "bound on D-K iterations per design (eq. 7.6)",
+                              lo=1, hi=30),
+    "robust.dscale_max_order": Key("int", "-", "highest order of a fitted D-scale", lo=0, hi=8),
+    "robust.dk_rel_tol": Key("float", "-", "D-K stops when the best peak improves by less",
+                             lo=0.0, lo_open=True, hi=1.0, hi_open=True),
+    "robust.dk_max_stall": Key("int", "iterations", "D-K stops after this many without improvement",
+                               lo=1, hi=30),
+    "robust.kstep_gamma_rel_tol": Key("float", "-", "gamma bisection tolerance of each K-step",
+                                      lo=0.0, lo_open=True, hi=0.1),
+    "robust.n_freq": Key("int", "-", "analysis grid (0.1 Hz to Nyquist, log-spaced)", lo=20, hi=2000),
+    "robust.dc_tracking": Key("bool", "-", "also grade K9_RP_dc = [c K1, K2]"),
+    "robust.reduce": Key("bool", "-", "reduce K4_RP, K9_RP (coprime balanced truncation)"),
+    "robust.reduce_rel_tol": Key("float", "-", "reduced J_WC within this of the full (issue 9: 0.02)",
+                                 lo=0.0, lo_open=True, hi=1.0, hi_open=True),
 }
 
 #: Twin parameters that must be strictly positive (all others: >= 0; 0 disables an effect).
