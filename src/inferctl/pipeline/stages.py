@@ -7,10 +7,9 @@ Frequencies in the configuration are in Hz; the functions convert to rad/s.
 
 from __future__ import annotations
 
-import dataclasses
 import zlib
 from dataclasses import dataclass, replace
-from typing import Any, cast
+from typing import Any
 
 import control
 import numpy as np
@@ -26,6 +25,7 @@ from inferctl.lti.frd import FrequencyResponse
 from inferctl.pipeline.config import RunConfig
 from inferctl.plant.fem import engineer_model, engineer_modes_hz
 from inferctl.plant.twin import DigitalTwin, TwinParams
+from inferctl.plant.twin_config import twin_params_from_mapping
 
 __all__ = [
     "EngineerModel",
@@ -83,8 +83,10 @@ def twin_params(cfg: RunConfig) -> TwinParams:
     Parameters
     ----------
     cfg : RunConfig
-        Reads ``[twin]``: ``noise``, ``nonlinearity`` and ``params`` (scalar fields of
-        :class:`TwinParams`).
+        Reads ``[twin]``: ``noise``, ``nonlinearity`` and ``params`` (every field of
+        :class:`TwinParams`, ``material`` and ``geometry`` as sub-tables; checked by
+        :func:`~inferctl.plant.twin_config.twin_params_from_mapping`, documented by
+        :func:`~inferctl.plant.twin_config.twin_param_docs`).
 
     Returns
     -------
@@ -94,20 +96,11 @@ def twin_params(cfg: RunConfig) -> TwinParams:
     Raises
     ------
     DataError
-        For an unknown or non-scalar parameter or a non-numeric value.
+        For an unknown key, a wrong type, a value out of range or a list of the wrong length
+        (the message names the key).
     """
     sec = cfg.section("twin")
-    p = TwinParams()
-    fields = {f.name: f for f in dataclasses.fields(TwinParams)}
-    for key, val in sec.get("params", {}).items():
-        default = getattr(p, key, None)
-        if key not in fields or not isinstance(default, (int, float)) or isinstance(default, bool):
-            scalars = sorted(k for k in fields if isinstance(getattr(p, k), (int, float)))
-            raise DataError(f"twin.params.{key} is not a scalar parameter of the twin; "
-                            f"scalar parameters are {scalars}")
-        if isinstance(val, bool) or not isinstance(val, (int, float)):
-            raise DataError(f"twin.params.{key} must be a number, got {val!r}")
-        p = replace(p, **cast(dict[str, Any], {key: type(default)(val)}))
+    p = twin_params_from_mapping(sec.get("params", {}))
     if not sec["noise"]:
         p = replace(p, quantization_m=0.0, noise_std_m=0.0, drift_std_m=0.0)
     if not sec["nonlinearity"]:

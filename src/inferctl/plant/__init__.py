@@ -4,14 +4,18 @@
 - :mod:`~inferctl.plant.fem`: Hermite finite elements, attachments, modal state space,
   and the engineer's model (Fig. 2.5).
 - :mod:`~inferctl.plant.twin`: the digital twin of the setup (SPEC stage 1).
+- :mod:`~inferctl.plant.twin_config`: every twin parameter from a nested table, checked and
+  documented.
 """
 
 from inferctl.plant.beam import Beam, BeamGeometry, Material
 from inferctl.plant.fem import EngineerModelOptions, engineer_model
 from inferctl.plant.twin import REFERENCE_EXCITATION, ClosedLoopRecord, DigitalTwin, TwinParams
+from inferctl.plant.twin_config import TWIN_PARAM_SPECS, twin_param_docs, twin_params_from_mapping
 
 __all__ = [
     "REFERENCE_EXCITATION",
+    "TWIN_PARAM_SPECS",
     "Beam",
     "BeamGeometry",
     "ClosedLoopRecord",
@@ -20,4 +24,6 @@ __all__ = [
     "Material",
     "TwinParams",
     "engineer_model",
+    "twin_param_docs",
+    "twin_params_from_mapping",
 ]

@@ -92,6 +92,10 @@ class TwinParams:
         2 % damping of the two suspension modes (leaf springs are lossy).
     zeta_flexible : float
         0.8 % damping of the flexible modes (sharp resonances of Fig. 2.3).
+    zeta_flexible_modes : tuple of float
+        Damping of the flexible beam modes one by one, in ascending frequency (the
+        suspension and bracket modes excluded); modes past the end of the tuple keep
+        ``zeta_flexible``.  Empty by default (every flexible mode at ``zeta_flexible``).
     force_constant_n_a : float
         0.05 N/A per actuator, so ``|Gy(1 Hz)|`` is about 4e-4 m/A.
     actuator_positions_m : tuple of float
@@ -104,6 +108,9 @@ class TwinParams:
         not exactly in the node of the rotational modes.
     sensor_gains : tuple of float
         Relative gains of s1, s2, s3 (1.01, 0.995, 0.99): 1 % calibration spread.
+    sensor_offsets_m : tuple of float
+        Constant offsets of s1, s2, s3 in m added to the measurements (before the
+        quantizer, like the noise); zero by default (the thesis removes offsets).
     bracket_x_m, bracket_mass_kg, bracket_freq_hz, bracket_zeta : float
         Loose bracket at 150 mm: 2 g on a spring tuned to 130 Hz (clamped on
         the beam), 2 % damping: a weak extra resonance near 130 Hz (Sec. 2.3).
@@ -163,11 +170,13 @@ class TwinParams:
     spring_k_rot_nm_rad: float = nominal.SPRING_K_ROT_NM_RAD
     zeta_suspension: float = 0.02
     zeta_flexible: float = 0.008
+    zeta_flexible_modes: tuple[float, ...] = ()
     force_constant_n_a: float = 0.05
     actuator_positions_m: tuple[float, float, float] = NOMINAL_ACTUATORS_M
     actuator_gains: tuple[float, float, float] = (1.03, 1.00, 0.97)
     sensor_positions_m: tuple[float, float, float] = (0.0508, 0.2510, 0.4493)
     sensor_gains: tuple[float, float, float] = (1.01, 0.995, 0.99)
+    sensor_offsets_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
     bracket_x_m: float = 0.150
     bracket_mass_kg: float = 0.002
     bracket_freq_hz: float = 130.0
@@ -342,6 +351,9 @@ class DigitalTwin:
         zeta = np.full(modal.n_modes, float(p.zeta_flexible))
         zeta[:2] = p.zeta_suspension
         zeta[[k == "bracket" for k in kinds]] = p.bracket_zeta
+        flex = [r for r in range(2, modal.n_modes) if kinds[r] != "bracket"]
+        for r, z_r in zip(flex, p.zeta_flexible_modes, strict=False):
+            zeta[r] = z_r
         cdamp = 2 * zeta * modal.omega_rad_s
         # transducers (modal): actuator forces per A, sensor displacements
         b_act = np.column_stack([
@@ -639,6 +651,8 @@ class DigitalTwin:
             e = rng.standard_normal((n, 3)) * p.drift_std_m * math.sqrt(1 - a * a)
             zi = (p.drift_std_m * rng.standard_normal(3))[None, :] * a  # stationary start
             out += scipy.signal.lfilter([1.0], [1.0, -a], e, axis=0, zi=zi)[0]
+        if any(p.sensor_offsets_m):
+            out += np.asarray(p.sensor_offsets_m, dtype=float)[None, :]
         return out
 
 
