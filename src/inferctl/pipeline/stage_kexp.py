@@ -14,9 +14,10 @@ from inferctl.design.kexp import ExperimentalController
 from inferctl.design.margins import Margins, loop_frd, margins_from_frd, margins_from_model
 from inferctl.lti.frd import FrequencyResponse
 from inferctl.pipeline.config import RunConfig
+from inferctl.pipeline.kexp_steps import KexpStage, kexp_stage
 from inferctl.pipeline.progress import fraction_progress
 from inferctl.pipeline.stage import Stage, StageInputs
-from inferctl.pipeline.stages import EngineerModel, IdentificationExperiment, KexpStage, kexp_stage
+from inferctl.pipeline.stages import EngineerModel, IdentificationExperiment
 from inferctl.report.sections_plant import kexp_section
 
 __all__ = ["KEXP", "MARGINS", "KexpMargins", "compute_kexp", "kexp_margins", "kexp_results",
@@ -62,7 +63,28 @@ def kexp_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
         "gain_from_fem_model": kx.kexp_model.k,
         "corner_freqs_hz": {"fz": par.fz_hz, "fp": par.fp_hz, "fi": par.fi_hz, "fr": par.fr_hz},
         "pilot_periods": kx.pilot_periods,
+        "safety": _safety_json(kx),
     }}
+
+
+def _safety_json(kx: KexpStage) -> dict[str, Any]:
+    """The pilot attempts, the measured delay and the refined margins on the pilot FRF."""
+    t = kx.tuning
+    return {
+        "limits": asdict(kx.limits),
+        "measured_delay_samples": kx.delay_samples,
+        "pilot_model_margins": None if kx.pilot_model_margins is None
+        else _margins_json(kx.pilot_model_margins),
+        "pilot_attempts": [{"gain_factor": a.gain_factor,
+                            "bounded": None if a.check is None else a.check.bounded,
+                            "periodic": None if a.check is None else a.check.periodic,
+                            "max_abs_u": None if a.check is None else a.check.max_abs_u,
+                            "periodicity_ratio": None if a.check is None
+                            else a.check.periodicity_ratio} for a in kx.attempts],
+        "gain_factor": None if t is None else t.gain_factor,
+        "corners_adapted": None if t is None else t.corners_adapted,
+        "margins_pilot_refined": None if t is None else _margins_json(t.margins),
+    }
 
 
 @dataclass(frozen=True, eq=False)
@@ -164,10 +186,11 @@ def margins_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
 
 
 KEXP = Stage(
-    name="kexp", version="1", label="K_exp: pilot experiment and tuning",
+    name="kexp", version="2", label="K_exp: pilot experiment and tuning",
     thesis="Sec. 4.5.2, eq. (4.19)",
     what="experimental controller (eq. 4.19 as intended), tuned on the FEM model, run in a 24 s "
-         "pilot, re-tuned on the pilot FRF for an 11 Hz crossover",
+         "pilot at a gain safe for unmodelled delay (checked bounded and periodic), re-tuned on "
+         "the pilot FRF for an 11 Hz crossover while the refined margins meet the minima",
     needs=("plant",), config=("seed", "kexp", "experiment"), compute=compute_kexp,
     results=kexp_results,
 )

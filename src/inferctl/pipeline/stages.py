@@ -1,4 +1,4 @@
-"""Plant, K_exp and experiment steps of the pipeline (thesis Ch. 2, Sec. 2.2, 4.5.2).
+"""Plant and experiment steps of the pipeline (thesis Ch. 2, Sec. 2.2, 4.5.2).
 
 Functions from the configuration and upstream results to frozen result objects; the stage
 modules (``stage_*.py``) wire them into the graph of :mod:`inferctl.pipeline.graph`.
@@ -15,8 +15,7 @@ import control
 import numpy as np
 from numpy.typing import NDArray
 
-from inferctl.design.kexp import ExperimentalController, design_kexp
-from inferctl.design.weights import LeadLagIntegrator
+from inferctl.design.kexp import ExperimentalController
 from inferctl.errors import DataError
 from inferctl.experiment.datasets import MultisineSpec, run_experiment
 from inferctl.experiment.frf import ClosedLoopFRF
@@ -31,13 +30,10 @@ __all__ = [
     "EngineerModel",
     "FrfAccuracy",
     "IdentificationExperiment",
-    "KexpStage",
     "build_twin",
     "engineer_model_stage",
     "frf_accuracy",
     "identification_experiment",
-    "kexp_params",
-    "kexp_stage",
     "multisine_spec",
     "seed_for",
     "truth_grid_rad_s",
@@ -181,86 +177,6 @@ def multisine_spec(cfg: RunConfig, ts_s: float) -> MultisineSpec:
         rms=ex["rms_a"],
         phases=ex["phases"],
     )
-
-
-@dataclass(frozen=True, eq=False)
-class KexpStage:
-    """Experimental controller tuned on a pilot experiment (Sec. 4.5.2, eq. 4.19).
-
-    Attributes
-    ----------
-    kexp : ExperimentalController
-        ``K_exp`` with its gain set for the first crossover at ``crossover_hz`` on the pilot FRF.
-    kexp_model : ExperimentalController
-        The same controller tuned on the engineer's model (used to run the pilot).
-    pilot_plant : FrequencyResponse
-        Plant FRF of the pilot experiment.
-    pilot_periods : int
-        Periods of the pilot experiment.
-    """
-
-    kexp: ExperimentalController
-    kexp_model: ExperimentalController
-    pilot_plant: FrequencyResponse
-    pilot_periods: int
-
-
-def kexp_params(cfg: RunConfig) -> LeadLagIntegrator:
-    """Corner frequencies of ``K_exp`` from the ``[kexp]`` section (gain set later).
-
-    Parameters
-    ----------
-    cfg : RunConfig
-        Reads ``[kexp]``.
-
-    Returns
-    -------
-    LeadLagIntegrator
-        Unit-gain ``K_exp``.
-    """
-    k = cfg.section("kexp")
-    return LeadLagIntegrator(gain=1.0, fz_hz=k["fz_hz"], fp_hz=k["fp_hz"], fi_hz=k["fi_hz"],
-                             fr_hz=k["fr_hz"])
-
-
-def kexp_stage(cfg: RunConfig, twin: DigitalTwin, fem: EngineerModel, *, pilot_periods: int = 24,
-               progress: Any = None) -> KexpStage:
-    """Tune ``K_exp``: first on the engineer's model, then on the FRF of a short pilot run.
-
-    The thesis tuned ``K_exp`` by loop shaping on the measured FRF (Sec. 4.5.2).  A first
-    FRF needs a stabilizing controller, so the pilot runs with the gain from the FEM model;
-    the gain is then set from the pilot FRF so that the first crossover of ``|Gy K|`` is at
-    ``crossover_hz`` (11 Hz).
-
-    Parameters
-    ----------
-    cfg : RunConfig
-        Reads ``[kexp]``, ``[experiment]`` and the seed.
-    twin : DigitalTwin
-        The plant of the pilot run.
-    fem : EngineerModel
-        The engineer's model (first tuning).
-    pilot_periods : int
-        Periods of the pilot experiment.
-    progress : callable, optional
-        ``progress(message, fraction_done)``.
-
-    Returns
-    -------
-    KexpStage
-        The tuned controller, the one tuned on the model, and the pilot FRF.
-    """
-    params = kexp_params(cfg)
-    fc = cfg.section("kexp")["crossover_hz"]
-    k_model = design_kexp(fem.sys[1, 0], params=params, crossover_hz=fc, ts_s=twin.ts_s)
-    spec = multisine_spec(cfg, twin.ts_s)
-    ms = spec.design(seed_for(cfg, "pilot_phases"))
-    ntr = int(cfg.section("experiment")["n_transient_periods"])
-    res = run_experiment(twin, k_model.K_discrete, ms, n_periods=pilot_periods, n_transient=ntr,
-                         seed=seed_for(cfg, "pilot_noise"), progress=progress)
-    gy = res.frf.plant["y", "u"]
-    k_frf = design_kexp(gy, params=params, crossover_hz=fc, ts_s=twin.ts_s)
-    return KexpStage(k_frf, k_model, res.frf.plant, pilot_periods)
 
 
 @dataclass(frozen=True)
