@@ -185,8 +185,9 @@ def refined_margins(omega_rad_s: NDArray[np.float64], L: NDArray[np.complex128],
         raise ShapeError(f"omega_rad_s and L need equal lengths >= {2 * half_window + 1}")
     mag = np.abs(lv)
     ph = np.angle(-lv)
-    idx = set(np.flatnonzero(np.diff(np.sign(mag - 1.0)) != 0))
-    idx |= set(np.flatnonzero((np.diff(np.sign(ph)) != 0) & (np.abs(np.diff(ph)) < np.pi)))
+    idx: set[int] = {int(i) for i in np.flatnonzero(np.diff(np.sign(mag - 1.0)) != 0)}
+    idx |= {int(i) for i in np.flatnonzero((np.diff(np.sign(ph)) != 0)
+                                            & (np.abs(np.diff(ph)) < np.pi))}
     idx.add(int(np.argmax(1.0 / np.abs(1.0 + lv))))
     extra_w, extra_l = [om], [lv]
     for i in sorted(idx):

@@ -68,7 +68,7 @@ def kexp_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def _safety_json(kx: KexpStage) -> dict[str, Any]:
-    """The pilot attempts, the measured delay and the refined margins on the pilot FRF."""
+    """Return the pilot attempts, the measured delay and the refined margins on the pilot FRF."""
     t = kx.tuning
     return {
         "limits": asdict(kx.limits),
