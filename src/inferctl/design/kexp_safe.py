@@ -334,7 +334,7 @@ def estimate_delay_samples(gy: FrequencyResponse, gy_model: control.LTI, ts_s: f
     return float(-slope / ts_s)
 
 
-def _loop_on_frf(gy: FrequencyResponse, par: LeadLagIntegrator, ts_s: float) -> NDArray:
+def _loop_on_frf(gy: FrequencyResponse, par: LeadLagIntegrator, ts_s: float) -> NDArray[np.complex128]:
     k = FrequencyResponse.from_system(par.ss(ts_s), gy.omega_rad_s).data[:, 0, 0]
     return np.asarray(gy.data[:, 0, 0] * k)
 
