@@ -19,6 +19,8 @@ from inferctl.pipeline.config import load_config
 from inferctl.pipeline.graph import stage_names, stage_table_text
 from inferctl.pipeline.run import run_pipeline
 from inferctl.pipeline.stages import build_twin, engineer_model_stage
+from inferctl.pipeline.sweep import SweepOptions, run_sweep
+from inferctl.pipeline.sweep_spec import load_sweep
 
 __all__ = ["main"]
 
@@ -30,6 +32,7 @@ and controlled for the unmeasured point z = s2.
   inferctl run          the whole method on the twin, writes report.html and results.json
   inferctl config       print the default configuration (TOML, frequencies in Hz)
   inferctl twin         print the twin's eigenfrequencies and features
+  inferctl sweep        run variants of the configuration in parallel (Dask), with a summary
 
 Run 'inferctl <command> --help' for the options of each command.
 """
@@ -95,7 +98,42 @@ def _build_parser() -> argparse.ArgumentParser:
         "FEM model, and the twin's main parameters.",
     )
     twin.add_argument("--config", type=Path, default=None, help="configuration file")
+    _add_sweep_parser(sub)
     return parser
+
+
+def _add_sweep_parser(sub: Any) -> None:
+    sw = sub.add_parser(
+        "sweep",
+        help="run variants of the configuration in parallel on Dask",
+        description="Run every variant of a sweep TOML (a product of [[sweep.axis]] values and "
+        "seeds, or a list of [[sweep.variant]]; format in docs/SWEEP.md) as the normal pipeline, "
+        "each in OUT/variants/NAME with its own cache, on a Dask cluster. Failures are recorded "
+        "per variant; finished variants are skipped on a second run. Writes OUT/summary.csv, "
+        "OUT/summary.parquet and OUT/sweep.html.",
+    )
+    sw.add_argument("sweep_file", type=Path, help="the sweep TOML")
+    sw.add_argument("--out", type=Path, default=Path("out-sweep"), help="output folder")
+    sw.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                    help="address of an existing Dask scheduler (default: a local cluster)")
+    sw.add_argument("--workers", type=int, default=2, help="workers of the local cluster")
+    sw.add_argument("--no-resume", action="store_true", help="rerun finished variants")
+    sw.add_argument("--retry-failed", action="store_true", help="rerun variants that failed")
+    sw.add_argument("--until", choices=stage_names(), default=None, metavar="STAGE",
+                    help="last stage of every variant")
+    sw.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    spec = load_sweep(args.sweep_file)
+    res = run_sweep(spec, args.out, SweepOptions(
+        scheduler=args.scheduler, n_workers=args.workers, resume=not args.no_resume,
+        retry_failed=args.retry_failed, until=args.until, progress=not args.quiet))
+    n_bad = sum(r.get("status") != "ok" for r in res.rows)
+    sys.stdout.write(f"variants: {len(res.rows)} ({len(res.skipped)} skipped as finished, "
+                     f"{n_bad} failed)\nsummary: {res.csv_path}\n         {res.parquet_path}\n"
+                     f"report:  {res.report_path}\n")
+    return 0
 
 
 def _cmd_config(args: argparse.Namespace) -> int:
@@ -159,7 +197,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.version:
         sys.stdout.write(f"inferctl {__version__}\n")
         return 0
-    handlers = {"run": _cmd_run, "config": _cmd_config, "twin": _cmd_twin}
+    handlers = {"run": _cmd_run, "config": _cmd_config, "twin": _cmd_twin, "sweep": _cmd_sweep}
     if args.command is None:
         parser.print_help()
         return 2
