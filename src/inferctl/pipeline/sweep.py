@@ -14,6 +14,7 @@ page with the sweep's figures (:mod:`inferctl.pipeline.sweep_report`).
 from __future__ import annotations
 
 import json
+import logging
 import math
 import time
 import traceback
@@ -203,7 +204,8 @@ def _client(opts: SweepOptions) -> tuple[Client, LocalCluster | None]:
     if opts.scheduler:
         return Client(opts.scheduler), None
     cluster = LocalCluster(n_workers=max(1, int(opts.n_workers)), threads_per_worker=1,
-                           processes=True, dashboard_address=None, env=_WORKER_ENV)
+                           processes=True, dashboard_address=None, env=_WORKER_ENV,
+                           silence_logs=logging.ERROR)
     return Client(cluster), cluster
 
 

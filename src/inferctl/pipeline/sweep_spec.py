@@ -5,7 +5,8 @@ A sweep file has a ``[sweep]`` table and any of
 - ``[[sweep.axis]]`` with ``key`` (a dotted configuration key such as
   ``"twin.params.material.youngs_modulus_pa"``) and ``values``: the variants are the
   Cartesian product of all axes (``seeds = [...]`` adds the master seed as an axis);
-- ``[[sweep.variant]]`` with ``name`` and ``set`` (a table of dotted keys): one variant each.
+- ``[[sweep.variant]]`` with ``name`` and ``set`` (a table of dotted keys): one variant each
+  (listed variants come first, then the product).
 
 ``[sweep.base]`` holds dotted keys applied to every variant (e.g. a shorter experiment),
 ``sweep.config`` a base configuration file (relative to the sweep file).  Each variant is
@@ -36,6 +37,7 @@ from typing import Any
 
 from inferctl.errors import DataError
 from inferctl.pipeline.config import load_config
+from inferctl.pipeline.stages import twin_params
 
 __all__ = ["SweepSpec", "Variant", "load_sweep", "nested_overrides", "sweep_from_dict"]
 
@@ -192,7 +194,7 @@ def sweep_from_dict(data: Mapping[str, Any], *, root: Path | None = None) -> Swe
         raise DataError(f"sweep variant names must be unique; repeated: {dup}")
     for v in variants:
         try:
-            load_config(cfg_path, overrides=nested_overrides(v.overrides))
+            twin_params(load_config(cfg_path, overrides=nested_overrides(v.overrides)))
         except DataError as exc:
             raise DataError(f"sweep variant {v.name!r}: {exc}") from exc
     keys = list(dict.fromkeys(k for v in variants for k in v.values))
