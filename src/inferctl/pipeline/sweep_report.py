@@ -73,9 +73,11 @@ def _arrow(cols: list[str], rows: Sequence[dict[str, Any]]) -> pa.Table:
 
 
 def _figure(key: str, rows: Sequence[dict[str, Any]]) -> str | None:
-    xs = [r.get(key) for r in rows]
-    if not xs or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in xs):
+    rows = [r for r in rows
+            if isinstance(r.get(key), (int, float)) and not isinstance(r.get(key), bool)]
+    if not rows:
         return None
+    xs = [r[key] for r in rows]
     fig = Figure(figsize=(13, 3.0))
     axs = fig.subplots(1, 4)
     panels = (("ratio_truth", "ratio_truth", 3.0), ("j9_over_best", "J9 / best", 1.15),
