@@ -111,6 +111,12 @@ class ControlRelevantIdentification:
         Why the order was chosen.
     plant_model_frf : FrequencyResponse
         The model's ``[Gz; Gy]`` on the grid (Fig. 4.17).
+    order_restarted, order_non_monotone : tuple of int
+        Orders of the scan refitted from other starts, and those still worse than a lower
+        order (:class:`~inferctl.identify.order.OrderSelection`).
+    order_stop_reasons : tuple of str or None
+        Why Lawson's iteration stopped for each order of the scan (``"cap"``: iteration cap
+        reached while improving; ``None``: not fitted).
     """
 
     fit: CRFit
@@ -125,6 +131,9 @@ class ControlRelevantIdentification:
     order_stable: list[bool | None]
     order_reason: str
     plant_model_frf: FrequencyResponse
+    order_restarted: tuple[int, ...] = ()
+    order_non_monotone: tuple[int, ...] = ()
+    order_stop_reasons: tuple[str | None, ...] = ()
 
     @property
     def model(self) -> control.StateSpace:
@@ -350,8 +359,12 @@ def identify_control_relevant(
         orders, errs, stab, reason = (np.array([n]), np.array([fit.hinf_fit_error]),
                                       [fit.stable_under_K_exp], "fixed order")
     plant_frf = FrequencyResponse.from_system(fit.model, om, outputs=_OUTPUTS, inputs=("u",))
-    return ControlRelevantIdentification(fit, factors, De, Ne2, lcf, Ks, shaping, np.asarray(orders),
-                                         np.asarray(errs), list(stab), reason, plant_frf)
+    return ControlRelevantIdentification(
+        fit, factors, De, Ne2, lcf, Ks, shaping, np.asarray(orders), np.asarray(errs), list(stab),
+        reason, plant_frf, () if sel is None else sel.restarted,
+        () if sel is None else sel.non_monotone,
+        () if sel is None else tuple(None if int(k) not in sel.fits
+                                     else sel.fits[int(k)].stop_reason for k in sel.orders))
 
 
 def model_factors_shaped(

@@ -103,7 +103,10 @@ class CRFit:
     best_iteration : int
         Lawson iteration of the returned model (smallest max error).
     converged : bool
-        Lawson weights stopped changing (tolerance) or the fit is exact.
+        Lawson's iteration converged (weights or max error) or the fit is exact.
+    stop_reason : str
+        Why Lawson's iteration stopped (:class:`~inferctl.identify.lawson.LawsonResult`):
+        ``"cap"`` means ``n_lawson`` was reached while the max error still improved.
     closed_loop : ClosedLoopCheck or None
         Stability of the fitted ``Gy`` under ``K_exp`` (if ``K_exp`` was given).
     stable_under_K_exp : bool or None
@@ -140,6 +143,7 @@ class CRFit:
     basis: OrthonormalBasis
     coefficients: list[NDArray[np.float64]]
     hinf_polish_per_iteration: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+    stop_reason: str = "cap"
 
 
 def _closed_loop(
@@ -277,6 +281,7 @@ def fit_control_relevant(
         n_iter=res.n_iter,
         best_iteration=res.best_iteration,
         converged=res.converged,
+        stop_reason=res.stop_reason,
         closed_loop=cl,
         stable_under_K_exp=None if cl is None else cl.stable,
         basis=res.basis,

@@ -71,7 +71,12 @@ class LawsonResult:
     n_iter : int
         Lawson iterations run.
     converged : bool
-        The weights stopped changing or the data are reproduced.
+        The weights stopped changing, the max error stopped improving (``hinf_rtol`` over
+        ``patience`` iterations) or the data are reproduced.
+    stop_reason : str
+        ``"exact"``, ``"weights"`` (weights converged), ``"hinf"`` (max error converged),
+        ``"stalled"`` (no exponent lowers the max error), ``"diverged"`` or ``"cap"``
+        (``n_lawson`` reached while the max error still improved).
     sk_iterations : list of int
         SK steps per Lawson iteration.
     hinf_polish : ndarray
@@ -92,6 +97,7 @@ class LawsonResult:
     best_iteration: int
     n_iter: int
     converged: bool
+    stop_reason: str = "cap"
     sk_iterations: list[int] = field(default_factory=list)
     hinf_polish: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
 
@@ -175,6 +181,8 @@ def lawson_fit(
     cur_adm = admissible is None or admissible(cur.basis, cur.coefs)
     best, it_best, best_adm = cur, 1, cur_adm
     converged = cur.hinf <= o.exact_tol * scale
+    reason = "exact" if converged else "cap"
+    best_hist = [best.hinf]
     it = 1
     n_rejected = 0
     n_max = max(1, int(o.n_lawson))
@@ -191,10 +199,17 @@ def lawson_fit(
         trace.record(it, w, cur, step.n_sk)
         if cur_adm and (cur.hinf < best.hinf or not best_adm):
             best, it_best, best_adm = cur, it, True
+        best_hist.append(best.hinf)
+        p = max(1, int(o.patience))
         if cur.hinf <= o.exact_tol * scale or (ok and change_w < o.lawson_tol):
-            converged = True
+            converged, reason = True, "exact" if cur.hinf <= o.exact_tol * scale else "weights"
+        elif len(best_hist) > p and best_hist[-p - 1] - best_hist[-1] <= o.hinf_rtol * best_hist[-1]:
+            converged, reason = True, "hinf"  # the best max error no longer improves
         elif n_rejected >= o.max_rejected:
+            reason = "stalled"
             break  # stalled: no exponent lowers the max error; the polish takes over
+    if not np.isfinite(cur.hinf):
+        reason = "diverged"
     trace.close(it, w, cur)
     return LawsonResult(
         basis=best.basis,
@@ -211,5 +226,6 @@ def lawson_fit(
         best_iteration=it_best,
         n_iter=it,
         converged=converged,
+        stop_reason=reason,
         sk_iterations=trace.sk,
     )

@@ -69,6 +69,12 @@ class LawsonOptions:
         Relative floor ``w_k >= weight_floor max_j w_j`` on the Lawson weights.
     snapshots : tuple of int
         Iteration counts at which weights and errors are stored (Fig. 4.15, 4.16).
+    hinf_rtol : float
+        Convergence of the max error: stop when the best max error has improved by less
+        than this fraction over the last ``patience`` iterations (``n_lawson`` is then only
+        a safety cap; reaching it while still improving is reported as ``stop_reason="cap"``).
+    patience : int
+        Iterations over which ``hinf_rtol`` is judged.
     """
 
     n_lawson: int = 50
@@ -88,6 +94,8 @@ class LawsonOptions:
     basis_floor: float = 1e-8
     weight_floor: float = 1e-3
     snapshots: tuple[int, ...] = (4, 5, 15, 50)
+    hinf_rtol: float = 1e-3
+    patience: int = 8
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "snapshots", tuple(int(k) for k in self.snapshots))

@@ -9,7 +9,7 @@ factor of the best over the range, the point where more parameters stop paying
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import control
 import numpy as np
@@ -20,7 +20,7 @@ from inferctl.identify.crfactors import CRFactors
 from inferctl.identify.fit import CRFit, FitOptions, fit_control_relevant
 from inferctl.lti.frd import FrequencyResponse
 
-__all__ = ["OrderRule", "OrderSelection", "choose_order", "select_order"]
+__all__ = ["RESTARTS", "OrderRule", "OrderSelection", "choose_order", "select_order"]
 
 #: Errors below this fraction of the largest data factor count as equal (round-off level).
 _ROUNDOFF_FLOOR = 1e-9
@@ -37,10 +37,16 @@ class OrderRule:
         round-off floor of 1e-9 times the largest data factor); ``>= 1``.
     require_stable : bool
         Only orders whose fit is stabilized by ``K_exp`` are eligible (when ``K_exp`` is given).
+    monotone_tol : float
+        An order whose error exceeds ``(1 + monotone_tol)`` times the best error of the lower
+        orders is refitted from other starts (:data:`RESTARTS`) and the best fit kept: a model
+        of order ``n`` is one of order ``n + 1`` with a cancelling pole-zero pair, so more
+        parameters cannot fit worse at the optimum.
     """
 
     factor: float = 1.2
     require_stable: bool = True
+    monotone_tol: float = 0.05
 
     def __post_init__(self) -> None:
         if not self.factor >= 1:
@@ -66,6 +72,10 @@ class OrderSelection:
         Why it was selected.
     fits : dict[int, CRFit]
         The fits, by order.
+    restarted : tuple of int
+        Orders refitted from other starts because they fitted worse than a lower order.
+    non_monotone : tuple of int
+        Orders still worse than a lower order after the restarts.
     """
 
     orders: NDArray[np.int_]
@@ -74,6 +84,27 @@ class OrderSelection:
     chosen_order: int
     reason: str
     fits: dict[int, CRFit]
+    restarted: tuple[int, ...] = ()
+    non_monotone: tuple[int, ...] = ()
+
+
+#: Other starts of a refit (changes of the Lawson options): a gentler exponent, extra SK
+#: candidates in the warm-started iterations, and both with twice the iterations.
+RESTARTS: tuple[dict[str, float], ...] = (
+    {"exponent": 0.5},
+    {"max_sk_inner": 5},
+    {"exponent": 0.5, "max_sk_inner": 5, "n_lawson_factor": 2.0},
+)
+
+
+def _restart_options(options: FitOptions | None, change: dict[str, float]) -> FitOptions:
+    o = FitOptions() if options is None else options
+    kw: dict[str, float | int] = {k: v for k, v in change.items() if k != "n_lawson_factor"}
+    if "max_sk_inner" in kw:
+        kw["max_sk_inner"] = int(kw["max_sk_inner"])
+    if "n_lawson_factor" in change:
+        kw["n_lawson"] = int(o.lawson.n_lawson * change["n_lawson_factor"])
+    return replace(o, lawson=replace(o.lawson, **kw))  # type: ignore[arg-type]
 
 
 def choose_order(
@@ -167,6 +198,12 @@ def select_order(
     stab: list[bool | None] = []
     fits: dict[int, CRFit] = {}
     failures: list[str] = []
+    restarted: list[int] = []
+    non_mono: list[int] = []
+
+    def eligible(f: CRFit) -> bool:
+        return not (r.require_stable and f.stable_under_K_exp is False)
+
     for i, n in enumerate(ords):
         try:
             f = fit_control_relevant(factors, De, Ne2, V2, order=int(n), options=options, K_exp=K_exp,
@@ -175,10 +212,27 @@ def select_order(
             failures.append(f"order {n}: {exc}")
             stab.append(None)
             continue
+        lower = float(np.min(errs[:i])) if i else np.inf
+        err = f.hinf_fit_error if eligible(f) else np.inf
+        if np.isfinite(lower) and err > (1 + r.monotone_tol) * lower:
+            restarted.append(int(n))
+            for change in RESTARTS:  # best of several starts
+                try:
+                    g = fit_control_relevant(factors, De, Ne2, V2, order=int(n),
+                                             options=_restart_options(options, change),
+                                             K_exp=K_exp, shaping=shaping,
+                                             output_names=output_names)
+                except DataError:
+                    continue
+                if eligible(g) and g.hinf_fit_error < err:
+                    f, err = g, g.hinf_fit_error
+                if err <= (1 + r.monotone_tol) * lower:
+                    break
+            if err > (1 + r.monotone_tol) * lower:
+                non_mono.append(int(n))
         fits[int(n)] = f
         stab.append(f.stable_under_K_exp)
-        if not (r.require_stable and f.stable_under_K_exp is False):
-            errs[i] = f.hinf_fit_error
+        errs[i] = err
         if progress is not None:
             progress(i + 1, ords.size + 1)
     if not np.any(np.isfinite(errs)):
@@ -187,4 +241,7 @@ def select_order(
     # the rule from preferring order n+1 over n for 8e-13 against 1.1e-12 on exact data
     floor = _ROUNDOFF_FLOOR * float(np.max(np.abs(factors.data.data)))
     i, reason = choose_order(ords, errs, stab, r, floor=floor)
-    return OrderSelection(ords, errs, stab, int(ords[i]), reason, fits)
+    if non_mono:
+        reason += f"; orders {non_mono} fit worse than a lower order even after restarts"
+    return OrderSelection(ords, errs, stab, int(ords[i]), reason, fits, tuple(restarted),
+                          tuple(non_mono))

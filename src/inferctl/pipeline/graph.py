@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from inferctl.errors import DataError
 from inferctl.pipeline.stage import Stage
+from inferctl.pipeline.stage_checks import CHECKS
 from inferctl.pipeline.stage_control import BEST, FEM_DESIGN, NOMINAL
 from inferctl.pipeline.stage_experiment import EXPERIMENT, WEIGHTS
 from inferctl.pipeline.stage_identification import IDENTIFICATION
@@ -31,6 +32,7 @@ STAGES: tuple[Stage, ...] = (
     IDENTIFICATION,
     BEST,
     NOMINAL,
+    CHECKS,
 )
 
 

@@ -79,8 +79,12 @@ def identification_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, 
         "equiripple_freqs_hz": fit.equiripple_freqs_hz,
         "n_equiripple_1pct": int(fit.n_equiripple_1pct),
         "stable_under_K_exp": fit.stable_under_K_exp,
+        "lawson_stop_reason": fit.stop_reason,
         "order_selection": {"orders": ident.orders, "hinf_fit_error": ident.order_errors,
-                            "stable_under_K_exp": ident.order_stable, "reason": ident.order_reason},
+                            "stable_under_K_exp": ident.order_stable, "reason": ident.order_reason,
+                            "restarted": list(ident.order_restarted),
+                            "non_monotone": list(ident.order_non_monotone),
+                            "lawson_stop_reasons": list(ident.order_stop_reasons)},
         "freqs_hz": f,
         "sigma_final": fit.sigma,
     }
@@ -100,7 +104,7 @@ def identification_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, 
 
 
 IDENTIFICATION = Stage(
-    name="identification", version="1", label="control-relevant identification", thesis="Ch. 4",
+    name="identification", version="2", label="control-relevant identification", thesis="Ch. 4",
     what="control-relevant coprime factors (eq. 4.8) from the closed-loop FRF, RMFD fit by SK + "
          "Gauss-Newton inside Lawson's iteration (eq. 4.10) on an orthonormal polynomial basis, "
          "order scan",

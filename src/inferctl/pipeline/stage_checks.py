@@ -1,0 +1,199 @@
+"""Stage ``checks``: the run's warnings, so that no step fails silently (issue 12).
+
+Each check reads the frozen results of the stages before it and yields a warning with a
+code; ``results.json`` gets ``warnings`` (a list of ``{"code", "stage", "message"}``) and
+the report a section listing them.  Codes:
+
+``kexp_low_margin``
+    ``K_exp``'s margins on the identification FRF are below the ``[kexp]`` minima.
+``kexp_adapted``
+    The safe tuning lowered the ``K_exp`` gain or moved its corners (:mod:`inferctl.design.kexp_safe`).
+``kexp_pilot_retried``
+    A pilot was unbounded or not periodic and was rerun at a lower gain.
+``orders_dropped``
+    Orders of the scan whose fit is not stabilized by ``K_exp`` were excluded.
+``order_scan_not_monotone``
+    Orders still fitting worse than a lower order after the restarts.
+``lawson_cap``
+    Lawson's iteration stopped at its cap while the max error still improved.
+``unstable_on_twin``
+    A designed controller does not stabilize the twin (its criterion on the truth is then
+    not a performance number).
+``model_truth_disagreement``
+    ``J9(K4_NP)/J9(K9_NP)`` on the model and on the twin's exact FRF differ by more than 25 %.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from inferctl.design.kexp_safe import margins_ok
+from inferctl.pipeline.config import RunConfig
+from inferctl.pipeline.stage import Stage, StageInputs
+from inferctl.report.document import Section, Table
+
+__all__ = ["CHECKS", "RunWarning", "collect_warnings", "warnings_results", "warnings_section"]
+
+#: Relative disagreement of the model's and the truth's J9 ratio that raises a warning.
+_RATIO_TOL = 0.25
+
+
+@dataclass(frozen=True)
+class RunWarning:
+    """One warning of the run.
+
+    Attributes
+    ----------
+    code : str
+        Machine-readable code (module docstring).
+    stage : str
+        The stage it concerns.
+    message : str
+        What happened, with the numbers.
+    """
+
+    code: str
+    stage: str
+    message: str
+
+
+def _kexp_warnings(up: Mapping[str, Any]) -> list[RunWarning]:
+    out = []
+    kx, m = up["kexp"], up["kexp_margins"].from_frf
+    if not margins_ok(m, kx.limits):
+        out.append(RunWarning("kexp_low_margin", "kexp_margins", (
+            f"K_exp margins on the identification FRF: {m.gain_margin_db:.2f} dB, "
+            f"{m.phase_margin_deg:.1f} deg, max |S| {m.modulus_margin_db:.2f} dB; minima "
+            f"{kx.limits.min_gain_margin_db} dB, {kx.limits.min_phase_margin_deg} deg, max |S| "
+            f"{kx.limits.max_sensitivity_db} dB")))
+    t = kx.tuning
+    if t is not None and (t.gain_factor < 1 or t.corners_adapted):
+        out.append(RunWarning("kexp_adapted", "kexp", (
+            f"K_exp adapted to the measured delay of {kx.delay_samples:.2f} samples beyond the "
+            f"model: gain x{t.gain_factor:.3g}, corners fp {t.kexp.params.fp_hz:.4g} Hz, fr "
+            f"{t.kexp.params.fr_hz:.4g} Hz, crossover {t.kexp.crossover_hz:.3g} Hz")))
+    if len(kx.attempts) > 1:
+        out.append(RunWarning("kexp_pilot_retried", "kexp", (
+            f"{len(kx.attempts) - 1} pilot(s) unbounded or not periodic; the pilot ran at "
+            f"x{kx.attempts[-1].gain_factor:.3g} of the model-tuned gain")))
+    return out
+
+
+def _ident_warnings(up: Mapping[str, Any]) -> list[RunWarning]:
+    out = []
+    ident = up["identification"]
+    dropped = [int(n) for n, s in zip(ident.orders, ident.order_stable, strict=True) if s is False]
+    if dropped:
+        out.append(RunWarning("orders_dropped", "identification",
+                              f"orders {dropped} of the scan are not stabilized by K_exp and were "
+                              f"excluded; the chosen order is {int(ident.fit.order)}"))
+    if ident.order_non_monotone:
+        out.append(RunWarning("order_scan_not_monotone", "identification",
+                              f"orders {list(ident.order_non_monotone)} fit worse than a lower "
+                              "order even after restarts"))
+    capped = [int(n) for n, r in zip(ident.orders, ident.order_stop_reasons, strict=False)
+              if r == "cap"]
+    if ident.fit.stop_reason == "cap":
+        capped.append(int(ident.fit.order))
+    if capped:
+        out.append(RunWarning("lawson_cap", "identification",
+                              f"Lawson's iteration reached its cap while still improving for "
+                              f"order(s) {sorted(set(capped))} (the final fit is marked last)"))
+    return out
+
+
+def _ratio(j: Mapping[str, Any]) -> float:
+    a, b = j.get("K4_NP", {}).get("J9"), j.get("K9_NP", {}).get("J9")
+    return float(a / b) if a is not None and b else float("nan")
+
+
+def _nominal_warnings(up: Mapping[str, Any]) -> list[RunWarning]:
+    out = []
+    st = up["nominal"]
+    bad = sorted(k for k, s in st.stable_on_twin.items() if not s)
+    if bad:
+        out.append(RunWarning("unstable_on_twin", "nominal",
+                              f"controllers {bad} do not stabilize the twin; their J on the truth is "
+                              "not a performance number"))
+    rm, rt = _ratio(st.J_model), _ratio(st.J_truth)
+    if np.isfinite(rm) and np.isfinite(rt) and abs(rm - rt) > _RATIO_TOL * abs(rt):
+        out.append(RunWarning("model_truth_disagreement", "nominal",
+                              f"J9(K4_NP)/J9(K9_NP) is {rm:.3g} on the model but {rt:.3g} on the "
+                              "twin's exact FRF"))
+    return out
+
+
+def collect_warnings(up: Mapping[str, Any]) -> tuple[RunWarning, ...]:
+    """Run every check on the upstream stage results.
+
+    Parameters
+    ----------
+    up : Mapping
+        Results of ``kexp``, ``kexp_margins``, ``identification`` and ``nominal``.
+
+    Returns
+    -------
+    tuple of RunWarning
+        The warnings, in stage order.
+    """
+    return (*_kexp_warnings(up), *_ident_warnings(up), *_nominal_warnings(up))
+
+
+def _compute(inp: StageInputs) -> tuple[RunWarning, ...]:
+    return collect_warnings(inp.up)
+
+
+def warnings_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
+    """``results.json``: ``warnings``, a list of ``{"code", "stage", "message"}``.
+
+    Parameters
+    ----------
+    cfg : RunConfig
+        Unused.
+    out : Mapping
+        Stage results; reads ``out["checks"]``.
+
+    Returns
+    -------
+    dict
+        ``{"warnings": [...]}``.
+    """
+    return {"warnings": [{"code": w.code, "stage": w.stage, "message": w.message}
+                         for w in out["checks"]]}
+
+
+def warnings_section(results: Mapping[str, Any]) -> Section:
+    """Report section listing the warnings of the run.
+
+    Parameters
+    ----------
+    results : Mapping
+        ``results.json`` data; reads ``warnings``.
+
+    Returns
+    -------
+    Section
+        The section.
+    """
+    s = Section("Warnings")
+    ws = results.get("warnings") or []
+    if not ws:
+        s.text("No check raised a warning.")
+        return s
+    s.table(Table("Checks that did not pass", ("code", "stage", "message"),
+                  tuple((w["code"], w["stage"], w["message"]) for w in ws)))
+    return s
+
+
+CHECKS = Stage(
+    name="checks", version="1", label="checks and warnings", thesis="Ch. 4-5 (diagnostics)",
+    what="warnings with codes: K_exp margins below the minima or adapted, orders dropped, order "
+         "scan not monotone, Lawson cap reached, controllers unstable on the twin, model and "
+         "truth disagreeing",
+    needs=("kexp", "kexp_margins", "identification", "nominal"), config=(),
+    compute=_compute, results=warnings_results, report=warnings_section, cached=False,
+)
