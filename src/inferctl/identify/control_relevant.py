@@ -50,7 +50,7 @@ _OUTPUTS = ("z", "y")
 
 
 def _scan_default() -> FitOptions:
-    return FitOptions(lawson=LawsonOptions(n_lawson=20))
+    return FitOptions(lawson=LawsonOptions(n_lawson=50))
 
 
 @dataclass(frozen=True)
@@ -65,7 +65,8 @@ class IdentificationOptions:
     fit : FitOptions
         Options of the final fit (thesis: 50 Lawson iterations).
     scan : FitOptions
-        Options of the fits of the order scan (default 20 Lawson iterations each).
+        Options of the fits of the order scan (default: at most 50 Lawson iterations each, stopped
+        by the convergence test of :class:`~inferctl.identify.lawson_update.LawsonOptions`).
     rule : OrderRule
         Order-selection rule (factor 1.2 of the best error, stabilized by ``K_exp``).
     """

@@ -127,7 +127,7 @@ def _short(key: str) -> str:
 
 def _label(values: Mapping[str, Any]) -> str:
     text = "_".join(f"{_short(k)}={v}" for k, v in values.items()) or "base"
-    return re.sub(r"[^A-Za-z0-9=._-]+", "-", text)[:120]
+    return re.sub(r"[^A-Za-z0-9=.+_-]+", "-", text)[:120]
 
 
 def _table(obj: Any, where: str) -> dict[str, Any]:
@@ -180,7 +180,7 @@ def sweep_from_dict(data: Mapping[str, Any], *, root: Path | None = None) -> Swe
         if not isinstance(v, dict) or "name" not in v:
             raise DataError(f"sweep.variant[{i}] needs a 'name' and a 'set' table")
         vals = _table(v.get("set"), f"sweep.variant[{i}].set")
-        variants.append(Variant(re.sub(r"[^A-Za-z0-9=._-]+", "-", str(v["name"])), vals,
+        variants.append(Variant(re.sub(r"[^A-Za-z0-9=.+_-]+", "-", str(v["name"])), vals,
                                 {**base, **vals}))
     if axes:
         for combo in itertools.product(*(vals for _, vals in axes)):
