@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
+from identify_support import make_case
 
 from inferctl.identify import FitOptions, LawsonOptions, control_relevant_factors, select_order
 from inferctl.identify.fit import fit_control_relevant
 from inferctl.lti.frd import FrequencyResponse
-
-from identify_support import make_case
 
 COARSE = make_case(np.arange(1.0, 500.0, 3.0))
 
@@ -57,7 +56,8 @@ def test_order_scan_is_monotone():
     e = sel.hinf_fit_error
     assert np.isfinite(e[0])
     for i in range(1, e.size):
-        assert e[i] <= 1.05 * np.min(e[:i]) or int(sel.orders[i]) in sel.non_monotone
+        assert (e[i] <= 1.05 * np.min(e[:i]) or int(sel.orders[i]) in sel.non_monotone
+                or sel.stable_under_K_exp[i] is None)  # None: the fit itself failed
     assert set(sel.non_monotone) <= set(sel.restarted)
     assert [int(o) for o, s in zip(sel.orders, sel.stable_under_K_exp, strict=True)
-            if s is False] == [int(o) for o, x in zip(sel.orders, e, strict=True) if np.isinf(x)]
+            if s is not True] == [int(o) for o, x in zip(sel.orders, e, strict=True) if np.isinf(x)]
