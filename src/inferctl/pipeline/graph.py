@@ -33,8 +33,8 @@ STAGES: tuple[Stage, ...] = (
     IDENTIFICATION,
     BEST,
     NOMINAL,
-    VALIDATION,
     CHECKS,
+    VALIDATION,
 )
 
 
