@@ -302,11 +302,12 @@ def check_pilot(u: NDArray[np.float64], y: NDArray[np.float64], period_samples: 
 
 
 def estimate_delay_samples(gy: FrequencyResponse, gy_model: control.LTI, ts_s: float, *,
-                           band_hz: tuple[float, float] = (12.0, 30.0)) -> float:
+                           band_hz: tuple[float, float] = (12.0, 22.0)) -> float:
     """Delay of the measured ``Gy`` relative to a delay-free model, in samples.
 
     The slope of the unwrapped phase of ``Gy_measured / Gy_model`` over ``band_hz`` (between
-    the suspension and the first flexible mode of the beam), by least squares.
+    the suspension and the first flexible mode of the beam, 12-22 Hz: a band reaching the
+    35 Hz mode gives -6.9 samples on the twin with E -20 %), by least squares.
 
     Parameters
     ----------
