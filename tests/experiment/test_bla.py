@@ -20,7 +20,8 @@ from inferctl.experiment.bla import (
     run_bla_experiments,
 )
 from inferctl.pipeline.config import load_config
-from inferctl.pipeline.stages import build_twin, kexp_params, multisine_spec
+from inferctl.pipeline.kexp_steps import kexp_params
+from inferctl.pipeline.stages import build_twin, multisine_spec
 
 M, P, NT = 8, 1190, 10  # the thesis's 1200 s experiment, 8 phase realizations
 

@@ -19,7 +19,8 @@ import inferctl.cli.main as cli
 from inferctl.errors import InferctlError
 from inferctl.pipeline.config import RunConfig, default_config, load_config
 from inferctl.pipeline.config_schema import KEYS, _twin_scalars
-from inferctl.pipeline.stages import kexp_params, seed_for, twin_params
+from inferctl.pipeline.kexp_steps import kexp_params
+from inferctl.pipeline.stages import seed_for, twin_params
 
 _DEFAULTS = default_config()
 _PATHS = sorted({*KEYS, *(f"twin.params.{k}" for k in _twin_scalars()),

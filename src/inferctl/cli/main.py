@@ -27,6 +27,8 @@ from inferctl.pipeline.run import RunInterrupted, run_pipeline
 from inferctl.pipeline.stage_plan import plan_experiments, simulate_plan
 from inferctl.pipeline.stages import build_twin, engineer_model_stage
 from inferctl.pipeline.store import DEFAULT_CACHE_MAX_MB, cache_size_bytes, prune_cache
+from inferctl.pipeline.sweep import SweepOptions, run_sweep
+from inferctl.pipeline.sweep_spec import load_sweep
 
 __all__ = ["EXIT_CODES", "main"]
 
@@ -53,6 +55,7 @@ and controlled for the unmeasured point z = s2.
   inferctl plan         write the experiments for your own setup (signals, K_exp, manifest)
 
   inferctl cache        show or prune the stage cache of an output folder
+  inferctl sweep        run variants of the configuration in parallel (Dask), with a summary
 
 Run 'inferctl <command> --help' for the options of each command.
 """
@@ -155,7 +158,41 @@ def _build_parser() -> argparse.ArgumentParser:
     cache.add_argument("--out", type=Path, default=Path("out"), help="output folder (default: ./out)")
     cache.add_argument("--max-mb", default=None, metavar="MB",
                        help="keep the most recently used entries up to this size")
+    _add_sweep_parser(sub, parser)
     return parser
+
+
+def _add_sweep_parser(sub: Any, parser: argparse.ArgumentParser) -> None:
+    sw = sub.add_parser(
+        "sweep", help="run variants of the configuration in parallel on Dask",
+        **_help(parser, description="Run every variant of a sweep TOML (a product of [[sweep.axis]] "
+                "values and seeds, or a list of [[sweep.variant]]; format in docs/SWEEP.md) as the "
+                "normal pipeline, each in OUT/variants/NAME with its own cache, on a Dask cluster. "
+                "Failures are recorded per variant; finished variants are skipped on a second run. "
+                "Writes OUT/summary.csv, OUT/summary.parquet and OUT/sweep.html."))
+    _common(sw)
+    sw.add_argument("sweep_file", type=Path, help="the sweep TOML")
+    sw.add_argument("--out", type=Path, default=Path("out-sweep"), help="output folder")
+    sw.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                    help="address of an existing Dask scheduler (default: a local cluster)")
+    sw.add_argument("--workers", type=int, default=2, help="workers of the local cluster")
+    sw.add_argument("--no-resume", action="store_true", help="rerun finished variants")
+    sw.add_argument("--retry-failed", action="store_true", help="rerun variants that failed")
+    sw.add_argument("--until", choices=stage_names(), default=None, metavar="STAGE",
+                    help="last stage of every variant")
+    sw.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    spec = load_sweep(args.sweep_file)
+    res = run_sweep(spec, args.out, SweepOptions(
+        scheduler=args.scheduler, n_workers=args.workers, resume=not args.no_resume,
+        retry_failed=args.retry_failed, until=args.until, progress=not args.quiet))
+    n_bad = sum(r.get("status") != "ok" for r in res.rows)
+    sys.stdout.write(f"variants: {len(res.rows)} ({len(res.skipped)} skipped as finished, "
+                     f"{n_bad} failed)\nsummary: {res.csv_path}\n         {res.parquet_path}\n"
+                     f"report:  {res.report_path}\n")
+    return 0
 
 
 def _add_plan_parser(sub: Any, parser: argparse.ArgumentParser) -> None:
@@ -301,7 +338,7 @@ def _cmd_cache(args: argparse.Namespace) -> int:
 
 _HANDLERS: dict[str, Callable[[argparse.Namespace], int]] = {
     "run": _cmd_run, "config": _cmd_config, "twin": _cmd_twin, "cache": _cmd_cache,
-    "plan": _cmd_plan}
+    "plan": _cmd_plan, "sweep": _cmd_sweep}
 
 
 def _fail(args: argparse.Namespace, exc: BaseException, code: int, text: str) -> int:

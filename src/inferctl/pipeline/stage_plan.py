@@ -33,14 +33,8 @@ from inferctl.experiment.plan import (
 )
 from inferctl.experiment.protocol import RecordedPlant, load_record, save_record
 from inferctl.pipeline.config import RunConfig
-from inferctl.pipeline.stages import (
-    engineer_model_stage,
-    kexp_params,
-    kexp_stage,
-    multisine_spec,
-    seed_for,
-    twin_params,
-)
+from inferctl.pipeline.kexp_steps import kexp_params, kexp_stage
+from inferctl.pipeline.stages import engineer_model_stage, multisine_spec, seed_for, twin_params
 from inferctl.plant.twin import DigitalTwin
 from inferctl.report.export import SIGN_CONVENTION, export_controllers
 

@@ -35,6 +35,7 @@ from inferctl.experiment.multisine import Multisine
 from inferctl.experiment.protocol import Plant
 from inferctl.lti.frd import FrequencyResponse
 from inferctl.pipeline.config import RunConfig
+from inferctl.pipeline.kexp_steps import KexpStage, kexp_stage
 from inferctl.pipeline.progress import fraction_progress
 from inferctl.pipeline.stage import Stage, StageInputs
 from inferctl.pipeline.stage_recorded_control import model_stages
@@ -46,9 +47,7 @@ from inferctl.pipeline.stage_recorded_report import (
 from inferctl.pipeline.stage_validation import ValidationStage, compute_validation
 from inferctl.pipeline.stages import (
     EngineerModel,
-    KexpStage,
     engineer_model_stage,
-    kexp_stage,
     multisine_spec,
     seed_for,
 )

@@ -1,4 +1,4 @@
-"""Plant, K_exp and experiment steps of the pipeline (thesis Ch. 2, Sec. 2.2, 4.5.2).
+"""Plant and experiment steps of the pipeline (thesis Ch. 2, Sec. 2.2, 4.5.2).
 
 Functions from the configuration and upstream results to frozen result objects; the stage
 modules (``stage_*.py``) wire them into the graph of :mod:`inferctl.pipeline.graph`.
@@ -7,17 +7,15 @@ Frequencies in the configuration are in Hz; the functions convert to rad/s.
 
 from __future__ import annotations
 
-import dataclasses
 import zlib
 from dataclasses import dataclass, replace
-from typing import Any, cast
+from typing import Any
 
 import control
 import numpy as np
 from numpy.typing import NDArray
 
-from inferctl.design.kexp import ExperimentalController, design_kexp
-from inferctl.design.weights import LeadLagIntegrator
+from inferctl.design.kexp import ExperimentalController
 from inferctl.errors import DataError
 from inferctl.experiment.datasets import MultisineSpec, run_experiment
 from inferctl.experiment.frf import ClosedLoopFRF
@@ -26,18 +24,16 @@ from inferctl.lti.frd import FrequencyResponse
 from inferctl.pipeline.config import RunConfig
 from inferctl.plant.fem import engineer_model, engineer_modes_hz
 from inferctl.plant.twin import DigitalTwin, TwinParams
+from inferctl.plant.twin_config import twin_params_from_mapping
 
 __all__ = [
     "EngineerModel",
     "FrfAccuracy",
     "IdentificationExperiment",
-    "KexpStage",
     "build_twin",
     "engineer_model_stage",
     "frf_accuracy",
     "identification_experiment",
-    "kexp_params",
-    "kexp_stage",
     "multisine_spec",
     "seed_for",
     "truth_grid_rad_s",
@@ -83,8 +79,10 @@ def twin_params(cfg: RunConfig) -> TwinParams:
     Parameters
     ----------
     cfg : RunConfig
-        Reads ``[twin]``: ``noise``, ``nonlinearity`` and ``params`` (scalar fields of
-        :class:`TwinParams`).
+        Reads ``[twin]``: ``noise``, ``nonlinearity`` and ``params`` (every field of
+        :class:`TwinParams`, ``material`` and ``geometry`` as sub-tables; checked by
+        :func:`~inferctl.plant.twin_config.twin_params_from_mapping`, documented by
+        :func:`~inferctl.plant.twin_config.twin_param_docs`).
 
     Returns
     -------
@@ -94,20 +92,11 @@ def twin_params(cfg: RunConfig) -> TwinParams:
     Raises
     ------
     DataError
-        For an unknown or non-scalar parameter or a non-numeric value.
+        For an unknown key, a wrong type, a value out of range or a list of the wrong length
+        (the message names the key).
     """
     sec = cfg.section("twin")
-    p = TwinParams()
-    fields = {f.name: f for f in dataclasses.fields(TwinParams)}
-    for key, val in sec.get("params", {}).items():
-        default = getattr(p, key, None)
-        if key not in fields or not isinstance(default, (int, float)) or isinstance(default, bool):
-            scalars = sorted(k for k in fields if isinstance(getattr(p, k), (int, float)))
-            raise DataError(f"twin.params.{key} is not a scalar parameter of the twin; "
-                            f"scalar parameters are {scalars}")
-        if isinstance(val, bool) or not isinstance(val, (int, float)):
-            raise DataError(f"twin.params.{key} must be a number, got {val!r}")
-        p = replace(p, **cast(dict[str, Any], {key: type(default)(val)}))
+    p = twin_params_from_mapping(sec.get("params", {}))
     if not sec["noise"]:
         p = replace(p, quantization_m=0.0, noise_std_m=0.0, drift_std_m=0.0)
     if not sec["nonlinearity"]:
@@ -188,86 +177,6 @@ def multisine_spec(cfg: RunConfig, ts_s: float) -> MultisineSpec:
         rms=ex["rms_a"],
         phases=ex["phases"],
     )
-
-
-@dataclass(frozen=True, eq=False)
-class KexpStage:
-    """Experimental controller tuned on a pilot experiment (Sec. 4.5.2, eq. 4.19).
-
-    Attributes
-    ----------
-    kexp : ExperimentalController
-        ``K_exp`` with its gain set for the first crossover at ``crossover_hz`` on the pilot FRF.
-    kexp_model : ExperimentalController
-        The same controller tuned on the engineer's model (used to run the pilot).
-    pilot_plant : FrequencyResponse
-        Plant FRF of the pilot experiment.
-    pilot_periods : int
-        Periods of the pilot experiment.
-    """
-
-    kexp: ExperimentalController
-    kexp_model: ExperimentalController
-    pilot_plant: FrequencyResponse
-    pilot_periods: int
-
-
-def kexp_params(cfg: RunConfig) -> LeadLagIntegrator:
-    """Corner frequencies of ``K_exp`` from the ``[kexp]`` section (gain set later).
-
-    Parameters
-    ----------
-    cfg : RunConfig
-        Reads ``[kexp]``.
-
-    Returns
-    -------
-    LeadLagIntegrator
-        Unit-gain ``K_exp``.
-    """
-    k = cfg.section("kexp")
-    return LeadLagIntegrator(gain=1.0, fz_hz=k["fz_hz"], fp_hz=k["fp_hz"], fi_hz=k["fi_hz"],
-                             fr_hz=k["fr_hz"])
-
-
-def kexp_stage(cfg: RunConfig, twin: DigitalTwin, fem: EngineerModel, *, pilot_periods: int = 24,
-               progress: Any = None) -> KexpStage:
-    """Tune ``K_exp``: first on the engineer's model, then on the FRF of a short pilot run.
-
-    The thesis tuned ``K_exp`` by loop shaping on the measured FRF (Sec. 4.5.2).  A first
-    FRF needs a stabilizing controller, so the pilot runs with the gain from the FEM model;
-    the gain is then set from the pilot FRF so that the first crossover of ``|Gy K|`` is at
-    ``crossover_hz`` (11 Hz).
-
-    Parameters
-    ----------
-    cfg : RunConfig
-        Reads ``[kexp]``, ``[experiment]`` and the seed.
-    twin : DigitalTwin
-        The plant of the pilot run.
-    fem : EngineerModel
-        The engineer's model (first tuning).
-    pilot_periods : int
-        Periods of the pilot experiment.
-    progress : callable, optional
-        ``progress(message, fraction_done)``.
-
-    Returns
-    -------
-    KexpStage
-        The tuned controller, the one tuned on the model, and the pilot FRF.
-    """
-    params = kexp_params(cfg)
-    fc = cfg.section("kexp")["crossover_hz"]
-    k_model = design_kexp(fem.sys[1, 0], params=params, crossover_hz=fc, ts_s=twin.ts_s)
-    spec = multisine_spec(cfg, twin.ts_s)
-    ms = spec.design(seed_for(cfg, "pilot_phases"))
-    ntr = int(cfg.section("experiment")["n_transient_periods"])
-    res = run_experiment(twin, k_model.K_discrete, ms, n_periods=pilot_periods, n_transient=ntr,
-                         seed=seed_for(cfg, "pilot_noise"), progress=progress)
-    gy = res.frf.plant["y", "u"]
-    k_frf = design_kexp(gy, params=params, crossover_hz=fc, ts_s=twin.ts_s)
-    return KexpStage(k_frf, k_model, res.frf.plant, pilot_periods)
 
 
 @dataclass(frozen=True)
