@@ -5,6 +5,7 @@ Every case of issue 11's list runs through ``main`` and must exit with the docum
 messages are the schema's (tests/pipeline/test_config_schema.py).
 """
 
+import dataclasses
 import os
 import signal
 import subprocess
@@ -15,7 +16,10 @@ from pathlib import Path
 
 import pytest
 
+import inferctl.cli.main as cli
+import inferctl.pipeline.run as run_module
 from inferctl.cli.main import EXIT_CODES, main
+from inferctl.pipeline import graph, outputs
 
 SRC = str(Path(__file__).resolve().parents[2] / "src")
 
@@ -124,8 +128,6 @@ def test_out_is_a_file_or_unwritable(tmp_path, capsys, monkeypatch):
     ro.mkdir()
     ro.chmod(0o555)
     if os.geteuid() == 0:  # root writes anyway: simulate the kernel's refusal
-        from inferctl.pipeline import outputs
-
         def refuse(*_a, **_k):
             raise PermissionError(13, "Permission denied")
 
@@ -141,8 +143,6 @@ def test_debug_shows_the_traceback(capsys):
 
 
 def test_internal_error_is_one_line_exit_70(monkeypatch, capsys):
-    import inferctl.cli.main as cli
-
     def boom(_args):
         raise ZeroDivisionError("division by zero")
 
@@ -153,12 +153,14 @@ def test_internal_error_is_one_line_exit_70(monkeypatch, capsys):
 
 
 def test_interrupt_in_process_names_the_stage(monkeypatch, tmp_path, capsys):
-    import inferctl.pipeline.stage_kexp as sk
-
     def interrupted(*_a, **_k):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(sk, "kexp_stage", interrupted)
+    # the graph's own K_exp stage, with a compute that is interrupted (a patched module name
+    # would not reach a Stage record that already holds its function)
+    stages = tuple(dataclasses.replace(s, compute=interrupted) if s.name == "kexp" else s
+                   for s in graph.STAGES)
+    monkeypatch.setattr(run_module, "stages_until", lambda until: graph.stages_until(until, stages))
     assert main(["run", "--out", str(tmp_path / "o"), "--until", "kexp"]) == 130
     err = _err(capsys)
     assert "inferctl run: interrupted during K_exp: pilot experiment and tuning; cached stages kept" in err

@@ -23,6 +23,7 @@ import numpy as np
 import pytest
 
 import inferctl.pipeline.run as run_mod
+from inferctl.cli.main import main
 from inferctl.pipeline.config import load_config
 from inferctl.pipeline.outputs import (
     OutputError,
@@ -162,8 +163,6 @@ def test_second_run_stops_naming_the_first_runs_pid(fake_graph, tmp_path):
         assert holder.stdout.readline().strip() == "locked"
         with pytest.raises(OutputError, match=rf"in use by another inferctl run \(pid {holder.pid}\)"):
             _run(out, 1)
-        from inferctl.cli.main import main
-
         assert main(["run", "--out", str(out), "--quiet"]) == 4
     finally:
         holder.kill()
@@ -187,8 +186,6 @@ def test_cache_cap_and_prune(fake_graph, tmp_path, capsys):
     assert len(removed) == 3
     assert len(list((out / "cache").glob("*.pkl"))) == 2
     assert last.run_id
-    from inferctl.cli.main import main
-
     assert main(["cache", "prune", "--out", str(out)]) == 0
     left = list((out / "cache").glob("*.pkl"))
     assert len(left) == 1 and "removed 1 entries" in capsys.readouterr().out

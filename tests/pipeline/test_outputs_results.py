@@ -1,7 +1,8 @@
 """results.json against the packaged JSON Schema, and the report's figure fixes (issue 11).
 
 The run is the default configuration shortened (40 s experiment, fixed order 9, no order
-scan, 6 Lawson iterations, 40-period validation sets) so that it takes seconds; it has every section and figure of the
+scan, 6 Lawson iterations, 40-period validation sets) so that it takes seconds; it has every
+section and figure of the
 default run (the schema was also checked against a full default run: 0 errors).
 """
 
