@@ -10,21 +10,3 @@ def pytest_terminal_summary(terminalreporter):
         for what, n in FOUND.most_common():
             terminalreporter.write_line(f"  {n:6d}  {what}")
 
-
-import pytest  # noqa: E402
-
-import inferctl.cli.main as _cli  # noqa: E402
-from inferctl.pipeline.run import RunResult  # noqa: E402
-
-
-@pytest.fixture(scope="session")
-def monkeypatch_session():
-    """Stub ``run_pipeline`` in the CLI: the fuzz checks validation, never computes."""
-    mp = pytest.MonkeyPatch()
-
-    def fake_run(cfg, out, **_kw):
-        return RunResult(out / "report.html", out / "results.json", (), (), {}, ())
-
-    mp.setattr(_cli, "run_pipeline", fake_run)
-    yield mp
-    mp.undo()

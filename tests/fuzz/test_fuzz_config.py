@@ -19,6 +19,7 @@ import inferctl.cli.main as cli
 from inferctl.errors import InferctlError
 from inferctl.pipeline.config import RunConfig, default_config, load_config
 from inferctl.pipeline.config_schema import KEYS, _twin_scalars
+from inferctl.pipeline.run import RunResult
 from inferctl.pipeline.stages import kexp_params, seed_for, twin_params
 
 _DEFAULTS = default_config()
@@ -147,6 +148,10 @@ def test_config_check_of_any_file_is_clean(tmp_path_factory, ov, cut, junk):
     assert res in (0, 3) or isinstance(res, InferctlError), res
 
 
+def _fake_run(cfg, out, **_kw):
+    return RunResult(out / "report.html", out / "results.json", (), (), {}, ())
+
+
 _ARG_TEXT = st.one_of(st.text(max_size=10), st.sampled_from(
     ["-1", "0", "7.9", "nan", "inf", "-inf", "1e400", "12", "1200", "auto", "9", "500", "0x10", " 7", "1_0"]))
 
@@ -155,7 +160,8 @@ _ARG_TEXT = st.one_of(st.text(max_size=10), st.sampled_from(
 @given(st.dictionaries(st.sampled_from(["--seed", "--duration", "--order", "--until", "--cache-max-mb"]),
                        _ARG_TEXT, max_size=4),
        st.booleans())
-def test_run_arguments_are_clean(tmp_path_factory, monkeypatch_session, opts, out_is_file):
+def test_run_arguments_are_clean(tmp_path_factory, monkeypatch, opts, out_is_file):
+    monkeypatch.setattr(cli, "run_pipeline", _fake_run)  # validate only, never compute
     out = tmp_path_factory.mktemp("out")
     if out_is_file:
         out = out / "file"

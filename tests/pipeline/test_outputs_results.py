@@ -1,8 +1,9 @@
 """results.json against the packaged JSON Schema, and the report's figure fixes (issue 11).
 
 The run is the default configuration shortened (40 s experiment, fixed order 9, no order
-scan, 6 Lawson iterations, 40-period validation sets) so that it takes seconds; it has every section and figure of the
-default run (the schema was also checked against a full default run: 0 errors).
+scan, 6 Lawson iterations, 20-period validation sets) so that it takes seconds; it has every
+section and figure of the default run (the schema was also checked against a full default run:
+0 errors).
 """
 
 import json
@@ -25,7 +26,7 @@ SHORT = {
     "experiment": {"duration_s": 40.0, "n_transient_periods": 5},
     "identification": {"order": 9, "n_lawson": 6, "order_range": []},
     "step": {"t_end_s": 0.4},
-    "validation": {"n_periods": 40},
+    "validation": {"n_periods": 20},
 }
 
 
