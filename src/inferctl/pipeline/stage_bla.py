@@ -50,7 +50,7 @@ def compute_bla(inp: StageInputs) -> tuple[BestLinearApproximation, Any]:
         The BLA and the plant's exact FRF on its grid (``None`` without the twin).
     """
     p, exp, kx = inp.up["plant"], inp.up["experiment"], inp.up["kexp"].kexp
-    plant = getattr(p, "plant", None) or p.twin
+    plant = p.plant
     n_tr = int(inp.cfg.section("experiment")["n_transient_periods"])
     seeds = [int(s) for s in
              np.random.SeedSequence(seed_for(inp.cfg, "bla_phases")).generate_state(N_REALIZATIONS)]
@@ -58,8 +58,7 @@ def compute_bla(inp: StageInputs) -> tuple[BestLinearApproximation, Any]:
                               n_periods=int(exp.n_periods), n_transient=n_tr,
                               seed=seed_for(inp.cfg, "bla_noise"))
     bla = bla_from_experiments(res)
-    twin = getattr(p, "twin", None)
-    truth = None if twin is None else twin.frf(bla.plant.omega_rad_s)
+    truth = None if p.truth is None else p.truth(bla.plant.omega_rad_s)
     return bla, truth
 
 

@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from inferctl.lti.frd import FrequencyResponse
 from inferctl.pipeline.config import RunConfig
@@ -48,6 +48,16 @@ class PlantStage:
     truth_dense: FrequencyResponse
     shape_x_m: NDArray[np.float64]
     mode_shapes: NDArray[np.float64]
+
+    @property
+    def plant(self) -> DigitalTwin:
+        """The plant that runs the experiments (the twin; see ``ExternalPlantStage`` for others)."""
+        return self.twin
+
+    @property
+    def truth(self) -> Callable[[ArrayLike], FrequencyResponse]:
+        """The exact FRF ``truth(omega_rad_s)``: a capability only the twin has (``None`` elsewhere)."""
+        return self.twin.frf
 
 
 def compute_plant(inp: StageInputs) -> PlantStage:

@@ -100,11 +100,16 @@ class ExternalPlantStage:
         The engineer's FEM model (Sec. 2.3).
     info : dict
         What the plant is: ``kind``, ``ts_s``, the records and their checks (JSON-ready).
+    twin, truth, truth_dense : None
+        The twin's capabilities (full model, exact FRF), absent for this plant.
     """
 
     plant: Plant
     fem: EngineerModel
     info: dict[str, Any]
+    twin: None = None
+    truth: None = None
+    truth_dense: None = None
 
 
 @dataclass(frozen=True, eq=False)
