@@ -66,7 +66,8 @@ def test_results_json_has_the_issue_fields(first_run):
     assert set(r["figures"]) >= {"fig2_3", "fig4_13", "fig4_16", "fig5_4_5_5"}
     assert [s["name"] for s in r["stages"]] == ["plant", "kexp", "experiment", "kexp_margins",
                                                  "weights", "fem_design", "identification",
-                                                 "best_achievable", "nominal", "validation"]
+                                                 "best_achievable", "nominal", "checks",
+                                                 "validation"]
     html = (out / "report.html").read_text()
     assert "Table 5.1" in html
     assert "Table 4.1" in html
