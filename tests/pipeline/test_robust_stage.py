@@ -60,8 +60,11 @@ def test_results_have_the_robust_section_of_issue_9(run):
                 assert _inf(rb["J"][name]["J_wc"][pset]) >= grid
     assert [row[0] for row in rb["table_7_1"]][:5] == ["K_exp", "K4_NP", "K9_NP", "K4_RP", "K9_RP"]
     wc = {n: _inf(rb["J"][n]["J_wc"]["P9"]) for n in NAMES}
-    assert rb["ratio_wc"] == pytest.approx(wc["K4_RP"] / wc["K9_RP"], rel=1e-12)
-    assert rb["ratio_wc_np"] == pytest.approx(wc["K9_NP"] / wc["K9_RP"], rel=1e-12)
+    for key, num in (("ratio_wc", "K4_RP"), ("ratio_wc_np", "K9_NP")):
+        if math.isfinite(wc[num]):
+            assert rb[key] == pytest.approx(wc[num] / wc["K9_RP"], rel=1e-12)
+        else:  # not robustly stable on the set: no ratio (K9_NP on this short run's set)
+            assert rb[key] is None
     assert rb["conservatism"] == pytest.approx(wc["K9_RP"] / rb["J"]["K9_RP"]["J_truth"]["J9"],
                                                rel=1e-12)
     for key in ("K4_RP", "K9_RP"):
