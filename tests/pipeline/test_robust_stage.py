@@ -27,7 +27,7 @@ SHORT = {
     "identification": {"order": 13, "n_lawson": 10, "order_range": [12, 13]},
     "step": {"t_end_s": 0.4},
     "validation": {"n_periods": 40},
-    "robust": {"dk_max_iter": 2, "dscale_max_order": 2, "n_freq": 60, "reduce": False},
+    "robust": {"dk_max_iter": 2, "dscale_max_order": 2, "n_freq": 40, "reduce": False},
 }
 ROBUST_KEYS = {"controllers", "J", "table_7_1", "ratio_wc", "ratio_wc_np", "guarantee",
                "guarantee_holds", "conservatism", "dk", "worst_case", "reduction",
@@ -130,7 +130,7 @@ def test_changing_a_robust_option_recomputes_only_the_robust_stage(run):
     res = run_pipeline(cfg, out, progress=False)
     assert set(res.cache_misses) == {"robust"}
     r = json.loads((out / "results.json").read_text())
-    assert r["robust"]["dk"]["K9_RP"]["iterations"] <= 2
+    assert r["robust"]["dk"]["K9_RP"]["iterations"] <= 1  # dk_max_iter bounds the iterations
 
 
 @pytest.mark.parametrize(("over", "match"), [
