@@ -35,6 +35,9 @@ ROBUST_KEYS = {"controllers", "J", "table_7_1", "ratio_wc", "ratio_wc_np", "guar
 NAMES = ("K_exp", "K4_NP", "K9_NP", "K4_RP", "K9_RP", "K9_RP_dc")
 
 
+pytestmark = pytest.mark.slow  # one short main job (~60 s unloaded) shared by the tests below
+
+
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
     out = tmp_path_factory.mktemp("robust")
@@ -124,6 +127,7 @@ def test_guarantee_fields_are_consistent(run):
         "GUARANTEE FAILS" in w for w in rb["warnings"])
 
 
+@pytest.mark.slow
 def test_changing_a_robust_option_recomputes_only_the_robust_stage(run):
     out = run[0]
     cfg = load_config(overrides={**SHORT, "robust": {**SHORT["robust"], "dk_max_iter": 1}})
