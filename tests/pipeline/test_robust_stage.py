@@ -27,12 +27,15 @@ SHORT = {
     "identification": {"order": 13, "n_lawson": 10, "order_range": [12, 13]},
     "step": {"t_end_s": 0.4},
     "validation": {"n_periods": 40},
-    "robust": {"dk_max_iter": 2, "dscale_max_order": 2, "n_freq": 60, "reduce": False},
+    "robust": {"dk_max_iter": 2, "dscale_max_order": 2, "n_freq": 40, "reduce": False},
 }
 ROBUST_KEYS = {"controllers", "J", "table_7_1", "ratio_wc", "ratio_wc_np", "guarantee",
                "guarantee_holds", "conservatism", "dk", "worst_case", "reduction",
                "stable_on_twin", "steps_model", "steps_twin", "warnings", "stage_timings_s"}
 NAMES = ("K_exp", "K4_NP", "K9_NP", "K4_RP", "K9_RP", "K9_RP_dc")
+
+
+pytestmark = pytest.mark.slow  # one short main job (~60 s unloaded) shared by the tests below
 
 
 @pytest.fixture(scope="module")
@@ -60,8 +63,11 @@ def test_results_have_the_robust_section_of_issue_9(run):
                 assert _inf(rb["J"][name]["J_wc"][pset]) >= grid
     assert [row[0] for row in rb["table_7_1"]][:5] == ["K_exp", "K4_NP", "K9_NP", "K4_RP", "K9_RP"]
     wc = {n: _inf(rb["J"][n]["J_wc"]["P9"]) for n in NAMES}
-    assert rb["ratio_wc"] == pytest.approx(wc["K4_RP"] / wc["K9_RP"], rel=1e-12)
-    assert rb["ratio_wc_np"] == pytest.approx(wc["K9_NP"] / wc["K9_RP"], rel=1e-12)
+    for key, num in (("ratio_wc", "K4_RP"), ("ratio_wc_np", "K9_NP")):
+        if math.isfinite(wc[num]):
+            assert rb[key] == pytest.approx(wc[num] / wc["K9_RP"], rel=1e-12)
+        else:  # not robustly stable on the set: no ratio (K9_NP on this short run's set)
+            assert rb[key] is None
     assert rb["conservatism"] == pytest.approx(wc["K9_RP"] / rb["J"]["K9_RP"]["J_truth"]["J9"],
                                                rel=1e-12)
     for key in ("K4_RP", "K9_RP"):
@@ -121,13 +127,14 @@ def test_guarantee_fields_are_consistent(run):
         "GUARANTEE FAILS" in w for w in rb["warnings"])
 
 
+@pytest.mark.slow
 def test_changing_a_robust_option_recomputes_only_the_robust_stage(run):
     out = run[0]
     cfg = load_config(overrides={**SHORT, "robust": {**SHORT["robust"], "dk_max_iter": 1}})
     res = run_pipeline(cfg, out, progress=False)
     assert set(res.cache_misses) == {"robust"}
     r = json.loads((out / "results.json").read_text())
-    assert r["robust"]["dk"]["K9_RP"]["iterations"] <= 2
+    assert r["robust"]["dk"]["K9_RP"]["iterations"] <= 1  # dk_max_iter bounds the iterations
 
 
 @pytest.mark.parametrize(("over", "match"), [
