@@ -96,7 +96,7 @@ def test_truth_only_results_are_left_out_with_a_note(runs):
     d, twin, rec, res, _ = runs
     assert "twin" in twin and "twin" not in rec
     assert "best_achievable" in twin and "best_achievable" not in rec
-    assert "best_achievable" not in res.stages
+    assert "best_achievable" not in res.stages and "robust" not in res.stages
     for section in ("nominal", "fem_design"):
         assert "J_truth" in twin[section] and "J_truth" not in rec[section]
         assert rec[section]["steps"].startswith("predicted on the model")

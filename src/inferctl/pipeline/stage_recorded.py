@@ -11,7 +11,9 @@ optional capability.  Without it:
 * ``kexp_margins`` gives the margins on the measured FRF and the FEM model;
 * ``fem_design`` and ``nominal`` design and grade on the model, with step responses
   "predicted on the model" (a recorded plant cannot run a new controller);
-* ``best_achievable`` (it needs the twin's full linear model) is left out.
+* ``validation`` runs the same experiments and library call, without the truth;
+* ``best_achievable`` (it needs the twin's full linear model) is left out, and so, for now,
+  is ``robust`` (its compute grades on the truth in the same step).
 
 The stages that stay keep their compute and results functions, so the same records give the
 same identification and designs as the twin run (to rounding: the FRF is bit-identical).
@@ -62,8 +64,10 @@ __all__ = [
     "plant_digest",
 ]
 
-#: Stages that need the twin's truth and are left out for other plants.
-TRUTH_ONLY_STAGES: tuple[str, ...] = ("best_achievable",)
+#: Stages that need the twin's truth and are left out for other plants.  ``robust`` designs
+#: without the truth but grades on it in one compute step; until that step reads the truth
+#: optionally (``plant.truth is None``) it is left out on recorded data too.
+TRUTH_ONLY_STAGES: tuple[str, ...] = ("best_achievable", "robust")
 
 
 def plant_digest(plant: Plant) -> str:
