@@ -41,7 +41,8 @@ def _records_from_twin(cfg, plan_dir):
 def runs(tmp_path_factory):
     cfg = load_config(overrides=SHORT)
     d = tmp_path_factory.mktemp("recorded")
-    run_pipeline(cfg, d / "twin", progress=False, use_cache=False)
+    # the twin run up to validation: the robust stage is not (yet) in the recorded graph
+    run_pipeline(cfg, d / "twin", progress=False, use_cache=False, until="validation")
     plan = _records_from_twin(cfg, d / "plan")
     gc.collect()
     assert not [o for o in gc.get_objects() if isinstance(o, DigitalTwin)]  # no twin reachable

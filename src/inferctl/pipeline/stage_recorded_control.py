@@ -10,7 +10,7 @@ on the model.  Rows and figures on the twin's truth are left out.
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import control
@@ -49,6 +49,9 @@ class ModelControllerStage:
         Grid of the responses (rad/s).
     controller_frf, closed_loop_model : dict of FrequencyResponse
         The controllers' responses and ``r_z -> [z; y]`` on the model.
+    J_truth, stable_on_twin : dict
+        Empty: there is no truth to grade on (the attributes of a twin run's stage, so that
+        checks reading them find nothing to check).
     """
 
     design: NominalDesign
@@ -60,6 +63,8 @@ class ModelControllerStage:
     omega_rad_s: Any
     controller_frf: dict[str, FrequencyResponse]
     closed_loop_model: dict[str, FrequencyResponse]
+    J_truth: dict[str, dict[str, float | None]] = field(default_factory=dict)
+    stable_on_twin: dict[str, bool] = field(default_factory=dict)
 
 
 def model_controller_stage(G: control.StateSpace, inp: StageInputs,
