@@ -18,13 +18,15 @@ from hypothesis import strategies as st
 import inferctl.cli.main as cli
 from inferctl.errors import InferctlError
 from inferctl.pipeline.config import RunConfig, default_config, load_config
-from inferctl.pipeline.config_schema import KEYS, _twin_scalars
+from inferctl.pipeline.config_schema import KEYS, twin_default
 from inferctl.pipeline.kexp_steps import kexp_params
 from inferctl.pipeline.run import RunResult
 from inferctl.pipeline.stages import seed_for, twin_params
+from inferctl.plant.twin_config import TWIN_PARAM_SPECS
 
 _DEFAULTS = default_config()
-_PATHS = sorted({*KEYS, *(f"twin.params.{k}" for k in _twin_scalars()),
+_TWIN = [f"twin.params.{k}" for k in TWIN_PARAM_SPECS]
+_PATHS = sorted({*KEYS, *_TWIN,
                  *(s for s, v in _DEFAULTS.items() if isinstance(v, dict)),
                  "twin.params", "weights.beta3", "nosuch", "experiment.nosuch.deeper"})
 
@@ -79,12 +81,12 @@ def near_valid(draw):
     """One or two keys set near their defaults: about half of these configurations are valid."""
     out: dict = {}
     for _ in range(draw(st.integers(1, 2))):
-        path = draw(st.sampled_from(sorted({*KEYS, *(f"twin.params.{k}" for k in _twin_scalars())})))
+        path = draw(st.sampled_from(sorted({*KEYS, *_TWIN})))
         cur = _DEFAULTS
         for part in path.split("."):
             cur = cur.get(part) if isinstance(cur, dict) else None
         if cur is None:
-            cur = _twin_scalars()[path.rsplit(".", 1)[-1]]
+            cur = twin_default(path.removeprefix("twin.params."))
         if isinstance(cur, bool):
             value = draw(st.booleans())
         elif isinstance(cur, (int, float)):

@@ -44,8 +44,12 @@ CASES = [
                                             "experiment.duration_s >= 12"]),
     ({"weights": {"alpha": "one"}}, ['weights.alpha = "one"', "finite number > 0"]),
     ({"weights": {"beta3": 2.0}}, ["weights.beta3 = 2.0", "unknown configuration key"]),
-    ({"twin": {"params": {"zeta": 0.01}}}, ["twin.params.zeta", "not a scalar parameter of the twin"]),
-    ({"twin": {"params": {"ts_s": 0}}}, ["twin.params.ts_s = 0", "> 0"]),
+    ({"twin": {"params": {"zeta": 0.01}}}, ["twin.params.zeta is not a parameter of the twin", "fix:"]),
+    ({"twin": {"params": {"ts_s": 0}}}, ["twin.params.ts_s = 0", ">= 1e-06 and <= 1", "fix:"]),
+    ({"twin": {"params": {"sensor_gains": [1.0, 1.0]}}},
+     ["twin.params.sensor_gains = [1.0, 1.0]", "list of 3 finite numbers", "fix: e.g."]),
+    ({"twin": {"params": {"material": {"density_kg_m3": -1.0}}}},
+     ["twin.params.material.density_kg_m3 = -1.0", "must be a finite number >= 10"]),
     ({"twin": {"params": {"delay_samples": 1.5}}}, ["twin.params.delay_samples = 1.5", "integer"]),
     ({"experiment": "x"}, ['experiment = "x"', "must be a table"]),
     ({"step": {"t_step_s": 2.0}}, ["step.t_step_s = 2.0", "before step.t_end_s"]),
@@ -93,9 +97,10 @@ def test_default_text_has_a_comment_per_key_and_parses_to_the_defaults():
     for full, key in KEYS.items():
         name = full.rsplit(".", 1)[-1]
         assert f"# {name}: {key.meaning} [{key.unit}]; allowed: " in text, full
-    # [twin.params]: every scalar of TwinParams commented out with its default (ts_s = 1 ms)
-    assert "# ts_s = 0.001    # [s] number > 0" in text
-    assert "# zeta_flexible = 0.008    # [-] number >= 0" in text
+    # [twin.params]: every parameter of TwinParams commented out with its default (ts_s = 1 ms)
+    assert "# ts_s = 0.001    # sampling time in s (1 ms); float, default 0.001" in text
+    assert "# zeta_flexible = 0.008    # damping ratio of the flexible modes" in text
+    assert "# material.youngs_modulus_pa = 194800000000.0" in text
 
 
 def test_twin_params_types():

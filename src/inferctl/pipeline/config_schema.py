@@ -12,14 +12,15 @@ Every message reads ``key = value: rule; fix: what to write instead``.
 from __future__ import annotations
 
 import copy
-import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Any
 
+from inferctl.errors import DataError
 from inferctl.plant.twin import TwinParams
+from inferctl.plant.twin_config import TWIN_PARAM_SPECS, twin_param_docs, twin_params_from_mapping
 
-__all__ = ["KEYS", "MIN_USEFUL_PERIODS", "Key", "check_config", "describe_key"]
+__all__ = ["KEYS", "MIN_USEFUL_PERIODS", "Key", "check_config", "describe_key", "twin_default"]
 
 #: Periods used for the FRF covariance below which a warning is given: with fewer, the
 #: sample covariance of the periods is too noisy to weight the fit (2 periods gave an FRF
@@ -150,26 +151,23 @@ KEYS: dict[str, Key] = {
                                  lo=0.0, lo_open=True, hi=1.0, hi_open=True),
 }
 
-#: Twin parameters that must be strictly positive (all others: >= 0; 0 disables an effect).
-_TWIN_POSITIVE = {"ts_s", "n_elements", "n_substeps", "f_max_hz", "nl_modes_max_hz", "bracket_k3_cap",
-                  "force_constant_n_a", "bracket_freq_hz", "bracket_mass_kg", "mass_outer_kg",
-                  "mass_middle_kg", "mass_clamp_kg", "spring_k_trans_n_m", "spring_k_rot_nm_rad",
-                  "drift_corner_hz", "added_mass_per_length_kg_m"}
+def twin_default(key: str) -> Any:
+    """Return the default of a ``[twin.params]`` key (dotted for ``material``/``geometry``).
 
+    Parameters
+    ----------
+    key : str
+        E.g. ``"zeta_flexible"`` or ``"material.density_kg_m3"``.
 
-def _twin_scalars() -> dict[str, Any]:
-    p = TwinParams()
-    return {f.name: getattr(p, f.name) for f in dataclasses.fields(TwinParams)
-            if isinstance(getattr(p, f.name), (int, float)) and not isinstance(getattr(p, f.name), bool)}
-
-
-def _unit_of(name: str) -> str:
-    for suffix, unit in (("_per_length_kg_m", "kg/m"), ("_nm_rad", "N m/rad"), ("_n_m3", "N/m^3"),
-                         ("_n_m", "N/m"), ("_n_a", "N/A"), ("_hz", "Hz"), ("_kg", "kg"), ("_s", "s"),
-                         ("_m", "m")):
-        if name.endswith(suffix):
-            return unit
-    return "-"
+    Returns
+    -------
+    object
+        The :class:`~inferctl.plant.twin.TwinParams` default (a list for a tuple).
+    """
+    obj: Any = TwinParams()
+    for part in key.split("."):
+        obj = getattr(obj, part)
+    return list(obj) if isinstance(obj, tuple) else obj
 
 
 def describe_key(full: str) -> list[str]:
@@ -187,11 +185,9 @@ def describe_key(full: str) -> list[str]:
         TOML comment lines (empty for a key without a schema entry).
     """
     if full == "twin.params":
-        out = ["# Every scalar parameter of the twin, with its default (uncomment to change):"]
-        for name, val in _twin_scalars().items():
-            rng = "> 0" if name in _TWIN_POSITIVE else ">= 0"
-            kind = "integer" if isinstance(val, int) else "number"
-            out.append(f"# {name} = {val!r}    # [{_unit_of(name)}] {kind} {rng}")
+        out = ["# Every parameter of the twin (TwinParams), with its default (uncomment to change):"]
+        for key, doc in twin_param_docs().items():
+            out.append(f"# {key} = {_show(twin_default(key))}    # {doc}")
         return out
     k = KEYS.get(full)
     if k is None:
@@ -200,6 +196,8 @@ def describe_key(full: str) -> list[str]:
 
 
 def _show(val: Any) -> str:
+    if isinstance(val, list):
+        return "[" + ", ".join(_show(x) for x in val) + "]"
     if isinstance(val, bool):
         return "true" if val else "false"
     if isinstance(val, str):
@@ -284,22 +282,41 @@ def _generic(full: str, v: Any, default: Any) -> tuple[Any, str | None]:
 
 
 def _check_twin_params(params: dict[str, Any], errors: list[str]) -> dict[str, Any]:
-    scalars = _twin_scalars()
-    out = {}
-    for name, v in params.items():
-        full = f"twin.params.{name}"
-        if name not in scalars:
-            errors.append(f"{full} = {_show(v)}: not a scalar parameter of the twin; fix: use one of "
-                          f"{sorted(scalars)} (listed by 'inferctl config')")
+    """Check ``[twin.params]`` against :data:`~inferctl.plant.twin_config.TWIN_PARAM_SPECS`."""
+    flat: dict[str, Any] = {}
+    for k, v in params.items():
+        if k in ("material", "geometry") and isinstance(v, dict):
+            flat.update({f"{k}.{k2}": v2 for k2, v2 in v.items()})
+        else:
+            flat[k] = v
+    n_before = len(errors)
+    for key, v in flat.items():
+        full = f"twin.params.{key}"
+        spec = TWIN_PARAM_SPECS.get(key)
+        if spec is None:
+            errors.append(f"{full} is not a parameter of the twin (value {_show(v)}); fix: use one of "
+                          f"{sorted(TWIN_PARAM_SPECS)} (listed by 'inferctl config')")
             continue
-        default = scalars[name]
-        positive = name in _TWIN_POSITIVE
-        key = Key("int" if _is_int(default) else "float", _unit_of(name), name, lo=0.0, lo_open=positive)
-        conv, problem = _check_key(full, key, v, default)
+        default = twin_default(key)
+        if spec.kind == "floats":
+            n = spec.length
+            ok = (isinstance(v, list) and (n is None or len(v) == n)
+                  and all(_is_num(x) and spec.lo <= x <= spec.hi for x in v))
+            if not ok:
+                errors.append(f"{full} = {_show(v)}: must be a list of {n or 'any number of'} finite numbers "
+                              f"in [{_num(spec.lo)}, {_num(spec.hi)}] ({spec.doc}); fix: e.g. {full} = "
+                              f"{_show(default)}")
+            continue
+        key_spec = Key("int" if spec.kind == "int" else "float", "-", spec.doc, lo=spec.lo, hi=spec.hi)
+        _, problem = _check_key(full, key_spec, v, default)
         if problem:
             errors.append(problem)
-        out[name] = conv
-    return out
+    if len(errors) == n_before:
+        try:
+            twin_params_from_mapping(params)
+        except DataError as exc:
+            errors.append(f"{exc}; fix: see the [twin.params] list of 'inferctl config'")
+    return params
 
 
 def _walk(cfg: dict[str, Any], base: dict[str, Any], errors: list[str], path: str = "") -> dict[str, Any]:
