@@ -10,19 +10,11 @@ import io
 import zipfile
 
 import numpy as np
-import pytest
 from fuzzing import FUZZ, expect_clean
 from hypothesis import given
 from hypothesis import strategies as st
 
 from inferctl.experiment.protocol import SIGNALS, SignalRecord, load_record, save_record
-
-# Known gaps of load_record on main (protocol.py belongs to the "recorded" work, which is fixing
-# them): a corrupt .npz raises zipfile.BadZipFile/EOFError/ValueError, a byte-flipped .csv
-# UnicodeDecodeError, an object array ValueError.  strict=False: the tests pass once fixed.
-_KNOWN_GAP = pytest.mark.xfail(
-    strict=False, raises=(UnicodeDecodeError, zipfile.BadZipFile, EOFError, ValueError, ExceptionGroup),
-    reason="load_record: non-inferctl exceptions for corrupt files (fix in experiment/protocol.py)")
 
 _N = 16
 _REC = SignalRecord(1e-3, *(np.sin(np.arange(_N) * (k + 1) * 0.3) for k in range(len(SIGNALS))))
@@ -51,7 +43,6 @@ def damage(draw, data: bytes):
     return bytes(b[:cut]) if draw(st.booleans()) else bytes(b)
 
 
-@_KNOWN_GAP
 @FUZZ
 @given(st.data(), st.sampled_from([".npz", ".csv"]))
 def test_truncated_or_flipped_files_are_clean(tmp_path_factory, data, suffix):
@@ -85,7 +76,6 @@ _arrays = st.one_of(
 )
 
 
-@_KNOWN_GAP
 @FUZZ
 @given(st.dictionaries(st.sampled_from(["ts_s", *SIGNALS, "extra"]), _arrays, max_size=8))
 def test_random_npz_columns_are_clean(tmp_path_factory, arrays):
@@ -96,7 +86,6 @@ def test_random_npz_columns_are_clean(tmp_path_factory, arrays):
     _check(path)
 
 
-@_KNOWN_GAP
 def test_pickled_npz_is_refused(tmp_path):
     # an object array needs pickle; load_record must refuse it (allow_pickle=False)
     path = tmp_path / "p.npz"

@@ -169,7 +169,11 @@ class SignalRecord:
                 f"{source} lacks {missing}; a record needs ts_s and signals {list(SIGNALS)}, "
                 f"found {sorted(data)}"
             )
-        ts = np.asarray(data["ts_s"], dtype=float).reshape(-1)
+        try:
+            ts = np.asarray(data["ts_s"], dtype=float).reshape(-1)
+        except (TypeError, ValueError) as exc:
+            raise DataError(f"{source}: ts_s must be a number (the sampling time in s), got "
+                            f"{np.asarray(data['ts_s']).dtype} data ({exc})") from exc
         if ts.size != 1:
             raise DataError(f"{source}: ts_s must be a scalar, got shape {ts.shape}")
         return cls(float(ts[0]), *(np.asarray(data[k]) for k in SIGNALS))
@@ -280,13 +284,13 @@ def _load_npz(p: Path) -> SignalRecord:
             for k in data.files:
                 try:
                     arrays[k] = data[k]
-                except (zipfile.BadZipFile, EOFError, OSError, ValueError) as exc:
+                except (zipfile.BadZipFile, EOFError, OSError, ValueError, NotImplementedError) as exc:
                     raise DataError(f"record file {p}: channel {k!r} cannot be read "
                                     f"({type(exc).__name__}: {exc}); the file is truncated or "
                                     "corrupt, copy it again from the target") from exc
     except DataError:
         raise
-    except (zipfile.BadZipFile, EOFError, OSError, ValueError) as exc:
+    except (zipfile.BadZipFile, EOFError, OSError, ValueError, NotImplementedError) as exc:
         raise DataError(f"record file {p} is not a readable .npz archive ({type(exc).__name__}: "
                         f"{exc}); the file is truncated or corrupt, copy it again from the "
                         "target") from exc
@@ -294,8 +298,12 @@ def _load_npz(p: Path) -> SignalRecord:
 
 
 def _load_csv(p: Path) -> SignalRecord:
-    with p.open(newline="") as fh:
-        lines = [ln for ln in fh if not ln.lstrip().startswith("#")]
+    try:
+        with p.open(newline="", encoding="utf-8") as fh:
+            lines = [ln for ln in fh if not ln.lstrip().startswith("#")]
+    except UnicodeDecodeError as exc:
+        raise DataError(f"record file {p} is not a UTF-8 text CSV ({exc}); the file is corrupt or "
+                        "not a record, copy it again from the target") from exc
     if not lines:
         raise DataError(f"{p} is empty")
     header = [h.strip() for h in next(csv.reader([lines[0]]))]
