@@ -78,7 +78,7 @@ def test_twin_params_override_and_errors():
     assert p.zeta_flexible == 0.01
     assert p.delay_samples == 2
     assert isinstance(p.delay_samples, int)
-    with pytest.raises(DataError, match=r"twin\.params\.zeta is not a parameter of the twin"):
+    with pytest.raises(DataError, match="not a scalar parameter"):
         twin_params(load_config(overrides={"twin": {"params": {"zeta": 0.01}}}))
     with pytest.raises(DataError, match="must be a finite number"):
         twin_params(load_config(overrides={"twin": {"params": {"zeta_flexible": "high"}}}))

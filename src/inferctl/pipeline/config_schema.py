@@ -17,7 +17,9 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from inferctl.errors import DataError
 from inferctl.plant.twin import TwinParams
+from inferctl.plant.twin_config import TWIN_PARAM_SPECS, twin_params_from_mapping
 
 __all__ = ["KEYS", "MIN_USEFUL_PERIODS", "Key", "check_config", "describe_key"]
 
@@ -283,11 +285,24 @@ def _generic(full: str, v: Any, default: Any) -> tuple[Any, str | None]:
     return v, None
 
 
+def _is_twin_table_or_tuple(name: str) -> bool:
+    """Whether ``name`` is a nested table or a tuple field of ``[twin.params]`` (issue 12)."""
+    return any(k == name or k.startswith(f"{name}.") for k in TWIN_PARAM_SPECS)
+
+
 def _check_twin_params(params: dict[str, Any], errors: list[str]) -> dict[str, Any]:
     scalars = _twin_scalars()
     out = {}
     for name, v in params.items():
         full = f"twin.params.{name}"
+        if name not in scalars and _is_twin_table_or_tuple(name):
+            # nested tables (material, geometry) and tuples: the twin's own specification
+            try:
+                twin_params_from_mapping({name: v})
+            except DataError as exc:
+                errors.append(f"{full} = {_show(v)}: {exc}; fix: see 'inferctl config'")
+            out[name] = copy.deepcopy(v)
+            continue
         if name not in scalars:
             errors.append(f"{full} = {_show(v)}: not a scalar parameter of the twin; fix: use one of "
                           f"{sorted(scalars)} (listed by 'inferctl config')")
