@@ -114,12 +114,14 @@ def _ratio(j: Mapping[str, Any]) -> float:
 def _nominal_warnings(up: Mapping[str, Any]) -> list[RunWarning]:
     out = []
     st = up["nominal"]
-    bad = sorted(k for k, s in st.stable_on_twin.items() if not s)
+    # a recorded plant has no twin: no stability on the twin, no criterion on the truth
+    bad = sorted(k for k, s in (getattr(st, "stable_on_twin", None) or {}).items() if not s)
     if bad:
         out.append(RunWarning("unstable_on_twin", "nominal",
                               f"controllers {bad} do not stabilize the twin; their J on the truth is "
                               "not a performance number"))
-    rm, rt = _ratio(st.J_model), _ratio(st.J_truth)
+    rm = _ratio(getattr(st, "J_model", None) or {})
+    rt = _ratio(getattr(st, "J_truth", None) or {})
     if np.isfinite(rm) and np.isfinite(rt) and abs(rm - rt) > _RATIO_TOL * abs(rt):
         out.append(RunWarning("model_truth_disagreement", "nominal",
                               f"J9(K4_NP)/J9(K9_NP) is {rm:.3g} on the model but {rt:.3g} on the "
