@@ -19,6 +19,7 @@ import scipy.signal
 from numpy.typing import NDArray
 
 from inferctl.errors import DataError
+from inferctl.lti.realization import minimal_realization
 from inferctl.lti.timebase import Discrete, timebase_of
 
 __all__ = ["ChannelSOS", "controller_sos", "sos_frequency_response"]
@@ -89,7 +90,8 @@ def _zeros_poles_gain(A: NDArray[np.float64], B: NDArray[np.float64], C: NDArray
 def _channel_sos(K: control.StateSpace, j: int) -> NDArray[np.float64]:
     A, B, C, D = (np.asarray(M, dtype=float) for M in (K.A, K.B, K.C, K.D))
     ts = timebase_of(K).ts_s  # type: ignore[union-attr]
-    sub = control.minreal(control.ss(A, B[:, [j]], C, D[:, [j]], ts), verbose=False)
+    # our balanced minimal realization (python-control's minreal needs slycot, GPL, at run time)
+    sub = minimal_realization(control.ss(A, B[:, [j]], C, D[:, [j]], ts))
     if sub.nstates == 0:
         return np.array([[float(np.asarray(sub.D)[0, 0]), 0.0, 0.0, 1.0, 0.0, 0.0]])
     z, p, k = _zeros_poles_gain(np.asarray(sub.A, dtype=float), np.asarray(sub.B, dtype=float),
