@@ -11,17 +11,29 @@ from __future__ import annotations
 
 import control
 import numpy as np
+import scipy.linalg
 
 from inferctl.lti.frd import FrequencyResponse
+from inferctl.lti.realization import minimal_realization
 
 TS = 1e-3
 
 
+def column_ss(nums: list[list[float]], den: list[float] | np.ndarray) -> control.StateSpace:
+    """Minimal state space of the column ``[n_1/den; n_2/den; ...]`` without slycot.
+
+    python-control converts a MIMO transfer function only with slycot: stack the SISO
+    realizations and remove the duplicate states of the shared denominator.
+    """
+    parts = [control.ss(control.tf(num, den)) for num in nums]
+    stacked = control.ss(scipy.linalg.block_diag(*(p.A for p in parts)), np.vstack([p.B for p in parts]),
+                         scipy.linalg.block_diag(*(p.C for p in parts)), np.vstack([p.D for p in parts]))
+    return minimal_realization(stacked)
+
+
 def plant(dt: float = 0.0) -> control.StateSpace:
     """Model ``u -> [z, y]``: continuous (``dt = 0``) or Tustin at ``dt``."""
-    den = np.polymul([1, 1], [1, 10])
-    g = control.tf([[[5, 15]], [[10]]], [[den], [den]])
-    sys = control.ss(g)
+    sys = column_ss([[5, 15], [10]], np.polymul([1, 1], [1, 10]))
     return sys if dt == 0 else control.c2d(sys, dt, "tustin")
 
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 import control
 import numpy as np
 import pytest
-from _vsetup import TS, controller, evaluate, grid_rad_s, plant
+from _vsetup import TS, column_ss, controller, evaluate, grid_rad_s, plant
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -148,7 +148,7 @@ def test_truth_delta_of_a_stabilized_plant_is_recovered(dy_c):
     """Delta of another stabilized plant, computed by (6.15), reproduces that plant exactly."""
     w = grid_rad_s()
     g = youla_grid(dy_c, w)
-    other = control.ss(control.tf([[[4, 20]], [[12]]], [[[1, 3, 12]], [[1, 3, 12]]]))
+    other = column_ss([[4, 20], [12]], [1, 3, 12])
     assert closed_loop_check(other, controller()).stable
 
     G0 = FrequencyResponse(w, evaluate(other, w).data, ("z", "y"), ("u",))
