@@ -61,8 +61,8 @@ def identification_stage(
     n_lawson : int
         Lawson iterations (thesis: 50).
     order_range : tuple of int, optional
-        ``(lo, hi)`` orders for the order-selection diagnostic (fits with 20 Lawson
-        iterations each).
+        ``(lo, hi)`` orders for the order-selection diagnostic (fits of at most 50 Lawson
+        iterations each, stopped by the convergence test; see ``IdentificationOptions.scan``).
     progress : callable, optional
         ``progress(done, total)``, called per fitted order.
 
