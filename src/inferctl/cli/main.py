@@ -24,7 +24,7 @@ from inferctl.pipeline.config import ConfigError, default_config_text, load_conf
 from inferctl.pipeline.graph import stage_names, stage_table_text
 from inferctl.pipeline.outputs import OutputError, output_lock, prepare_output_dir, read_json
 from inferctl.pipeline.run import RunInterrupted, run_pipeline
-from inferctl.pipeline.stage_plan import plan_experiments, simulate_plan
+from inferctl.pipeline.stage_plan import plan_experiments, simulate_all, simulate_plan
 from inferctl.pipeline.stages import build_twin, engineer_model_stage
 from inferctl.pipeline.store import DEFAULT_CACHE_MAX_MB, cache_size_bytes, prune_cache
 from inferctl.pipeline.sweep import SweepOptions, run_sweep
@@ -215,16 +215,20 @@ def _add_plan_parser(sub: Any, parser: argparse.ArgumentParser) -> None:
     plan.add_argument("--u-resolution", type=float, default=0.0, metavar="AMPERE",
                       help="resolution of the recorded u in A (0: float logging)")
     plan.add_argument("--simulate", choices=("pilot", "all"), default=None,
-                      help="dry run without a target: let the digital twin play the pilot (or "
-                           "every experiment whose controller exists) and write the records")
+                      help="dry run without a target: let the digital twin play the pilot, or "
+                           "every experiment (planning again as the pilot and detection records "
+                           "arrive) and write the records")
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
     cfg = load_config(args.config, overrides=_run_overrides(args))
     plan = plan_experiments(cfg, args.out, u_resolution_a=args.u_resolution)
-    if args.simulate is not None:
-        names = ("pilot",) if args.simulate == "pilot" else None
-        written = simulate_plan(cfg, args.out, build_twin(cfg), experiments=names)
+    if args.simulate == "pilot":
+        written = simulate_plan(cfg, args.out, build_twin(cfg), experiments=("pilot",))
+        sys.stdout.write("".join(f"record (twin): {p}\n" for p in written))
+    elif args.simulate == "all":
+        plan, written = simulate_all(cfg, args.out, build_twin(cfg),
+                                     u_resolution_a=args.u_resolution)
         sys.stdout.write("".join(f"record (twin): {p}\n" for p in written))
     sys.stdout.write(f"plan:    {args.out / 'manifest.json'}\n"
                      f"K_exp:   {plan.manifest['kexp']['source']}\n")

@@ -95,6 +95,17 @@ KEYS: dict[str, Key] = {
     "experiment.rms_a": Key("float", "A", "rms of the excitation of r_u", lo=0.0, lo_open=True, hi=100.0),
     "experiment.phases": Key("choice", "-", "multisine phases",
                              choices=("random", "schroeder", "crest")),
+    "experiment.n_realizations": Key("int", "-", "random-phase realizations the experiment is split "
+                                     "into, averaged to the BLA (1: the thesis's one realization)",
+                                     lo=1, hi=1000),
+    "experiment.detection_duration_s": Key("float", "s", "nonlinear-distortion detection experiment "
+                                           "before the identification (n_realizations random-phase "
+                                           "realizations); 0: none, no shaping", lo=0.0, hi=1e6),
+    "experiment.distortion_ratio_max": Key("float", "-", "lines whose predicted (noise + distortion) / "
+                                           "noise variance ratio exceeds this get a lower amplitude; "
+                                           "0: off", lo=0.0, hi=1e6),
+    "experiment.min_amplitude_scale": Key("float", "-", "smallest amplitude factor of a shaped line",
+                                          lo=0.0, lo_open=True, hi=1.0),
     "experiment.frf_error_f_max_hz": Key("float", "Hz", "upper frequency of the FRF error vs the "
                                          "twin's truth (report only)", lo=0.0, lo_open=True),
     "kexp.fz_hz": Key("float", "Hz", "K_exp lead zero (eq. 4.19)", lo=0.0, lo_open=True),
@@ -356,6 +367,21 @@ def _cross_experiment(cfg: dict[str, Any], nyq: float, errors: list[str], warnin
                       f"experiment.period_s = {per!r} ({n:.6g} periods); fix: e.g. "
                       f"experiment.duration_s = {max(round(n), 1) * per:g}")
         return
+    n_real = int(ex.get("n_realizations", 1))
+    det = float(ex.get("detection_duration_s", 0.0))
+    if det > 0 and n_real < 2:
+        errors.append(f"experiment.detection_duration_s = {det!r} needs experiment.n_realizations >= 2 "
+                      f"(got {n_real}); fix: experiment.n_realizations = 8, or "
+                      f"experiment.detection_duration_s = 0")
+    rmax = float(ex.get("distortion_ratio_max", 0.0))
+    if 0 < rmax <= 1:
+        errors.append(f"experiment.distortion_ratio_max = {rmax!r}: must be 0 (off) or > 1; fix: "
+                      f"experiment.distortion_ratio_max = 4")
+    if det > 0 and round(det / per) // max(n_real, 1) - ntr < 2:
+        errors.append(f"experiment.detection_duration_s = {det!r}: {round(det / per) // max(n_real, 1)} "
+                      f"periods per realization, fewer than {ntr} transient + 2; fix: "
+                      f"experiment.detection_duration_s >= {(ntr + 2) * n_real * per:g}")
+    n = n // max(n_real, 1) if n_real > 1 else n
     n_cov = round(n) - ntr
     if n_cov < 2:
         need = (ntr + 2) * per

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from inferctl.errors import DataError
 from inferctl.pipeline.stage import Stage
+from inferctl.pipeline.stage_bla import BLA
 from inferctl.pipeline.stage_checks import CHECKS
 from inferctl.pipeline.stage_control import BEST, FEM_DESIGN, NOMINAL
 from inferctl.pipeline.stage_experiment import EXPERIMENT, WEIGHTS
@@ -27,6 +28,7 @@ __all__ = ["STAGES", "check_graph", "stage_names", "stage_table_markdown", "stag
 STAGES: tuple[Stage, ...] = (
     PLANT,
     KEXP,
+    BLA,
     EXPERIMENT,
     MARGINS,
     WEIGHTS,

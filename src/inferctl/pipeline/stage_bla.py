@@ -1,85 +1,197 @@
-"""Stage ``bla``: best linear approximation with noise and distortion variances (issue 10, item 5).
+"""Stage ``bla``: nonlinear-distortion detection before the identification experiment (issue 10, 12).
 
-Runs ``N_REALIZATIONS`` random-phase multisines (the identification lines and amplitudes, new
-phases) with ``K_exp`` for the identification experiment's length each, and estimates the BLA
-with its two variances (:mod:`inferctl.experiment.bla`, Pintelon and Schoukens' robust method,
-as in FdiTools).  The report shows ``|G_bla|`` with the noise std and the noise-plus-distortion
+Runs ``[experiment] n_realizations`` random-phase multisines (the identification lines and
+amplitudes, new phases) with ``K_exp`` for ``detection_duration_s`` in total and estimates the
+BLA with its two variances (:mod:`inferctl.experiment.bla`, Pintelon and Schoukens' robust
+method, as in FdiTools).  From them :func:`~inferctl.experiment.shaping.distortion_ratio`
+predicts, per line, the ``(noise + distortion) / noise`` variance ratio of the identification
+FRF, and :func:`~inferctl.experiment.shaping.shape_multisine` lowers the lines above
+``distortion_ratio_max``: the identification experiment (stage ``experiment``) runs with that
+shaped signal.  The report shows ``|G_bla|`` with the noise std and the noise-plus-distortion
 std (the figure FdiTools users know); on the twin the FRF error against the exact FRF is
-reported in std of each.  Not in :data:`~inferctl.pipeline.graph.STAGES` yet: add ``BLA``
-after ``EXPERIMENT`` to run it (it costs ``N_REALIZATIONS`` identification experiments).
+reported in std of each.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from inferctl.experiment.bla import (
-    BestLinearApproximation,
-    bla_from_experiments,
-    random_phase_realizations,
-    run_bla_experiments,
+from inferctl.design.kexp import ExperimentalController
+from inferctl.errors import DataError
+from inferctl.experiment.bla import BestLinearApproximation
+from inferctl.experiment.multisine import Multisine
+from inferctl.experiment.protocol import Plant
+from inferctl.experiment.shaping import (
+    AmplitudeShaping,
+    ShapedMultisine,
+    distortion_ratio,
+    realization_multisines,
+    run_realizations,
+    shape_multisine,
 )
+from inferctl.lti.frd import FrequencyResponse
 from inferctl.pipeline.config import RunConfig
+from inferctl.pipeline.progress import fraction_progress
 from inferctl.pipeline.stage import Stage, StageInputs
-from inferctl.pipeline.stages import seed_for
+from inferctl.pipeline.stages import multisine_spec, seed_for
 from inferctl.report.document import Section, Table
 from inferctl.report.plots import lines
 
-__all__ = ["BAND_HZ", "BLA", "N_REALIZATIONS", "bla_results", "bla_section", "compute_bla"]
+__all__ = ["BAND_HZ", "BLA", "DetectionStage", "bla_results", "bla_section", "bla_summary",
+           "compute_bla", "detect_and_shape", "detection_multisines", "detection_periods"]
 
-#: Phase realizations of the BLA experiment.
-N_REALIZATIONS = 8
 #: Frequency bands (Hz) of the summary: below the bracket, the bracket.
 BAND_HZ = {"below_100": (0.0, 100.0), "bracket_170_190": (170.0, 190.0)}
 
 
-def compute_bla(inp: StageInputs) -> tuple[BestLinearApproximation, Any]:
-    """Run the realizations on the run's plant and estimate the BLA.
+@dataclass(frozen=True, eq=False)
+class DetectionStage:
+    """Result of the detection stage.
 
-    Parameters
+    Attributes
     ----------
-    inp : StageInputs
-        Needs ``plant``, ``kexp``, ``experiment``; reads ``[experiment]`` and the seed.
-
-    Returns
-    -------
-    tuple
-        The BLA and the plant's exact FRF on its grid (``None`` without the twin).
+    bla : BestLinearApproximation or None
+        The detection BLA (``None`` when ``detection_duration_s = 0``).
+    shaped : ShapedMultisine or None
+        The identification excitation with the distorted lines lowered (``None`` without
+        detection).
+    truth : FrequencyResponse or None
+        The twin's exact FRF on the grid (``None`` without a twin or without detection).
+    ratio_max : float
+        The threshold used (0: shaping off).
     """
-    p, exp, kx = inp.up["plant"], inp.up["experiment"], inp.up["kexp"].kexp
-    plant = p.plant
-    n_tr = int(inp.cfg.section("experiment")["n_transient_periods"])
-    seeds = [int(s) for s in
-             np.random.SeedSequence(seed_for(inp.cfg, "bla_phases")).generate_state(N_REALIZATIONS)]
-    res = run_bla_experiments(plant, kx.K_discrete, random_phase_realizations(exp.multisine, seeds),
-                              n_periods=int(exp.n_periods), n_transient=n_tr,
-                              seed=seed_for(inp.cfg, "bla_noise"))
-    bla = bla_from_experiments(res)
-    truth = None if p.truth is None else p.truth(bla.plant.omega_rad_s)
-    return bla, truth
+
+    bla: BestLinearApproximation | None
+    shaped: ShapedMultisine | None
+    truth: FrequencyResponse | None
+    ratio_max: float
 
 
-def bla_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
-    """``results.json``: ``bla`` (variance ratios per band, FRF error in std) and ``fig_bla``.
+def detection_periods(cfg: RunConfig) -> tuple[int, int, int]:
+    """``(n_realizations, periods per detection realization, periods per identification one)``.
 
     Parameters
     ----------
     cfg : RunConfig
-        Unused.
-    out : Mapping
-        Stage results; reads ``out["bla"]``.
+        Reads ``[experiment]``.
+
+    Returns
+    -------
+    tuple of int
+        Transient periods included in both period counts; the detection count is 0 when
+        there is no detection.
+    """
+    ex = cfg.section("experiment")
+    n_real = int(ex["n_realizations"])
+    n_det = round(float(ex["detection_duration_s"]) / ex["period_s"]) // n_real if n_real > 1 else 0
+    return n_real, n_det, round(ex["duration_s"] / ex["period_s"]) // n_real
+
+
+def detection_multisines(cfg: RunConfig, ts_s: float) -> list[Multisine]:
+    """Return the detection excitations (the identification design with new phases).
+
+    Parameters
+    ----------
+    cfg : RunConfig
+        Reads ``[experiment]`` and the seed.
+    ts_s : float
+        Sampling time of the plant (s).
+
+    Returns
+    -------
+    list of Multisine
+        One per realization (empty without detection).
+    """
+    n_real, n_det, _ = detection_periods(cfg)
+    if n_det <= 0:
+        return []
+    base = multisine_spec(cfg, ts_s).design(seed_for(cfg, "id_phases"))
+    return realization_multisines(base, n_real, seed_for(cfg, "bla_phases"))
+
+
+def detect_and_shape(cfg: RunConfig, plant: Plant, kexp: ExperimentalController, *,
+                     truth: Callable[[Any], FrequencyResponse] | None = None,
+                     progress: Any = None) -> DetectionStage:
+    """Run the detection realizations on ``plant`` and shape the identification signal.
+
+    Parameters
+    ----------
+    cfg : RunConfig
+        Reads ``[experiment]`` and the seed.
+    plant : Plant
+        The twin, a recorded plant or a driver.
+    kexp : ExperimentalController
+        The controller in the loop.
+    truth : callable, optional
+        The exact FRF ``truth(omega_rad_s)`` (the twin's), for the report.
+    progress : callable, optional
+        ``progress(message, fraction_done)``.
+
+    Returns
+    -------
+    DetectionStage
+        The BLA, the shaped multisine and the exact FRF (``None`` parts without detection).
+    """
+    ex = cfg.section("experiment")
+    rmax = float(ex["distortion_ratio_max"])
+    n_real, n_det, n_id = detection_periods(cfg)
+    if n_det <= 0:
+        return DetectionStage(None, None, None, rmax)
+    n_tr = int(ex["n_transient_periods"])
+    base = multisine_spec(cfg, plant.ts_s).design(seed_for(cfg, "id_phases"))
+    meas = run_realizations(plant, kexp.K_discrete, base, n_realizations=n_real, n_periods=n_det,
+                            n_transient=n_tr, phase_seed=seed_for(cfg, "bla_phases"),
+                            noise_seed=seed_for(cfg, "bla_noise"), progress=progress)
+    bla = meas.bla
+    if bla is None:  # pragma: no cover - n_real >= 2 here
+        raise DataError("the detection needs experiment.n_realizations >= 2")
+    ratio = distortion_ratio(bla, n_periods=max(n_id - n_tr, 1))
+    shaped = shape_multisine(base, ratio, AmplitudeShaping(rmax, float(ex["min_amplitude_scale"])))
+    return DetectionStage(bla, shaped, None if truth is None else truth(bla.plant.omega_rad_s),
+                          rmax)
+
+
+def compute_bla(inp: StageInputs) -> DetectionStage:
+    """Run the detection on the run's plant (stage ``bla``).
+
+    Parameters
+    ----------
+    inp : StageInputs
+        Needs ``plant``, ``kexp``; reads ``[experiment]`` and the seed.
+
+    Returns
+    -------
+    DetectionStage
+        See :func:`detect_and_shape`.
+    """
+    p = inp.up["plant"]
+    return detect_and_shape(inp.cfg, p.plant, inp.up["kexp"].kexp, truth=p.truth,
+                            progress=fraction_progress(inp.progress))
+
+
+def bla_summary(b: BestLinearApproximation, truth: FrequencyResponse | None) -> dict[str, Any]:
+    """Variance ratios per band and, with the truth, the FRF error in std (``results.json``).
+
+    Parameters
+    ----------
+    b : BestLinearApproximation
+        The BLA.
+    truth : FrequencyResponse or None
+        The exact FRF on its grid.
 
     Returns
     -------
     dict
-        Top-level results sections.
+        ``n_realizations``, ``n_periods``, ``ratio_total_over_noise_<band>`` (median per output)
+        and ``max_error_over_{noise,total}_std_130_190`` (single realization, twin only).
     """
-    b, truth = out["bla"]
     f = b.plant.freqs_hz
-    ratio = b.var_total / b.var_noise
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = b.var_total / b.var_noise
     summary: dict[str, Any] = {"n_realizations": b.n_realizations, "n_periods": b.n_periods}
     for name, (lo, hi) in BAND_HZ.items():
         s = (f >= lo) & (f <= hi)
@@ -91,28 +203,70 @@ def bla_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
         summary["max_error_over_noise_std_130_190"] = float(
             np.max(err / np.sqrt(b.n_realizations * b.var_noise[br])))
         summary["max_error_over_total_std_130_190"] = float(np.max(err / b.std_single[br]))
-    fig = {"freqs_hz": f, "Gz": b.plant.data[:, 0, 0], "Gy": b.plant.data[:, 1, 0],
-           "std_noise_z": np.sqrt(b.var_noise[:, 0]), "std_noise_y": np.sqrt(b.var_noise[:, 1]),
-           "std_total_z": np.sqrt(b.var_total[:, 0]), "std_total_y": np.sqrt(b.var_total[:, 1])}
-    return {"bla": summary, "figures": {"fig_bla": fig}}
+    return summary
+
+
+def _bla_figure(b: BestLinearApproximation) -> dict[str, Any]:
+    return {"freqs_hz": b.plant.freqs_hz, "Gz": b.plant.data[:, 0, 0], "Gy": b.plant.data[:, 1, 0],
+            "std_noise_z": np.sqrt(b.var_noise[:, 0]), "std_noise_y": np.sqrt(b.var_noise[:, 1]),
+            "std_total_z": np.sqrt(b.var_total[:, 0]), "std_total_y": np.sqrt(b.var_total[:, 1])}
+
+
+def bla_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
+    """``results.json``: ``bla`` (variance ratios, FRF error in std, shaping) and ``fig_bla``.
+
+    Parameters
+    ----------
+    cfg : RunConfig
+        Unused.
+    out : Mapping
+        Stage results; reads ``out["bla"]``.
+
+    Returns
+    -------
+    dict
+        Top-level results sections (``{"bla": {"detected": false}}`` without detection).
+    """
+    d: DetectionStage = out["bla"]
+    if d.bla is None or d.shaped is None:
+        return {"bla": {"detected": False}}
+    sh = d.shaped
+    f = d.bla.plant.freqs_hz
+    low = sh.scale < 1.0
+    summary = {"detected": True, **bla_summary(d.bla, d.truth), "shaping": {
+        "ratio_max": d.ratio_max, "n_lines_shaped": sh.n_shaped,
+        "min_scale": float(sh.scale.min(initial=1.0)),
+        "shaped_freqs_hz": f[low], "max_predicted_ratio": float(np.max(sh.ratio, initial=1.0))}}
+    figs = {"fig_bla": _bla_figure(d.bla),
+            "fig_shaping": {"freqs_hz": f, "predicted_ratio": sh.ratio, "scale": sh.scale}}
+    return {"bla": summary, "figures": figs}
 
 
 def bla_section(r: Mapping[str, Any]) -> Section:
-    """Render the BLA with its noise and distortion std (the FdiTools figure).
+    """Render the detection BLA with its noise and distortion std (the FdiTools figure).
 
     Parameters
     ----------
     r : Mapping
-        Results with ``bla`` and ``figures.fig_bla``.
+        Results with ``bla`` and ``figures.fig_bla`` / ``fig_shaping``.
 
     Returns
     -------
     Section
         The section.
     """
-    s = Section("Best linear approximation: noise and nonlinear distortions")
-    d, b = r["figures"]["fig_bla"], r["bla"]
+    s = Section("Nonlinear distortions: detection and shaped excitation")
+    b = r["bla"]
+    if not b.get("detected"):
+        s.text("No detection experiment (experiment.detection_duration_s = 0 or "
+               "experiment.n_realizations = 1): the identification signal is not shaped.")
+        return s
+    d = r["figures"]["fig_bla"]
     f = d["freqs_hz"]
+    s.text(f"Detection: {b['n_realizations']} random-phase realizations of the identification "
+           f"multisine, {b['n_periods']} steady-state periods each (Pintelon and Schoukens' "
+           "robust BLA).  Where the noise-plus-distortion std is above the noise std, the plant "
+           "does not behave linearly at this excitation level.")
     for out in ("y", "z"):
         s.figure(f"BLA {out}", f"|G{out}| (BLA over {b['n_realizations']} random-phase "
                  "realizations), the std of the noise, and of noise plus nonlinear distortions.",
@@ -125,16 +279,27 @@ def bla_section(r: Mapping[str, Any]) -> Section:
                   if k.startswith("ratio_total_over_noise_")))
     s.table(Table("Median of (noise + distortion) / noise variance", ("band", "z", "y"), rows))
     if "max_error_over_total_std_130_190" in b:
-        s.text(f"Largest error of the single-realization FRF against the twin's exact FRF in "
+        s.text(f"Largest error of a single-realization FRF against the twin's exact FRF in "
                f"130-190 Hz: {b['max_error_over_noise_std_130_190']:.3g} noise std, "
                f"{b['max_error_over_total_std_130_190']:.3g} (noise + distortion) std.")
+    sh, fs = b["shaping"], r["figures"]["fig_shaping"]
+    if sh["ratio_max"] > 0:
+        s.figure("Shaping", "Predicted (noise + distortion) / noise variance ratio of the "
+                 "identification FRF per line, and the amplitude factor of each line: lines above "
+                 f"{sh['ratio_max']:g} are lowered by sqrt({sh['ratio_max']:g} / ratio).",
+                 lines([("predicted ratio", fs["freqs_hz"], fs["predicted_ratio"], "-"),
+                        ("amplitude factor", fs["freqs_hz"], fs["scale"], "--")],
+                       xlabel="frequency [Hz]", ylabel="ratio / factor", logx=True, logy=True))
+        s.text(f"{sh['n_lines_shaped']} lines lowered (smallest factor {sh['min_scale']:.3g}); "
+               f"largest predicted ratio before shaping {sh['max_predicted_ratio']:.3g}.")
     return s
 
 
 BLA = Stage(
-    name="bla", version="1", label="best linear approximation", thesis="(not in the thesis)",
-    what=f"{N_REALIZATIONS} random-phase realizations of the identification multisine: the BLA "
-         "with the noise variance and the noise-plus-nonlinear-distortion variance",
-    needs=("plant", "kexp", "experiment"), config=("seed", "experiment", "twin"),
+    name="bla", version="2", label="nonlinear-distortion detection",
+    thesis="(not in the thesis; Pintelon and Schoukens 2012, Sec. 3.4)",
+    what="random-phase realizations of the identification multisine: the BLA with the noise and "
+         "the noise-plus-distortion variance; distorted lines lowered in the identification signal",
+    needs=("plant", "kexp"), config=("seed", "experiment", "twin"),
     compute=compute_bla, results=bla_results, report=bla_section,
 )

@@ -21,6 +21,9 @@ the report a section listing them.  Codes:
     not a performance number).
 ``model_truth_disagreement``
     ``J9(K4_NP)/J9(K9_NP)`` on the model and on the twin's exact FRF differ by more than 25 %.
+``model_underestimates_criterion``
+    ``J9(K9_NP)`` on the twin's exact FRF is more than 15 % above the model's prediction
+    (the message names the measured delay when it is more than one sample).
 """
 
 from __future__ import annotations
@@ -40,6 +43,8 @@ __all__ = ["CHECKS", "RunWarning", "collect_warnings", "warnings_results", "warn
 
 #: Relative disagreement of the model's and the truth's J9 ratio that raises a warning.
 _RATIO_TOL = 0.25
+#: Relative excess of J9(truth, K9_NP) over J9(model, K9_NP) that raises a warning.
+_GAP_TOL = 0.15
 
 
 @dataclass(frozen=True)
@@ -126,6 +131,15 @@ def _nominal_warnings(up: Mapping[str, Any]) -> list[RunWarning]:
         out.append(RunWarning("model_truth_disagreement", "nominal",
                               f"J9(K4_NP)/J9(K9_NP) is {rm:.3g} on the model but {rt:.3g} on the "
                               "twin's exact FRF"))
+    jm = (getattr(st, "J_model", None) or {}).get("K9_NP", {}).get("J9")
+    jt = (getattr(st, "J_truth", None) or {}).get("K9_NP", {}).get("J9")
+    if jm and jt is not None and jt > (1 + _GAP_TOL) * jm:
+        delay = getattr(up.get("kexp"), "delay_samples", None)
+        cause = (f"; the pilot measured {delay} samples of delay, which the rational model of the "
+                 "chosen order does not capture over the whole band" if delay and delay > 1 else "")
+        out.append(RunWarning("model_underestimates_criterion", "nominal",
+                              f"J9(K9_NP) is {jt:.4g} on the twin's exact FRF, "
+                              f"{100 * (jt / jm - 1):.0f} % above the model's {jm:.4g}{cause}"))
     return out
 
 

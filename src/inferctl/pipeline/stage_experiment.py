@@ -15,6 +15,7 @@ from inferctl.lti.frd import FrequencyResponse
 from inferctl.pipeline.config import RunConfig
 from inferctl.pipeline.progress import fraction_progress
 from inferctl.pipeline.stage import Stage, StageInputs
+from inferctl.pipeline.stage_bla import bla_summary
 from inferctl.pipeline.stages import IdentificationExperiment, identification_experiment
 from inferctl.report.sections_plant import experiment_section
 
@@ -28,16 +29,17 @@ def compute_experiment(inp: StageInputs) -> IdentificationExperiment:
     Parameters
     ----------
     inp : StageInputs
-        Needs ``plant`` and ``kexp``.
+        Needs ``plant``, ``kexp`` and ``bla`` (the shaped excitation of the detection stage).
 
     Returns
     -------
     IdentificationExperiment
-        FRFs with covariance, the truth and the FEM model on the grid.
+        FRFs with covariance, the BLA, the truth and the FEM model on the grid.
     """
-    p = inp.up["plant"]
-    return identification_experiment(inp.cfg, p.twin, inp.up["kexp"].kexp, fem=p.fem,
-                                     progress=fraction_progress(inp.progress))
+    p, det = inp.up["plant"], inp.up["bla"]
+    shaped = det.shaped if det.ratio_max > 0 else None
+    return identification_experiment(inp.cfg, p.plant, inp.up["kexp"].kexp, fem=p.fem,
+                                     shaped=shaped, progress=fraction_progress(inp.progress))
 
 
 def experiment_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
@@ -57,6 +59,7 @@ def experiment_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]
     """
     exp: IdentificationExperiment = out["experiment"]
     plant, truth = exp.frf.plant, exp.truth
+    assert truth is not None and exp.accuracy is not None  # the twin's stage
     std = plant.std()
     f = plant.freqs_hz
     gy, gz = plant.response("y", 0), plant.response("z", 0)
@@ -79,6 +82,9 @@ def experiment_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]
             "n_freq": int(exp.multisine.n_freq),
             "crest_factor": float(exp.multisine.crest_factor),
             "rms_a": float(exp.multisine.rms),
+            "n_realizations": 1 if exp.bla is None else exp.bla.n_realizations,
+            "n_lines_shaped": 0 if exp.shaped is None else exp.shaped.n_shaped,
+            **({} if exp.bla is None else {"bla": bla_summary(exp.bla, truth)}),
         },
         "frf": {**asdict(exp.accuracy), "freqs_hz": f, "Gy": gy, "Gz": gz,
                 "Gy_std": std[:, 1, 0], "Gz_std": std[:, 0, 0], "Gy_true": gy_t, "Gz_true": gz_t},
@@ -171,10 +177,12 @@ def weights_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
 
 
 EXPERIMENT = Stage(
-    name="experiment", version="2", label="identification experiment", thesis="Sec. 2.2.3",
-    what="1200 s closed-loop random-phase multisine on r_u (1..499 Hz, 1 s period), 10 transient "
-         "periods dropped, FRFs with per-frequency covariance, compared with the twin's exact FRF",
-    needs=("plant", "kexp"), config=("seed", "experiment"), compute=compute_experiment,
+    name="experiment", version="3", label="identification experiment", thesis="Sec. 2.2.3",
+    what="1200 s closed-loop random-phase multisine on r_u (1..499 Hz, 1 s period) in 8 "
+         "realizations with the distorted lines lowered, 10 transient periods dropped per "
+         "realization, averaged FRFs (BLA) with per-frequency covariance (noise + distortion), "
+         "compared with the twin's exact FRF",
+    needs=("plant", "kexp", "bla"), config=("seed", "experiment"), compute=compute_experiment,
     results=experiment_results, report=experiment_section,
 )
 

@@ -12,6 +12,7 @@ from numpy.typing import NDArray
 
 from inferctl.design.kexp import ExperimentalController
 from inferctl.design.margins import Margins, loop_frd, margins_from_frd, margins_from_model
+from inferctl.errors import DataError
 from inferctl.lti.frd import FrequencyResponse
 from inferctl.pipeline.config import RunConfig
 from inferctl.pipeline.kexp_steps import KexpStage, kexp_stage
@@ -129,6 +130,8 @@ def kexp_margins(exp: IdentificationExperiment, kexp: ExperimentalController,
         Margins and loops.
     """
     plant = exp.frf.plant
+    if exp.truth is None:
+        raise DataError("the K_exp margins of Table 4.1 compare with the truth: run on the twin")
     om = plant.omega_rad_s
     m_frf = margins_from_frd(loop_frd(plant["y", "u"], kexp.K_discrete))
     m_truth = margins_from_frd(loop_frd(exp.truth["y", "u"], kexp.K_discrete))

@@ -23,6 +23,7 @@ import numpy as np
 from inferctl._io import atomic_write_bytes, atomic_write_json, atomic_write_text
 from inferctl._version import __version__
 from inferctl.design.kexp import ExperimentalController, design_kexp
+from inferctl.errors import DataError
 from inferctl.experiment.datasets import experiment_seeds, validation_experiments
 from inferctl.experiment.multisine import Multisine
 from inferctl.experiment.plan import (
@@ -32,13 +33,15 @@ from inferctl.experiment.plan import (
     load_manifest,
 )
 from inferctl.experiment.protocol import RecordedPlant, load_record, save_record
+from inferctl.experiment.shaping import ShapedMultisine, realization_multisines
 from inferctl.pipeline.config import RunConfig
 from inferctl.pipeline.kexp_steps import kexp_params, kexp_stage
+from inferctl.pipeline.stage_bla import detect_and_shape, detection_multisines, detection_periods
 from inferctl.pipeline.stages import engineer_model_stage, multisine_spec, seed_for, twin_params
 from inferctl.plant.twin import DigitalTwin
 from inferctl.report.export import SIGN_CONVENTION, export_controllers
 
-__all__ = ["PILOT_PERIODS", "ExperimentPlan", "plan_experiments", "simulate_plan"]
+__all__ = ["PILOT_PERIODS", "ExperimentPlan", "plan_experiments", "simulate_all", "simulate_plan"]
 
 #: Periods of the pilot experiment (as in :func:`~inferctl.pipeline.stages.kexp_stage`).
 PILOT_PERIODS = 24
@@ -69,26 +72,70 @@ class ExperimentPlan:
     files: tuple[Path, ...]
 
 
-def _signals(cfg: RunConfig, ts_s: float) -> dict[str, tuple[Multisine, int, int, str]]:
-    """``{name: (multisine, n_periods, n_transient, purpose)}`` of the twin run's experiments."""
+def _realization_names(base: str, n: int) -> list[str]:
+    """Return ``[base]`` for one realization, else ``[base_1, ..., base_n]``."""
+    return [base] if n == 1 else [f"{base}_{m}" for m in range(1, n + 1)]
+
+
+def _signals(cfg: RunConfig, ts_s: float, shaped: ShapedMultisine | None,
+             ) -> tuple[dict[str, tuple[Multisine, int, int, str]], tuple[str, ...]]:
+    """Return the twin run's experiments ``{name: (multisine, n_periods, n_transient, purpose)}``.
+
+    With a detection (``[experiment] detection_duration_s > 0``) the identification signals
+    and ``new_noise`` (which repeats the identification input) need the shaped excitation
+    from the detection records; without it they are returned as pending names.
+    """
     ex = cfg.section("experiment")
     spec = multisine_spec(cfg, ts_s)
     n_tr = int(ex["n_transient_periods"])
-    n_id = round(ex["duration_s"] / ex["period_s"])
-    ident = spec.design(seed_for(cfg, "id_phases"))
-    n_val = int(cfg.data.get("validation", {}).get("n_periods", n_id))
+    n_real, n_det, n_id = detection_periods(cfg)
+    n_val = int(cfg.data.get("validation", {}).get("n_periods", round(ex["duration_s"] / ex["period_s"])))
     val = validation_experiments(spec, seed_for(cfg, "validation"))
     tr2 = -(-n_tr // 2)
-    return {
+    out: dict[str, tuple[Multisine, int, int, str]] = {
         "pilot": (spec.design(seed_for(cfg, "pilot_phases")), PILOT_PERIODS, n_tr,
-                  "first FRF, to tune K_exp (Sec. 4.5.2); run with K_exp_pilot"),
-        "identification": (ident, n_id, n_tr, "identification data (Sec. 2.2.3, 4.5.3)"),
-        "new_noise": (ident, n_val, n_tr, "validation: same input, new noise (Sec. 6.2.2)"),
-        "new_phases": (val["new_phases"], n_val, n_tr,
-                       "validation: same lines, new random phases (Sec. 6.2.2)"),
-        "offset_grid": (val["offset_grid"], max(n_val // 2, tr2 + 2), tr2,
-                        "validation: lines between the identification lines, 2x period (Sec. 6.2.2)"),
-    }
+                  "first FRF, to tune K_exp (Sec. 4.5.2); run with K_exp_pilot")}
+    for name, ms in zip(_realization_names("detection", n_real), detection_multisines(cfg, ts_s),
+                        strict=False):
+        out[name] = (ms, n_det, n_tr, ("nonlinear-distortion detection: one random-phase "
+                                       "realization of the identification lines (BLA)"))
+    ident_names = _realization_names("identification", n_real)
+    pending: tuple[str, ...] = ()
+    if n_det > 0 and shaped is None:
+        pending = (*ident_names, "new_noise")
+    else:
+        base = spec.design(seed_for(cfg, "id_phases")) if shaped is None else shaped.multisine
+        for name, ms in zip(ident_names,
+                            realization_multisines(base, n_real, seed_for(cfg, "id_realizations")),
+                            strict=True):
+            out[name] = (ms, n_id, n_tr, ("identification data (Sec. 2.2.3, 4.5.3), one "
+                                          "realization (distorted lines lowered after the detection)"))
+        out["new_noise"] = (base, n_val, n_tr, "validation: same input, new noise (Sec. 6.2.2)")
+    out["new_phases"] = (val["new_phases"], n_val, n_tr,
+                         "validation: same lines, new random phases (Sec. 6.2.2)")
+    out["offset_grid"] = (val["offset_grid"], max(n_val // 2, tr2 + 2), tr2,
+                          "validation: lines between the identification lines, 2x period (Sec. 6.2.2)")
+    return out, pending
+
+
+def _shaped_from_records(cfg: RunConfig, root: Path, kexp: ExperimentalController | None,
+                         ts_s: float) -> ShapedMultisine | None:
+    """Return the shaped identification excitation from the detection records, if all exist."""
+    n_real, n_det, _ = detection_periods(cfg)
+    if kexp is None or n_det <= 0:
+        return None
+    recs = {}
+    for name in _realization_names("detection", n_real):
+        cand = [root / "records" / f"{name}.{ext}" for ext in ("npz", "csv")]
+        found = next((c for c in cand if c.is_file()), None)
+        if found is None:
+            return None
+        recs[name] = load_record(found)
+    plant = RecordedPlant(recs)
+    if abs(plant.ts_s - ts_s) > 1e-12 * ts_s:
+        raise DataError(f"{root / 'records'}: the detection records have ts = {plant.ts_s:g} s, the "
+                        f"plan {ts_s:g} s; record at the planned rate")
+    return detect_and_shape(cfg, plant, kexp).shaped
 
 
 def _pilot_kexp(cfg: RunConfig, root: Path, pilot: Any) -> ExperimentalController | None:
@@ -159,7 +206,8 @@ def plan_experiments(cfg: RunConfig, out_dir: str | os.PathLike[str], *,
     files = export_controllers(ctrls, root / "controllers")
     (root / "records").mkdir(parents=True, exist_ok=True)
     experiments: dict[str, Any] = {}
-    for name, (ms, n_p, n_tr, purpose) in _signals(cfg, ts).items():
+    signals, pending = _signals(cfg, ts, _shaped_from_records(cfg, root, k_main, ts))
+    for name, (ms, n_p, n_tr, purpose) in signals.items():
         pc, pn = _write_signal(root, name, ms, n_p, n_tr)
         files += [pc, pn]
         experiments[name] = {
@@ -191,6 +239,10 @@ def plan_experiments(cfg: RunConfig, out_dir: str | os.PathLike[str], *,
         "controllers": {n: {"json": f"controllers/{n}.json", "c_header": f"controllers/{n}.h",
                             "mat": f"controllers/{n}.mat"} for n in ctrls},
         "experiments": experiments,
+        "pending": {"experiments": list(pending), "why": (
+            "the identification input lowers the lines the detection finds distorted: run the "
+            "detection_* experiments, save their records, run 'inferctl plan' again")
+            if pending else ""},
     }
     files.append(atomic_write_json(root / MANIFEST_NAME, manifest))
     return ExperimentPlan(root, manifest, k_main, k_pilot, tuple(files))
@@ -198,12 +250,18 @@ def plan_experiments(cfg: RunConfig, out_dir: str | os.PathLike[str], *,
 
 def _noise_seeds(cfg: RunConfig) -> dict[str, int]:
     val = experiment_seeds(seed_for(cfg, "validation"))
-    return {"pilot": seed_for(cfg, "pilot_noise"), "identification": seed_for(cfg, "id_noise"),
+    n_real = int(cfg.section("experiment")["n_realizations"])
+    real = {**{n: seed_for(cfg, "bla_noise") + m
+               for m, n in enumerate(_realization_names("detection", n_real))},
+            **{n: seed_for(cfg, "id_noise") + m
+               for m, n in enumerate(_realization_names("identification", n_real))}}
+    return {"pilot": seed_for(cfg, "pilot_noise"), **real,
             **{n: val[f"{n}.noise"] for n in ("new_noise", "new_phases", "offset_grid")}}
 
 
 def simulate_plan(cfg: RunConfig, plan_dir: str | os.PathLike[str], twin: DigitalTwin, *,
-                  experiments: tuple[str, ...] | None = None) -> tuple[Path, ...]:
+                  experiments: tuple[str, ...] | None = None,
+                  missing_only: bool = False) -> tuple[Path, ...]:
     """Run a plan's experiments on the twin and save the records where the manifest says.
 
     The noise seeds are the twin run's, so the records reproduce its experiments exactly.
@@ -218,6 +276,8 @@ def simulate_plan(cfg: RunConfig, plan_dir: str | os.PathLike[str], twin: Digita
         The plant to run.
     experiments : tuple of str, optional
         Which experiments (default: all whose controller file exists).
+    missing_only : bool
+        Skip the experiments whose record file exists.
 
     Returns
     -------
@@ -232,6 +292,8 @@ def simulate_plan(cfg: RunConfig, plan_dir: str | os.PathLike[str], twin: Digita
         cfile = root / "controllers" / f"{exp.controller}.json"
         if (experiments is not None and name not in experiments) or not cfile.is_file():
             continue
+        if missing_only and (root / exp.record).is_file():
+            continue
         c = load_controller(cfile)
         K = control.ss(c.A, c.B, c.C, c.D, c.ts_s)
         r_u = np.tile(exp.r_u_period, exp.n_periods)
@@ -239,3 +301,37 @@ def simulate_plan(cfg: RunConfig, plan_dir: str | os.PathLike[str], twin: Digita
         rec = twin.run_closed_loop(K, zeros, zeros, r_u, seed=seeds.get(name, 0))
         out.append(save_record(root / exp.record, rec))
     return tuple(out)
+
+
+def simulate_all(cfg: RunConfig, plan_dir: str | os.PathLike[str], twin: DigitalTwin, *,
+                 u_resolution_a: float = 0.0) -> tuple[ExperimentPlan, tuple[Path, ...]]:
+    """Let the twin play every experiment, planning again as records arrive.
+
+    The plan grows with the records: the pilot gives ``K_exp``, the detection records give
+    the shaped identification input.  Each pass plans, then simulates the experiments that
+    have a controller and no record yet; it stops when a pass adds nothing (at most four).
+
+    Parameters
+    ----------
+    cfg : RunConfig
+        The configuration of the plan.
+    plan_dir : str or PathLike
+        The plan folder.
+    twin : DigitalTwin
+        The plant that plays the target.
+    u_resolution_a : float
+        As in :func:`plan_experiments`.
+
+    Returns
+    -------
+    tuple
+        The final plan and the records written.
+    """
+    written: list[Path] = []
+    for _ in range(4):
+        plan = plan_experiments(cfg, plan_dir, u_resolution_a=u_resolution_a)
+        new = simulate_plan(cfg, plan_dir, twin, missing_only=True)
+        written += new
+        if not new:
+            break
+    return plan, tuple(written)

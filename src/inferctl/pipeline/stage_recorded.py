@@ -31,10 +31,8 @@ import control
 import numpy as np
 
 from inferctl.design.margins import Margins, loop_frd, margins_from_frd, margins_from_model
-from inferctl.experiment.datasets import run_experiment
-from inferctl.experiment.frf import ClosedLoopFRF
-from inferctl.experiment.multisine import Multisine
 from inferctl.experiment.protocol import Plant
+from inferctl.experiment.shaping import ShapedMultisine
 from inferctl.lti.frd import FrequencyResponse
 from inferctl.pipeline.config import RunConfig
 from inferctl.pipeline.kexp_steps import KexpStage, kexp_stage
@@ -49,15 +47,14 @@ from inferctl.pipeline.stage_recorded_report import (
 from inferctl.pipeline.stage_validation import ValidationStage, compute_validation
 from inferctl.pipeline.stages import (
     EngineerModel,
+    IdentificationExperiment,
     engineer_model_stage,
-    multisine_spec,
-    seed_for,
+    identification_experiment,
 )
 from inferctl.plant.twin import DigitalTwin
 
 __all__ = [
     "TRUTH_ONLY_STAGES",
-    "ExternalExperiment",
     "ExternalMargins",
     "ExternalPlantStage",
     "external_plant_graph",
@@ -116,38 +113,6 @@ class ExternalPlantStage:
 
 
 @dataclass(frozen=True, eq=False)
-class ExternalExperiment:
-    """The identification experiment on a plant without truth (fields as the twin's, no truth).
-
-    Attributes
-    ----------
-    frf : ClosedLoopFRF
-        Closed-loop FRFs and plant FRF with covariance.
-    multisine : Multisine
-        The excitation.
-    excerpt : dict
-        First two periods of the record: ``t_s, r_u, u, y, z``.
-    snr_y_db, snr_z_db : float
-        Output SNR of the record (dB).
-    n_periods : int
-        Periods applied.
-    fem_frf : FrequencyResponse
-        The engineer's FEM model on the FRF grid.
-    truth : None
-        No truth (the attribute exists so that code asking for it finds ``None``).
-    """
-
-    frf: ClosedLoopFRF
-    multisine: Multisine
-    excerpt: dict[str, Any]
-    snr_y_db: float
-    snr_z_db: float
-    n_periods: int
-    fem_frf: FrequencyResponse
-    truth: None = None
-
-
-@dataclass(frozen=True, eq=False)
 class ExternalMargins:
     """Margins of ``K_exp`` on the measured FRF and the FEM model (Table 4.1 without the truth).
 
@@ -190,32 +155,15 @@ def _periodicity_figure(plant: Plant) -> dict[str, Any]:
 
 
 def _experiment(cfg: RunConfig, plant: Plant, kx: KexpStage, fem: EngineerModel,
-                progress: Any) -> ExternalExperiment:
-    """Run the identification experiment on any plant (same signal, periods, seed), no truth."""
-    ex = cfg.section("experiment")
-    ms = multisine_spec(cfg, plant.ts_s).design(seed_for(cfg, "id_phases"))
-    n_periods = round(ex["duration_s"] / ex["period_s"])
-    n_tr = int(ex["n_transient_periods"])
-    res = run_experiment(plant, kx.kexp.K_discrete, ms, n_periods=n_periods, n_transient=n_tr,
-                         seed=seed_for(cfg, "id_noise"), progress=progress)
-    rec, n2 = res.record, 2 * ms.period_samples
-    excerpt = {"t_s": np.arange(n2) * rec.ts_s, "r_u": rec.r_u[:n2], "u": rec.u[:n2],
-               "y": rec.y[:n2], "z": rec.z[:n2]}
-    snr = {}
-    for name in ("y", "z"):
-        x = np.asarray(getattr(rec, name))
-        per = x[n_tr * ms.period_samples: (x.size // ms.period_samples) * ms.period_samples]
-        per = per.reshape(-1, ms.period_samples)
-        mean = per.mean(axis=0)
-        p_noise = float(np.mean((per - mean) ** 2)) * per.shape[0] / max(per.shape[0] - 1, 1)
-        p_sig = float(np.mean((mean - mean.mean()) ** 2))
-        snr[name] = 10 * np.log10(p_sig / p_noise) if p_noise > 0 else float("inf")
-    fem_frf = FrequencyResponse.from_system(fem.sys, res.frf.plant.omega_rad_s)
-    return ExternalExperiment(res.frf, ms, excerpt, snr["y"], snr["z"], n_periods, fem_frf)
+                shaped: ShapedMultisine | None, progress: Any) -> IdentificationExperiment:
+    """Run the identification experiment on any plant (same signals, periods, seeds), no truth."""
+    return identification_experiment(cfg, plant, kx.kexp, fem=fem, shaped=shaped,
+                                     progress=progress)
 
 
 def _experiment_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
-    exp: ExternalExperiment = out["experiment"]
+    exp: IdentificationExperiment = out["experiment"]
+    assert exp.fem_frf is not None  # the recorded experiment is always given the FEM model
     plant = exp.frf.plant
     std = plant.std()
     f = plant.freqs_hz
@@ -236,8 +184,9 @@ def _experiment_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any
 
 
 def _margins(inp: StageInputs) -> ExternalMargins:
-    exp: ExternalExperiment = inp.up["experiment"]
+    exp: IdentificationExperiment = inp.up["experiment"]
     kexp, fem = inp.up["kexp"].kexp, inp.up["plant"].fem
+    assert exp.fem_frf is not None  # the recorded experiment is always given the FEM model
     plant = exp.frf.plant
     om = plant.omega_rad_s
     m_frf = margins_from_frd(loop_frd(plant["y", "u"], kexp.K_discrete))
@@ -280,9 +229,11 @@ def _kexp_compute(inp: StageInputs) -> KexpStage:
                       progress=fraction_progress(inp.progress))
 
 
-def _experiment_compute(inp: StageInputs) -> ExternalExperiment:
+def _experiment_compute(inp: StageInputs) -> IdentificationExperiment:
     p: ExternalPlantStage = inp.up["plant"]
-    return _experiment(inp.cfg, p.plant, inp.up["kexp"], p.fem, fraction_progress(inp.progress))
+    det = inp.up["bla"]
+    return _experiment(inp.cfg, p.plant, inp.up["kexp"], p.fem,
+                       det.shaped if det.ratio_max > 0 else None, fraction_progress(inp.progress))
 
 
 def _validation_compute(inp: StageInputs) -> ValidationStage:

@@ -17,9 +17,12 @@ from numpy.typing import NDArray
 
 from inferctl.design.kexp import ExperimentalController
 from inferctl.errors import DataError
-from inferctl.experiment.datasets import MultisineSpec, run_experiment
+from inferctl.experiment.bla import BestLinearApproximation
+from inferctl.experiment.datasets import MultisineSpec
 from inferctl.experiment.frf import ClosedLoopFRF
 from inferctl.experiment.multisine import Multisine
+from inferctl.experiment.protocol import Plant
+from inferctl.experiment.shaping import ShapedMultisine, run_realizations
 from inferctl.lti.frd import FrequencyResponse
 from inferctl.pipeline.config import RunConfig
 from inferctl.plant.fem import engineer_model, engineer_modes_hz
@@ -222,72 +225,94 @@ class IdentificationExperiment:
         Closed-loop FRFs ``[Gz S, Gy S, S]`` and plant FRF with covariance.
     multisine : Multisine
         The excitation.
-    truth : FrequencyResponse
-        The twin's exact linear FRF on the same grid (the thesis never had it).
+    truth : FrequencyResponse or None
+        The twin's exact linear FRF on the same grid (the thesis never had it); ``None`` for
+        a plant without truth.
     excerpt : dict
         First two periods of the record (for plots): ``t_s, r_u, u, y, z``.
     snr_y_db, snr_z_db : float
         Output SNR of the raw record (signal power over noise power, one period), in dB.
     n_periods : int
         Periods applied.
-    accuracy : FrfAccuracy
-        The estimate against the truth (:func:`frf_accuracy`).
+    accuracy : FrfAccuracy or None
+        The estimate against the truth (:func:`frf_accuracy`); ``None`` without truth.
     fem_frf : FrequencyResponse or None
         The engineer's FEM model on the same grid (Fig. 2.5), when it was given.
+    bla : BestLinearApproximation or None
+        The BLA of the realizations with its noise and total variances (``None`` for one
+        realization).
+    shaped : ShapedMultisine or None
+        The amplitude shaping of the excitation, when the detection stage shaped it.
     """
 
     frf: ClosedLoopFRF
     multisine: Multisine
-    truth: FrequencyResponse
+    truth: FrequencyResponse | None
     excerpt: dict[str, NDArray[np.float64]]
     snr_y_db: float
     snr_z_db: float
     n_periods: int
-    accuracy: FrfAccuracy
+    accuracy: FrfAccuracy | None
     fem_frf: FrequencyResponse | None = None
+    bla: BestLinearApproximation | None = None
+    shaped: ShapedMultisine | None = None
 
 
-def identification_experiment(cfg: RunConfig, twin: DigitalTwin, kexp: ExperimentalController, *,
+def identification_experiment(cfg: RunConfig, twin: Plant, kexp: ExperimentalController, *,
                               fem: EngineerModel | None = None,
+                              shaped: ShapedMultisine | None = None,
                               progress: Any = None) -> IdentificationExperiment:
-    """Run the 1200 s closed-loop multisine experiment with ``K_exp`` and estimate the FRFs.
+    """Run the closed-loop identification experiment with ``K_exp`` and estimate the FRFs.
+
+    ``[experiment] duration_s`` is split into ``n_realizations`` random-phase realizations of
+    the multisine (one: the thesis's experiment of Sec. 2.2.3), averaged to the BLA
+    (:func:`~inferctl.experiment.shaping.run_realizations`); with ``shaped`` the lines the
+    detection found distorted have the lower amplitudes of
+    :func:`~inferctl.experiment.shaping.shape_multisine`.
 
     Parameters
     ----------
     cfg : RunConfig
         Reads ``[experiment]`` and the seed.
-    twin : DigitalTwin
-        The plant.
+    twin : Plant
+        The plant: the twin (its exact FRF is compared) or any other plant (no truth).
     kexp : ExperimentalController
         The controller in the loop.
     fem : EngineerModel, optional
         Evaluated on the FRF grid for comparison (Fig. 2.5).
+    shaped : ShapedMultisine, optional
+        The shaped excitation from the detection stage (default: the configured multisine).
     progress : callable, optional
         ``progress(message, fraction_done)`` of :func:`~inferctl.experiment.run_experiment`.
 
     Returns
     -------
     IdentificationExperiment
-        FRFs, truth, SNR and accuracy.
+        FRFs, BLA, truth (``None`` without one), SNR and accuracy.
     """
     ex = cfg.section("experiment")
-    spec = multisine_spec(cfg, twin.ts_s)
-    ms = spec.design(seed_for(cfg, "id_phases"))
+    ms = (multisine_spec(cfg, twin.ts_s).design(seed_for(cfg, "id_phases")) if shaped is None
+          else shaped.multisine)
+    n_real = int(ex["n_realizations"])
     n_periods = round(ex["duration_s"] / ex["period_s"])
-    res = run_experiment(twin, kexp.K_discrete, ms, n_periods=n_periods,
-                         n_transient=int(ex["n_transient_periods"]),
-                         seed=seed_for(cfg, "id_noise"), progress=progress)
-    rec = res.record
+    n_tr = int(ex["n_transient_periods"])
+    meas = run_realizations(twin, kexp.K_discrete, ms, n_realizations=n_real,
+                            n_periods=n_periods // n_real, n_transient=n_tr,
+                            phase_seed=seed_for(cfg, "id_realizations"),
+                            noise_seed=seed_for(cfg, "id_noise"), progress=progress)
+    rec = meas.results[0].record
     n2 = 2 * ms.period_samples
-    excerpt = {"t_s": np.asarray(np.arange(n2) * rec.ts_s, dtype=float), "r_u": rec.r_u[:n2], "u": rec.u[:n2],
-               "y": rec.y[:n2], "z": rec.z[:n2]}
-    snr = _record_snr_db(rec, ms.period_samples, int(ex["n_transient_periods"]))
-    om = res.frf.omega_rad_s
-    truth = twin.frf(om)
-    acc = frf_accuracy(res.frf.plant, truth, f_max_hz=ex["frf_error_f_max_hz"])
-    fem_frf = None if fem is None else FrequencyResponse.from_system(fem.sys, res.frf.plant.omega_rad_s)
-    return IdentificationExperiment(res.frf, ms, truth, excerpt, snr["y"], snr["z"], n_periods,
-                                    acc, fem_frf)
+    excerpt = {"t_s": np.asarray(np.arange(n2) * rec.ts_s, dtype=float), "r_u": rec.r_u[:n2],
+               "u": rec.u[:n2], "y": rec.y[:n2], "z": rec.z[:n2]}
+    snr = _record_snr_db(rec, ms.period_samples, n_tr)
+    frf = meas.frf
+    om = frf.omega_rad_s
+    truth = twin.frf(om) if isinstance(twin, DigitalTwin) else None
+    acc = (frf_accuracy(frf.plant, truth, f_max_hz=ex["frf_error_f_max_hz"])
+           if truth is not None else None)
+    fem_frf = None if fem is None else FrequencyResponse.from_system(fem.sys, om)
+    return IdentificationExperiment(frf, ms, truth, excerpt, snr["y"], snr["z"], n_periods,
+                                    acc, fem_frf, meas.bla, shaped)
 
 
 def _record_snr_db(rec: Any, n_per: int, n_tr: int) -> dict[str, float]:
