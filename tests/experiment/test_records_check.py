@@ -22,7 +22,8 @@ from inferctl.pipeline.config import load_config
 from inferctl.pipeline.stage_plan import plan_experiments, simulate_plan
 from inferctl.pipeline.stages import build_twin
 
-SHORT = {"experiment": {"duration_s": 8.0, "n_transient_periods": 2},
+SHORT = {"experiment": {"duration_s": 8.0, "n_transient_periods": 2, "n_realizations": 1,
+                        "detection_duration_s": 0.0},
          "validation": {"n_periods": 8}}
 
 

@@ -110,7 +110,7 @@ def test_config_file_mistakes_exit_3_for_run_and_check(text, message, tmp_path, 
 
 def test_config_check_valid_file(tmp_path, capsys):
     p = tmp_path / "ok.toml"
-    p.write_text("[experiment]\nduration_s = 12.0\n")
+    p.write_text("[experiment]\nduration_s = 12.0\nn_realizations = 1\ndetection_duration_s = 0.0\n")
     assert main(["config", "--check", str(p)]) == 0
     cap = capsys.readouterr()
     assert "valid" in cap.out
@@ -174,7 +174,7 @@ def test_ctrl_c_real_signal(tmp_path):
     env = {**os.environ, "PYTHONPATH": SRC, "MPLBACKEND": "Agg", "OMP_NUM_THREADS": "1"}
     out = tmp_path / "o"
     proc = subprocess.Popen([sys.executable, "-m", "inferctl.cli.main", "run", "--out", str(out),
-                             "--duration", "40", "--until", "identification"],
+                             "--duration", "160", "--until", "identification"],
                             stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=env)
     lines = []
     deadline = time.monotonic() + 120

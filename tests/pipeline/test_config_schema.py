@@ -40,8 +40,14 @@ CASES = [
     ({"identification": {"order_range": []}}, ['order = "auto" needs a range', "fix:"]),
     ({"identification": {"order": 0}}, ["identification.order = 0", '"auto" or an integer >= 1']),
     ({"experiment": {"duration_s": 10.5}}, ["experiment.duration_s = 10.5", "integer number of periods"]),
-    ({"experiment": {"duration_s": 11.0}}, ["11 periods, 1 after the 10 transient", "at least 2",
-                                            "experiment.duration_s >= 12"]),
+    ({"experiment": {"duration_s": 11.0, "n_realizations": 1, "detection_duration_s": 0.0}},
+     ["11 periods, 1 after the 10 transient", "at least 2", "experiment.duration_s >= 12"]),
+    ({"experiment": {"duration_s": 40.0}}, ["5 periods per realization (experiment.n_realizations = 8)",
+                                            "experiment.duration_s >= 96"]),
+    ({"experiment": {"n_realizations": 1}}, ["experiment.detection_duration_s = 1200.0 needs "
+                                             "experiment.n_realizations >= 2"]),
+    ({"experiment": {"distortion_ratio_max": 0.5}}, ["experiment.distortion_ratio_max = 0.5",
+                                                     "0 (off) or > 1"]),
     ({"weights": {"alpha": "one"}}, ['weights.alpha = "one"', "finite number > 0"]),
     ({"weights": {"beta3": 2.0}}, ["weights.beta3 = 2.0", "unknown configuration key"]),
     ({"twin": {"params": {"zeta": 0.01}}}, ["twin.params.zeta is not a parameter of the twin", "fix:"]),
@@ -69,7 +75,8 @@ def test_each_case_is_an_error_naming_key_value_rule_fix(overrides, parts):
 
 def test_twelve_seconds_is_a_warning_not_an_error():
     # --duration 12: 12 periods - 10 transient = 2 for the covariance (issue 11: FRF error 0.40)
-    cfg = load_config(overrides={"experiment": {"duration_s": 12.0}})
+    cfg = load_config(overrides={"experiment": {"duration_s": 12.0, "n_realizations": 1,
+                                                "detection_duration_s": 0.0}})
     assert len(cfg.warnings) == 1
     assert "only 2 periods for the FRF covariance" in cfg.warnings[0]
     assert f"experiment.duration_s >= {10 + MIN_USEFUL_PERIODS}" in cfg.warnings[0]

@@ -39,7 +39,7 @@ def test_graph_is_consistent_and_ordered():
     for k, st in enumerate(STAGES):
         assert set(st.needs) <= set(names[:k]), st.name
         assert st.thesis and st.what and st.label
-    assert [s.name for s in stages_until("experiment")] == ["plant", "kexp", "experiment"]
+    assert [s.name for s in stages_until("experiment")] == ["plant", "kexp", "bla", "experiment"]
     with pytest.raises(DataError, match="unknown stage 'bogus'"):
         stages_until("bogus")
 

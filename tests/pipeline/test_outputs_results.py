@@ -23,7 +23,8 @@ jsonschema = pytest.importorskip("jsonschema")
 pytestmark = pytest.mark.slow
 
 SHORT = {
-    "experiment": {"duration_s": 40.0, "n_transient_periods": 5},
+    "experiment": {"duration_s": 40.0, "n_transient_periods": 5, "n_realizations": 2,
+                   "detection_duration_s": 40.0},
     "identification": {"order": 9, "n_lawson": 6, "order_range": []},
     "step": {"t_end_s": 0.4},
     "validation": {"n_periods": 20},

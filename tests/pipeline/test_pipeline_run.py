@@ -14,7 +14,8 @@ from inferctl.pipeline.config import load_config
 from inferctl.pipeline.run import run_pipeline
 
 SHORT = {
-    "experiment": {"duration_s": 40.0, "n_transient_periods": 5},
+    "experiment": {"duration_s": 40.0, "n_transient_periods": 5, "n_realizations": 2,
+                   "detection_duration_s": 40.0},
     "identification": {"order": 13, "n_lawson": 10, "order_range": [12, 13]},
     "step": {"t_end_s": 0.4},
     "validation": {"n_periods": 40},

@@ -40,6 +40,7 @@ def test_readme_section_runs_as_written(tmp_path, monkeypatch, capsys):
             # the user's edit: a short experiment for the test
             toml = Path(target.strip()).read_text()
             toml = toml.replace("duration_s = 1200.0", "duration_s = 40.0")
+            toml = toml.replace("n_realizations = 8", "n_realizations = 2")
             toml = re.sub(r'order = "auto"', "order = 13", toml)
             toml = re.sub(r"n_lawson = \d+", "n_lawson = 10", toml)
             toml = re.sub(r"n_transient_periods = \d+", "n_transient_periods = 5", toml)
@@ -49,7 +50,9 @@ def test_readme_section_runs_as_written(tmp_path, monkeypatch, capsys):
     man = json.loads((tmp_path / "myplan" / "manifest.json").read_text())
     assert man["kexp"]["source"] == "pilot FRF"
     assert man["units"]["u"] == "A" and man["units"]["y"] == "m"
-    assert man["experiments"]["identification"]["n_periods"] == 40
+    assert man["experiments"]["identification_1"]["n_periods"] == 20
+    assert man["experiments"]["detection_2"]["n_periods"] == 20
+    assert man["pending"]["experiments"] == []
     r = json.loads((tmp_path / "myresults" / "results.json").read_text())
     assert r["identification"]["order"] == 13
     assert set(r["plant_source"]["records"]) == set(man["experiments"])

@@ -15,13 +15,14 @@ import pytest
 from inferctl.experiment.plan import load_recorded
 from inferctl.pipeline.config import load_config
 from inferctl.pipeline.run import run_pipeline
-from inferctl.pipeline.stage_plan import plan_experiments, simulate_plan
+from inferctl.pipeline.stage_plan import plan_experiments, simulate_all, simulate_plan
 from inferctl.pipeline.stage_recorded_report import NO_TRUTH_NOTE
 from inferctl.pipeline.stages import build_twin
 from inferctl.plant.twin import DigitalTwin
 
 SHORT = {
-    "experiment": {"duration_s": 40.0, "n_transient_periods": 5},
+    "experiment": {"duration_s": 40.0, "n_transient_periods": 5, "n_realizations": 2,
+                   "detection_duration_s": 40.0},
     "identification": {"order": 13, "n_lawson": 10, "order_range": [12, 13]},
     "step": {"t_end_s": 0.4},
     "validation": {"n_periods": 40},
@@ -33,7 +34,11 @@ def _records_from_twin(cfg, plan_dir):
     twin = build_twin(cfg)
     simulate_plan(cfg, plan_dir, twin, experiments=("pilot",))
     plan = plan_experiments(cfg, plan_dir)               # K_exp tuned on the pilot FRF
-    simulate_plan(cfg, plan_dir, twin)
+    assert plan.manifest["pending"]["experiments"] == ["identification_1", "identification_2",
+                                                       "new_noise"]
+    simulate_plan(cfg, plan_dir, twin)                   # detection (and what needs no shaping)
+    plan, _ = simulate_all(cfg, plan_dir, twin)          # shaped identification from the records
+    assert plan.manifest["pending"]["experiments"] == []
     return plan
 
 
@@ -73,8 +78,8 @@ def _diff(a, b, path, out):
 
 def test_recorded_run_reproduces_the_twin_run(runs):
     _, twin, rec, _, plan = runs
-    for section in ("kexp", "experiment", "weights", "identification", "fem_design", "nominal",
-                    "validation", "frf", "figures"):
+    for section in ("kexp", "bla", "experiment", "weights", "identification", "fem_design",
+                    "nominal", "validation", "frf", "figures"):
         bad = []
         _diff(twin[section], rec[section], section, bad)
         assert bad == [], bad[:10]
@@ -107,6 +112,7 @@ def test_truth_only_results_are_left_out_with_a_note(runs):
     assert NO_TRUTH_NOTE.split(":")[0] in html and "predicted on the model" in html
     assert "Periodicity" in html
     checks = rec["plant_source"]["records"]
-    assert set(checks) == {"pilot", "identification", "new_noise", "new_phases", "offset_grid"}
+    assert set(checks) == {"pilot", "detection_1", "detection_2", "identification_1",
+                           "identification_2", "new_noise", "new_phases", "offset_grid"}
     for c in checks.values():  # the twin's loop is u = K(r_y - y) + r_u to rounding
         assert c["controller_residual_a"] < 1e-12 < c["controller_tolerance_a"]

@@ -23,7 +23,8 @@ from inferctl.pipeline.run import run_pipeline
 from inferctl.pipeline.stage_robust import balanced_realization
 
 SHORT = {
-    "experiment": {"duration_s": 40.0, "n_transient_periods": 5},
+    "experiment": {"duration_s": 40.0, "n_transient_periods": 5, "n_realizations": 2,
+                   "detection_duration_s": 40.0},
     "identification": {"order": 13, "n_lawson": 10, "order_range": [12, 13]},
     "step": {"t_end_s": 0.4},
     "validation": {"n_periods": 40},

@@ -18,6 +18,8 @@ SWEEP = """
 name = "short"
 [sweep.base]
 "experiment.duration_s" = 30.0
+"experiment.n_realizations" = 2
+"experiment.detection_duration_s" = 30.0
 [[sweep.axis]]
 key = "twin.params.delay_samples"
 values = [1, 2]

@@ -180,10 +180,13 @@ def shape_multisine(base: Multisine, ratio: NDArray[np.float64],
 def closed_loop_bla(results: Sequence[ExperimentResult]) -> ClosedLoopFRF:
     """Average the closed-loop FRFs of ``M >= 2`` realizations: the FRF of the robust BLA.
 
-    The closed loop ``r_u -> [z, y, u]`` is averaged over the realizations; its covariance is
-    the sample covariance over the realizations divided by ``M`` (noise *and* stochastic
-    distortion, Pintelon and Schoukens 2012, eq. (4.23)); the plant ``u -> [z, y]`` is the
-    ratio of the averaged rows with the delta-method covariance of
+    The closed loop ``r_u -> [z, y, u]`` is averaged over the realizations.  Its covariance
+    is the noise covariance of the average (the realizations' period-to-period covariances,
+    averaged, over ``M``; full rank) plus the positive semidefinite part of the excess of the
+    sample covariance over the realizations (divided by ``M``: noise *and* stochastic
+    distortion, Pintelon and Schoukens 2012, Sec. 3.4) over that noise covariance: the sample
+    covariance alone has rank ``M - 1`` at most, singular for ``M <= 3`` outputs.  The plant
+    ``u -> [z, y]`` is the ratio of the averaged rows with the delta-method covariance of
     :func:`~inferctl.experiment.frf.closed_loop_frf`.
 
     Parameters
@@ -213,7 +216,13 @@ def closed_loop_bla(results: Sequence[ExperimentResult]) -> ClosedLoopFRF:
     M = T.shape[0]
     t_mean = T.mean(axis=0)
     dev = T - t_mean
-    cov_t = np.einsum("mfi,mfj->fij", dev, dev.conj()) / (M * (M - 1))
+    cov_scatter = np.einsum("mfi,mfj->fij", dev, dev.conj()) / (M * (M - 1))
+    # noise part from the periods of each realization (full rank); the scatter over the
+    # realizations has rank <= M - 1, so only its excess over the noise part is added
+    cov_noise = np.mean([r.frf.closed_loop.covariance for r in results], axis=0) / M
+    lam, vec = np.linalg.eigh(cov_scatter - cov_noise)
+    excess = (vec * np.maximum(lam, 0.0)[:, None, :]) @ np.conj(np.swapaxes(vec, 1, 2))
+    cov_t = cov_noise + excess
     cl0 = first.closed_loop
     cl = FrequencyResponse(om, t_mean[:, :, None], cl0.outputs, cl0.inputs, cl0.timebase, cov_t)
     d = t_mean[:, 2]

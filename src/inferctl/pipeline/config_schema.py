@@ -137,6 +137,10 @@ KEYS: dict[str, Key] = {
     "validation.bound": Key("choice", "-", "gamma the overbounds cover: the largest consistent "
                             "|Delta| or the thesis's smallest (Prop. 6.1)",
                             choices=("consistent", "smallest")),
+    "validation.disturbance_variance": Key("choice", "-", "variance the disturbance model of the "
+                                           "single-realization data sets bounds: the noise (thesis), "
+                                           "or noise plus the detection's nonlinear distortion",
+                                           choices=("noise", "noise+distortion")),
     "validation.n_periods": Key("int", "periods", "periods per validation data set (Sec. 6.2.2)",
                                 lo=2, hi=10**6),
     "validation.max_order_u": Key("int", "-", "highest order of the overbound W_u (thesis: 8)",
@@ -381,17 +385,22 @@ def _cross_experiment(cfg: dict[str, Any], nyq: float, errors: list[str], warnin
         errors.append(f"experiment.detection_duration_s = {det!r}: {round(det / per) // max(n_real, 1)} "
                       f"periods per realization, fewer than {ntr} transient + 2; fix: "
                       f"experiment.detection_duration_s >= {(ntr + 2) * n_real * per:g}")
-    n = n // max(n_real, 1) if n_real > 1 else n
-    n_cov = round(n) - ntr
+    k = max(n_real, 1)
+    per_real = round(n) // k
+    n_cov = per_real - ntr
+    what = (f"{round(n)} periods" if k == 1 else
+            f"{per_real} periods per realization (experiment.n_realizations = {k})")
+    also = "" if k == 1 else " or fewer experiment.n_realizations"
     if n_cov < 2:
-        need = (ntr + 2) * per
-        errors.append(f"experiment.duration_s = {dur!r}: gives {round(n)} periods, {n_cov} after the "
+        need = (ntr + 2) * per * k
+        errors.append(f"experiment.duration_s = {dur!r}: gives {what}, {n_cov} after the "
                       f"{ntr} transient periods; the FRF covariance needs at least 2; fix: "
-                      f"experiment.duration_s >= {need:g} (or fewer experiment.n_transient_periods)")
+                      f"experiment.duration_s >= {need:g} (or fewer experiment.n_transient_periods"
+                      f"{also})")
     elif n_cov < MIN_USEFUL_PERIODS:
         warnings.append(f"experiment.duration_s = {dur!r}: only {n_cov} periods for the FRF covariance "
                         f"(fewer than {MIN_USEFUL_PERIODS}: noisy weights, large FRF error); consider "
-                        f"experiment.duration_s >= {(ntr + MIN_USEFUL_PERIODS) * per:g}")
+                        f"experiment.duration_s >= {(ntr + MIN_USEFUL_PERIODS) * per * k:g}")
     fmin, fmax = ex["f_min_hz"], ex["f_max_hz"]
     if fmax >= nyq:
         errors.append(f"experiment.f_max_hz = {fmax!r}: must be below the Nyquist frequency {nyq:g} Hz "

@@ -21,6 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from inferctl.experiment.datasets import DATASET_NAMES, run_validation_experiments
+from inferctl.experiment.shaping import distortion_ratio
 from inferctl.lti.frd import FrequencyResponse
 from inferctl.pipeline.config import RunConfig
 from inferctl.pipeline.stage import Stage, StageInputs
@@ -37,6 +38,7 @@ from inferctl.validate import (
     validation_to_json,
 )
 from inferctl.validate.bands import Band
+from inferctl.validate.disturbance import with_distortion_variance
 
 __all__ = ["VALIDATION", "ValidationStage", "compute_validation", "validation_options",
            "validation_results"]
@@ -94,7 +96,7 @@ def compute_validation(inp: StageInputs) -> ValidationStage:
     Parameters
     ----------
     inp : StageInputs
-        Needs ``plant``, ``kexp``, ``experiment``, ``weights``, ``identification``; reads
+        Needs ``plant``, ``kexp``, ``bla``, ``experiment``, ``weights``, ``identification``; reads
         ``[validation]``, ``[experiment]`` and the seed.
 
     Returns
@@ -122,6 +124,13 @@ def compute_validation(inp: StageInputs) -> ValidationStage:
         data.update(datasets_from_experiments(run))
         periods[name] = int(run[name].record.u.size // run[name].multisine.period_samples)
         inp.progress(0.6 * (k + 1) / len(others), 1.0)
+    det = inp.up["bla"]
+    if cfg.section("validation")["disturbance_variance"] == "noise+distortion" and det.bla is not None:
+        # the single-realization data sets: their period-to-period covariance is noise only; the
+        # identification data set is the BLA, whose covariance has the distortion already
+        for name in others:
+            ratio = distortion_ratio(det.bla, n_periods=data[name].n_periods)
+            data[name] = with_distortion_variance(data[name], det.bla.plant.omega_rad_s, ratio)
     t1 = time.perf_counter()
     dy = dual_youla_identified(ident.model, ident.Ks_exp, inp.up["weights"])
     res = validate_model(dy, data, options=validation_options(cfg), truth=twin.frf)
@@ -234,7 +243,7 @@ VALIDATION = Stage(
          "perturbations: smallest (Prop. 6.1, GSSV-checked) and largest consistent gamma per "
          "frequency, automatic overbounds W_u, W_z, model-set bands (App. B), the twin's true "
          "Delta against them",
-    needs=("plant", "kexp", "experiment", "weights", "identification"),
+    needs=("plant", "kexp", "bla", "experiment", "weights", "identification"),
     config=("validation", "experiment", "seed", "twin"),
     compute=compute_validation, results=validation_results, report=validation_section,
 )

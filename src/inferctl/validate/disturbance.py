@@ -40,6 +40,7 @@ __all__ = [
     "disturbance_model",
     "validation_data",
     "validation_data_from_record",
+    "with_distortion_variance",
 ]
 
 #: Row names of a validation data set's column (outputs of the closed loop).
@@ -110,6 +111,46 @@ def _check_column(name: str, omega: FArray, col: CArray, cov: CArray, m: int) ->
     scale = np.max(np.abs(cov), initial=0.0)
     if herm > 1e-9 * max(scale, 1e-300):
         raise DataError(f"data set {name!r}: covariance is not Hermitian (deviation {herm:.3g})")
+
+
+def with_distortion_variance(data: ValidationData, omega_rad_s: ArrayLike,
+                             ratio: ArrayLike) -> ValidationData:
+    """Widen a data set's covariance by a ``(noise + distortion) / noise`` variance ratio.
+
+    The disturbance model of Def. 6.2 then bounds noise *and* the stochastic nonlinear
+    distortions of that realization (Pintelon and Schoukens 2012, Sec. 3.4): per line of the
+    data set, the covariance is multiplied by the ratio of the nearest lines of ``omega_rad_s``
+    (the larger of the two neighbours, so a narrow distortion peak is not interpolated away).
+
+    Parameters
+    ----------
+    data : ValidationData
+        The data set (its covariance from the period-to-period variation: noise only).
+    omega_rad_s : array_like, shape (K,)
+        Increasing grid of ``ratio`` (rad/s), e.g. the detection experiment's lines.
+    ratio : array_like, shape (K,)
+        Variance ratio ``>= 1`` per line for an FRF of ``data.n_periods`` periods.
+
+    Returns
+    -------
+    ValidationData
+        The same data set with the widened covariance.
+
+    Raises
+    ------
+    DataError
+        For a grid that is not increasing, or a ratio below 1 or not finite.
+    """
+    w = as_array(omega_rad_s, "omega_rad_s", ndim=1)
+    r = as_array(ratio, "ratio", shape=(w.size,))
+    if w.size < 2 or np.any(np.diff(w) <= 0):
+        raise DataError("omega_rad_s must be increasing with at least two lines")
+    if not np.all(np.isfinite(r)) or np.any(r < 1):
+        raise DataError("ratio must be finite and >= 1 on every line")
+    k = np.clip(np.searchsorted(w, data.omega_rad_s), 1, w.size - 1)
+    factor = np.maximum(r[k - 1], r[k])
+    return ValidationData(data.name, data.omega_rad_s, data.column,
+                          data.covariance * factor[:, None, None], data.n_periods)
 
 
 def validation_data(frf: ClosedLoopFRF, multisine: Multisine, name: str) -> ValidationData:
