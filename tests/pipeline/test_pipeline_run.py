@@ -65,7 +65,7 @@ def test_results_json_has_the_issue_fields(first_run):
         assert rms["z"] < 0.02, name
         assert rms["y"] < 0.02, name
     assert set(r["figures"]) >= {"fig2_3", "fig4_13", "fig4_16", "fig5_4_5_5"}
-    assert [s["name"] for s in r["stages"]] == ["plant", "kexp", "experiment", "kexp_margins",
+    assert [s["name"] for s in r["stages"]] == ["plant", "kexp", "bla", "experiment", "kexp_margins",
                                                  "weights", "fem_design", "identification",
                                                  "best_achievable", "nominal", "checks",
                                                  "validation"]
@@ -79,7 +79,7 @@ def test_changing_a_weight_recomputes_only_downstream_stages(first_run):
     out, _ = first_run
     cfg = load_config(overrides={**SHORT, "weights": {"beta1": 1.5}})
     res = run_pipeline(cfg, out, progress=False, until="validation")
-    assert set(res.cache_hits) == {"kexp", "experiment"}
+    assert set(res.cache_hits) == {"kexp", "bla", "experiment"}
     assert set(res.cache_misses) == {"fem_design", "identification", "nominal", "best_achievable",
                                      "validation"}
     res2 = run_pipeline(cfg, out, progress=False, until="validation")
@@ -89,8 +89,8 @@ def test_changing_a_weight_recomputes_only_downstream_stages(first_run):
 def test_until_stops_after_a_stage_and_writes_what_ran(first_run):
     out, _ = first_run
     res = run_pipeline(load_config(overrides=SHORT), out, progress=False, until="weights")
-    assert res.stages == ("plant", "kexp", "experiment", "kexp_margins", "weights")
-    assert set(res.cache_hits) == {"kexp", "experiment"} and not res.cache_misses
+    assert res.stages == ("plant", "kexp", "bla", "experiment", "kexp_margins", "weights")
+    assert set(res.cache_hits) == {"kexp", "bla", "experiment"} and not res.cache_misses
     r = json.loads((out / "results.json").read_text())
     assert [s["name"] for s in r["stages"]] == list(res.stages)
     assert {"twin", "kexp", "frf", "weights"} <= set(r) and "nominal" not in r

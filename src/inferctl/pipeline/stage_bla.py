@@ -173,7 +173,8 @@ def compute_bla(inp: StageInputs) -> DetectionStage:
                             progress=fraction_progress(inp.progress))
 
 
-def bla_summary(b: BestLinearApproximation, truth: FrequencyResponse | None) -> dict[str, Any]:
+def bla_summary(b: BestLinearApproximation, truth: FrequencyResponse | None, *,
+                n_single: int | None = None) -> dict[str, Any]:
     """Variance ratios per band and, with the truth, the FRF error in std (``results.json``).
 
     Parameters
@@ -182,12 +183,17 @@ def bla_summary(b: BestLinearApproximation, truth: FrequencyResponse | None) -> 
         The BLA.
     truth : FrequencyResponse or None
         The exact FRF on its grid.
+    n_single : int, optional
+        Steady-state periods of the thesis's single-realization experiment: the ratio is also
+        given for an FRF of that many periods, ``1 + n_single (r - 1) / P`` (the distortion does
+        not average over periods, the noise does).
 
     Returns
     -------
     dict
-        ``n_realizations``, ``n_periods``, ``ratio_total_over_noise_<band>`` (median per output)
-        and ``max_error_over_{noise,total}_std_130_190`` (single realization, twin only).
+        ``n_realizations``, ``n_periods``, ``ratio_total_over_noise_<band>`` (median per output),
+        ``ratio_single_experiment_<band>`` (with ``n_single``) and
+        ``max_error_over_{noise,total}_std_130_190`` (single realization, twin only).
     """
     f = b.plant.freqs_hz
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -197,6 +203,11 @@ def bla_summary(b: BestLinearApproximation, truth: FrequencyResponse | None) -> 
         s = (f >= lo) & (f <= hi)
         summary[f"ratio_total_over_noise_{name}"] = {
             "z": float(np.median(ratio[s, 0])), "y": float(np.median(ratio[s, 1]))}
+        if n_single is not None:
+            single = 1.0 + (ratio[s] - 1.0) * (n_single / b.n_periods)
+            summary[f"ratio_single_experiment_{name}"] = {
+                "z": float(np.median(single[:, 0])), "y": float(np.median(single[:, 1])),
+                "n_periods": int(n_single)}
     if truth is not None:
         br = (f >= 130) & (f <= 190)
         err = np.abs(b.realizations[0] - truth.data[:, :, 0])[br]
@@ -218,7 +229,7 @@ def bla_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
     Parameters
     ----------
     cfg : RunConfig
-        Unused.
+        Reads ``[experiment]`` (the single-experiment period count of the ratio).
     out : Mapping
         Stage results; reads ``out["bla"]``.
 
@@ -233,7 +244,9 @@ def bla_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
     sh = d.shaped
     f = d.bla.plant.freqs_hz
     low = sh.scale < 1.0
-    summary = {"detected": True, **bla_summary(d.bla, d.truth), "shaping": {
+    ex = cfg.section("experiment")
+    n_single = round(ex["duration_s"] / ex["period_s"]) - int(ex["n_transient_periods"])
+    summary = {"detected": True, **bla_summary(d.bla, d.truth, n_single=n_single), "shaping": {
         "ratio_max": d.ratio_max, "n_lines_shaped": sh.n_shaped,
         "min_scale": float(sh.scale.min(initial=1.0)),
         "shaped_freqs_hz": f[low], "max_predicted_ratio": float(np.max(sh.ratio, initial=1.0))}}
@@ -274,10 +287,15 @@ def bla_section(r: Mapping[str, Any]) -> Section:
                         ("std noise", f, d[f"std_noise_{out}"], ":"),
                         ("std noise + distortion", f, d[f"std_total_{out}"], "--")],
                        xlabel="frequency [Hz]", ylabel="magnitude", logx=True, logy=True))
-    rows = tuple((band, f"{v['z']:.3g}", f"{v['y']:.3g}") for band, v in
-                 ((k.removeprefix("ratio_total_over_noise_"), b[k]) for k in b
-                  if k.startswith("ratio_total_over_noise_")))
-    s.table(Table("Median of (noise + distortion) / noise variance", ("band", "z", "y"), rows))
+    rows = tuple((band, f"{v['z']:.3g}", f"{v['y']:.3g}",
+                  *((f"{w['z']:.3g}", f"{w['y']:.3g}") if w else ("-", "-")))
+                 for band, v, w in ((k.removeprefix("ratio_total_over_noise_"), b[k],
+                                     b.get("ratio_single_experiment_" +
+                                           k.removeprefix("ratio_total_over_noise_")))
+                                    for k in b if k.startswith("ratio_total_over_noise_")))
+    s.table(Table("Median of (noise + distortion) / noise variance: of the detection BLA, and "
+                  "predicted for the thesis's single-realization experiment",
+                  ("band", "z (BLA)", "y (BLA)", "z (single)", "y (single)"), rows))
     if "max_error_over_total_std_130_190" in b:
         s.text(f"Largest error of a single-realization FRF against the twin's exact FRF in "
                f"130-190 Hz: {b['max_error_over_noise_std_130_190']:.3g} noise std, "
