@@ -44,8 +44,8 @@ CASES = [
      ["11 periods, 1 after the 10 transient", "at least 2", "experiment.duration_s >= 12"]),
     ({"experiment": {"duration_s": 40.0}}, ["5 periods per realization (experiment.n_realizations = 8)",
                                             "experiment.duration_s >= 96"]),
-    ({"experiment": {"n_realizations": 1}}, ["experiment.detection_duration_s = 1200.0 needs "
-                                             "experiment.n_realizations >= 2"]),
+    ({"experiment": {"n_realizations": 1}}, [("experiment.detection_duration_s = 1200.0 needs "
+                                              "experiment.n_realizations >= 2")]),
     ({"experiment": {"distortion_ratio_max": 0.5}}, ["experiment.distortion_ratio_max = 0.5",
                                                      "0 (off) or > 1"]),
     ({"weights": {"alpha": "one"}}, ['weights.alpha = "one"', "finite number > 0"]),
