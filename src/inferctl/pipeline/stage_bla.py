@@ -185,8 +185,8 @@ def bla_summary(b: BestLinearApproximation, truth: FrequencyResponse | None, *,
         The exact FRF on its grid.
     n_single : int, optional
         Steady-state periods of the thesis's single-realization experiment: the ratio is also
-        given for an FRF of that many periods, ``1 + n_single (r - 1) / P`` (the distortion does
-        not average over periods, the noise does).
+        given for an FRF of that many periods, ``1 + n_single max(r - 1, 0) / P`` (the distortion
+        does not average over periods, the noise does).
 
     Returns
     -------
@@ -204,7 +204,7 @@ def bla_summary(b: BestLinearApproximation, truth: FrequencyResponse | None, *,
         summary[f"ratio_total_over_noise_{name}"] = {
             "z": float(np.median(ratio[s, 0])), "y": float(np.median(ratio[s, 1]))}
         if n_single is not None:
-            single = 1.0 + (ratio[s] - 1.0) * (n_single / b.n_periods)
+            single = 1.0 + np.maximum(ratio[s] - 1.0, 0.0) * (n_single / b.n_periods)
             summary[f"ratio_single_experiment_{name}"] = {
                 "z": float(np.median(single[:, 0])), "y": float(np.median(single[:, 1])),
                 "n_periods": int(n_single)}
