@@ -5,8 +5,9 @@ the sampling time, the signal names ``r_z`` (reference of the performance output
 r_y - y`` (tracking error of the measured output) and ``u_c`` (controller output), their units
 (m, A), the sign convention ``u = u_c + r_u`` (the excitation ``r_u`` is added at the plant
 input), and two forms of the controller: the state space ``x[k+1] = A x + B e``, ``u_c = C x +
-D e``, and second-order sections per input (:mod:`inferctl.report.export_sos`; not for
-unstable two-input controllers, whose per-input cascades would be internally unstable).
+D e``, and parallel modal sections in increment form, every mode once, ``D`` added once
+(:mod:`inferctl.report.export_sections`, the form for single precision: it beats the state
+space there on every controller of order 13 and up, see ``tests/report/test_export_target.py``).
 Files are written atomically.
 """
 
@@ -25,10 +26,10 @@ from inferctl._version import __version__
 from inferctl.errors import DataError
 from inferctl.lti.timebase import Discrete, timebase_of
 from inferctl.report.export_c import c_header_text
-from inferctl.report.export_sos import ChannelSOS, controller_sos
+from inferctl.report.export_sections import ControllerSections, controller_sections
 
-__all__ = ["SIGN_CONVENTION", "UNITS", "c_header", "controller_dict", "export_controllers",
-           "input_names", "mat_dict"]
+__all__ = ["SECTION_EQUATIONS", "SIGN_CONVENTION", "UNITS", "c_header", "controller_dict",
+           "export_controllers", "input_names", "mat_dict", "sections_dict"]
 
 #: Units of the controller's signals.
 UNITS: dict[str, str] = {"r_z": "m", "e_y": "m", "u_c": "A"}
@@ -64,6 +65,47 @@ def input_names(K: control.StateSpace) -> tuple[str, ...]:
     return ("r_z", "e_y") if K.ninputs == 2 else ("e_y",)
 
 
+SECTION_EQUATIONS = ("u_c[k] = D e[k] + sum_i C_i x_i[k];  x_i[k+1] = x_i[k] + (F_i x_i[k] + "
+                     "B_i e[k]);  F_i = A_i - I: [sigma - 1] (real pole sigma), [[sigma - 1, "
+                     "omega], [-omega, sigma - 1]] (pole pair sigma +- j omega, normal form) or a "
+                     "decoupled block of close poles minus I (cluster); all x_i = 0 at start; "
+                     "compute u_c before updating x")
+
+
+def sections_dict(cs: ControllerSections) -> dict[str, Any]:
+    """JSON-ready description of the parallel sections (:mod:`inferctl.report.export_sections`).
+
+    Parameters
+    ----------
+    cs : ControllerSections
+        The sections of a controller.
+
+    Returns
+    -------
+    dict
+        ``structure, equations, n_states, D, blocks`` (per section: ``kind, size, F, B, C,
+        poles_z`` as ``[re, im]`` pairs, ``freq_hz``), ``transform_cond``,
+        ``max_rel_error_vs_ss`` and ``max_rel_error_vs_ss_float_coefficients``.
+    """
+    blocks = []
+    for s in cs.sections:
+        p = s.poles_z
+        blocks.append({
+            "kind": s.kind, "size": int(s.F.shape[0]), "F": s.F.tolist(), "B": s.B.tolist(),
+            "C": s.C.tolist(), "poles_z": [[float(v.real), float(v.imag)] for v in p],
+            "freq_hz": [float(abs(np.angle(v))) / (2 * np.pi * cs.ts_s) for v in p]})
+    return {
+        "structure": "parallel modal sections in increment (delta-operator) form, each mode once",
+        "equations": SECTION_EQUATIONS,
+        "n_states": cs.n_states,
+        "D": cs.D.tolist(),
+        "blocks": blocks,
+        "transform_cond": cs.transform_cond,
+        "max_rel_error_vs_ss": cs.max_rel_error,
+        "max_rel_error_vs_ss_float_coefficients": cs.max_rel_error_float,
+    }
+
+
 def controller_dict(K: control.StateSpace, name: str) -> dict[str, Any]:
     """JSON-ready description of a discrete controller: signals, units, convention, both forms.
 
@@ -77,32 +119,23 @@ def controller_dict(K: control.StateSpace, name: str) -> dict[str, Any]:
     Returns
     -------
     dict
-        ``name, ts_s, fs_hz, inputs, outputs, units, sign_convention, n_states, A, B, C, D,
-        equations, sos`` (per input: ``input``, ``sections`` rows ``[b0 b1 b2 1 a1 a2]``,
-        ``max_rel_error_vs_ss``).
+        ``name, version, ts_s, fs_hz, inputs, outputs, units, sign_convention, n_states, A, B,
+        C, D, equations`` (the state space) and ``sections`` (:func:`sections_dict`).
 
     Raises
     ------
     DataError
-        If ``K`` is continuous-time or not one-output with one or two inputs.
+        If ``K`` is continuous-time, not one-output with one or two inputs, or its sections
+        fail the check against the state space.
     """
     tb = timebase_of(K)
     if not isinstance(tb, Discrete):
         raise DataError(f"controller {name!r} is continuous-time; discretize it before export")
     names = input_names(K)
-    sos: tuple[ChannelSOS, ...] = ()
-    rho = float(np.max(np.abs(np.linalg.eigvals(np.asarray(K.A))), initial=0.0))
-    if len(names) == 2 and rho >= 1.0:
-        sos_note = (f"no second-order sections: the controller is unstable (spectral radius "
-                    f"{rho:.4g}) and has two inputs; a cascade per input would duplicate the "
-                    "unstable modes outside the feedback loop (internally unstable); use the "
-                    "state space")
-    else:
-        try:
-            sos = controller_sos(K, names)
-            sos_note = "checked against the state space (max_rel_error_vs_ss per input)"
-        except DataError as exc:  # a realization too ill-conditioned for poles and zeros
-            sos_note = f"no second-order sections: {exc}"
+    try:
+        cs = controller_sections(K, names)
+    except DataError as exc:
+        raise DataError(f"controller {name!r}: {exc}") from exc
     return {
         "name": name,
         "version": __version__,
@@ -119,9 +152,7 @@ def controller_dict(K: control.StateSpace, name: str) -> dict[str, Any]:
         "D": np.asarray(K.D, dtype=float).tolist(),
         "equations": "x[k+1] = A x[k] + B e[k];  u_c[k] = C x[k] + D e[k];  e = [" +
                      ", ".join(names) + "]",
-        "sos": [{"input": ch.input_name, "sections": ch.sos.tolist(),
-                 "max_rel_error_vs_ss": ch.max_rel_error} for ch in sos],
-        "sos_note": sos_note,
+        "sections": sections_dict(cs),
     }
 
 
@@ -154,23 +185,49 @@ def mat_dict(d: dict[str, Any]) -> dict[str, Any]:
     Returns
     -------
     dict
-        ``A, B, C, D, Ts, inputs, outputs, units, sign_convention, name`` and ``sos_<input>``
-        (``ss(A, B, C, D, Ts)`` and ``sosfilt`` / ``dfilt.df2tsos`` in MATLAB).
+        ``name, Ts, A, B, C, D, inputs, outputs, units, sign_convention, equations`` (the state
+        space: ``ss(A, B, C, D, Ts)`` in MATLAB) and the struct ``sections`` with ``equations,
+        sizes, kinds, F`` (cell of the ``F_i``), ``B`` (stacked ``B_i``), ``C`` (concatenated
+        ``C_i``), ``D`` and ``A_modal = I + blkdiag(F_i)`` (``ss(sections.A_modal, sections.B,
+        sections.C, sections.D, Ts)`` is the same controller).
     """
-    out: dict[str, Any] = {
+    n, m = int(d["n_states"]), len(d["inputs"])
+    sec = d["sections"]
+    blocks = sec["blocks"]
+    ns = int(sec["n_states"])
+    a_modal = np.eye(ns)
+    o = 0
+    for b in blocks:
+        q = int(b["size"])
+        a_modal[o:o + q, o:o + q] += np.asarray(b["F"], dtype=float).reshape(q, q)
+        o += q
+    f_cell = np.empty((len(blocks),), dtype=object)
+    for i, b in enumerate(blocks):
+        f_cell[i] = np.asarray(b["F"], dtype=float).reshape(b["size"], b["size"])
+    return {
         "name": d["name"], "Ts": float(d["ts_s"]),
-        "A": np.asarray(d["A"], dtype=float).reshape(d["n_states"], d["n_states"]),
-        "B": np.asarray(d["B"], dtype=float).reshape(d["n_states"], len(d["inputs"])),
-        "C": np.asarray(d["C"], dtype=float).reshape(1, d["n_states"]),
-        "D": np.asarray(d["D"], dtype=float).reshape(1, len(d["inputs"])),
+        "A": np.asarray(d["A"], dtype=float).reshape(n, n),
+        "B": np.asarray(d["B"], dtype=float).reshape(n, m),
+        "C": np.asarray(d["C"], dtype=float).reshape(1, n),
+        "D": np.asarray(d["D"], dtype=float).reshape(1, m),
         "inputs": np.array(d["inputs"], dtype=object),
         "outputs": np.array(d["outputs"], dtype=object),
         "units": "; ".join(f"{k} in {v}" for k, v in d["units"].items()),
         "sign_convention": d["sign_convention"],
+        "equations": d["equations"],
+        "sections": {
+            "equations": sec["equations"],
+            "sizes": np.array([b["size"] for b in blocks], dtype=float),
+            "kinds": np.array([b["kind"] for b in blocks], dtype=object),
+            "F": f_cell,
+            "B": np.vstack([np.asarray(b["B"], dtype=float).reshape(b["size"], m) for b in blocks])
+                 if blocks else np.zeros((0, m)),
+            "C": np.hstack([np.asarray(b["C"], dtype=float).reshape(1, b["size"]) for b in blocks])
+                 if blocks else np.zeros((1, 0)),
+            "D": np.asarray(sec["D"], dtype=float).reshape(1, m),
+            "A_modal": a_modal,
+        },
     }
-    for ch in d["sos"]:
-        out[f"sos_{ch['input']}"] = np.asarray(ch["sections"], dtype=float).reshape(-1, 6)
-    return out
 
 
 def export_controllers(controllers: dict[str, control.StateSpace], out_dir: str | Path) -> list[Path]:

@@ -1,12 +1,13 @@
-"""C header of an exported controller: state space and second-order sections, double and float.
+"""C header of an exported controller: state space and parallel sections, double and float.
 
-The header is self-contained (no includes): the matrices row-major, the sections of each
-input channel, and four step functions, one per form and precision::
+The header is self-contained (no includes): the matrices row-major, the parallel modal
+sections (:mod:`inferctl.report.export_sections`), and four step functions, one per form and
+precision::
 
     name_step(x, xtmp, e, u)          state space, double   (x[k+1] = A x + B e, u = C x + D e)
     name_step_f(x, xtmp, e, u)        state space, float
-    name_sos_step(w, e) -> u_c        sections,    double   (w: 2 per section, zero at start)
-    name_sos_step_f(w, e) -> u_c      sections,    float
+    name_sec_step(x, e) -> u_c        sections,    double   (x: NSEC_STATES, zero at start)
+    name_sec_step_f(x, e) -> u_c      sections,    float    (the form for single precision)
 
 ``e`` holds the inputs in the order of the file's ``inputs`` (``[r_z, e_y]`` or ``[e_y]``).
 """
@@ -14,7 +15,6 @@ input channel, and four step functions, one per form and precision::
 from __future__ import annotations
 
 import re
-from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -77,24 +77,33 @@ static inline void {low}_step{suffix}({ctype} *x, {ctype} *xtmp, const {ctype} *
 """
 
 
-def _sos_function(low: str, ident: str, ctype: str, suffix: str, counts: Sequence[int]) -> str:
+def _sec_function(low: str, ident: str, ctype: str, suffix: str, dims: tuple[int, int, int]) -> str:
+    ns, m, maxq = dims
     s = "_F" if ctype == "float" else ""
     zero = "0.0f" if ctype == "float" else "0.0"
-    lines = [f"/* One sample, second-order sections ({ctype}, transposed direct form II): reads",
-             f" * e[{len(counts)}], returns u_c = sum of the channel cascades; w[{2 * sum(counts)}] holds",
-             " * two states per section (start at 0). */",
-             f"static inline {ctype} {low}_sos_step{suffix}({ctype} *w, const {ctype} *e) {{",
-             f"    {ctype} u = {zero};", "    int i, o = 0;"]
-    for j, cnt in enumerate(counts):
-        lines += [f"    {{ {ctype} v = e[{j}];",
-                  f"      for (i = 0; i < {cnt}; ++i, ++o) {{",
-                  f"        const {ctype} *c = &{ident}_SOS{j}{s}[6 * i];",
-                  f"        {ctype} out = c[0] * v + w[2 * o];",
-                  "        w[2 * o] = c[1] * v - c[4] * out + w[2 * o + 1];",
-                  "        w[2 * o + 1] = c[2] * v - c[5] * out;",
-                  "        v = out;", "      }", "      u += v; }"]
-    lines += ["    return u;", "}", ""]
-    return "\n".join(lines)
+    return f"""/* One sample, parallel sections ({ctype}): reads e[{m}], returns u_c; x[{max(ns, 1)}] holds
+ * the section states (start at 0).  u_c = D e + sum_i C_i x_i is formed first, then every
+ * section steps x_i += F_i x_i + B_i e. */
+static inline {ctype} {low}_sec_step{suffix}({ctype} *x, const {ctype} *e) {{
+    int s, i, j, o = 0, f = 0;
+    {ctype} u = {zero}, dx[{maxq}];
+    for (i = 0; i < {ns}; ++i) u += {ident}_SEC_C{s}[i] * x[i];
+    for (j = 0; j < {m}; ++j) u += {ident}_SEC_D{s}[j] * e[j];
+    for (s = 0; s < {ident}_NSEC; ++s) {{
+        const int q = {ident}_SEC_SIZE[s];
+        for (i = 0; i < q; ++i) {{
+            {ctype} acc = {zero};
+            for (j = 0; j < q; ++j) acc += {ident}_SEC_F{s}[f + i * q + j] * x[o + j];
+            for (j = 0; j < {m}; ++j) acc += {ident}_SEC_B{s}[(o + i) * {m} + j] * e[j];
+            dx[i] = acc;
+        }}
+        for (i = 0; i < q; ++i) x[o + i] += dx[i];
+        o += q;
+        f += q * q;
+    }}
+    return u;
+}}
+"""
 
 
 def c_header_text(d: dict[str, Any]) -> str:
@@ -103,7 +112,7 @@ def c_header_text(d: dict[str, Any]) -> str:
     Parameters
     ----------
     d : dict
-        The description: ``name``, ``ts_s``, ``inputs``, ``outputs``, ``A..D``, ``sos``,
+        The description: ``name``, ``ts_s``, ``inputs``, ``outputs``, ``A..D``, ``sections``,
         ``units``, ``sign_convention``.
 
     Returns
@@ -116,7 +125,17 @@ def c_header_text(d: dict[str, Any]) -> str:
     A, B, C, D = (np.asarray(d[k], dtype=float) for k in ("A", "B", "C", "D"))
     n, m, p = int(d["n_states"]), len(d["inputs"]), len(d["outputs"])
     B, C, D = B.reshape(n, m), C.reshape(p, n), D.reshape(p, m)
-    sos = [np.asarray(ch["sections"], dtype=float).reshape(-1, 6) for ch in d["sos"]]
+    sec = d["sections"]
+    blocks = sec["blocks"]
+    ns = int(sec["n_states"])
+    sizes = [int(bl["size"]) for bl in blocks]
+    f_flat = np.concatenate([np.asarray(bl["F"], dtype=float).ravel() for bl in blocks]) \
+        if blocks else np.zeros(0)
+    b_sec = np.vstack([np.asarray(bl["B"], dtype=float).reshape(-1, m) for bl in blocks]) \
+        if blocks else np.zeros((0, m))
+    c_sec = np.concatenate([np.asarray(bl["C"], dtype=float).ravel() for bl in blocks]) \
+        if blocks else np.zeros(0)
+    kinds = ", ".join(f"{bl['kind']}({bl['size']})" for bl in blocks) or "none (static gain)"
     units = ", ".join(f"{k} [{v}]" for k, v in d["units"].items())
     head = f"""/* {d['name']}: discrete-time controller exported by inferctl {d.get('version', '')}.
  * Sampling time ts = {d['ts_s']:.9g} s ({1 / d['ts_s']:.6g} Hz).
@@ -124,11 +143,14 @@ def c_header_text(d: dict[str, Any]) -> str:
  * Units: {units}.
  * Sign convention: {d['sign_convention']}
  * State space: x[k+1] = A x[k] + B e[k];  u_c[k] = C x[k] + D e[k]  (D != 0: no delay).
- * Second-order sections: one cascade per input, u_c = sum over inputs; rows
- *   [b0 b1 b2 1 a1 a2], H(z) = (b0 + b1 z^-1 + b2 z^-2) / (1 + a1 z^-1 + a2 z^-2).
- * Sections: {d.get('sos_note', '')}
- * Single precision: tests/pipeline/test_export_target.py closes the loop with the identified
- * model in C and reports the float error of each form against the double state space.
+ * Parallel sections (use these in single precision): {sec['structure']}:
+ *   {sec['equations']}.
+ *   Section i: SEC_SIZE[i] states, F_i row-major in SEC_F (concatenated), B_i rows in SEC_B,
+ *   C_i in SEC_C; sections (kind(size), by pole frequency): {kinds}.
+ *   Check: response vs the state space {sec['max_rel_error_vs_ss']:.2g} (double), {sec['max_rel_error_vs_ss_float_coefficients']:.2g}
+ *   (coefficients rounded to float), relative, log grid up to Nyquist.
+ * Single precision: tests/report/test_export_target.py closes the loop with a plant model in
+ * C and reports the float error of each form against the double state space.
  */
 #ifndef INFERCTL_{ident}_H
 #define INFERCTL_{ident}_H
@@ -136,17 +158,21 @@ def c_header_text(d: dict[str, Any]) -> str:
 #define {ident}_M {m}
 #define {ident}_P {p}
 #define {ident}_TS {d['ts_s']:.17g}
-#define {ident}_NSOS {sum(s.shape[0] for s in sos)}
+#define {ident}_NSEC {len(blocks)}
+#define {ident}_NSEC_STATES {ns}
+#define {ident}_SEC_MAXQ {max(sizes, default=1)}
+static const int {ident}_SEC_SIZE[{max(len(blocks), 1)}] = {{{', '.join(map(str, sizes)) or '0'}}};
 """
     body = []
     for ctype, fmt, s in (("double", ".17g", ""), ("float", ".9g", "_F")):
         for key, M in (("A", A), ("B", B), ("C", C), ("D", D)):
             body.append(_arr(ctype, f"{ident}_{key}{s}", M, fmt))
-        for j, sj in enumerate(sos):
-            body.append(_arr(ctype, f"{ident}_SOS{j}{s}", sj, fmt))
+        for key, M in (("SEC_F", f_flat), ("SEC_B", b_sec), ("SEC_C", c_sec),
+                       ("SEC_D", np.asarray(sec["D"], dtype=float))):
+            body.append(_arr(ctype, f"{ident}_{key}{s}", M, fmt))
+    dims = (ns, m, max(sizes, default=1))
     funcs = [_ss_function(low, ident, "double", "", (n, m, p)),
              _ss_function(low, ident, "float", "_f", (n, m, p)),
-             *((_sos_function(low, ident, "double", "", [s.shape[0] for s in sos]),
-                _sos_function(low, ident, "float", "_f", [s.shape[0] for s in sos])) if sos
-               else ("/* " + d.get("sos_note", "no second-order sections") + " */\n",))]
+             _sec_function(low, ident, "double", "", dims),
+             _sec_function(low, ident, "float", "_f", dims)]
     return head + "\n".join(body) + "\n" + "\n".join(funcs) + "#endif\n"
