@@ -228,7 +228,7 @@ def _build_fixture(run_dir: str) -> None:  # pragma: no cover - maintenance scri
 
     def stage(name):
         (path,) = Path(run_dir, "cache").glob(f"{name}-*.pkl")
-        return pickle.loads(path.read_bytes())  # noqa: S301 - our own cache
+        return pickle.loads(path.read_bytes())  # our own cache
 
     fem = compute_plant(StageInputs(load_config(), {}, lambda *a: None)).fem.sys
     out = {}

@@ -105,7 +105,7 @@ def _split_cond(X: Array) -> float:
 
 
 def _nearest_block(S: Array, p: int) -> tuple[int, int]:
-    """The diagonal block of ``S[p:, p:]`` whose eigenvalues are nearest to those of ``S[:p, :p]``."""
+    """Return the diagonal block of ``S[p:, p:]`` with eigenvalues nearest to those of ``S[:p, :p]``."""
     lam_c = np.linalg.eigvals(S[:p, :p])
     best, best_d = (p, 1), np.inf
     for start, size in _eigen_blocks(S[p:, p:]):
@@ -244,10 +244,8 @@ def modal_realization(A: Array, B: Array, C: Array, D: Array, *,
     A, B, C, D = (np.atleast_2d(np.asarray(M, dtype=float)) for M in (A, B, C, D))
     n = A.shape[0] if A.size else 0
     A = A.reshape(n, n)
-    if B.shape[0] != n and B.size == 0:
-        B = B.reshape(n, -1) if n else np.zeros((0, D.shape[1]))
-    if C.size == 0:
-        C = np.zeros((D.shape[0], n))
+    if n == 0:  # a static gain
+        B, C = np.zeros((0, D.shape[1])), np.zeros((D.shape[0], 0))
     if B.shape[0] != n or C.shape[1] != n or D.shape != (C.shape[0], B.shape[1]):
         raise ShapeError(f"A {A.shape}, B {B.shape}, C {C.shape}, D {D.shape} do not fit together")
     if not all(np.all(np.isfinite(M)) for M in (B, C, D)):
@@ -258,7 +256,7 @@ def modal_realization(A: Array, B: Array, C: Array, D: Array, *,
     for start, size in raw:
         sl = slice(start, start + size)
         Ab, Vb = Tb[sl, sl], V[:, sl]
-        lam = np.linalg.eigvals(Ab)
+        lam = np.asarray(np.linalg.eigvals(Ab), dtype=complex)
         kind = "real" if size == 1 else "cluster"
         if size == 2 and np.all(np.abs(lam.imag) > 0):
             W, Ab = _normal_pair(Ab)
@@ -276,7 +274,7 @@ def modal_realization(A: Array, B: Array, C: Array, D: Array, *,
         k += size
     cond = float(np.linalg.cond(Tm)) if n else 1.0
     Tm = t[:, None] * Tm
-    T_inv = np.linalg.solve(Tm, np.eye(n)) if n else np.zeros((0, 0))
+    T_inv = np.asarray(np.linalg.solve(Tm, np.eye(n)) if n else np.zeros((0, 0)), dtype=float)
     Bm, Cm = T_inv @ B, C @ Tm
     for blk in blocks:  # power-of-two balance of the block's B rows against its C columns
         sl = slice(blk.start, blk.start + blk.size)
