@@ -9,27 +9,36 @@ double, as a physical plant would be.  Error: the largest of ``max|sim - ref| / 
 over ``z``, ``y`` and ``u``, on the step of Fig. 5.4 (0.05 mm at 0.1 s, 1 s at 1 kHz).
 
 Controllers: ``data/default_run_controllers.npz``, the discrete controllers of a default
-``inferctl run`` (commit 8c9e29d, default configuration, seed 1): the identified-model designs
-(``K_exp, K4_NP, K9_NP, K9_NP_dc``, loop closed with the identified 13th-order model), the FEM
-designs (``*_fem``, loop closed with the FEM model sampled by zero-order hold, as in
-``step_responses``), the robust designs (``K4_RP, K9_RP, K9_RP_dc`` and the reduced ``*_red``,
-identified model) and ``K9_best_twin`` (identified model).  ``python
-tests/report/test_export_target.py RUN_DIR`` rebuilds the file from a run's stage cache.
+``inferctl run`` (commit 8c9e29d, default configuration): the identified-model designs
+(``K_exp, K4_NP, K9_NP, K9_NP_dc``), the robust designs (``K4_RP, K9_RP, K9_RP_dc`` and the
+reduced ``*_red``) and ``K9_best_twin``, each in closed loop with the identified 13th-order
+model; the FEM designs (``*_fem``) in closed loop with the FEM model sampled by zero-order hold
+(as in ``step_responses``).  The FEM ``K9`` designs do not stabilize that sampled loop (the
+FEM designs fail on the real system, Sec. 4.5.2): they are checked open loop instead, every
+input stepped, 0.3 s, against python-control's ``forced_response`` of the state space.
+``python tests/report/test_export_target.py RUN_DIR`` rebuilds the file from a run's stage
+cache.
 
-Measured (gcc -O2 -ffp-contract=off, x86-64, max relative error vs Python double state space):
+Measured (gcc 12 -O2 -ffp-contract=off, x86-64; max relative error vs the Python double
+state space; "loop": closed loop, "open": open loop)::
 
-=============  =====  ========  ========  =========  =========
-controller     order  ss dbl    ss float  sec dbl    sec float
-=============  =====  ========  ========  =========  =========
-K_exp              3  2.2e-15   1.9e-07   2.1e-15    4.5e-07
-K4_NP             19  6.3e-15   1.0e-06   1.2e-12    2.2e-07
-K9_NP             25  1.5e-14   5.8e-06   8.8e-12    1.3e-06
-K9_NP_dc          25  1.4e-14   4.2e-06   3.8e-12    1.4e-06
-K4_NP_fem         14  ...
-=============  =====  ========  ========  =========  =========
+    controller     order  test  ss double  ss float  sections double  sections float
+    K_exp              3  loop  2.1e-15    1.6e-07   2.2e-15          4.6e-07
+    K4_NP             19  loop  6.9e-15    7.5e-07   1.1e-12          2.5e-07
+    K9_NP             25  loop  2.5e-14    5.2e-06   8.7e-12          1.4e-06
+    K9_NP_dc          25  loop  1.3e-14    5.8e-06   3.8e-12          1.6e-06
+    K4_NP_fem         14  loop  4.1e-15    7.4e-07   1.3e-14          3.4e-07
+    K9_NP_fem         20  open  1.2e-14    5.8e-06   2.3e-13          4.6e-06
+    K9_NP_dc_fem      20  open  3.7e-15    6.1e-06   2.2e-13          3.4e-06
+    K4_RP             66  loop  8.0e-15    1.0e-06   4.4e-13          1.7e-07
+    K9_RP             88  loop  6.3e-14    3.1e-05   3.4e-12          1.8e-06
+    K9_RP_dc          88  loop  6.2e-14    3.6e-05   6.4e-12          2.1e-06
+    K4_RP_red         19  loop  4.8e-15    4.1e-07   1.3e-14          1.9e-07
+    K9_RP_red         21  loop  9.7e-15    4.0e-06   5.2e-14          2.1e-06
+    K9_best_twin      53  loop  2.0e-14    1.0e-05   3.9e-12          1.8e-06
 
-(the table is printed by the test, ``-s``; the numbers above are the ones of the run that
-wrote this docstring, see the final report of the "export" helper).
+The floor: rounding the inputs ``e`` alone to float (everything else double) gives about 5e-7
+on ``K9_NP``'s ``u``.  The test prints this table with ``-s``.
 """
 
 import json
@@ -50,6 +59,7 @@ from inferctl.report.export_sections import ModalSection, sections_frequency_res
 DATA = Path(__file__).parent / "data" / "default_run_controllers.npz"
 STEP = {"step_m": 5e-5, "t_step_s": 0.1, "t_end_s": 1.0}
 TS = 1e-3
+OPEN_T_END_S = 0.3  # open-loop horizon of the controllers whose loop is unstable
 
 LOOP_C = r"""
 #include <stdio.h>
@@ -79,7 +89,9 @@ int main(int argc, char **argv) {
             memcpy(xc, xc0, sizeof xc); memcpy(xcf, xcf0, sizeof xcf);
             memcpy(w, w0, sizeof w); memcpy(wf, wf0, sizeof wf);
             z = z0 + GD[0] * u; y = y0 + GD[1] * u;
-#if CTRL_M == 2
+#if OPEN
+            e[0] = r; e[1] = r;  /* open loop: the controller alone, every input stepped */
+#elif CTRL_M == 2
             e[0] = r; e[1] = -y;
 #else
             e[0] = r - y;  /* one-input K: u_c = K (r_z + r_y - y) */
@@ -121,9 +133,25 @@ def _arr(name, M):
     return f"static const double {name}[] = {{{vals}}};\n"
 
 
+def _loop_is_stable(K, G):
+    """Spectral radius < 1 of the loop ``u = K [r_z; -y]`` (or ``K (r - y)``) around ``G``."""
+    Ky = K[0, K.ninputs - 1]
+    return bool(np.max(np.abs(control.poles(control.feedback(Ky, G[1, 0], sign=-1)))) < 1)
+
+
+def _open_loop_reference(K, n_steps, kstep):
+    """Python double-precision state-space response of ``K`` alone to a step on every input."""
+    t = np.arange(n_steps) * TS
+    r = np.where(np.arange(n_steps) >= kstep, STEP["step_m"], 0.0)
+    u = control.forced_response(K, T=t, U=np.tile(r, (K.ninputs, 1))).outputs
+    return np.ravel(u)
+
+
 def _loop_errors(tmp_path, cc, name):
     K, G = CTRLS[name], PLANTS[PLANT_OF[name]]
+    closed = _loop_is_stable(K, G)
     ref = step_responses(G, {name: K}, ts_s=TS, **STEP)[name]
+    n_steps = ref.t_s.size if closed else round(OPEN_T_END_S / TS) + 1
     export_controllers({"CTRL": K}, tmp_path)
     (tmp_path / "plant.h").write_text(f"#define GN {G.nstates}\n" + _arr("GA", G.A)
                                       + _arr("GB", G.B) + _arr("GC", G.C) + _arr("GD", G.D))
@@ -131,16 +159,18 @@ def _loop_errors(tmp_path, cc, name):
     kstep = int(np.argmax(ref.r_z > 0))
     assert kstep == round(STEP["t_step_s"] / TS)
     exe = tmp_path / "loop"
-    subprocess.run([cc, "-O2", "-std=c99", "-ffp-contract=off", f"-DNSTEPS={ref.t_s.size}",
-                    f"-DKSTEP={kstep}", f"-DSTEP={STEP['step_m']!r}", "-o", str(exe),
-                    str(tmp_path / "loop.c")], check=True, cwd=tmp_path)
+    subprocess.run([cc, "-O2", "-std=c99", "-ffp-contract=off", f"-DNSTEPS={n_steps}",
+                    f"-DKSTEP={kstep}", f"-DSTEP={STEP['step_m']!r}", f"-DOPEN={int(not closed)}",
+                    "-o", str(exe), str(tmp_path / "loop.c")], check=True, cwd=tmp_path)
+    signals = (ref.z, ref.y, ref.u) if closed else (_open_loop_reference(K, n_steps, kstep),)
     errs = {}
     for form, label in enumerate(FORMS):
         out = subprocess.run([str(exe), str(form)], check=True, capture_output=True, text=True).stdout
         sim = np.array([[float(v) for v in ln.split()] for ln in out.strip().splitlines()])
+        sim = sim if closed else sim[:, 2:]
         errs[label] = max(float(np.max(np.abs(sim[:, i] - sig)) / np.max(np.abs(sig)))
-                          for i, sig in enumerate((ref.z, ref.y, ref.u)))
-    return errs
+                          for i, sig in enumerate(signals))
+    return closed, errs
 
 
 @pytest.fixture(scope="module")
@@ -156,23 +186,24 @@ def table():
     rows = {}
     yield rows
     if rows:
-        print("\n| controller | order | ss double | ss float | sections double | sections float |")
-        print("|---|---|---|---|---|---|")
-        for n, (order, e) in rows.items():
-            print(f"| {n} | {order} | " + " | ".join(f"{e[f]:.1e}" for f in FORMS) + " |")
+        print("\n| controller | order | test | ss double | ss float | sections double | "
+              "sections float |")
+        print("|---|---|---|---|---|---|---|")
+        for n, (order, closed, e) in rows.items():
+            print(f"| {n} | {order} | {'loop' if closed else 'open'} | "
+                  + " | ".join(f"{e[f]:.1e}" for f in FORMS) + " |")
 
 
 @pytest.mark.parametrize("name", list(CTRLS))
 def test_c_loop_reproduces_python_step(tmp_path, cc, table, name):
-    errs = _loop_errors(tmp_path, cc, name)
+    closed, errs = _loop_errors(tmp_path, cc, name)
     order = CTRLS[name].nstates
-    table[name] = (order, errs)
+    table[name] = (order, closed, errs)
+    # the FEM K9 designs do not stabilize the sampled FEM model (Sec. 4.5.2: FEM designs fail)
+    assert closed == (name not in ("K9_NP_fem", "K9_NP_dc_fem"))
     assert errs["ss_double"] < 1e-9
     assert errs["sec_double"] < 1e-9
-    if not name.endswith("_fem"):             # issue 10: K9_NP within 1e-5 (measured 1.6e-6)
-        assert errs["sec_float"] <= 1e-5
-    else:  # the FEM K9 loops amplify rounding more (ss float 3-4e-5); sections measured 1.1e-5
-        assert errs["sec_float"] <= 2e-5
+    assert errs["sec_float"] <= 1e-5          # issue 10: K9_NP within 1e-5 (measured 1.4e-6)
     if order >= 13:                           # issue 10: the section form is the better one
         assert errs["sec_float"] < errs["ss_float"]
 
@@ -195,7 +226,10 @@ def test_files_say_signals_units_convention(tmp_path):
     assert d["inputs"] == ["r_z", "e_y"] and d["outputs"] == ["u_c"]
     assert d["units"] == {"r_z": "m", "e_y": "m", "u_c": "A"}
     assert d["ts_s"] == K.dt and d["sign_convention"] == SIGN_CONVENTION
-    assert "x_i[k+1] = x_i[k] + (F_i x_i[k] + B_i e[k])" in d["sections"]["equations"]
+    assert "x_i[k+1] = x_i[k] + (F_i x_i[k] + B_i e[k]) with F_i = A_i - I" in \
+        d["sections"]["equations"]
+    forms = {b["form"] for b in d["sections"]["blocks"]}
+    assert forms == {"increment", "shift"}  # K9_NP has poles near z = 1 and fast ones
     h = (tmp_path / "K9_NP.h").read_text()
     for word in ("r_z", "e_y = r_y - y", "u_c", "[m]", "[A]", f"{K.dt:.9g} s", "x_i[k+1]",
                  "k9_np_sec_step_f"):
@@ -212,8 +246,9 @@ def test_files_say_signals_units_convention(tmp_path):
     h_ss = np.asarray(K(np.exp(1j * om * K.dt)))[0]          # (n_in, n_freq)
     h_mat = np.asarray(Km(np.exp(1j * om * K.dt)))[0]
     assert np.max(np.abs(h_mat - h_ss)) / np.max(np.abs(h_ss)) < 1e-9
-    secs = tuple(ModalSection(b["kind"], np.array(b["F"]), np.array(b["B"]), np.array(b["C"]),
-                              np.zeros(0)) for b in d["sections"]["blocks"])
+    secs = tuple(ModalSection(b["kind"], b["form"] == "increment", np.array(b["F"]),
+                              np.array(b["B"]), np.array(b["C"]), np.zeros(0))
+                 for b in d["sections"]["blocks"])
     h_json = sections_frequency_response(secs, np.array(d["sections"]["D"]), om, d["ts_s"])
     assert np.max(np.abs(h_json[:, 0, :].T - h_ss)) / np.max(np.abs(h_ss)) < 1e-9
 

@@ -65,10 +65,11 @@ def input_names(K: control.StateSpace) -> tuple[str, ...]:
     return ("r_z", "e_y") if K.ninputs == 2 else ("e_y",)
 
 
-SECTION_EQUATIONS = ("u_c[k] = D e[k] + sum_i C_i x_i[k];  x_i[k+1] = x_i[k] + (F_i x_i[k] + "
-                     "B_i e[k]);  F_i = A_i - I: [sigma - 1] (real pole sigma), [[sigma - 1, "
-                     "omega], [-omega, sigma - 1]] (pole pair sigma +- j omega, normal form) or a "
-                     "decoupled block of close poles minus I (cluster); all x_i = 0 at start; "
+SECTION_EQUATIONS = ("u_c[k] = D e[k] + sum_i C_i x_i[k];  increment sections: x_i[k+1] = x_i[k] "
+                     "+ (F_i x_i[k] + B_i e[k]) with F_i = A_i - I;  shift sections: x_i[k+1] = "
+                     "F_i x_i[k] + B_i e[k] with F_i = A_i;  A_i = [sigma] (real pole sigma), "
+                     "[[sigma, omega], [-omega, sigma]] (pole pair sigma +- j omega, normal form) "
+                     "or a decoupled block of close poles (cluster);  all x_i = 0 at start; "
                      "compute u_c before updating x")
 
 
@@ -83,19 +84,22 @@ def sections_dict(cs: ControllerSections) -> dict[str, Any]:
     Returns
     -------
     dict
-        ``structure, equations, n_states, D, blocks`` (per section: ``kind, size, F, B, C,
-        poles_z`` as ``[re, im]`` pairs, ``freq_hz``), ``transform_cond``,
+        ``structure, equations, n_states, D, blocks`` (per section: ``kind, form``
+        (``"increment"`` or ``"shift"``), ``size, F, B, C, poles_z`` as ``[re, im]`` pairs,
+        ``freq_hz``), ``transform_cond``,
         ``max_rel_error_vs_ss`` and ``max_rel_error_vs_ss_float_coefficients``.
     """
     blocks = []
     for s in cs.sections:
         p = s.poles_z
         blocks.append({
-            "kind": s.kind, "size": int(s.F.shape[0]), "F": s.F.tolist(), "B": s.B.tolist(),
+            "kind": s.kind, "form": "increment" if s.increment else "shift",
+            "size": int(s.F.shape[0]), "F": s.F.tolist(), "B": s.B.tolist(),
             "C": s.C.tolist(), "poles_z": [[float(v.real), float(v.imag)] for v in p],
             "freq_hz": [float(abs(np.angle(v))) / (2 * np.pi * cs.ts_s) for v in p]})
     return {
-        "structure": "parallel modal sections in increment (delta-operator) form, each mode once",
+        "structure": "parallel modal sections, each mode once, in increment (delta-operator) "
+                     "form near z = 1 and shift form elsewhere",
         "equations": SECTION_EQUATIONS,
         "n_states": cs.n_states,
         "D": cs.D.tolist(),
@@ -187,19 +191,21 @@ def mat_dict(d: dict[str, Any]) -> dict[str, Any]:
     dict
         ``name, Ts, A, B, C, D, inputs, outputs, units, sign_convention, equations`` (the state
         space: ``ss(A, B, C, D, Ts)`` in MATLAB) and the struct ``sections`` with ``equations,
-        sizes, kinds, F`` (cell of the ``F_i``), ``B`` (stacked ``B_i``), ``C`` (concatenated
-        ``C_i``), ``D`` and ``A_modal = I + blkdiag(F_i)`` (``ss(sections.A_modal, sections.B,
-        sections.C, sections.D, Ts)`` is the same controller).
+        sizes, kinds, increment`` (1: increment form, 0: shift form), ``F`` (cell of the
+        ``F_i``), ``B`` (stacked ``B_i``), ``C`` (concatenated ``C_i``), ``D`` and ``A_modal =
+        blkdiag(A_i)`` (``ss(sections.A_modal, sections.B, sections.C, sections.D, Ts)`` is the
+        same controller).
     """
     n, m = int(d["n_states"]), len(d["inputs"])
     sec = d["sections"]
     blocks = sec["blocks"]
     ns = int(sec["n_states"])
-    a_modal = np.eye(ns)
+    a_modal = np.zeros((ns, ns))
     o = 0
     for b in blocks:
         q = int(b["size"])
-        a_modal[o:o + q, o:o + q] += np.asarray(b["F"], dtype=float).reshape(q, q)
+        a_modal[o:o + q, o:o + q] = np.asarray(b["F"], dtype=float).reshape(q, q) + (
+            np.eye(q) if b["form"] == "increment" else 0.0)
         o += q
     f_cell = np.empty((len(blocks),), dtype=object)
     for i, b in enumerate(blocks):
@@ -219,6 +225,7 @@ def mat_dict(d: dict[str, Any]) -> dict[str, Any]:
             "equations": sec["equations"],
             "sizes": np.array([b["size"] for b in blocks], dtype=float),
             "kinds": np.array([b["kind"] for b in blocks], dtype=object),
+            "increment": np.array([b["form"] == "increment" for b in blocks], dtype=float),
             "F": f_cell,
             "B": np.vstack([np.asarray(b["B"], dtype=float).reshape(b["size"], m) for b in blocks])
                  if blocks else np.zeros((0, m)),

@@ -83,7 +83,8 @@ def _sec_function(low: str, ident: str, ctype: str, suffix: str, dims: tuple[int
     zero = "0.0f" if ctype == "float" else "0.0"
     return f"""/* One sample, parallel sections ({ctype}): reads e[{m}], returns u_c; x[{max(ns, 1)}] holds
  * the section states (start at 0).  u_c = D e + sum_i C_i x_i is formed first, then every
- * section steps x_i += F_i x_i + B_i e. */
+ * section steps: x_i += F_i x_i + B_i e (increment, SEC_INC[i] = 1) or x_i = F_i x_i + B_i e
+ * (shift, SEC_INC[i] = 0). */
 static inline {ctype} {low}_sec_step{suffix}({ctype} *x, const {ctype} *e) {{
     int s, i, j, o = 0, f = 0;
     {ctype} u = {zero}, dx[{maxq}];
@@ -97,7 +98,8 @@ static inline {ctype} {low}_sec_step{suffix}({ctype} *x, const {ctype} *e) {{
             for (j = 0; j < {m}; ++j) acc += {ident}_SEC_B{s}[(o + i) * {m} + j] * e[j];
             dx[i] = acc;
         }}
-        for (i = 0; i < q; ++i) x[o + i] += dx[i];
+        if ({ident}_SEC_INC[s]) for (i = 0; i < q; ++i) x[o + i] += dx[i];
+        else for (i = 0; i < q; ++i) x[o + i] = dx[i];
         o += q;
         f += q * q;
     }}
@@ -135,7 +137,9 @@ def c_header_text(d: dict[str, Any]) -> str:
         if blocks else np.zeros((0, m))
     c_sec = np.concatenate([np.asarray(bl["C"], dtype=float).ravel() for bl in blocks]) \
         if blocks else np.zeros(0)
-    kinds = ", ".join(f"{bl['kind']}({bl['size']})" for bl in blocks) or "none (static gain)"
+    incs = ", ".join("1" if bl["form"] == "increment" else "0" for bl in blocks)
+    kinds = ", ".join(f"{bl['kind']}({bl['size']}{', i' if bl['form'] == 'increment' else ''})"
+                      for bl in blocks) or "none (static gain)"
     units = ", ".join(f"{k} [{v}]" for k, v in d["units"].items())
     head = f"""/* {d['name']}: discrete-time controller exported by inferctl {d.get('version', '')}.
  * Sampling time ts = {d['ts_s']:.9g} s ({1 / d['ts_s']:.6g} Hz).
@@ -145,8 +149,9 @@ def c_header_text(d: dict[str, Any]) -> str:
  * State space: x[k+1] = A x[k] + B e[k];  u_c[k] = C x[k] + D e[k]  (D != 0: no delay).
  * Parallel sections (use these in single precision): {sec['structure']}:
  *   {sec['equations']}.
- *   Section i: SEC_SIZE[i] states, F_i row-major in SEC_F (concatenated), B_i rows in SEC_B,
- *   C_i in SEC_C; sections (kind(size), by pole frequency): {kinds}.
+ *   Section i: SEC_SIZE[i] states, SEC_INC[i] (1: increment, 0: shift form), F_i row-major in
+ *   SEC_F (concatenated), B_i rows in SEC_B, C_i in SEC_C; sections (kind(size), i: increment
+ *   form, by pole frequency): {kinds}.
  *   Check: response vs the state space {sec['max_rel_error_vs_ss']:.2g} (double),
  *   {sec['max_rel_error_vs_ss_float_coefficients']:.2g} (coefficients rounded to float),
  *   relative, log grid up to Nyquist.
@@ -163,6 +168,7 @@ def c_header_text(d: dict[str, Any]) -> str:
 #define {ident}_NSEC_STATES {ns}
 #define {ident}_SEC_MAXQ {max(sizes, default=1)}
 static const int {ident}_SEC_SIZE[{max(len(blocks), 1)}] = {{{', '.join(map(str, sizes)) or '0'}}};
+static const int {ident}_SEC_INC[{max(len(blocks), 1)}] = {{{incs or '0'}}};
 """
     body = []
     for ctype, fmt, s in (("double", ".17g", ""), ("float", ".9g", "_F")):

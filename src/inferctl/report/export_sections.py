@@ -22,15 +22,23 @@ form (exact power-of-two balancing, real Schur form, Sylvester decoupling with a
 condition number per split, normal form of each complex pair; close eigenvalues stay in one
 block).  Each block ``i`` is one section with its own rows ``B_i`` of ``B`` and columns
 ``C_i`` of ``C`` (a multi-input controller needs no per-input cascade: every mode appears
-once), written in increment form::
+once); ``D`` is added once::
 
-    u_c[k]       = D e[k] + sum_i C_i x_i[k]
-    x_i[k+1]     = x_i[k] + (F_i x_i[k] + B_i e[k]),     F_i = A_i - I
+    u_c[k]   = D e[k] + sum_i C_i x_i[k]
+    x_i[k+1] = x_i[k] + (F_i x_i[k] + B_i e[k]),  F_i = A_i - I   (increment form)
+    x_i[k+1] =           F_i x_i[k] + B_i e[k],   F_i = A_i       (shift form)
 
-``F_i`` is ``sigma - 1`` (real pole), ``[[sigma - 1, omega], [-omega, sigma - 1]]`` (complex
-pair) or the decoupled Schur block minus ``I`` (a cluster of close poles).  The sections'
-frequency response is checked against the state space on a log grid up to Nyquist, with the
-coefficients in double and rounded to float; the errors are stored in the result.
+A section is in increment form when all its poles lie within ``increment_radius`` (0.25) of
+``z = 1`` (modes below about 40 Hz at 1 kHz: the integrator, the low resonances, the clusters
+near ``z = 1``), where it keeps ``1 - lambda`` to full relative precision; faster sections
+stay in shift form, which rounds once per step instead of twice.  Measured on the default
+run's controllers (``tests/report/test_export_target.py``): all-increment sections had up to
+7x the float error of this choice on ``K9_NP_dc`` of the FEM model, all-shift sections up to
+5x on ``K4_NP`` and ``K4_RP``.  ``F_i`` is ``sigma`` (real pole), ``[[sigma, omega], [-omega,
+sigma]]`` (complex pair, normal form) or the decoupled Schur block (a cluster of close poles),
+minus ``I`` in increment form.  The sections' frequency response is checked against the state
+space on a log grid up to Nyquist, with the coefficients in double and rounded to float; the
+errors are stored in the result.
 """
 
 from __future__ import annotations
@@ -65,23 +73,32 @@ class SectionOptions:
         Points of the log grid (1e-3 Hz .. 0.999 Nyquist) of the check.
     max_rel_error : float
         Largest allowed relative difference of the (double) sections to the state space.
+    increment_radius : float
+        A section whose poles all lie within this distance of ``z = 1`` is written in
+        increment form (``F_i = A_i - I``), the others in shift form (``F_i = A_i``).
     """
 
     cond_max: float = 1e8
     n_check: int = 400
     max_rel_error: float = 1e-6
+    increment_radius: float = 0.25
 
 
 @dataclass(frozen=True, eq=False)
 class ModalSection:
-    """One parallel section ``x_i[k+1] = x_i[k] + F x_i[k] + B e[k]``, contribution ``C x_i[k]``.
+    """One parallel section, contribution ``C x_i[k]`` to ``u_c[k]``.
+
+    Increment form: ``x_i[k+1] = x_i[k] + (F x_i[k] + B e[k])``; shift form: ``x_i[k+1] = F
+    x_i[k] + B e[k]``.
 
     Attributes
     ----------
     kind : str
         ``"real"``, ``"complex"`` (normal form) or ``"cluster"``.
+    increment : bool
+        Increment form (``F = A_i - I``) or shift form (``F = A_i``).
     F : ndarray, shape (q, q)
-        ``A_i - I``.
+        ``A_i - I`` or ``A_i``.
     B : ndarray, shape (q, m)
         Input rows (inputs in the controller's order).
     C : ndarray, shape (1, q)
@@ -91,10 +108,16 @@ class ModalSection:
     """
 
     kind: str
+    increment: bool
     F: Array
     B: Array
     C: Array
     poles_z: NDArray[np.complex128]
+
+    @property
+    def A(self) -> Array:
+        """The section's state matrix ``A_i``."""
+        return self.F + np.eye(self.F.shape[0]) if self.increment else self.F
 
 
 @dataclass(frozen=True, eq=False)
@@ -135,7 +158,7 @@ class ControllerSections:
 
 def sections_frequency_response(sections: tuple[ModalSection, ...], D: Array,
                                 omega_rad_s: NDArray[np.float64], ts_s: float) -> NDArray[np.complex128]:
-    """Frequency response ``D + sum_i C_i (z I - I - F_i)^-1 B_i`` at ``z = exp(j omega ts)``.
+    """Frequency response ``D + sum_i C_i (z I - A_i)^-1 B_i`` at ``z = exp(j omega ts)``.
 
     Parameters
     ----------
@@ -157,8 +180,9 @@ def sections_frequency_response(sections: tuple[ModalSection, ...], D: Array,
     h = np.repeat(np.asarray(D, dtype=complex)[None], z.size, axis=0)
     for s in sections:
         q = s.F.shape[0]
+        shift = 1.0 if s.increment else 0.0  # zI - A_i = (z - 1) I - F_i in increment form
         for k, zk in enumerate(z):
-            h[k] += s.C @ np.linalg.solve((zk - 1.0) * np.eye(q) - s.F, s.B)
+            h[k] += s.C @ np.linalg.solve((zk - shift) * np.eye(q) - s.F, s.B)
     return h
 
 
@@ -185,7 +209,8 @@ def _ss_response(A: Array, B: Array, C: Array, D: Array, omega_rad_s: NDArray[np
 def _as_float32(sections: tuple[ModalSection, ...]) -> tuple[ModalSection, ...]:
     def r(M: Array) -> Array:
         return np.asarray(np.asarray(M, dtype=np.float32), dtype=float)
-    return tuple(ModalSection(s.kind, r(s.F), r(s.B), r(s.C), s.poles_z) for s in sections)
+    return tuple(ModalSection(s.kind, s.increment, r(s.F), r(s.B), r(s.C), s.poles_z)
+                 for s in sections)
 
 
 def controller_sections(K: control.StateSpace, input_names: tuple[str, ...], *,
@@ -222,20 +247,21 @@ def controller_sections(K: control.StateSpace, input_names: tuple[str, ...], *,
     A, B, C, D = (np.asarray(M, dtype=float) for M in (K.A, K.B, K.C, K.D))
     mr = modal_realization(A, B.reshape(K.nstates, K.ninputs), C.reshape(1, K.nstates),
                            D.reshape(1, K.ninputs), cond_max=opt.cond_max)
-    secs = tuple(
-        ModalSection(b.kind, mr.A[b.start:b.start + b.size, b.start:b.start + b.size] - np.eye(b.size),
-                mr.B[b.start:b.start + b.size].copy(), mr.C[:, b.start:b.start + b.size].copy(),
-                b.eigenvalues)
-        for b in mr.blocks)
+    secs = []
+    for b in mr.blocks:
+        sl = slice(b.start, b.start + b.size)
+        inc = bool(np.max(np.abs(b.eigenvalues - 1.0)) < opt.increment_radius)
+        F = mr.A[sl, sl] - np.eye(b.size) if inc else mr.A[sl, sl].copy()
+        secs.append(ModalSection(b.kind, inc, F, mr.B[sl].copy(), mr.C[:, sl].copy(), b.eigenvalues))
     om = 2 * np.pi * np.logspace(-3, np.log10(0.999 / (2 * tb.ts_s)), opt.n_check)
     h_ss = _ss_response(A, B.reshape(K.nstates, K.ninputs), C.reshape(1, K.nstates),
                         D.reshape(1, K.ninputs), om, tb.ts_s)
-    err = _rel_error(sections_frequency_response(secs, mr.D, om, tb.ts_s), h_ss)
+    err = _rel_error(sections_frequency_response(tuple(secs), mr.D, om, tb.ts_s), h_ss)
     if not err <= opt.max_rel_error:
         raise DataError(f"the parallel sections differ from the state space by {err:.3g} "
                         f"(relative, > {opt.max_rel_error:g}) on a log grid up to Nyquist; the "
                         f"modal transformation is too ill-conditioned (cond {mr.cond:.3g}): "
                         "lower SectionOptions.cond_max to keep more poles in one block")
     d32 = np.asarray(np.asarray(mr.D, dtype=np.float32), dtype=float)
-    err32 = _rel_error(sections_frequency_response(_as_float32(secs), d32, om, tb.ts_s), h_ss)
-    return ControllerSections(tuple(input_names), tb.ts_s, mr.D, secs, mr.cond, err, err32)
+    err32 = _rel_error(sections_frequency_response(_as_float32(tuple(secs)), d32, om, tb.ts_s), h_ss)
+    return ControllerSections(tuple(input_names), tb.ts_s, mr.D, tuple(secs), mr.cond, err, err32)
