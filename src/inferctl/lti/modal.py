@@ -1,6 +1,9 @@
 """Block-diagonal (modal) realizations with a bounded transformation.
 
-The state matrix is brought to real Schur form by an orthogonal transformation, and the Schur
+The state space is first balanced by an exact power-of-two diagonal scaling
+(:func:`~inferctl.lti.realization.balance_states`): a controller from a synthesis often has
+eigenvector conditions of 1e6 in its own coordinates and of 10 after balancing.  The state
+matrix is then brought to real Schur form by an orthogonal transformation, and the Schur
 form is then block-diagonalized by solving one Sylvester equation per split (Bavely & Stewart,
 "An algorithm for computing reducing subspaces by block diagonalization", SIAM J. Numer.
 Anal. 16, 1979; Golub & Van Loan, *Matrix Computations*, Sec. 7.6.3).  Splitting the leading
@@ -143,7 +146,7 @@ def _split_leading(S: Array, cond_max: float) -> tuple[Array, Array, int, Array]
         select[:p] = 1
         select[start:start + size] = 1
         moved = _reorder(S, select)
-        if moved is None:  # eigenvalues too close to swap: keep the rest in this block
+        if moved is None:  # LAPACK cannot swap them (too close): keep the rest in this block
             return S, Q, m, np.zeros((m, 0))
         S, Qs = moved
         Q = Q @ Qs

@@ -86,8 +86,10 @@ def sections_dict(cs: ControllerSections) -> dict[str, Any]:
     dict
         ``structure, equations, n_states, D, blocks`` (per section: ``kind, form``
         (``"increment"`` or ``"shift"``), ``size, F, B, C, poles_z`` as ``[re, im]`` pairs,
-        ``freq_hz``), ``transform_cond``,
-        ``max_rel_error_vs_ss`` and ``max_rel_error_vs_ss_float_coefficients``.
+        ``freq_hz``), ``transform_cond``, ``max_rel_error_vs_ss``,
+        ``max_rel_error_vs_ss_float_coefficients`` and, beside it,
+        ``state_space_max_rel_error_float_coefficients`` (the state space's own response with
+        float coefficients): relative errors on a log grid up to Nyquist.
     """
     blocks = []
     for s in cs.sections:
@@ -107,6 +109,7 @@ def sections_dict(cs: ControllerSections) -> dict[str, Any]:
         "transform_cond": cs.transform_cond,
         "max_rel_error_vs_ss": cs.max_rel_error,
         "max_rel_error_vs_ss_float_coefficients": cs.max_rel_error_float,
+        "state_space_max_rel_error_float_coefficients": cs.ss_max_rel_error_float,
     }
 
 

@@ -153,8 +153,9 @@ def c_header_text(d: dict[str, Any]) -> str:
  *   SEC_F (concatenated), B_i rows in SEC_B, C_i in SEC_C; sections (kind(size), i: increment
  *   form, by pole frequency): {kinds}.
  *   Check: response vs the state space {sec['max_rel_error_vs_ss']:.2g} (double),
- *   {sec['max_rel_error_vs_ss_float_coefficients']:.2g} (coefficients rounded to float),
- *   relative, log grid up to Nyquist.
+ *   {sec['max_rel_error_vs_ss_float_coefficients']:.2g} (coefficients rounded to float; the state space
+ *   with float coefficients: {sec['state_space_max_rel_error_float_coefficients']:.2g}), relative, log grid
+ *   up to Nyquist.
  * Single precision: tests/report/test_export_target.py closes the loop with a plant model in
  * C and reports the float error of each form against the double state space.
  */

@@ -140,6 +140,9 @@ class ControllerSections:
         Largest relative difference of the sections' response to the state space (double).
     max_rel_error_float : float
         The same with every coefficient rounded to single precision.
+    ss_max_rel_error_float : float
+        The state space's response with its coefficients rounded to single precision, against
+        itself in double (the same grid and measure, for comparison).
     """
 
     input_names: tuple[str, ...]
@@ -149,6 +152,7 @@ class ControllerSections:
     transform_cond: float
     max_rel_error: float
     max_rel_error_float: float
+    ss_max_rel_error_float: float
 
     @property
     def n_states(self) -> int:
@@ -181,8 +185,8 @@ def sections_frequency_response(sections: tuple[ModalSection, ...], D: Array,
     for s in sections:
         q = s.F.shape[0]
         shift = 1.0 if s.increment else 0.0  # zI - A_i = (z - 1) I - F_i in increment form
-        for k, zk in enumerate(z):
-            h[k] += s.C @ np.linalg.solve((zk - shift) * np.eye(q) - s.F, s.B)
+        M = (z - shift)[:, None, None] * np.eye(q)[None] - s.F[None]
+        h += s.C[None] @ np.linalg.solve(M, np.broadcast_to(s.B, (z.size, *s.B.shape)))
     return h
 
 
@@ -202,8 +206,13 @@ def _ss_response(A: Array, B: Array, C: Array, D: Array, omega_rad_s: NDArray[np
     t = balance_states(A, B, C) if A.size else np.ones(0)
     Ab, Bb, Cb = A * t[None, :] / t[:, None], B / t[:, None], C * t[None, :]
     eye = np.eye(A.shape[0])
-    return np.array([Cb @ np.linalg.solve(zk * eye - Ab, Bb) + D
-                     for zk in np.exp(1j * omega_rad_s * ts_s)])
+    z = np.exp(1j * omega_rad_s * ts_s)
+    out = np.empty((z.size, *D.shape), dtype=complex)
+    for k0 in range(0, z.size, 50):  # batches of 50 points bound the memory
+        zk = z[k0:k0 + 50]
+        M = zk[:, None, None] * eye[None] - Ab[None]
+        out[k0:k0 + 50] = Cb[None] @ np.linalg.solve(M, np.broadcast_to(Bb, (zk.size, *Bb.shape))) + D
+    return out
 
 
 def _as_float32(sections: tuple[ModalSection, ...]) -> tuple[ModalSection, ...]:
@@ -264,4 +273,9 @@ def controller_sections(K: control.StateSpace, input_names: tuple[str, ...], *,
                         "lower SectionOptions.cond_max to keep more poles in one block")
     d32 = np.asarray(np.asarray(mr.D, dtype=np.float32), dtype=float)
     err32 = _rel_error(sections_frequency_response(_as_float32(tuple(secs)), d32, om, tb.ts_s), h_ss)
-    return ControllerSections(tuple(input_names), tb.ts_s, mr.D, tuple(secs), mr.cond, err, err32)
+    A32, B32, C32, D32 = (np.asarray(np.asarray(M, dtype=np.float32), dtype=float)
+                          for M in (A, B.reshape(K.nstates, K.ninputs), C.reshape(1, K.nstates),
+                                    D.reshape(1, K.ninputs)))
+    ss32 = _rel_error(_ss_response(A32, B32, C32, D32, om, tb.ts_s), h_ss)
+    return ControllerSections(tuple(input_names), tb.ts_s, mr.D, tuple(secs), mr.cond, err, err32,
+                              ss32)
