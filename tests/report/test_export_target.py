@@ -228,6 +228,10 @@ def test_files_say_signals_units_convention(tmp_path):
     assert d["ts_s"] == K.dt and d["sign_convention"] == SIGN_CONVENTION
     assert "x_i[k+1] = x_i[k] + (F_i x_i[k] + B_i e[k]) with F_i = A_i - I" in \
         d["sections"]["equations"]
+    # frequency response with float coefficients, both forms against the double state space
+    # (measured: sections 1.5e-5, state space 9.7e-4)
+    assert d["sections"]["max_rel_error_vs_ss_float_coefficients"] * 10 < \
+        d["sections"]["state_space_max_rel_error_float_coefficients"]
     forms = {b["form"] for b in d["sections"]["blocks"]}
     assert forms == {"increment", "shift"}  # K9_NP has poles near z = 1 and fast ones
     h = (tmp_path / "K9_NP.h").read_text()
