@@ -66,7 +66,7 @@ def test_sections_that_fail_the_check_are_refused():
     K = control.ss(np.diag([0.5, -0.2]), np.ones((2, 1)), np.ones((1, 2)), 0.0, 1e-3)
     cs = controller_sections(K, ("e_y",))     # closed form: two real sections 0.5, -0.2
     assert sorted(float(s.A[0, 0]) for s in cs.sections) == [-0.2, 0.5]
-    assert not any(s.increment for s in cs.sections)   # both poles farther than 0.25 from 1
+    assert not any(s.increment for s in cs.sections)   # both real parts below 0.5
     cs = controller_sections(control.ss(0.9, 1.0, 1.0, 0.0, 1e-3), ("e_y",))
     assert cs.sections[0].increment and cs.sections[0].F[0, 0] == pytest.approx(-0.1, abs=1e-15)
     assert cs.max_rel_error < 1e-14

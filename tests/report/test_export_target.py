@@ -23,19 +23,19 @@ Measured (gcc 12 -O2 -ffp-contract=off, x86-64; max relative error vs the Python
 state space; "loop": closed loop, "open": open loop)::
 
     controller     order  test  ss double  ss float  sections double  sections float
-    K_exp              3  loop  2.1e-15    1.6e-07   2.2e-15          4.6e-07
-    K4_NP             19  loop  6.9e-15    7.5e-07   1.1e-12          2.5e-07
-    K9_NP             25  loop  2.5e-14    5.2e-06   8.7e-12          1.4e-06
-    K9_NP_dc          25  loop  1.3e-14    5.8e-06   3.8e-12          1.6e-06
-    K4_NP_fem         14  loop  4.1e-15    7.4e-07   1.3e-14          3.4e-07
-    K9_NP_fem         20  open  1.2e-14    5.8e-06   2.3e-13          4.6e-06
-    K9_NP_dc_fem      20  open  3.7e-15    6.1e-06   2.2e-13          3.4e-06
-    K4_RP             66  loop  8.0e-15    1.0e-06   4.4e-13          1.7e-07
-    K9_RP             88  loop  6.3e-14    3.1e-05   3.4e-12          1.8e-06
-    K9_RP_dc          88  loop  6.2e-14    3.6e-05   6.4e-12          2.1e-06
-    K4_RP_red         19  loop  4.8e-15    4.1e-07   1.3e-14          1.9e-07
-    K9_RP_red         21  loop  9.7e-15    4.0e-06   5.2e-14          2.1e-06
-    K9_best_twin      53  loop  2.0e-14    1.0e-05   3.9e-12          1.8e-06
+    K_exp              3  loop  2.1e-15    1.1e-07   2.4e-15          5.9e-07
+    K4_NP             19  loop  6.9e-15    1.0e-06   1.1e-12          2.5e-07
+    K9_NP             25  loop  2.5e-14    5.9e-06   8.7e-12          1.5e-06
+    K9_NP_dc          25  loop  1.3e-14    6.7e-06   3.8e-12          1.6e-06
+    K4_NP_fem         14  loop  4.1e-15    8.0e-07   1.3e-14          3.4e-07
+    K9_NP_fem         20  open  1.2e-14    6.3e-06   2.3e-13          5.3e-07
+    K9_NP_dc_fem      20  open  3.7e-15    9.1e-06   2.2e-13          8.6e-07
+    K4_RP             66  loop  8.0e-15    1.4e-06   4.4e-13          1.7e-07
+    K9_RP             88  loop  6.3e-14    3.5e-05   3.4e-12          1.8e-06
+    K9_RP_dc          88  loop  6.2e-14    3.0e-05   6.4e-12          1.9e-06
+    K4_RP_red         19  loop  4.8e-15    4.4e-07   1.3e-14          1.9e-07
+    K9_RP_red         21  loop  9.7e-15    3.7e-06   5.1e-14          1.9e-06
+    K9_best_twin      53  loop  2.0e-14    1.1e-05   3.9e-12          2.3e-06
 
 The floor: rounding the inputs ``e`` alone to float (everything else double) gives about 5e-7
 on ``K9_NP``'s ``u``.  The test prints this table with ``-s``.
@@ -203,7 +203,7 @@ def test_c_loop_reproduces_python_step(tmp_path, cc, table, name):
     assert closed == (name not in ("K9_NP_fem", "K9_NP_dc_fem"))
     assert errs["ss_double"] < 1e-9
     assert errs["sec_double"] < 1e-9
-    assert errs["sec_float"] <= 1e-5          # issue 10: K9_NP within 1e-5 (measured 1.4e-6)
+    assert errs["sec_float"] <= 1e-5          # issue 10: K9_NP within 1e-5 (measured 1.5e-6)
     if order >= 13:                           # issue 10: the section form is the better one
         assert errs["sec_float"] < errs["ss_float"]
 

@@ -40,6 +40,8 @@ def c_identifier(name: str) -> str:
 
 
 def _literal(v: float, fmt: str, ctype: str) -> str:
+    if ctype == "float":  # round here: a literal below float's range would warn and truncate
+        v = float(np.float32(v))
     text = format(v, fmt)
     if not any(ch in text for ch in ".e"):
         text += ".0"

@@ -28,13 +28,13 @@ once); ``D`` is added once::
     x_i[k+1] = x_i[k] + (F_i x_i[k] + B_i e[k]),  F_i = A_i - I   (increment form)
     x_i[k+1] =           F_i x_i[k] + B_i e[k],   F_i = A_i       (shift form)
 
-A section is in increment form when all its poles lie within ``increment_radius`` (0.25) of
-``z = 1`` (modes below about 40 Hz at 1 kHz: the integrator, the low resonances, the clusters
-near ``z = 1``), where it keeps ``1 - lambda`` to full relative precision; faster sections
-stay in shift form, which rounds once per step instead of twice.  Measured on the default
-run's controllers (``tests/report/test_export_target.py``): all-increment sections had up to
-7x the float error of this choice on ``K9_NP_dc`` of the FEM model, all-shift sections up to
-5x on ``K4_NP`` and ``K4_RP``.  ``F_i`` is ``sigma`` (real pole), ``[[sigma, omega], [-omega,
+A section is in increment form when the real parts of all its poles exceed 1/2 (then ``|sigma
+- 1| < |sigma|``: ``sigma - 1`` sits on a finer float grid than ``sigma``; the integrator, the
+low resonances, the unstable pairs near ``z = 1``), in shift form otherwise (fast poles, where
+the increment form would round a larger number and round once more per step).  Measured in C
+on the default run's controllers (``tests/report/test_export_target.py``): all-shift sections
+had up to 9x the float error of this rule (``K9_NP`` of the FEM model, open loop; 4-5x on
+``K4_NP`` and ``K4_RP``), all-increment sections up to 1.35x (``K4_RP``).  ``F_i`` is ``sigma`` (real pole), ``[[sigma, omega], [-omega,
 sigma]]`` (complex pair, normal form) or the decoupled Schur block (a cluster of close poles),
 minus ``I`` in increment form.  The sections' frequency response is checked against the state
 space on a log grid up to Nyquist, with the coefficients in double and rounded to float; the
@@ -73,15 +73,15 @@ class SectionOptions:
         Points of the log grid (1e-3 Hz .. 0.999 Nyquist) of the check.
     max_rel_error : float
         Largest allowed relative difference of the (double) sections to the state space.
-    increment_radius : float
-        A section whose poles all lie within this distance of ``z = 1`` is written in
-        increment form (``F_i = A_i - I``), the others in shift form (``F_i = A_i``).
+    increment_min_real : float
+        A section whose poles all have a real part above this is written in increment form
+        (``F_i = A_i - I``), the others in shift form (``F_i = A_i``).
     """
 
     cond_max: float = 1e8
     n_check: int = 400
     max_rel_error: float = 1e-6
-    increment_radius: float = 0.25
+    increment_min_real: float = 0.5
 
 
 @dataclass(frozen=True, eq=False)
@@ -215,6 +215,11 @@ def _ss_response(A: Array, B: Array, C: Array, D: Array, omega_rad_s: NDArray[np
     return out
 
 
+def _use_increment(poles_z: NDArray[np.complex128], opt: SectionOptions) -> bool:
+    """Increment form for a section whose poles all have real parts above ``increment_min_real``."""
+    return bool(np.min(poles_z.real) > opt.increment_min_real)
+
+
 def _as_float32(sections: tuple[ModalSection, ...]) -> tuple[ModalSection, ...]:
     def r(M: Array) -> Array:
         return np.asarray(np.asarray(M, dtype=np.float32), dtype=float)
@@ -259,7 +264,7 @@ def controller_sections(K: control.StateSpace, input_names: tuple[str, ...], *,
     secs = []
     for b in mr.blocks:
         sl = slice(b.start, b.start + b.size)
-        inc = bool(np.max(np.abs(b.eigenvalues - 1.0)) < opt.increment_radius)
+        inc = _use_increment(b.eigenvalues, opt)
         F = mr.A[sl, sl] - np.eye(b.size) if inc else mr.A[sl, sl].copy()
         secs.append(ModalSection(b.kind, inc, F, mr.B[sl].copy(), mr.C[:, sl].copy(), b.eigenvalues))
     om = 2 * np.pi * np.logspace(-3, np.log10(0.999 / (2 * tb.ts_s)), opt.n_check)
