@@ -36,9 +36,9 @@ on the default run's controllers (``tests/report/test_export_target.py``): all-s
 had up to 9x the float error of this rule (``K9_NP`` of the FEM model, open loop; 4-5x on
 ``K4_NP`` and ``K4_RP``), all-increment sections up to 1.35x (``K4_RP``).  ``F_i`` is
 ``sigma`` (real pole), ``[[sigma, omega], [-omega, sigma]]`` (complex pair, normal form) or the
-decoupled Schur block (a cluster of close poles), minus ``I`` in increment form.  The sections' frequency response is checked against the state
-space on a log grid up to Nyquist, with the coefficients in double and rounded to float; the
-errors are stored in the result.
+decoupled Schur block (a cluster of close poles), minus ``I`` in increment form.  The
+sections' frequency response is checked against the state space on a log grid up to Nyquist,
+with the coefficients in double and rounded to float; the errors are stored in the result.
 """
 
 from __future__ import annotations
