@@ -119,10 +119,14 @@ def _nearest_block(S: Array, p: int) -> tuple[int, int]:
     return best
 
 
-def _reorder(S: Array, select: NDArray[np.int32]) -> tuple[Array, Array] | None:
-    """Orthogonal reordering bringing the selected eigenvalues to the top (LAPACK ``dtrsen``)."""
-    ts, qs, *_, info = scipy.linalg.lapack.dtrsen(select, S, np.eye(S.shape[0]), job="N")
-    return None if info != 0 else (np.asarray(ts), np.asarray(qs))
+def _reorder(S: Array, select: NDArray[np.int32]) -> tuple[Array, Array, int] | None:
+    """Orthogonal reordering bringing the selected eigenvalues to the top (LAPACK ``dtrsen``).
+
+    Returns the reordered matrix, the orthogonal factor and the number of selected states.
+    """
+    ts, qs, _, _, n_sel, _, _, info = scipy.linalg.lapack.dtrsen(select, S, np.eye(S.shape[0]),
+                                                                 job="N")
+    return None if info != 0 else (np.asarray(ts), np.asarray(qs), int(n_sel))
 
 
 def _split_leading(S: Array, cond_max: float) -> tuple[Array, Array, int, Array]:
@@ -148,9 +152,9 @@ def _split_leading(S: Array, cond_max: float) -> tuple[Array, Array, int, Array]
         moved = _reorder(S, select)
         if moved is None:  # LAPACK cannot swap them (too close): keep the rest in this block
             return S, Q, m, np.zeros((m, 0))
-        S, Qs = moved
+        S, Qs, p_new = moved
         Q = Q @ Qs
-        p += size
+        p = max(p_new, p + 1)  # dtrsen counts a selected pair whole
     return S, Q, m, np.zeros((m, 0))
 
 
