@@ -5,9 +5,10 @@ the sampling time, the signal names ``r_z`` (reference of the performance output
 r_y - y`` (tracking error of the measured output) and ``u_c`` (controller output), their units
 (m, A), the sign convention ``u = u_c + r_u`` (the excitation ``r_u`` is added at the plant
 input), and two forms of the controller: the state space ``x[k+1] = A x + B e``, ``u_c = C x +
-D e``, and parallel modal sections in increment form, every mode once, ``D`` added once
-(:mod:`inferctl.report.export_sections`, the form for single precision: it beats the state
-space there on every controller of order 13 and up, see ``tests/report/test_export_target.py``).
+D e``, and parallel modal sections (increment form near ``z = 1``, shift form elsewhere), every
+mode once, ``D`` added once (:mod:`inferctl.report.export_sections`, the form for single
+precision: it beats the state space there on every controller of order 13 and up of a default
+run, see ``tests/report/test_export_target.py``).
 Files are written atomically.
 """
 
