@@ -167,6 +167,12 @@ def _export_nominal(st: ControllerStage) -> dict[str, control.StateSpace]:
     return {f"{k}_identified": K for k, K in st.controllers_discrete.items()}
 
 
+def _export_fem(st: ControllerStage) -> dict[str, control.StateSpace]:
+    # K_exp is exported by the nominal stage; the FEM K9 designs do not stabilize the sampled
+    # FEM model (closed-loop spectral radius 1.02), which the export files state
+    return {f"{k}_fem": K for k, K in st.controllers_discrete.items() if k != "K_exp"}
+
+
 def _export_best(b: BestAchievable) -> dict[str, control.StateSpace]:
     return {"K9_best_twin": b.K9}
 
@@ -178,7 +184,7 @@ FEM_DESIGN = Stage(
     what="K4_NP (four-block, eq. 3.4) and K9_NP (nine-block inferential, eq. 3.12) on the FEM "
          "model, graded on the model, the twin's exact FRF and the twin",
     needs=_GRADED, config=("seed", "synthesis", "step"), compute=compute_fem_design,
-    results=fem_results, report=fem_section,
+    results=fem_results, report=fem_section, exports=_export_fem,
 )
 
 BEST = Stage(
