@@ -59,8 +59,8 @@ def test_readme_section_runs_as_written(tmp_path, monkeypatch, capsys):
 
 
 def test_recorded_without_data_is_a_clear_error(capsys):
-    assert main(["run", "--plant", "recorded", "--quiet"]) == 1
-    assert "--plant recorded needs --data DIR" in capsys.readouterr().err
+    assert main(["run", "--plant", "recorded", "--quiet"]) == 3  # a configuration error
+    assert 'plant.data_dir = "": must name the plan folder' in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("missing", ["manifest"])

@@ -18,9 +18,9 @@ from typing import Any
 import tomli_w
 
 from inferctl._version import __version__
-from inferctl.errors import DataError, InferctlError
-from inferctl.experiment.plan import load_recorded
+from inferctl.errors import InferctlError
 from inferctl.pipeline.config import ConfigError, default_config_text, load_config
+from inferctl.pipeline.config_schema import PLANT_KINDS
 from inferctl.pipeline.graph import stage_names, stage_table_text
 from inferctl.pipeline.outputs import OutputError, output_lock, prepare_output_dir, read_json
 from inferctl.pipeline.run import RunInterrupted, run_pipeline
@@ -123,11 +123,13 @@ def _build_parser() -> argparse.ArgumentParser:
     run.add_argument("--stages", action="store_true",
                      help="list the stages (name, thesis reference, what each needs) and exit")
     run.add_argument("--quiet", action="store_true", help="no progress output")
-    run.add_argument("--plant", choices=("twin", "recorded"), default="twin",
-                     help="run on the digital twin (default) or on recorded data (--data)")
+    run.add_argument("--plant", choices=PLANT_KINDS, default=None,
+                     help="run on the digital twin or on recorded data (--data); overrides "
+                          "plant.kind of the config (default: twin)")
     run.add_argument("--data", type=Path, default=None, metavar="DIR",
-                     help="with --plant recorded: the plan folder of 'inferctl plan' with the "
-                          "records in DIR/records/ (checked against the plan before the run)")
+                     help="the plan folder of 'inferctl plan' with the records in DIR/records/ "
+                          "(checked against the plan before the run); implies --plant recorded "
+                          "and overrides plant.data_dir of the config")
     _add_plan_parser(sub, parser)
 
     cfg = sub.add_parser(
@@ -292,22 +294,31 @@ def _run_overrides(args: argparse.Namespace) -> dict[str, Any]:
     return overrides
 
 
+def _plant_overrides(args: argparse.Namespace) -> dict[str, Any]:
+    """``[plant]`` from ``--plant`` and ``--data`` (a folder relative to the current one)."""
+    if args.data is not None and args.plant == "twin":
+        raise ConfigError([(f"--data {args.data}: recorded data is for --plant recorded; fix: "
+                            "drop --data, or use --plant recorded")])
+    over: dict[str, Any] = {}
+    if args.plant is not None or args.data is not None:
+        over["kind"] = args.plant or "recorded"
+    if args.data is not None:
+        over["data_dir"] = str(Path(args.data).resolve())
+    return {"plant": over} if over else {}
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
     if args.stages:
         sys.stdout.write("stages of 'inferctl run', in order:\n" + stage_table_text() + "\n")
         return 0
     cap = _float_option(args.cache_max_mb, "--cache-max-mb", "the cache size cap", allow_zero=True)
-    cfg = load_config(args.config, overrides=_run_overrides(args))
+    cfg = load_config(args.config, overrides={**_run_overrides(args), **_plant_overrides(args)})
     for w in cfg.warnings:
         sys.stderr.write(f"inferctl run: warning: {w}\n")
     prepare_output_dir(args.out)
-    plant = None
-    if args.plant == "recorded":
-        if args.data is None:
-            raise DataError("--plant recorded needs --data DIR, the plan folder with the records")
-        plant = load_recorded(args.data)
+    # [plant] of the config (or --plant/--data): the twin, or the records of a plan folder
     result = run_pipeline(cfg, args.out, use_cache=not args.no_cache, progress=not args.quiet,
-                          until=args.until, cache_max_mb=cap, plant=plant)
+                          until=args.until, cache_max_mb=cap)
     sys.stdout.write(f"report:  {result.report_path}\nresults: {result.results_path}\n")
     return 0
 

@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from inferctl.errors import DataError
-from inferctl.pipeline.config_schema import check_config, describe_key
+from inferctl.pipeline.config_schema import check_config, describe_key, resolve_plant_dir
 
 __all__ = ["ConfigError", "RunConfig", "default_config", "default_config_text", "load_config"]
 
@@ -186,6 +186,8 @@ def load_config(path: str | Path | None = None, *, overrides: dict[str, Any] | N
     if problems:
         raise ConfigError(problems)
     data, errors, warnings = check_config(cfg, base)
+    if not errors:  # [plant] data_dir: relative to the config file's folder (issue 10)
+        errors = resolve_plant_dir(data, None if path is None else Path(path).resolve().parent)
     if errors:
         raise ConfigError(errors)
     return RunConfig(data, tuple(warnings))

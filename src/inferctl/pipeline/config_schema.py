@@ -14,18 +14,22 @@ from __future__ import annotations
 import copy
 import math
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 from inferctl.errors import DataError
 from inferctl.plant.twin import TwinParams
 from inferctl.plant.twin_config import TWIN_PARAM_SPECS, twin_param_docs, twin_params_from_mapping
 
-__all__ = ["KEYS", "MIN_USEFUL_PERIODS", "Key", "check_config", "describe_key", "twin_default"]
+__all__ = ["KEYS", "MIN_USEFUL_PERIODS", "PLANT_KINDS", "Key", "check_config", "describe_key",
+           "resolve_plant_dir", "twin_default"]
 
 #: Periods used for the FRF covariance below which a warning is given: with fewer, the
 #: sample covariance of the periods is too noisy to weight the fit (2 periods gave an FRF
 #: error of 0.40 against the truth, Sec. 2.2.3 used 1190).
 MIN_USEFUL_PERIODS = 10
+#: Values of ``plant.kind``.
+PLANT_KINDS = ("twin", "recorded")
 
 
 @dataclass(frozen=True)
@@ -35,8 +39,8 @@ class Key:
     Attributes
     ----------
     kind : str
-        ``"int"``, ``"float"``, ``"bool"``, ``"choice"``, ``"order"`` (integer or ``"auto"``)
-        or ``"int_pair"`` (``[lo, hi]`` or ``[]``).
+        ``"int"``, ``"float"``, ``"bool"``, ``"choice"``, ``"order"`` (integer or ``"auto"``),
+        ``"int_pair"`` (``[lo, hi]`` or ``[]``) or ``"path"`` (a string naming a folder).
     unit : str
         Unit shown in ``inferctl config`` (``"Hz"``, ``"s"``, ``"-"``, ...).
     meaning : str
@@ -62,6 +66,8 @@ class Key:
             return "true or false"
         if self.kind == "choice":
             return " | ".join(f'"{c}"' for c in self.choices)
+        if self.kind == "path":
+            return "a string (a folder path)"
         parts = []
         if self.lo is not None:
             parts.append(f"{'>' if self.lo_open else '>='} {_num(self.lo)}")
@@ -149,7 +155,13 @@ KEYS: dict[str, Key] = {
     "robust.reduce": Key("bool", "-", "reduce K4_RP, K9_RP (coprime balanced truncation)"),
     "robust.reduce_rel_tol": Key("float", "-", "reduced J_WC within this of the full (issue 9: 0.02)",
                                  lo=0.0, lo_open=True, hi=1.0, hi_open=True),
+    # [plant] (issue 10: the twin or a real setup's records; CLI --plant/--data override it)
+    "plant.kind": Key("choice", "-", "the plant of the run: the digital twin or recorded data",
+                      choices=PLANT_KINDS),
+    "plant.data_dir": Key("path", "-", 'plan folder of "inferctl plan" with records/ (kind = '
+                          '"recorded"), relative to the config file\'s folder'),
 }
+
 
 def twin_default(key: str) -> Any:
     """Return the default of a ``[twin.params]`` key (dotted for ``material``/``geometry``).
@@ -237,6 +249,8 @@ def _check_key(full: str, k: Key, v: Any, default: Any) -> tuple[Any, str | None
         return (v, None) if isinstance(v, bool) else (v, bad + fix)
     if k.kind == "choice":
         return (v, None) if isinstance(v, str) and v in k.choices else (v, bad + fix)
+    if k.kind == "path":
+        return (v, None) if isinstance(v, str) else (v, f"{bad} (got {_type_name(v)}){fix}")
     if k.kind == "order":
         if v == "auto":
             return v, None
@@ -473,4 +487,43 @@ def check_config(cfg: dict[str, Any], base: dict[str, Any]) -> tuple[dict[str, A
         _cross_identification(data, nyq, errors)
     _cross_step(data, errors)
     _cross_validation(data, errors)
+    _cross_plant(data, errors)
     return data, errors, warnings
+
+
+# [plant] (issue 10)
+def _cross_plant(cfg: dict[str, Any], errors: list[str]) -> None:
+    pl = cfg["plant"]
+    if pl["kind"] == "recorded" and not pl["data_dir"]:
+        errors.append('plant.data_dir = "": must name the plan folder with the records when '
+                      'plant.kind = "recorded"; fix: e.g. plant.data_dir = "plan" (or --data DIR)')
+
+
+def resolve_plant_dir(data: dict[str, Any], config_dir: Path | None) -> list[str]:
+    """Make ``plant.data_dir`` absolute (relative to the config file's folder) and check it.
+
+    Parameters
+    ----------
+    data : dict
+        A checked configuration (:func:`check_config`); ``data["plant"]["data_dir"]`` is
+        replaced by the absolute path in place.
+    config_dir : Path or None
+        Folder of the configuration file (``None``: the current folder).
+
+    Returns
+    -------
+    list of str
+        One problem naming the key if ``plant.kind = "recorded"`` and the folder does not exist.
+    """
+    pl = data["plant"]
+    if not pl["data_dir"]:
+        return []
+    given = Path(pl["data_dir"]).expanduser()
+    path = (given if given.is_absolute() else (config_dir or Path.cwd()) / given).resolve()
+    pl["data_dir"] = str(path)
+    if pl["kind"] == "recorded" and not path.is_dir():
+        where = "the config file's folder" if config_dir is not None else "the current folder"
+        return [(f"plant.data_dir = {_show(str(given))}: the folder {path} does not exist (a "
+                 f"relative path is taken from {where}); fix: name the plan folder of 'inferctl "
+                 "plan' that holds records/")]
+    return []

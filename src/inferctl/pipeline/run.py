@@ -20,6 +20,9 @@ import control
 
 from inferctl._io import atomic_write_json, atomic_write_text
 from inferctl._version import __version__
+from inferctl.design.kexp import ExperimentalController
+from inferctl.errors import DataError
+from inferctl.experiment.plan import load_recorded
 from inferctl.experiment.protocol import Plant
 from inferctl.pipeline.config import RunConfig
 from inferctl.pipeline.graph import check_graph, stages_until
@@ -35,12 +38,13 @@ from inferctl.pipeline.outputs import (
 from inferctl.pipeline.progress import Reporter
 from inferctl.pipeline.results_format import finalize_results
 from inferctl.pipeline.stage import Stage, StageInputs, stage_inputs
+from inferctl.pipeline.stage_plan import planned_kexp
 from inferctl.pipeline.stage_recorded import external_plant_graph
 from inferctl.pipeline.store import DEFAULT_CACHE_MAX_MB, StageCache, prune_cache, source_digest
 from inferctl.report.build import build_report
 from inferctl.report.export import export_controllers
 
-__all__ = ["RunInterrupted", "RunResult", "new_run_id", "run_pipeline"]
+__all__ = ["RunInterrupted", "RunResult", "new_run_id", "resolve_plant", "run_pipeline"]
 
 
 class RunInterrupted(KeyboardInterrupt):
@@ -162,11 +166,55 @@ def _exports(stages: tuple[Stage, ...], outputs: Mapping[str, Any]) -> dict[str,
     return out
 
 
+def resolve_plant(cfg: RunConfig, plant: Plant | str | os.PathLike[str] | None = None,
+                  kexp: ExperimentalController | None = None
+                  ) -> tuple[Plant | None, ExperimentalController | None]:
+    """Return the plant of a run and the ``K_exp`` given with it (issue 10).
+
+    Parameters
+    ----------
+    cfg : RunConfig
+        Its ``[plant]`` section names the plant when ``plant`` is ``None``: ``kind = "twin"``
+        (``None`` is returned: the twin of the stage graph) or ``"recorded"`` with the plan
+        folder ``data_dir``.
+    plant : Plant or path, optional
+        A plant (e.g. :func:`~inferctl.experiment.plan.load_recorded` of a plan), or a plan
+        folder: its records are loaded and checked, and a ``K_exp`` the plan was made with is
+        taken from it (:func:`~inferctl.pipeline.stage_plan.planned_kexp`).
+    kexp : ExperimentalController, optional
+        The ``K_exp`` that ran in the records' experiments, if given by the user.
+
+    Returns
+    -------
+    tuple
+        ``(plant or None for the twin, K_exp given or None)``.
+
+    Raises
+    ------
+    DataError
+        For records that fail their checks (naming the file), or a ``kexp`` without a plant
+        other than the twin.
+    """
+    if plant is None:
+        pl = cfg.data.get("plant", {})
+        if pl.get("kind", "twin") == "recorded":
+            plant = Path(pl["data_dir"])
+    if isinstance(plant, (str, os.PathLike)):
+        given = planned_kexp(plant)
+        kexp = kexp if kexp is not None else given
+        plant = load_recorded(plant)
+    if plant is None and kexp is not None:
+        raise DataError("kexp is the controller of recorded experiments: pass it with "
+                        "plant=RecordedPlant (or a plan folder); the twin run tunes its own K_exp")
+    return plant, kexp
+
+
 def run_pipeline(cfg: RunConfig, out_dir: str | Path, *, use_cache: bool = True,
                  progress: bool = True, until: str | None = None,
                  cache_max_mb: float | None = DEFAULT_CACHE_MAX_MB,
-                 plant: Plant | None = None) -> RunResult:
-    """Run the method (thesis Ch. 2-5) on the digital twin; write ``report.html`` and ``results.json``.
+                 plant: Plant | str | os.PathLike[str] | None = None,
+                 kexp: ExperimentalController | None = None) -> RunResult:
+    """Run the method (thesis Ch. 2-7) on the twin or recorded data; write ``report.html``, ``results.json``.
 
     The output folder is checked for writability and locked before any computing; the
     outputs are staged and committed as one unit (:mod:`inferctl.pipeline.outputs`), so the
@@ -189,11 +237,16 @@ def run_pipeline(cfg: RunConfig, out_dir: str | Path, *, use_cache: bool = True,
     cache_max_mb : float or None
         Size cap of ``out_dir/cache`` in MB: least recently used entries beyond it are removed
         after the run (never this run's); ``None`` for no cap.
-    plant : Plant, optional
+    plant : Plant or path, optional
         Run the method on this plant instead of the twin: a
         :class:`~inferctl.experiment.RecordedPlant` (e.g. from
-        :func:`~inferctl.experiment.plan.load_recorded`) or a hardware driver.  Stages that
-        need the twin's truth are left out (:func:`~inferctl.pipeline.stage_recorded.external_plant_graph`).
+        :func:`~inferctl.experiment.plan.load_recorded`), a hardware driver, or a plan folder
+        (records loaded and checked, a user's ``K_exp`` taken from its manifest).  Default: the
+        ``[plant]`` section of ``cfg`` (:func:`resolve_plant`).  Stages that need the twin's
+        truth are left out (:func:`~inferctl.pipeline.stage_recorded.external_plant_graph`).
+    kexp : ExperimentalController, optional
+        With a plant other than the twin: the ``K_exp`` its experiments ran with, used as it
+        is (not re-tuned on the pilot record); a plan folder brings its own.
 
     Returns
     -------
@@ -203,7 +256,7 @@ def run_pipeline(cfg: RunConfig, out_dir: str | Path, *, use_cache: bool = True,
     Raises
     ------
     DataError
-        For an unknown stage name in ``until``.
+        For an unknown stage name in ``until``, or records that fail their checks.
     OutputError
         If the output folder is not a writable folder or another run holds its lock.
     RunInterrupted
@@ -219,8 +272,9 @@ def run_pipeline(cfg: RunConfig, out_dir: str | Path, *, use_cache: bool = True,
     (('plant',), 'report.html')
     """
     stages = stages_until(until)
-    if plant is not None:
-        stages = external_plant_graph(stages, plant)
+    ext, given = resolve_plant(cfg, plant, kexp)
+    if ext is not None:
+        stages = external_plant_graph(stages, ext, kexp=given)
     check_graph(stages)
     out = prepare_output_dir(Path(out_dir))
     rep = Reporter(enabled=progress)

@@ -25,11 +25,12 @@ from __future__ import annotations
 import hashlib
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
-from typing import Any, cast
+from typing import Any
 
 import control
 import numpy as np
 
+from inferctl.design.kexp import ExperimentalController
 from inferctl.design.margins import Margins, loop_frd, margins_from_frd, margins_from_model
 from inferctl.experiment.datasets import run_experiment
 from inferctl.experiment.frf import ClosedLoopFRF
@@ -37,10 +38,11 @@ from inferctl.experiment.multisine import Multisine
 from inferctl.experiment.protocol import Plant
 from inferctl.lti.frd import FrequencyResponse
 from inferctl.pipeline.config import RunConfig
-from inferctl.pipeline.kexp_steps import KexpStage, kexp_stage
+from inferctl.pipeline.kexp_steps import KexpStage
 from inferctl.pipeline.progress import fraction_progress
 from inferctl.pipeline.stage import Stage, StageInputs
 from inferctl.pipeline.stage_recorded_control import model_stages
+from inferctl.pipeline.stage_recorded_kexp import GivenKexp, check_loop_controller, external_kexp_stage
 from inferctl.pipeline.stage_recorded_report import (
     recorded_experiment_section,
     recorded_margins_section,
@@ -53,7 +55,6 @@ from inferctl.pipeline.stages import (
     multisine_spec,
     seed_for,
 )
-from inferctl.plant.twin import DigitalTwin
 
 __all__ = [
     "TRUTH_ONLY_STAGES",
@@ -189,7 +190,7 @@ def _periodicity_figure(plant: Plant) -> dict[str, Any]:
     return {n: {ch: c.periodicity[ch] for ch in ("u", "y", "z")} for n, c in checks.items()}
 
 
-def _experiment(cfg: RunConfig, plant: Plant, kx: KexpStage, fem: EngineerModel,
+def _experiment(cfg: RunConfig, plant: Plant, kx: KexpStage | GivenKexp, fem: EngineerModel,
                 progress: Any) -> ExternalExperiment:
     """Run the identification experiment on any plant (same signal, periods, seed), no truth."""
     ex = cfg.section("experiment")
@@ -199,6 +200,7 @@ def _experiment(cfg: RunConfig, plant: Plant, kx: KexpStage, fem: EngineerModel,
     res = run_experiment(plant, kx.kexp.K_discrete, ms, n_periods=n_periods, n_transient=n_tr,
                          seed=seed_for(cfg, "id_noise"), progress=progress)
     rec, n2 = res.record, 2 * ms.period_samples
+    check_loop_controller(plant, rec, kx.kexp.K_discrete, period=ms.period_samples, n_transient=n_tr)
     excerpt = {"t_s": np.arange(n2) * rec.ts_s, "r_u": rec.r_u[:n2], "u": rec.u[:n2],
                "y": rec.y[:n2], "z": rec.z[:n2]}
     snr = {}
@@ -273,13 +275,6 @@ def _plant_stage(base: Stage, plant: Plant) -> Stage:
                    results=results, report=recorded_plant_section, cached=False)
 
 
-def _kexp_compute(inp: StageInputs) -> KexpStage:
-    p: ExternalPlantStage = inp.up["plant"]
-    # kexp_stage only runs experiments and reads ts_s: any Plant will do
-    return kexp_stage(inp.cfg, cast(DigitalTwin, p.plant), p.fem,
-                      progress=fraction_progress(inp.progress))
-
-
 def _experiment_compute(inp: StageInputs) -> ExternalExperiment:
     p: ExternalPlantStage = inp.up["plant"]
     return _experiment(inp.cfg, p.plant, inp.up["kexp"], p.fem, fraction_progress(inp.progress))
@@ -321,7 +316,8 @@ class _PlantStageView:
     twin: _NoTruthPlant
 
 
-def external_plant_graph(stages: tuple[Stage, ...], plant: Plant) -> tuple[Stage, ...]:
+def external_plant_graph(stages: tuple[Stage, ...], plant: Plant, *,
+                         kexp: ExperimentalController | None = None) -> tuple[Stage, ...]:
     """Return the stage graph for a plant without the twin's truth (see the module docstring).
 
     Parameters
@@ -330,6 +326,9 @@ def external_plant_graph(stages: tuple[Stage, ...], plant: Plant) -> tuple[Stage
         The twin's graph (or a prefix of it).
     plant : Plant
         The plant: a :class:`~inferctl.experiment.RecordedPlant` or a hardware driver.
+    kexp : ExperimentalController, optional
+        The ``K_exp`` the plant's experiments ran with, given by the user: used as it is (no
+        pilot, no tuning).  Default: tuned on the pilot record as on the twin.
 
     Returns
     -------
@@ -337,16 +336,17 @@ def external_plant_graph(stages: tuple[Stage, ...], plant: Plant) -> tuple[Stage
         The graph: stages replaced where they read the twin, truth-only stages left out.
     """
     control_stages = model_stages()
-    return tuple(_external_stage(st, plant, control_stages) for st in stages
+    return tuple(_external_stage(st, plant, control_stages, kexp) for st in stages
                  if st.name not in TRUTH_ONLY_STAGES)
 
 
-def _external_stage(st: Stage, plant: Plant, control_stages: Mapping[str, Any]) -> Stage:
+def _external_stage(st: Stage, plant: Plant, control_stages: Mapping[str, Any],
+                    kexp: ExperimentalController | None) -> Stage:
     """Return one stage of :func:`external_plant_graph`."""
     if st.name == "plant":
         return _plant_stage(st, plant)
     if st.name == "kexp":
-        return replace(st, compute=_kexp_compute)
+        return external_kexp_stage(st, kexp)
     if st.name == "experiment":
         return replace(st, compute=_experiment_compute, results=_experiment_results,
                        report=recorded_experiment_section)
