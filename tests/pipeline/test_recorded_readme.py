@@ -2,9 +2,9 @@
 
 The shell lines of the section's code block are run through ``inferctl.cli.main.main``; the
 only edit is the one the README asks for: ``setup.toml`` shortened (40 s identification
-experiment, a fixed order) to keep the test fast.  Reference for the result: the records are
-the twin's, so the recorded run's identification equals a twin run's (checked in
-``test_recorded_run.py``); here: every command succeeds and the outputs the README names exist.
+experiment, a fixed order, a short D-K iteration) to keep the test fast.  Reference for the
+result: the records are the twin's, so the recorded run's identification equals a twin run's
+(checked in ``test_recorded_run.py``); here: every command succeeds and the outputs the README names exist.
 """
 
 import json
@@ -45,6 +45,11 @@ def test_readme_section_runs_as_written(tmp_path, monkeypatch, capsys):
             toml = re.sub(r"n_transient_periods = \d+", "n_transient_periods = 5", toml)
             toml = re.sub(r"t_end_s = [\d.]+", "t_end_s = 0.4", toml)
             toml = re.sub(r"n_periods = 1200\b", "n_periods = 40", toml)
+            # a short D-K iteration (the knobs of tests/pipeline/test_robust_stage.py)
+            toml = re.sub(r"dk_max_iter = \d+", "dk_max_iter = 2", toml)
+            toml = re.sub(r"dscale_max_order = \d+", "dscale_max_order = 2", toml)
+            toml = re.sub(r"\nn_freq = \d+", "\nn_freq = 40", toml)
+            toml = re.sub(r"\nreduce = true", "\nreduce = false", toml)
             Path(target.strip()).write_text(toml)
     man = json.loads((tmp_path / "myplan" / "manifest.json").read_text())
     assert man["kexp"]["source"] == "pilot FRF"
@@ -53,6 +58,7 @@ def test_readme_section_runs_as_written(tmp_path, monkeypatch, capsys):
     r = json.loads((tmp_path / "myresults" / "results.json").read_text())
     assert r["identification"]["order"] == 13
     assert set(r["plant_source"]["records"]) == set(man["experiments"])
+    assert r["config"]["robust"]["n_freq"] == 40 and r["robust"]["J"]["K9_RP"]["J_wc"]["P9"] > 0
     for ext in ("json", "h", "mat"):
         assert (tmp_path / "myresults" / "controllers" / f"K9_NP_identified.{ext}").is_file()
     assert (tmp_path / "myresults" / "report.html").is_file()

@@ -2,8 +2,8 @@
 
 Reference: the twin run of the same configuration.  The recorded plant serves the very records
 the twin produced, so the FRF is bit-identical and everything downstream (K_exp, weights,
-identification, designs, exported controllers) must agree to 1e-9 relative; truth-only results
-are left out, not faked.
+identification, nominal and robust designs, validation, exported controllers) must agree to 1e-9
+relative; truth-only results are left out, not faked.
 """
 
 import gc
@@ -25,7 +25,12 @@ SHORT = {
     "identification": {"order": 13, "n_lawson": 10, "order_range": [12, 13]},
     "step": {"t_end_s": 0.4},
     "validation": {"n_periods": 40},
+    # the knobs of tests/pipeline/test_robust_stage.py: a short D-K iteration
+    "robust": {"dk_max_iter": 2, "dscale_max_order": 2, "n_freq": 40, "reduce": False},
 }
+#: Results of the robust stage that need the twin's truth (left out on recorded data).
+ROBUST_TRUTH_KEYS = {"guarantee", "guarantee_holds", "conservatism", "stable_on_twin",
+                     "steps_twin", "rms_model_vs_twin_rel_step", "twin_run_errors"}
 
 
 def _records_from_twin(cfg, plan_dir):
@@ -41,8 +46,7 @@ def _records_from_twin(cfg, plan_dir):
 def runs(tmp_path_factory):
     cfg = load_config(overrides=SHORT)
     d = tmp_path_factory.mktemp("recorded")
-    # the twin run up to validation: the robust stage is not (yet) in the recorded graph
-    run_pipeline(cfg, d / "twin", progress=False, use_cache=False, until="validation")
+    run_pipeline(cfg, d / "twin", progress=False, use_cache=False)  # the whole twin run
     plan = _records_from_twin(cfg, d / "plan")
     gc.collect()
     assert not [o for o in gc.get_objects() if isinstance(o, DigitalTwin)]  # no twin reachable
@@ -57,7 +61,7 @@ def runs(tmp_path_factory):
 def _diff(a, b, path, out):
     """Every value present in both, numbers to 1e-9 relative."""
     if isinstance(a, dict) and isinstance(b, dict):
-        for k in a.keys() & b.keys() - {"timings_s", "stage_timings_s"}:  # seconds, not results
+        for k in a.keys() & b.keys() - {"timings_s", "stage_timings_s", "time_s"}:  # seconds
             _diff(a[k], b[k], f"{path}/{k}", out)
     elif isinstance(a, list) and isinstance(b, list):
         if len(a) != len(b):
@@ -74,7 +78,7 @@ def _diff(a, b, path, out):
 def test_recorded_run_reproduces_the_twin_run(runs):
     _, twin, rec, _, plan = runs
     for section in ("kexp", "experiment", "weights", "identification", "fem_design", "nominal",
-                    "validation", "frf", "figures"):
+                    "validation", "robust", "frf", "figures"):
         bad = []
         _diff(twin[section], rec[section], section, bad)
         assert bad == [], bad[:10]
@@ -83,10 +87,34 @@ def test_recorded_run_reproduces_the_twin_run(runs):
     assert plan.kexp.k == pytest.approx(twin["kexp"]["gain"], rel=1e-12)  # plan = run's K_exp
 
 
+def test_robust_designs_are_the_twin_runs(runs):
+    _, twin, rec, res, _ = runs
+    assert "robust" in res.stages
+    a, b = twin["robust"], rec["robust"]
+    assert set(a) - set(b) == ROBUST_TRUTH_KEYS  # only the rows on the truth are missing
+    for key in ("K4_RP", "K9_RP"):  # D-K: gamma and mu peak of every iteration
+        da, db = a["dk"][key], b["dk"][key]
+        assert db["iterations"] == da["iterations"] >= 1
+        for field in ("gamma_per_iteration", "mu_peak_per_iteration", "best_peak_per_iteration"):
+            np.testing.assert_allclose(db[field], da[field], rtol=1e-9, atol=0)
+    for name in ("K_exp", "K4_NP", "K9_NP", "K4_RP", "K9_RP", "K9_RP_dc"):
+        for pset in ("P4", "P9"):  # J_WC (refined) and J on the model
+            wa, wb = a["J"][name]["J_wc"][pset], b["J"][name]["J_wc"][pset]
+            assert (wa is None) == (wb is None), (name, pset)
+            if wa is not None:
+                assert wb == pytest.approx(wa, rel=1e-9), (name, pset)
+        assert b["J"][name]["J_model"]["J9"] == pytest.approx(a["J"][name]["J_model"]["J9"],
+                                                              rel=1e-9)
+        assert "J_truth" in a["J"][name] and "J_truth" not in b["J"][name]
+    assert b["truth"].startswith("left out") and b["steps"].startswith("predicted on the model")
+    assert not any(k.endswith("_twin") for k in rec["figures"]["fig7_3_7_4"])
+    assert not any(k.endswith("_truth_mag") for k in rec["figures"]["fig7_2"])
+
+
 def test_exported_controllers_are_the_twin_runs(runs):
     d, *_ = runs
     for name in ("K_exp_identified", "K4_NP_identified", "K9_NP_identified",
-                 "K9_NP_dc_identified"):
+                 "K9_NP_dc_identified", "K4_RP_robust", "K9_RP_robust", "K9_RP_dc_robust"):
         a = json.loads((d / "twin" / "controllers" / f"{name}.json").read_text())
         b = json.loads((d / "rec" / "controllers" / f"{name}.json").read_text())
         for key in ("A", "B", "C", "D"):
@@ -97,7 +125,7 @@ def test_truth_only_results_are_left_out_with_a_note(runs):
     d, twin, rec, res, _ = runs
     assert "twin" in twin and "twin" not in rec
     assert "best_achievable" in twin and "best_achievable" not in rec
-    assert "best_achievable" not in res.stages and "robust" not in res.stages
+    assert "best_achievable" not in res.stages and "robust" in res.stages
     for section in ("nominal", "fem_design"):
         assert "J_truth" in twin[section] and "J_truth" not in rec[section]
         assert rec[section]["steps"].startswith("predicted on the model")
@@ -106,6 +134,9 @@ def test_truth_only_results_are_left_out_with_a_note(runs):
     html = (d / "rec" / "report.html").read_text()
     assert NO_TRUTH_NOTE.split(":")[0] in html and "predicted on the model" in html
     assert "Periodicity" in html
+    rob = html.split("Robust control (Ch. 7)", 1)[1]
+    assert "Table 7.1" in rob and "no truth: recorded data" in rob and "J9 truth" not in rob
+    assert "The guarantee on the twin" not in rob and "Fig. 7.4" not in rob
     checks = rec["plant_source"]["records"]
     assert set(checks) == {"pilot", "identification", "new_noise", "new_phases", "offset_grid"}
     for c in checks.values():  # the twin's loop is u = K(r_y - y) + r_u to rounding

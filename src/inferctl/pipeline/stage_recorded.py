@@ -12,8 +12,9 @@ optional capability.  Without it:
 * ``fem_design`` and ``nominal`` design and grade on the model, with step responses
   "predicted on the model" (a recorded plant cannot run a new controller);
 * ``validation`` runs the same experiments and library call, without the truth;
-* ``best_achievable`` (it needs the twin's full linear model) is left out, and so, for now,
-  is ``robust`` (its compute grades on the truth in the same step).
+* ``robust`` designs ``K4_RP``, ``K9_RP`` and grades them on the model and the model set
+  (Table 7.1 without the truth columns); its grading on the truth is skipped;
+* ``best_achievable`` (it needs the twin's full linear model) is left out.
 
 The stages that stay keep their compute and results functions, so the same records give the
 same identification and designs as the twin run (to rounding: the FRF is bit-identical).
@@ -65,10 +66,10 @@ __all__ = [
     "plant_digest",
 ]
 
-#: Stages that need the twin's truth and are left out for other plants.  ``robust`` designs
-#: without the truth but grades on it in one compute step; until that step reads the truth
-#: optionally (``plant.truth is None``) it is left out on recorded data too.
-TRUTH_ONLY_STAGES: tuple[str, ...] = ("best_achievable", "robust")
+#: Stages that need the twin's truth and are left out for other plants: the best achievable
+#: design is synthesized on the twin's full linear model.  (``robust`` runs: its grading on
+#: the truth is skipped when ``plant.truth is None``.)
+TRUTH_ONLY_STAGES: tuple[str, ...] = ("best_achievable",)
 
 
 def plant_digest(plant: Plant) -> str:

@@ -3,7 +3,8 @@
 Reads only ``results["robust"]`` and ``results["figures"]["fig7_*"]`` (frequencies in Hz).
 Beyond the thesis: the mu curves of every D-K iteration, the worst-case curves, the Hankel
 singular values of the reduction and the guarantee ``J(truth, K) <= J_WC(P, K)`` checked
-against the twin's exact FRF, with a red line where it fails.
+against the twin's exact FRF, with a red line where it fails.  A run without truth (recorded
+data, no ``robust.guarantee``) shows the model-based part and says what is left out.
 """
 
 from __future__ import annotations
@@ -153,6 +154,7 @@ def _hsv_fig(d: Mapping[str, Any], red: Mapping[str, Any]) -> Figure:
 
 
 def _table_7_1(rb: Mapping[str, Any]) -> Table:
+    truth = "guarantee" in rb  # a run without truth (recorded data) has no truth columns
     rows = []
     for name in ROBUST_NAMES:
         if name not in rb["J"]:
@@ -161,13 +163,15 @@ def _table_7_1(rb: Mapping[str, Any]) -> Table:
         jm, jw, jt = j["J_model"], j["J_wc"], j.get("J_truth") or {}
         th = THESIS_TABLE_7_1.get(name, (None,) * 4)
         g4 = "{:.4g}"
+        cols = (fmt(jt.get("J4"), g4), fmt(jt.get("J9"), g4)) if truth else ()
         rows.append((name, fmt(jm.get("J4"), g4), fmt(jm.get("J9"), g4), fmt(jw.get("P4"), g4),
-                     fmt(jw.get("P9"), g4), fmt(jt.get("J4"), g4), fmt(jt.get("J9"), g4),
+                     fmt(jw.get("P9"), g4), *cols,
                      " / ".join(fmt(x, "{:.2f}") for x in th) if name in THESIS_TABLE_7_1 else "-"))
-    head = ("controller", "J(P4_CR)", "J(P9_CR)", "J_WC(P4)", "J_WC(P9)", "J4 truth", "J9 truth",
-            "thesis: P4_CR / P9_CR / WC P4 / WC P9")
+    head = ("controller", "J(P4_CR)", "J(P9_CR)", "J_WC(P4)", "J_WC(P9)",
+            *(("J4 truth", "J9 truth") if truth else ()), "thesis: P4_CR / P9_CR / WC P4 / WC P9")
+    where = " and on the twin's exact FRF" if truth else " (no truth: recorded data)"
     return Table("Table 7.1: criteria on the nominal model (P4_CR, P9_CR), worst case over the "
-                 "validated sets (P4, P9) and on the twin's exact FRF", head, tuple(rows),
+                 f"validated sets (P4, P9){where}", head, tuple(rows),
                  note="J(P4_CR) = J4 (eq. 3.5), J(P9_CR) = J9 (eq. 3.14); J_WC: peak of the "
                       "skewed-mu upper bound over the analysis grid, refined near its three "
                       "largest peaks, with the uncertainty fixed at "
@@ -225,12 +229,17 @@ def _red_table(rb: Mapping[str, Any]) -> Table:
 
 def _summary(rb: Mapping[str, Any]) -> str:
     th = THESIS_RATIOS
-    return (f"Worst case on P9: J_WC(K4_RP)/J_WC(K9_RP) = {fmt(rb['ratio_wc'])} (thesis "
-            f"{th['ratio_wc']}), J_WC(K9_NP)/J_WC(K9_RP) = {fmt(rb['ratio_wc_np'])} (thesis "
-            f"{th['ratio_wc_np']}). Conservatism J_WC(P9, K9_RP)/J9(truth, K9_RP) = "
+    ratios = (f"Worst case on P9: J_WC(K4_RP)/J_WC(K9_RP) = {fmt(rb['ratio_wc'])} (thesis "
+              f"{th['ratio_wc']}), J_WC(K9_NP)/J_WC(K9_RP) = {fmt(rb['ratio_wc_np'])} (thesis "
+              f"{th['ratio_wc_np']}). ")
+    model = fmt(rb.get("conservatism_model"), "{:.4f}")
+    if "conservatism" not in rb:
+        return (ratios + f"Conservatism J_WC(P9, K9_RP)/J9(P9_CR, K9_RP) against the nominal "
+                f"model = {model} (thesis: 10.88/9.34 = {th['conservatism']}); against the truth "
+                "it is left out (no truth).")
+    return (ratios + f"Conservatism J_WC(P9, K9_RP)/J9(truth, K9_RP) = "
             f"{fmt(rb['conservatism'], '{:.4f}')} (thesis, against its nominal model: 10.88/9.34 = "
-            f"{th['conservatism']}; ours against the nominal model: "
-            f"{fmt(rb.get('conservatism_model'), '{:.4f}')}).")
+            f"{th['conservatism']}; ours against the nominal model: {model}).")
 
 
 def robust_section(r: Mapping[str, Any]) -> Section:
@@ -254,13 +263,18 @@ def robust_section(r: Mapping[str, Any]) -> Section:
            "only), K9_RP that of the nine-block inferential criterion over P9 (Delta_z, Delta_u).")
     for w in rb.get("warnings", []):
         s.blocks.append(_RED.format(html.escape(w)))
-    if not rb.get("warnings"):
+    truth = "guarantee" in rb
+    if not truth:
+        s.text(f"Recorded data: the truth rows are {rb.get('truth', 'left out')}. Steps: "
+               f"{rb.get('steps', 'predicted on the model')}.")
+    elif not rb.get("warnings"):
         s.text("The guarantee holds on the twin for every controller with a finite J_WC: each "
                "is stable on the twin and its criterion on the twin's exact FRF is at most its "
                "worst case.")
     s.table(_table_7_1(rb))
     s.text(_summary(rb))
-    s.table(_guarantee_table(rb))
+    if truth:
+        s.table(_guarantee_table(rb))
     s.figure("Fig. 7.1", "Controllers: K_exp and the robust K4_RP, K9_RP (K9_RP: columns K1 for "
              "r_z and, dotted, K2 for e_y); the nominal ones are in Fig. 5.1.", _fig7_1(figs["fig7_1"]))
     s.figure("Fig. 7.2", "Closed loops r_z -> z (solid/dashed) and r_z -> y (dotted) on the "
@@ -289,6 +303,7 @@ def robust_section(r: Mapping[str, Any]) -> Section:
                    "order) gives a controller that is not robustly stable (J_WC = inf), so the "
                    "'_red' rows are the full controllers.")
     t = rb.get("stage_timings_s", {})
-    s.text(f"Stage time: design (D-K, Table 7.1, reduction) {fmt(t.get('design'), '{:.1f}')} s, "
-           f"grading on the twin {fmt(t.get('grading'), '{:.1f}')} s.")
+    grading = f", grading on the twin {fmt(t.get('grading'), '{:.1f}')} s" if truth else ""
+    s.text(f"Stage time: design (D-K, Table 7.1, reduction) {fmt(t.get('design'), '{:.1f}')} s"
+           f"{grading}.")
     return s

@@ -11,10 +11,13 @@
 - :mod:`~inferctl.robust.reduce`: controller reduction (coprime balanced truncation).
 - :mod:`~inferctl.robust.plants`, :mod:`~inferctl.robust.design`: robust four-/nine-block plants
   from the validated model set and :func:`design_robust`.
+- :mod:`~inferctl.robust.refine`: the set's plants with their structures, ``J_WC`` refined near
+  its peaks; :mod:`~inferctl.robust.balance`: well-conditioned realizations of D-K controllers.
 
 Derivations: ``docs/robust.md``.
 """
 
+from inferctl.robust.balance import balanced_realization
 from inferctl.robust.blocks import Block, BlockStructure, full_block, repeated_scalar
 from inferctl.robust.centers import CentersOptions
 from inferctl.robust.design import RobustDesign, RobustOptions, design_robust
@@ -25,14 +28,16 @@ from inferctl.robust.mu_lower import MuLowerBound, mu_lower_bound
 from inferctl.robust.mu_upper import MuUpperBound, mu_upper_bound
 from inferctl.robust.plants import robust_four_block_plant, robust_nine_block_plant
 from inferctl.robust.reduce import ReductionResult, coprime_balanced_truncation, reduce_controller
+from inferctl.robust.refine import refine_worst_case, robust_set_plants
 from inferctl.robust.skewed import SkewedMu, skewed_mu
 from inferctl.robust.worst_case import WorstCase, worst_case_of_response, worst_case_performance
 
 __all__ = [
     "Block", "BlockStructure", "CentersOptions", "DKInfo", "DKIteration", "DKOptions", "DKResult",
     "DScaleFit", "MuBounds", "MuLowerBound", "MuUpperBound", "ReductionResult", "RobustDesign",
-    "RobustOptions", "SkewedMu", "WorstCase", "coprime_balanced_truncation", "design_robust",
-    "dk_iteration", "fit_dscale", "full_block", "mu_bounds", "mu_lower_bound", "mu_upper_bound",
-    "reduce_controller", "repeated_scalar", "robust_four_block_plant", "robust_nine_block_plant",
-    "skewed_mu", "worst_case_of_response", "worst_case_performance",
+    "RobustOptions", "SkewedMu", "WorstCase", "balanced_realization", "coprime_balanced_truncation",
+    "design_robust", "dk_iteration", "fit_dscale", "full_block", "mu_bounds", "mu_lower_bound",
+    "mu_upper_bound", "reduce_controller", "refine_worst_case", "repeated_scalar",
+    "robust_four_block_plant", "robust_nine_block_plant", "robust_set_plants", "skewed_mu",
+    "worst_case_of_response", "worst_case_performance",
 ]

@@ -1,0 +1,109 @@
+"""The model set's robust plants, and ``J_WC`` refined near the peaks of its skewed-mu curve (Ch. 7).
+
+``J_WC(P, K)`` of Table 7.1 is the peak over frequency of the skewed-mu upper bound (Def. 7.1);
+:func:`~inferctl.robust.design_robust` evaluates it on an analysis grid, which can step over a
+lightly damped peak.  :func:`refine_worst_case` evaluates the bound again on fine grids around
+the largest local maxima, so that ``J_WC`` is an upper bound at more frequencies (which is what
+a comparison with the true plant's criterion, Sec. 7.2, needs).  :func:`robust_set_plants`
+builds the robust four- and nine-block plants with their block structures as
+:func:`~inferctl.robust.design_robust` does.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import control
+import numpy as np
+
+from inferctl.design.problems import as_controller_12, shaped_controller
+from inferctl.design.weights import Weights
+from inferctl.lti.genplant import GeneralizedPlant
+from inferctl.robust.blocks import BlockStructure
+from inferctl.robust.design import RobustDesign
+from inferctl.robust.plants import robust_four_block_plant, robust_nine_block_plant
+from inferctl.robust.worst_case import worst_case_performance
+from inferctl.validate.interconnect import uncertain_plant_weighted
+from inferctl.validate.youla import dual_youla_identified
+
+__all__ = ["refine_worst_case", "robust_set_plants"]
+
+#: A robust generalized plant with the block structure of its uncertainty and performance channels.
+SetPlant = tuple[GeneralizedPlant, BlockStructure]
+
+
+def robust_set_plants(model: control.StateSpace, kexp: control.StateSpace, weights: Weights,
+                      W_u: control.LTI, W_z: control.LTI) -> dict[str, SetPlant]:
+    """Return the robust plants ``P4``, ``P9`` of the validated set and their block structures.
+
+    The model set is the identified model with dual-Youla perturbations around ``K_exp``
+    (Thm 6.1, eq. (6.25)-(6.27)) bounded by the overbounds ``W_u``, ``W_z`` (Sec. 6.3); the
+    plants are those of :func:`~inferctl.robust.design_robust` (same calls, same numbers).
+
+    Parameters
+    ----------
+    model : control.StateSpace
+        Identified model ``u -> [z, y]``.
+    kexp : control.StateSpace
+        Experimental controller (final, SISO).
+    weights : Weights
+        Synthesis weights.
+    W_u, W_z : control.LTI
+        Stable overbounds of ``|Delta_u|``, ``|Delta_z|``.
+
+    Returns
+    -------
+    dict
+        ``{"P4": (P4, structure), "P9": (P9, structure)}``.
+    """
+    dy = dual_youla_identified(model, shaped_controller(kexp, weights), weights)
+    Q = uncertain_plant_weighted(dy, W_z, W_u)
+    return {"P4": robust_four_block_plant(Q, weights), "P9": robust_nine_block_plant(Q, weights)}
+
+
+def _peak_grid(upper: np.ndarray, omega_rad_s: np.ndarray, n_peaks: int, n_fine: int) -> np.ndarray:
+    """Fine log grids between the neighbours of the largest local maxima (and the maximum)."""
+    sig, om = np.asarray(upper, dtype=float), np.asarray(omega_rad_s, dtype=float)
+    inner = np.flatnonzero((sig[1:-1] >= sig[:-2]) & (sig[1:-1] >= sig[2:])) + 1
+    top = np.argsort(np.where(np.isfinite(sig), sig, -np.inf))[::-1][:1]
+    peaks = np.unique(np.concatenate([inner[np.argsort(sig[inner])[::-1][:n_peaks]], top]))
+    fine = np.concatenate([np.geomspace(om[max(k - 1, 0)], om[min(k + 1, om.size - 1)], n_fine)
+                           for k in peaks])
+    return np.unique(fine)
+
+
+def refine_worst_case(rd: RobustDesign, plants: dict[str, SetPlant], *, n_peaks: int = 3,
+                      n_fine: int = 16) -> RobustDesign:
+    """Refine every finite ``J_WC`` near the peaks of its skewed-mu curve.
+
+    Around the ``n_peaks`` largest local maxima of the upper bound (and its maximum) the bound
+    is evaluated again on ``n_fine`` log-spaced points between the neighbouring grid
+    frequencies; the value never decreases (on the default grid ``J_WC(P9, K9_NP)`` moved from
+    7.1 to 8.8 between 120 and 150 points before this refinement).
+
+    Parameters
+    ----------
+    rd : RobustDesign
+        The graded design (:func:`~inferctl.robust.design_robust`).
+    plants : dict
+        ``{"P4": (P4, structure), "P9": (P9, structure)}`` of :func:`robust_set_plants`.
+    n_peaks, n_fine : int
+        Local maxima refined, points per refined interval.
+
+    Returns
+    -------
+    RobustDesign
+        ``rd`` with the refined ``J_wc`` (the curves in ``worst_case`` stay on the grid).
+    """
+    J_wc = {n: dict(v) for n, v in rd.J_wc.items()}
+    for name, sets in rd.worst_case.items():
+        for pset, w in sets.items():
+            if w is None or not math.isfinite(w.value):
+                continue
+            P, st = plants[pset]
+            Ks = rd.shaped[name]
+            K = as_controller_12(Ks, Ks.dt) if pset == "P9" else Ks
+            fine = _peak_grid(w.upper_curve, w.omega_rad_s, n_peaks, n_fine)
+            J_wc[name][pset] = max(w.value, worst_case_performance(P, K, st, fine).value)
+    return dataclasses.replace(rd, J_wc=J_wc)
