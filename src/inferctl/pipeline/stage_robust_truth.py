@@ -34,9 +34,10 @@ NOMINAL_NAMES = ("K_exp", "K4_NP", "K9_NP")
 #: The nine-block criterion's name per model set.
 _CRIT = {"P4": "J4", "P9": "J9"}
 #: The note of a robust stage without truth (``results["robust"]["truth"]``).
-NO_TRUTH_ROBUST = ("left out: no exact FRF of the plant (recorded data), so the criteria on the "
-                   "truth, the guarantee J(truth) <= J_WC, the conservatism and the step runs "
-                   "on the plant are not computed; the designs, J on the model and J_WC are")
+NO_TRUTH_ROBUST = ("left out: the plant's exact FRF is unknown (recorded data), so the criteria "
+                   "on the truth, the guarantee J(truth) <= J_WC, the conservatism against the "
+                   "truth and the step runs on the plant are not computed (the designs, J on the "
+                   "model and J_WC over the validated set are)")
 
 
 @dataclass(frozen=True, eq=False)

@@ -265,8 +265,8 @@ def robust_section(r: Mapping[str, Any]) -> Section:
         s.blocks.append(_RED.format(html.escape(w)))
     truth = "guarantee" in rb
     if not truth:
-        s.text(f"Recorded data: the truth rows are {rb.get('truth', 'left out')}. Steps: "
-               f"{rb.get('steps', 'predicted on the model')}.")
+        s.text(f"Recorded data: the rows on the truth are {rb.get('truth', 'left out')}. "
+               f"Step responses: {rb.get('steps', 'predicted on the model')}.")
     elif not rb.get("warnings"):
         s.text("The guarantee holds on the twin for every controller with a finite J_WC: each "
                "is stable on the twin and its criterion on the twin's exact FRF is at most its "
