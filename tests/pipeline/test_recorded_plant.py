@@ -24,7 +24,8 @@ from inferctl.pipeline.stage_plan import plan_experiments, planned_kexp, simulat
 from inferctl.pipeline.stages import build_twin, engineer_model_stage
 
 SHORT = {
-    "experiment": {"duration_s": 40.0, "n_transient_periods": 5},
+    "experiment": {"duration_s": 40.0, "n_transient_periods": 5, "n_realizations": 1,
+                   "detection_duration_s": 0.0},  # one realization, no detection (issue 12)
     "identification": {"order": 13, "n_lawson": 10, "order_range": [12, 13]},
     "step": {"t_end_s": 0.4},
     "validation": {"n_periods": 40},
@@ -33,6 +34,8 @@ SHORT_TOML = """
 [experiment]
 duration_s = 40.0
 n_transient_periods = 5
+n_realizations = 1
+detection_duration_s = 0.0
 [identification]
 order = 13
 n_lawson = 10

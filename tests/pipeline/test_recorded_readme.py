@@ -39,7 +39,10 @@ def test_readme_section_runs_as_written(tmp_path, monkeypatch, capsys):
             Path(target.strip()).write_text(out)
             # the user's edit: a short experiment for the test
             toml = Path(target.strip()).read_text()
-            toml = toml.replace("duration_s = 1200.0", "duration_s = 40.0")
+            toml = toml.replace("\nduration_s = 1200.0", "\nduration_s = 40.0")
+            # one realization, no distortion detection (issue 12), as the thesis
+            toml = re.sub(r"n_realizations = \d+", "n_realizations = 1", toml)
+            toml = re.sub(r"detection_duration_s = [\d.]+", "detection_duration_s = 0.0", toml)
             toml = re.sub(r'order = "auto"', "order = 13", toml)
             toml = re.sub(r"n_lawson = \d+", "n_lawson = 10", toml)
             toml = re.sub(r"n_transient_periods = \d+", "n_transient_periods = 5", toml)

@@ -151,24 +151,22 @@ def loop_controller_residual(record: Record, K: control.StateSpace, *, period: i
     return float(np.max(np.abs(res - res.mean()))) if res.size else 0.0
 
 
-def check_loop_controller(plant: Plant, rec: Record, K: control.StateSpace, *, period: int,
-                          n_transient: int) -> None:
-    """Check that a record served by ``plant`` was made with the run's controller ``K``.
+def check_loop_controller(plant: Plant, K: control.StateSpace, *, n_transient: int) -> None:
+    """Check that the identification records of ``plant`` were made with the run's ``K_exp``.
 
-    Held to the tolerance of the record's own check against its plan (quantization and
-    logging precision, :class:`~inferctl.experiment.records_check.RecordTolerance`); a plant
-    without such checks (hardware runs the controller it is given) is not checked.
+    Every record named ``identification`` (or ``identification_<m>``, one per realization) is
+    held to the tolerance of its own check against the plan (quantization and logging
+    precision, :class:`~inferctl.experiment.records_check.RecordTolerance`).  A plant without
+    such checks (hardware runs the controller it is given) is not checked.
 
     Parameters
     ----------
     plant : Plant
         The plant (a :class:`~inferctl.experiment.RecordedPlant` with ``checks``).
-    rec : Record
-        The record it served.
     K : control.StateSpace
         The run's ``K_exp`` (discrete).
-    period, n_transient : int
-        Samples per period, transient periods.
+    n_transient : int
+        Transient periods left out.
 
     Raises
     ------
@@ -176,15 +174,18 @@ def check_loop_controller(plant: Plant, rec: Record, K: control.StateSpace, *, p
         Naming the file, if ``u - r_u`` is not ``K e`` within the tolerance.
     """
     checks = getattr(plant, "checks", None) or {}
-    names = [n for n in getattr(plant, "names", ()) if plant.record(n) is rec]  # type: ignore[attr-defined]
-    chk = checks.get(names[0]) if names else None
-    if chk is None or chk.controller_tolerance_a is None:
-        return  # no check of the record against a planned controller: nothing to compare
-    res = loop_controller_residual(rec, K, period=period, n_transient=n_transient)
-    if not res <= chk.controller_tolerance_a:
-        raise DataError(
-            f"{chk.file}: the record was not made with the K_exp of this run (|u - r_u - K_exp e| "
-            f"up to {res:.3g} A, tolerance {chk.controller_tolerance_a:.3g} A): the plan's K_exp "
-            "was given by the user, not tuned on the pilot; run on the plan folder "
-            "(run_pipeline(cfg, out, plant=DIR), inferctl run --plant recorded --data DIR) or pass "
-            "kexp=planned_kexp(DIR)")
+    for name, chk in checks.items():
+        if not (name == "identification" or name.startswith("identification_")):
+            continue
+        n_per = np.asarray(chk.periodicity.get("u", ())).size
+        if chk.controller_tolerance_a is None or n_per == 0:
+            continue
+        rec = plant.record(name)  # type: ignore[attr-defined]
+        res = loop_controller_residual(rec, K, period=rec.u.size // n_per, n_transient=n_transient)
+        if not res <= chk.controller_tolerance_a:
+            raise DataError(
+                f"{chk.file}: the record was not made with the K_exp of this run (|u - r_u - "
+                f"K_exp e| up to {res:.3g} A, tolerance {chk.controller_tolerance_a:.3g} A): the "
+                "plan's K_exp was given by the user, not tuned on the pilot; run on the plan "
+                "folder (run_pipeline(cfg, out, plant=DIR), inferctl run --plant recorded --data "
+                "DIR) or pass kexp=planned_kexp(DIR)")
