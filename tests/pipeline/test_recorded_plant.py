@@ -20,12 +20,12 @@ from inferctl.experiment.plan import load_recorded
 from inferctl.pipeline.config import ConfigError, load_config
 from inferctl.pipeline.kexp_steps import kexp_params
 from inferctl.pipeline.run import run_pipeline
-from inferctl.pipeline.stage_plan import plan_experiments, planned_kexp, simulate_plan
+from inferctl.pipeline.stage_plan import planned_kexp, simulate_all
 from inferctl.pipeline.stages import build_twin, engineer_model_stage
 
 SHORT = {
-    "experiment": {"duration_s": 40.0, "n_transient_periods": 5, "n_realizations": 1,
-                   "detection_duration_s": 0.0},  # one realization, no detection (issue 12)
+    "experiment": {"duration_s": 40.0, "n_transient_periods": 5, "n_realizations": 2,
+                   "detection_duration_s": 40.0},
     "identification": {"order": 13, "n_lawson": 10, "order_range": [12, 13]},
     "step": {"t_end_s": 0.4},
     "validation": {"n_periods": 40},
@@ -34,8 +34,8 @@ SHORT_TOML = """
 [experiment]
 duration_s = 40.0
 n_transient_periods = 5
-n_realizations = 1
-detection_duration_s = 0.0
+n_realizations = 2
+detection_duration_s = 40.0
 [identification]
 order = 13
 n_lawson = 10
@@ -59,8 +59,8 @@ def user_plan(tmp_path_factory):
     cfg = load_config(overrides=SHORT)
     d = tmp_path_factory.mktemp("userplan")
     K = _user_kexp(cfg, 8.0)
-    plan = plan_experiments(cfg, d / "plan", kexp=K)
-    simulate_plan(cfg, d / "plan", build_twin(cfg))
+    # the twin plays the target: detection records first, then the shaped identification
+    plan, _ = simulate_all(cfg, d / "plan", build_twin(cfg), kexp=K)
     return cfg, d, K, plan
 
 
@@ -91,6 +91,8 @@ def test_plan_with_a_user_kexp_records_it_and_has_no_pilot(user_plan):
     _, d, K, plan = user_plan
     man = plan.manifest
     assert man["kexp"]["source"] == "user" and "pilot" not in man["experiments"]
+    assert {"detection_1", "identification_2", "offset_grid"} <= set(man["experiments"])
+    assert man["pending"]["experiments"] == []
     assert man["kexp"]["controller"]["gain"] == K.k
     assert not (d / "plan" / "controllers" / "K_exp_pilot.json").exists()
     got = planned_kexp(d / "plan")
@@ -123,8 +125,8 @@ def test_records_of_a_user_plan_without_its_kexp_are_an_error(user_plan):
 def test_a_kexp_that_did_not_run_in_the_records_is_an_error(user_plan):
     cfg, d, _, _ = user_plan
     other = _user_kexp(cfg, 6.0)
-    with pytest.raises(DataError, match=r"identification\.npz: the record was not made with the "
-                                        "K_exp of this run"):
+    with pytest.raises(DataError, match=r"identification_1\.npz: the record was not made with "
+                                        "the K_exp of this run"):
         run_pipeline(cfg, d / "run3", plant=load_recorded(d / "plan"), kexp=other,
                      progress=False, use_cache=False, until="experiment")
 
