@@ -19,8 +19,9 @@ from inferctl.errors import DataError
 from inferctl.experiment.plan import load_recorded
 from inferctl.pipeline.config import ConfigError, load_config
 from inferctl.pipeline.kexp_steps import kexp_params
+from inferctl.pipeline.plan_kexp import planned_kexp
 from inferctl.pipeline.run import run_pipeline
-from inferctl.pipeline.stage_plan import planned_kexp, simulate_all
+from inferctl.pipeline.stage_plan import simulate_all
 from inferctl.pipeline.stages import build_twin, engineer_model_stage
 
 SHORT = {

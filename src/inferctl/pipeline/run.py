@@ -35,10 +35,10 @@ from inferctl.pipeline.outputs import (
     staging_dir,
     write_manifest,
 )
+from inferctl.pipeline.plan_kexp import planned_kexp
 from inferctl.pipeline.progress import Reporter
 from inferctl.pipeline.results_format import finalize_results
 from inferctl.pipeline.stage import Stage, StageInputs, stage_inputs
-from inferctl.pipeline.stage_plan import planned_kexp
 from inferctl.pipeline.stage_recorded import external_plant_graph
 from inferctl.pipeline.store import DEFAULT_CACHE_MAX_MB, StageCache, prune_cache, source_digest
 from inferctl.report.build import build_report
@@ -180,7 +180,7 @@ def resolve_plant(cfg: RunConfig, plant: Plant | str | os.PathLike[str] | None =
     plant : Plant or path, optional
         A plant (e.g. :func:`~inferctl.experiment.plan.load_recorded` of a plan), or a plan
         folder: its records are loaded and checked, and a ``K_exp`` the plan was made with is
-        taken from it (:func:`~inferctl.pipeline.stage_plan.planned_kexp`).
+        taken from it (:func:`~inferctl.pipeline.plan_kexp.planned_kexp`).
     kexp : ExperimentalController, optional
         The ``K_exp`` that ran in the records' experiments, if given by the user.
 

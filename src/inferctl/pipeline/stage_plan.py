@@ -23,7 +23,6 @@ import numpy as np
 from inferctl._io import atomic_write_bytes, atomic_write_json, atomic_write_text
 from inferctl._version import __version__
 from inferctl.design.kexp import ExperimentalController, design_kexp
-from inferctl.design.weights import LeadLagIntegrator
 from inferctl.errors import DataError
 from inferctl.experiment.datasets import experiment_seeds, validation_experiments
 from inferctl.experiment.multisine import Multisine
@@ -37,13 +36,13 @@ from inferctl.experiment.protocol import RecordedPlant, load_record, save_record
 from inferctl.experiment.shaping import ShapedMultisine, realization_multisines
 from inferctl.pipeline.config import RunConfig
 from inferctl.pipeline.kexp_steps import kexp_params, kexp_stage
+from inferctl.pipeline.plan_kexp import kexp_record
 from inferctl.pipeline.stage_bla import detect_and_shape, detection_multisines, detection_periods
 from inferctl.pipeline.stages import engineer_model_stage, multisine_spec, seed_for, twin_params
 from inferctl.plant.twin import DigitalTwin
 from inferctl.report.export import SIGN_CONVENTION, export_controllers
 
-__all__ = ["PILOT_PERIODS", "ExperimentPlan", "plan_experiments", "planned_kexp", "simulate_all",
-           "simulate_plan"]
+__all__ = ["PILOT_PERIODS", "ExperimentPlan", "plan_experiments", "simulate_all", "simulate_plan"]
 
 #: Periods of the pilot experiment (as in :func:`~inferctl.pipeline.stages.kexp_stage`).
 PILOT_PERIODS = 24
@@ -190,7 +189,7 @@ def plan_experiments(cfg: RunConfig, out_dir: str | os.PathLike[str], *,
         A ``K_exp`` given by the user (takes precedence over the pilot).  The plan then has no
         pilot experiment, and the manifest records the controller (``kexp.source = "user"``,
         its gain and corner frequencies) so that the run on the records uses exactly it
-        (:func:`planned_kexp`), not one re-tuned.
+        (:func:`~inferctl.pipeline.plan_kexp.planned_kexp`), not one re-tuned.
     u_resolution_a : float
         Resolution of the target's recorded ``u`` in A (0 for float logging); sets the
         tolerance of the controller check of the records.
@@ -244,7 +243,7 @@ def plan_experiments(cfg: RunConfig, out_dir: str | os.PathLike[str], *,
                   "records/pilot.npz, run 'inferctl plan' again"),
                  "gain": None if k_main is None else float(k_main.k),
                  "gain_pilot": None if kexp is not None else float(k_pilot.k),
-                 "controller": None if k_main is None else _kexp_json(k_main)},
+                 "controller": None if k_main is None else kexp_record(k_main)},
         "controllers": {n: {"json": f"controllers/{n}.json", "c_header": f"controllers/{n}.h",
                             "mat": f"controllers/{n}.mat"} for n in ctrls},
         "experiments": experiments,
@@ -255,71 +254,6 @@ def plan_experiments(cfg: RunConfig, out_dir: str | os.PathLike[str], *,
     }
     files.append(atomic_write_json(root / MANIFEST_NAME, manifest))
     return ExperimentPlan(root, manifest, k_main, k_pilot, tuple(files))
-
-
-def _kexp_json(k: ExperimentalController) -> dict[str, float]:
-    """Return the manifest's record of ``K_exp`` (what :func:`planned_kexp` rebuilds it from)."""
-    p = k.params
-    return {"gain": float(k.k), "fz_hz": float(p.fz_hz), "fp_hz": float(p.fp_hz),
-            "fi_hz": float(p.fi_hz), "fr_hz": float(p.fr_hz), "ts_s": float(k.ts_s),
-            "crossover_hz": float(k.crossover_hz),
-            "target_crossover_hz": float(k.target_crossover_hz)}
-
-
-def planned_kexp(plan_dir: str | os.PathLike[str]) -> ExperimentalController | None:
-    """Return the ``K_exp`` a plan was made with if the user gave it, else ``None``.
-
-    A plan made with ``plan_experiments(..., kexp=K)`` says ``kexp.source = "user"`` in its
-    manifest and records the controller (gain, corner frequencies of eq. (4.19), sampling
-    time).  It is rebuilt as :func:`~inferctl.design.kexp.design_kexp` builds it and checked
-    against the exported ``controllers/K_exp.json`` (the controller the records were run and
-    checked with), so the run on the records uses exactly the controller of the loop.  A plan
-    whose ``K_exp`` was tuned on the pilot FRF returns ``None``: the run tunes it again from
-    the pilot record, as the twin run does, and gets the same controller.
-
-    Parameters
-    ----------
-    plan_dir : str or PathLike
-        The plan folder.
-
-    Returns
-    -------
-    ExperimentalController or None
-        The user's ``K_exp``.
-
-    Raises
-    ------
-    DataError
-        For a manifest that says ``source = "user"`` without the controller's record, or
-        whose ``controllers/K_exp.json`` is not that controller (edited by hand).
-    """
-    root = Path(plan_dir)
-    man, _ = load_manifest(root)
-    kx = man.get("kexp") or {}
-    if kx.get("source") != "user":
-        return None
-    rec = kx.get("controller")
-    keys = ("gain", "fz_hz", "fp_hz", "fi_hz", "fr_hz", "ts_s", "crossover_hz",
-            "target_crossover_hz")
-    if not isinstance(rec, dict) or any(not isinstance(rec.get(k), (int, float)) for k in keys):
-        raise DataError(f'{root / MANIFEST_NAME}: kexp.source is "user" but kexp.controller '
-                        f"does not give {list(keys)}; make the plan again with "
-                        "plan_experiments(cfg, dir, kexp=K)")
-    par = LeadLagIntegrator(float(rec["gain"]), float(rec["fz_hz"]), float(rec["fp_hz"]),
-                            float(rec["fi_hz"]), float(rec["fr_hz"]))
-    ts = float(rec["ts_s"])
-    path = root / "controllers" / "K_exp.json"
-    f = load_controller(path)
-    K_file = control.ss(f.A, f.B, f.C, f.D, f.ts_s)  # exactly the controller of the loop
-    z = np.exp(1j * 2 * np.pi * np.geomspace(0.1, 0.45 / ts, 25) * ts)
-    h_file, h_plan = (np.asarray(K(z)).reshape(-1) for K in (K_file, par.ss(ts)))
-    if not (np.isclose(f.ts_s, ts, rtol=1e-12) and
-            np.allclose(h_file, h_plan, rtol=1e-9, atol=0.0)):
-        raise DataError(f"{path} is not the K_exp of the manifest ({root / MANIFEST_NAME}, "
-                        "kexp.controller: gain and corner frequencies, Tustin at ts_s); the "
-                        "records must be run with the plan's controller: make the plan again")
-    return ExperimentalController(par, par.gain, par.ss(), K_file, float(rec["crossover_hz"]),
-                                  float(rec["target_crossover_hz"]), ts)
 
 
 def _noise_seeds(cfg: RunConfig) -> dict[str, int]:

@@ -4,7 +4,7 @@ A recorded run must use exactly the controller its experiments ran with (the dua
 parametrization of Ch. 6 and the control-relevant criterion of Ch. 4 are built around it).  A
 plan whose ``K_exp`` was tuned on the pilot FRF is tuned again from the pilot record, as on the
 twin, and gives the same controller; a plan made with the user's ``K_exp`` brings it
-(:func:`~inferctl.pipeline.stage_plan.planned_kexp`) and it is used as it is.  Either way the
+(:func:`~inferctl.pipeline.plan_kexp.planned_kexp`) and it is used as it is.  Either way the
 identification record is checked against the controller of the run
 (:func:`loop_controller_residual`, the loop equation ``u = K [r_z; r_y - y] + r_u`` of thesis
 Fig. 3.9), so a record made with another controller is an error, not a silently wrong model.

@@ -1,0 +1,99 @@
+"""The plan's ``K_exp`` in its manifest, and the user's ``K_exp`` back from it (issue 10).
+
+A plan made with a ``K_exp`` given by the user (``plan_experiments(cfg, dir, kexp=K)``) must be
+run on its records with exactly that controller: the dual-Youla set of Ch. 6 and the
+control-relevant criterion of Ch. 4 are built around the controller in the loop.  The manifest
+records it (:func:`kexp_record`) and :func:`planned_kexp` rebuilds it, checked against the
+exported ``controllers/K_exp.json``.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import control
+import numpy as np
+
+from inferctl.design.kexp import ExperimentalController
+from inferctl.design.weights import LeadLagIntegrator
+from inferctl.errors import DataError
+from inferctl.experiment.plan import MANIFEST_NAME, load_controller, load_manifest
+
+__all__ = ["kexp_record", "planned_kexp"]
+
+
+def kexp_record(k: ExperimentalController) -> dict[str, float]:
+    """Return the manifest's record of ``K_exp`` (what :func:`planned_kexp` rebuilds it from).
+
+    Parameters
+    ----------
+    k : ExperimentalController
+        The controller of the plan's experiments.
+
+    Returns
+    -------
+    dict
+        Gain, corner frequencies (Hz) of eq. (4.19), sampling time (s), crossovers (Hz).
+    """
+    p = k.params
+    return {"gain": float(k.k), "fz_hz": float(p.fz_hz), "fp_hz": float(p.fp_hz),
+            "fi_hz": float(p.fi_hz), "fr_hz": float(p.fr_hz), "ts_s": float(k.ts_s),
+            "crossover_hz": float(k.crossover_hz),
+            "target_crossover_hz": float(k.target_crossover_hz)}
+
+
+def planned_kexp(plan_dir: str | os.PathLike[str]) -> ExperimentalController | None:
+    """Return the ``K_exp`` a plan was made with if the user gave it, else ``None``.
+
+    A plan made with ``plan_experiments(..., kexp=K)`` says ``kexp.source = "user"`` in its
+    manifest and records the controller (gain, corner frequencies of eq. (4.19), sampling
+    time).  It is rebuilt as :func:`~inferctl.design.kexp.design_kexp` builds it and checked
+    against the exported ``controllers/K_exp.json`` (the controller the records were run and
+    checked with), so the run on the records uses exactly the controller of the loop.  A plan
+    whose ``K_exp`` was tuned on the pilot FRF returns ``None``: the run tunes it again from
+    the pilot record, as the twin run does, and gets the same controller.
+
+    Parameters
+    ----------
+    plan_dir : str or PathLike
+        The plan folder.
+
+    Returns
+    -------
+    ExperimentalController or None
+        The user's ``K_exp``.
+
+    Raises
+    ------
+    DataError
+        For a manifest that says ``source = "user"`` without the controller's record, or
+        whose ``controllers/K_exp.json`` is not that controller (edited by hand).
+    """
+    root = Path(plan_dir)
+    man, _ = load_manifest(root)
+    kx = man.get("kexp") or {}
+    if kx.get("source") != "user":
+        return None
+    rec = kx.get("controller")
+    keys = ("gain", "fz_hz", "fp_hz", "fi_hz", "fr_hz", "ts_s", "crossover_hz",
+            "target_crossover_hz")
+    if not isinstance(rec, dict) or any(not isinstance(rec.get(k), (int, float)) for k in keys):
+        raise DataError(f'{root / MANIFEST_NAME}: kexp.source is "user" but kexp.controller '
+                        f"does not give {list(keys)}; make the plan again with "
+                        "plan_experiments(cfg, dir, kexp=K)")
+    par = LeadLagIntegrator(float(rec["gain"]), float(rec["fz_hz"]), float(rec["fp_hz"]),
+                            float(rec["fi_hz"]), float(rec["fr_hz"]))
+    ts = float(rec["ts_s"])
+    path = root / "controllers" / "K_exp.json"
+    f = load_controller(path)
+    K_file = control.ss(f.A, f.B, f.C, f.D, f.ts_s)  # exactly the controller of the loop
+    z = np.exp(1j * 2 * np.pi * np.geomspace(0.1, 0.45 / ts, 25) * ts)
+    h_file, h_plan = (np.asarray(K(z)).reshape(-1) for K in (K_file, par.ss(ts)))
+    if not (np.isclose(f.ts_s, ts, rtol=1e-12) and
+            np.allclose(h_file, h_plan, rtol=1e-9, atol=0.0)):
+        raise DataError(f"{path} is not the K_exp of the manifest ({root / MANIFEST_NAME}, "
+                        "kexp.controller: gain and corner frequencies, Tustin at ts_s); the "
+                        "records must be run with the plan's controller: make the plan again")
+    return ExperimentalController(par, par.gain, par.ss(), K_file, float(rec["crossover_hz"]),
+                                  float(rec["target_crossover_hz"]), ts)
