@@ -36,6 +36,7 @@ from inferctl.experiment.protocol import RecordedPlant, load_record, save_record
 from inferctl.experiment.shaping import ShapedMultisine, realization_multisines
 from inferctl.pipeline.config import RunConfig
 from inferctl.pipeline.kexp_steps import kexp_params, kexp_stage
+from inferctl.pipeline.plan_kexp import kexp_record
 from inferctl.pipeline.stage_bla import detect_and_shape, detection_multisines, detection_periods
 from inferctl.pipeline.stages import engineer_model_stage, multisine_spec, seed_for, twin_params
 from inferctl.plant.twin import DigitalTwin
@@ -77,13 +78,14 @@ def _realization_names(base: str, n: int) -> list[str]:
     return [base] if n == 1 else [f"{base}_{m}" for m in range(1, n + 1)]
 
 
-def _signals(cfg: RunConfig, ts_s: float, shaped: ShapedMultisine | None,
+def _signals(cfg: RunConfig, ts_s: float, shaped: ShapedMultisine | None, *, pilot: bool = True
              ) -> tuple[dict[str, tuple[Multisine, int, int, str]], tuple[str, ...]]:
     """Return the twin run's experiments ``{name: (multisine, n_periods, n_transient, purpose)}``.
 
     With a detection (``[experiment] detection_duration_s > 0``) the identification signals
     and ``new_noise`` (which repeats the identification input) need the shaped excitation
-    from the detection records; without it they are returned as pending names.
+    from the detection records; without it they are returned as pending names.  Without
+    ``pilot`` (a ``K_exp`` given by the user needs no first FRF) the pilot is left out.
     """
     ex = cfg.section("experiment")
     spec = multisine_spec(cfg, ts_s)
@@ -92,9 +94,10 @@ def _signals(cfg: RunConfig, ts_s: float, shaped: ShapedMultisine | None,
     n_val = int(cfg.data.get("validation", {}).get("n_periods", round(ex["duration_s"] / ex["period_s"])))
     val = validation_experiments(spec, seed_for(cfg, "validation"))
     tr2 = -(-n_tr // 2)
-    out: dict[str, tuple[Multisine, int, int, str]] = {
-        "pilot": (spec.design(seed_for(cfg, "pilot_phases")), PILOT_PERIODS, n_tr,
-                  "first FRF, to tune K_exp (Sec. 4.5.2); run with K_exp_pilot")}
+    out: dict[str, tuple[Multisine, int, int, str]] = {}
+    if pilot:
+        out["pilot"] = (spec.design(seed_for(cfg, "pilot_phases")), PILOT_PERIODS, n_tr,
+                        "first FRF, to tune K_exp (Sec. 4.5.2); run with K_exp_pilot")
     for name, ms in zip(_realization_names("detection", n_real), detection_multisines(cfg, ts_s),
                         strict=False):
         out[name] = (ms, n_det, n_tr, ("nonlinear-distortion detection: one random-phase "
@@ -183,7 +186,10 @@ def plan_experiments(cfg: RunConfig, out_dir: str | os.PathLike[str], *,
         The pilot record; default ``out_dir/records/pilot.npz`` (or ``.csv``) if it exists.
         With it, ``K_exp`` is tuned on its FRF for the crossover of ``[kexp]``.
     kexp : ExperimentalController, optional
-        A ``K_exp`` given by the user (takes precedence over the pilot).
+        A ``K_exp`` given by the user (takes precedence over the pilot).  The plan then has no
+        pilot experiment, and the manifest records the controller (``kexp.source = "user"``,
+        its gain and corner frequencies) so that the run on the records uses exactly it
+        (:func:`~inferctl.pipeline.plan_kexp.planned_kexp`), not one re-tuned.
     u_resolution_a : float
         Resolution of the target's recorded ``u`` in A (0 for float logging); sets the
         tolerance of the controller check of the records.
@@ -200,13 +206,14 @@ def plan_experiments(cfg: RunConfig, out_dir: str | os.PathLike[str], *,
     k_pilot = design_kexp(fem.sys[1, 0], params=kexp_params(cfg), crossover_hz=k["crossover_hz"],
                           ts_s=ts)
     k_main = kexp if kexp is not None else _pilot_kexp(cfg, root, pilot)
-    ctrls = {"K_exp_pilot": k_pilot.K_discrete}
+    ctrls = {} if kexp is not None else {"K_exp_pilot": k_pilot.K_discrete}
     if k_main is not None:
         ctrls["K_exp"] = k_main.K_discrete
     files = export_controllers(ctrls, root / "controllers")
     (root / "records").mkdir(parents=True, exist_ok=True)
     experiments: dict[str, Any] = {}
-    signals, pending = _signals(cfg, ts, _shaped_from_records(cfg, root, k_main, ts))
+    signals, pending = _signals(cfg, ts, _shaped_from_records(cfg, root, k_main, ts),
+                                pilot=kexp is None)
     for name, (ms, n_p, n_tr, purpose) in signals.items():
         pc, pn = _write_signal(root, name, ms, n_p, n_tr)
         files += [pc, pn]
@@ -235,7 +242,8 @@ def plan_experiments(cfg: RunConfig, out_dir: str | os.PathLike[str], *,
                  ("pilot FRF" if k_main is not None else "pending: run the pilot, save "
                   "records/pilot.npz, run 'inferctl plan' again"),
                  "gain": None if k_main is None else float(k_main.k),
-                 "gain_pilot": float(k_pilot.k)},
+                 "gain_pilot": None if kexp is not None else float(k_pilot.k),
+                 "controller": None if k_main is None else kexp_record(k_main)},
         "controllers": {n: {"json": f"controllers/{n}.json", "c_header": f"controllers/{n}.h",
                             "mat": f"controllers/{n}.mat"} for n in ctrls},
         "experiments": experiments,
@@ -304,7 +312,8 @@ def simulate_plan(cfg: RunConfig, plan_dir: str | os.PathLike[str], twin: Digita
 
 
 def simulate_all(cfg: RunConfig, plan_dir: str | os.PathLike[str], twin: DigitalTwin, *,
-                 u_resolution_a: float = 0.0) -> tuple[ExperimentPlan, tuple[Path, ...]]:
+                 u_resolution_a: float = 0.0, kexp: ExperimentalController | None = None
+                 ) -> tuple[ExperimentPlan, tuple[Path, ...]]:
     """Let the twin play every experiment, planning again as records arrive.
 
     The plan grows with the records: the pilot gives ``K_exp``, the detection records give
@@ -321,6 +330,8 @@ def simulate_all(cfg: RunConfig, plan_dir: str | os.PathLike[str], twin: Digital
         The plant that plays the target.
     u_resolution_a : float
         As in :func:`plan_experiments`.
+    kexp : ExperimentalController, optional
+        A ``K_exp`` given by the user, as in :func:`plan_experiments` (no pilot).
 
     Returns
     -------
@@ -329,7 +340,7 @@ def simulate_all(cfg: RunConfig, plan_dir: str | os.PathLike[str], twin: Digital
     """
     written: list[Path] = []
     for _ in range(4):
-        plan = plan_experiments(cfg, plan_dir, u_resolution_a=u_resolution_a)
+        plan = plan_experiments(cfg, plan_dir, u_resolution_a=u_resolution_a, kexp=kexp)
         new = simulate_plan(cfg, plan_dir, twin, missing_only=True)
         written += new
         if not new:

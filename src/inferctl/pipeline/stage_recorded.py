@@ -12,8 +12,9 @@ optional capability.  Without it:
 * ``fem_design`` and ``nominal`` design and grade on the model, with step responses
   "predicted on the model" (a recorded plant cannot run a new controller);
 * ``validation`` runs the same experiments and library call, without the truth;
-* ``best_achievable`` (it needs the twin's full linear model) is left out, and so, for now,
-  is ``robust`` (its compute grades on the truth in the same step).
+* ``robust`` designs ``K4_RP``, ``K9_RP`` and grades them on the model and the model set
+  (Table 7.1 without the truth columns); its grading on the truth is skipped;
+* ``best_achievable`` (it needs the twin's full linear model) is left out.
 
 The stages that stay keep their compute and results functions, so the same records give the
 same identification and designs as the twin run (to rounding: the FRF is bit-identical).
@@ -25,20 +26,22 @@ from __future__ import annotations
 import hashlib
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
-from typing import Any, cast
+from typing import Any
 
 import control
 import numpy as np
 
+from inferctl.design.kexp import ExperimentalController
 from inferctl.design.margins import Margins, loop_frd, margins_from_frd, margins_from_model
 from inferctl.experiment.protocol import Plant
 from inferctl.experiment.shaping import ShapedMultisine
 from inferctl.lti.frd import FrequencyResponse
 from inferctl.pipeline.config import RunConfig
-from inferctl.pipeline.kexp_steps import KexpStage, kexp_stage
+from inferctl.pipeline.kexp_steps import KexpStage
 from inferctl.pipeline.progress import fraction_progress
 from inferctl.pipeline.stage import Stage, StageInputs
 from inferctl.pipeline.stage_recorded_control import model_stages
+from inferctl.pipeline.stage_recorded_kexp import GivenKexp, check_loop_controller, external_kexp_stage
 from inferctl.pipeline.stage_recorded_report import (
     recorded_experiment_section,
     recorded_margins_section,
@@ -51,7 +54,6 @@ from inferctl.pipeline.stages import (
     engineer_model_stage,
     identification_experiment,
 )
-from inferctl.plant.twin import DigitalTwin
 
 __all__ = [
     "TRUTH_ONLY_STAGES",
@@ -61,10 +63,10 @@ __all__ = [
     "plant_digest",
 ]
 
-#: Stages that need the twin's truth and are left out for other plants.  ``robust`` designs
-#: without the truth but grades on it in one compute step; until that step reads the truth
-#: optionally (``plant.truth is None``) it is left out on recorded data too.
-TRUTH_ONLY_STAGES: tuple[str, ...] = ("best_achievable", "robust")
+#: Stages that need the twin's truth and are left out for other plants: the best achievable
+#: design is synthesized on the twin's full linear model.  (``robust`` runs: its grading on
+#: the truth is skipped when ``plant.truth is None``.)
+TRUTH_ONLY_STAGES: tuple[str, ...] = ("best_achievable",)
 
 
 def plant_digest(plant: Plant) -> str:
@@ -154,9 +156,15 @@ def _periodicity_figure(plant: Plant) -> dict[str, Any]:
     return {n: {ch: c.periodicity[ch] for ch in ("u", "y", "z")} for n, c in checks.items()}
 
 
-def _experiment(cfg: RunConfig, plant: Plant, kx: KexpStage, fem: EngineerModel,
+def _experiment(cfg: RunConfig, plant: Plant, kx: KexpStage | GivenKexp, fem: EngineerModel,
                 shaped: ShapedMultisine | None, progress: Any) -> IdentificationExperiment:
-    """Run the identification experiment on any plant (same signals, periods, seeds), no truth."""
+    """Run the identification experiment on any plant (same signals, periods, seeds), no truth.
+
+    The records of the identification experiment must have been made with the run's ``K_exp``
+    (:func:`~inferctl.pipeline.stage_recorded_kexp.check_loop_controller`).
+    """
+    check_loop_controller(plant, kx.kexp.K_discrete,
+                          n_transient=int(cfg.section("experiment")["n_transient_periods"]))
     return identification_experiment(cfg, plant, kx.kexp, fem=fem, shaped=shaped,
                                      progress=progress)
 
@@ -222,13 +230,6 @@ def _plant_stage(base: Stage, plant: Plant) -> Stage:
                    results=results, report=recorded_plant_section, cached=False)
 
 
-def _kexp_compute(inp: StageInputs) -> KexpStage:
-    p: ExternalPlantStage = inp.up["plant"]
-    # kexp_stage only runs experiments and reads ts_s: any Plant will do
-    return kexp_stage(inp.cfg, cast(DigitalTwin, p.plant), p.fem,
-                      progress=fraction_progress(inp.progress))
-
-
 def _experiment_compute(inp: StageInputs) -> IdentificationExperiment:
     p: ExternalPlantStage = inp.up["plant"]
     det = inp.up["bla"]
@@ -272,7 +273,8 @@ class _PlantStageView:
     twin: _NoTruthPlant
 
 
-def external_plant_graph(stages: tuple[Stage, ...], plant: Plant) -> tuple[Stage, ...]:
+def external_plant_graph(stages: tuple[Stage, ...], plant: Plant, *,
+                         kexp: ExperimentalController | None = None) -> tuple[Stage, ...]:
     """Return the stage graph for a plant without the twin's truth (see the module docstring).
 
     Parameters
@@ -281,6 +283,9 @@ def external_plant_graph(stages: tuple[Stage, ...], plant: Plant) -> tuple[Stage
         The twin's graph (or a prefix of it).
     plant : Plant
         The plant: a :class:`~inferctl.experiment.RecordedPlant` or a hardware driver.
+    kexp : ExperimentalController, optional
+        The ``K_exp`` the plant's experiments ran with, given by the user: used as it is (no
+        pilot, no tuning).  Default: tuned on the pilot record as on the twin.
 
     Returns
     -------
@@ -288,16 +293,17 @@ def external_plant_graph(stages: tuple[Stage, ...], plant: Plant) -> tuple[Stage
         The graph: stages replaced where they read the twin, truth-only stages left out.
     """
     control_stages = model_stages()
-    return tuple(_external_stage(st, plant, control_stages) for st in stages
+    return tuple(_external_stage(st, plant, control_stages, kexp) for st in stages
                  if st.name not in TRUTH_ONLY_STAGES)
 
 
-def _external_stage(st: Stage, plant: Plant, control_stages: Mapping[str, Any]) -> Stage:
+def _external_stage(st: Stage, plant: Plant, control_stages: Mapping[str, Any],
+                    kexp: ExperimentalController | None) -> Stage:
     """Return one stage of :func:`external_plant_graph`."""
     if st.name == "plant":
         return _plant_stage(st, plant)
     if st.name == "kexp":
-        return replace(st, compute=_kexp_compute)
+        return external_kexp_stage(st, kexp)
     if st.name == "experiment":
         return replace(st, compute=_experiment_compute, results=_experiment_results,
                        report=recorded_experiment_section)
