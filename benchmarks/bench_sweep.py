@@ -1,12 +1,12 @@
 """Sweep throughput: two Dask workers against the same variants run one after another.
 
-Runs the same short variants (seeds of the default twin, 60 s experiment, up to the stage
-``--until``) twice in one process: sequentially with :func:`inferctl.pipeline.sweep.run_variant`,
-then through :func:`inferctl.pipeline.sweep.run_sweep` on a two-worker ``LocalCluster``
+Runs the same variants (seeds of the default twin, a 300 s experiment, up to the
+stage ``--until``: the nominal designs by default) twice in one process: sequentially
+with :func:`inferctl.pipeline.sweep.run_variant`, then through :func:`inferctl.pipeline.sweep.run_sweep` on a two-worker ``LocalCluster``
 (cluster start-up included), each in a fresh output folder (no cache).  Prints a markdown
 table with the throughput ratio (goal: >= 1.8 on two free cores).
 
-    PYTHONPATH=src python benchmarks/bench_sweep.py --variants 4 --until identification
+    PYTHONPATH=src python benchmarks/bench_sweep.py --variants 4 --until nominal
 """
 
 from __future__ import annotations
@@ -25,8 +25,8 @@ def main() -> None:
     """Run the benchmark and print the table."""
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--variants", type=int, default=4)
-    ap.add_argument("--until", default="identification")
-    ap.add_argument("--duration", type=float, default=60.0)
+    ap.add_argument("--until", default="nominal")
+    ap.add_argument("--duration", type=float, default=300.0)
     args = ap.parse_args()
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     spec = sweep_from_dict({"sweep": {
@@ -49,6 +49,8 @@ def main() -> None:
           f"| sequential (one process) | {ok_seq}/{n} | {t_seq:.1f} | {60 * n / t_seq:.2f} |\n"
           f"| Dask LocalCluster, 2 workers | {ok_par}/{n} | {t_par:.1f} | {60 * n / t_par:.2f} |\n"
           f"| **throughput ratio** | | | **{t_seq / t_par:.2f}x** |\n"
+          f"\nper-variant time [s]: sequential {[round(r['elapsed_s'], 1) for r in seq]}, "
+          f"on the workers {[round(r.get('elapsed_s', float('nan')), 1) for r in par.rows]}"
           f"\nload average at the end: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
 
 

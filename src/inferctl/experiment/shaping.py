@@ -219,7 +219,10 @@ def closed_loop_bla(results: Sequence[ExperimentResult]) -> ClosedLoopFRF:
     cov_scatter = np.einsum("mfi,mfj->fij", dev, dev.conj()) / (M * (M - 1))
     # noise part from the periods of each realization (full rank); the scatter over the
     # realizations has rank <= M - 1, so only its excess over the noise part is added
-    cov_noise = np.mean([r.frf.closed_loop.covariance for r in results], axis=0) / M
+    covs = [r.frf.closed_loop.covariance for r in results]
+    if any(c is None for c in covs):
+        raise DataError("every realization needs the closed-loop covariance of its periods")
+    cov_noise = np.mean(np.stack([c for c in covs if c is not None]), axis=0) / M
     lam, vec = np.linalg.eigh(cov_scatter - cov_noise)
     excess = (vec * np.maximum(lam, 0.0)[:, None, :]) @ np.conj(np.swapaxes(vec, 1, 2))
     cov_t = cov_noise + excess
