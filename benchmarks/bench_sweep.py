@@ -2,8 +2,9 @@
 
 Runs the same variants (seeds of the default twin, a 300 s experiment, up to the
 stage ``--until``: the nominal designs by default) twice in one process: sequentially
-with :func:`inferctl.pipeline.sweep.run_variant`, then through :func:`inferctl.pipeline.sweep.run_sweep` on a two-worker ``LocalCluster``
-(cluster start-up included), each in a fresh output folder (no cache).  Prints a markdown
+with :func:`inferctl.pipeline.sweep.run_variant`, then through
+:func:`inferctl.pipeline.sweep.run_sweep` on a two-worker ``LocalCluster`` (cluster start-up
+included), each in a fresh output folder (no cache).  Prints a markdown
 table with the throughput ratio (goal: >= 1.8 on two free cores).
 
     PYTHONPATH=src python benchmarks/bench_sweep.py --variants 4 --until nominal
