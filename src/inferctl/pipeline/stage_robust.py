@@ -200,8 +200,8 @@ def _export_robust(st: RobustStage) -> dict[str, control.StateSpace]:
 ROBUST = Stage(
     name="robust", version="2", label="K4_RP, K9_RP by skewed-mu D-K", thesis="Ch. 7, Table 7.1",
     what="K4_RP, K9_RP (and K9_RP_dc, reduced ones) by skewed-mu D-K iteration (eq. 7.6) on the "
-         "validated model set, Table 7.1 (J on the model, J_WC on the sets), graded on the twin's "
-         "exact FRF and the twin (Fig. 7.3, 7.4), the guarantee J(truth) <= J_WC checked",
+         "validated model set, Table 7.1 (J on the model, J_WC on the sets); on the twin also graded "
+         "on its exact FRF and runs (Fig. 7.3, 7.4), the guarantee J(truth) <= J_WC checked",
     needs=("plant", "kexp", "experiment", "weights", "identification", "nominal", "validation"),
     config=("robust", "step", "seed"),
     compute=compute_robust, results=robust_results, report=robust_section,
