@@ -23,7 +23,7 @@ the report a section listing them.  Codes:
     ``J9(K4_NP)/J9(K9_NP)`` on the model and on the twin's exact FRF differ by more than 25 %.
 ``model_underestimates_criterion``
     ``J9(K9_NP)`` on the twin's exact FRF is more than 15 % above the model's prediction
-    (the message names the measured delay when it is more than one sample).
+    (the message names the measured delay when ``K_exp`` had to adapt its corners to it).
 """
 
 from __future__ import annotations
@@ -134,9 +134,15 @@ def _nominal_warnings(up: Mapping[str, Any]) -> list[RunWarning]:
     jm = (getattr(st, "J_model", None) or {}).get("K9_NP", {}).get("J9")
     jt = (getattr(st, "J_truth", None) or {}).get("K9_NP", {}).get("J9")
     if jm and jt is not None and jt > (1 + _GAP_TOL) * jm:
-        delay = getattr(up.get("kexp"), "delay_samples", None)
-        cause = (f"; the pilot measured {delay} samples of delay, which the rational model of the "
-                 "chosen order does not capture over the whole band" if delay and delay > 1 else "")
+        kx = up.get("kexp")
+        delay = getattr(kx, "delay_samples", None)
+        tuning = getattr(kx, "tuning", None)
+        adapted = tuning is not None and bool(tuning.corners_adapted)
+        cause = (f"; the pilot measured {delay:.2f} samples of delay (K_exp adapted to it), which "
+                 "the rational model of the chosen order does not capture over the whole band"
+                 if adapted and delay is not None else
+                 "; the model's error is not explained by a delay K_exp had to adapt to (look at "
+                 "the order scan and the validation bands)")
         out.append(RunWarning("model_underestimates_criterion", "nominal",
                               f"J9(K9_NP) is {jt:.4g} on the twin's exact FRF, "
                               f"{100 * (jt / jm - 1):.0f} % above the model's {jm:.4g}{cause}"))
