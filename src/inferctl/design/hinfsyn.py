@@ -271,7 +271,8 @@ def _controller_with_recheck(
     *, rel_tol: float, suboptimal: float, check: bool,
 ) -> HinfSynthesisResult:
     """Step 3: central controller at ``suboptimal * hi``, re-checked; bounded gamma bumps."""
-    bumps = (1.0, 1.0 + 10.0 * rel_tol, 1.0 + 100.0 * rel_tol, *_BUMPS)
+    bumps = (1.0, 1.0 + rel_tol, 1.0 + 3.0 * rel_tol, 1.0 + 10.0 * rel_tol, 1.0 + 100.0 * rel_tol,
+             *_BUMPS)
     for bump in bumps:
         gamma = br.hi * suboptimal * bump
         ok, reason, _, Kn = feasibility_at(N, gamma, want_controller=True)
