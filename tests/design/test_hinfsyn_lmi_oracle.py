@@ -142,9 +142,11 @@ def _discrete_brl_norm(cl):
 
 
 def test_discrete_closed_loop_bounded_real_lemma():
+    # CLARABEL reports "inaccurate" on some of these closed loops (and which ones changes with
+    # round-off-level differences of the controller realization), so six plants are tried
     rng = np.random.default_rng(9)
     checked = 0
-    for _ in range(4):
+    for _ in range(6):
         Pc, _ = random_plant(rng, n_range=(2, 4))
         Pd = GeneralizedPlant(control.c2d(Pc.sys, 0.1), n_u=Pc.n_u, n_y=Pc.n_y)
         r = hinfsyn(Pd, suboptimal=1.05)  # not at the optimum: a well-conditioned closed loop

@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 from inferctl.design.hinf_plant import NormalizedPlant, gamma_l
 from inferctl.errors import ConvergenceError
 from inferctl.lti.bilinear import c2d_matrices
+from inferctl.lti.realization import balance_states
 from inferctl.lti.riccati import care_stabilizing, psd_within_roundoff
 
 __all__ = ["GammaTest", "Matrices4", "controller_ss", "feasibility_at"]
@@ -124,10 +125,20 @@ def _test_gamma_raw(N: NormalizedPlant, gamma: float, *, want_controller: bool) 
     return True, "", rho, (Ak, Bk, Ck, Dh11)
 
 
-def _denormalize(N: NormalizedPlant, K: Matrices4) -> Matrices4:
-    """Undo the scalings and the loop shift: ``K0 = Tu K~ Ty``, ``K = K0 (I + D22 K0)^{-1}``."""
+def _denormalize(N: NormalizedPlant, K: Matrices4, *, plant_coordinates: bool) -> Matrices4:
+    """Undo the scalings and the loop shift: ``K0 = Tu K~ Ty``, ``K = K0 (I + D22 K0)^{-1}``.
+
+    The controller state is put in the plant's own state coordinates (``x_k -> T x_k``, the
+    inverse of :func:`inferctl.design.hinf_plant.canonical_coordinates`) or left in the canonical
+    ones, diagonally balanced (:func:`inferctl.lti.realization.balance_states`).
+    """
     Ak, Bk, Ck, Dk = K
     Bk, Ck, Dk = Bk @ N.Ty, N.Tu @ Ck, N.Tu @ Dk @ N.Ty
+    if plant_coordinates and N.T is not None and N.Ti is not None:
+        Ak, Bk, Ck = N.T @ Ak @ N.Ti, N.T @ Bk, Ck @ N.Ti
+    elif Ak.size:
+        t = balance_states(Ak, Bk, Ck)
+        Ak, Bk, Ck = Ak * (1.0 / t)[:, None] * t[None, :], Bk / t[:, None], Ck * t[None, :]
     if np.any(N.D22):
         E = np.eye(Dk.shape[0]) + Dk @ N.D22
         if 1.0 / np.linalg.cond(E) < 1e-12:
@@ -144,7 +155,7 @@ def _denormalize(N: NormalizedPlant, K: Matrices4) -> Matrices4:
     return Ak, Bk, Ck, Dk
 
 
-def controller_ss(N: NormalizedPlant, K: Matrices4) -> control.StateSpace:
+def controller_ss(N: NormalizedPlant, K: Matrices4, *, plant_coordinates: bool = True) -> control.StateSpace:
     """Return the controller of the original plant from one of the normalized plant.
 
     Parameters
@@ -153,6 +164,11 @@ def controller_ss(N: NormalizedPlant, K: Matrices4) -> control.StateSpace:
         Normalized plant.
     K : tuple of ndarray
         ``(Ak, Bk, Ck, Dk)`` of the normalized (continuous) problem.
+    plant_coordinates : bool
+        Realize the controller state in the plant's state coordinates (an observer of the
+        plant state); if False, in the canonical coordinates of
+        :func:`inferctl.design.hinf_plant.canonical_coordinates`, diagonally balanced.  Both
+        are the same transfer function; they differ only in round-off.
 
     Returns
     -------
@@ -164,5 +180,5 @@ def controller_ss(N: NormalizedPlant, K: Matrices4) -> control.StateSpace:
     ConvergenceError
         If the loop shift is singular.
     """
-    Ak, Bk, Ck, Dk = _denormalize(N, K)
+    Ak, Bk, Ck, Dk = _denormalize(N, K, plant_coordinates=plant_coordinates)
     return control.ss(Ak, Bk, Ck, Dk, 0 if N.ts_s is None else N.ts_s)

@@ -279,25 +279,37 @@ def _controller_with_recheck(
         trace.append((gamma, ok, reason))
         if not ok or Kn is None:
             continue
-        K = controller_ss(N, Kn)
-        cl = lft_lower(P, K)
-        assert isinstance(cl, control.StateSpace)
-        poles = np.linalg.eigvals(np.asarray(cl.A)) if cl.nstates else np.zeros(0, complex)
-        try:
-            nr = hinf_norm(cl)
-        except (ConvergenceError, np.linalg.LinAlgError, ValueError) as exc:
-            # a near-optimal controller can make the closed loop too ill-conditioned for the
-            # norm computation: count it as a failed re-check and raise gamma
-            trace[-1] = (gamma, False, f"re-check failed: norm computation ({exc})")
-            continue
-        if not check or (nr.stable and nr.value <= gamma * (1.0 + 1e-6)):
-            return HinfSynthesisResult(K, gamma, br.lo, nr.value, poles, tuple(trace), P.timebase)
-        trace[-1] = (gamma, False, "re-check failed: closed loop unstable" if not nr.stable
-                     else f"re-check failed: ||F_l(P,K)|| = {nr.value:.6g} > gamma")
+        for plant_coordinates in (True, False):
+            trace[-1] = (gamma, True, "")
+            K = controller_ss(N, Kn, plant_coordinates=plant_coordinates)
+            verdict, result = _recheck(P, K, gamma, br.lo, trace, check=check)
+            if result is not None:
+                return result
+            trace[-1] = (gamma, False, verdict)
     raise ConvergenceError(
         f"hinfsyn: bisection bracket [{br.lo:.6g}, {br.hi:.6g}] but the controller failed its "
         f"re-check at every gamma up to {trace[-1][0]:.6g} (last: {trace[-1][2]}); the problem "
         "is numerically ill-conditioned near the optimum: try suboptimal=1.1 or rescale the plant")
+
+
+def _recheck(
+    P: GeneralizedPlant, K: control.StateSpace, gamma: float, lo: float,
+    trace: list[tuple[float, bool, str]], *, check: bool,
+) -> tuple[str, HinfSynthesisResult | None]:
+    """Closed loop of ``P`` with one realization of the controller: stable, norm ``<= gamma``."""
+    cl = lft_lower(P, K)
+    assert isinstance(cl, control.StateSpace)
+    poles = np.linalg.eigvals(np.asarray(cl.A)) if cl.nstates else np.zeros(0, complex)
+    try:
+        nr = hinf_norm(cl)
+    except (ConvergenceError, np.linalg.LinAlgError, ValueError) as exc:
+        # a near-optimal controller can make the closed loop too ill-conditioned for the
+        # norm computation: count it as a failed re-check
+        return f"re-check failed: norm computation ({exc})", None
+    if not check or (nr.stable and nr.value <= gamma * (1.0 + 1e-6)):
+        return "", HinfSynthesisResult(K, gamma, lo, nr.value, poles, tuple(trace), P.timebase)
+    return ("re-check failed: closed loop unstable" if not nr.stable
+            else f"re-check failed: ||F_l(P,K)|| = {nr.value:.6g} > gamma"), None
 
 
 # ----------------------------------------------------------------------------- synthesis
