@@ -14,6 +14,7 @@ import math
 
 import control
 import numpy as np
+import scipy.linalg
 from numpy.typing import NDArray
 
 from inferctl.design.hinf_plant import NormalizedPlant, gamma_l
@@ -23,6 +24,9 @@ from inferctl.lti.realization import balance_states
 from inferctl.lti.riccati import care_stabilizing, psd_within_roundoff
 
 __all__ = ["GammaTest", "Matrices4", "controller_ss", "feasibility_at"]
+
+#: reciprocal condition of the controller's descriptor matrix ``E`` below which it is singular
+_E_RCOND_MIN = 1e-14
 
 Matrices4 = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
 #: ``(feasible, reason, rho(X Y), central controller of the normalized plant or None)``
@@ -99,44 +103,105 @@ def _test_gamma_raw(N: NormalizedPlant, gamma: float, *, want_controller: bool) 
         return False, "rho(XY) >= gamma^2", rho, None
     if not want_controller:
         return True, "", rho, None
-    # central controller, eq. (A.9)-(A.22) in the form of Zhou, Doyle & Glover (1996) Thm 17.1
-    F = -RiDC - RiB @ X  # -R^-1 (D1.' C1 + B' X), eq. (A.10)
-    Hm = -(B1 @ Dd1.T + Y @ C.T) @ np.linalg.inv(Rt)  # eq. (A.12)
-    F12, F2 = F[m1 - p2: m1], F[m1:]
-    H12, H2 = Hm[:, p1 - m2: p1], Hm[:, p1:]
+    Dh11 = _dh11(D11, g2, m2, p2)
+    K = _descriptor_controller(N, g2, xdata, ydata, RiDC, RiB, Rt, Dd1, Dh11)
+    if K is None:
+        return False, "controller descriptor E singular", rho, None
+    return True, "", rho, K
+
+
+def _dh11(D11: NDArray, g2: float, m2: int, p2: int) -> NDArray:
+    """``D^11`` of the central controller, eq. (A.14)."""
+    p1, m1 = D11.shape
     D1111 = D11[: p1 - m2, : m1 - p2]
     D1112 = D11[: p1 - m2, m1 - p2:]
     D1121 = D11[p1 - m2:, : m1 - p2]
     D1122 = D11[p1 - m2:, m1 - p2:]
     if D1111.size:
         W = np.linalg.solve(g2 * np.eye(p1 - m2) - D1111 @ D1111.T, D1112)
-        Dh11 = -D1121 @ D1111.T @ W - D1122  # eq. (A.14)
-    else:
-        Dh11 = -D1122
-    Zi = np.eye(n) - (Y @ X) / g2  # Z^{-1}, eq. (A.22)
-    ZB = np.linalg.solve(Zi, np.hstack([B2 + H12, H2]))
-    ZB2H12, ZH2 = ZB[:, :m2], ZB[:, m2:]
-    C2F12 = C2 + F12
-    # B^1 = -Z H2 + Z (B2 + H12) D^11;  C^1 = F2 - D^11 (C2 + F12);  A^ = A + B F - B^1 (C2 + F12)
-    # (the factors D^12, D^21 of (A.15)-(A.16) cancel in the central controller Phi = 0)
-    Bk = -ZH2 + ZB2H12 @ Dh11
-    Ck = F2 - Dh11 @ C2F12
-    Ak = A + B @ F - Bk @ C2F12
-    return True, "", rho, (Ak, Bk, Ck, Dh11)
+        return -D1121 @ D1111.T @ W - D1122
+    return -D1122
 
 
-def _denormalize(N: NormalizedPlant, K: Matrices4, *, plant_coordinates: bool) -> Matrices4:
+def _stable_basis(A: NDArray, P: NDArray, Q: NDArray) -> tuple[NDArray, NDArray] | None:
+    """Orthonormal basis ``[X1; X2]`` of the stable subspace of ``[[A, -P], [-Q, -A']]``.
+
+    ``X = X2 X1^-1`` is the stabilizing Riccati solution; the basis stays well conditioned when
+    ``X1`` is nearly singular (``X`` nearly unbounded, next to the optimal gamma).
+    """
+    n = A.shape[0]
+    H = np.block([[A, -0.5 * (P + P.T)], [-0.5 * (Q + Q.T), -A.T]])
+    _, Zs, sdim = scipy.linalg.schur(H, output="real", sort="lhp")
+    if sdim != n:
+        return None
+    return Zs[:n, :n], Zs[n:, :n]
+
+
+def _descriptor_controller(
+    N: NormalizedPlant, g2: float, xdata: tuple[NDArray, NDArray, NDArray],
+    ydata: tuple[NDArray, NDArray, NDArray], RiDC: NDArray, RiB: NDArray, Rt: NDArray,
+    Dd1: NDArray, Dh11: NDArray,
+) -> Matrices4 | None:
+    """Central controller (``Phi = 0``) of Thm A.1 from the stable bases, without ``X``, ``Y``, ``Z``.
+
+    The controller of eq. (A.9)-(A.22) (Zhou, Doyle & Glover 1996, Thm 17.1) is
+    ``x' = A^ x + B^1 y``, ``u = C^1 x + D^11 y`` with ``A^ = A + B F - B^1 (C2 + F12)``,
+    ``B^1 = Z (-H2 + (B2 + H12) D^11)``, ``C^1 = F2 - D^11 (C2 + F12)``.  With ``x = X1 xi``
+    and the row operation ``Y1' Z^-1`` it becomes the descriptor system
+    ``E xi' = Ad xi + Bd y``, ``u = Cd xi + D^11 y``:
+    ``E = Y1' X1 - Y2' X2 / gamma^2`` (the ``Z^-1`` of eq. (A.22) between the bases),
+    ``E Lx = Y1' (A X1 + B F X1) + Y2' (Qx X1 + Ax' X2) / gamma^2`` (``Lx`` the stable block of
+    the X Hamiltonian, whose second block row gives ``X2 Lx = -Qx X1 - Ax' X2``),
+    ``Bd = -Y1' H2 + (Y1' B2 + Y1' H12) D^11``, ``Ad = E Lx - Bd (C2 X1 + F12 X1)``,
+    ``Cd = F2 X1 - D^11 (C2 X1 + F12 X1)``, where ``F X1 = -R^-1 (D1.' C1 X1 + B' X2)`` and
+    ``Y1' H = -(Y1' B1 D.1' + Y2' C') R~^-1``.  Near the optimal gamma ``X`` (or ``Y``, or
+    ``Z``) grows without bound, and forming them loses the slow modes of the controller to
+    round-off (a weight pole at 2e-7 rad/s next to gains of 1e5); the bases stay orthonormal.
+    The descriptor system is made a state-space one through the SVD ``E = U S V'``
+    (``xi = V eta``: rows of ``U' [Ad, Bd]`` divided by ``S``).  See ``docs/norms.md``.
+
+    Returns
+    -------
+    tuple of ndarray or None
+        ``(Ak, Bk, Ck, Dk)`` of the normalized plant, or None if a basis is missing or ``E``
+        is numerically singular.
+    """
+    n, m1, m2, p1, p2 = N.dims
+    A, B1, B2, C1, C2 = N.A, N.B1, N.B2, N.C1, N.C2
+    if n == 0:
+        return np.zeros((0, 0)), np.zeros((0, p2)), np.zeros((m2, 0)), Dh11
+    bx, by = _stable_basis(*xdata), _stable_basis(*ydata)
+    if bx is None or by is None:
+        return None
+    (X1, X2), (Y1, Y2) = bx, by
+    Ax, _, Qx = xdata
+    B = np.hstack([B1, B2])
+    C = np.vstack([C1, C2])
+    FX1 = -RiDC @ X1 - RiB @ X2  # F X1, F of eq. (A.10)
+    YH = -np.linalg.solve(Rt, Dd1 @ B1.T @ Y1 + C @ Y2).T  # Y1' H, H of eq. (A.12) (Rt = Rt')
+    Bd = -YH[:, p1:] + (Y1.T @ B2 + YH[:, p1 - m2: p1]) @ Dh11
+    Cx = C2 @ X1 + FX1[m1 - p2: m1]
+    Cd = FX1[m1:] - Dh11 @ Cx
+    E = Y1.T @ X1 - (Y2.T @ X2) / g2
+    ELx = Y1.T @ (A @ X1 + B @ FX1) + (Y2.T @ (Qx @ X1 + Ax.T @ X2)) / g2
+    Ad = ELx - Bd @ Cx
+    U, sv, Vt = np.linalg.svd(E)
+    if not (sv[-1] > _E_RCOND_MIN * sv[0]):
+        return None
+    Ak = (U.T @ Ad @ Vt.T) / sv[:, None]
+    Bk = (U.T @ Bd) / sv[:, None]
+    Ck = Cd @ Vt.T
+    return Ak, Bk, Ck, Dh11
+
+
+def _denormalize(N: NormalizedPlant, K: Matrices4) -> Matrices4:
     """Undo the scalings and the loop shift: ``K0 = Tu K~ Ty``, ``K = K0 (I + D22 K0)^{-1}``.
 
-    The controller state is put in the plant's own state coordinates (``x_k -> T x_k``, the
-    inverse of :func:`inferctl.design.hinf_plant.canonical_coordinates`) or left in the canonical
-    ones, diagonally balanced (:func:`inferctl.lti.realization.balance_states`).
+    The controller state is diagonally balanced (:func:`inferctl.lti.realization.balance_states`).
     """
     Ak, Bk, Ck, Dk = K
     Bk, Ck, Dk = Bk @ N.Ty, N.Tu @ Ck, N.Tu @ Dk @ N.Ty
-    if plant_coordinates and N.T is not None and N.Ti is not None:
-        Ak, Bk, Ck = N.T @ Ak @ N.Ti, N.T @ Bk, Ck @ N.Ti
-    elif Ak.size:
+    if Ak.size:
         t = balance_states(Ak, Bk, Ck)
         Ak, Bk, Ck = Ak * (1.0 / t)[:, None] * t[None, :], Bk / t[:, None], Ck * t[None, :]
     if np.any(N.D22):
@@ -155,7 +220,7 @@ def _denormalize(N: NormalizedPlant, K: Matrices4, *, plant_coordinates: bool) -
     return Ak, Bk, Ck, Dk
 
 
-def controller_ss(N: NormalizedPlant, K: Matrices4, *, plant_coordinates: bool = True) -> control.StateSpace:
+def controller_ss(N: NormalizedPlant, K: Matrices4) -> control.StateSpace:
     """Return the controller of the original plant from one of the normalized plant.
 
     Parameters
@@ -164,11 +229,6 @@ def controller_ss(N: NormalizedPlant, K: Matrices4, *, plant_coordinates: bool =
         Normalized plant.
     K : tuple of ndarray
         ``(Ak, Bk, Ck, Dk)`` of the normalized (continuous) problem.
-    plant_coordinates : bool
-        Realize the controller state in the plant's state coordinates (an observer of the
-        plant state); if False, in the canonical coordinates of
-        :func:`inferctl.design.hinf_plant.canonical_coordinates`, diagonally balanced.  Both
-        are the same transfer function; they differ only in round-off.
 
     Returns
     -------
@@ -180,5 +240,5 @@ def controller_ss(N: NormalizedPlant, K: Matrices4, *, plant_coordinates: bool =
     ConvergenceError
         If the loop shift is singular.
     """
-    Ak, Bk, Ck, Dk = _denormalize(N, K, plant_coordinates=plant_coordinates)
+    Ak, Bk, Ck, Dk = _denormalize(N, K)
     return control.ss(Ak, Bk, Ck, Dk, 0 if N.ts_s is None else N.ts_s)

@@ -85,8 +85,6 @@ class NormalizedPlant:
     ts_s: float | None  # sampling time if the original plant is discrete
     a: float | None  # bilinear scaling (rad/s)
     state_scaling: NDArray = field(default_factory=lambda: np.ones(0))
-    T: NDArray | None = None
-    Ti: NDArray | None = None
 
     @property
     def dims(self) -> tuple[int, int, int, int, int]:
@@ -187,16 +185,15 @@ def normalize(P: GeneralizedPlant) -> NormalizedPlant:
     B1, B2, C1, C2 = B1 @ Wr, B2 @ Tu, Th12 @ C1, Ty @ C2
     m1 = B1.shape[1]
     p1 = C1.shape[0]
-    A, B, C, t, T, Ti = canonical_coordinates(A, np.hstack([B1, B2]), np.vstack([C1, C2]))
+    A, B, C, t = canonical_coordinates(A, np.hstack([B1, B2]), np.vstack([C1, C2]))
     return NormalizedPlant(A=A, B1=B[:, :m1], B2=B[:, m1:], C1=C[:p1], C2=C[p1:],
                            D11=Th12 @ D11 @ Wr, Tu=Tu, Ty=Ty, D22=D22, ts_s=ts_s, a=a,
-                           state_scaling=t, T=T, Ti=Ti)
+                           state_scaling=t)
 
 
 def canonical_coordinates(
     A: NDArray[np.float64], B: NDArray[np.float64], C: NDArray[np.float64],
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
-           NDArray[np.float64], NDArray[np.float64]]:
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """State coordinates that do not depend on the realization: LQG balancing (Jonckheere 1983).
 
     With ``Pc`` the stabilizing solution of ``A' P + P A - P B B' P + C' C = 0`` and ``Qf`` that
@@ -232,13 +229,13 @@ def canonical_coordinates(
     """
     n = A.shape[0]
     if n == 0:
-        return A, B, C, np.ones(0), np.eye(0), np.eye(0)
+        return A, B, C, np.ones(0)
     fac = _lqg_balancing(A, B, C)
     if fac is None:
         t = balance_states(A, B, C)
-        return A, B, C, t, np.eye(n), np.eye(n)
+        return A, B, C, t
     T, Ti = fac
-    return Ti @ A @ T, Ti @ B, C @ T, np.ones(n), T, Ti
+    return Ti @ A @ T, Ti @ B, C @ T, np.ones(n)
 
 
 def _lqg_balancing(

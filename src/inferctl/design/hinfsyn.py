@@ -279,13 +279,10 @@ def _controller_with_recheck(
         trace.append((gamma, ok, reason))
         if not ok or Kn is None:
             continue
-        for plant_coordinates in (True, False):
-            trace[-1] = (gamma, True, "")
-            K = controller_ss(N, Kn, plant_coordinates=plant_coordinates)
-            verdict, result = _recheck(P, K, gamma, br.lo, trace, check=check)
-            if result is not None:
-                return result
-            trace[-1] = (gamma, False, verdict)
+        verdict, result = _recheck(P, controller_ss(N, Kn), gamma, br.lo, trace, check=check)
+        if result is not None:
+            return result
+        trace[-1] = (gamma, False, verdict)
     raise ConvergenceError(
         f"hinfsyn: bisection bracket [{br.lo:.6g}, {br.hi:.6g}] but the controller failed its "
         f"re-check at every gamma up to {trace[-1][0]:.6g} (last: {trace[-1][2]}); the problem "
@@ -296,7 +293,7 @@ def _recheck(
     P: GeneralizedPlant, K: control.StateSpace, gamma: float, lo: float,
     trace: list[tuple[float, bool, str]], *, check: bool,
 ) -> tuple[str, HinfSynthesisResult | None]:
-    """Closed loop of ``P`` with one realization of the controller: stable, norm ``<= gamma``."""
+    """Re-check the closed loop of ``P`` and ``K``: stable and norm ``<= gamma``."""
     cl = lft_lower(P, K)
     assert isinstance(cl, control.StateSpace)
     poles = np.linalg.eigvals(np.asarray(cl.A)) if cl.nstates else np.zeros(0, complex)
