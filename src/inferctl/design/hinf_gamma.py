@@ -33,7 +33,9 @@ Matrices4 = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
 GammaTest = tuple[bool, str, float, Matrices4 | None]
 
 
-def feasibility_at(N: NormalizedPlant, gamma: float, *, want_controller: bool) -> GammaTest:
+def feasibility_at(
+    N: NormalizedPlant, gamma: float, *, want_controller: bool, own_coordinates: bool = False,
+) -> GammaTest:
     """Feasibility of Thm A.1 at one ``gamma`` on the normalized plant (and the central controller).
 
     A singular matrix counts as infeasible at this gamma.
@@ -46,6 +48,12 @@ def feasibility_at(N: NormalizedPlant, gamma: float, *, want_controller: bool) -
         Level, ``> 0``.
     want_controller : bool
         Also form the central controller (eq. (A.13)-(A.22)) of the normalized plant.
+    own_coordinates : bool
+        Compute the controller in the plant's own (diagonally balanced) state coordinates
+        instead of the canonical ones of :func:`inferctl.design.hinf_plant.canonical_coordinates`.
+        Both give the same transfer function in exact arithmetic; which is more accurate
+        depends on the plant (a dense canonical realization resolves slow poles next to a
+        large ``||A||`` less well than a triangular one).  The verdict is always the canonical one.
 
     Returns
     -------
@@ -54,18 +62,19 @@ def feasibility_at(N: NormalizedPlant, gamma: float, *, want_controller: bool) -
     """
     try:
         with np.errstate(all="ignore"):
-            return _test_gamma_raw(N, gamma, want_controller=want_controller)
+            return _test_gamma_raw(N, gamma, want_controller=want_controller,
+                                   own_coordinates=own_coordinates)
     except np.linalg.LinAlgError as exc:
         return False, f"singular matrix ({exc})", math.nan, None
 
 
-def _test_gamma_raw(N: NormalizedPlant, gamma: float, *, want_controller: bool) -> GammaTest:
-    """Feasibility conditions of Thm A.1 (eq. (A.3)-(A.8)) and the central controller (A.13)-(A.22)."""
+_RiccatiData = tuple[NDArray, NDArray, NDArray]
+
+
+def _riccati_data(N: NormalizedPlant, g2: float) -> tuple[_RiccatiData, _RiccatiData, tuple[NDArray, ...]]:
+    """Return the data ``(A, P, Q)`` of the X and Y Riccati equations (A.7), (A.8) and factors."""
     n, m1, m2, p1, p2 = N.dims
     A, B1, B2, C1, C2, D11 = N.A, N.B1, N.B2, N.C1, N.C2, N.D11
-    if gamma <= gamma_l(N):
-        return False, "gamma <= gamma_l", math.nan, None
-    g2 = gamma * gamma
     B = np.hstack([B1, B2])
     C = np.vstack([C1, C2])
     D12 = np.vstack([np.zeros((p1 - m2, m2)), np.eye(m2)])
@@ -80,16 +89,24 @@ def _test_gamma_raw(N: NormalizedPlant, gamma: float, *, want_controller: bool) 
     RiS = np.linalg.solve(R, np.hstack([D1d.T @ C1, B.T]))
     RiDC, RiB = RiS[:, :n], RiS[:, n:]
     xdata = (A - B @ RiDC, B @ RiB, C1.T @ C1 - C1.T @ D1d @ RiDC)
-    rx = care_stabilizing(*xdata)
-    if not rx.ok:
-        return False, f"X: {rx.reason}", math.nan, None
     # Y_inf, eq. (A.8), the dual
     RtiS = np.linalg.solve(Rt, np.hstack([Dd1 @ B1.T, C]))
     RtiDB, RtiC = RtiS[:, :n], RtiS[:, n:]
     ydata = (A.T - C.T @ RtiDB, C.T @ RtiC, B1 @ B1.T - B1 @ Dd1.T @ RtiDB)
+    return xdata, ydata, (RiDC, RiB, Rt, Dd1)
+
+
+def _verdict(N: NormalizedPlant, gamma: float) -> tuple[bool, str, float]:
+    """Feasibility conditions of Thm A.1 (eq. (A.3)-(A.8)) on one realization of the plant."""
+    n = N.dims[0]
+    g2 = gamma * gamma
+    xdata, ydata, _ = _riccati_data(N, g2)
+    rx = care_stabilizing(*xdata)
+    if not rx.ok:
+        return False, f"X: {rx.reason}", math.nan
     ry = care_stabilizing(*ydata)
     if not ry.ok:
-        return False, f"Y: {ry.reason}", math.nan, None
+        return False, f"Y: {ry.reason}", math.nan
     X, Y = rx.X, ry.X
     assert X is not None and Y is not None
     # X, Y >= 0 up to their data-scaled round-off (a fixed threshold is not monotone in gamma),
@@ -97,16 +114,32 @@ def _test_gamma_raw(N: NormalizedPlant, gamma: float, *, want_controller: bool) 
     t = N.state_scaling
     for name, res, data, sc in (("X", rx, xdata, t), ("Y", ry, ydata, 1.0 / t)):
         if not psd_within_roundoff(res, *data, scaling=sc):
-            return False, f"{name} not >= 0", math.nan, None
+            return False, f"{name} not >= 0", math.nan
+    # rho(XY) is the same in every state coordinates (X Y -> T^-1 X Y T)
     rho = float(np.max(np.abs(np.linalg.eigvals(X @ Y)))) if n else 0.0
     if not rho < g2 * (1.0 - 1e-12):
-        return False, "rho(XY) >= gamma^2", rho, None
-    if not want_controller:
-        return True, "", rho, None
-    Dh11 = _dh11(D11, g2, m2, p2)
+        return False, "rho(XY) >= gamma^2", rho
+    return True, "", rho
+
+
+def _test_gamma_raw(
+    N: NormalizedPlant, gamma: float, *, want_controller: bool, own_coordinates: bool,
+) -> GammaTest:
+    """Verdict of Thm A.1 on the canonical realization, and the central controller."""
+    if gamma <= gamma_l(N):
+        return False, "gamma <= gamma_l", math.nan, None
+    canonical = N.canonical if N.canonical is not None else N
+    ok, reason, rho = _verdict(canonical, gamma)
+    if not ok or not want_controller:
+        return ok, reason, rho, None
+    if not own_coordinates:
+        N = canonical
+    g2 = gamma * gamma
+    xdata, ydata, (RiDC, RiB, Rt, Dd1) = _riccati_data(N, g2)
+    Dh11 = _dh11(N.D11, g2, N.dims[2], N.dims[4])
     K = _descriptor_controller(N, g2, xdata, ydata, RiDC, RiB, Rt, Dd1, Dh11)
     if K is None:
-        return False, "controller descriptor E singular", rho, None
+        return False, "controller: no stable basis or descriptor E singular", rho, None
     return True, "", rho, K
 
 

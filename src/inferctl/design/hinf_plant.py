@@ -85,6 +85,7 @@ class NormalizedPlant:
     ts_s: float | None  # sampling time if the original plant is discrete
     a: float | None  # bilinear scaling (rad/s)
     state_scaling: NDArray = field(default_factory=lambda: np.ones(0))
+    canonical: NormalizedPlant | None = None
 
     @property
     def dims(self) -> tuple[int, int, int, int, int]:
@@ -182,13 +183,18 @@ def normalize(P: GeneralizedPlant) -> NormalizedPlant:
     V = Vt2.T
     Wr = np.hstack([V[:, p2:], V[:, :p2]])  # w = Wr w~: Ty D21 Wr = [0 I]
     Ty = (U2 / s2[None, :]).T
-    B1, B2, C1, C2 = B1 @ Wr, B2 @ Tu, Th12 @ C1, Ty @ C2
-    m1 = B1.shape[1]
-    p1 = C1.shape[0]
-    A, B, C, t = canonical_coordinates(A, np.hstack([B1, B2]), np.vstack([C1, C2]))
+    B1, B2, C1, C2, D11 = B1 @ Wr, B2 @ Tu, Th12 @ C1, Ty @ C2, Th12 @ D11 @ Wr
+    m1, p1 = B1.shape[1], C1.shape[0]
+    B, C = np.hstack([B1, B2]), np.vstack([C1, C2])
+    # the plant's own coordinates, balanced by an exact (power-of-two) diagonal similarity
+    d = balance_states(A, B, C)
+    A, B, C = A * (1.0 / d)[:, None] * d[None, :], B / d[:, None], C * d[None, :]
+    Ac, Bc, Cc, t = canonical_coordinates(A, B, C)
+    common = {"D11": D11, "Tu": Tu, "Ty": Ty, "D22": D22, "ts_s": ts_s, "a": a}
+    canonical = NormalizedPlant(A=Ac, B1=Bc[:, :m1], B2=Bc[:, m1:], C1=Cc[:p1], C2=Cc[p1:],
+                                state_scaling=t, **common)
     return NormalizedPlant(A=A, B1=B[:, :m1], B2=B[:, m1:], C1=C[:p1], C2=C[p1:],
-                           D11=Th12 @ D11 @ Wr, Tu=Tu, Ty=Ty, D22=D22, ts_s=ts_s, a=a,
-                           state_scaling=t)
+                           state_scaling=np.ones(A.shape[0]), canonical=canonical, **common)
 
 
 def canonical_coordinates(

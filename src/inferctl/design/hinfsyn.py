@@ -275,14 +275,16 @@ def _controller_with_recheck(
              *_BUMPS)
     for bump in bumps:
         gamma = br.hi * suboptimal * bump
-        ok, reason, _, Kn = feasibility_at(N, gamma, want_controller=True)
-        trace.append((gamma, ok, reason))
-        if not ok or Kn is None:
-            continue
-        verdict, result = _recheck(P, controller_ss(N, Kn), gamma, br.lo, trace, check=check)
-        if result is not None:
-            return result
-        trace[-1] = (gamma, False, verdict)
+        # the central controller computed in the canonical coordinates, then in the plant's own
+        for own in (False, True):
+            ok, reason, _, Kn = feasibility_at(N, gamma, want_controller=True, own_coordinates=own)
+            trace.append((gamma, ok, reason))
+            if not ok or Kn is None:
+                continue
+            verdict, result = _recheck(P, controller_ss(N, Kn), gamma, br.lo, trace, check=check)
+            if result is not None:
+                return result
+            trace[-1] = (gamma, False, verdict)
     raise ConvergenceError(
         f"hinfsyn: bisection bracket [{br.lo:.6g}, {br.hi:.6g}] but the controller failed its "
         f"re-check at every gamma up to {trace[-1][0]:.6g} (last: {trace[-1][2]}); the problem "
