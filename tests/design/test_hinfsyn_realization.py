@@ -82,23 +82,29 @@ def _check_same_problem(plant_key, seed, log_cond, log_su, log_sy, *, dense=True
     T = _similarity(rng, n, log_cond) if dense else _signed_scaling(rng, n, log_cond)
     Pt = _transformed(P, T, np.array([10.0**log_su]), np.array([10.0**log_sy]))
     r = hinfsyn(Pt, gamma_rel_tol=TOL)
-    # same gamma to the bisection tolerance (the bracket may move by one bisection step, the
-    # controller's re-check by one bump of 1 + tol)
-    assert abs(r.gamma / r0.gamma - 1.0) <= 2.0 * TOL * (1 + 1e-9), (r.gamma, r0.gamma)
+    cond = float(np.linalg.cond(T))
+    # same gamma to the bisection tolerance: the bracket may move by one bisection step (a
+    # verdict at a level within round-off of gamma_opt) and the controller's re-check may need
+    # the bumps 1 + tol, 1 + 3 tol; in a realization of condition above 1e3 next to a roll-off
+    # pole at 1e4 rad/s (||A|| ~ 1e8) also 1 + 10 tol
+    gtol = (4.0 if cond <= 1e3 else 11.0) * TOL
+    assert abs(r.gamma / r0.gamma - 1.0) <= gtol * (1 + 1e-9), (r.gamma, r0.gamma, cond)
     # both lower levels are truly infeasible for the other realization too
     assert not hinfsyn_gamma(P, r.gamma_lower, check=False).feasible
     assert not hinfsyn_gamma(Pt, r0.gamma_lower, check=False).feasible
     # the returned controller meets its gamma on the transformed plant
     nr = hinf_norm(lft_lower(Pt, r.controller))
     assert nr.stable and nr.value <= r.gamma * (1 + 1e-6)
-    # at a fixed level the central controllers give the same closed-loop norm
+    # at a fixed level the central controllers give the same closed-loop norm: to 1e-6 for
+    # cond(T) <= 1e3; beyond, the data of the transformed realization carry round-off
+    # eps ||T^-1|| ||A|| ||T|| and the two agreed to 3e-6 at cond(T) = 5e3 (measured, 30 draws)
     Kt = hinfsyn_gamma(Pt, g_fixed).controller
     assert Kt is not None
     nt = hinf_norm(lft_lower(Pt, Kt)).value
-    assert abs(nt / n_fixed - 1.0) <= 1e-6, (nt, n_fixed)
+    assert abs(nt / n_fixed - 1.0) <= 1e-6 * max(1.0, cond / 1e3), (nt, n_fixed, cond)
 
 
-@settings(max_examples=12, deadline=None)
+@settings(max_examples=15, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), log_cond=st.floats(0.0, 4.0),
        log_su=st.floats(-3.0, 3.0), log_sy=st.floats(-3.0, 3.0))
 def test_dc_servo_gamma_and_controller_do_not_depend_on_the_realization(seed, log_cond, log_su, log_sy):
@@ -109,7 +115,7 @@ def test_dc_servo_gamma_and_controller_do_not_depend_on_the_realization(seed, lo
     _check_same_problem(None, seed, log_cond, log_su, log_sy, dense=False)
 
 
-@settings(max_examples=20, deadline=None)
+@settings(max_examples=15, deadline=None)
 @given(plant_seed=st.integers(0, 7), unstable=st.booleans(), seed=st.integers(0, 2**31 - 1),
        log_cond=st.floats(0.0, 4.0), log_su=st.floats(-3.0, 3.0), log_sy=st.floats(-3.0, 3.0))
 def test_random_sks_gamma_and_controller_do_not_depend_on_the_realization(

@@ -45,7 +45,7 @@ from inferctl.design.hinf_plant import (
 from inferctl.errors import ConvergenceError, DataError
 from inferctl.lti.genplant import GeneralizedPlant
 from inferctl.lti.lft import lft_lower
-from inferctl.lti.norms import hinf_norm
+from inferctl.lti.norms import NormResult, hinf_norm
 from inferctl.lti.timebase import TimeBase
 
 __all__ = ["GammaFeasibility", "HinfSynthesisResult", "hinfsyn", "hinfsyn_gamma"]
@@ -156,6 +156,13 @@ def hinfsyn_gamma(P: GeneralizedPlant, gamma: float, *, check: bool = True) -> G
         check_assumptions(N)
     ok, reason, rho, K = feasibility_at(N, float(gamma), want_controller=True)
     ctrl = controller_ss(N, K) if ok and K is not None else None
+    if ctrl is not None and _closed_loop_check(P, ctrl, float(gamma))[0]:
+        # round-off of the canonical realization spoilt the closed loop: the plant's own one
+        ok2, _, _, K2 = feasibility_at(N, float(gamma), want_controller=True, own_coordinates=True)
+        if ok2 and K2 is not None:
+            ctrl2 = controller_ss(N, K2)
+            if not _closed_loop_check(P, ctrl2, float(gamma))[0]:
+                ctrl = ctrl2
     return GammaFeasibility(float(gamma), ok, reason, ctrl, rho)
 
 
@@ -291,11 +298,10 @@ def _controller_with_recheck(
         "is numerically ill-conditioned near the optimum: try suboptimal=1.1 or rescale the plant")
 
 
-def _recheck(
-    P: GeneralizedPlant, K: control.StateSpace, gamma: float, lo: float,
-    trace: list[tuple[float, bool, str]], *, check: bool,
-) -> tuple[str, HinfSynthesisResult | None]:
-    """Re-check the closed loop of ``P`` and ``K``: stable and norm ``<= gamma``."""
+def _closed_loop_check(
+    P: GeneralizedPlant, K: control.StateSpace, gamma: float,
+) -> tuple[str, NormResult | None, NDArray[np.complex128]]:
+    """Re-check ``F_l(P, K)``: ``""`` if stable with norm ``<= gamma (1 + 1e-6)``, else why not."""
     cl = lft_lower(P, K)
     assert isinstance(cl, control.StateSpace)
     poles = np.linalg.eigvals(np.asarray(cl.A)) if cl.nstates else np.zeros(0, complex)
@@ -304,11 +310,22 @@ def _recheck(
     except (ConvergenceError, np.linalg.LinAlgError, ValueError) as exc:
         # a near-optimal controller can make the closed loop too ill-conditioned for the
         # norm computation: count it as a failed re-check
-        return f"re-check failed: norm computation ({exc})", None
-    if not check or (nr.stable and nr.value <= gamma * (1.0 + 1e-6)):
-        return "", HinfSynthesisResult(K, gamma, lo, nr.value, poles, tuple(trace), P.timebase)
+        return f"re-check failed: norm computation ({exc})", None, poles
+    if nr.stable and nr.value <= gamma * (1.0 + 1e-6):
+        return "", nr, poles
     return ("re-check failed: closed loop unstable" if not nr.stable
-            else f"re-check failed: ||F_l(P,K)|| = {nr.value:.6g} > gamma"), None
+            else f"re-check failed: ||F_l(P,K)|| = {nr.value:.6g} > gamma"), nr, poles
+
+
+def _recheck(
+    P: GeneralizedPlant, K: control.StateSpace, gamma: float, lo: float,
+    trace: list[tuple[float, bool, str]], *, check: bool,
+) -> tuple[str, HinfSynthesisResult | None]:
+    """Re-check the closed loop of ``P`` and ``K``: stable and norm ``<= gamma``."""
+    verdict, nr, poles = _closed_loop_check(P, K, gamma)
+    if nr is not None and (not check or not verdict):
+        return "", HinfSynthesisResult(K, gamma, lo, nr.value, poles, tuple(trace), P.timebase)
+    return verdict, None
 
 
 # ----------------------------------------------------------------------------- synthesis
