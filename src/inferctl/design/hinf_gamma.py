@@ -6,6 +6,13 @@ McFarlane & Glover 1990, Thm 3.14), on the normalized plant of
 :mod:`inferctl.design.hinf_plant`.  The conditions ``X, Y >= 0`` are judged against the
 data-scaled round-off of each Riccati solution
 (:func:`inferctl.lti.riccati.psd_within_roundoff`), which makes the test monotone in gamma.
+
+The verdict is made on the canonical (LQG-balanced) copy of the plant
+(:func:`inferctl.design.hinf_plant.canonical_coordinates`), so that it, and the tolerances of
+the ``X, Y >= 0`` tests, do not depend on the realization the user gave; ``rho(X Y)`` is
+invariant anyway.  The central controller is formed from orthonormal bases of the two stable
+Riccati subspaces in descriptor form (:func:`_descriptor_controller`), never from ``X``,
+``Y`` or ``Z = (I - Y X / gamma^2)^-1``, which grow without bound at the optimal gamma.
 """
 
 from __future__ import annotations

@@ -11,6 +11,12 @@ The textbook assumptions of Thm A.1 are *normalized away* first:
 Discrete-time plants are mapped to continuous time by the norm-preserving bilinear map
 ``z = (a + s)/(a - s)``, ``a = 2 / ts_s`` (:mod:`inferctl.lti.bilinear`).  Assumptions 1, 5
 and 6 of App. A are checked by scale-invariant PBH tests (:func:`check_assumptions`).
+
+The result of a synthesis must not depend on the realization of the plant: the normalized
+plant also carries a copy in LQG-balanced state coordinates (:func:`canonical_coordinates`),
+which every realization of the same plant (any state similarity, any scaling of ``u`` and
+``y``, which the ``D12``/``D21`` scaling turns into rotations) maps to, up to round-off.  See
+``docs/norms.md``, "Realization-independent H-infinity synthesis".
 """
 
 from __future__ import annotations
@@ -56,7 +62,8 @@ class NormalizedPlant:
     Attributes
     ----------
     A, B1, B2, C1, C2, D11 : ndarray
-        Blocks of the normalized continuous-time plant.
+        Blocks of the normalized continuous-time plant, in the plant's own state coordinates
+        balanced by an exact power-of-two diagonal similarity.
     Tu : ndarray
         Control scaling, ``u = Tu u~``.
     Ty : ndarray
@@ -68,9 +75,13 @@ class NormalizedPlant:
     a : float or None
         Bilinear scaling in rad/s.
     state_scaling : ndarray
-        Diagonal state scaling ``t`` that balances the normalized plant
-        (:func:`inferctl.lti.realization.balance_states`); used to judge ``X, Y >= 0``
-        independently of the units of the states.
+        Diagonal state scaling ``t`` in which ``X, Y >= 0`` are judged
+        (:func:`inferctl.lti.realization.balance_states`): ones when the states are already
+        balanced or canonical.
+    canonical : NormalizedPlant or None
+        The same plant in the realization-independent coordinates of
+        :func:`canonical_coordinates` (``None`` on that copy itself); the feasibility verdicts
+        of :mod:`inferctl.design.hinf_gamma` are made on it.
     """
 
     A: NDArray
@@ -214,7 +225,7 @@ def canonical_coordinates(
     positive definite for a minimal realization.  If ``Pc`` or ``Qf`` is numerically singular
     (a realization that is not minimal) the diagonal balancing of
     :func:`inferctl.lti.realization.balance_states` is used instead (exact, powers of two).
-    See ``docs/norms.md``, "Realization-independent synthesis".
+    See ``docs/norms.md``, "Realization-independent H-infinity synthesis".
 
     Parameters
     ----------

@@ -13,7 +13,10 @@ assumption checks), using the fixed-gamma test of :mod:`inferctl.design.hinf_gam
 2. :func:`_bisect`: bisection in log scale until ``gamma_upper / gamma_lower - 1 <= tol``.
 3. :func:`_controller_with_recheck`: the central controller at ``suboptimal * gamma_upper``,
    its closed loop re-checked independently (stability and
-   :func:`~inferctl.lti.norms.hinf_norm`), raising gamma in bounded steps on a numerical failure.
+   :func:`~inferctl.lti.norms.hinf_norm`), first computed in the canonical state coordinates
+   of :func:`inferctl.design.hinf_plant.canonical_coordinates`, then in the plant's own; on a
+   numerical failure of both, gamma is raised in bounded steps (``1 + tol``, ``1 + 3 tol``,
+   ``1 + 10 tol``, ...).
 
 ``gamma_lower`` is always a true bound: a level that the test found infeasible, the proven
 Parrott bound, or 0 in the exact-solution case.  Discrete-time plants go through the
@@ -126,7 +129,12 @@ def hinfsyn_gamma(P: GeneralizedPlant, gamma: float, *, check: bool = True) -> G
     """Feasibility at a fixed ``gamma`` (Thm A.1, 1(a)-(b)) and the central controller (Phi = 0).
 
     The test is monotone in ``gamma``: ``X, Y >= 0`` is judged against each Riccati solution's
-    data-scaled round-off (:func:`inferctl.lti.riccati.psd_within_roundoff`).
+    data-scaled round-off (:func:`inferctl.lti.riccati.psd_within_roundoff`), in the canonical
+    state coordinates of :func:`inferctl.design.hinf_plant.canonical_coordinates`, so the
+    verdict does not depend on the realization of ``P``.  The controller is the one computed in
+    those coordinates unless its closed loop with ``P`` fails the re-check of :func:`hinfsyn`
+    (stable, norm ``<= gamma (1 + 1e-6)``) and the one computed in the plant's own coordinates
+    passes it (one extra :func:`~inferctl.lti.norms.hinf_norm`).
 
     Parameters
     ----------
