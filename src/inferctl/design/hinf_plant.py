@@ -260,11 +260,16 @@ def _lqg_balancing(
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
     """``(T, T^-1)`` of LQG balancing, or None if a Riccati solution is not positive definite."""
     n = A.shape[0]
-    # balance the data first (an exact, power-of-two similarity) so that the two Riccati
-    # equations are solved on well-scaled matrices
-    d = balance_states(A, B, C)
-    Ad = A * (1.0 / d)[:, None] * d[None, :]
-    Bd, Cd = B / d[:, None], C * d[None, :]
+    # precondition the data by similarities that lose nothing: the real Schur form (orthogonal,
+    # backward stable) and a power-of-two diagonal balancing of it.  The non-normality that a
+    # badly conditioned realization adds shows up as large entries above the diagonal of the
+    # Schur factor, which the diagonal scaling grades away, so that the two Riccati equations
+    # are solved on well-scaled matrices.
+    S, Q = scipy.linalg.schur(A, output="real")
+    BQ, CQ = Q.T @ B, C @ Q
+    d = balance_states(S, BQ, CQ)
+    Ad = S * (1.0 / d)[:, None] * d[None, :]
+    Bd, Cd = BQ / d[:, None], CQ * d[None, :]
     rc = care(Ad, Bd, Cd.T @ Cd, np.eye(Bd.shape[1]))
     rf = care(Ad.T, Cd.T, Bd @ Bd.T, np.eye(Cd.shape[0]))
     if not (rc.ok and rf.ok) or rc.X is None or rf.X is None:
@@ -284,7 +289,7 @@ def _lqg_balancing(
     r = 1.0 / np.sqrt(sig)
     T = (L @ Vt.T) * r[None, :]  # x_d = T x_b
     Ti = (U.T @ R) * r[:, None]
-    return T * d[:, None], Ti / d[None, :]
+    return Q @ (T * d[:, None]), (Ti / d[None, :]) @ Q.T
 
 
 def check_assumptions(N: NormalizedPlant) -> None:
