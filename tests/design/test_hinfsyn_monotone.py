@@ -99,11 +99,12 @@ def test_dc_servo_bracket_does_not_depend_on_the_units_of_the_states():
     # a diagonal state scaling is a similarity: same problem, same gamma_opt.  The bracket (a true
     # lower bound and the feasibility verdicts) is now the same for every realization; before, the
     # absolute X, Y >= 0 threshold gave gamma_lower = 4.6833 for one of these (a level that the
-    # independent 4.464 controller beats).  gamma itself may be raised by the bounded re-check
-    # bumps (+0.1 .. 1 %) where the central controller of a badly scaled realization is too
-    # inaccurate at the optimum.
+    # independent 4.464 controller beats).  gamma was raised by the re-check bumps (+0.1 .. 1 %)
+    # while the central controller was formed from X, Y, Z; from the orthonormal Riccati bases
+    # (descriptor form) it re-checks at the bracket: same gamma to the bisection tolerance.
     P = _dc_servo()
-    ref = hinfsyn(P).gamma_lower
+    r0 = hinfsyn(P)
+    ref = r0.gamma_lower
     for scales in ((1e-3, 1.0, 1e3), (1e3, 1e-3, 1.0), (1.0, 1e4, 1e-4)):
         T = np.diag(scales)
         Ps = GeneralizedPlant(control.ss(np.linalg.solve(T, P.A @ T), np.linalg.solve(T, P.B),
@@ -111,5 +112,6 @@ def test_dc_servo_bracket_does_not_depend_on_the_units_of_the_states():
         r = hinfsyn(Ps)
         assert abs(r.gamma_lower - ref) <= 1e-4 * ref
         assert not hinfsyn_gamma(Ps, r.gamma_lower).feasible
-        assert r.gamma <= 1.02 * 4.464
+        assert r.gamma <= 4.464
+        assert abs(r.gamma / r0.gamma - 1.0) <= 4e-4
         assert r.closed_loop_norm <= r.gamma * (1 + 1e-6)
