@@ -1,7 +1,8 @@
 """Benchmark: inferctl hinfsyn vs python-control hinfsyn (slycot SB10AD), one run, ratios.
 
 Rows: random dense generalized plants with n = 10, 20, 50, 100 states (3 exogenous inputs and
-performance outputs, 1 control, 1 measurement), and the nine-block inferential problem
+performance outputs, 1 control, 1 measurement), the DC-servo S/KS plant in two realizations
+(gamma must not depend on which), and the nine-block inferential problem
 (eq. 3.12-3.14, :func:`inferctl.design.problems.nine_block_plant`) on the engineer's FEM model
 (continuous) and on the twin's exact linear model (discrete, ``ts_s = 1e-3``).
 
@@ -26,6 +27,7 @@ import control
 import numpy as np
 
 from inferctl.design.hinfsyn import hinfsyn
+from inferctl.design.mixed_sensitivity import mixed_sensitivity_plant
 from inferctl.design.problems import nine_block_plant
 from inferctl.design.weights import Weights
 from inferctl.lti.bilinear import c2d_matrices, d2c_matrices, default_scale
@@ -49,6 +51,22 @@ def plant(n, seed):
     D = rng.standard_normal((p1 + p2, m1 + m2))
     D[p1:, m1:] = 0.0
     return GeneralizedPlant(control.ss(A, B, C, D), n_u=m2, n_y=p2)
+
+
+def dc_servo_cases():
+    """The DC-servo S/KS plant of tests/design/test_hinfsyn_monotone.py in two realizations.
+
+    The second is the first under the signed diagonal similarity ``T = diag(-1, -10, 10)``: what
+    separates python-control's realizations of this plant with and without slycot.
+    """
+    s = control.tf("s")
+    G = 11.2 / ((s + 0.12) * (s + 1e-5))
+    P = mixed_sensitivity_plant(G, W1=(s / 1.5 + 20.0) / (s + 20.0 * 1e-8), W2=1.0)
+    T = np.diag([-1.0, -10.0, 10.0])
+    A, B, C, D = (np.asarray(M, dtype=float) for M in (P.sys.A, P.sys.B, P.sys.C, P.sys.D))
+    Pt = GeneralizedPlant(control.ss(np.linalg.solve(T, A @ T), np.linalg.solve(T, B), C @ T, D),
+                          n_u=P.n_u, n_y=P.n_y)
+    return [("DC servo S/KS", P), ("DC servo, T = diag(-1,-10,10)", Pt)]
 
 
 def nine_block_cases():
@@ -115,7 +133,8 @@ def ours(P):
 def main():
     np.random.seed(0)  # noqa: NPY002 - control.rss uses the global generator
     t_all = time.perf_counter()
-    cases = [(f"random n={n}", plant(n, n)) for n in (10, 20, 50, 100)] + nine_block_cases()
+    cases = ([(f"random n={n}", plant(n, n)) for n in (10, 20, 50, 100)] + dc_servo_cases()
+             + nine_block_cases())
     print("| case | states | ours s | peer s | ratio peer/ours | gamma ours | ours CL | "
           "gamma peer | peer CL | rel diff | note |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")

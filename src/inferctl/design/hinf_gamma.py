@@ -8,7 +8,7 @@ data-scaled round-off of each Riccati solution
 (:func:`inferctl.lti.riccati.psd_within_roundoff`), which makes the test monotone in gamma.
 
 The verdict is made on the canonical (LQG-balanced) copy of the plant
-(:func:`inferctl.design.hinf_plant.canonical_coordinates`), so that it, and the tolerances of
+(:func:`inferctl.design.hinf_canonical.canonical_coordinates`), so that it, and the tolerances of
 the ``X, Y >= 0`` tests, do not depend on the realization the user gave; ``rho(X Y)`` is
 invariant anyway.  The central controller is formed from orthonormal bases of the two stable
 Riccati subspaces in descriptor form (:func:`_descriptor_controller`), never from ``X``,
@@ -57,7 +57,7 @@ def feasibility_at(
         Also form the central controller (eq. (A.13)-(A.22)) of the normalized plant.
     own_coordinates : bool
         Compute the controller in the plant's own (diagonally balanced) state coordinates
-        instead of the canonical ones of :func:`inferctl.design.hinf_plant.canonical_coordinates`.
+        instead of the canonical ones of :func:`inferctl.design.hinf_canonical.canonical_coordinates`.
         Both give the same transfer function in exact arithmetic; which is more accurate
         depends on the plant (a dense canonical realization resolves slow poles next to a
         large ``||A||`` less well than a triangular one).  The verdict is always the canonical one.
@@ -146,8 +146,42 @@ def _test_gamma_raw(
     Dh11 = _dh11(N.D11, g2, N.dims[2], N.dims[4])
     K = _descriptor_controller(N, g2, xdata, ydata, RiDC, RiB, Rt, Dd1, Dh11)
     if K is None:
-        return False, "controller: no stable basis or descriptor E singular", rho, None
+        K = _observer_controller(N, g2, xdata, ydata, RiDC, RiB, Rt, Dd1, Dh11)
+    if K is None:
+        return False, "controller: no stabilizing Riccati solution in these coordinates", rho, None
     return True, "", rho, K
+
+
+def _observer_controller(
+    N: NormalizedPlant, g2: float, xdata: _RiccatiData, ydata: _RiccatiData, RiDC: NDArray,
+    RiB: NDArray, Rt: NDArray, Dd1: NDArray, Dh11: NDArray,
+) -> Matrices4 | None:
+    """Central controller of eq. (A.9)-(A.22) from ``X``, ``Y`` and ``Z`` (the fallback form).
+
+    Zhou, Doyle & Glover (1996), Thm 17.1: ``B^1 = -Z H2 + Z (B2 + H12) D^11``,
+    ``C^1 = F2 - D^11 (C2 + F12)``, ``A^ = A + B F - B^1 (C2 + F12)`` (the factors ``D^12``,
+    ``D^21`` of (A.15)-(A.16) cancel in the central controller ``Phi = 0``).  Used when the
+    descriptor matrix of :func:`_descriptor_controller` is numerically singular.
+    """
+    n, m1, m2, p1, p2 = N.dims
+    A, B1, B2, C2 = N.A, N.B1, N.B2, N.C2
+    rx, ry = care_stabilizing(*xdata), care_stabilizing(*ydata)
+    if rx.X is None or ry.X is None:
+        return None
+    X, Y = rx.X, ry.X
+    B = np.hstack([B1, B2])
+    C = np.vstack([N.C1, C2])
+    F = -RiDC - RiB @ X  # -R^-1 (D1.' C1 + B' X), eq. (A.10)
+    Hm = -np.linalg.solve(Rt, Dd1 @ B1.T + C @ Y).T  # eq. (A.12) (Rt = Rt')
+    F12, F2 = F[m1 - p2: m1], F[m1:]
+    H12, H2 = Hm[:, p1 - m2: p1], Hm[:, p1:]
+    Zi = np.eye(n) - (Y @ X) / g2  # Z^{-1}, eq. (A.22)
+    ZB = np.linalg.solve(Zi, np.hstack([B2 + H12, H2]))
+    C2F12 = C2 + F12
+    Bk = -ZB[:, m2:] + ZB[:, :m2] @ Dh11
+    Ck = F2 - Dh11 @ C2F12
+    Ak = A + B @ F - Bk @ C2F12
+    return Ak, Bk, Ck, Dh11
 
 
 def _dh11(D11: NDArray, g2: float, m2: int, p2: int) -> NDArray:
@@ -171,15 +205,25 @@ def _stable_basis(A: NDArray, P: NDArray, Q: NDArray) -> tuple[NDArray, NDArray]
     """
     n = A.shape[0]
     H = np.block([[A, -0.5 * (P + P.T)], [-0.5 * (Q + Q.T), -A.T]])
-    _, Zs, sdim = scipy.linalg.schur(H, output="real", sort="lhp")
+    # symplectic diagonal scaling diag(d, 1/d) (as in inferctl.lti.riccati): the subspace of
+    # the scaled Hamiltonian is [X1~; X2~], that of H is [d X1~; X2~ / d]
+    _, (sc, _) = scipy.linalg.matrix_balance(H, permute=False, separate=True)
+    sc = np.asarray(sc, dtype=float)
+    d = np.exp2(np.round(np.log2(np.sqrt(sc[:n] / sc[n:]))))
+    Hs = np.block([[A * (1.0 / d)[:, None] * d[None, :], H[:n, n:] / d[:, None] / d[None, :]],
+                   [H[n:, :n] * d[:, None] * d[None, :], -(A * (1.0 / d)[:, None] * d[None, :]).T]])
+    try:
+        _, Zs, sdim = scipy.linalg.schur(Hs, output="real", sort="lhp")
+    except (np.linalg.LinAlgError, ValueError):
+        return None
     if sdim != n:
         return None
-    return Zs[:n, :n], Zs[n:, :n]
+    return Zs[:n, :n] * d[:, None], Zs[n:, :n] / d[:, None]
 
 
 def _descriptor_controller(
-    N: NormalizedPlant, g2: float, xdata: tuple[NDArray, NDArray, NDArray],
-    ydata: tuple[NDArray, NDArray, NDArray], RiDC: NDArray, RiB: NDArray, Rt: NDArray,
+    N: NormalizedPlant, g2: float, xdata: _RiccatiData, ydata: _RiccatiData, RiDC: NDArray,
+    RiB: NDArray, Rt: NDArray,
     Dd1: NDArray, Dh11: NDArray,
 ) -> Matrices4 | None:
     """Central controller (``Phi = 0``) of Thm A.1 from the stable bases, without ``X``, ``Y``, ``Z``.

@@ -14,7 +14,7 @@ assumption checks), using the fixed-gamma test of :mod:`inferctl.design.hinf_gam
 3. :func:`_controller_with_recheck`: the central controller at ``suboptimal * gamma_upper``,
    its closed loop re-checked independently (stability and
    :func:`~inferctl.lti.norms.hinf_norm`), first computed in the canonical state coordinates
-   of :func:`inferctl.design.hinf_plant.canonical_coordinates`, then in the plant's own; on a
+   of :func:`inferctl.design.hinf_canonical.canonical_coordinates`, then in the plant's own; on a
    numerical failure of both, gamma is raised in bounded steps (``1 + tol``, ``1 + 3 tol``,
    ``1 + 10 tol``, ...).
 
@@ -130,7 +130,7 @@ def hinfsyn_gamma(P: GeneralizedPlant, gamma: float, *, check: bool = True) -> G
 
     The test is monotone in ``gamma``: ``X, Y >= 0`` is judged against each Riccati solution's
     data-scaled round-off (:func:`inferctl.lti.riccati.psd_within_roundoff`), in the canonical
-    state coordinates of :func:`inferctl.design.hinf_plant.canonical_coordinates`, so the
+    state coordinates of :func:`inferctl.design.hinf_canonical.canonical_coordinates`, so the
     verdict does not depend on the realization of ``P``.  The controller is the one computed in
     those coordinates unless its closed loop with ``P`` fails the re-check of :func:`hinfsyn`
     (stable, norm ``<= gamma (1 + 1e-6)``) and the one computed in the plant's own coordinates
