@@ -132,9 +132,9 @@ def hinfsyn_gamma(P: GeneralizedPlant, gamma: float, *, check: bool = True) -> G
     data-scaled round-off (:func:`inferctl.lti.riccati.psd_within_roundoff`), in the canonical
     state coordinates of :func:`inferctl.design.hinf_canonical.canonical_coordinates`, so the
     verdict does not depend on the realization of ``P``.  The controller is the one computed in
-    those coordinates unless its closed loop with ``P`` fails the re-check of :func:`hinfsyn`
-    (stable, norm ``<= gamma (1 + 1e-6)``) and the one computed in the plant's own coordinates
-    passes it (one extra :func:`~inferctl.lti.norms.hinf_norm`).
+    those coordinates unless (with ``check``) its closed loop with ``P`` fails the re-check of
+    :func:`hinfsyn` (stable, norm ``<= gamma (1 + 1e-6)``) and the one computed in the plant's
+    own coordinates passes it.
 
     Parameters
     ----------
@@ -143,7 +143,10 @@ def hinfsyn_gamma(P: GeneralizedPlant, gamma: float, *, check: bool = True) -> G
     gamma : float
         Level to test, ``> 0``.
     check : bool
-        Check Assumptions 1, 5, 6 of App. A first (raises :class:`AssumptionError`).
+        Check Assumptions 1, 5, 6 of App. A first (raises :class:`AssumptionError`), and
+        re-check the controller's closed loop (one :func:`~inferctl.lti.norms.hinf_norm`; a
+        second one and a second controller if the first fails).  The verdict is the same
+        either way.
 
     Returns
     -------
@@ -164,7 +167,7 @@ def hinfsyn_gamma(P: GeneralizedPlant, gamma: float, *, check: bool = True) -> G
         check_assumptions(N)
     ok, reason, rho, K = feasibility_at(N, float(gamma), want_controller=True)
     ctrl = controller_ss(N, K) if ok and K is not None else None
-    if ctrl is not None and _closed_loop_check(P, ctrl, float(gamma))[0]:
+    if check and ctrl is not None and _closed_loop_check(P, ctrl, float(gamma))[0]:
         # round-off of the canonical realization spoilt the closed loop: the plant's own one
         ok2, _, _, K2 = feasibility_at(N, float(gamma), want_controller=True, own_coordinates=True)
         if ok2 and K2 is not None:
