@@ -11,6 +11,13 @@ The textbook assumptions of Thm A.1 are *normalized away* first:
 Discrete-time plants are mapped to continuous time by the norm-preserving bilinear map
 ``z = (a + s)/(a - s)``, ``a = 2 / ts_s`` (:mod:`inferctl.lti.bilinear`).  Assumptions 1, 5
 and 6 of App. A are checked by scale-invariant PBH tests (:func:`check_assumptions`).
+
+The result of a synthesis must not depend on the realization of the plant: the normalized
+plant also carries a copy in LQG-balanced state coordinates
+(:func:`inferctl.design.hinf_canonical.canonical_coordinates`), which every realization of
+the same plant (any state similarity, any scaling of ``u`` and ``y``, which the
+``D12``/``D21`` scaling turns into rotations) maps to, up to round-off.  See
+``docs/norms.md``, "Realization-independent H-infinity synthesis".
 """
 
 from __future__ import annotations
@@ -22,6 +29,7 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import NDArray
 
+from inferctl.design.hinf_canonical import canonical_coordinates
 from inferctl.errors import AssumptionError, DataError, ShapeError
 from inferctl.lti.bilinear import d2c_matrices, default_scale, omega_d_from_c
 from inferctl.lti.genplant import GeneralizedPlant
@@ -51,7 +59,8 @@ class NormalizedPlant:
     Attributes
     ----------
     A, B1, B2, C1, C2, D11 : ndarray
-        Blocks of the normalized continuous-time plant.
+        Blocks of the normalized continuous-time plant, in the plant's own state coordinates
+        balanced by an exact power-of-two diagonal similarity.
     Tu : ndarray
         Control scaling, ``u = Tu u~``.
     Ty : ndarray
@@ -63,9 +72,13 @@ class NormalizedPlant:
     a : float or None
         Bilinear scaling in rad/s.
     state_scaling : ndarray
-        Diagonal state scaling ``t`` that balances the normalized plant
-        (:func:`inferctl.lti.realization.balance_states`); used to judge ``X, Y >= 0``
-        independently of the units of the states.
+        Diagonal state scaling ``t`` in which ``X, Y >= 0`` are judged
+        (:func:`inferctl.lti.realization.balance_states`): ones when the states are already
+        balanced or canonical.
+    canonical : NormalizedPlant or None
+        The same plant in the realization-independent coordinates of
+        :func:`inferctl.design.hinf_canonical.canonical_coordinates` (``None`` on that copy
+        itself); the feasibility verdicts of :mod:`inferctl.design.hinf_gamma` are made on it.
     """
 
     A: NDArray
@@ -80,6 +93,7 @@ class NormalizedPlant:
     ts_s: float | None  # sampling time if the original plant is discrete
     a: float | None  # bilinear scaling (rad/s)
     state_scaling: NDArray = field(default_factory=lambda: np.ones(0))
+    canonical: NormalizedPlant | None = None
 
     @property
     def dims(self) -> tuple[int, int, int, int, int]:
@@ -177,9 +191,18 @@ def normalize(P: GeneralizedPlant) -> NormalizedPlant:
     V = Vt2.T
     Wr = np.hstack([V[:, p2:], V[:, :p2]])  # w = Wr w~: Ty D21 Wr = [0 I]
     Ty = (U2 / s2[None, :]).T
-    return NormalizedPlant(A=A, B1=B1 @ Wr, B2=B2 @ Tu, C1=Th12 @ C1, C2=Ty @ C2,
-                       D11=Th12 @ D11 @ Wr, Tu=Tu, Ty=Ty, D22=D22, ts_s=ts_s, a=a,
-                       state_scaling=balance_states(A, np.hstack([B1, B2]), np.vstack([C1, C2])))
+    B1, B2, C1, C2, D11 = B1 @ Wr, B2 @ Tu, Th12 @ C1, Ty @ C2, Th12 @ D11 @ Wr
+    m1, p1 = B1.shape[1], C1.shape[0]
+    B, C = np.hstack([B1, B2]), np.vstack([C1, C2])
+    # the plant's own coordinates, balanced by an exact (power-of-two) diagonal similarity
+    d = balance_states(A, B, C)
+    A, B, C = A * (1.0 / d)[:, None] * d[None, :], B / d[:, None], C * d[None, :]
+    Ac, Bc, Cc, t = canonical_coordinates(A, B, C)
+    common = {"D11": D11, "Tu": Tu, "Ty": Ty, "D22": D22, "ts_s": ts_s, "a": a}
+    canonical = NormalizedPlant(A=Ac, B1=Bc[:, :m1], B2=Bc[:, m1:], C1=Cc[:p1], C2=Cc[p1:],
+                                state_scaling=t, **common)
+    return NormalizedPlant(A=A, B1=B[:, :m1], B2=B[:, m1:], C1=C[:p1], C2=C[p1:],
+                           state_scaling=np.ones(A.shape[0]), canonical=canonical, **common)
 
 
 def check_assumptions(N: NormalizedPlant) -> None:

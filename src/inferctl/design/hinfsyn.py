@@ -13,7 +13,10 @@ assumption checks), using the fixed-gamma test of :mod:`inferctl.design.hinf_gam
 2. :func:`_bisect`: bisection in log scale until ``gamma_upper / gamma_lower - 1 <= tol``.
 3. :func:`_controller_with_recheck`: the central controller at ``suboptimal * gamma_upper``,
    its closed loop re-checked independently (stability and
-   :func:`~inferctl.lti.norms.hinf_norm`), raising gamma in bounded steps on a numerical failure.
+   :func:`~inferctl.lti.norms.hinf_norm`), first computed in the canonical state coordinates
+   of :func:`inferctl.design.hinf_canonical.canonical_coordinates`, then in the plant's own; on a
+   numerical failure of both, gamma is raised in bounded steps (``1 + tol``, ``1 + 3 tol``,
+   ``1 + 10 tol``, ...).
 
 ``gamma_lower`` is always a true bound: a level that the test found infeasible, the proven
 Parrott bound, or 0 in the exact-solution case.  Discrete-time plants go through the
@@ -45,7 +48,7 @@ from inferctl.design.hinf_plant import (
 from inferctl.errors import ConvergenceError, DataError
 from inferctl.lti.genplant import GeneralizedPlant
 from inferctl.lti.lft import lft_lower
-from inferctl.lti.norms import hinf_norm
+from inferctl.lti.norms import NormResult, hinf_norm
 from inferctl.lti.timebase import TimeBase
 
 __all__ = ["GammaFeasibility", "HinfSynthesisResult", "hinfsyn", "hinfsyn_gamma"]
@@ -126,7 +129,12 @@ def hinfsyn_gamma(P: GeneralizedPlant, gamma: float, *, check: bool = True) -> G
     """Feasibility at a fixed ``gamma`` (Thm A.1, 1(a)-(b)) and the central controller (Phi = 0).
 
     The test is monotone in ``gamma``: ``X, Y >= 0`` is judged against each Riccati solution's
-    data-scaled round-off (:func:`inferctl.lti.riccati.psd_within_roundoff`).
+    data-scaled round-off (:func:`inferctl.lti.riccati.psd_within_roundoff`), in the canonical
+    state coordinates of :func:`inferctl.design.hinf_canonical.canonical_coordinates`, so the
+    verdict does not depend on the realization of ``P``.  The controller is the one computed in
+    those coordinates unless (with ``check``) its closed loop with ``P`` fails the re-check of
+    :func:`hinfsyn` (stable, norm ``<= gamma (1 + 1e-6)``) and the one computed in the plant's
+    own coordinates passes it.
 
     Parameters
     ----------
@@ -135,7 +143,10 @@ def hinfsyn_gamma(P: GeneralizedPlant, gamma: float, *, check: bool = True) -> G
     gamma : float
         Level to test, ``> 0``.
     check : bool
-        Check Assumptions 1, 5, 6 of App. A first (raises :class:`AssumptionError`).
+        Check Assumptions 1, 5, 6 of App. A first (raises :class:`AssumptionError`), and
+        re-check the controller's closed loop (one :func:`~inferctl.lti.norms.hinf_norm`; a
+        second one and a second controller if the first fails).  The verdict is the same
+        either way.
 
     Returns
     -------
@@ -156,6 +167,13 @@ def hinfsyn_gamma(P: GeneralizedPlant, gamma: float, *, check: bool = True) -> G
         check_assumptions(N)
     ok, reason, rho, K = feasibility_at(N, float(gamma), want_controller=True)
     ctrl = controller_ss(N, K) if ok and K is not None else None
+    if check and ctrl is not None and _closed_loop_check(P, ctrl, float(gamma))[0]:
+        # round-off of the canonical realization spoilt the closed loop: the plant's own one
+        ok2, _, _, K2 = feasibility_at(N, float(gamma), want_controller=True, own_coordinates=True)
+        if ok2 and K2 is not None:
+            ctrl2 = controller_ss(N, K2)
+            if not _closed_loop_check(P, ctrl2, float(gamma))[0]:
+                ctrl = ctrl2
     return GammaFeasibility(float(gamma), ok, reason, ctrl, rho)
 
 
@@ -271,32 +289,54 @@ def _controller_with_recheck(
     *, rel_tol: float, suboptimal: float, check: bool,
 ) -> HinfSynthesisResult:
     """Step 3: central controller at ``suboptimal * hi``, re-checked; bounded gamma bumps."""
-    bumps = (1.0, 1.0 + 10.0 * rel_tol, 1.0 + 100.0 * rel_tol, *_BUMPS)
+    bumps = (1.0, 1.0 + rel_tol, 1.0 + 3.0 * rel_tol, 1.0 + 10.0 * rel_tol, 1.0 + 100.0 * rel_tol,
+             *_BUMPS)
     for bump in bumps:
         gamma = br.hi * suboptimal * bump
-        ok, reason, _, Kn = feasibility_at(N, gamma, want_controller=True)
-        trace.append((gamma, ok, reason))
-        if not ok or Kn is None:
-            continue
-        K = controller_ss(N, Kn)
-        cl = lft_lower(P, K)
-        assert isinstance(cl, control.StateSpace)
-        poles = np.linalg.eigvals(np.asarray(cl.A)) if cl.nstates else np.zeros(0, complex)
-        try:
-            nr = hinf_norm(cl)
-        except (ConvergenceError, np.linalg.LinAlgError, ValueError) as exc:
-            # a near-optimal controller can make the closed loop too ill-conditioned for the
-            # norm computation: count it as a failed re-check and raise gamma
-            trace[-1] = (gamma, False, f"re-check failed: norm computation ({exc})")
-            continue
-        if not check or (nr.stable and nr.value <= gamma * (1.0 + 1e-6)):
-            return HinfSynthesisResult(K, gamma, br.lo, nr.value, poles, tuple(trace), P.timebase)
-        trace[-1] = (gamma, False, "re-check failed: closed loop unstable" if not nr.stable
-                     else f"re-check failed: ||F_l(P,K)|| = {nr.value:.6g} > gamma")
+        # the central controller computed in the canonical coordinates, then in the plant's own
+        for own in (False, True):
+            ok, reason, _, Kn = feasibility_at(N, gamma, want_controller=True, own_coordinates=own)
+            trace.append((gamma, ok, reason))
+            if not ok or Kn is None:
+                continue
+            verdict, result = _recheck(P, controller_ss(N, Kn), gamma, br.lo, trace, check=check)
+            if result is not None:
+                return result
+            trace[-1] = (gamma, False, verdict)
     raise ConvergenceError(
         f"hinfsyn: bisection bracket [{br.lo:.6g}, {br.hi:.6g}] but the controller failed its "
         f"re-check at every gamma up to {trace[-1][0]:.6g} (last: {trace[-1][2]}); the problem "
         "is numerically ill-conditioned near the optimum: try suboptimal=1.1 or rescale the plant")
+
+
+def _closed_loop_check(
+    P: GeneralizedPlant, K: control.StateSpace, gamma: float,
+) -> tuple[str, NormResult | None, NDArray[np.complex128]]:
+    """Re-check ``F_l(P, K)``: ``""`` if stable with norm ``<= gamma (1 + 1e-6)``, else why not."""
+    cl = lft_lower(P, K)
+    assert isinstance(cl, control.StateSpace)
+    poles = np.linalg.eigvals(np.asarray(cl.A)) if cl.nstates else np.zeros(0, complex)
+    try:
+        nr = hinf_norm(cl)
+    except (ConvergenceError, np.linalg.LinAlgError, ValueError) as exc:
+        # a near-optimal controller can make the closed loop too ill-conditioned for the
+        # norm computation: count it as a failed re-check
+        return f"re-check failed: norm computation ({exc})", None, poles
+    if nr.stable and nr.value <= gamma * (1.0 + 1e-6):
+        return "", nr, poles
+    return ("re-check failed: closed loop unstable" if not nr.stable
+            else f"re-check failed: ||F_l(P,K)|| = {nr.value:.6g} > gamma"), nr, poles
+
+
+def _recheck(
+    P: GeneralizedPlant, K: control.StateSpace, gamma: float, lo: float,
+    trace: list[tuple[float, bool, str]], *, check: bool,
+) -> tuple[str, HinfSynthesisResult | None]:
+    """Re-check the closed loop of ``P`` and ``K``: stable and norm ``<= gamma``."""
+    verdict, nr, poles = _closed_loop_check(P, K, gamma)
+    if nr is not None and (not check or not verdict):
+        return "", HinfSynthesisResult(K, gamma, lo, nr.value, poles, tuple(trace), P.timebase)
+    return verdict, None
 
 
 # ----------------------------------------------------------------------------- synthesis
