@@ -23,6 +23,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import dask
 from dask.distributed import Client, LocalCluster, as_completed
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
@@ -38,6 +39,20 @@ _STATUS = "variant.json"
 #: Environment of the local workers: one BLAS thread each (the workers are the parallelism).
 _WORKER_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
                "MPLBACKEND": "Agg"}
+#: Dask settings of the local workers, measured with ``benchmarks/bench_sweep.py`` (two 300 s
+#: variants on two cores: 37 s and 28 s a variant on default workers, 28.5 s and 22.6 s with
+#: these, 27.0 s and 21.5 s as two plain processes).  Distributed's default worker environment
+#: sets ``MALLOC_TRIM_THRESHOLD_``, which switches off glibc's dynamic mmap threshold, so every
+#: large numpy temporary becomes a fresh mmap with zeroed pages; its statistical profiler
+#: (every 10 ms) and the 100 ms monitors take the GIL from the variant's thread.  The variants
+#: are long CPU-bound tasks: none of these is needed.
+_WORKER_CONFIG = {"distributed.nanny.pre-spawn-environ": dict(_WORKER_ENV),
+                  "distributed.worker.profile.enabled": False,
+                  "distributed.worker.profile.interval": "1000s",
+                  "distributed.worker.profile.cycle": "2000s",
+                  "distributed.admin.system-monitor.interval": "10s",
+                  "distributed.worker.memory.monitor-interval": "10s",
+                  "distributed.admin.tick.interval": "1s"}
 
 
 @dataclass(frozen=True)
@@ -203,10 +218,11 @@ def _finished(path: Path, v: Variant, retry_failed: bool) -> dict[str, Any] | No
 def _client(opts: SweepOptions) -> tuple[Client, LocalCluster | None]:
     if opts.scheduler:
         return Client(opts.scheduler), None
-    cluster = LocalCluster(n_workers=max(1, int(opts.n_workers)), threads_per_worker=1,
-                           processes=True, dashboard_address=None, env=_WORKER_ENV,
-                           silence_logs=logging.ERROR)
-    return Client(cluster), cluster
+    with dask.config.set(_WORKER_CONFIG):  # the nannies hand this configuration to the workers
+        cluster = LocalCluster(n_workers=max(1, int(opts.n_workers)), threads_per_worker=1,
+                               processes=True, dashboard_address=None, env=_WORKER_ENV,
+                               silence_logs=logging.ERROR)
+        return Client(cluster), cluster
 
 
 def run_sweep(spec: SweepSpec, out_dir: str | Path, options: SweepOptions | None = None, *,
