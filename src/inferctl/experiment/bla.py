@@ -32,8 +32,8 @@ from inferctl.experiment.multisine import Multisine
 from inferctl.experiment.protocol import Plant
 from inferctl.lti.frd import FrequencyResponse
 
-__all__ = ["BestLinearApproximation", "bla_from_experiments", "odd_random_multisine",
-           "random_phase_realizations", "run_bla_experiments"]
+__all__ = ["BestLinearApproximation", "bla_from_experiments", "check_realizations",
+           "odd_random_multisine", "random_phase_realizations", "run_bla_experiments"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -162,6 +162,27 @@ def run_bla_experiments(plant: Plant, controller: object, multisines: Sequence[M
             for m, ms in enumerate(multisines)]
 
 
+def check_realizations(results: Sequence[ExperimentResult]) -> None:
+    """Check that there are at least two realizations and that they share one grid.
+
+    Parameters
+    ----------
+    results : sequence of ExperimentResult
+        The realizations.
+
+    Raises
+    ------
+    DataError
+        For fewer than two realizations or differing grids.
+    """
+    if len(results) < 2:
+        raise DataError(f"the BLA needs at least 2 realizations, got {len(results)}")
+    om = results[0].frf.plant.omega_rad_s
+    for r in results[1:]:
+        if r.frf.plant.omega_rad_s.shape != om.shape or not np.allclose(r.frf.plant.omega_rad_s, om):
+            raise DataError("BLA realizations must share the frequency grid (same lines)")
+
+
 def bla_from_experiments(results: Sequence[ExperimentResult]) -> BestLinearApproximation:
     """Estimate the robust BLA from ``M >= 2`` realizations on one grid (see the module docstring).
 
@@ -180,12 +201,8 @@ def bla_from_experiments(results: Sequence[ExperimentResult]) -> BestLinearAppro
     DataError
         For fewer than two realizations or differing grids.
     """
-    if len(results) < 2:
-        raise DataError(f"the BLA needs at least 2 realizations, got {len(results)}")
+    check_realizations(results)
     om = results[0].frf.plant.omega_rad_s
-    for r in results[1:]:
-        if r.frf.plant.omega_rad_s.shape != om.shape or not np.allclose(r.frf.plant.omega_rad_s, om):
-            raise DataError("BLA realizations must share the frequency grid (same lines)")
     G = np.stack([r.frf.plant.data[:, :, 0] for r in results])          # (M, F, 2)
     s2n = np.stack([r.frf.plant.std()[:, :, 0] ** 2 for r in results])  # (M, F, 2)
     M = G.shape[0]

@@ -44,6 +44,7 @@ __all__ = [
     "closed_loop_frf",
     "dtft",
     "nine_block_frf",
+    "plant_from_closed_loop",
     "rect_window_spectrum",
     "spectra",
 ]
@@ -414,17 +415,45 @@ def closed_loop_frf(
     w = multisine.omega_rad_s
     cl = FrequencyResponse(w, t_hat[:, :, None], OUTPUTS, (excitation,), tb, cov_t)
 
+    plant = plant_from_closed_loop(cl)
+    return ClosedLoopFRF(cl, plant, excitation, sp.n_periods_used, sp.n_transient,
+                         sp.snr[:, 1:], sp)
+
+
+def plant_from_closed_loop(cl: FrequencyResponse) -> FrequencyResponse:
+    """Plant FRF ``u -> [z, y]`` from the closed loop ``r -> [z, y, u]`` (Sec. 2.2.3).
+
+    ``G = T[z, y] / T[u]`` (the excitation factor cancels) with the first-order (delta-method)
+    covariance ``Cov(G) = J Cov(T) J^H``, ``J = (1/T_u) [[1, 0, -Gz], [0, 1, -Gy]]``.
+
+    Parameters
+    ----------
+    cl : FrequencyResponse
+        Shape (3, 1), outputs ``(z, y, u)``, with its 3x3 covariance per frequency.
+
+    Returns
+    -------
+    FrequencyResponse
+        Shape (2, 1), outputs ``(z, y)``, input ``u``, with its 2x2 covariance.
+
+    Raises
+    ------
+    DataError
+        For a closed loop without covariance or of another shape.
+    """
+    if cl.shape != (3, 1) or cl.covariance is None:
+        raise DataError(f"need the closed loop r -> [z, y, u] with its covariance, got shape "
+                        f"{cl.shape}{'' if cl.covariance is not None else ' without covariance'}")
+    t_hat = cl.data[:, :, 0]
     d = t_hat[:, 2]
     g = t_hat[:, :2] / d[:, None]  # [Gz S; Gy S] / S, Sec. 2.2.3
-    jac = np.zeros((w.size, 2, 3), dtype=complex)
+    jac = np.zeros((d.size, 2, 3), dtype=complex)
     jac[:, 0, 0] = 1.0
     jac[:, 1, 1] = 1.0
     jac[:, :, 2] = -g
     jac /= d[:, None, None]
-    cov_g = jac @ cov_t @ np.conj(np.swapaxes(jac, 1, 2))
-    plant = FrequencyResponse(w, g[:, :, None], ("z", "y"), ("u",), tb, cov_g)
-    return ClosedLoopFRF(cl, plant, excitation, sp.n_periods_used, sp.n_transient,
-                         sp.snr[:, 1:], sp)
+    cov_g = jac @ cl.covariance @ np.conj(np.swapaxes(jac, 1, 2))
+    return FrequencyResponse(cl.omega_rad_s, g[:, :, None], ("z", "y"), ("u",), cl.timebase, cov_g)
 
 
 def nine_block_frf(cl: ClosedLoopFRF, K: FrequencyResponse) -> FrequencyResponse:

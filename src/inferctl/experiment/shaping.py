@@ -34,10 +34,11 @@ from inferctl.errors import DataError
 from inferctl.experiment.bla import (
     BestLinearApproximation,
     bla_from_experiments,
+    check_realizations,
     random_phase_realizations,
 )
 from inferctl.experiment.datasets import ExperimentResult, Progress, run_experiment
-from inferctl.experiment.frf import ClosedLoopFRF
+from inferctl.experiment.frf import ClosedLoopFRF, plant_from_closed_loop
 from inferctl.experiment.multisine import Multisine
 from inferctl.experiment.protocol import Plant
 from inferctl.lti.frd import FrequencyResponse
@@ -205,13 +206,9 @@ def closed_loop_bla(results: Sequence[ExperimentResult]) -> ClosedLoopFRF:
     DataError
         For fewer than two realizations or differing grids.
     """
-    if len(results) < 2:
-        raise DataError(f"averaging realizations needs at least 2, got {len(results)}")
+    check_realizations(results)
     first = results[0].frf
     om = first.omega_rad_s
-    for r in results[1:]:
-        if r.frf.omega_rad_s.shape != om.shape or not np.allclose(r.frf.omega_rad_s, om):
-            raise DataError("realizations must share the frequency grid (same lines)")
     T = np.stack([r.frf.closed_loop.data[:, :, 0] for r in results])  # (M, F, 3)
     M = T.shape[0]
     t_mean = T.mean(axis=0)
@@ -228,15 +225,7 @@ def closed_loop_bla(results: Sequence[ExperimentResult]) -> ClosedLoopFRF:
     cov_t = cov_noise + excess
     cl0 = first.closed_loop
     cl = FrequencyResponse(om, t_mean[:, :, None], cl0.outputs, cl0.inputs, cl0.timebase, cov_t)
-    d = t_mean[:, 2]
-    g = t_mean[:, :2] / d[:, None]  # [Gz S; Gy S] / S, Sec. 2.2.3
-    jac = np.zeros((om.size, 2, 3), dtype=complex)
-    jac[:, 0, 0] = 1.0
-    jac[:, 1, 1] = 1.0
-    jac[:, :, 2] = -g
-    jac /= d[:, None, None]
-    cov_g = jac @ cov_t @ np.conj(np.swapaxes(jac, 1, 2))
-    plant = FrequencyResponse(om, g[:, :, None], ("z", "y"), ("u",), cl0.timebase, cov_g)
+    plant = plant_from_closed_loop(cl)
     n_used = int(sum(r.frf.n_periods_used for r in results))
     return replace(first, closed_loop=cl, plant=plant, n_periods_used=n_used)
 
