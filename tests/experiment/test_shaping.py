@@ -134,3 +134,22 @@ def test_shaping_brings_the_lightly_damped_resonance_back_to_the_linear_frf():
     assert err_before > 0.3          # measured 0.60: the distortion dominates the resonance
     assert err_after < 0.1           # measured 0.052
     assert err_after < err_before / 5
+
+
+def test_two_realization_covariance_is_full_rank_and_above_the_noise():
+    # the scatter of M = 2 realizations has rank 1; the average's covariance must stay a valid
+    # (positive definite) covariance that is at least the noise covariance (Loewner order)
+    cfg, plant, K = _loop()
+    ms = multisine_spec(cfg, plant.ts_s).design(5)
+    res = run_realizations(plant, K, ms, n_realizations=2, n_periods=14, n_transient=10,
+                           phase_seed=3, noise_seed=4)
+    cov = res.frf.closed_loop.covariance
+    noise = (res.results[0].frf.closed_loop.covariance
+             + res.results[1].frf.closed_loop.covariance) / 4  # mean over 2, divided by M = 2
+    scale = np.max(np.abs(cov), axis=(1, 2))[:, None]
+    assert np.all(np.linalg.eigvalsh(cov - noise) >= -1e-12 * scale)
+    assert np.all(np.linalg.eigvalsh(noise)[:, 0] > 0)
+    dev = np.stack([r.frf.closed_loop.data[:, :, 0] for r in res.results])
+    dev = dev - dev.mean(axis=0)
+    scatter = np.einsum("mfi,mfj->fij", dev, dev.conj()) / 2
+    assert np.max(np.linalg.matrix_rank(scatter, tol=1e-12 * scale[:, 0].max())) <= 1
