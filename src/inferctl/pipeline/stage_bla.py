@@ -37,12 +37,12 @@ from inferctl.lti.frd import FrequencyResponse
 from inferctl.pipeline.config import RunConfig
 from inferctl.pipeline.progress import fraction_progress
 from inferctl.pipeline.stage import Stage, StageInputs
-from inferctl.pipeline.stages import multisine_spec, seed_for
+from inferctl.pipeline.stages import identification_multisine, realization_periods, seed_for
 from inferctl.report.document import Section, Table
 from inferctl.report.plots import lines
 
 __all__ = ["BAND_HZ", "BLA", "DetectionStage", "bla_results", "bla_section", "bla_summary",
-           "compute_bla", "detect_and_shape", "detection_multisines", "detection_periods"]
+           "compute_bla", "detect_and_shape", "detection_multisines"]
 
 #: Frequency bands (Hz) of the summary: below the bracket, the bracket.
 BAND_HZ = {"below_100": (0.0, 100.0), "bracket_170_190": (170.0, 190.0)}
@@ -70,25 +70,14 @@ class DetectionStage:
     truth: FrequencyResponse | None
     ratio_max: float
 
+    @property
+    def excitation(self) -> ShapedMultisine | None:
+        """The excitation of the identification experiment: the shaped one, or ``None``.
 
-def detection_periods(cfg: RunConfig) -> tuple[int, int, int]:
-    """``(n_realizations, periods per detection realization, periods per identification one)``.
-
-    Parameters
-    ----------
-    cfg : RunConfig
-        Reads ``[experiment]``.
-
-    Returns
-    -------
-    tuple of int
-        Transient periods included in both period counts; the detection count is 0 when
-        there is no detection.
-    """
-    ex = cfg.section("experiment")
-    n_real = int(ex["n_realizations"])
-    n_det = round(float(ex["detection_duration_s"]) / ex["period_s"]) // n_real if n_real > 1 else 0
-    return n_real, n_det, round(ex["duration_s"] / ex["period_s"]) // n_real
+        ``None`` (the configured multisine) without detection or with the shaping off
+        (``ratio_max = 0``).
+        """
+        return self.shaped if self.ratio_max > 0 else None
 
 
 def detection_multisines(cfg: RunConfig, ts_s: float) -> list[Multisine]:
@@ -106,11 +95,11 @@ def detection_multisines(cfg: RunConfig, ts_s: float) -> list[Multisine]:
     list of Multisine
         One per realization (empty without detection).
     """
-    n_real, n_det, _ = detection_periods(cfg)
+    n_real, n_det, _ = realization_periods(cfg)
     if n_det <= 0:
         return []
-    base = multisine_spec(cfg, ts_s).design(seed_for(cfg, "id_phases"))
-    return realization_multisines(base, n_real, seed_for(cfg, "bla_phases"))
+    return realization_multisines(identification_multisine(cfg, ts_s), n_real,
+                                  seed_for(cfg, "bla_phases"))
 
 
 def detect_and_shape(cfg: RunConfig, plant: Plant, kexp: ExperimentalController, *,
@@ -138,11 +127,11 @@ def detect_and_shape(cfg: RunConfig, plant: Plant, kexp: ExperimentalController,
     """
     ex = cfg.section("experiment")
     rmax = float(ex["distortion_ratio_max"])
-    n_real, n_det, n_id = detection_periods(cfg)
+    n_real, n_det, n_id = realization_periods(cfg)
     if n_det <= 0:
         return DetectionStage(None, None, None, rmax)
     n_tr = int(ex["n_transient_periods"])
-    base = multisine_spec(cfg, plant.ts_s).design(seed_for(cfg, "id_phases"))
+    base = identification_multisine(cfg, plant.ts_s)
     meas = run_realizations(plant, kexp.K_discrete, base, n_realizations=n_real, n_periods=n_det,
                             n_transient=n_tr, phase_seed=seed_for(cfg, "bla_phases"),
                             noise_seed=seed_for(cfg, "bla_noise"), progress=progress)

@@ -36,10 +36,10 @@ def compute_experiment(inp: StageInputs) -> IdentificationExperiment:
     IdentificationExperiment
         FRFs with covariance, the BLA, the truth and the FEM model on the grid.
     """
-    p, det = inp.up["plant"], inp.up["bla"]
-    shaped = det.shaped if det.ratio_max > 0 else None
+    p = inp.up["plant"]
     return identification_experiment(inp.cfg, p.plant, inp.up["kexp"].kexp, fem=p.fem,
-                                     shaped=shaped, progress=fraction_progress(inp.progress))
+                                     shaped=inp.up["bla"].excitation,
+                                     progress=fraction_progress(inp.progress))
 
 
 def experiment_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:

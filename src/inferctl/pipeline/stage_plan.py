@@ -37,8 +37,15 @@ from inferctl.experiment.shaping import ShapedMultisine, realization_multisines
 from inferctl.pipeline.config import RunConfig
 from inferctl.pipeline.kexp_steps import kexp_params, kexp_stage
 from inferctl.pipeline.plan_kexp import kexp_record
-from inferctl.pipeline.stage_bla import detect_and_shape, detection_multisines, detection_periods
-from inferctl.pipeline.stages import engineer_model_stage, multisine_spec, seed_for, twin_params
+from inferctl.pipeline.stage_bla import detect_and_shape, detection_multisines
+from inferctl.pipeline.stages import (
+    engineer_model_stage,
+    identification_multisine,
+    multisine_spec,
+    realization_periods,
+    seed_for,
+    twin_params,
+)
 from inferctl.plant.twin import DigitalTwin
 from inferctl.report.export import SIGN_CONVENTION, export_controllers
 
@@ -90,7 +97,7 @@ def _signals(cfg: RunConfig, ts_s: float, shaped: ShapedMultisine | None, *, pil
     ex = cfg.section("experiment")
     spec = multisine_spec(cfg, ts_s)
     n_tr = int(ex["n_transient_periods"])
-    n_real, n_det, n_id = detection_periods(cfg)
+    n_real, n_det, n_id = realization_periods(cfg)
     n_val = int(cfg.data.get("validation", {}).get("n_periods", round(ex["duration_s"] / ex["period_s"])))
     val = validation_experiments(spec, seed_for(cfg, "validation"))
     tr2 = -(-n_tr // 2)
@@ -107,7 +114,7 @@ def _signals(cfg: RunConfig, ts_s: float, shaped: ShapedMultisine | None, *, pil
     if n_det > 0 and shaped is None:
         pending = (*ident_names, "new_noise")
     else:
-        base = spec.design(seed_for(cfg, "id_phases")) if shaped is None else shaped.multisine
+        base = identification_multisine(cfg, ts_s) if shaped is None else shaped.multisine
         for name, ms in zip(ident_names,
                             realization_multisines(base, n_real, seed_for(cfg, "id_realizations")),
                             strict=True):
@@ -124,7 +131,7 @@ def _signals(cfg: RunConfig, ts_s: float, shaped: ShapedMultisine | None, *, pil
 def _shaped_from_records(cfg: RunConfig, root: Path, kexp: ExperimentalController | None,
                          ts_s: float) -> ShapedMultisine | None:
     """Return the shaped identification excitation from the detection records, if all exist."""
-    n_real, n_det, _ = detection_periods(cfg)
+    n_real, n_det, _ = realization_periods(cfg)
     if kexp is None or n_det <= 0:
         return None
     recs = {}

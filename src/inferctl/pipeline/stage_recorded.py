@@ -34,14 +34,12 @@ import numpy as np
 from inferctl.design.kexp import ExperimentalController
 from inferctl.design.margins import Margins, loop_frd, margins_from_frd, margins_from_model
 from inferctl.experiment.protocol import Plant
-from inferctl.experiment.shaping import ShapedMultisine
 from inferctl.lti.frd import FrequencyResponse
 from inferctl.pipeline.config import RunConfig
-from inferctl.pipeline.kexp_steps import KexpStage
 from inferctl.pipeline.progress import fraction_progress
 from inferctl.pipeline.stage import Stage, StageInputs
 from inferctl.pipeline.stage_recorded_control import model_stages
-from inferctl.pipeline.stage_recorded_kexp import GivenKexp, check_loop_controller, external_kexp_stage
+from inferctl.pipeline.stage_recorded_kexp import check_loop_controller, external_kexp_stage
 from inferctl.pipeline.stage_recorded_report import (
     recorded_experiment_section,
     recorded_margins_section,
@@ -156,19 +154,6 @@ def _periodicity_figure(plant: Plant) -> dict[str, Any]:
     return {n: {ch: c.periodicity[ch] for ch in ("u", "y", "z")} for n, c in checks.items()}
 
 
-def _experiment(cfg: RunConfig, plant: Plant, kx: KexpStage | GivenKexp, fem: EngineerModel,
-                shaped: ShapedMultisine | None, progress: Any) -> IdentificationExperiment:
-    """Run the identification experiment on any plant (same signals, periods, seeds), no truth.
-
-    The records of the identification experiment must have been made with the run's ``K_exp``
-    (:func:`~inferctl.pipeline.stage_recorded_kexp.check_loop_controller`).
-    """
-    check_loop_controller(plant, kx.kexp.K_discrete,
-                          n_transient=int(cfg.section("experiment")["n_transient_periods"]))
-    return identification_experiment(cfg, plant, kx.kexp, fem=fem, shaped=shaped,
-                                     progress=progress)
-
-
 def _experiment_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
     exp: IdentificationExperiment = out["experiment"]
     assert exp.fem_frf is not None  # the recorded experiment is always given the FEM model
@@ -231,10 +216,17 @@ def _plant_stage(base: Stage, plant: Plant) -> Stage:
 
 
 def _experiment_compute(inp: StageInputs) -> IdentificationExperiment:
+    """Run the identification experiment on any plant (same signals, periods, seeds), no truth.
+
+    The records of the identification experiment must have been made with the run's ``K_exp``
+    (:func:`~inferctl.pipeline.stage_recorded_kexp.check_loop_controller`).
+    """
     p: ExternalPlantStage = inp.up["plant"]
-    det = inp.up["bla"]
-    return _experiment(inp.cfg, p.plant, inp.up["kexp"], p.fem,
-                       det.shaped if det.ratio_max > 0 else None, fraction_progress(inp.progress))
+    check_loop_controller(p.plant, inp.up["kexp"].kexp.K_discrete,
+                          n_transient=int(inp.cfg.section("experiment")["n_transient_periods"]))
+    return identification_experiment(inp.cfg, p.plant, inp.up["kexp"].kexp, fem=p.fem,
+                                     shaped=inp.up["bla"].excitation,
+                                     progress=fraction_progress(inp.progress))
 
 
 def _validation_compute(inp: StageInputs) -> ValidationStage:

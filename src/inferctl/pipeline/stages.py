@@ -37,7 +37,9 @@ __all__ = [
     "engineer_model_stage",
     "frf_accuracy",
     "identification_experiment",
+    "identification_multisine",
     "multisine_spec",
+    "realization_periods",
     "seed_for",
     "truth_grid_rad_s",
     "twin_params",
@@ -258,6 +260,44 @@ class IdentificationExperiment:
     shaped: ShapedMultisine | None = None
 
 
+def identification_multisine(cfg: RunConfig, ts_s: float) -> Multisine:
+    """Return the configured identification multisine before any shaping (Sec. 2.2.3).
+
+    Parameters
+    ----------
+    cfg : RunConfig
+        Reads ``[experiment]`` and the seed.
+    ts_s : float
+        Sampling time of the plant (s).
+
+    Returns
+    -------
+    Multisine
+        Realization 0 of the detection and, unshaped, of the identification experiment.
+    """
+    return multisine_spec(cfg, ts_s).design(seed_for(cfg, "id_phases"))
+
+
+def realization_periods(cfg: RunConfig) -> tuple[int, int, int]:
+    """Return ``(n_realizations, periods per detection realization, per identification one)``.
+
+    Parameters
+    ----------
+    cfg : RunConfig
+        Reads ``[experiment]``.
+
+    Returns
+    -------
+    tuple of int
+        Transient periods included in both period counts; the detection count is 0 when
+        there is no detection (``detection_duration_s = 0`` or one realization).
+    """
+    ex = cfg.section("experiment")
+    n_real = int(ex["n_realizations"])
+    n_det = round(float(ex["detection_duration_s"]) / ex["period_s"]) // n_real if n_real > 1 else 0
+    return n_real, n_det, round(ex["duration_s"] / ex["period_s"]) // n_real
+
+
 def identification_experiment(cfg: RunConfig, twin: Plant, kexp: ExperimentalController, *,
                               fem: EngineerModel | None = None,
                               shaped: ShapedMultisine | None = None,
@@ -291,13 +331,12 @@ def identification_experiment(cfg: RunConfig, twin: Plant, kexp: ExperimentalCon
         FRFs, BLA, truth (``None`` without one), SNR and accuracy.
     """
     ex = cfg.section("experiment")
-    ms = (multisine_spec(cfg, twin.ts_s).design(seed_for(cfg, "id_phases")) if shaped is None
-          else shaped.multisine)
-    n_real = int(ex["n_realizations"])
+    ms = identification_multisine(cfg, twin.ts_s) if shaped is None else shaped.multisine
+    n_real, _, n_per_real = realization_periods(cfg)
     n_periods = round(ex["duration_s"] / ex["period_s"])
     n_tr = int(ex["n_transient_periods"])
     meas = run_realizations(twin, kexp.K_discrete, ms, n_realizations=n_real,
-                            n_periods=n_periods // n_real, n_transient=n_tr,
+                            n_periods=n_per_real, n_transient=n_tr,
                             phase_seed=seed_for(cfg, "id_realizations"),
                             noise_seed=seed_for(cfg, "id_noise"), progress=progress)
     rec = meas.results[0].record
