@@ -19,49 +19,112 @@ each subpackage lists its own in ``__all__``:
   :func:`control_relevant_factors`, :func:`fit_control_relevant`, :func:`select_order`;
 - norms and robustness: :func:`hinf_norm`, :func:`linf_norm`, :func:`ncf_margin`, :func:`h2syn`,
   :func:`mixed_sensitivity_plant`;
-- the main job: :func:`load_config`, :func:`run_pipeline`.
+- the main job: :func:`load_config`, :func:`run_pipeline`;
+- thread policy (one BLAS thread per process unless the user chose otherwise):
+  :func:`apply_thread_policy`, :func:`blas_threads`, :class:`ThreadPolicy`.
+
+The names are loaded on first use (PEP 562 ``__getattr__``), so ``import inferctl`` and the
+``inferctl --help`` command do not load numpy, scipy or python-control.
 """
 
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
 from inferctl._version import __version__
-from inferctl.design import (
-    J4,
-    J9,
-    Weights,
-    best_achievable,
-    dc_prefilter,
-    design_kexp,
-    design_nominal,
-    four_block_plant,
-    nine_block_plant,
-)
-from inferctl.design.h2syn import H2SynthesisResult, h2syn
-from inferctl.design.hinfsyn import hinfsyn
-from inferctl.design.margins import margins
-from inferctl.design.mixed_sensitivity import mixed_sensitivity_plant
-from inferctl.design.ncf_margin import NcfMargin, ncf_margin
-from inferctl.errors import (
-    AssumptionError,
-    ConvergenceError,
-    DataError,
-    InferctlError,
-    ShapeError,
-)
-from inferctl.experiment import RecordedPlant, design_multisine, load_record, run_experiment, save_record
-from inferctl.identify import (
-    CRFit,
-    FitOptions,
-    IdentificationOptions,
-    control_relevant_factors,
-    fit_control_relevant,
-    identify_control_relevant,
-    select_order,
-)
-from inferctl.lti.frd import FrequencyResponse
-from inferctl.lti.genplant import GeneralizedPlant
-from inferctl.lti.lft import lft_lower
-from inferctl.lti.norms import hinf_norm, linf_norm
-from inferctl.pipeline import RunConfig, load_config, run_pipeline
-from inferctl.plant import DigitalTwin, TwinParams
+
+if TYPE_CHECKING:
+    from inferctl._threads import ThreadPolicy, apply_thread_policy, blas_threads
+    from inferctl.design import (
+        J4,
+        J9,
+        Weights,
+        best_achievable,
+        dc_prefilter,
+        design_kexp,
+        design_nominal,
+        four_block_plant,
+        nine_block_plant,
+    )
+    from inferctl.design.h2syn import H2SynthesisResult, h2syn
+    from inferctl.design.hinfsyn import hinfsyn
+    from inferctl.design.margins import margins
+    from inferctl.design.mixed_sensitivity import mixed_sensitivity_plant
+    from inferctl.design.ncf_margin import NcfMargin, ncf_margin
+    from inferctl.errors import (
+        AssumptionError,
+        ConvergenceError,
+        DataError,
+        InferctlError,
+        ShapeError,
+    )
+    from inferctl.experiment import RecordedPlant, design_multisine, load_record, run_experiment, save_record
+    from inferctl.identify import (
+        CRFit,
+        FitOptions,
+        IdentificationOptions,
+        control_relevant_factors,
+        fit_control_relevant,
+        identify_control_relevant,
+        select_order,
+    )
+    from inferctl.lti.frd import FrequencyResponse
+    from inferctl.lti.genplant import GeneralizedPlant
+    from inferctl.lti.lft import lft_lower
+    from inferctl.lti.norms import hinf_norm, linf_norm
+    from inferctl.pipeline import RunConfig, load_config, run_pipeline
+    from inferctl.plant import DigitalTwin, TwinParams
+
+#: Public name -> the module that defines it (imported on first access).
+_LAZY: dict[str, str] = {
+    "AssumptionError": "inferctl.errors",
+    "CRFit": "inferctl.identify",
+    "ConvergenceError": "inferctl.errors",
+    "DataError": "inferctl.errors",
+    "DigitalTwin": "inferctl.plant",
+    "FitOptions": "inferctl.identify",
+    "FrequencyResponse": "inferctl.lti.frd",
+    "GeneralizedPlant": "inferctl.lti.genplant",
+    "H2SynthesisResult": "inferctl.design.h2syn",
+    "IdentificationOptions": "inferctl.identify",
+    "InferctlError": "inferctl.errors",
+    "J4": "inferctl.design",
+    "J9": "inferctl.design",
+    "NcfMargin": "inferctl.design.ncf_margin",
+    "RecordedPlant": "inferctl.experiment",
+    "RunConfig": "inferctl.pipeline",
+    "ShapeError": "inferctl.errors",
+    "ThreadPolicy": "inferctl._threads",
+    "TwinParams": "inferctl.plant",
+    "Weights": "inferctl.design",
+    "apply_thread_policy": "inferctl._threads",
+    "best_achievable": "inferctl.design",
+    "blas_threads": "inferctl._threads",
+    "control_relevant_factors": "inferctl.identify",
+    "dc_prefilter": "inferctl.design",
+    "design_kexp": "inferctl.design",
+    "design_multisine": "inferctl.experiment",
+    "design_nominal": "inferctl.design",
+    "fit_control_relevant": "inferctl.identify",
+    "four_block_plant": "inferctl.design",
+    "h2syn": "inferctl.design.h2syn",
+    "hinf_norm": "inferctl.lti.norms",
+    "hinfsyn": "inferctl.design.hinfsyn",
+    "identify_control_relevant": "inferctl.identify",
+    "lft_lower": "inferctl.lti.lft",
+    "linf_norm": "inferctl.lti.norms",
+    "load_config": "inferctl.pipeline",
+    "load_record": "inferctl.experiment",
+    "margins": "inferctl.design.margins",
+    "mixed_sensitivity_plant": "inferctl.design.mixed_sensitivity",
+    "ncf_margin": "inferctl.design.ncf_margin",
+    "nine_block_plant": "inferctl.design",
+    "run_experiment": "inferctl.experiment",
+    "run_pipeline": "inferctl.pipeline",
+    "save_record": "inferctl.experiment",
+    "select_order": "inferctl.identify",
+}
 
 __all__ = [
     "J4",
@@ -81,10 +144,13 @@ __all__ = [
     "RecordedPlant",
     "RunConfig",
     "ShapeError",
+    "ThreadPolicy",
     "TwinParams",
     "Weights",
     "__version__",
+    "apply_thread_policy",
     "best_achievable",
+    "blas_threads",
     "control_relevant_factors",
     "dc_prefilter",
     "design_kexp",
@@ -109,3 +175,17 @@ __all__ = [
     "save_record",
     "select_order",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    """Import a public name's module on first access (PEP 562)."""
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'inferctl' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

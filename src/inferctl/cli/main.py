@@ -3,32 +3,32 @@
 Frequencies on the command line and in the configuration are in Hz.  A user's mistake never
 shows a traceback: every failure is one line ``inferctl CMD: error: ...`` and an exit code
 from :data:`EXIT_CODES` (``--debug`` shows the traceback).
+
+Start-up: the parser and every ``--help`` use only the standard library and
+:mod:`inferctl.cli._help_data` (a checked snapshot of the stage graph), so they answer in a
+fraction of a second; a command imports the numerical stack (numpy, scipy, python-control,
+numba, matplotlib, dask) only when it runs, inside its handler.  Before that, :func:`main`
+applies the thread policy (:mod:`inferctl._threads`: one BLAS thread per process unless the
+user chose otherwise), so the BLAS libraries load with it.
 """
+
+# The handlers import the numerical stack inside their bodies: that is the point (lazy start-up).
+# ruff: noqa: PLC0415
 
 from __future__ import annotations
 
 import argparse
 import math
 import sys
+import time
 import traceback
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-import tomli_w
-
+from inferctl._threads import ThreadPolicy, apply_thread_policy, parse_thread_count
 from inferctl._version import __version__
-from inferctl.errors import InferctlError
-from inferctl.pipeline.config import ConfigError, default_config_text, load_config
-from inferctl.pipeline.config_schema import PLANT_KINDS
-from inferctl.pipeline.graph import stage_names, stage_table_text
-from inferctl.pipeline.outputs import OutputError, output_lock, prepare_output_dir, read_json
-from inferctl.pipeline.run import RunInterrupted, run_pipeline
-from inferctl.pipeline.stage_plan import plan_experiments, simulate_all, simulate_plan
-from inferctl.pipeline.stages import build_twin, engineer_model_stage
-from inferctl.pipeline.store import DEFAULT_CACHE_MAX_MB, cache_size_bytes, prune_cache
-from inferctl.pipeline.sweep import SweepOptions, run_sweep
-from inferctl.pipeline.sweep_spec import load_sweep
+from inferctl.cli._help_data import DEFAULT_CACHE_MAX_MB, PLANT_KINDS, STAGE_NAMES, STAGE_TABLE_TEXT
 
 __all__ = ["EXIT_CODES", "main"]
 
@@ -61,9 +61,10 @@ Run 'inferctl <command> --help' for the options of each command.
 """
 
 _RUN_HELP = f"""\
-Run the method end to end on the digital twin (thesis Ch. 2-5), stage by stage:
+Run the method end to end on the digital twin or on recorded data (thesis Ch. 2-7),
+stage by stage:
 
-{stage_table_text()}
+{STAGE_TABLE_TEXT}
 
 Stage results are cached in OUT/cache keyed by their inputs, so a changed weight recomputes
 only what depends on it ('--stages' lists the graph, '--until STAGE' stops after a stage).
@@ -72,6 +73,10 @@ OUT/manifest.json (run id and SHA-256 of each file) as one unit: they are staged
 together, so OUT holds either the previous complete output or the new one.  OUT is locked while
 a run uses it.  Default OUT: ./out (of the current folder); 'bash scripts/run' uses the
 repository's out/ unless --out is given.
+
+BLAS threads: one per process by default (the method's dense problems are small; on a busy
+machine threaded BLAS makes them many times slower).  OMP_NUM_THREADS, OPENBLAS_NUM_THREADS
+or MKL_NUM_THREADS, if set, are respected; --blas-threads N overrides both.
 """
 
 
@@ -90,16 +95,33 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--debug", action="store_true", help="show the full traceback of an error")
 
 
+def _thread_count(text: str) -> int:
+    try:
+        return parse_thread_count(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from exc
+
+
+def _threads_option(p: argparse.ArgumentParser, default: Any = argparse.SUPPRESS) -> None:
+    # SUPPRESS in the commands: 'inferctl --blas-threads 2 run' is not overwritten by run's default
+    p.add_argument("--blas-threads", type=_thread_count, default=default, metavar="N",
+                   help="BLAS/OpenMP threads per process (default: 1, unless OMP_NUM_THREADS, "
+                        "OPENBLAS_NUM_THREADS or MKL_NUM_THREADS is set, which is then respected); "
+                        "more threads make the method's small dense solves slower on a busy machine")
+
+
 def _build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="inferctl", description=_DESCRIPTION, epilog=_EXIT_TEXT,
                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--version", action="store_true", help="print the version and exit")
     _common(parser)
+    _threads_option(parser, default=None)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
 
     run = sub.add_parser("run", help="run the whole method on the twin and write the report",
                          **_help(parser, description=_RUN_HELP))
     _common(run)
+    _threads_option(run)
     run.add_argument("--out", type=Path, default=Path("out"),
                      help="output folder for report.html, results.json and the cache (default: ./out)")
     run.add_argument("--config", type=Path, default=None,
@@ -117,9 +139,9 @@ def _build_parser() -> argparse.ArgumentParser:
     run.add_argument("--cache-max-mb", default=str(DEFAULT_CACHE_MAX_MB), metavar="MB",
                      help="size cap of OUT/cache: least recently used entries beyond it are removed "
                           f"after the run (default {DEFAULT_CACHE_MAX_MB:g}; 0 keeps only this run's)")
-    run.add_argument("--until", choices=stage_names(), default=None, metavar="STAGE",
+    run.add_argument("--until", choices=STAGE_NAMES, default=None, metavar="STAGE",
                      help="stop after this stage; results and report hold the stages run "
-                          f"(one of: {', '.join(stage_names())})")
+                          f"(one of: {', '.join(STAGE_NAMES)})")
     run.add_argument("--stages", action="store_true",
                      help="list the stages (name, thesis reference, what each needs) and exit")
     run.add_argument("--quiet", action="store_true", help="no progress output")
@@ -149,11 +171,13 @@ def _build_parser() -> argparse.ArgumentParser:
                 "engineer's FEM model, and the twin's main parameters."))
     _common(twin)
     twin.add_argument("--config", type=Path, default=None, help="configuration file")
+    _threads_option(twin)
 
     cache = sub.add_parser(
         "cache", help="show the size of the stage cache or prune it",
         **_help(parser, description="OUT/cache holds one pickle per stage and configuration (about "
-                "40 MB for the default run). 'inferctl cache prune' removes every entry the last "
+                "11 MB for the default run: 10.7 MB in 9 entries, measured on 2026-12-22). "
+                "'inferctl cache prune' removes every entry the last "
                 "run of OUT did not use (or, with --max-mb, the least recently used beyond the cap)."))
     _common(cache)
     cache.add_argument("action", choices=("info", "prune"), help="info: print the size; prune: remove")
@@ -180,16 +204,22 @@ def _add_sweep_parser(sub: Any, parser: argparse.ArgumentParser) -> None:
     sw.add_argument("--workers", type=int, default=2, help="workers of the local cluster")
     sw.add_argument("--no-resume", action="store_true", help="rerun finished variants")
     sw.add_argument("--retry-failed", action="store_true", help="rerun variants that failed")
-    sw.add_argument("--until", choices=stage_names(), default=None, metavar="STAGE",
+    sw.add_argument("--until", choices=STAGE_NAMES, default=None, metavar="STAGE",
                     help="last stage of every variant")
-    sw.add_argument("--quiet", action="store_true", help="no progress bar")
+    sw.add_argument("--quiet", action="store_true",
+                    help="no progress (a bar on a terminal, timestamped lines otherwise)")
+    _threads_option(sw)
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
+    from inferctl.pipeline.sweep import SweepOptions, run_sweep
+    from inferctl.pipeline.sweep_spec import load_sweep
+
     spec = load_sweep(args.sweep_file)
     res = run_sweep(spec, args.out, SweepOptions(
         scheduler=args.scheduler, n_workers=args.workers, resume=not args.no_resume,
-        retry_failed=args.retry_failed, until=args.until, progress=not args.quiet))
+        retry_failed=args.retry_failed, until=args.until, progress=not args.quiet,
+        blas_threads=getattr(args, "blas_threads", None)))
     n_bad = sum(r.get("status") != "ok" for r in res.rows)
     sys.stdout.write(f"variants: {len(res.rows)} ({len(res.skipped)} skipped as finished, "
                      f"{n_bad} failed)\nsummary: {res.csv_path}\n         {res.parquet_path}\n"
@@ -220,9 +250,14 @@ def _add_plan_parser(sub: Any, parser: argparse.ArgumentParser) -> None:
                       help="dry run without a target: let the digital twin play the pilot, or "
                            "every experiment (planning again as the pilot and detection records "
                            "arrive) and write the records")
+    _threads_option(plan)
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
+    from inferctl.pipeline.config import load_config
+    from inferctl.pipeline.stage_plan import plan_experiments, simulate_all, simulate_plan
+    from inferctl.pipeline.stages import build_twin
+
     cfg = load_config(args.config, overrides=_run_overrides(args))
     plan = plan_experiments(cfg, args.out, u_resolution_a=args.u_resolution)
     if args.simulate == "pilot":
@@ -238,6 +273,10 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
 
 def _cmd_config(args: argparse.Namespace) -> int:
+    import tomli_w
+
+    from inferctl.pipeline.config import ConfigError, default_config_text, load_config
+
     if args.check is not None:
         try:
             cfg = load_config(args.check)
@@ -257,6 +296,9 @@ def _cmd_config(args: argparse.Namespace) -> int:
 
 
 def _cmd_twin(args: argparse.Namespace) -> int:
+    from inferctl.pipeline.config import load_config
+    from inferctl.pipeline.stages import build_twin, engineer_model_stage
+
     cfg = load_config(args.config)
     twin = build_twin(cfg)
     fem = engineer_model_stage(cfg)
@@ -269,6 +311,8 @@ def _cmd_twin(args: argparse.Namespace) -> int:
 
 
 def _int_option(text: str, name: str, key: str) -> int:
+    from inferctl.pipeline.config import ConfigError
+
     try:
         return int(text, 10)
     except ValueError as exc:
@@ -276,6 +320,8 @@ def _int_option(text: str, name: str, key: str) -> int:
 
 
 def _float_option(text: str, name: str, key: str, *, allow_zero: bool = False) -> float:
+    from inferctl.pipeline.config import ConfigError
+
     try:
         val = float(text)
     except ValueError as exc:
@@ -300,6 +346,8 @@ def _run_overrides(args: argparse.Namespace) -> dict[str, Any]:
 
 def _plant_overrides(args: argparse.Namespace) -> dict[str, Any]:
     """``[plant]`` from ``--plant`` and ``--data`` (a folder relative to the current one)."""
+    from inferctl.pipeline.config import ConfigError
+
     if args.data is not None and args.plant == "twin":
         raise ConfigError([(f"--data {args.data}: recorded data is for --plant recorded; fix: "
                             "drop --data, or use --plant recorded")])
@@ -313,8 +361,22 @@ def _plant_overrides(args: argparse.Namespace) -> dict[str, Any]:
 
 def _cmd_run(args: argparse.Namespace) -> int:
     if args.stages:
+        from inferctl.pipeline.graph import stage_table_text
+
         sys.stdout.write("stages of 'inferctl run', in order:\n" + stage_table_text() + "\n")
         return 0
+    from inferctl.pipeline.progress import log_line
+
+    t0 = time.perf_counter()
+    if not args.quiet:  # the first progress line, before the seconds of importing the stack
+        log_line(f"startup: loading numpy, scipy, python-control, numba "
+                 f"({_policy_text(args)})")
+    from inferctl.pipeline.config import load_config
+    from inferctl.pipeline.outputs import prepare_output_dir
+    from inferctl.pipeline.run import run_pipeline
+
+    if not args.quiet:
+        log_line(f"startup: done in {time.perf_counter() - t0:.1f} s")
     cap = _float_option(args.cache_max_mb, "--cache-max-mb", "the cache size cap", allow_zero=True)
     cfg = load_config(args.config, overrides={**_run_overrides(args), **_plant_overrides(args)})
     for w in cfg.warnings:
@@ -328,6 +390,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_cache(args: argparse.Namespace) -> int:
+    from inferctl.pipeline.outputs import output_lock, prepare_output_dir, read_json
+    from inferctl.pipeline.store import cache_size_bytes, prune_cache
+
     root = Path(args.out) / "cache"
     if args.action == "info":
         n = len(list(root.glob("*.pkl"))) if root.is_dir() else 0
@@ -384,6 +449,23 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command is None:
         parser.print_help()
         return 2
+    # before any BLAS library is loaded: the libraries and the sweep's workers start with it
+    args.thread_policy = apply_thread_policy(getattr(args, "blas_threads", None))
+    return _dispatch(args)
+
+
+def _policy_text(args: argparse.Namespace) -> str:
+    policy: ThreadPolicy | None = getattr(args, "thread_policy", None)
+    return policy.describe() if policy is not None else "BLAS threads: not set by inferctl"
+
+
+def _dispatch(args: argparse.Namespace) -> int:
+    """Run the command's handler; map every failure to one line and an exit code."""
+    from inferctl.errors import InferctlError
+    from inferctl.pipeline.config import ConfigError
+    from inferctl.pipeline.outputs import OutputError
+    from inferctl.pipeline.run import RunInterrupted
+
     try:
         return _HANDLERS[args.command](args)
     except ConfigError as exc:
@@ -401,7 +483,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     except Exception as exc:  # noqa: BLE001 - the last line of defence: one line, not a traceback
         return _fail(args, exc, 70, f"internal error: {type(exc).__name__}: {exc} (a bug; rerun with "
                      "--debug for the traceback and report it)")
-
 
 if __name__ == "__main__":
     raise SystemExit(main())

@@ -3,7 +3,11 @@
 On a terminal: a rich progress bar per stage.  Otherwise (a log file, CI): plain timestamped
 lines on stderr, one when a stage starts, at most one per 10 % of progress (and per 30 s), and
 one when it ends (``done in 12.3 s``, ``cached``, ``interrupted`` or ``failed``).  A stage
-that raised or was interrupted is never shown complete.
+that raised or was interrupted is never shown complete.  :func:`log_line` writes one such line
+(the CLI's ``startup:`` lines before the numerical stack is loaded); :class:`CountProgress`
+reports a count of finished items (the sweep's variants) the same two ways.
+
+:mod:`rich` is imported only when a bar is shown, so this module is cheap to import.
 """
 
 from __future__ import annotations
@@ -13,12 +17,12 @@ import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
-from typing import Any, TextIO
+from typing import TYPE_CHECKING, Any, TextIO
 
-from rich.console import Console
-from rich.progress import BarColumn, Progress, TaskProgressColumn, TextColumn, TimeElapsedColumn
+if TYPE_CHECKING:
+    from rich.progress import Progress
 
-__all__ = ["ProgressCallback", "Reporter", "fraction_progress"]
+__all__ = ["CountProgress", "ProgressCallback", "Reporter", "fraction_progress", "log_line"]
 
 #: Callback a long computation calls with ``(done, total)``.
 ProgressCallback = Callable[[float, float], None]
@@ -51,6 +55,26 @@ def fraction_progress(update: ProgressCallback) -> Callable[..., None]:
 
 def _stamp() -> str:
     return time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
+
+
+def _is_terminal(stream: TextIO) -> bool:
+    isatty = getattr(stream, "isatty", None)
+    return bool(callable(isatty) and isatty())
+
+
+def log_line(text: str, stream: TextIO | None = None) -> None:
+    """Write one timestamped progress line (``2026-01-01T12:00:00Z  text``) and flush it.
+
+    Parameters
+    ----------
+    text : str
+        The line, without the time stamp.
+    stream : file, optional
+        Where to write (default ``sys.stderr``).
+    """
+    out = stream if stream is not None else sys.stderr
+    out.write(f"{_stamp()}  {text}\n")
+    out.flush()
 
 
 @dataclass
@@ -90,13 +114,11 @@ class Reporter:
     def _use_plain(self) -> bool:
         if self.plain is not None:
             return self.plain
-        isatty = getattr(self._out(), "isatty", None)
-        return not (callable(isatty) and isatty())
+        return not _is_terminal(self._out())
 
     def _line(self, text: str) -> None:
         if self.enabled:
-            self._out().write(f"{_stamp()}  {text}\n")
-            self._out().flush()
+            log_line(text, self._out())
 
     @contextmanager
     def session(self) -> Iterator[Reporter]:
@@ -110,6 +132,15 @@ class Reporter:
         if not self.enabled or self._use_plain():
             yield self
             return
+        from rich.console import Console  # noqa: PLC0415 - rich only when a bar is shown
+        from rich.progress import (  # noqa: PLC0415
+            BarColumn,
+            Progress,
+            TaskProgressColumn,
+            TextColumn,
+            TimeElapsedColumn,
+        )
+
         self._progress = Progress(
             TextColumn("[bold]{task.description:<48}"),
             BarColumn(),
@@ -193,3 +224,90 @@ class Reporter:
             else:
                 tail = {"computed": f"done in {dt:.1f} s", "cached": f"cached (loaded in {dt:.1f} s)"}
                 self._line(f"{name}: {tail.get(outcome, outcome)}")
+
+
+@dataclass
+class CountProgress:
+    """Progress over a count of finished items: a bar on a terminal, timestamped lines otherwise.
+
+    Off a terminal one line per finished item (``sweep NAME: 3/8 done (variant v2: ok)``),
+    after a first line with the total.  Use as a context manager.
+
+    Parameters
+    ----------
+    label : str
+        Name shown on the bar or at the start of each line.
+    total : int
+        Number of items.
+    completed : int
+        Items already finished (e.g. skipped as done by an earlier run).
+    enabled : bool
+        Report at all.
+    stream : file, optional
+        Where to report (default ``sys.stderr``).
+    plain : bool, optional
+        Force lines (``True``) or a bar (``False``); default: a bar on a terminal.
+    """
+
+    label: str
+    total: int
+    completed: int = 0
+    enabled: bool = True
+    stream: TextIO | None = None
+    plain: bool | None = None
+    _progress: Progress | None = None
+    _task: Any = None
+    _t0: float = 0.0
+
+    def _out(self) -> TextIO:
+        return self.stream if self.stream is not None else sys.stderr
+
+    def __enter__(self) -> CountProgress:
+        self._t0 = time.perf_counter()
+        if not self.enabled:
+            return self
+        if self.plain is False or (self.plain is None and _is_terminal(self._out())):
+            from rich.console import Console  # noqa: PLC0415 - rich only when a bar is shown
+            from rich.progress import (  # noqa: PLC0415
+                BarColumn,
+                MofNCompleteColumn,
+                Progress,
+                TextColumn,
+                TimeElapsedColumn,
+            )
+
+            self._progress = Progress(TextColumn("{task.description}"), BarColumn(),
+                                      MofNCompleteColumn(), TimeElapsedColumn(),
+                                      console=Console(file=self._out()))
+            self._progress.__enter__()
+            self._task = self._progress.add_task(self.label, total=self.total,
+                                                 completed=self.completed)
+        else:
+            log_line(f"{self.label}: started, {self.completed}/{self.total} already done", self._out())
+        return self
+
+    def advance(self, note: str = "") -> None:
+        """Count one more finished item.
+
+        Parameters
+        ----------
+        note : str
+            Shown on its line off a terminal (e.g. ``"variant v2: ok"``).
+        """
+        self.completed += 1
+        if not self.enabled:
+            return
+        if self._progress is not None:
+            self._progress.advance(self._task)
+        else:
+            tail = f" ({note})" if note else ""
+            log_line(f"{self.label}: {self.completed}/{self.total} done{tail}", self._out())
+
+    def __exit__(self, *exc: object) -> None:
+        if self._progress is not None:
+            self._progress.__exit__(None, None, None)
+            self._progress = None
+        elif self.enabled:
+            dt = time.perf_counter() - self._t0
+            state = "done" if exc[0] is None else "stopped"
+            log_line(f"{self.label}: {state} in {dt:.1f} s ({self.completed}/{self.total})", self._out())

@@ -25,20 +25,22 @@ from typing import Any
 
 import dask
 from dask.distributed import Client, LocalCluster, as_completed
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from distributed.diagnostics.plugin import WorkerPlugin
 
 from inferctl._io import atomic_write_json
+from inferctl._threads import ThreadPolicy, apply_thread_policy, resolve_thread_policy
 from inferctl.pipeline.config import load_config
+from inferctl.pipeline.progress import CountProgress
 from inferctl.pipeline.run import run_pipeline
 from inferctl.pipeline.sweep_report import write_summary
 from inferctl.pipeline.sweep_spec import SweepSpec, Variant, nested_overrides
 
-__all__ = ["SweepOptions", "SweepResult", "run_sweep", "run_variant", "summary_row"]
+__all__ = ["SweepOptions", "SweepResult", "ThreadPolicyPlugin", "run_sweep", "run_variant",
+           "summary_row", "worker_env"]
 
 _STATUS = "variant.json"
-#: Environment of the local workers: one BLAS thread each (the workers are the parallelism).
-_WORKER_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
-               "MPLBACKEND": "Agg"}
+#: Environment of the local workers besides the thread policy's variables.
+_WORKER_ENV = {"MPLBACKEND": "Agg"}
 #: Dask settings of the local workers, measured with ``benchmarks/bench_sweep.py`` (two 300 s
 #: variants on two cores: 37 s and 28 s a variant on default workers, 28.5 s and 22.6 s with
 #: these, 27.0 s and 21.5 s as two plain processes).  Distributed's default worker environment
@@ -46,8 +48,7 @@ _WORKER_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THR
 #: large numpy temporary becomes a fresh mmap with zeroed pages; its statistical profiler
 #: (every 10 ms) and the 100 ms monitors take the GIL from the variant's thread.  The variants
 #: are long CPU-bound tasks: none of these is needed.
-_WORKER_CONFIG = {"distributed.nanny.pre-spawn-environ": dict(_WORKER_ENV),
-                  "distributed.worker.profile.enabled": False,
+_WORKER_CONFIG = {"distributed.worker.profile.enabled": False,
                   "distributed.worker.profile.interval": "1000s",
                   "distributed.worker.profile.cycle": "2000s",
                   "distributed.admin.system-monitor.interval": "10s",
@@ -74,7 +75,10 @@ class SweepOptions:
     until : str or None
         Last stage of every variant's pipeline.
     progress : bool
-        Progress bar over the variants on stderr.
+        Progress over the variants on stderr (a bar on a terminal, timestamped lines otherwise).
+    blas_threads : int or None
+        BLAS/OpenMP threads per worker; ``None``: the thread policy (the user's
+        ``OMP_NUM_THREADS``/``OPENBLAS_NUM_THREADS``/``MKL_NUM_THREADS`` if set, else 1).
     """
 
     scheduler: str | None = None
@@ -84,6 +88,50 @@ class SweepOptions:
     use_cache: bool = True
     until: str | None = None
     progress: bool = True
+    blas_threads: int | None = None
+
+
+class ThreadPolicyPlugin(WorkerPlugin):
+    """Apply the thread policy in every worker process when it joins (any cluster).
+
+    Parameters
+    ----------
+    threads : int or None
+        An explicit count; ``None`` resolves the policy in the worker's own environment (its
+        ``OMP_NUM_THREADS`` etc. if set, else one thread).
+    """
+
+    name = "inferctl-thread-policy"
+
+    def __init__(self, threads: int | None = None) -> None:
+        self.threads = threads
+
+    def setup(self, worker: Any) -> None:
+        """Limit the worker's BLAS/OpenMP pools (threadpoolctl) and set its environment.
+
+        Parameters
+        ----------
+        worker : distributed.Worker
+            The worker (unused).
+        """
+        apply_thread_policy(self.threads)
+
+
+def worker_env(policy: ThreadPolicy) -> dict[str, str]:
+    """Environment of the local workers: the thread policy's variables and a headless backend.
+
+    Parameters
+    ----------
+    policy : ThreadPolicy
+        The policy (:func:`~inferctl._threads.resolve_thread_policy`).
+
+    Returns
+    -------
+    dict
+        Variables to set in each worker before it starts; with a policy from the user's
+        environment, only the backend (the workers inherit the user's variables).
+    """
+    return {**policy.env(), **_WORKER_ENV}
 
 
 @dataclass(frozen=True)
@@ -216,13 +264,20 @@ def _finished(path: Path, v: Variant, retry_failed: bool) -> dict[str, Any] | No
 
 
 def _client(opts: SweepOptions) -> tuple[Client, LocalCluster | None]:
+    plugin = ThreadPolicyPlugin(opts.blas_threads)
     if opts.scheduler:
-        return Client(opts.scheduler), None
-    with dask.config.set(_WORKER_CONFIG):  # the nannies hand this configuration to the workers
+        client = Client(opts.scheduler)
+        client.register_plugin(plugin)
+        return client, None
+    env = worker_env(resolve_thread_policy(opts.blas_threads))
+    # pre-spawn-environ: set before the worker process imports anything (BLAS loads with it)
+    with dask.config.set({**_WORKER_CONFIG, "distributed.nanny.pre-spawn-environ": env}):
         cluster = LocalCluster(n_workers=max(1, int(opts.n_workers)), threads_per_worker=1,
-                               processes=True, dashboard_address=None, env=_WORKER_ENV,
+                               processes=True, dashboard_address=None, env=env,
                                silence_logs=logging.ERROR)
-        return Client(cluster), cluster
+        client = Client(cluster)
+        client.register_plugin(plugin)
+        return client, cluster
 
 
 def run_sweep(spec: SweepSpec, out_dir: str | Path, options: SweepOptions | None = None, *,
@@ -268,10 +323,8 @@ def run_sweep(spec: SweepSpec, out_dir: str | Path, options: SweepOptions | None
                                   opts.use_cache, opts.until, pure=False,
                                   key=f"inferctl-variant-{v.name}-{time.time_ns()}"): v
                     for v in todo}
-            with Progress(TextColumn("sweep {task.description}"), BarColumn(),
-                          MofNCompleteColumn(), TimeElapsedColumn(),
-                          disable=not opts.progress) as bar:
-                task = bar.add_task(spec.name, total=len(spec.variants), completed=len(skipped))
+            with CountProgress(f"sweep {spec.name}", total=len(spec.variants),
+                               completed=len(skipped), enabled=opts.progress) as bar:
                 for fut in as_completed(list(futs)):
                     v = futs[fut]
                     try:
@@ -282,7 +335,7 @@ def run_sweep(spec: SweepSpec, out_dir: str | Path, options: SweepOptions | None
                     rows[v.name] = row
                     if on_row is not None:
                         on_row(row)
-                    bar.advance(task)
+                    bar.advance(f"variant {v.name}: {row.get('status')}")
         finally:
             client.close()
             if cluster is not None:
