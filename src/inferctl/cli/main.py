@@ -365,18 +365,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
         sys.stdout.write("stages of 'inferctl run', in order:\n" + stage_table_text() + "\n")
         return 0
-    from inferctl.pipeline.progress import log_line
-
-    t0 = time.perf_counter()
-    if not args.quiet:  # the first progress line, before the seconds of importing the stack
-        log_line(f"startup: loading numpy, scipy, python-control, numba "
-                 f"({_policy_text(args)})")
     from inferctl.pipeline.config import load_config
     from inferctl.pipeline.outputs import prepare_output_dir
+    from inferctl.pipeline.progress import log_line
     from inferctl.pipeline.run import run_pipeline
 
-    if not args.quiet:
-        log_line(f"startup: done in {time.perf_counter() - t0:.1f} s")
+    if getattr(args, "t_start", None) is not None:
+        log_line(f"startup: done in {time.perf_counter() - args.t_start:.1f} s")
     cap = _float_option(args.cache_max_mb, "--cache-max-mb", "the cache size cap", allow_zero=True)
     cfg = load_config(args.config, overrides={**_run_overrides(args), **_plant_overrides(args)})
     for w in cfg.warnings:
@@ -451,6 +446,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     # before any BLAS library is loaded: the libraries and the sweep's workers start with it
     args.thread_policy = apply_thread_policy(getattr(args, "blas_threads", None))
+    if args.command == "run" and not args.quiet and not args.stages:
+        # the first progress line, before the seconds of importing the numerical stack
+        from inferctl.pipeline.progress import log_line
+
+        args.t_start = time.perf_counter()
+        log_line(f"startup: loading numpy, scipy, python-control, numba ({_policy_text(args)})")
     return _dispatch(args)
 
 
