@@ -27,7 +27,7 @@ _PROBE = ("[p['num_threads'] for p in __import__('threadpoolctl').threadpool_inf
 _ENV = "{k: __import__('os').environ.get(k) for k in " + repr(THREAD_ENV_VARS) + "}"
 
 
-def _worker_report(client) -> tuple[list[int], dict]:  # noqa: ANN001
+def _worker_report(client) -> tuple[list[int], dict]:
     pools = client.submit(eval, _PROBE, pure=False).result(timeout=120)
     env = client.submit(eval, _ENV, pure=False).result(timeout=120)
     if not pools:
