@@ -282,6 +282,12 @@ def J9(
         data = left[:, :, None] * (s[:, None, None] * right[:, None, :])
         data[:, 0, 0] -= a * tr
         data = weights.W_matrix()[None] @ data @ weights.V_matrix()[None]
+        if weights.tracking is not None:  # tracking criterion (inferctl.design.tracking)
+            if weights.tracking.kappa is None:
+                raise DataError("J9 on data with the tracking criterion needs weights.tracking.kappa "
+                                "(the design model's Gy(0)/Gz(0)); set it with TrackingSpec.with_kappa")
+            data[:, 1, 0] -= weights.tracking.kappa * tr * weights.beta1  # y - kappa Tr r_z
+            data[:, :, 0] *= weights.wr_freqresp(om, _ts(G.timebase))[:, None]  # r_z through W_r
         return _criterion_from_data(om, data)
     P = nine_block_plant(G, weights)
     Ks = _ks_12(K, K_s, weights, P.sys.dt)

@@ -28,6 +28,7 @@ import control
 import numpy as np
 from numpy.typing import NDArray
 
+from inferctl.design.tracking import dc_ratio
 from inferctl.design.weights import Weights
 from inferctl.errors import AssumptionError, ConvergenceError, ShapeError
 from inferctl.lti.frd import FrequencyResponse
@@ -45,7 +46,9 @@ __all__ = [
     "inferential_loop",
     "inferential_loop_stability",
     "nine_block_plant",
+    "reference_block",
     "shaped_controller",
+    "tracking_kappa",
 ]
 
 
@@ -163,15 +166,73 @@ def four_block_plant(G: control.LTI, weights: Weights) -> GeneralizedPlant:
     return GeneralizedPlant(_wrap(gs, Mi, Mo_dyn, Mo_dir), n_u=1, n_y=1)
 
 
+def reference_block(weights: Weights, ts: float | None) -> control.StateSpace:
+    """The reference path of the nine-block problems: ``r_z -> [t, r_m]``.
+
+    ``r_m = beta1 W_r r_z`` is the reference the controller measures and ``t = Tr r_m`` the
+    target of ``z`` (eq. 3.12 with ``V``; ``W_r = 1`` for the thesis criterion, the tracking
+    criterion's weight otherwise, :mod:`inferctl.design.tracking`).
+
+    Parameters
+    ----------
+    weights : Weights
+        ``Tr``, ``beta1`` and the criterion.
+    ts : float or None
+        Sampling time (s) of the Tustin weights, or ``None`` (continuous).
+
+    Returns
+    -------
+    control.StateSpace
+        One input ``r_z``, outputs ``[t, r_m]``, states ``[x_Wr; x_Tr]``.
+    """
+    Aw, Bw, Cw, Dw = ss_data(weights.wr_ss(ts))
+    At, Bt, Ct, Dt = ss_data(weights.tr_ss(ts))
+    b1 = weights.beta1
+    nw, nt = Aw.shape[0], At.shape[0]
+    A = np.block([[Aw, np.zeros((nw, nt))], [Bt @ Cw, At]])
+    B = b1 * np.vstack([Bw, Bt @ Dw])
+    C = np.block([[Dt @ Cw, Ct], [Cw, np.zeros((1, nt))]])
+    D = b1 * np.vstack([Dt @ Dw, Dw])
+    return control.ss(A, B, C, D, ts if ts is not None else 0)
+
+
+def tracking_kappa(weights: Weights, G: control.LTI) -> float:
+    """``kappa`` of the ``y`` reference model: 0 for the thesis criterion, else ``Gy(0)/Gz(0)``.
+
+    The spec's own ``kappa`` if set, otherwise :func:`inferctl.design.tracking.dc_ratio` of
+    ``G`` (the unscaled ``[Gz; Gy]``).
+
+    Parameters
+    ----------
+    weights : Weights
+        The criterion.
+    G : control.LTI
+        ``[Gz; Gy]`` (2x1).
+
+    Returns
+    -------
+    float
+        ``kappa``.
+    """
+    if weights.tracking is None:
+        return 0.0
+    if weights.tracking.kappa is not None:
+        return weights.tracking.kappa
+    return dc_ratio(G)
+
+
 def nine_block_plant(G: control.LTI, weights: Weights) -> GeneralizedPlant:
     """Nine-block inferential generalized plant (eq. 3.12, 4.20, weighted as in eq. 3.14).
+
+    With ``weights.tracking`` set, the tracking criterion (:mod:`inferctl.design.tracking`):
+    ``r_z`` enters through ``W_r`` and the ``y`` output is ``y - kappa Tr beta1 W_r r_z``.
 
     Parameters
     ----------
     G : control.StateSpace
         ``[Gz; Gy]`` (2x1), continuous or discrete.
     weights : Weights
-        ``W1``, ``alpha``, ``Tr``, ``beta1``, ``beta2``.
+        ``W1``, ``alpha``, ``Tr``, ``beta1``, ``beta2`` and the criterion.
 
     Returns
     -------
@@ -188,15 +249,16 @@ def nine_block_plant(G: control.LTI, weights: Weights) -> GeneralizedPlant:
     Gss = _plant_blocks(G)
     ts = _ts(timebase_of(Gss))
     gs = control.series(weights.w1_ss(ts), Gss)
-    tr = weights.tr_ss(ts)
-    dyn = control.append(gs, tr)  # inputs [v, r], outputs [z_s, y_s, t]
-    a, b1, b2 = weights.alpha, weights.beta1, weights.beta2
-    Mi = np.array([[0.0, 0.0, 1.0, 1.0], [b1, 0.0, 0.0, 0.0]])
+    kappa = tracking_kappa(weights, Gss)
+    dyn = control.append(gs, reference_block(weights, ts))  # inputs [v, r_z], outputs [z_s, y_s, t, r_m]
+    a, b2 = weights.alpha, weights.beta2
+    Mi = np.array([[0.0, 0.0, 1.0, 1.0], [1.0, 0.0, 0.0, 0.0]])
     Mo_dyn = np.array(
-        [[b2 * a, 0.0, -b2 * a], [0.0, 1.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, -1.0, 0.0]]
+        [[b2 * a, 0.0, -b2 * a, 0.0], [0.0, 1.0, -kappa, 0.0], [0.0, 0.0, 0.0, 0.0],
+         [0.0, 0.0, 0.0, 1.0], [0.0, -1.0, 0.0, 0.0]]
     )
     Mo_dir = np.array(
-        [[0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 1.0], [b1, 0.0, 0.0, 0.0],
+        [[0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 1.0], [0.0, 0.0, 0.0, 0.0],
          [0.0, 1.0, 0.0, 0.0]]
     )
     return GeneralizedPlant(_wrap(dyn, Mi, Mo_dyn, Mo_dir), n_u=1, n_y=2)

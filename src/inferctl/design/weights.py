@@ -36,6 +36,7 @@ from numpy.typing import NDArray
 from scipy import linalg
 
 from inferctl._checks import as_positive_float
+from inferctl.design.tracking import TrackingSpec
 from inferctl.errors import AssumptionError, DataError, ShapeError
 
 __all__ = [
@@ -312,6 +313,10 @@ class Weights:
         ``W = diag(beta2, 1, 1)`` (outputs ``[e_z, y, u]``).
     prewarp_hz : float, optional
         Prewarping frequency of the Tustin discretization (default: none).
+    tracking : TrackingSpec, optional
+        ``None``: the thesis's nine-block criterion (3.14).  Given: the tracking criterion of
+        :mod:`inferctl.design.tracking` (reference weight ``W_r`` on ``r_z`` and the ``y``
+        reference model ``kappa Tr``); the four-block problem is unchanged.
     """
 
     w1: LeadLagIntegrator | control.LTI = field(default_factory=default_w1)
@@ -320,6 +325,7 @@ class Weights:
     beta1: float = 1.25
     beta2: float = 1.25
     prewarp_hz: float | None = None
+    tracking: TrackingSpec | None = None
 
     def __post_init__(self) -> None:
         for name in ("alpha", "tr_fb_hz", "beta1", "beta2"):
@@ -382,6 +388,29 @@ class Weights:
         w = np.asarray(omega_rad_s, dtype=float)
         pts = np.exp(1j * w * ts_s) if ts_s is not None else 1j * w
         return np.asarray(self.tr_ss(ts_s)(pts)).reshape(-1)
+
+    def wr_ss(self, ts_s: float | None = None) -> control.StateSpace:
+        """Reference weight ``W_r`` (static one for the thesis criterion), Tustin at ``ts_s``."""
+        if self.tracking is None:
+            return control.ss([], [], [], [[1.0]], ts_s if ts_s is not None else 0)
+        sys = self.tracking.wr_continuous()
+        out = sys if ts_s is None else discretize(sys, ts_s, prewarp_hz=self.prewarp_hz)
+        check_weight(out, "W_r")
+        return out
+
+    def wr_freqresp(
+        self, omega_rad_s: NDArray[np.float64], ts_s: float | None = None
+    ) -> NDArray[np.complex128]:
+        """Response of ``W_r`` on a grid in rad/s (ones for the thesis criterion)."""
+        w = np.asarray(omega_rad_s, dtype=float)
+        if self.tracking is None:
+            return np.ones(w.shape, dtype=complex)
+        pts = np.exp(1j * w * ts_s) if ts_s is not None else 1j * w
+        return np.asarray(self.wr_ss(ts_s)(pts)).reshape(-1)
+
+    def with_tracking(self, tracking: TrackingSpec | None) -> Weights:
+        """Return the same weights with another criterion (``None``: the thesis's)."""
+        return replace(self, tracking=tracking)
 
     def W_matrix(self) -> NDArray[np.float64]:
         """Output weight ``W = diag(beta2, 1, 1)`` on ``[e_z, y, u]`` (Sec. 4.5.2)."""

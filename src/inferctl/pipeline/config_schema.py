@@ -129,6 +129,15 @@ KEYS: dict[str, Key] = {
     "weights.tr_fb_hz": Key("float", "Hz", "bandwidth of the reference filter Tr", lo=0.0, lo_open=True),
     "weights.beta1": Key("float", "-", "W scaling beta1 (Sec. 4.5.2)", lo=0.0, lo_open=True),
     "weights.beta2": Key("float", "-", "V scaling beta2 (Sec. 4.5.2)", lo=0.0, lo_open=True),
+    "weights.criterion": Key("choice", "-", "nine-block criterion: \"tracking\" forces z to track r_z "
+                             "at DC in the synthesis (docs/tracking.md); \"thesis\": eq. (3.14) as "
+                             "printed, for one-to-one comparison with Tables 5.1/7.1",
+                             choices=("tracking", "thesis")),
+    "weights.tracking_corner_hz": Key("float", "Hz", "corner of the reference weight W_r of the "
+                                      "tracking criterion (|W_r| = 1 above it)", lo=0.0, lo_open=True),
+    "weights.tracking_dc_gain": Key("float", "-", "DC gain of W_r: bounds the static z error by "
+                                    "J/(beta1 g0 sqrt(alpha^2 beta2^2 + kappa^2))", lo=1.0,
+                                    lo_open=True, hi=1e6),
     "synthesis.gamma_rel_tol": Key("float", "-", "relative tolerance of the gamma bisection",
                                    lo=0.0, lo_open=True, hi=0.1),
     "identification.order": Key("order", "-", 'model order (thesis: 9) or "auto" (order scan)', lo=1),

@@ -10,7 +10,9 @@ import control
 import numpy as np
 
 from inferctl.design.kexp import gy_magnitude_at
+from inferctl.design.tracking import TrackingSpec, kappa_from_frf
 from inferctl.design.weights import LeadLagIntegrator, Weights
+from inferctl.errors import DataError
 from inferctl.lti.frd import FrequencyResponse
 from inferctl.pipeline.config import RunConfig
 from inferctl.pipeline.progress import fraction_progress
@@ -92,11 +94,15 @@ def experiment_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]
     }
 
 
-def weights_stage(cfg: RunConfig, gy: FrequencyResponse | control.LTI) -> Weights:
+def weights_stage(cfg: RunConfig, gy: FrequencyResponse | control.LTI,
+                  plant: FrequencyResponse | None = None) -> Weights:
     """Weights of Sec. 4.5.2 with the ``W1`` gain set for ``|W1 Gy| = 1`` at the bandwidth.
 
     The gain is computed once from the measured FRF of ``Gy`` and then used for both the
     identification criterion and the synthesis, as the triangle inequality (4.3) requires.
+    With ``criterion = "tracking"`` the ``y`` reference model's ``kappa = Gy(0)/Gz(0)`` is fixed
+    here too, from the measured FRF (:func:`inferctl.design.tracking.kappa_from_frf`), so that
+    every design and every grading downstream uses one criterion.
 
     Parameters
     ----------
@@ -104,6 +110,8 @@ def weights_stage(cfg: RunConfig, gy: FrequencyResponse | control.LTI) -> Weight
         Reads ``[weights]``.
     gy : FrequencyResponse or control.LTI
         Measured FRF (or a model) of ``Gy``.
+    plant : FrequencyResponse, optional
+        Measured 2x1 FRF ``[Gz; Gy]``; needed for the tracking criterion.
 
     Returns
     -------
@@ -116,8 +124,14 @@ def weights_stage(cfg: RunConfig, gy: FrequencyResponse | control.LTI) -> Weight
     fb = w["w1_bandwidth_hz"]
     mag_w1 = float(np.abs(shape.freqresp(np.array([2 * np.pi * fb])))[0])
     gain = 1.0 / (mag_w1 * gy_magnitude_at(gy, fb))
+    tracking = None
+    if w["criterion"] == "tracking":
+        if plant is None:
+            raise DataError("the tracking criterion needs the measured 2x1 FRF [Gz; Gy] for kappa")
+        tracking = TrackingSpec(corner_hz=w["tracking_corner_hz"], dc_gain=w["tracking_dc_gain"],
+                                kappa=kappa_from_frf(plant))
     return Weights(w1=replace(shape, gain=gain), alpha=w["alpha"], tr_fb_hz=w["tr_fb_hz"],
-                   beta1=w["beta1"], beta2=w["beta2"])
+                   beta1=w["beta1"], beta2=w["beta2"], tracking=tracking)
 
 
 def weights_to_json(weights: Weights) -> dict[str, Any]:
@@ -139,6 +153,10 @@ def weights_to_json(weights: Weights) -> dict[str, Any]:
     if isinstance(w1, LeadLagIntegrator):
         out["w1"] = {"gain": w1.gain, "fz_hz": w1.fz_hz, "fp_hz": w1.fp_hz, "fi_hz": w1.fi_hz,
                      "fr_hz": w1.fr_hz}
+    t = weights.tracking
+    out["criterion"] = "thesis" if t is None else "tracking"
+    if t is not None:
+        out["tracking"] = {"corner_hz": t.corner_hz, "dc_gain": t.dc_gain, "kappa": t.kappa}
     return out
 
 
@@ -155,7 +173,8 @@ def compute_weights(inp: StageInputs) -> Weights:
     Weights
         The weights.
     """
-    return weights_stage(inp.cfg, inp.up["experiment"].frf.plant["y", "u"])
+    plant = inp.up["experiment"].frf.plant
+    return weights_stage(inp.cfg, plant["y", "u"], plant)
 
 
 def weights_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:

@@ -25,6 +25,8 @@ import control
 import numpy as np
 from numpy.typing import NDArray
 
+from inferctl.design.problems import reference_block
+from inferctl.design.tracking import dc_ratio
 from inferctl.design.weights import Weights
 from inferctl.errors import ShapeError
 from inferctl.lti.genplant import GeneralizedPlant
@@ -85,23 +87,35 @@ def robust_nine_block_plant(Q: control.StateSpace, weights: Weights
     _check_q(Q, 3, 4, "robust_nine_block_plant")
     tb = timebase_of(Q)
     ts = tb.ts_s if isinstance(tb, Discrete) else None
-    tr = weights.tr_ss(ts)
-    dyn = control.append(Q, tr)  # inputs [w_z, w_u, v, r], outputs [v_z, v_u, z, y, t]
-    a, b1, b2 = weights.alpha, weights.beta1, weights.beta2
-    # x = [w_z, w_u, r_z, r_y, r_u, u_s]; plant input v = r_u + u_s, Tr input beta1 r_z
+    a, b2 = weights.alpha, weights.beta2
+    kappa = _kappa(Q, weights)
+    dyn = control.append(Q, reference_block(weights, ts))
+    # dyn inputs [w_z, w_u, v, r_z], outputs [v_z, v_u, z, y, t, r_m] (t = Tr r_m, r_m = beta1 W_r r_z)
+    # x = [w_z, w_u, r_z, r_y, r_u, u_s]; plant input v = r_u + u_s
     Mi = np.array([[1.0, 0, 0, 0, 0, 0], [0, 1.0, 0, 0, 0, 0], [0, 0, 0, 0, 1.0, 1.0],
-                   [0, 0, b1, 0, 0, 0]])
-    # outputs [v_z, v_u, e_z, y, u, r_z, r_y - y];  e_z = beta2 (z - alpha t)
-    Mo_dyn = np.array([[1.0, 0, 0, 0, 0], [0, 1.0, 0, 0, 0], [0, 0, b2, 0, -b2 * a],
-                       [0, 0, 0, 1.0, 0], [0, 0, 0, 0, 0], [0, 0, 0, 0, 0], [0, 0, 0, -1.0, 0]])
+                   [0, 0, 1.0, 0, 0, 0]])
+    # outputs [v_z, v_u, e_z, y - kappa t, u, r_m, r_y - y];  e_z = beta2 (z - alpha t)
+    Mo_dyn = np.array([[1.0, 0, 0, 0, 0, 0], [0, 1.0, 0, 0, 0, 0], [0, 0, b2, 0, -b2 * a, 0],
+                       [0, 0, 0, 1.0, -kappa, 0], [0, 0, 0, 0, 0, 0], [0, 0, 0, 0, 0, 1.0],
+                       [0, 0, 0, -1.0, 0, 0]])
     Mo_dir = np.zeros((7, 6))
     Mo_dir[4, 4] = Mo_dir[4, 5] = 1.0  # u = r_u + u_s (weighted control)
-    Mo_dir[5, 2] = b1  # measured reference beta1 r_z
     Mo_dir[6, 3] = 1.0  # r_y - y
     sys = _wrap(dyn, Mi, Mo_dyn, Mo_dir)
     P = GeneralizedPlant(sys, n_u=1, n_y=2, w_groups=(("delta_z", 1), ("delta_u", 1), ("w", 3)),
                          z_groups=(("delta_z", 1), ("delta_u", 1), ("z", 3)))
     return P, NINE_BLOCK_STRUCTURE
+
+
+def _kappa(Q: control.StateSpace, weights: Weights) -> float:
+    """``kappa = Gy(0)/Gz(0)`` of the nominal model inside ``Q`` (``z`` there is ``alpha Gz``)."""
+    if weights.tracking is None:
+        return 0.0
+    if weights.tracking.kappa is not None:
+        return weights.tracking.kappa
+    A, B, C, D = ss_data(Q)
+    nominal = control.ss(A, B[:, 2:], C[2:], D[2:, 2:], Q.dt)  # u -> [alpha Gz W1, Gy W1]
+    return weights.alpha * dc_ratio(nominal)
 
 
 def robust_four_block_plant(Q: control.StateSpace, weights: Weights
