@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 
 from inferctl.design.criteria import J4, J9, closed_loop_rz
 from inferctl.design.nominal import StepMetrics, StepResponse, step_metrics
+from inferctl.design.tracking import low_frequency_grid_rad_s
 from inferctl.design.weights import Weights, discretize
 from inferctl.lti.frd import FrequencyResponse
 from inferctl.lti.ssops import is_stable
@@ -192,6 +193,9 @@ def criteria_on_frd(truth: FrequencyResponse, controllers: Mapping[str, control.
         else:
             j9 = refined_criterion(c9, truth, evaluate)
             j4 = refined_criterion(c4, truth, evaluate) if K.ninputs == 1 else None
+            low = low_frequency_grid_rad_s(weights.tracking, float(truth.omega_rad_s[0]) / (2 * np.pi))
+            if low.size:  # the tracking criterion's weight W_r peaks below the grid (at DC)
+                j9 = max(j9, float(np.max(c9(evaluate(low)))))
         out[name] = {"J4": j4, "J9": j9}
     return out
 

@@ -167,7 +167,7 @@ def four_block_plant(G: control.LTI, weights: Weights) -> GeneralizedPlant:
 
 
 def reference_block(weights: Weights, ts: float | None) -> control.StateSpace:
-    """The reference path of the nine-block problems: ``r_z -> [t, r_m]``.
+    """Return the reference path of the nine-block problems, ``r_z -> [t, r_m]``.
 
     ``r_m = beta1 W_r r_z`` is the reference the controller measures and ``t = Tr r_m`` the
     target of ``z`` (eq. 3.12 with ``V``; ``W_r = 1`` for the thesis criterion, the tracking

@@ -33,7 +33,7 @@ from inferctl._checks import as_positive_float
 from inferctl.errors import DataError
 from inferctl.lti.frd import FrequencyResponse
 
-__all__ = ["TrackingSpec", "dc_ratio", "kappa_from_frf", "tracking_error_bound"]
+__all__ = ["TrackingSpec", "dc_ratio", "kappa_from_frf", "low_frequency_grid_rad_s", "tracking_error_bound"]
 
 
 @dataclass(frozen=True)
@@ -53,7 +53,7 @@ class TrackingSpec:
         (:func:`dc_ratio`).  Criteria on frequency-response data need it set.
     """
 
-    corner_hz: float = 1.0
+    corner_hz: float = 5.0
     dc_gain: float = 1000.0
     kappa: float | None = None
 
@@ -158,6 +158,34 @@ def kappa_from_frf(plant: FrequencyResponse) -> float:
     r = (gy / gz).real
     w1, w2 = om[i1] ** 2, om[i2] ** 2
     return float((w2 * r[0] - w1 * r[1]) / (w2 - w1))
+
+
+def low_frequency_grid_rad_s(spec: TrackingSpec | None, below_hz: float, n: int = 6) -> NDArray[np.float64]:
+    """Points below an analysis grid's start where the tracking criterion can peak (rad/s).
+
+    ``|W_r|`` grows from 1 above ``corner_hz`` to ``dc_gain`` below ``corner_hz/dc_gain``, so a
+    controller that does not track has its tracking-criterion peak near DC, below a grid that
+    starts at 0.1-0.5 Hz.  Returns ``n`` log-spaced points from a decade below the weight's pole
+    up to (not including) ``below_hz``; none for the thesis criterion.
+
+    Parameters
+    ----------
+    spec : TrackingSpec or None
+        The criterion (``None``: the thesis's).
+    below_hz : float
+        Start of the grid the points are added to (Hz).
+    n : int
+        Number of points.
+
+    Returns
+    -------
+    ndarray
+        Frequencies in rad/s (empty for the thesis criterion).
+    """
+    if spec is None:
+        return np.zeros(0)
+    lo_hz = min(spec.corner_hz / spec.dc_gain / 10.0, below_hz / 10.0)
+    return 2.0 * math.pi * np.geomspace(lo_hz, below_hz, n + 1)[:-1]
 
 
 def tracking_error_bound(J: float, spec: TrackingSpec, alpha: float, beta1: float, beta2: float) -> float:

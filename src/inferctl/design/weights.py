@@ -390,7 +390,7 @@ class Weights:
         return np.asarray(self.tr_ss(ts_s)(pts)).reshape(-1)
 
     def wr_ss(self, ts_s: float | None = None) -> control.StateSpace:
-        """Reference weight ``W_r`` (static one for the thesis criterion), Tustin at ``ts_s``."""
+        """Return the reference weight ``W_r`` (static one for the thesis criterion), Tustin at ``ts_s``."""
         if self.tracking is None:
             return control.ss([], [], [], [[1.0]], ts_s if ts_s is not None else 0)
         sys = self.tracking.wr_continuous()
@@ -401,7 +401,7 @@ class Weights:
     def wr_freqresp(
         self, omega_rad_s: NDArray[np.float64], ts_s: float | None = None
     ) -> NDArray[np.complex128]:
-        """Response of ``W_r`` on a grid in rad/s (ones for the thesis criterion)."""
+        """Return the response of ``W_r`` on a grid in rad/s (ones for the thesis criterion)."""
         w = np.asarray(omega_rad_s, dtype=float)
         if self.tracking is None:
             return np.ones(w.shape, dtype=complex)

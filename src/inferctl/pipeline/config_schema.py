@@ -129,8 +129,8 @@ KEYS: dict[str, Key] = {
     "weights.tr_fb_hz": Key("float", "Hz", "bandwidth of the reference filter Tr", lo=0.0, lo_open=True),
     "weights.beta1": Key("float", "-", "W scaling beta1 (Sec. 4.5.2)", lo=0.0, lo_open=True),
     "weights.beta2": Key("float", "-", "V scaling beta2 (Sec. 4.5.2)", lo=0.0, lo_open=True),
-    "weights.criterion": Key("choice", "-", "nine-block criterion: \"tracking\" forces z to track r_z "
-                             "at DC in the synthesis (docs/tracking.md); \"thesis\": eq. (3.14) as "
+    "weights.criterion": Key("choice", "-", 'nine-block criterion: "tracking" forces z to track r_z '
+                             'at DC in the synthesis (docs/tracking.md); "thesis": eq. (3.14) as '
                              "printed, for one-to-one comparison with Tables 5.1/7.1",
                              choices=("tracking", "thesis")),
     "weights.tracking_corner_hz": Key("float", "Hz", "corner of the reference weight W_r of the "

@@ -81,6 +81,10 @@ class ControllerStage:
     responses : ClosedLoopResponses
         Closed loops on the model and the truth and the controllers' FRFs (Fig. 4.9-4.10,
         5.1-5.2) on the experiment's grid.
+    J9_thesis_model, J9_thesis_truth : dict
+        With the tracking criterion: ``J9`` of every controller on the thesis's criterion (3.14)
+        on the model and on the twin's exact FRF (the price of tracking in the thesis's own
+        terms, docs/tracking.md); empty with the thesis criterion.
     """
 
     design: NominalDesign
@@ -93,6 +97,23 @@ class ControllerStage:
     steps_model: dict[str, StepRun]
     steps_twin: dict[str, StepRun]
     responses: ClosedLoopResponses
+    J9_thesis_model: dict[str, float]
+    J9_thesis_truth: dict[str, float]
+
+
+def _thesis_grades(G: control.StateSpace, design: NominalDesign, kexp: control.StateSpace,
+                   truth: FrequencyResponse, discrete: Mapping[str, control.StateSpace],
+                   weights: Weights, twin: DigitalTwin) -> tuple[dict[str, float], dict[str, float]]:
+    """``J9`` on the thesis's criterion (3.14) on the model and the truth (tracking designs only)."""
+    if weights.tracking is None:
+        return {}, {}
+    thesis = weights.with_tracking(None)
+    on_model = {"K_exp": J9(G, kexp, thesis).value,
+                "K4_NP": J9(G, None, thesis, K_s=design.K4_s).value,
+                "K9_NP": J9(G, None, thesis, K_s=design.K9_s).value}
+    graded = criteria_on_frd(truth, {k: discrete[k] for k in on_model}, thesis, twin.frf)
+    on_truth = {k: float(v["J9"]) for k, v in graded.items() if v["J9"] is not None}
+    return on_model, on_truth
 
 
 def _controllers(G: control.StateSpace, design: NominalDesign, kexp: Mapping[str, control.StateSpace],
@@ -159,8 +180,9 @@ def controller_stage(G: control.StateSpace, weights: Weights, twin: DigitalTwin,
     steps_model, steps_twin = _steps(G, twin, model, discrete, stable, step)
     J_truth = criteria_on_frd(truth, discrete, weights, twin.frf)
     responses = closed_loop_responses(G, truth, model, discrete, omega_rad_s)
+    j9t_model, j9t_truth = _thesis_grades(G, design, kexp["model"], truth, discrete, weights, twin)
     return ControllerStage(design, J_model, c, discrete, model, J_truth, stable, steps_model,
-                           steps_twin, responses)
+                           steps_twin, responses, j9t_model, j9t_truth)
 
 
 def _ratio(table: Mapping[str, Mapping[str, float | None]], num: str, den: str) -> float:
@@ -203,6 +225,7 @@ def stage_summary(stage: ControllerStage) -> dict[str, Any]:
         "ratio_model": _ratio(d.J_table, "K4_NP", "K9_NP"),
         "ratio_truth": _ratio(stage.J_truth, "K4_NP", "K9_NP"),
         "stable_on_twin": stage.stable_on_twin,
+        "J9_thesis_criterion": {"model": stage.J9_thesis_model, "truth": stage.J9_thesis_truth},
         "controller_orders": {k: int(K.nstates) for k, K in stage.controllers_discrete.items()},
         "steps_model": {k: {"z": _metrics(s.metrics_z), "y": _metrics(s.metrics_y)}
                         for k, s in stage.steps_model.items()},

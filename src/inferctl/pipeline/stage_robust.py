@@ -46,6 +46,7 @@ from inferctl.robust import (
     refine_worst_case,
     robust_set_plants,
 )
+from inferctl.robust.set_steps import SetStepMetrics, set_step_metrics
 
 __all__ = ["ROBUST", "RobustStage", "RobustSynthesis", "compute_robust", "robust_options",
            "synthesize_robust"]
@@ -74,6 +75,9 @@ class RobustSynthesis:
         robust controllers.
     design_s : float
         Wall time of the design and the refinement (s).
+    steps_set : dict of SetStepMetrics
+        Worst ``z`` step metrics over the boundary sample of the validated set
+        (:func:`~inferctl.robust.set_steps.set_step_metrics`), per controller.
     """
 
     design: RobustDesign
@@ -84,6 +88,7 @@ class RobustSynthesis:
     closed_loop_model: dict[str, FrequencyResponse]
     controller_frf: dict[str, FrequencyResponse]
     design_s: float
+    steps_set: dict[str, SetStepMetrics]
 
 
 @dataclass(frozen=True, eq=False)
@@ -165,9 +170,12 @@ def synthesize_robust(inp: StageInputs) -> RobustSynthesis:
     cl = {k: FrequencyResponse.from_system(closed_loop_rz(G, K), om) for k, K in robust_model.items()}
     kf = {k: FrequencyResponse.from_system(K, om) for k, K in robust_discrete.items()}
     discrete = {**{k: nom.controllers_discrete[k] for k in NOMINAL_NAMES}, **robust_discrete}
+    on_set = set_step_metrics(G, kx.K_discrete, w, val.overbound_u.weight, val.overbound_z.weight,
+                              {k: Ks for k, Ks in rd.shaped.items() if not k.endswith("_dc")},
+                              step_m=s["step_m"], t_step_s=s["t_step_s"], t_end_s=s["t_end_s"])
     return RobustSynthesis(rd, J_wc_grid, discrete,
                            {k: step_run_from_response(v) for k, v in sm.items()}, om, cl, kf,
-                           design_s)
+                           design_s, on_set)
 
 
 def compute_robust(inp: StageInputs) -> RobustStage:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from dataclasses import asdict
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -171,6 +172,8 @@ def robust_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
         "controllers": names,
         "J": J,
         "table_7_1": [list(row) for row in rd.table_7_1()],
+        "thesis_criterion": rd.J_thesis,
+        "steps_set": {k: asdict(v) for k, v in syn.steps_set.items()},
         "ratio_wc": _ratio(wc9.get("K4_RP"), wc9.get("K9_RP")),
         "ratio_wc_np": _ratio(wc9.get("K9_NP"), wc9.get("K9_RP")),
         "conservatism_model": _ratio(wc9.get("K9_RP"), rd.J_model["K9_RP"]["J9"]),

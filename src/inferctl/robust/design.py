@@ -23,6 +23,7 @@ from numpy.typing import NDArray
 from inferctl.design.criteria import J4, J9
 from inferctl.design.prefilter import dc_prefilter, scale_reference
 from inferctl.design.problems import as_controller_12, final_controller, shaped_controller
+from inferctl.design.tracking import low_frequency_grid_rad_s
 from inferctl.design.weights import Weights
 from inferctl.lti.genplant import GeneralizedPlant
 from inferctl.lti.timebase import Discrete, timebase_of
@@ -95,6 +96,10 @@ class RobustDesign:
         Analysis grid (rad/s).
     plants : dict of str to GeneralizedPlant
         ``"P4"``, ``"P9"``: the robust generalized plants.
+    J_thesis : dict
+        With the tracking criterion (``weights.tracking``): ``{name: {"J9": ..., "J_wc": ...}}`` of
+        the 1x2 controllers on the thesis's criterion (3.14), the price of tracking in the thesis's
+        own terms (docs/tracking.md); empty with the thesis criterion.
     """
 
     controllers: dict[str, control.StateSpace]
@@ -107,6 +112,7 @@ class RobustDesign:
     reductions: dict[str, ReductionResult]
     omega_rad_s: Array = field(repr=False)
     plants: dict[str, GeneralizedPlant] = field(repr=False, default_factory=dict)
+    J_thesis: dict[str, dict[str, float]] = field(default_factory=dict)
 
     def table_7_1(self) -> list[tuple[str, float | None, float | None, float | None, float | None]]:
         """Rows ``(name, J(P4_CR), J(P9_CR), J_WC(P4), J_WC(P9))`` in the order of Table 7.1.
@@ -186,8 +192,13 @@ def design_robust(
     opt = options or RobustOptions()
     om = (2 * np.pi * np.asarray(opt.freqs_hz, dtype=float) if opt.freqs_hz is not None
           else robust_grid_rad_s(model, opt.n_freq))
+    # the tracking criterion's W_r peaks at DC: points below the grid for analysis and D-K
+    low = low_frequency_grid_rad_s(weights.tracking, float(om[0]) / (2 * np.pi), 4)
     dko = (opt.dk if opt.dk.omega_rad_s is not None
-           else dataclasses.replace(opt.dk, omega_rad_s=tuple(om[:: max(1, om.size // 100)])))
+           else dataclasses.replace(opt.dk, omega_rad_s=tuple(
+               np.concatenate([low, om[:: max(1, om.size // 100)]]))))
+    om_red = np.concatenate([low, om[:: max(1, om.size // 80)]])
+    om = np.concatenate([low, om])
     ks_exp = shaped_controller(kexp, weights)
     dy = dual_youla_identified(model, ks_exp, weights)
     Q = uncertain_plant_weighted(dy, W_z, W_u)
@@ -203,7 +214,6 @@ def design_robust(
         shaped["K9_RP_dc"] = scale_reference(K9s, dc_prefilter(model, final_controller(K9s, weights, tb)))
     reductions: dict[str, ReductionResult] = {}
     if opt.reduce:
-        om_red = om[:: max(1, om.size // 80)]
         for name, P, st in (("K4_RP", P4, st4), ("K9_RP", P9, st9)):
             def j(Kr: control.StateSpace, P: GeneralizedPlant = P, st: BlockStructure = st) -> float:
                 Kc = as_controller_12(Kr, Kr.dt) if P is P9 else Kr
@@ -225,5 +235,21 @@ def design_robust(
                          "J9": J9(model, None, weights, K_s=Ks).value}
     finals = {n: final_controller(k, weights, tb) for n, k in shaped.items()
               if n.startswith(("K4_RP", "K9_RP"))}
+    J_thesis = _thesis_grades(model, Q, weights, shaped, om)
     return RobustDesign(finals, shaped, dk4, dk9, J_model, J_wc, wcs, reductions, om,
-                        {"P4": P4, "P9": P9})
+                        {"P4": P4, "P9": P9}, J_thesis)
+
+
+def _thesis_grades(model: control.StateSpace, Q: control.StateSpace, weights: Weights,
+                   shaped: dict[str, control.StateSpace], om: Array) -> dict[str, dict[str, float]]:
+    """``J9`` and ``J_WC(P9)`` on the thesis's criterion (3.14) of the 1x2 tracking designs."""
+    if weights.tracking is None:
+        return {}
+    thesis = weights.with_tracking(None)
+    P9t, st9t = robust_nine_block_plant(Q, thesis)
+    out: dict[str, dict[str, float]] = {}
+    for name in ("K9_NP", "K9_RP"):
+        if name in shaped:
+            Ks = as_controller_12(shaped[name], shaped[name].dt)
+            out[name] = {"J9": J9(model, None, thesis, K_s=Ks).value, "J_wc": _wc(P9t, st9t, Ks, om).value}
+    return out
