@@ -28,3 +28,26 @@ def test_truth_criterion_above_the_model_warns_and_names_an_adapted_delay():
 
 def test_small_gap_gives_no_warning():
     assert _nominal_warnings(_up(6.0, 6.0 * 1.14, adapted=True)) == []
+
+
+def _kexp_up(delay, f_hz):
+    """A K_exp stage whose target tuning missed the phase margin at ``f_hz``."""
+    from inferctl.design.kexp_safe import KexpLimits  # noqa: PLC0415
+
+    lim = KexpLimits()
+    m = SimpleNamespace(gain_margin_db=20.0, gain_margin_hz=150.0,
+                        phase_margin_deg=lim.min_phase_margin_deg - 5.0, phase_margin_hz=f_hz,
+                        modulus_margin_db=lim.max_sensitivity_db - 1.0, modulus_margin_hz=40.0)
+    return SimpleNamespace(tuning=SimpleNamespace(margins_at_target=m), limits=lim,
+                           delay_samples=delay, kexp=SimpleNamespace(K_discrete=SimpleNamespace(dt=1e-3)))
+
+
+def test_kexp_adaptation_names_the_delay_only_when_it_lags():
+    from inferctl.pipeline.stage_checks import _adaptation_cause  # noqa: PLC0415
+
+    # 0.5 samples at 1 kHz lag 360 * 40 * 0.5e-3 = 7.2 deg at 40 Hz: the delay is named
+    assert "delay of 0.50 samples beyond the model lags 7.2 deg" in _adaptation_cause(_kexp_up(0.5, 40.0))
+    # 0.1 samples lag 1.4 deg there: the plant near 40 Hz is named instead
+    msg = _adaptation_cause(_kexp_up(0.1, 40.0))
+    assert "differs from the model near 40 Hz" in msg
+    assert "lags only 1.4 deg" in msg

@@ -20,10 +20,13 @@ the report a section listing them.  Codes:
     A designed controller does not stabilize the twin (its criterion on the truth is then
     not a performance number).
 ``model_truth_disagreement``
-    ``J9(K4_NP)/J9(K9_NP)`` on the model and on the twin's exact FRF differ by more than 25 %.
+    ``J9(K4_NP)/J9(K9_NP)`` on the model and on the twin's exact FRF differ by more than 10 %.
 ``model_underestimates_criterion``
     ``J9(K9_NP)`` on the twin's exact FRF is more than 15 % above the model's prediction
     (the message names the measured delay when ``K_exp`` had to adapt its corners to it).
+
+``kexp_adapted`` names its cause per missed margin: the measured delay when its phase lag at
+that margin's frequency is 5 deg or more, otherwise the plant near that frequency.
 """
 
 from __future__ import annotations
@@ -42,7 +45,7 @@ from inferctl.report.document import Section, Table
 __all__ = ["CHECKS", "RunWarning", "collect_warnings", "warnings_results", "warnings_section"]
 
 #: Relative disagreement of the model's and the truth's J9 ratio that raises a warning.
-_RATIO_TOL = 0.25
+_RATIO_TOL = 0.10
 #: Relative excess of J9(truth, K9_NP) over J9(model, K9_NP) that raises a warning.
 _GAP_TOL = 0.15
 
@@ -78,14 +81,45 @@ def _kexp_warnings(up: Mapping[str, Any]) -> list[RunWarning]:
     t = kx.tuning
     if t is not None and (t.gain_factor < 1 or t.corners_adapted):
         out.append(RunWarning("kexp_adapted", "kexp", (
-            f"K_exp adapted to the measured delay of {kx.delay_samples:.2f} samples beyond the "
-            f"model: gain x{t.gain_factor:.3g}, corners fp {t.kexp.params.fp_hz:.4g} Hz, fr "
+            f"K_exp adapted on the pilot FRF: {_adaptation_cause(kx)}; now gain "
+            f"x{t.gain_factor:.3g}, corners fp {t.kexp.params.fp_hz:.4g} Hz, fr "
             f"{t.kexp.params.fr_hz:.4g} Hz, crossover {t.kexp.crossover_hz:.3g} Hz")))
     if len(kx.attempts) > 1:
         out.append(RunWarning("kexp_pilot_retried", "kexp", (
             f"{len(kx.attempts) - 1} pilot(s) unbounded or not periodic; the pilot ran at "
             f"x{kx.attempts[-1].gain_factor:.3g} of the model-tuned gain")))
     return out
+
+
+def _adaptation_cause(kx: Any) -> str:
+    """Name what made the target tuning fail its minima: the delay, or the plant near a frequency.
+
+    For every margin of the original corners at the target crossover that misses its minimum,
+    the phase lag of the measured excess delay at that margin's frequency (``360 f d Ts`` deg)
+    is compared with 5 deg: above, the delay is named; below, the pilot FRF's difference from
+    the model near that frequency (a mode that moved) is.
+    """
+    m, lim = kx.tuning.margins_at_target, kx.limits
+    ts = float(kx.kexp.K_discrete.dt or 0.0)
+    d = float(kx.delay_samples) if kx.delay_samples is not None else 0.0
+    misses = [(name, v, f) for name, v, f, bad in (
+        ("gain margin", f"{m.gain_margin_db:.3g} dB < {lim.min_gain_margin_db:.3g} dB", m.gain_margin_hz,
+         m.gain_margin_db < lim.min_gain_margin_db),
+        ("phase margin", f"{m.phase_margin_deg:.3g} deg < {lim.min_phase_margin_deg:.3g} deg",
+         m.phase_margin_hz, m.phase_margin_deg < lim.min_phase_margin_deg),
+        ("modulus margin", f"{m.modulus_margin_db:.3g} dB > {lim.max_sensitivity_db:.3g} dB",
+         m.modulus_margin_hz, m.modulus_margin_db > lim.max_sensitivity_db)) if bad]
+    if not misses:
+        return "the target crossover's margins met the minima only at a lower gain"
+    parts = []
+    for name, v, f in misses:
+        lag = 360.0 * f * d * ts if np.isfinite(f) else 0.0
+        why = (f"the measured delay of {d:.2f} samples beyond the model lags {lag:.1f} deg there"
+               if lag >= 5.0 else
+               f"the pilot FRF differs from the model near {f:.4g} Hz (a moved mode; the measured "
+               f"delay of {d:.2f} samples lags only {lag:.1f} deg there)")
+        parts.append(f"{name} {v} at {f:.4g} Hz: {why}")
+    return "; ".join(parts)
 
 
 def _ident_warnings(up: Mapping[str, Any]) -> list[RunWarning]:
