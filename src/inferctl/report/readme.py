@@ -1,0 +1,212 @@
+"""The README's "Latest results" table, rendered from a run's ``results.json`` (issue 18).
+
+The README quotes numbers the code must reproduce, so its headline table is not written by
+hand: :func:`results_table_markdown` renders it from a ``results`` mapping, and a test checks
+that the README's block between ``<!-- results:begin -->`` and ``<!-- results:end -->`` is what
+this function prints for the stored reference results (``tests/reference/default_run.json``,
+a subset of a default run's ``results.json``: :func:`reference_subset`).  Regenerate both with
+``python -m inferctl.report.readme OUT/results.json`` (writes the reference file and the README
+block).  Thesis figures are from Grassens (2010), Tables 5.1 and 7.1 and Sec. 4.5.2.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+import sys
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import Any
+
+__all__ = ["reference_subset", "results_table_markdown", "update_readme"]
+
+#: Thesis values (Table 5.1, Table 7.1, Sec. 5.1, Sec. 7.3).
+THESIS_T71 = {"K_exp": ("123.01", "196.82", "125.50", "201.38"), "K4_NP": ("3.12", "32.44", "5.37", "39.30"),
+              "K9_NP": ("-", "7.80", "-", "70.54"), "K4_RP": ("4.09", "41.18", "4.10", "49.45"),
+              "K9_RP": ("-", "9.34", "-", "10.88")}
+#: The controllers of the step-metrics rows.
+STEP_ROWS = ("K_exp", "K4_NP", "K9_NP", "K4_RP", "K9_RP")
+#: Top-level sections (and keys inside them) that the table reads: the stored reference subset.
+USED = {"config": ("seed",), "twin": ("modes_hz",), "identification": ("order",),
+        "weights": ("criterion", "tracking"), "nominal": ("ratio_model", "ratio_truth",
+        "J9_truth_K9_NP_over_best", "steps_model", "steps_twin", "J9_thesis_criterion"),
+        "validation": ("coverage_truth", "overbound_u", "overbound_z"),
+        "robust": ("table_7_1", "ratio_wc", "ratio_wc_np", "guarantee", "dk", "steps_model",
+                   "steps_twin", "steps_set", "thesis_criterion")}
+
+
+def _g(r: Mapping[str, Any], *path: str) -> Any:
+    x: Any = r
+    for p in path:
+        if not isinstance(x, Mapping) or p not in x:
+            return None
+        x = x[p]
+    return x
+
+
+def _f(x: Any, fmt: str = "{:.3g}") -> str:
+    if x is None or (isinstance(x, float) and not math.isfinite(x)):
+        return "inf" if isinstance(x, float) else "-"
+    return fmt.format(x)
+
+
+def _t71(r: Mapping[str, Any]) -> dict[str, list[Any]]:
+    return {row[0]: list(row[1:]) for row in (_g(r, "robust", "table_7_1") or [])}
+
+
+def _row_t71(r: Mapping[str, Any], name: str) -> str:
+    vals = _t71(r).get(name)
+    if vals:  # a missing J_WC beside a present J: not robustly stable on the set (J_WC = inf)
+        vals = [math.inf if k >= 2 and v is None and vals[k - 2] is not None else v
+                for k, v in enumerate(vals)]
+    ours = " / ".join(_f(v) for v in vals) if vals else "-"
+    return f"| Table 7.1, {name}: J(P4_CR) / J(P9_CR) / J_WC(P4) / J_WC(P9) | {' / '.join(THESIS_T71[name])} | {ours} |"
+
+
+def _step(r: Mapping[str, Any], name: str) -> str:
+    sec = "nominal" if name in ("K_exp", "K4_NP", "K9_NP") else "robust"
+    out = []
+    for where in ("steps_model", "steps_twin"):
+        z = _g(r, sec, where, name, "z")
+        if not isinstance(z, Mapping) or z.get("final_m") is None:
+            out.append("-")
+            continue
+        step = float(_g(r, "config", "step", "step_m") or 5e-5)
+        out.append(f"{z['final_m'] / step:.3f} / {_f(z['overshoot_pct'], '{:.0f}')} % / "
+                   f"{_f(z['settling_time_s'], '{:.2f}')} s")
+    return f"| z step, {name}: final / overshoot / 2 % settling, model; twin | - | {out[0]}; {out[1]} |"
+
+
+def _guarantee(r: Mapping[str, Any]) -> str:
+    g = _g(r, "robust", "guarantee") or {}
+    held = [n for n, v in g.items() if v.get("holds") is True]
+    failed = [n for n, v in g.items() if v.get("holds") is False]
+    na = [n for n, v in g.items() if v.get("holds") is None]
+    parts = [f"holds for {len(held)}"]
+    if failed:
+        parts.append(f"fails for {', '.join(failed)}")
+    if na:
+        parts.append(f"n/a (not robustly stable on the set) for {', '.join(na)}")
+    return f"| guarantee on the twin J(truth) <= J_WC(P9) | - | {'; '.join(parts)} |"
+
+
+def _dk(r: Mapping[str, Any]) -> str:
+    parts = []
+    for name in ("K4_RP", "K9_RP"):
+        d = _g(r, "robust", "dk", name) or {}
+        peaks = [p for p in (d.get("mu_peak_per_iteration") or []) if p is not None]
+        parts.append(f"{name}: {len(d.get('mu_peak_per_iteration') or [])} iterations, peaks "
+                     f"{', '.join(_f(p, '{:.4g}') for p in peaks)}, stop: {d.get('stop_reason', '-')}")
+    return f"| D-K | - | {'; '.join(parts)} |"
+
+
+def _overbounds(r: Mapping[str, Any]) -> str:
+    parts = []
+    for k in ("u", "z"):
+        o = _g(r, "validation", f"overbound_{k}") or {}
+        parts.append(f"W_{k}: order {o.get('order', '-')}, median {_f(o.get('tightness_median'))}, "
+                     f"p90 {_f(o.get('tightness_p90'))}")
+    return f"| overbounds \\|W\\|/gamma | 8, 15 (by hand) | {'; '.join(parts)} |"
+
+
+def _rows(r: Mapping[str, Any]) -> list[str]:
+    modes = _g(r, "twin", "modes_hz") or []
+    crit = _g(r, "weights", "criterion") or "thesis"
+    cov = _g(r, "validation", "coverage_truth") or {}
+    j9t = _g(r, "nominal", "J9_thesis_criterion", "model", "K9_NP")
+    rows: list[Callable[[], str]] = [
+        lambda: f"| seed; nine-block criterion | -; thesis | {_g(r, 'config', 'seed')}; {crit} |",
+        lambda: f"| twin modes [Hz] | 4-5, 10, 35, ~100, 185, ~330, 430 | {', '.join(f'{m:.4g}' for m in modes[:8])} |",
+        lambda: f"| identified order | 9 | {_g(r, 'identification', 'order')} |",
+        lambda: (f"| J9(K4_NP)/J9(K9_NP), model / twin's exact FRF | 4.16 / - | "
+                 f"{_f(_g(r, 'nominal', 'ratio_model'))} / {_f(_g(r, 'nominal', 'ratio_truth'))} |"),
+        lambda: (f"| J9(truth, K9_NP) / best achievable on the truth | - | "
+                 f"{_f(_g(r, 'nominal', 'J9_truth_K9_NP_over_best'), '{:.4g}')} |"),
+        lambda: f"| J9(K9_NP) on the thesis's criterion (3.14), model | 7.80 | {_f(j9t, '{:.4g}')} |",
+        *(lambda n=n: _row_t71(r, n) for n in THESIS_T71),
+        lambda: (f"| J_WC(P9, K4_RP)/J_WC(P9, K9_RP); J_WC(P9, K9_NP)/J_WC(P9, K9_RP) | 4.55; 6.48 | "
+                 f"{_f(_g(r, 'robust', 'ratio_wc'))}; {_f(_g(r, 'robust', 'ratio_wc_np'))} |"),
+        lambda: _guarantee(r),
+        lambda: (f"| truth inside the consistent gamma u / z; inside the overbounds u / z | - | "
+                 f"{_f(cov.get('gamma_u_consistent'), '{:.1%}')} / {_f(cov.get('gamma_z_consistent'), '{:.1%}')}; "
+                 f"{_f(cov.get('overbound_u'), '{:.1%}')} / {_f(cov.get('overbound_z'), '{:.1%}')} |"),
+        lambda: _overbounds(r),
+        lambda: _dk(r),
+        *(lambda n=n: _step(r, n) for n in STEP_ROWS),
+    ]
+    return [f() for f in rows]
+
+
+def results_table_markdown(results: Mapping[str, Any]) -> str:
+    """Render the README's headline table from ``results`` (a ``results.json`` mapping).
+
+    Parameters
+    ----------
+    results : Mapping
+        The results (or :func:`reference_subset` of them).
+
+    Returns
+    -------
+    str
+        A markdown table: quantity, thesis, this run.
+    """
+    head = ["| quantity | thesis | this run |", "|---|---|---|"]
+    return "\n".join(head + _rows(results))
+
+
+def reference_subset(results: Mapping[str, Any]) -> dict[str, Any]:
+    """Return the part of ``results`` the table reads (the stored reference of the README test).
+
+    Parameters
+    ----------
+    results : Mapping
+        A full ``results.json`` mapping.
+
+    Returns
+    -------
+    dict
+        ``{section: {key: value}}`` for the keys in :data:`USED`, plus ``config.step``.
+    """
+    out: dict[str, Any] = {}
+    for sec, keys in USED.items():
+        src = results.get(sec) or {}
+        out[sec] = {k: src[k] for k in keys if k in src}
+    out["config"]["step"] = _g(results, "config", "step") or {}
+    return out
+
+
+def update_readme(readme: Path, results: Mapping[str, Any]) -> None:
+    """Replace the README's ``results`` block with the table of ``results``.
+
+    Parameters
+    ----------
+    readme : Path
+        The README file.
+    results : Mapping
+        The results to render.
+    """
+    text = readme.read_text(encoding="utf-8")
+    block = f"<!-- results:begin -->\n{results_table_markdown(results)}\n<!-- results:end -->"
+    new, n = re.subn(r"<!-- results:begin -->\n.*?\n<!-- results:end -->", lambda _m: block, text,
+                     flags=re.S)
+    if n != 1:
+        raise ValueError(f"{readme} needs exactly one <!-- results:begin/end --> block, found {n}")
+    readme.write_text(new, encoding="utf-8")
+
+
+def _main(argv: list[str]) -> int:
+    if len(argv) != 1:
+        print("usage: python -m inferctl.report.readme OUT/results.json", file=sys.stderr)  # noqa: T201
+        return 2
+    root = Path(__file__).resolve().parents[3]
+    results = json.loads(Path(argv[0]).read_text(encoding="utf-8"))
+    sub = reference_subset(results)
+    ref = root / "tests" / "reference" / "default_run.json"
+    ref.write_text(json.dumps(sub, indent=1, sort_keys=True) + "\n", encoding="utf-8")
+    update_readme(root / "README.md", sub)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(_main(sys.argv[1:]))
