@@ -22,7 +22,8 @@ def test_readme_results_table_is_rendered_from_the_reference_results():
     m = re.search(r"<!-- results:begin -->\n(.*?)\n<!-- results:end -->", text, re.S)
     assert m is not None, "README.md lacks the <!-- results:begin/end --> markers"
     ref = json.loads((ROOT / "tests" / "reference" / "default_run.json").read_text(encoding="utf-8"))
-    assert m.group(1) == results_table_markdown(ref), "regenerate: python -m inferctl.report.readme OUT/results.json"
+    fix = "regenerate: python -m inferctl.report.readme OUT/results.json"
+    assert m.group(1) == results_table_markdown(ref), fix
 
 
 def test_a_changed_number_changes_the_table():

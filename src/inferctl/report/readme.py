@@ -61,7 +61,8 @@ def _row_t71(r: Mapping[str, Any], name: str) -> str:
         vals = [math.inf if k >= 2 and v is None and vals[k - 2] is not None else v
                 for k, v in enumerate(vals)]
     ours = " / ".join(_f(v) for v in vals) if vals else "-"
-    return f"| Table 7.1, {name}: J(P4_CR) / J(P9_CR) / J_WC(P4) / J_WC(P9) | {' / '.join(THESIS_T71[name])} | {ours} |"
+    thesis = " / ".join(THESIS_T71[name])
+    return f"| Table 7.1, {name}: J(P4_CR) / J(P9_CR) / J_WC(P4) / J_WC(P9) | {thesis} | {ours} |"
 
 
 def _step(r: Mapping[str, Any], name: str) -> str:
@@ -117,7 +118,8 @@ def _rows(r: Mapping[str, Any]) -> list[str]:
     j9t = _g(r, "nominal", "J9_thesis_criterion", "model", "K9_NP")
     rows: list[Callable[[], str]] = [
         lambda: f"| seed; nine-block criterion | -; thesis | {_g(r, 'config', 'seed')}; {crit} |",
-        lambda: f"| twin modes [Hz] | 4-5, 10, 35, ~100, 185, ~330, 430 | {', '.join(f'{m:.4g}' for m in modes[:8])} |",
+        lambda: (f"| twin modes [Hz] | 4-5, 10, 35, ~100, 185, ~330, 430 | "
+                 f"{', '.join(f'{m:.4g}' for m in modes[:8])} |"),
         lambda: f"| identified order | 9 | {_g(r, 'identification', 'order')} |",
         lambda: (f"| J9(K4_NP)/J9(K9_NP), model / twin's exact FRF | 4.16 / - | "
                  f"{_f(_g(r, 'nominal', 'ratio_model'))} / {_f(_g(r, 'nominal', 'ratio_truth'))} |"),
@@ -129,7 +131,8 @@ def _rows(r: Mapping[str, Any]) -> list[str]:
                  f"{_f(_g(r, 'robust', 'ratio_wc'))}; {_f(_g(r, 'robust', 'ratio_wc_np'))} |"),
         lambda: _guarantee(r),
         lambda: (f"| truth inside the consistent gamma u / z; inside the overbounds u / z | - | "
-                 f"{_f(cov.get('gamma_u_consistent'), '{:.1%}')} / {_f(cov.get('gamma_z_consistent'), '{:.1%}')}; "
+                 f"{_f(cov.get('gamma_u_consistent'), '{:.1%}')} / "
+                 f"{_f(cov.get('gamma_z_consistent'), '{:.1%}')}; "
                  f"{_f(cov.get('overbound_u'), '{:.1%}')} / {_f(cov.get('overbound_z'), '{:.1%}')} |"),
         lambda: _overbounds(r),
         lambda: _dk(r),
@@ -197,7 +200,7 @@ def update_readme(readme: Path, results: Mapping[str, Any]) -> None:
 
 def _main(argv: list[str]) -> int:
     if len(argv) != 1:
-        print("usage: python -m inferctl.report.readme OUT/results.json", file=sys.stderr)  # noqa: T201
+        print("usage: python -m inferctl.report.readme OUT/results.json", file=sys.stderr)
         return 2
     root = Path(__file__).resolve().parents[3]
     results = json.loads(Path(argv[0]).read_text(encoding="utf-8"))
