@@ -19,6 +19,7 @@ from typing import Any
 import control
 
 from inferctl._io import atomic_write_json, atomic_write_text
+from inferctl._threads import blas_threads
 from inferctl._version import __version__
 from inferctl.design.kexp import ExperimentalController
 from inferctl.errors import DataError
@@ -284,7 +285,12 @@ def run_pipeline(cfg: RunConfig, out_dir: str | Path, *, use_cache: bool = True,
             recover_output(out)
             remove_orphans(out)
             rep.current = None
-            return _run_locked(stages, cfg, out, rep, use_cache=use_cache, cache_max_mb=cache_max_mb)
+            # one BLAS thread unless the user's environment sets a count (inferctl._threads):
+            # the small dense problems of the method run 10-30x slower with threaded OpenBLAS
+            # on a busy machine, however the run is started
+            with blas_threads(None):
+                return _run_locked(stages, cfg, out, rep, use_cache=use_cache,
+                                   cache_max_mb=cache_max_mb)
     except RunInterrupted:
         raise
     except KeyboardInterrupt as exc:
