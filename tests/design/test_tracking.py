@@ -103,12 +103,21 @@ def test_synthesis_tracks_within_the_dc_bound(gain_y, dc_gain):
     np.testing.assert_allclose(kappa, gain_y, rtol=1e-9)
     spec = TrackingSpec(corner_hz=0.1, dc_gain=dc_gain, kappa=kappa)
     wts = weights(G, spec)
+    # the criterion alone: any controller with value J tracks to the DC bound
     res = hinfsyn(pr.nine_block_plant(G, wts), gamma_rel_tol=1e-4)
     K = pr.final_controller(res.controller, wts)
     loop = pr.inferential_loop(G, K)  # [r_z, r_y, r_u] -> [z, y, u]
     z_dc = float(np.real(np.asarray(loop(1j * 1e-7))[0, 0]))
     bound = tracking_error_bound(res.gamma, spec, 1.0, 1.25, 1.25)
     assert abs(z_dc - 1.0) <= bound
+    # the parametrization (synthesis_form): the DC ratio is kappa + K_a(0)/(g0 K_b(0))
+    P_syn, T = pr.synthesis_form(pr.nine_block_plant(G, wts), wts, kappa)
+    res_p = hinfsyn(P_syn, gamma_rel_tol=1e-4)
+    ka, kb = (complex(np.asarray(res_p.controller(1j * 1e-7))[0, j]) for j in (0, 1))
+    loop_p = pr.inferential_loop(G, pr.final_controller(pr.standard_controller(res_p.controller, T), wts))
+    z_dc_p = float(np.real(np.asarray(loop_p(1j * 1e-7))[0, 0]))
+    np.testing.assert_allclose(z_dc_p - 1.0, (ka / (dc_gain * kb * kappa)).real, rtol=1e-3, atol=1e-9)
+    assert abs(z_dc_p - 1.0) <= bound
     # and the thesis criterion does not: its DC gain is off by far more than that bound
     res_t = hinfsyn(pr.nine_block_plant(G, weights(G, None)), gamma_rel_tol=1e-4)
     loop_t = pr.inferential_loop(G, pr.final_controller(res_t.controller, weights(G, None)))
@@ -148,3 +157,27 @@ def test_bad_specs_are_clear_errors():
     with pytest.raises(DataError, match="kappa"):
         cr.J9(frd, control.ss([], [], [], [[1.0, 1.0]]), weights(G, TrackingSpec()))
     assert math.isfinite(dc_ratio(G))
+
+
+@pytest.mark.parametrize("dt", [None, 1e-3])
+def test_synthesis_form_is_the_same_closed_loop(dt):
+    """F_l(P_syn, K) = F_l(P, K T): the transform is a pre-compensator of the controller."""
+    G = plant(dt=dt)
+    wts = weights(G, TrackingSpec(corner_hz=0.5, dc_gain=100.0, kappa=dc_ratio(G)))
+    P = pr.nine_block_plant(G, wts)
+    P_syn, T = pr.synthesis_form(P, wts, dc_ratio(G))
+    np.random.seed(3)  # noqa: NPY002 (control.rss draws from the global state)
+    while True:
+        Ks = control.rss(3, 1, 2)
+        if np.all(np.real(control.poles(Ks)) < -0.05):
+            break
+    Ks = Ks if dt is None else control.sample_system(Ks, dt, method="tustin")
+    w = np.geomspace(0.01, 0.9 * np.pi / dt if dt else 300, 40)
+    pts = np.exp(1j * w * dt) if dt else 1j * w
+    a = _fr(lft_lower(P_syn, Ks), pts)
+    b = _fr(lft_lower(P, pr.standard_controller(Ks, T)), pts)
+    A = np.asarray(lft_lower(P_syn, Ks).A)
+    cond = max(np.linalg.norm(A, 2) * np.linalg.norm(np.linalg.inv(p * np.eye(A.shape[0]) - A), 2)
+               for p in pts)
+    assert np.max(np.abs(a - b)) <= 10 * A.shape[0] * EPS * cond * np.max(np.abs(b))
+    assert pr.synthesis_form(P, weights(G, None), 0.0) == (P, None)

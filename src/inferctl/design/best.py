@@ -14,7 +14,13 @@ import numpy as np
 
 from inferctl.design.evaluate import PlantEvaluator, criteria_on_frd
 from inferctl.design.hinfsyn import hinfsyn
-from inferctl.design.problems import final_controller, nine_block_plant
+from inferctl.design.problems import (
+    final_controller,
+    nine_block_plant,
+    standard_controller,
+    synthesis_form,
+    tracking_kappa,
+)
 from inferctl.design.weights import Weights
 from inferctl.lti.frd import FrequencyResponse
 from inferctl.lti.timebase import timebase_of
@@ -69,8 +75,9 @@ def best_achievable(G: control.StateSpace, weights: Weights, truth: FrequencyRes
     BestAchievable
         Controller, gamma and J9 on the truth.
     """
-    res = hinfsyn(nine_block_plant(G, weights), gamma_rel_tol=gamma_rel_tol)
-    K9 = final_controller(res.controller, weights, timebase_of(G))
+    P9_syn, T = synthesis_form(nine_block_plant(G, weights), weights, tracking_kappa(weights, G))
+    res = hinfsyn(P9_syn, gamma_rel_tol=gamma_rel_tol)
+    K9 = final_controller(standard_controller(res.controller, T), weights, timebase_of(G))
     K9 = control.ss(K9.A, K9.B, K9.C, K9.D, K9.dt, inputs=["r_z", "e_y"], outputs=["u_c"])
     j9 = criteria_on_frd(truth, {"K9": K9}, weights, evaluate)["K9"]["J9"]
     return BestAchievable(K9, float(res.gamma), float(j9 if j9 is not None else np.inf),

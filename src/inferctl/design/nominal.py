@@ -24,6 +24,9 @@ from inferctl.design.problems import (
     four_block_plant,
     inferential_loop,
     nine_block_plant,
+    standard_controller,
+    synthesis_form,
+    tracking_kappa,
 )
 from inferctl.design.weights import Weights
 from inferctl.errors import DataError, ShapeError
@@ -111,8 +114,10 @@ def design_nominal(
     P4 = four_block_plant(G, weights)
     P9 = nine_block_plant(G, weights)
     r4 = hinfsyn(P4, gamma_rel_tol=gamma_rel_tol)
-    r9 = hinfsyn(P9, gamma_rel_tol=gamma_rel_tol)
-    K4_s, K9_s = r4.controller, r9.controller
+    # tracking criterion: synthesis on the transformed measurements (exact DC tracking)
+    P9_syn, T = synthesis_form(P9, weights, tracking_kappa(weights, G))
+    r9 = hinfsyn(P9_syn, gamma_rel_tol=gamma_rel_tol)
+    K4_s, K9_s = r4.controller, standard_controller(r9.controller, T)
     K4 = final_controller(K4_s, weights, tb)
     K9 = final_controller(K9_s, weights, tb)
     K4 = control.ss(K4.A, K4.B, K4.C, K4.D, K4.dt, inputs=["e_y"], outputs=["u_c"])

@@ -28,8 +28,8 @@ import control
 import numpy as np
 from numpy.typing import NDArray
 
-from inferctl.design.tracking import dc_ratio
-from inferctl.design.weights import Weights
+from inferctl.design.tracking import dc_ratio, measurement_transform
+from inferctl.design.weights import Weights, discretize
 from inferctl.errors import AssumptionError, ConvergenceError, ShapeError
 from inferctl.lti.frd import FrequencyResponse
 from inferctl.lti.genplant import GeneralizedPlant
@@ -48,6 +48,8 @@ __all__ = [
     "nine_block_plant",
     "reference_block",
     "shaped_controller",
+    "standard_controller",
+    "synthesis_form",
     "tracking_kappa",
 ]
 
@@ -262,6 +264,68 @@ def nine_block_plant(G: control.LTI, weights: Weights) -> GeneralizedPlant:
          [0.0, 1.0, 0.0, 0.0]]
     )
     return GeneralizedPlant(_wrap(dyn, Mi, Mo_dyn, Mo_dir), n_u=1, n_y=2)
+
+
+def synthesis_form(P: GeneralizedPlant, weights: Weights, kappa: float
+                   ) -> tuple[GeneralizedPlant, control.StateSpace | None]:
+    """Return the plant the nine-block synthesis runs on, and the map back to the standard controller.
+
+    With the tracking criterion the measurements ``[r_m, r_y - y]`` of ``P`` are replaced by
+    ``T [r_m, r_y - y]``, ``T`` = :func:`~inferctl.design.tracking.measurement_transform`
+    (Tustin at the plant's rate), so that every controller of the synthesis tracks at DC
+    exactly; a synthesized ``K_syn`` is ``K_syn T`` on ``P`` (same closed loop).  For the thesis
+    criterion, ``P`` itself and ``None``.
+
+    Parameters
+    ----------
+    P : GeneralizedPlant
+        A nine-block plant (:func:`nine_block_plant` or the robust one); its last two outputs
+        are the measurements.
+    weights : Weights
+        The criterion.
+    kappa : float
+        ``Gy(0)/Gz(0)`` of the design model.
+
+    Returns
+    -------
+    (GeneralizedPlant, control.StateSpace or None)
+        The synthesis plant and ``T`` (``None``: no transform).
+    """
+    if weights.tracking is None:
+        return P, None
+    ts = _ts(timebase_of(P.sys))
+    T = measurement_transform(weights.tracking, kappa)
+    T = T if ts is None else discretize(T, ts, prewarp_hz=weights.prewarp_hz)
+    A, B, C, D = ss_data(P.sys)
+    At, Bt, Ct, Dt = ss_data(T)
+    n, nt, nz = A.shape[0], At.shape[0], P.sys.noutputs - 2
+    # outputs [z; T y]: T's state is driven by P's measurements
+    Aa = np.block([[A, np.zeros((n, nt))], [Bt @ C[nz:], At]])
+    Ba = np.vstack([B, Bt @ D[nz:]])
+    Ca = np.block([[C[:nz], np.zeros((nz, nt))], [Dt @ C[nz:], Ct]])
+    Da = np.vstack([D[:nz], Dt @ D[nz:]])
+    sys = control.ss(Aa, Ba, Ca, Da, P.sys.dt)
+    return GeneralizedPlant(sys, n_u=P.n_u, n_y=P.n_y, w_groups=P.w_groups, z_groups=P.z_groups), T
+
+
+def standard_controller(K_syn: control.StateSpace, T: control.StateSpace | None) -> control.StateSpace:
+    """Return ``K_syn T``: a controller of :func:`synthesis_form` on the standard measurements.
+
+    Parameters
+    ----------
+    K_syn : control.StateSpace
+        Controller synthesized on the transformed plant (1x2).
+    T : control.StateSpace or None
+        The transform (``None``: returned unchanged).
+
+    Returns
+    -------
+    control.StateSpace
+        1x2 controller with inputs ``[r_z, e_y]``.
+    """
+    if T is None:
+        return K_syn
+    return control.series(T, K_syn)
 
 
 # ---------------------------------------------------------------------- shaped <-> final controller

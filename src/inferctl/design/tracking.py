@@ -33,7 +33,14 @@ from inferctl._checks import as_positive_float
 from inferctl.errors import DataError
 from inferctl.lti.frd import FrequencyResponse
 
-__all__ = ["TrackingSpec", "dc_ratio", "kappa_from_frf", "low_frequency_grid_rad_s", "tracking_error_bound"]
+__all__ = [
+    "TrackingSpec",
+    "dc_ratio",
+    "kappa_from_frf",
+    "low_frequency_grid_rad_s",
+    "measurement_transform",
+    "tracking_error_bound",
+]
 
 
 @dataclass(frozen=True)
@@ -81,6 +88,35 @@ class TrackingSpec:
         wc = 2.0 * math.pi * self.corner_hz
         s = 1j * np.asarray(omega_rad_s, dtype=float)
         return (s + wc) / (s + wc / self.dc_gain)
+
+
+def measurement_transform(spec: TrackingSpec, kappa: float) -> control.StateSpace:
+    """Return the synthesis' measurement map ``[r_m, e_y] -> [H r_m, kappa r_m + e_y]`` (continuous).
+
+    ``H(s) = (s + w_c/g0)/(s + w_c)`` is a high-pass at the spec's corner with ``H(0) = 1/g0``
+    (a zero exactly at DC would put a zero of ``P21`` on the imaginary axis, which the Riccati
+    solution of the synthesis does not admit).  A controller ``[K_a K_b]`` synthesized on these
+    measurements is ``[K_a H + kappa K_b, K_b]`` on the standard ones, whose DC ratio is
+    ``kappa + K_a(0)/(g0 K_b(0))``: static tracking by the parametrization, to ``1/g0`` times
+    ``|K_a/K_b|`` at DC, whatever the criterion value (docs/tracking.md).
+
+    Parameters
+    ----------
+    spec : TrackingSpec
+        Its ``corner_hz`` sets the high-pass.
+    kappa : float
+        ``Gy(0)/Gz(0)``.
+
+    Returns
+    -------
+    control.StateSpace
+        2x2, one state; ``D = [[1, 0], [kappa, 1]]`` is invertible, so the transformed plant
+        keeps a full-rank ``D21``.
+    """
+    wc = 2.0 * math.pi * spec.corner_hz
+    # H = 1 - wc (1 - 1/g0)/(s + wc)
+    c = -wc * (1.0 - 1.0 / spec.dc_gain)
+    return control.ss([[-wc]], [[1.0, 0.0]], [[c], [0.0]], [[1.0, 0.0], [kappa, 1.0]])
 
 
 def dc_ratio(G: control.LTI, *, omega0_rad_s: float = 1e-4) -> float:

@@ -22,14 +22,20 @@ from numpy.typing import NDArray
 
 from inferctl.design.criteria import J4, J9
 from inferctl.design.prefilter import dc_prefilter, scale_reference
-from inferctl.design.problems import as_controller_12, final_controller, shaped_controller
+from inferctl.design.problems import (
+    as_controller_12,
+    final_controller,
+    shaped_controller,
+    standard_controller,
+    synthesis_form,
+)
 from inferctl.design.tracking import low_frequency_grid_rad_s
 from inferctl.design.weights import Weights
 from inferctl.lti.genplant import GeneralizedPlant
 from inferctl.lti.timebase import Discrete, timebase_of
 from inferctl.robust.blocks import BlockStructure
 from inferctl.robust.dk import DKInfo, DKOptions, dk_iteration
-from inferctl.robust.plants import robust_four_block_plant, robust_nine_block_plant
+from inferctl.robust.plants import robust_four_block_plant, robust_kappa, robust_nine_block_plant
 from inferctl.robust.reduce import ReductionResult, reduce_controller
 from inferctl.robust.worst_case import WorstCase, worst_case_performance
 from inferctl.validate.interconnect import uncertain_plant_weighted
@@ -205,8 +211,11 @@ def design_robust(
     P4, st4 = robust_four_block_plant(Q, weights)
     P9, st9 = robust_nine_block_plant(Q, weights)
     r4 = dk_iteration(P4, st4, dko)
-    r9 = dk_iteration(P9, st9, dko)
-    K4s, K9s, dk4, dk9 = r4.controller, r9.controller, r4.info, r9.info
+    # tracking criterion: D-K on the transformed measurements (exact DC tracking on the set's
+    # nominal model), the controller mapped back to [r_z, e_y] (the same closed loops)
+    P9_syn, T9 = synthesis_form(P9, weights, robust_kappa(Q, weights))
+    r9 = dk_iteration(P9_syn, st9, dko)
+    K4s, K9s, dk4, dk9 = r4.controller, standard_controller(r9.controller, T9), r4.info, r9.info
     tb = timebase_of(model)
     shaped: dict[str, control.StateSpace] = {"K_exp": ks_exp, **(nominal_shaped or {}),
                                              "K4_RP": K4s, "K9_RP": K9s}

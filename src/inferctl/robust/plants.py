@@ -38,6 +38,7 @@ __all__ = [
     "FOUR_BLOCK_STRUCTURE",
     "NINE_BLOCK_STRUCTURE",
     "robust_four_block_plant",
+    "robust_kappa",
     "robust_nine_block_plant",
 ]
 
@@ -88,7 +89,7 @@ def robust_nine_block_plant(Q: control.StateSpace, weights: Weights
     tb = timebase_of(Q)
     ts = tb.ts_s if isinstance(tb, Discrete) else None
     a, b2 = weights.alpha, weights.beta2
-    kappa = _kappa(Q, weights)
+    kappa = robust_kappa(Q, weights)
     dyn = control.append(Q, reference_block(weights, ts))
     # dyn inputs [w_z, w_u, v, r_z], outputs [v_z, v_u, z, y, t, r_m] (t = Tr r_m, r_m = beta1 W_r r_z)
     # x = [w_z, w_u, r_z, r_y, r_u, u_s]; plant input v = r_u + u_s
@@ -107,8 +108,21 @@ def robust_nine_block_plant(Q: control.StateSpace, weights: Weights
     return P, NINE_BLOCK_STRUCTURE
 
 
-def _kappa(Q: control.StateSpace, weights: Weights) -> float:
-    """``kappa = Gy(0)/Gz(0)`` of the nominal model inside ``Q`` (``z`` there is ``alpha Gz``)."""
+def robust_kappa(Q: control.StateSpace, weights: Weights) -> float:
+    """Return ``kappa = Gy(0)/Gz(0)`` of the nominal model inside ``Q`` (``z`` there is ``alpha Gz``).
+
+    Parameters
+    ----------
+    Q : control.StateSpace
+        Uncertain shaped plant (inputs ``[w_z, w_u, u_s]``, outputs ``[v_z, v_u, z, y]``).
+    weights : Weights
+        The criterion (``kappa`` is 0 for the thesis's, the spec's own if set).
+
+    Returns
+    -------
+    float
+        ``kappa``.
+    """
     if weights.tracking is None:
         return 0.0
     if weights.tracking.kappa is not None:
