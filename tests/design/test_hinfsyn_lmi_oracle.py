@@ -31,15 +31,25 @@ from inferctl.lti.norms import hinf_norm
 cp = pytest.importorskip("cvxpy")
 
 _OK = ("optimal",)
+_GAMMA_REL_TOL = 1e-7  # hinfsyn's bisection tolerance in the comparison below
 
 
 def _sym_expr(E):
     return 0.5 * (E + E.T)
 
 
-def _lmi(P, gamma=None, z_scale=1.0):
+# residual tolerances of the two solvers as called in ``_lmi``: CLARABEL's defaults (tol_feas =
+# tol_gap_rel = tol_gap_abs = 1e-8, clarabel.DefaultSettings) and the SCS eps passed below
+_SOLVER_TOL = {"CLARABEL": 1e-8, "SCS": 1e-9}
+
+
+def _lmi(P, gamma=None, z_scale=1.0, *, with_size=False):
     """Gahinet-Apkarian LMIs: with ``gamma=None`` minimize g and return it; with a level, return
     True (feasible), False (certified infeasible) or None (any other solver status).
+
+    With ``with_size`` (minimization only) return ``(g, tol, size)``: the residual tolerance of
+    the solver that ended "optimal", and ``size = 1 + ||R||_F + ||S||_F`` (scaled coordinates),
+    the size of the returned point, for the error bound of the test below.
 
     Scaling (gamma_opt is covariant with it, so the comparison is unaffected): the performance
     output is divided by ``z_scale`` (so the LMI levels are ~1) and the state coordinates are
@@ -68,7 +78,7 @@ def _lmi(P, gamma=None, z_scale=1.0):
             cp.bmat([[R, np.eye(n)], [np.eye(n), S]]) >> 0]
     # at a fixed level, minimize trace(R + S) (bounded below: [R I; I S] >= 0 gives R, S > 0)
     prob = cp.Problem(cp.Minimize(g if gamma is None else cp.trace(R) + cp.trace(S)), cons)
-    for solver, opts in ((cp.CLARABEL, {}), (cp.SCS, {"eps": 1e-9, "max_iters": 50000})):
+    for solver, opts in ((cp.CLARABEL, {}), (cp.SCS, {"eps": _SOLVER_TOL["SCS"], "max_iters": 50000})):
         try:
             prob.solve(solver=solver, **opts)
         except cp.error.SolverError:
@@ -76,10 +86,15 @@ def _lmi(P, gamma=None, z_scale=1.0):
         if prob.status in ("optimal", "infeasible"):
             break
     else:
-        return None
+        return (None, None, None) if with_size else None
     if gamma is not None:
         return prob.status == "optimal"
-    return float(g.value) * z_scale if prob.status == "optimal" and g.value is not None else None
+    if prob.status != "optimal" or g.value is None:
+        return (None, None, None) if with_size else None
+    if not with_size:
+        return float(g.value) * z_scale
+    size = 1.0 + float(np.linalg.norm(R.value)) + float(np.linalg.norm(S.value))
+    return float(g.value) * z_scale, _SOLVER_TOL[solver], size
 
 
 def _moderate_plant(rng, *, unstable):
@@ -98,7 +113,8 @@ def _moderate_plant(rng, *, unstable):
 def test_gamma_matches_gahinet_apkarian_lmis():
     # Two LMI references per plant, each used only if CLARABEL (then SCS) ends "optimal" or
     # "infeasible" (never "..._inaccurate"):
-    #  (a) the minimized Gahinet-Apkarian level agrees with ours to 1e-4 relative;
+    #  (a) the minimized Gahinet-Apkarian level agrees with ours to the error bound of both
+    #      (derived at the assertion);
     #  (b) the GA LMIs are certified infeasible at 0.9999 * ours (ours is not above gamma_opt by
     #      more than 1e-4; at the optimum (R, S) can be nearly unbounded and (a) loses digits).
     # The upper side, gamma_opt <= ours, is our controller's closed-loop norm (re-checked here).
@@ -107,21 +123,34 @@ def test_gamma_matches_gahinet_apkarian_lmis():
     while tried < 20:
         P, A = _moderate_plant(rng, unstable=tried % 2 == 1)
         tried += 1
-        r = hinfsyn(P, gamma_rel_tol=1e-7)
+        r = hinfsyn(P, gamma_rel_tol=_GAMMA_REL_TOL)
         assert hinf_norm(lft_lower(P, r.controller)).value <= r.gamma * (1 + 1e-6)
-        g = _lmi(P, z_scale=r.gamma)
+        g, tol, size = _lmi(P, z_scale=r.gamma, with_size=True)
         lo = _lmi(P, r.gamma * (1 - 1e-4), z_scale=r.gamma)
         if g is None and lo is None:
             continue  # the solvers reported inaccurate statuses: no reference for this plant
         compared += 1
         n_unstable += bool(np.max(np.linalg.eigvals(A).real) > 0)
         if g is not None:
-            worst = max(worst, abs(g - r.gamma) / r.gamma)
-            assert abs(g - r.gamma) / r.gamma < 1e-4, (r.gamma, g)
+            # Error bound of (a), relative (the LMIs are scaled so that the level is ~1):
+            #  - ours: the bisection stops with gamma_opt <= ours <= gamma_opt (1 + gamma_rel_tol);
+            #  - the LMI's level: the solver stops at relative gap <= tol and residuals <= tol
+            #    (inf-norm).  Weak duality with a dual residual r_d gives, for the near-optimal
+            #    primal point x, g - gamma_opt <= gap + |<r_d, x>| <= tol + sqrt(N) tol ||x||_2
+            #    (N variables, ||r_d||_2 <= sqrt(N) ||r_d||_inf), and the same with the primal
+            #    residual below.  Here the infimum is approached as (R, S) grow without bound
+            #    (X Y -> gamma^2 I at gamma_opt), so ||x|| ~ 1 + ||R||_F + ||S||_F reaches 1e4-1e6
+            #    and the level loses digits in proportion (measured |rel diff| / (tol size) <= 1.45
+            #    over the 20 plants under OpenBLAS Haswell, Sandybridge and Prescott kernels,
+            #    against the bound's sqrt(N) = 4.6..5.6).
+            n_var = P.sys.nstates * (P.sys.nstates + 1) + 1  # R, S symmetric, and g
+            bound = _GAMMA_REL_TOL + tol * (1.0 + np.sqrt(n_var) * size)
+            worst = max(worst, abs(g - r.gamma) / r.gamma / bound)
+            assert abs(g - r.gamma) / r.gamma <= bound, (r.gamma, g, bound)
         if lo is not None:
             assert not lo, f"GA LMIs feasible at 0.9999 * gamma = {r.gamma:.8g}"
     print(f"compared {compared}/{tried} ({n_unstable} open-loop unstable), worst rel diff "
-          f"of the minimized level {worst:.1e}")
+          f"of the minimized level / its bound {worst:.2f}")
     assert compared >= 0.6 * tried
     assert n_unstable >= 3
 

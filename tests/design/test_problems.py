@@ -30,6 +30,32 @@ def _fr(sys, pts):
     return np.moveaxis(np.asarray(sys(pts, squeeze=False)), -1, 0)
 
 
+_EPS = np.finfo(float).eps
+
+
+def _fr_err(sys, pts):
+    """First-order bound on the rounding error of ``_fr(sys, pts)`` per point (every entry).
+
+    H(z) = C (zI - A)^-1 B + D is evaluated by a backward-stable solve, and the realization
+    itself was built (series, feedback, LFT) with entries exact to ~eps ||A||.  Either perturbs
+    (zI - A) by ~n eps ||zI - A|| or eps ||A||, so
+    ``|dH| <= n eps max(cond(zI - A), ||A|| ||(zI - A)^-1||) ||C|| ||(zI - A)^-1 B|| + eps ||D||``
+    (2-norms; Higham, Accuracy and Stability of Numerical Algorithms, 2002, Thm 7.2 and 9.4).
+    """
+    A, B, C, D = (np.atleast_2d(np.asarray(M, dtype=float)) for M in (sys.A, sys.B, sys.C, sys.D))
+    out = np.full(pts.size, _EPS * np.linalg.norm(D, 2))
+    n = int(sys.nstates)
+    if n == 0:
+        return out
+    norm_a, norm_c = np.linalg.norm(A, 2), np.linalg.norm(C, 2)
+    for i, p in enumerate(pts):
+        Z = p * np.eye(n) - A
+        Zi = np.linalg.inv(Z)
+        kappa = max(np.linalg.cond(Z), norm_a * np.linalg.norm(Zi, 2))
+        out[i] += n * _EPS * kappa * norm_c * np.linalg.norm(Zi @ B, 2)
+    return out
+
+
 def _stable_rss(rng, n, p, m, dt):
     while True:
         sysc = control.rss(n, p, m)
@@ -56,11 +82,23 @@ def test_nine_block_lft_equals_eq_3_13(seed, dt):
     S = control.feedback(control.ss([], [], [], [[1.0]], dt or 0), control.series(Ks[0, 1], gs[1, 0]))
     left = np.concatenate([wts.alpha * _fr(gs[0, 0], pts), _fr(gs[1, 0], pts), np.ones((w.size, 1, 1))], 1)
     right = np.concatenate([_fr(Ks, pts), np.ones((w.size, 1, 1))], 2)
-    M = left @ (_fr(S, pts) * right)
+    s_ = _fr(S, pts)
+    M = left @ (s_ * right)
     M[:, 0, 0] -= wts.alpha * _fr(wts.tr_ss(ts), pts)[:, 0, 0]
     M = wts.W_matrix() @ M @ wts.V_matrix()
     got = _fr(cl, pts)
-    assert np.max(np.abs(got - M)) <= 1e-10 * np.max(np.abs(M))
+    # Tolerance: the rounding error of both sides, propagated to first order through the
+    # products (entrywise |.|; _fr_err bounds each factor's evaluation).  The realizations are
+    # ill-conditioned (cond(zI - A) up to ~7e4 for the closed loop and ~5e6 for gs: lightly
+    # damped rss poles), so a fixed 1e-10 was below the error on some BLAS kernels (5.6e-10).
+    e_g, e_s, e_k = (_fr_err(sy, pts)[:, None, None] for sy in (gs, S, Ks))
+    d_left = np.concatenate([wts.alpha * e_g, e_g, np.zeros((w.size, 1, 1))], 1)
+    d_right = np.concatenate([np.broadcast_to(e_k, (w.size, 1, 2)), np.zeros((w.size, 1, 1))], 2)
+    a_left, a_s, a_right = np.abs(left), np.abs(s_), np.abs(right)
+    d_m = d_left @ (a_s * a_right) + a_left @ (e_s * a_right) + a_left @ (a_s * d_right)
+    d_m[:, 0, 0] += wts.alpha * _fr_err(wts.tr_ss(ts), pts)
+    bound = np.abs(wts.W_matrix()) @ d_m @ np.abs(wts.V_matrix()) + _fr_err(cl, pts)[:, None, None]
+    assert np.all(np.abs(got - M) <= bound)
 
 
 @pytest.mark.parametrize("seed", [3, 4])
@@ -80,7 +118,13 @@ def test_four_block_lft_equals_eq_3_2(seed):
     k_ = _fr(Ks, pts)[:, 0, 0]
     M = np.stack([np.stack([g_ * s_ * k_, g_ * s_], 1), np.stack([s_ * k_, s_], 1)], 1)
     got = _fr(cl, pts)
-    assert np.max(np.abs(got - M)) <= 1e-10 * np.max(np.abs(M))
+    # tolerance: both sides' rounding error to first order (_fr_err per factor), as above
+    e_g, e_s, e_k = (_fr_err(sy, pts) for sy in (gs, S, Ks))
+    a_g, a_s, a_k = np.abs(g_), np.abs(s_), np.abs(k_)
+    d_m = np.stack([np.stack([e_g * a_s * a_k + a_g * e_s * a_k + a_g * a_s * e_k,
+                              e_g * a_s + a_g * e_s], 1),
+                    np.stack([e_s * a_k + a_s * e_k, e_s], 1)], 1)
+    assert np.all(np.abs(got - M) <= d_m + _fr_err(cl, pts)[:, None, None])
 
 
 @pytest.fixture(scope="module")
