@@ -62,7 +62,9 @@ def test_against_dense_grid_of_the_four_block():
     K = control.ss(-np.eye(2) * 3.0, np.eye(2), 0.5 * np.eye(2), np.zeros((2, 2)))
     r = ncf_margin(G, K)
     assert r.stable
-    w = np.geomspace(1e-3, 1e3, 4000)
+    # the grid includes w = 0: here the peak is at DC (a closed-loop pole at -0.024 rad/s makes
+    # the log grid's first point, 1e-3 rad/s, already 8e-4 below it)
+    w = np.concatenate([[0.0], np.geomspace(1e-3, 1e3, 4000)])
     T = four_block_loop(G, K)
     Gw = np.moveaxis(np.asarray(G(1j * w, squeeze=False)), -1, 0)
     Kw = np.moveaxis(np.asarray(K(1j * w, squeeze=False)), -1, 0)
@@ -73,8 +75,11 @@ def test_against_dense_grid_of_the_four_block():
     sig = np.linalg.svd(blk, compute_uv=False)[:, 0]
     Tw = np.moveaxis(np.asarray(T(1j * w, squeeze=False)), -1, 0)
     assert np.max(np.abs(Tw - blk)) <= 1e-9 * np.max(np.abs(blk))
-    assert 1 / r.margin >= np.max(sig) * (1 - 1e-12)
-    assert 1 / r.margin == pytest.approx(np.max(sig), rel=1e-3)
+    # upper side: no grid point above the norm, up to its rtol (1e-10, ncf_margin's default);
+    # lower side: the peak (at w = 0) is on the grid, so they agree to that rtol plus the
+    # rounding of the dense evaluation (~eps cond(I + G K) ||blk||, measured 1.4e-14)
+    assert 1 / r.margin >= np.max(sig) * (1 - 1e-10)
+    assert 1 / r.margin == pytest.approx(np.max(sig), rel=1e-9)
 
 
 def test_optimal_loop_shaping_margin_is_one_over_gamma_opt():

@@ -55,7 +55,14 @@ def test_tustin_dc_and_prewarp():
     ts = 1e-3
     wts = Weights(prewarp_hz=60.0)
     trd = wts.tr_tf(ts)
-    assert abs(complex(trd(1.0)) - 1) < 1e-12  # z = 1 maps to s = 0
+    # z = 1 maps to s = 0 (DC gain 1).  Tolerance: b(1)/a(1) sums the coefficients, and the
+    # sixth-order denominator at z = 1 cancels (|a(1)| ~ 4e-3 against sum |a_i| ~ 35): each
+    # coefficient carries ~eps |a_i| from the transform, so the relative error is at most
+    # ~ n eps (sum|a_i| / |a(1)| + sum|b_i| / |b(1)|), ~1.3e-11 here (measured 3e-13 .. 1.2e-12
+    # under the OpenBLAS Haswell and Sandybridge kernels, against the former fixed 1e-12)
+    num, den = (np.ravel(np.asarray(c, dtype=float)) for c in (trd.num[0][0], trd.den[0][0]))
+    kappa = np.sum(np.abs(den)) / abs(np.sum(den)) + np.sum(np.abs(num)) / abs(np.sum(num))
+    assert abs(complex(trd(1.0)) - 1) <= (num.size + den.size) * np.finfo(float).eps * kappa
     # prewarped: exact at 60 Hz
     w0 = TWO_PI * 60
     exact = complex(wts.tr_tf()(1j * w0))
