@@ -108,7 +108,11 @@ def test_linear_twin_total_variance_is_the_noise_variance():
     truth = plant.frf(res.frf.omega_rad_s).data[:, :, 0]
     z = np.abs(res.frf.plant.data[:, :, 0] - truth) / res.frf.plant.std()[:, :, 0]
     assert np.mean(z < 5) > 0.99
-    assert distortion_ratio(res.bla).max() < 4.0  # nothing would be shaped
+    # nothing would be shaped: a line is flagged only beyond the 0.999 quantile of F(2(M-1), 2d)
+    # (d = bla.noise_dof) and then counts if r >= 4: P(F(10, 2d) >= 4) = 5.5e-5 per line for
+    # d = 6 x 16, so over 998 (line, output) pairs ~0.055 lines are expected; >= 3: P ~ 3e-5
+    assert res.bla.noise_dof == M * 16
+    assert np.count_nonzero(distortion_ratio(res.bla) >= 4.0) <= 2
 
 
 def test_shaping_brings_the_lightly_damped_resonance_back_to_the_linear_frf():

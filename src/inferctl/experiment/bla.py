@@ -9,7 +9,9 @@ the period average gives ``G_m(k)`` and, from the period-to-period scatter, its 
 * the BLA is the mean ``G_bla = mean_m G_m``;
 * ``var_total = sum_m |G_m - G_bla|^2 / (M (M - 1))`` is the variance of ``G_bla`` from noise
   *and* the stochastic nonlinear distortions (they change with the phase realization);
-* ``var_noise = mean_m s2_n,m / M`` is the part due to noise alone;
+* ``var_noise = mean_m s2_n,m / M`` is the part due to noise alone (``s2_n,m`` from the
+  non-excited bins of the long DFT, :func:`~inferctl.experiment.frf.spectra`, so that leakage of
+  the noise into the 1-period DFTs does not inflate it; docs/noise.md);
 * their difference is the distortion part; ``M (var_total - var_noise)`` is the distortion
   variance of a single-realization FRF, the band a single experiment's FRF lies in.
 
@@ -52,6 +54,10 @@ class BestLinearApproximation:
         ``M`` and the steady-state periods ``P`` per realization.
     realizations : ndarray, shape (M, n_freq, 2)
         The per-realization FRFs ``G_m``.
+    noise_dof : int
+        Complex samples behind ``var_noise`` per line, summed over the realizations
+        (:attr:`~inferctl.experiment.frf.PeriodSpectra.noise_dof`; 0: not recorded, then
+        ``M (P - 1)`` is assumed).
     """
 
     plant: FrequencyResponse
@@ -60,6 +66,7 @@ class BestLinearApproximation:
     n_realizations: int
     n_periods: int
     realizations: NDArray[np.complex128]
+    noise_dof: int = 0
 
     @property
     def var_distortion(self) -> NDArray[np.float64]:
@@ -210,5 +217,6 @@ def bla_from_experiments(results: Sequence[ExperimentResult]) -> BestLinearAppro
     var_total = np.sum(np.abs(G - g_bla) ** 2, axis=0) / (M * (M - 1))
     var_noise = s2n.mean(axis=0) / M
     frd = FrequencyResponse(om, g_bla[:, :, None], outputs=("z", "y"), inputs=("u",))
+    dof = sum(int(r.frf.spectra.noise_dof) for r in results)
     return BestLinearApproximation(frd, var_noise, var_total, M,
-                                   int(results[0].frf.n_periods_used), G)
+                                   int(results[0].frf.n_periods_used), G, dof)

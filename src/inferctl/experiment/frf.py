@@ -129,7 +129,9 @@ class PeriodSpectra:
     mean : ndarray, shape (F, n_ch)
         Average over the ``M`` kept periods, eq. (2.10).
     noise_covariance : ndarray, shape (F, n_ch, n_ch)
-        Sample covariance of one period's spectrum (``1/(M-1)`` normalization).
+        Noise covariance of one period's spectrum: from the non-excited bins of the
+        ``M``-period DFT (default) or the period-to-period sample covariance (eq. (2.12),
+        ``1/(M-1)`` normalization); see :func:`spectra`.
     covariance : ndarray, shape (F, n_ch, n_ch)
         Covariance of ``mean``: ``noise_covariance / M`` (eq. (2.13)).
     n_transient : int
@@ -139,6 +141,9 @@ class PeriodSpectra:
         later ones beyond the 99.9 % level of the noise (see :func:`spectra`).
     transient_allowed : int
         Largest count compatible with noise (false-alarm probability 1e-6).
+    noise_dof : int
+        Complex samples behind ``noise_covariance`` per line: ``2 h`` non-excited bins, or
+        ``M - 1`` for the period scatter (0: not recorded).
     """
 
     bins: NDArray[np.int64]
@@ -149,6 +154,7 @@ class PeriodSpectra:
     n_transient: int
     transient_flagged: int = 0
     transient_allowed: int = 0
+    noise_dof: int = 0
 
     @property
     def n_periods_used(self) -> int:
@@ -190,6 +196,37 @@ def _periodicity_test(xm: NDArray[np.complex128]) -> tuple[int, int]:
     return flagged, allowed
 
 
+def _noise_bins(noise_bins: int | None, m: int) -> int:
+    """Return the half-width ``h`` (bins of the ``M``-period DFT) of the noise estimate (0: eq. 2.12)."""
+    if noise_bins is None:  # ceil(M / 8) bins, +- 1/(8 T) Hz, and at least 8 (16 samples)
+        return min(m - 1, max(-(-m // 8), 8))
+    h = int(noise_bins)
+    if h != noise_bins or h < 0 or h > m - 1:
+        raise DataError(f"noise_bins must be an integer in [0, M - 1 = {m - 1}] (M kept periods), "
+                        f"got {noise_bins!r}")
+    return h
+
+
+def _neighbour_covariance(kept: NDArray[np.float64], b: NDArray[np.integer], m: int,
+                          h: int) -> NDArray[np.complex128]:
+    """Noise covariance of one period's spectrum from the non-excited bins of the long DFT.
+
+    ``kept`` holds the ``M`` kept periods back to back.  Its DFT ``X`` at bin ``M k + j``,
+    ``0 < |j| <= h < M``, is noise only; ``E[X X^H] = M C(f)`` with ``C`` the covariance of one
+    period's noise spectrum (Parseval per bin), so ``C(f_k) ~ sum_j X X^H / (n_j M)``: the
+    covariance of the average ``C / M`` (eq. (2.13)) is that of the long DFT at ``M k`` over
+    ``M^2``.  Bins outside ``(0, Nyquist)`` are skipped (the lowest and highest lines use the
+    side that exists).
+    """
+    full = np.fft.rfft(kept, axis=0)  # (M N / 2 + 1, n_ch)
+    offs = np.concatenate([np.arange(-h, 0), np.arange(1, h + 1)])
+    idx = b[:, None] * m + offs[None, :]  # (F, 2h); never a multiple of M since 0 < |j| < M
+    ok = (idx > 0) & (idx < full.shape[0] - (1 if kept.shape[0] % 2 == 0 else 0))
+    xs = full[np.where(ok, idx, 0)] * ok[:, :, None]  # (F, 2h, n_ch), zero where skipped
+    n_ok = np.maximum(ok.sum(axis=1), 1)
+    return np.einsum("fji,fjk->fik", xs, xs.conj()) / (n_ok * m)[:, None, None]
+
+
 def spectra(
     record_signals: ArrayLike,
     period_samples: int,
@@ -198,8 +235,23 @@ def spectra(
     *,
     periodicity: Periodicity = "warn",
     name: str = "record",
+    noise_bins: int | None = None,
 ) -> PeriodSpectra:
     """Per-period DFTs at ``bins``, their average and the covariance of the average.
+
+    The noise covariance (docs/noise.md).  The average over the ``M`` kept periods is the DFT
+    of the whole kept record at bin ``M k`` divided by ``M``, so the covariance of the average
+    is ``E[N_full(M k) N_full(M k)^H] / M^2`` with ``N_full`` the noise's DFT over ``M`` periods.
+    The default estimates it from the ``2 h`` non-excited bins ``M k +- 1 .. M k +- h`` of that
+    long DFT (they hold noise only: periodic signals, distortions included, live on the bins
+    ``M k``): ``h = noise_bins`` or, by default, ``max(ceil(M / 8), 8)`` (capped at ``M - 1``):
+    a smoothing of the noise spectrum over ``+- 1/(8 T)`` Hz, with at least 16 samples.  The thesis's period-to-period
+    sample covariance (eq. (2.12), ``noise_bins = 0``) estimates the same quantity only if the
+    per-period DFTs of the noise are uncorrelated and leakage-free; a 1-period rectangular
+    window leaks noise power from ``|f - f_k| >> 1/T`` into the bin (sidelobes ~ 1/(pi (f -
+    f_k) T)), which dominates where the noise spectrum has a deep notch (the suspension modes'
+    anti-resonances of ``K S`` on the twin: 6-40x the variance of ``u`` at 3-5 Hz), while the
+    long window of the average does not leak it.
 
     Parameters
     ----------
@@ -216,12 +268,16 @@ def spectra(
         (transient not died out, or the data are not periodic); needs ``M >= 3``.
     name : str
         Name used in messages.
+    noise_bins : int, optional
+        Non-excited bins ``h`` on each side of every line for the noise covariance (see
+        above); ``0``: the period-to-period sample covariance (eq. (2.12)); default
+        ``min(M - 1, max(ceil(M / 8), 8))``.
 
     Returns
     -------
     PeriodSpectra
-        Averages (eq. (2.10)), per-period sample covariance and the ``1/M``
-        covariance of the average (eq. (2.12)-(2.14)).
+        Averages (eq. (2.10)), the noise covariance of one period's spectrum and the
+        ``1/M`` covariance of the average (eq. (2.12)-(2.14)).
 
     Raises
     ------
@@ -262,11 +318,15 @@ def spectra(
         raise DataError(f"bins must be a 1-D integer array, got {b.dtype} shape {b.shape}")
     if b.size and (b.min() < 0 or 2 * b.max() > n_per):
         raise DataError(f"bins must lie in [0, N/2 = {n_per // 2}], got {b.min()}..{b.max()}")
+    h = _noise_bins(noise_bins, m)
     periods = x.reshape(n_periods, n_per, x.shape[1])[n_tr:]
     xm = np.fft.rfft(periods, axis=1)[:, b, :]  # (M, F, n_ch), eq. (2.4) per period
     mean = xm.mean(axis=0)  # eq. (2.10)
-    dev = xm - mean
-    noise_cov = np.einsum("mfi,mfj->fij", dev, dev.conj()) / (m - 1)
+    if h == 0:  # eq. (2.12): period-to-period sample covariance
+        dev = xm - mean
+        noise_cov = np.einsum("mfi,mfj->fij", dev, dev.conj()) / (m - 1)
+    else:
+        noise_cov = _neighbour_covariance(periods.reshape(m * n_per, x.shape[1]), b, m, h)
     cov = noise_cov / m  # eq. (2.13): covariance of the average
     flagged, allowed = (0, 0)
     if periodicity != "ignore" and m >= 3:
@@ -281,7 +341,8 @@ def spectra(
             if periodicity == "raise":
                 raise DataError(msg)
             warnings.warn(msg, PeriodicityWarning, stacklevel=2)
-    return PeriodSpectra(b.astype(np.int64), xm, mean, noise_cov, cov, n_tr, flagged, allowed)
+    return PeriodSpectra(b.astype(np.int64), xm, mean, noise_cov, cov, n_tr, flagged, allowed,
+                         m - 1 if h == 0 else 2 * h)
 
 
 # ---------------------------------------------------------------------- closed loop
@@ -342,6 +403,7 @@ def closed_loop_frf(
     n_transient: int,
     excitation: str = "r_u",
     periodicity: Periodicity = "warn",
+    noise_bins: int | None = None,
 ) -> ClosedLoopFRF:
     """Closed-loop FRFs and the plant FRF from a periodic closed-loop experiment.
 
@@ -371,6 +433,8 @@ def closed_loop_frf(
         Which reference carried the multisine; the other two must be zero.
     periodicity : {"warn", "raise", "ignore"}
         Transient / periodicity check, see :func:`spectra`.
+    noise_bins : int, optional
+        Bins of the noise estimate (:func:`spectra`; 0: eq. (2.12)).
 
     Raises
     ------
@@ -398,7 +462,7 @@ def closed_loop_frf(
                 )
     sig = np.column_stack([getattr(rec, excitation), rec.z, rec.y, rec.u])
     sp = spectra(sig, multisine.period_samples, multisine.harmonics, n_transient,
-                 periodicity=periodicity, name="record")
+                 periodicity=periodicity, name="record", noise_bins=noise_bins)
     r = sp.mean[:, 0]  # exact excitation (sigma_U = 0)
     r_abs = np.abs(r)
     weak = r_abs <= 1e-12 * max(float(r_abs.max(initial=0.0)), 1e-300)

@@ -43,8 +43,18 @@ from inferctl.experiment.multisine import Multisine
 from inferctl.experiment.protocol import Plant
 from inferctl.lti.frd import FrequencyResponse
 
-__all__ = ["AmplitudeShaping", "Realizations", "ShapedMultisine", "closed_loop_bla",
-           "distortion_ratio", "realization_multisines", "run_realizations", "shape_multisine"]
+__all__ = [
+    "DISTORTION_TEST_LEVEL",
+    "AmplitudeShaping",
+    "Realizations",
+    "ShapedMultisine",
+    "closed_loop_bla",
+    "distortion_ratio",
+    "distortion_significant",
+    "realization_multisines",
+    "run_realizations",
+    "shape_multisine",
+]
 
 
 @dataclass(frozen=True)
@@ -103,8 +113,9 @@ def distortion_ratio(bla: BestLinearApproximation, n_periods: int | None = None,
     of one realization, ``sn2``: noise variance of one period).  An FRF averaged over
     ``n_periods`` periods per realization has the ratio ``1 + n_periods (r - 1) / P``.  Lines
     where ``r`` is not significantly above 1 (below the ``significance`` quantile of its
-    F(2(M-1), 2M(P-1)) distribution for a linear plant) get 1: the noise of the estimate is
-    not read as distortion.  The largest value over the outputs ``z, y`` is returned.
+    F(2(M-1), 2 d) distribution for a linear plant, ``d = bla.noise_dof`` complex samples behind
+    the noise variance, ``M (P - 1)`` if not recorded) get 1: the noise of the estimate is not
+    read as distortion.  The largest value over the outputs ``z, y`` is returned.
 
     Parameters
     ----------
@@ -136,7 +147,8 @@ def distortion_ratio(bla: BestLinearApproximation, n_periods: int | None = None,
     vt, vn = bla.var_total, bla.var_noise
     with np.errstate(divide="ignore", invalid="ignore"):
         r = np.where(vn > 0, vt / np.where(vn > 0, vn, 1.0), np.where(vt > 0, np.inf, 1.0))
-    quantile = float(stats.f.ppf(significance, 2 * (M - 1), max(2 * M * (P - 1), 1)))
+    d = int(bla.noise_dof) if bla.noise_dof > 0 else M * (P - 1)
+    quantile = float(stats.f.ppf(significance, 2 * (M - 1), max(2 * d, 1)))
     excess = np.where(r > quantile, r - 1.0, 0.0)
     return np.asarray(np.max(1.0 + excess * (n / P), axis=1), dtype=float)
 
@@ -178,17 +190,56 @@ def shape_multisine(base: Multisine, ratio: NDArray[np.float64],
     return ShapedMultisine(ms, scale, r)
 
 
+#: Level of the per-line test "the realization scatter exceeds the noise" (:func:`closed_loop_bla`).
+DISTORTION_TEST_LEVEL = 0.95
+
+
+def distortion_significant(cov_scatter: NDArray[np.complex128], cov_noise: NDArray[np.complex128],
+                           n_realizations: int) -> NDArray[np.bool_]:
+    """Flag the lines where the scatter over the realizations is significantly above the noise.
+
+    ``t = tr(C_n^-1 C_s) / n`` with ``n`` outputs; for noise alone (``C_n`` exact) ``2 n (M - 1)
+    t`` is ``chi2(2 n (M - 1))`` (``M - 1`` complex Gaussian ``n``-vectors, whitened).  A line is
+    significant above the ``DISTORTION_TEST_LEVEL`` quantile.  ``C_n`` is regularized by
+    ``1e-12 tr(C_n) / n`` (noise-free simulations: any scatter is significant).
+
+    Parameters
+    ----------
+    cov_scatter, cov_noise : ndarray, shape (F, n, n)
+        Sample covariance of the average over the realizations, and its noise covariance.
+    n_realizations : int
+        ``M >= 2``.
+
+    Returns
+    -------
+    ndarray of bool, shape (F,)
+        ``True`` where the distortion is significant.
+    """
+    n = cov_noise.shape[1]
+    dof = 2 * n * (int(n_realizations) - 1)
+    tr = np.real(np.trace(cov_noise, axis1=1, axis2=2))
+    reg = (1e-12 * tr / n + 1e-300)[:, None, None] * np.eye(n)
+    t = np.real(np.trace(np.linalg.solve(cov_noise + reg, cov_scatter), axis1=1, axis2=2)) / n
+    return np.asarray(t > stats.chi2.ppf(DISTORTION_TEST_LEVEL, dof) / dof)
+
+
 def closed_loop_bla(results: Sequence[ExperimentResult]) -> ClosedLoopFRF:
     """Average the closed-loop FRFs of ``M >= 2`` realizations: the FRF of the robust BLA.
 
     The closed loop ``r_u -> [z, y, u]`` is averaged over the realizations.  Its covariance
-    is the noise covariance of the average (the realizations' period-to-period covariances,
-    averaged, over ``M``; full rank) plus the positive semidefinite part of the excess of the
-    sample covariance over the realizations (divided by ``M``: noise *and* stochastic
-    distortion, Pintelon and Schoukens 2012, Sec. 3.4) over that noise covariance: the sample
-    covariance alone has rank ``M - 1`` at most, singular for ``M <= 3`` outputs.  The plant
-    ``u -> [z, y]`` is the ratio of the averaged rows with the delta-method covariance of
-    :func:`~inferctl.experiment.frf.closed_loop_frf`.
+    starts from the noise covariance of the average ``C_n`` (the realizations' noise
+    covariances, averaged, over ``M``; full rank, many degrees of freedom).  The sample
+    covariance over the realizations ``C_s`` (divided by ``M``: noise *and* stochastic
+    distortion, Pintelon and Schoukens 2012, Sec. 3.4) has only ``M - 1`` degrees of freedom
+    and rank ``<= M - 1``.  Adding the positive semidefinite part of ``C_s - C_n`` at every
+    line, as before, biased the covariance upwards where there is no distortion (the positive
+    part of a zero-mean fluctuation; median ``|error| / std`` 0.60-0.69 on z instead of 0.83,
+    docs/noise.md).  So the excess is added only on the lines where the distortion is
+    significant: ``t = tr(C_n^-1 C_s) / n`` (``n = 3`` outputs) is ``chi2(2 n (M - 1)) /
+    (2 n (M - 1))`` distributed for noise alone; above its ``DISTORTION_TEST_LEVEL`` quantile
+    the covariance is ``C_n + psd(C_s - C_n)``, elsewhere ``C_n``.  Either way it is at least
+    the noise covariance.  The plant ``u -> [z, y]`` is the ratio of the averaged rows with
+    the delta-method covariance of :func:`~inferctl.experiment.frf.closed_loop_frf`.
 
     Parameters
     ----------
@@ -222,7 +273,8 @@ def closed_loop_bla(results: Sequence[ExperimentResult]) -> ClosedLoopFRF:
     cov_noise = np.mean(np.stack([c for c in covs if c is not None]), axis=0) / M
     lam, vec = np.linalg.eigh(cov_scatter - cov_noise)
     excess = (vec * np.maximum(lam, 0.0)[:, None, :]) @ np.conj(np.swapaxes(vec, 1, 2))
-    cov_t = cov_noise + excess
+    significant = distortion_significant(cov_scatter, cov_noise, M)
+    cov_t = cov_noise + np.where(significant[:, None, None], excess, 0.0)
     cl0 = first.closed_loop
     cl = FrequencyResponse(om, t_mean[:, :, None], cl0.outputs, cl0.inputs, cl0.timebase, cov_t)
     plant = plant_from_closed_loop(cl)
