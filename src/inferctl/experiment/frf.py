@@ -245,13 +245,13 @@ def spectra(
     The default estimates it from the ``2 h`` non-excited bins ``M k +- 1 .. M k +- h`` of that
     long DFT (they hold noise only: periodic signals, distortions included, live on the bins
     ``M k``): ``h = noise_bins`` or, by default, ``max(ceil(M / 8), 8)`` (capped at ``M - 1``):
-    a smoothing of the noise spectrum over ``+- 1/(8 T)`` Hz, with at least 16 samples.  The thesis's period-to-period
-    sample covariance (eq. (2.12), ``noise_bins = 0``) estimates the same quantity only if the
-    per-period DFTs of the noise are uncorrelated and leakage-free; a 1-period rectangular
-    window leaks noise power from ``|f - f_k| >> 1/T`` into the bin (sidelobes ~ 1/(pi (f -
-    f_k) T)), which dominates where the noise spectrum has a deep notch (the suspension modes'
-    anti-resonances of ``K S`` on the twin: 6-40x the variance of ``u`` at 3-5 Hz), while the
-    long window of the average does not leak it.
+    a smoothing of the noise spectrum over ``+- 1/(8 T)`` Hz, with at least 16 samples.  The
+    thesis's period-to-period sample covariance (eq. (2.12), ``noise_bins = 0``) estimates the
+    same quantity only if the per-period DFTs of the noise are uncorrelated and leakage-free:
+    a 1-period rectangular window leaks noise power from ``|f - f_k| >> 1/T`` into the bin
+    (sidelobes ~ 1/(pi (f - f_k) T)), which dominates where the noise spectrum has a deep notch
+    (the suspension modes' anti-resonances of ``K S`` on the twin: 6-40x the variance of ``u``
+    at 3-5 Hz), while the long window of the average does not leak it.
 
     Parameters
     ----------
