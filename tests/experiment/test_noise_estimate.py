@@ -11,7 +11,10 @@ from scipy import signal, stats
 
 from inferctl.errors import DataError
 from inferctl.experiment import spectra
+from inferctl.experiment.bla import BestLinearApproximation
 from inferctl.experiment.shaping import DISTORTION_TEST_LEVEL, distortion_significant
+from inferctl.lti.frd import FrequencyResponse
+from inferctl.pipeline.stage_bla import noise_consistency, scatter_band
 
 N_PER, M_PER, R_MC = 64, 40, 300
 BINS = np.arange(4, 32)
@@ -133,3 +136,24 @@ def test_distortion_test_false_alarm_rate_and_power():
     # chi2(42) / 42 = 1.38 whatever t_noise >= 0
     assert stats.chi2.ppf(DISTORTION_TEST_LEVEL, 2 * n * (M - 1)) / (2 * n * (M - 1)) < 2.0
     assert np.all(distortion_significant(c_s + 2.0 * c_n, c_n, M))
+
+
+def test_scatter_band_and_noise_consistency():
+    # closed form: 14 degrees of freedom (M = 8), 0.5 % and 99.5 % quantiles of chi2(14) / 14
+    lo, hi = scatter_band(8)
+    assert lo == pytest.approx(np.sqrt(stats.chi2.ppf(0.005, 14) / 14), rel=1e-12)
+    assert hi == pytest.approx(np.sqrt(stats.chi2.ppf(0.995, 14) / 14), rel=1e-12)
+    assert lo == pytest.approx(0.5395, abs=1e-4)
+    F = 50
+    om = 2 * np.pi * np.arange(1.0, F + 1)
+    vn = np.ones((F, 2))
+    vt = np.ones((F, 2))
+    vt[7, 1] = 0.01  # std_total / std_noise = 0.1 at 8 Hz on y: below every edge
+    b = BestLinearApproximation(FrequencyResponse(om, np.ones((F, 2, 1), complex), ("z", "y"), ("u",)),
+                                vn, vt, 8, 100, np.ones((8, F, 2), complex), 8 * 100)
+    nc = noise_consistency(b)
+    assert nc["z"] == {"frac_below_band": 0.0, "min_ratio": 1.0, "min_ratio_hz": 1.0,
+                       "all_above_simultaneous": True}
+    assert nc["y"]["min_ratio"] == pytest.approx(0.1) and nc["y"]["min_ratio_hz"] == pytest.approx(8.0)
+    assert nc["y"]["frac_below_band"] == pytest.approx(1 / F) and not nc["y"]["all_above_simultaneous"]
+    assert nc["simultaneous_lower"] < lo

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from scipy import stats
 
 from inferctl.design.kexp import ExperimentalController
 from inferctl.errors import DataError
@@ -41,8 +42,9 @@ from inferctl.pipeline.stages import identification_multisine, realization_perio
 from inferctl.report.document import Section, Table
 from inferctl.report.plots import lines
 
-__all__ = ["BAND_HZ", "BLA", "DetectionStage", "bla_results", "bla_section", "bla_summary",
-           "compute_bla", "detect_and_shape", "detection_multisines"]
+__all__ = ["BAND_HZ", "BLA", "SCATTER_BAND_LEVEL", "DetectionStage", "bla_results", "bla_section",
+           "bla_summary", "compute_bla", "detect_and_shape", "detection_multisines",
+           "noise_consistency", "scatter_band"]
 
 #: Frequency bands (Hz) of the summary: below the bracket, the bracket.
 BAND_HZ = {"below_100": (0.0, 100.0), "bracket_170_190": (170.0, 190.0)}
@@ -206,10 +208,74 @@ def bla_summary(b: BestLinearApproximation, truth: FrequencyResponse | None, *,
     return summary
 
 
+#: Two-sided level of the band the noise+distortion std of a linear line falls in (figure).
+SCATTER_BAND_LEVEL = 0.99
+
+
+def scatter_band(n_realizations: int, level: float = SCATTER_BAND_LEVEL) -> tuple[float, float]:
+    """Return the band of ``std_total / std_noise`` on a line without distortion.
+
+    ``var_total`` is the sample variance of ``M`` realizations: for a linear line
+    ``2 (M - 1) var_total / var_noise`` is ``chi2(2 (M - 1))`` (``var_noise`` has many more
+    degrees of freedom, docs/noise.md), so the noise+distortion std lies in
+    ``std_noise sqrt(q / (2 (M - 1)))`` for the ``(1 -+ level) / 2`` quantiles ``q``.
+
+    Parameters
+    ----------
+    n_realizations : int
+        ``M >= 2``.
+    level : float
+        Two-sided probability of the band.
+
+    Returns
+    -------
+    tuple of float
+        ``(lower, upper)`` factors on ``std_noise``.
+    """
+    dof = 2 * (int(n_realizations) - 1)
+    lo, hi = stats.chi2.ppf([(1 - level) / 2, (1 + level) / 2], dof) / dof
+    return float(np.sqrt(lo)), float(np.sqrt(hi))
+
+
+def noise_consistency(b: BestLinearApproximation) -> dict[str, Any]:
+    """Check ``std(noise) <= std(noise + distortion)`` up to the total's own scatter, per line.
+
+    Parameters
+    ----------
+    b : BestLinearApproximation
+        The BLA.
+
+    Returns
+    -------
+    dict
+        Per output ``z, y``: ``frac_below_band`` (lines whose ``std_total / std_noise`` is below
+        the lower edge of :func:`scatter_band`; ``(1 - level) / 2`` expected), ``min_ratio`` and
+        where, and ``simultaneous_lower`` (the lower edge at level ``1 - 0.001 / n_lines``: every
+        line above it means no line contradicts the noise estimate at the 0.1 % level).
+    """
+    lo, _ = scatter_band(b.n_realizations)
+    n = b.var_noise.size
+    sim_lo, _ = scatter_band(b.n_realizations, 1 - 2 * 0.001 / n)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = np.sqrt(b.var_total / b.var_noise)
+    f = b.plant.freqs_hz
+    out: dict[str, Any] = {"band_level": SCATTER_BAND_LEVEL, "band_lower": lo,
+                           "simultaneous_lower": sim_lo}
+    for k, name in enumerate(("z", "y")):
+        i = int(np.nanargmin(r[:, k]))
+        out[name] = {"frac_below_band": float(np.mean(r[:, k] < lo)),
+                     "min_ratio": float(r[i, k]), "min_ratio_hz": float(f[i]),
+                     "all_above_simultaneous": bool(np.all(r[:, k] >= sim_lo))}
+    return out
+
+
 def _bla_figure(b: BestLinearApproximation) -> dict[str, Any]:
+    lo, _ = scatter_band(b.n_realizations)
+    sn_z, sn_y = np.sqrt(b.var_noise[:, 0]), np.sqrt(b.var_noise[:, 1])
     return {"freqs_hz": b.plant.freqs_hz, "Gz": b.plant.data[:, 0, 0], "Gy": b.plant.data[:, 1, 0],
-            "std_noise_z": np.sqrt(b.var_noise[:, 0]), "std_noise_y": np.sqrt(b.var_noise[:, 1]),
-            "std_total_z": np.sqrt(b.var_total[:, 0]), "std_total_y": np.sqrt(b.var_total[:, 1])}
+            "std_noise_z": sn_z, "std_noise_y": sn_y,
+            "std_total_z": np.sqrt(b.var_total[:, 0]), "std_total_y": np.sqrt(b.var_total[:, 1]),
+            "band_lower_z": lo * sn_z, "band_lower_y": lo * sn_y}
 
 
 def bla_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
@@ -235,7 +301,8 @@ def bla_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
     low = sh.scale < 1.0
     ex = cfg.section("experiment")
     n_single = round(ex["duration_s"] / ex["period_s"]) - int(ex["n_transient_periods"])
-    summary = {"detected": True, **bla_summary(d.bla, d.truth, n_single=n_single), "shaping": {
+    summary = {"detected": True, **bla_summary(d.bla, d.truth, n_single=n_single),
+               "noise_consistency": noise_consistency(d.bla), "shaping": {
         "ratio_max": d.ratio_max, "n_lines_shaped": sh.n_shaped,
         "min_scale": float(sh.scale.min(initial=1.0)),
         "shaped_freqs_hz": f[low], "max_predicted_ratio": float(np.max(sh.ratio, initial=1.0))}}
@@ -274,8 +341,22 @@ def bla_section(r: Mapping[str, Any]) -> Section:
                  "realizations), the std of the noise, and of noise plus nonlinear distortions.",
                  lines([(f"|G{out}| BLA", f, np.abs(d[f"G{out}"]), "-"),
                         ("std noise", f, d[f"std_noise_{out}"], ":"),
-                        ("std noise + distortion", f, d[f"std_total_{out}"], "--")],
+                        ("std noise + distortion", f, d[f"std_total_{out}"], "--"),
+                        *((("lower 99 % edge of std noise + distortion, linear line", f,
+                            d[f"band_lower_{out}"], "-."),) if f"band_lower_{out}" in d else ())],
                        xlabel="frequency [Hz]", ylabel="magnitude", logx=True, logy=True))
+    nc = b.get("noise_consistency")
+    if nc:
+        s.text("The noise std is estimated from the non-excited bins of each realization's record "
+               "(docs/noise.md); the noise + distortion std from the scatter over the "
+               f"realizations, whose own scatter puts it above {nc['band_lower']:.2f} x the noise "
+               f"std on a linear line with probability {(1 + nc['band_level']) / 2:.3g}.  Lines "
+               f"below that edge: z {100 * nc['z']['frac_below_band']:.2g} %, y "
+               f"{100 * nc['y']['frac_below_band']:.2g} % ({50 * (1 - nc['band_level']):.2g} % "
+               f"expected); smallest ratio z {nc['z']['min_ratio']:.2f} at "
+               f"{nc['z']['min_ratio_hz']:.4g} Hz, y {nc['y']['min_ratio']:.2f} at "
+               f"{nc['y']['min_ratio_hz']:.4g} Hz (simultaneous 0.1 % edge over all lines: "
+               f"{nc['simultaneous_lower']:.2f}).")
     rows = tuple((band, f"{v['z']:.3g}", f"{v['y']:.3g}",
                   *((f"{w['z']:.3g}", f"{w['y']:.3g}") if w else ("-", "-")))
                  for band, v, w in ((k.removeprefix("ratio_total_over_noise_"), b[k],
