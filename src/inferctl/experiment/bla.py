@@ -3,7 +3,7 @@
 Pintelon and Schoukens ("System Identification: A Frequency Domain Approach", 2nd ed. 2012,
 Ch. 3-4; the method of FdiTools' robust BLA): run ``M`` independent random-phase multisines
 with the same amplitude spectrum, each for ``P`` steady-state periods.  Per realization ``m``
-the period average gives ``G_m(k)`` and, from the period-to-period scatter, its noise variance
+the period average gives ``G_m(k)`` and, from the noise of its record (non-excited bins), its noise variance
 ``s2_n,m(k)`` (the thesis's FRF of Sec. 2.2.3 is one such realization).  Then
 
 * the BLA is the mean ``G_bla = mean_m G_m``;
