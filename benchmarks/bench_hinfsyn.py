@@ -1,31 +1,43 @@
-"""Benchmark: inferctl hinfsyn vs python-control hinfsyn (slycot SB10AD), one run, ratios.
+"""Benchmark: inferctl hinfsyn vs python-control hinfsyn (slycot SB10AD), over seeds.
 
-Rows: random dense generalized plants with n = 10, 20, 50, 100 states (3 exogenous inputs and
-performance outputs, 1 control, 1 measurement), the DC-servo S/KS plant in two realizations
-(gamma must not depend on which), and the nine-block inferential problem
-(eq. 3.12-3.14, :func:`inferctl.design.problems.nine_block_plant`) on the engineer's FEM model
-(continuous) and on the twin's exact linear model (discrete, ``ts_s = 1e-3``).
+Rows: random dense generalized plants (3 exogenous inputs and performance outputs, 1 control, 1
+measurement; ``control.rss`` poles) with n = 10, 20, 40 states, seeds 1-5 (``--sizes``,
+``--seeds``) and, one problem each, the DC-servo S/KS plant in two realizations (gamma must not
+depend on which) and the nine-block inferential problem (eq. 3.12-3.14,
+:func:`inferctl.design.problems.nine_block_plant`) on the engineer's FEM model (continuous) and
+on the twin's exact linear model (discrete, ``ts_s = 1e-3``).
 
 python-control's ``hinfsyn`` passes the matrices to SB10AD, a *continuous-time* routine, and ignores
 ``dt``.  For the discrete twin plant the peer is therefore given the bilinear (Tustin) continuous
 equivalent (``inferctl.lti.bilinear.d2c_matrices``, ``a = 2 / ts_s``, the same norm-preserving map
 that our hinfsyn applies internally) and its controller is mapped back before its closed loop is
-checked on the discrete plant.  "peer CL" is ``||F_l(P, K_peer)||`` recomputed with
-``inferctl.lti.norms.hinf_norm``; a ``*`` marks a peer gamma its own controller does not achieve
-(closed loop unstable or norm > gamma (1 + 1e-5)).  Each peer run is in a subprocess with a
-timeout (``PEER_TIMEOUT_S``) so the whole benchmark stays within ~3 minutes; "timeout" in the table.
+checked on the discrete plant.  A peer gamma counts as "not achieved" when its own controller's
+closed loop, recomputed with ``inferctl.lti.norms.hinf_norm``, is unstable or has norm
+> gamma (1 + 1e-5); the gamma difference ``|gamma_ours - gamma_peer| / gamma_peer`` is taken over
+the other problems.  Each peer run is one call in a spawned subprocess (timed inside it, start-up
+excluded) with a timeout (``PEER_TIMEOUT_S`` = 60 s); ours is the minimum over 2-5 calls (1 s budget)
+after a warm-up call.  Ratio = peer time / ours (> 1: ours faster), median (min-max).
 
-Run: ``.venv/bin/python benchmarks/bench_hinfsyn.py``.
+Run: ``nice .venv-dev/bin/python benchmarks/bench_hinfsyn.py``; writes
+``benchmarks/results/hinfsyn.md`` (copied into the README by ``benchmarks/readme_tables.py``).
 """
 
+import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import argparse
 import math
 import multiprocessing as mp
 import queue
+import statistics
 import time
 
 import control
 import numpy as np
 
+from bench_report import Run, Spread, best_time_s, publish
 from inferctl.design.hinfsyn import hinfsyn
 from inferctl.design.mixed_sensitivity import mixed_sensitivity_plant
 from inferctl.design.problems import nine_block_plant
@@ -38,11 +50,12 @@ from inferctl.lti.timebase import Discrete
 from inferctl.plant.fem import engineer_model
 from inferctl.plant.twin import DigitalTwin
 
-PEER_TIMEOUT_S = 30.0
+PEER_TIMEOUT_S = 60.0  # the twin problem takes ~7 s idle, ~4x that on a loaded machine
 
 
 def plant(n, seed):
     rng = np.random.default_rng(seed)
+    np.random.seed(seed)  # noqa: NPY002 - control.rss uses the global generator
     m1, m2, p1, p2 = 3, 1, 3, 1
     sys = control.rss(n, p1 + p2, m1 + m2)  # random stable poles, as in python-control's tests
     A = np.asarray(sys.A)
@@ -122,34 +135,74 @@ def peer(P):
 
 
 def ours(P):
-    t = time.perf_counter()
+    """(gamma, closed-loop norm, best time [s], error name)."""
     try:
         r = hinfsyn(P)
     except Exception as exc:  # noqa: BLE001 - report our failure in the table too
-        return math.nan, math.nan, time.perf_counter() - t, type(exc).__name__
-    return r.gamma, r.closed_loop_norm, time.perf_counter() - t, ""
+        return math.nan, math.nan, math.nan, type(exc).__name__
+    t, _ = best_time_s(lambda: hinfsyn(P), warmup=False, min_repeats=2, max_repeats=5)
+    return r.gamma, r.closed_loop_norm, t, ""
+
+
+def measure(P):
+    g_o, cl_o, t_o, err_o = ours(P)
+    g_p, cl_p, t_p, note = peer(P)
+    return {"g_o": g_o, "cl_o": cl_o, "t_o": t_o, "err_o": err_o, "g_p": g_p, "cl_p": cl_p,
+            "t_p": t_p, "note": note}
+
+
+def row(name, n, res):
+    ok = [r for r in res if not r["note"] and math.isfinite(r["g_o"])]
+    ratios = [r["t_p"] / r["t_o"] for r in res if r["note"] in ("", "*") and math.isfinite(r["t_o"])]
+    rel = f"{max(abs(r['g_o'] - r['g_p']) / r['g_p'] for r in ok):.0e}" if ok else "-"
+    peer_bad = sum(r["note"] == "*" for r in res)
+    timeouts = sum(r["note"] == "timeout" for r in res)
+    errors = [r["note"] for r in res if r["note"] not in ("", "*", "timeout")]
+    ours_bad = sum(bool(r["err_o"]) or not r["cl_o"] <= r["g_o"] * (1 + 1e-5) for r in res)
+    notes = [f"peer gamma not achieved: {peer_bad}"] if peer_bad else []
+    notes += [f"peer timeout (> {PEER_TIMEOUT_S:.0f} s): {timeouts}"] if timeouts else []
+    notes += [f"peer error: {', '.join(sorted(set(errors)))}"] if errors else []
+    notes += [f"ours failed or not achieved: {ours_bad}"] if ours_bad else []
+    t_p = [r["t_p"] for r in res if r["note"] in ("", "*")]
+    t_p_txt = f"{statistics.median(t_p):.3g}" if t_p else f"> {PEER_TIMEOUT_S:.0f}"
+    gam = ""
+    if len(res) == 1:
+        r = res[0]
+        gam = f" ours {r['g_o']:.6g} (CL {r['cl_o']:.6g}), peer {r['g_p']:.6g} (CL {r['cl_p']:.6g})"
+    return (f"| {name} | {n} | {len(res)} | {statistics.median(r['t_o'] for r in res):.3g} | "
+            f"{t_p_txt} | {Spread.of(ratios).fmt()} | {rel} | "
+            f"{'; '.join(notes) if notes else '-'}{';' if notes and gam else ''}{gam} |")
 
 
 def main():
-    np.random.seed(0)  # noqa: NPY002 - control.rss uses the global generator
-    t_all = time.perf_counter()
-    cases = ([(f"random n={n}", plant(n, n)) for n in (10, 20, 50, 100)] + dc_servo_cases()
-             + nine_block_cases())
-    print("| case | states | ours s | peer s | ratio peer/ours | gamma ours | ours CL | "
-          "gamma peer | peer CL | rel diff | note |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
-    for name, P in cases:
-        g_o, cl_o, t_o, err_o = ours(P)
-        g_p, cl_p, t_p, note = peer(P)
-        ratio = t_p / t_o if note != "timeout" else math.nan
-        rel = abs(g_o - g_p) / g_p if math.isfinite(g_p) else math.nan
-        t_p_txt = f">{PEER_TIMEOUT_S:.0f}" if note == "timeout" else f"{t_p:.3f}"
-        print(f"| {name} | {P.n_states} | {t_o:.3f} | {t_p_txt} | {ratio:.2f} | {g_o:.6g} | "
-              f"{cl_o:.6g} | {g_p:.6g} | {cl_p:.6g}{'*' if note == '*' else ''} | {rel:.2e} | "
-              f"{' '.join(x for x in (err_o, note) if x)} |")
-    print(f"\n`*`: the peer's gamma is not achieved by its own controller (hinf_norm of the closed "
-          f"loop). Discrete twin: peer run on the bilinear continuous equivalent. "
-          f"Total {time.perf_counter() - t_all:.1f} s.")
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sizes", type=int, nargs="+", default=[10, 20, 40])
+    ap.add_argument("--seeds", type=int, default=5, help="seeds 1..N per size")
+    ap.add_argument("--name", default="hinfsyn", help="results file benchmarks/results/NAME.md")
+    args = ap.parse_args()
+    run = Run()
+    lines = [
+        (f"H-infinity synthesis, `benchmarks/bench_hinfsyn.py` (gamma tolerance 1e-4): random plants "
+         f"over {args.seeds} seeds per size, and four fixed problems. Ours: minimum over 2-5 calls; "
+         "python-control `hinfsyn` (SB10AD): one call per problem. **Ratio = peer time / ours "
+         "(> 1: ours faster)**, median (min-max); gamma rel. diff. over the problems where the "
+         "peer's own controller achieves its gamma (closed loop re-checked with our `hinf_norm`, "
+         '"CL"). The discrete twin problem is given to the peer as its bilinear continuous '
+         "equivalent."),
+        "",
+        ("| problem | states | problems | ours [s] | peer [s] | peer time / ours | "
+         "gamma rel. diff. | notes |"),
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    families = [(f"random, n = {n}", n, [plant(n, seed) for seed in range(1, args.seeds + 1)])
+                for n in args.sizes]
+    families += [(name, P.n_states, [P]) for name, P in dc_servo_cases() + nine_block_cases()]
+    for name, n, plants in families:
+        lines.append(row(name, n, [measure(P) for P in plants]))
+        print(lines[-1], flush=True)
+    lines += ["", "Times are medians over the problems. " + run.footer()]
+    print()
+    publish(args.name, "\n".join(lines))
 
 
 if __name__ == "__main__":

@@ -75,6 +75,8 @@ class Spread:
         """``median (min-max)`` with ``digits`` significant digits, ``x`` suffix."""
         if math.isnan(self.median):
             return "-"
+        if self.lo == self.hi:
+            return f"{_sig(self.median, digits)}x"
         return f"{_sig(self.median, digits)}x ({_sig(self.lo, digits)}-{_sig(self.hi, digits)})"
 
 
