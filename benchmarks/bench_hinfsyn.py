@@ -91,18 +91,18 @@ def nine_block_cases():
 
 
 def _peer_worker(A, B, C, D, n_y, n_u, q):
-    t = time.perf_counter()
+    c, t = time.process_time(), time.perf_counter()
     try:
         K, _cl, gam, _rcond = control.hinfsyn(control.ss(A, B, C, D), n_y, n_u)
     except Exception as exc:  # noqa: BLE001 - report the peer's failure in the table
-        q.put(("error", type(exc).__name__, time.perf_counter() - t))
+        q.put(("error", type(exc).__name__, (time.perf_counter() - t, time.process_time() - c)))
         return
     q.put(("ok", (np.asarray(K.A), np.asarray(K.B), np.asarray(K.C), np.asarray(K.D), float(gam)),
-           time.perf_counter() - t))
+           (time.perf_counter() - t, time.process_time() - c)))
 
 
 def peer(P):
-    """python-control hinfsyn in a subprocess; (gamma, closed-loop norm, seconds, note)."""
+    """python-control hinfsyn in a subprocess; (gamma, CL norm, (wall, CPU) seconds, note)."""
     A, B, C, D = (np.asarray(M, dtype=float) for M in (P.sys.A, P.sys.B, P.sys.C, P.sys.D))
     disc = isinstance(P.timebase, Discrete)
     if disc:  # SB10AD is continuous-time only: give it the bilinear equivalent
@@ -122,7 +122,7 @@ def peer(P):
         proc.terminate()  # our own child, by handle
         proc.join()
     if status == "timeout":
-        return math.nan, math.nan, time.perf_counter() - t0, "timeout"
+        return math.nan, math.nan, (time.perf_counter() - t0, math.nan), "timeout"
     if status != "ok":
         return math.nan, math.nan, secs, out
     Ak, Bk, Ck, Dk, gam = out
@@ -135,25 +135,27 @@ def peer(P):
 
 
 def ours(P):
-    """(gamma, closed-loop norm, best time [s], error name)."""
+    """(gamma, closed-loop norm, best (wall, CPU) times [s], error name)."""
     try:
         r = hinfsyn(P)
     except Exception as exc:  # noqa: BLE001 - report our failure in the table too
-        return math.nan, math.nan, math.nan, type(exc).__name__
-    t, _ = best_time_s(lambda: hinfsyn(P), warmup=False, min_repeats=2, max_repeats=5)
-    return r.gamma, r.closed_loop_norm, t, ""
+        return math.nan, math.nan, (math.nan, math.nan), type(exc).__name__
+    t = best_time_s(lambda: hinfsyn(P), warmup=False, min_repeats=2, max_repeats=5, budget_s=1.0)
+    return r.gamma, r.closed_loop_norm, (t.wall_s, t.cpu_s), ""
 
 
 def measure(P):
     g_o, cl_o, t_o, err_o = ours(P)
     g_p, cl_p, t_p, note = peer(P)
-    return {"g_o": g_o, "cl_o": cl_o, "t_o": t_o, "err_o": err_o, "g_p": g_p, "cl_p": cl_p,
-            "t_p": t_p, "note": note}
+    return {"g_o": g_o, "cl_o": cl_o, "t_o": t_o[0], "c_o": t_o[1], "err_o": err_o, "g_p": g_p,
+            "cl_p": cl_p, "t_p": t_p[0], "c_p": t_p[1], "note": note}
 
 
 def row(name, n, res):
     ok = [r for r in res if not r["note"] and math.isfinite(r["g_o"])]
-    ratios = [r["t_p"] / r["t_o"] for r in res if r["note"] in ("", "*") and math.isfinite(r["t_o"])]
+    timed = [r for r in res if r["note"] in ("", "*") and math.isfinite(r["t_o"])]
+    ratios = [r["t_p"] / r["t_o"] for r in timed]
+    cpu_ratios = [r["c_p"] / r["c_o"] for r in timed]
     rel = f"{max(abs(r['g_o'] - r['g_p']) / r['g_p'] for r in ok):.0e}" if ok else "-"
     peer_bad = sum(r["note"] == "*" for r in res)
     timeouts = sum(r["note"] == "timeout" for r in res)
@@ -170,7 +172,7 @@ def row(name, n, res):
         r = res[0]
         gam = f" ours {r['g_o']:.6g} (CL {r['cl_o']:.6g}), peer {r['g_p']:.6g} (CL {r['cl_p']:.6g})"
     return (f"| {name} | {n} | {len(res)} | {statistics.median(r['t_o'] for r in res):.3g} | "
-            f"{t_p_txt} | {Spread.of(ratios).fmt()} | {rel} | "
+            f"{t_p_txt} | {Spread.of(ratios).fmt()} | {Spread.of(cpu_ratios).fmt()} | {rel} | "
             f"{'; '.join(notes) if notes else '-'}{';' if notes and gam else ''}{gam} |")
 
 
@@ -185,14 +187,15 @@ def main():
         (f"H-infinity synthesis, `benchmarks/bench_hinfsyn.py` (gamma tolerance 1e-4): random plants "
          f"over {args.seeds} seeds per size, and four fixed problems. Ours: minimum over 2-5 calls; "
          "python-control `hinfsyn` (SB10AD): one call per problem. **Ratio = peer time / ours "
-         "(> 1: ours faster)**, median (min-max); gamma rel. diff. over the problems where the "
-         "peer's own controller achieves its gamma (closed loop re-checked with our `hinf_norm`, "
+         "(> 1: ours faster)**, median (min-max), of wall and of process CPU times; gamma rel. "
+         "diff. over the problems where the peer's own controller achieves its gamma (closed "
+         "loop re-checked with our `hinf_norm`, "
          '"CL"). The discrete twin problem is given to the peer as its bilinear continuous '
          "equivalent."),
         "",
         ("| problem | states | problems | ours [s] | peer [s] | peer time / ours | "
-         "gamma rel. diff. | notes |"),
-        "|---|---|---|---|---|---|---|---|",
+         "same, CPU time | gamma rel. diff. | notes |"),
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     families = [(f"random, n = {n}", n, [plant(n, seed) for seed in range(1, args.seeds + 1)])
                 for n in args.sizes]

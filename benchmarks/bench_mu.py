@@ -22,7 +22,9 @@ bound and evenly spaced others; ``--skewed-freqs`` for skewed mu).  Since it tre
 frequency as an independent problem, its time for ``N`` frequencies is taken as ``N`` times its
 per-frequency time, and for that per-frequency time the table uses the *fastest* of the solved
 frequencies (favours the peer; load only adds time).  The ratio ``LMI time / ours`` (> 1: ours
-faster) is this scaled LMI time over our measured batch time.  "max rel. diff." is the largest
+faster) is this scaled LMI time over our measured batch time; it is given for wall times and
+for process CPU times (the same rule applied to ``time.process_time``), which hardly depend on
+the machine's load.  "max rel. diff." is the largest
 ``|ours / LMI - 1|`` over the solved frequencies of all seeds.
 
 Run: ``nice .venv-dev/bin/python benchmarks/bench_mu.py``; writes ``benchmarks/results/mu.md``
@@ -107,16 +109,17 @@ def measure(kind: str, n_freq: int, seed: int, k_lmi: int) -> dict[str, float]:
     f, g = ours_fn(kind), lmi_fn(kind)
     f(M[:5])  # warm-up (first-call costs) on a few frequencies
     vals = []
-    t_ours, _ = best_time_s(lambda: vals.append(f(M)), warmup=False, min_repeats=REPEATS,
-                            max_repeats=REPEATS)
+    t_ours = best_time_s(lambda: vals.append(f(M)), warmup=False, min_repeats=REPEATS,
+                         max_repeats=REPEATS)
     ours = np.asarray(vals[-1])
-    t_lmi, rel = math.inf, 0.0
+    t_lmi, c_lmi, rel = math.inf, math.inf, 0.0
     for k in lmi_indices(ours, k_lmi):
-        t = time.perf_counter()
+        c, t = time.process_time(), time.perf_counter()
         ref = g(M[k])
-        t_lmi = min(t_lmi, time.perf_counter() - t)
+        t_lmi, c_lmi = min(t_lmi, time.perf_counter() - t), min(c_lmi, time.process_time() - c)
         rel = max(rel, abs(ours[k] / ref - 1.0))
-    return {"t_ours": t_ours, "t_lmi_freq": t_lmi, "rel": rel, "ratio": t_lmi * n_freq / t_ours}
+    return {"t_ours": t_ours.wall_s, "t_lmi_freq": t_lmi, "rel": rel,
+            "ratio": t_lmi * n_freq / t_ours.wall_s, "cpu_ratio": c_lmi * n_freq / t_ours.cpu_s}
 
 
 def main() -> None:
@@ -137,12 +140,13 @@ def main() -> None:
          f"{args.lmi_freqs} frequencies per problem for mu and {args.skewed_freqs} for skewed mu "
          "(the peak of our bound first); its time for N frequencies is N x its fastest "
          "single-frequency solve (one frequency at a time; it was not run at all N). "
-         "**Ratio = LMI time / ours (> 1: ours faster)**, median (min-max) over the seeds; "
+         "**Ratio = LMI time / ours (> 1: ours faster)**, median (min-max) over the seeds, of "
+         "wall times and of process CPU times (nearly load-independent); "
          "max rel. diff. = max `|ours / LMI - 1|` over the solved frequencies."),
         "",
         ("| problem | frequencies | problems | ours [s] | ours [ms / freq.] | "
-         "LMI [ms / freq.] | LMI time / ours | LMI solves | max rel. diff. |"),
-        "|---|---|---|---|---|---|---|---|---|",
+         "LMI [ms / freq.] | LMI time / ours | same, CPU time | LMI solves | max rel. diff. |"),
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for kind, label in labels.items():
         k_lmi = args.skewed_freqs if kind == "skewed" else args.lmi_freqs
@@ -153,6 +157,7 @@ def main() -> None:
             lines.append(
                 f"| {label} | {n_freq} | {len(res)} | {t_ours:.3g} | {1e3 * t_ours / n_freq:.3g} | "
                 f"{1e3 * t_lmi:.3g} | {Spread.of([r['ratio'] for r in res]).fmt()} | "
+                f"{Spread.of([r['cpu_ratio'] for r in res]).fmt()} | "
                 f"{k_lmi * len(res)} | {max(r['rel'] for r in res):.0e} |")
             print(lines[-1], flush=True)
     lines += ["", "Times are medians over the seeds. " + run.footer()]

@@ -9,7 +9,8 @@ Each row is a *family* of problems: one system class at one size, over several s
 
 Sizes 10, 20, 40, 80, 160 states, seeds 1-5 (``--sizes``, ``--seeds``).  Per problem, the time
 of ours and of AB13DD is the minimum over repeated calls (one untimed warm-up call; at least 3
-and at most 20 calls, stopping after 1 s of calls), single-threaded BLAS.  python-control's
+and at most 200 calls, stopping after 0.5 s of calls), single-threaded BLAS; both the wall time
+and the process CPU time are minimized, and the table gives the AB13DD ratio of both.  python-control's
 ``norm(sys, "inf", tol=1e-10, method="scipy")`` (its Hamiltonian bisection, used when slycot is
 absent) takes seconds at 160 states, so it is timed without warm-up, minimum over at most 3
 calls within 1 s (a single call when one takes longer).  The table gives, per family and size,
@@ -113,13 +114,14 @@ def pc_norm(sys):
 def measure(sys):
     """Times [s] and values of ours, AB13DD and python-control on one system."""
     res = hinf_norm(sys)
-    t_ours, _ = best_time_s(lambda: hinf_norm(sys))
+    t_ours = best_time_s(lambda: hinf_norm(sys))
     ref, ref_peak = ab13dd(sys, peak=True)
-    t_ref, _ = best_time_s(lambda: ab13dd(sys))
+    t_ref = best_time_s(lambda: ab13dd(sys))
     vals = []
-    t_pc, _ = best_time_s(lambda: vals.append(pc_norm(sys)), warmup=False, min_repeats=1,
-                          max_repeats=3)
-    return {"t_ours": t_ours, "t_ref": t_ref, "t_pc": t_pc, "ours": res.value, "ref": ref,
+    t_pc = best_time_s(lambda: vals.append(pc_norm(sys)), warmup=False, min_repeats=1,
+                          max_repeats=3, budget_s=1.0)
+    return {"t_ours": t_ours.wall_s, "t_ref": t_ref.wall_s, "t_pc": t_pc.wall_s,
+            "cpu_ratio": t_ref.cpu_s / t_ours.cpu_s, "ours": res.value, "ref": ref,
             "pc": vals[0], "lower": certified_lower(sys, res.peak_hz, ref_peak)}
 
 
@@ -146,7 +148,8 @@ def row(family, n, results):
     med_ms = 1e3 * statistics.median(r["t_ours"] for r in results)
     ref_ms = 1e3 * statistics.median(r["t_ref"] for r in results)
     return (f"| {family} | {n} | {len(results)} | {med_ms:.3g} | {ref_ms:.3g} | "
-            f"{Spread.of([r['t_ref'] / r['t_ours'] for r in results]).fmt()} | {rel} | "
+            f"{Spread.of([r['t_ref'] / r['t_ours'] for r in results]).fmt()} | "
+            f"{Spread.of([r['cpu_ratio'] for r in results]).fmt()} | {rel} | "
             f"{Spread.of([r['t_pc'] / r['t_ours'] for r in results]).fmt()} | {pc_rel} |")
 
 
@@ -163,24 +166,28 @@ def main():
     lines = [
         (f"H-infinity norm, `benchmarks/bench_norms.py`: {args.seeds} seeds per row; times are the "
          "median over the seeds of each problem's minimum over repeats; **ratio = peer time / ours "
-         "(> 1: ours faster)**, median (min-max) over the seeds; rel. diff. = max over the seeds "
+         "(> 1: ours faster)**, median (min-max) over the seeds, of wall times and, for AB13DD, "
+         "also of the process CPU times (nearly load-independent); rel. diff. = max over the seeds "
          'of `|value - AB13DD| / AB13DD`, "(k > 1e-6)": k problems differ by more than 1e-6, '
          '"k low": k values lie more than 1e-6 below the gain at the peak frequency that AB13DD or ours '
          "report (a missed peak)."),
         "",
         ("| system family | states | problems | ours [ms] | AB13DD [ms] | AB13DD time / ours | "
-         "rel. diff. ours | python-control scipy time / ours | rel. diff. python-control |"),
-        "|---|---|---|---|---|---|---|---|---|",
+         "same, CPU time | rel. diff. ours | python-control scipy time / ours | "
+         "rel. diff. python-control |"),
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
-    all_ratios = {}
+    all_ratios, all_cpu = {}, {}
     for family, make in FAMILIES.items():
         for n in args.sizes:
             results = [measure(make(n, seed)) for seed in seeds]
             lines.append(row(family, n, results))
             all_ratios.setdefault(family, []).extend(r["t_ref"] / r["t_ours"] for r in results)
+            all_cpu.setdefault(family, []).extend(r["cpu_ratio"] for r in results)
             print(lines[-1], flush=True)
-    lines += ["", "AB13DD time / ours over all sizes: " + "; ".join(
-        f"{fam} {Spread.of(v).fmt()}" for fam, v in all_ratios.items()) + "."]
+    lines += ["", "AB13DD time / ours over all sizes, wall (CPU): " + "; ".join(
+        f"{fam} {Spread.of(v).fmt()} ({Spread.of(all_cpu[fam]).fmt()})"
+        for fam, v in all_ratios.items()) + "."]
     lines += ["", run.footer()]
     print()
     publish(args.name, "\n".join(lines))

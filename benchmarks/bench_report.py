@@ -36,24 +36,36 @@ RESULTS_DIR = Path(__file__).resolve().parent / "results"
 LOAD_WARN = 0.5  # 1-min load per core above which the file says "loaded machine"
 
 
+@dataclass(frozen=True)
+class Timing:
+    """Minimum wall time and minimum CPU time [s] over ``n`` timed calls."""
+
+    wall_s: float
+    cpu_s: float
+    n: int
+
+
 def best_time_s(f: Callable[[], object], *, warmup: bool = True, min_repeats: int = 3,
-                max_repeats: int = 20, budget_s: float = 1.0) -> tuple[float, int]:
-    """Minimum wall time of ``f()`` over repeats, and the number of timed calls.
+                max_repeats: int = 200, budget_s: float = 0.5) -> Timing:
+    """Minimum wall time and minimum CPU time of ``f()`` over repeats.
 
     Repeats until ``max_repeats`` calls or, after ``min_repeats`` calls, until ``budget_s`` of
     timed calls has been spent.  ``warmup``: one untimed call first (first-call costs such as
     lazy imports and caches are not what is compared).  The minimum is the least load-sensitive
-    statistic of a timing under a shared machine: load only ever adds time.
+    statistic of a wall time under a shared machine: load only ever adds time, and the many
+    repeats of a millisecond call give it many chances to run without being preempted.  The
+    process CPU time (all threads of this process) hardly depends on the load at all; with one
+    BLAS thread it is the compute time, and the tables give the ratio of both.
     """
     if warmup:
         f()
-    t_min, spent, n = math.inf, 0.0, 0
+    wall, cpu, spent, n = math.inf, math.inf, 0.0, 0
     while n < max_repeats and (n < min_repeats or spent < budget_s):
-        t = time.perf_counter()
+        c, t = time.process_time(), time.perf_counter()
         f()
-        dt_s = time.perf_counter() - t
-        t_min, spent, n = min(t_min, dt_s), spent + dt_s, n + 1
-    return t_min, n
+        dt_s, dc_s = time.perf_counter() - t, time.process_time() - c
+        wall, cpu, spent, n = min(wall, dt_s), min(cpu, dc_s), spent + dt_s, n + 1
+    return Timing(wall, cpu, n)
 
 
 @dataclass(frozen=True)

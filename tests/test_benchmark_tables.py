@@ -17,7 +17,7 @@ assert _spec is not None and _spec.loader is not None
 rt = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(rt)
 
-REQUIRED = ("norms", "mu")  # the README quotes these benchmarks
+REQUIRED = ("norms", "mu", "hinfsyn")  # the README quotes these benchmarks
 
 
 def test_readme_blocks_match_results_files():
