@@ -121,7 +121,9 @@ def test_blas_threads_restores_the_pool():
         pytest.skip("numpy is not linked against OpenBLAS here")
     with threadpool_limits(limits=2, user_api="blas"):
         before = counts()
-        assert before == [min(2, N_CPUS)] * len(before)
+        # a pool may be capped below 2 (a single-threaded OpenBLAS build bundled by a package):
+        # the limit can lower it, never raise it
+        assert all(1 <= c <= min(2, N_CPUS) for c in before)
         with blas_threads(1) as policy:
             assert policy == ThreadPolicy(1, "option")
             assert counts() == [1] * len(before)

@@ -164,7 +164,7 @@ _ARG_TEXT = st.one_of(st.text(max_size=10), st.sampled_from(
                        _ARG_TEXT, max_size=4),
        st.booleans())
 def test_run_arguments_are_clean(tmp_path_factory, monkeypatch, opts, out_is_file):
-    monkeypatch.setattr(cli, "run_pipeline", _fake_run)  # validate only, never compute
+    monkeypatch.setattr("inferctl.pipeline.run.run_pipeline", _fake_run)  # validate only, never compute
     out = tmp_path_factory.mktemp("out")
     if out_is_file:
         out = out / "file"

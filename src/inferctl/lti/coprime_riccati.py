@@ -61,13 +61,24 @@ def _are_with_retries(A: Array, C: Array, Q: Array, R: Array, S: Array, tb: Time
     scipy's balancing of the symplectic pencil can make the ordered QZ fail on companion-form
     realizations (seen on the shaped experimental controller W1^{-1} K_exp: "Reordering of
     (A, B) failed ... very ill-conditioned") although the unbalanced pencil is solved to full
-    accuracy; the second attempt uses ``balanced=False``.  Bounded: two attempts.
+    accuracy; the second attempt uses ``balanced=False``, the third the real Schur coordinates
+    of ``A``.  Bounded: three attempts.
     """
     solve = scipy.linalg.solve_discrete_are if isinstance(tb, Discrete) else scipy.linalg.solve_continuous_are
     try:
         return solve(A.T, C.T, Q, R, s=S)
     except (np.linalg.LinAlgError, ValueError):
+        pass
+    try:
         return solve(A.T, C.T, Q, R, s=S, balanced=False)
+    except (np.linalg.LinAlgError, ValueError):
+        pass
+    # third and last attempt: the same equation in the real Schur coordinates of A (an
+    # orthogonal change of state, x = U x'), whose quasi-triangular A the ordered QZ reorders
+    # where the companion form failed; Y = U Y' U^T is the same stabilizing solution
+    T, U = scipy.linalg.schur(A, output="real")
+    Yp = solve(T.T, (C @ U).T, U.T @ Q @ U, R, s=U.T @ S)
+    return U @ Yp @ U.T
 
 
 def filter_riccati(
