@@ -171,6 +171,19 @@ def _ratio(table: Mapping[str, Mapping[str, float | None]], num: str, den: str) 
     return float(a) / float(b)
 
 
+def _ratio_if_stable(table: Mapping[str, Mapping[str, float | None]], num: str,
+                     den: str) -> float | None:
+    """``J9(num) / J9(den)``, or ``None`` when one of them is missing (an unstable loop)."""
+    a, b = table[num]["J9"], table[den]["J9"]
+    return None if a is None or b is None else float(a) / float(b)
+
+
+def _stable_only(J: Mapping[str, Mapping[str, float | None]],
+                 stable: Mapping[str, bool]) -> dict[str, dict[str, float | None]]:
+    """The J table on the truth with ``None`` for loops unstable on the twin (no J there)."""
+    return {k: dict(v) if stable.get(k, True) else {c: None for c in v} for k, v in J.items()}
+
+
 def _metrics(m: StepMetrics | None) -> dict[str, float] | None:
     if m is None:
         return None
@@ -189,19 +202,21 @@ def stage_summary(stage: ControllerStage) -> dict[str, Any]:
     Returns
     -------
     dict
-        The ``fem_design`` / ``nominal`` section of ``results.json``.
+        The ``fem_design`` / ``nominal`` section of ``results.json``; ``J_truth`` and the
+        ratios on the truth are ``None`` for loops that are unstable on the twin.
     """
     d = stage.design
+    J_truth = _stable_only(stage.J_truth, stage.stable_on_twin)
     return {
         "gamma4": d.gamma4,
         "gamma9": d.gamma9,
         "J_model": stage.J_model,
         "dc_prefilter": stage.dc_prefilter,
         "ratio_model_dc": _ratio(stage.J_model, "K4_NP", "K9_NP_dc"),
-        "ratio_truth_dc": _ratio(stage.J_truth, "K4_NP", "K9_NP_dc"),
-        "J_truth": stage.J_truth,
+        "ratio_truth_dc": _ratio_if_stable(J_truth, "K4_NP", "K9_NP_dc"),
+        "J_truth": J_truth,
         "ratio_model": _ratio(d.J_table, "K4_NP", "K9_NP"),
-        "ratio_truth": _ratio(stage.J_truth, "K4_NP", "K9_NP"),
+        "ratio_truth": _ratio_if_stable(J_truth, "K4_NP", "K9_NP"),
         "stable_on_twin": stage.stable_on_twin,
         "controller_orders": {k: int(K.nstates) for k, K in stage.controllers_discrete.items()},
         "steps_model": {k: {"z": _metrics(s.metrics_z), "y": _metrics(s.metrics_y)}

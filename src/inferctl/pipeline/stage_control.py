@@ -20,6 +20,7 @@ from inferctl.pipeline.control_stages import (
 )
 from inferctl.pipeline.stage import Stage, StageInputs
 from inferctl.pipeline.stages import seed_for
+from inferctl.pipeline.summary_results import step_metrics_json
 from inferctl.report.sections_control import fem_section, nominal_section
 
 __all__ = ["BEST", "FEM_DESIGN", "NOMINAL", "best_results", "compute_best", "compute_fem_design",
@@ -92,13 +93,19 @@ def compute_best(inp: StageInputs) -> BestAchievable:
                            gamma_rel_tol=inp.cfg.data["synthesis"]["gamma_rel_tol"])
 
 
+def _step_metrics(st: ControllerStage, cfg: RunConfig) -> dict[str, Any]:
+    """Step figures of z (:mod:`inferctl.design.step_metrics`) on the model and on the twin."""
+    return {"model": step_metrics_json(st.steps_model, cfg),
+            "twin": step_metrics_json(st.steps_twin, cfg)}
+
+
 def fem_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
     """``results.json``: ``fem_design`` and the data of Fig. 4.9-4.11.
 
     Parameters
     ----------
     cfg : RunConfig
-        Unused.
+        Reads ``[step]`` (the step metrics).
     out : Mapping
         Stage results; reads ``out["fem_design"]``.
 
@@ -109,7 +116,8 @@ def fem_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
     """
     st: ControllerStage = out["fem_design"]
     ctrl, cl = response_figure_data(st)
-    return {"fem_design": {**stage_summary(st), "J": st.design.J_table},
+    return {"fem_design": {**stage_summary(st), "J": st.design.J_table,
+                           "step_metrics": _step_metrics(st, cfg)},
             "figures": {"fig4_9": ctrl, "fig4_10": cl, "fig4_11": steps_figure_data(st)}}
 
 
@@ -154,7 +162,8 @@ def nominal_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
     nom["rms_model_vs_twin_rel_step"] = {
         k: rms_step_difference(st.steps_model[k], st.steps_twin[k], step) for k in st.steps_model}
     best: BestAchievable = out["best_achievable"]
-    k9_truth = st.J_truth["K9_NP"]["J9"]
+    k9_truth = nom["J_truth"]["K9_NP"]["J9"]  # None when K9_NP is unstable on the twin
+    nom["step_metrics"] = _step_metrics(st, cfg)
     nom["best_achievable_J9_truth"] = best.J9_truth
     nom["J9_truth_K9_NP_over_best"] = (k9_truth / best.J9_truth
                                        if best.J9_truth and k9_truth is not None else None)

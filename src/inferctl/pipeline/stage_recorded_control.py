@@ -24,6 +24,7 @@ from inferctl.lti.frd import FrequencyResponse
 from inferctl.pipeline.config import RunConfig
 from inferctl.pipeline.stage import StageInputs
 from inferctl.pipeline.stage_recorded_report import model_controller_section
+from inferctl.pipeline.summary_results import step_metrics_json
 from inferctl.report.document import Section
 
 __all__ = ["ModelControllerStage", "model_controller_stage", "model_stages"]
@@ -156,7 +157,8 @@ def _results(name: str, fig_ids: tuple[str, str, str]) -> Callable[[RunConfig, M
     def results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
         st: ModelControllerStage = out[name]
         ctrl, cl, steps = _figures(st)
-        return {name: _summary(st), "figures": dict(zip(fig_ids, (ctrl, cl, steps), strict=True))}
+        sm = {"model": step_metrics_json(st.steps_model, cfg)}
+        return {name: {**_summary(st), "step_metrics": sm}, "figures": dict(zip(fig_ids, (ctrl, cl, steps), strict=True))}
     return results
 
 

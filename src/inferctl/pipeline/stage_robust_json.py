@@ -24,6 +24,7 @@ from inferctl.pipeline.stage_robust_truth import (
     guarantee_failures,
     guarantee_table,
 )
+from inferctl.pipeline.summary_results import step_metrics_json, summary_results
 from inferctl.robust import DKInfo
 
 if TYPE_CHECKING:
@@ -151,7 +152,8 @@ def robust_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
     Returns
     -------
     dict
-        Top-level results sections ``robust`` and ``figures``.  Without truth,
+        Top-level results sections ``robust``, ``figures`` and ``summary`` (the controller to
+        deploy, the headline ratios, :func:`~inferctl.pipeline.summary_results.summary_results`).  Without truth,
         ``robust.truth`` holds the note and the rows on the truth are absent.
     """
     st: RobustStage = out["robust"]
@@ -161,8 +163,9 @@ def robust_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
     J: dict[str, dict[str, Any]] = {}
     for n in names:
         J[n] = {"J_model": rd.J_model[n], "J_wc": rd.J_wc[n]}
-        if tr is not None:
-            J[n]["J_truth"] = tr.J_truth.get(n)
+        if tr is not None:  # no J on the truth for a loop that is unstable on it
+            J[n]["J_truth"] = (tr.J_truth.get(n) if tr.stable_on_twin.get(n, True)
+                               else {c: None for c in (tr.J_truth.get(n) or {"J4": 0, "J9": 0})})
         J[n]["J_wc_grid"] = syn.J_wc_grid.get(n)
     wc9 = {n: rd.J_wc[n]["P9"] for n in names}
     step = float(cfg.data["step"]["step_m"])
@@ -188,6 +191,8 @@ def robust_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
         "controller_orders": {k: int(K.nstates) for k, K in syn.controllers_discrete.items()},
         "steps_model": {k: {"z": _metrics(s.metrics_z), "y": _metrics(s.metrics_y)}
                         for k, s in syn.steps_model.items()},
+        "step_metrics": {"model": step_metrics_json(syn.steps_model, cfg),
+                         **({} if tr is None else {"twin": step_metrics_json(tr.steps_twin, cfg)})},
         "analysis_n_freq": int(rd.omega_rad_s.size),
         **truth,
         "stage_timings_s": {"design": syn.design_s,
@@ -196,4 +201,4 @@ def robust_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
     if tr is None:
         section["truth"] = NO_TRUTH_ROBUST
         section["steps"] = "predicted on the model (no plant to run a new controller on)"
-    return {"robust": section, "figures": _figures(st, out["nominal"])}
+    return {"robust": section, "figures": _figures(st, out["nominal"]), **summary_results(cfg, out)}

@@ -1,0 +1,199 @@
+"""Which controller to deploy: the rule of issue 17/18 applied to the graded controllers.
+
+The thesis ranks its controllers by the worst case ``J_WC`` over the validated model set
+(Table 7.1, Sec. 7.2): ``J_WC`` is the performance *guaranteed* on every plant of the set, so
+it is the figure to deploy by, provided the loop does what inferential control is for, put
+``z`` where ``r_z`` asks (Sec. 4.5).  :func:`recommend_controller` applies, in order:
+
+1. **robustly stable** on the validated set: a finite ``J_WC`` on ``P9`` or on ``P4``
+   (``J_WC = inf`` when the skewed-mu robust-stability test fails, eq. 7.5);
+2. **stable on the twin** when the run has a twin (a run on recorded data has none);
+3. **tracks**: the final value of ``z`` within 1 % of the step on the model, and on the twin
+   when there is one (:meth:`~inferctl.design.step_metrics.StepMetrics.tracks`);
+4. among those, the smallest ``J_WC(P9)`` (ties broken by the name, so the choice does not
+   flip with the order of the input).
+
+If no controller passes 1-3, the best ``J_WC(P9)`` among those that pass 1-2 is returned with
+the caveat ``"no controller tracks z"``; if none passes 1-2, the best ``J_WC(P9)`` of all with
+the caveat that none is robustly stable (and stable on the twin).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from inferctl.design.step_metrics import StepMetrics
+from inferctl.errors import DataError
+
+__all__ = ["Candidate", "Recommendation", "TRACK_REL_TOL", "eligibility", "recommend_controller"]
+
+#: Final value of ``z`` within this fraction of the step counts as tracking (issue 17).
+TRACK_REL_TOL = 0.01
+NO_TRACKING = "no controller tracks z"
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """One graded controller.
+
+    Attributes
+    ----------
+    name : str
+        Controller name (``K9_RP``, ...).
+    J_wc_p9, J_wc_p4 : float or None
+        Worst case on the nine- and four-block model sets (``inf``: not robustly stable;
+        ``None``: not evaluated).
+    J_model : float or None
+        ``J9`` on the nominal model.
+    J_truth : float or None
+        ``J9`` on the twin's exact FRF (``None`` without a twin or for an unstable loop).
+    stable_on_twin : bool or None
+        Closed-loop stability on the twin; ``None`` when the run has no twin.
+    steps_model, steps_twin : StepMetrics or None
+        Step figures of ``z`` on the model and on the twin (``None``: not run / unstable).
+    """
+
+    name: str
+    J_wc_p9: float | None
+    J_wc_p4: float | None
+    J_model: float | None
+    J_truth: float | None
+    stable_on_twin: bool | None
+    steps_model: StepMetrics | None
+    steps_twin: StepMetrics | None
+
+
+@dataclass(frozen=True)
+class Recommendation:
+    """The controller to deploy and why.
+
+    Attributes
+    ----------
+    name : str
+        The recommended controller.
+    reason : str
+        One sentence: the rule it won by.
+    J_wc_p9 : float or None
+        Its guaranteed worst case on the nine-block set.
+    J_truth : float or None
+        Its ``J9`` measured on the twin's exact FRF (``None`` without a twin).
+    J_model : float or None
+        Its ``J9`` on the model (the predicted performance on recorded data).
+    steps_model, steps_twin : StepMetrics or None
+        Its step figures.
+    tracks : bool
+        Whether it passes the tracking test.
+    caveat : str or None
+        ``"no controller tracks z"`` or the robust-stability caveat; ``None`` when the rule
+        was met in full.
+    has_twin : bool
+        Whether stability and tracking were checked on a twin.
+    """
+
+    name: str
+    reason: str
+    J_wc_p9: float | None
+    J_truth: float | None
+    J_model: float | None
+    steps_model: StepMetrics | None
+    steps_twin: StepMetrics | None
+    tracks: bool
+    caveat: str | None
+    has_twin: bool
+
+
+def _finite(x: float | None) -> bool:
+    return x is not None and math.isfinite(x)
+
+
+def eligibility(c: Candidate, *, has_twin: bool) -> dict[str, bool]:
+    """Which tests of the rule a candidate passes.
+
+    Parameters
+    ----------
+    c : Candidate
+        The controller.
+    has_twin : bool
+        Whether the run has a twin (then stability and tracking on it are required).
+
+    Returns
+    -------
+    dict
+        ``robustly_stable``, ``stable_on_twin`` (True without a twin), ``tracks``.
+    """
+    rs = _finite(c.J_wc_p9) or _finite(c.J_wc_p4)
+    st = (c.stable_on_twin is True) if has_twin else True
+    tr = c.steps_model is not None and c.steps_model.tracks(TRACK_REL_TOL)
+    if has_twin:
+        tr = tr and c.steps_twin is not None and c.steps_twin.tracks(TRACK_REL_TOL)
+    return {"robustly_stable": rs, "stable_on_twin": st, "tracks": bool(tr)}
+
+
+def _key(c: Candidate) -> tuple[float, float, str]:
+    p9 = c.J_wc_p9 if _finite(c.J_wc_p9) else math.inf
+    p4 = c.J_wc_p4 if _finite(c.J_wc_p4) else math.inf
+    return (float(p9), float(p4), c.name)  # type: ignore[arg-type]
+
+
+def recommend_controller(candidates: Sequence[Candidate], *, has_twin: bool) -> Recommendation:
+    """Pick the controller to deploy (the rule of the module docstring).
+
+    Parameters
+    ----------
+    candidates : sequence of Candidate
+        The graded controllers (at least one).
+    has_twin : bool
+        Whether the run has a twin: then stability and tracking on it are required and the
+        measured ``J(truth)`` is reported.
+
+    Returns
+    -------
+    Recommendation
+        The choice, its reason, guarantee, performance, step figures and any caveat.
+
+    Raises
+    ------
+    DataError
+        For an empty list or duplicate names.
+
+    Examples
+    --------
+    >>> from inferctl.design.step_metrics import StepMetrics
+    >>> ok = StepMetrics(1.0, 10.0, 0.2, 0.05, 1.0, 5e-5)
+    >>> low = StepMetrics(0.3, 0.0, float("inf"), float("inf"), 1.0, 5e-5)
+    >>> cs = [Candidate("K9_RP", 9.0, None, 8.0, None, None, low, None),
+    ...       Candidate("K4_RP", 40.0, 4.0, 38.0, None, None, ok, None)]
+    >>> recommend_controller(cs, has_twin=False).name
+    'K4_RP'
+    """
+    if not candidates:
+        raise DataError("no controller to recommend: the candidate list is empty")
+    names = [c.name for c in candidates]
+    if len(set(names)) != len(names):
+        raise DataError(f"duplicate controller names among the candidates: {names}")
+    flags = {c.name: eligibility(c, has_twin=has_twin) for c in candidates}
+    where = "on the model and on the twin" if has_twin else "on the model"
+    stable_where = ", stable on the twin" if has_twin else ""
+    full = [c for c in candidates if all(flags[c.name].values())]
+    safe = [c for c in candidates if flags[c.name]["robustly_stable"] and flags[c.name]["stable_on_twin"]]
+    caveat: str | None
+    if full:
+        best, caveat = min(full, key=_key), None
+        reason = (f"{best.name} has the smallest guaranteed worst case J_WC(P9) among the "
+                  f"controllers that are robustly stable on the validated model set{stable_where} "
+                  f"and track z (final value within 1 % of the step {where}).")
+    elif safe:
+        best, caveat = min(safe, key=_key), NO_TRACKING
+        reason = (f"{best.name} has the smallest guaranteed worst case J_WC(P9) among the robustly "
+                  f"stable controllers{stable_where}, but {NO_TRACKING}: its final value misses "
+                  f"the step by more than 1 % {where}.")
+    else:
+        best = min(candidates, key=_key)
+        caveat = ("no controller is robustly stable on the validated model set"
+                  + (" and stable on the twin" if has_twin else ""))
+        reason = f"{best.name} has the smallest J_WC(P9), but {caveat}: do not deploy without a new design."
+    return Recommendation(best.name, reason, best.J_wc_p9, best.J_truth if has_twin else None,
+                          best.J_model, best.steps_model, best.steps_twin,
+                          flags[best.name]["tracks"], caveat, has_twin)
