@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from inferctl.design.recommend import Candidate, NO_TRACKING, eligibility, recommend_controller
+from inferctl.design.recommend import NO_TRACKING, Candidate, eligibility, recommend_controller
 from inferctl.design.step_metrics import StepMetrics
 from inferctl.errors import DataError
 

@@ -120,7 +120,7 @@ def test_bad_input():
         step_metrics(t, t, t[:-1], step=1.0)
     with pytest.raises(DataError, match="non-zero"):
         step_metrics(t, t, step=0.0)
-    with pytest.raises(DataError, match="after|fewer"):
+    with pytest.raises(DataError, match=r"after|fewer"):
         step_metrics(t, t, step=1.0, t_step_s=2.0)
     with pytest.raises(DataError, match="non-finite"):
         step_metrics(t, np.full(11, np.inf), step=1.0)

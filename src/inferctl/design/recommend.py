@@ -27,7 +27,7 @@ from dataclasses import dataclass
 from inferctl.design.step_metrics import StepMetrics
 from inferctl.errors import DataError
 
-__all__ = ["Candidate", "Recommendation", "TRACK_REL_TOL", "eligibility", "recommend_controller"]
+__all__ = ["TRACK_REL_TOL", "Candidate", "Recommendation", "eligibility", "recommend_controller"]
 
 #: Final value of ``z`` within this fraction of the step counts as tracking (issue 17).
 TRACK_REL_TOL = 0.01

@@ -180,8 +180,8 @@ def _ratio_if_stable(table: Mapping[str, Mapping[str, float | None]], num: str,
 
 def _stable_only(J: Mapping[str, Mapping[str, float | None]],
                  stable: Mapping[str, bool]) -> dict[str, dict[str, float | None]]:
-    """The J table on the truth with ``None`` for loops unstable on the twin (no J there)."""
-    return {k: dict(v) if stable.get(k, True) else {c: None for c in v} for k, v in J.items()}
+    """Return the J table on the truth with ``None`` for loops unstable on the twin (no J there)."""
+    return {k: dict(v) if stable.get(k, True) else dict.fromkeys(v) for k, v in J.items()}
 
 
 def _metrics(m: StepMetrics | None) -> dict[str, float] | None:

@@ -19,6 +19,7 @@ import contextlib
 import errno
 import hashlib
 import json
+import math
 import os
 import shutil
 import tempfile
@@ -206,8 +207,27 @@ def _files(folder: Path) -> list[Path]:
     return sorted(p for p in folder.rglob("*") if p.is_file() and p.name != "manifest.json")
 
 
-def write_manifest(folder: Path, run_id: str) -> Path:
-    """Write ``manifest.json``: the run id and the SHA-256 of every file of the output.
+def _finite(x: Any) -> Any:
+    """``None`` for a non-finite float (strict JSON), the value otherwise."""
+    return None if isinstance(x, float) and not math.isfinite(x) else x
+
+
+def _controller_index(folder: Path) -> dict[str, Any]:
+    """``{file stem: {status, recommended, warning}}`` from the exported JSON files."""
+    index: dict[str, Any] = {}
+    for p in sorted((folder / "controllers").glob("*.json")):
+        try:
+            d = json.loads(p.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            continue
+        if isinstance(d, dict) and "status" in d:
+            index[p.stem] = {"status": d["status"], "recommended": d.get("recommended", False),
+                             "warning": d.get("warning")}
+    return index
+
+
+def write_manifest(folder: Path, run_id: str, *, recommended: dict[str, Any] | None = None) -> Path:
+    """Write ``manifest.json``: the run id, the SHA-256 of every file, the controllers' status.
 
     Parameters
     ----------
@@ -215,15 +235,26 @@ def write_manifest(folder: Path, run_id: str) -> Path:
         The (staging) folder holding the run's output.
     run_id : str
         The run's id.
+    recommended : dict, optional
+        The recommended controller (``results["summary"]["recommended"]``): its name, file,
+        reason and guarantee go into the manifest.
 
     Returns
     -------
     Path
-        The manifest.
+        The manifest: ``run_id``, ``sha256``, and ``recommended`` and ``controllers`` (status
+        per exported file, read from the files) when there are any.
     """
     files = {str(p.relative_to(folder)): _digest(p) for p in _files(folder)}
-    return atomic_write_text(folder / "manifest.json",
-                             json.dumps({"run_id": run_id, "sha256": files}, indent=1) + "\n")
+    man: dict[str, Any] = {"run_id": run_id, "sha256": files}
+    if recommended:
+        man["recommended"] = {k: _finite(recommended.get(k)) for k in
+                              ("name", "export_file", "reason", "caveat", "J_wc_P9", "performance",
+                               "performance_label")}
+    index = _controller_index(folder)
+    if index:
+        man["controllers"] = index
+    return atomic_write_text(folder / "manifest.json", json.dumps(man, indent=1) + "\n")
 
 
 def verify_output(out: Path) -> str:

@@ -43,6 +43,7 @@ from inferctl.pipeline.stage_recorded import external_plant_graph
 from inferctl.pipeline.store import DEFAULT_CACHE_MAX_MB, StageCache, prune_cache, source_digest
 from inferctl.report.build import build_report
 from inferctl.report.export import export_controllers
+from inferctl.report.invariants import check_invariants
 
 __all__ = ["RunInterrupted", "RunResult", "new_run_id", "resolve_plant", "run_pipeline"]
 
@@ -302,18 +303,19 @@ def _run_locked(stages: tuple[Stage, ...], cfg: RunConfig, out: Path, rep: Repor
         results = _assemble_results(stages, cfg, outputs, keys)
         results["run"] = _run_info(cache, rep, run_id)
         results = finalize_results(results)
+        results["invariants"] = [{"code": v.code, "message": v.message} for v in check_invariants(results)]
         with rep.stage("report"):
             html = build_report(results, [s.report for s in stages if s.report is not None])
     results["run"]["total_s"] = time.perf_counter() - t_start
     results["run"]["timings_s"] = dict(rep.timings_s)
     results["run"]["stage_sources"] = dict(rep.sources)
     staging = staging_dir(out, run_id)
-    exported = export_controllers(_exports(stages, outputs), staging / "controllers")
+    exported = export_controllers(_exports(stages, outputs), staging / "controllers", results=results)
     (staging / "controllers").mkdir(exist_ok=True)
     results["run"]["controllers_exported"] = [str(p.relative_to(staging)) for p in exported]
     atomic_write_json(staging / "results.json", results)
     atomic_write_text(staging / "report.html", html)
-    write_manifest(staging, run_id)
+    write_manifest(staging, run_id, recommended=(results.get("summary") or {}).get("recommended"))
     commit_output(out, staging, run_id)
     if use_cache and cache_max_mb is not None:
         prune_cache(out / "cache", max_bytes=cache_max_mb * 1e6, keep=frozenset(keys.values()))

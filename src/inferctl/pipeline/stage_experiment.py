@@ -17,6 +17,7 @@ from inferctl.pipeline.progress import fraction_progress
 from inferctl.pipeline.stage import Stage, StageInputs
 from inferctl.pipeline.stage_bla import bla_summary
 from inferctl.pipeline.stages import IdentificationExperiment, identification_experiment
+from inferctl.pipeline.summary_results import fine_model_response
 from inferctl.report.sections_plant import experiment_section
 
 __all__ = ["EXPERIMENT", "WEIGHTS", "compute_experiment", "compute_weights", "experiment_results",
@@ -72,7 +73,8 @@ def experiment_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]
     }
     if exp.fem_frf is not None:
         figures["fig2_5"] = {"freqs_hz": f, "Gy_fem": exp.fem_frf.response("y", 0),
-                             "Gz_fem": exp.fem_frf.response("z", 0)}
+                             "Gz_fem": exp.fem_frf.response("z", 0),
+                             **fine_model_response(out["plant"].fem.sys, f, "_fem")}
     return {
         "twin": {"snr_y_db": exp.snr_y_db, "snr_z_db": exp.snr_z_db},
         "experiment": {

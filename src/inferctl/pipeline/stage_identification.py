@@ -15,6 +15,7 @@ import numpy as np
 from inferctl.pipeline.config import RunConfig
 from inferctl.pipeline.identify_stage import IdentificationStage, identification_stage
 from inferctl.pipeline.stage import Stage, StageInputs
+from inferctl.pipeline.summary_results import fine_model_response
 from inferctl.report.sections_ident import identification_section
 
 __all__ = ["IDENTIFICATION", "compute_identification", "identification_results"]
@@ -97,7 +98,8 @@ def identification_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, 
         "fig4_15": {"freqs_hz": f, **_snapshots(fit.lawson_weights)},
         "fig4_16": {"freqs_hz": f, "final": fit.sigma, "equiripple_freqs_hz": f[eq],
                     "equiripple_sigma": fit.sigma[eq], **_snapshots(fit.error_sigma)},
-        "fig4_17": {"freqs_hz": f, "Gy_model": pm.response("y", 0), "Gz_model": pm.response("z", 0)},
+        "fig4_17": {"freqs_hz": f, "Gy_model": pm.response("y", 0), "Gz_model": pm.response("z", 0),
+                    **fine_model_response(ident.model, f, "_model")},
         "order_selection": {"orders": ident.orders, "hinf_fit_error": ident.order_errors},
     }
     return {"identification": section, "figures": figures}

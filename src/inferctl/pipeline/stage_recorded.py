@@ -52,6 +52,7 @@ from inferctl.pipeline.stages import (
     engineer_model_stage,
     identification_experiment,
 )
+from inferctl.pipeline.summary_results import fine_model_response
 
 __all__ = [
     "TRUTH_ONLY_STAGES",
@@ -172,7 +173,8 @@ def _experiment_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any
             "fig2_3": {"freqs_hz": f, "Gz": gz, "Gy": gy, "Gz_std": std[:, 0, 0],
                        "Gy_std": std[:, 1, 0]},
             "fig2_5": {"freqs_hz": f, "Gy_fem": exp.fem_frf.response("y", 0),
-                       "Gz_fem": exp.fem_frf.response("z", 0)}},
+                       "Gz_fem": exp.fem_frf.response("z", 0),
+                       **fine_model_response(out["plant"].fem.sys, f, "_fem")}},
     }
 
 

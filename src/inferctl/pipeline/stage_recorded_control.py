@@ -158,7 +158,8 @@ def _results(name: str, fig_ids: tuple[str, str, str]) -> Callable[[RunConfig, M
         st: ModelControllerStage = out[name]
         ctrl, cl, steps = _figures(st)
         sm = {"model": step_metrics_json(st.steps_model, cfg)}
-        return {name: {**_summary(st), "step_metrics": sm}, "figures": dict(zip(fig_ids, (ctrl, cl, steps), strict=True))}
+        return {name: {**_summary(st), "step_metrics": sm},
+                "figures": dict(zip(fig_ids, (ctrl, cl, steps), strict=True))}
     return results
 
 

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from inferctl.report.common import NAMES, STYLES, fmt
+from inferctl.report.common import NAMES, STYLES, fmt, model_curves
 from inferctl.report.document import Section, Table
 from inferctl.report.plots import Curve, bode, lines, step_plot
 
@@ -82,8 +82,9 @@ def recorded_experiment_section(r: Mapping[str, Any]) -> Section:
                    Curve("Gz FRF", f, d["Gz"]), Curve("Gz 3 sigma", f, 3 * np.asarray(d["Gz_std"]), ":")],
                   phase=False))
     s.figure("Fig. 2.5", "Engineer's FEM model against the measured FRF.",
-             bode([Curve("Gy FRF", f, d["Gy"]), Curve("Gy FEM model", f, fem["Gy_fem"], "--"),
-                   Curve("Gz FRF", f, d["Gz"]), Curve("Gz FEM model", f, fem["Gz_fem"], "--")]))
+             bode([Curve("Gy FRF (1 Hz lines)", f, d["Gy"], "C0-"),
+                   Curve("Gz FRF (1 Hz lines)", f, d["Gz"], "C2-"),
+                   *model_curves(fem, "_fem", "FEM model", f)]))
     src = r["plant_source"]
     s.text(f"Output SNR of the record: y {src['snr_y_db']:.1f} dB, z {src['snr_z_db']:.1f} dB. "
            "Fig. 2.3b (error against the truth) is left out: there is no truth.")

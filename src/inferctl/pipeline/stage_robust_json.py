@@ -153,7 +153,8 @@ def robust_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
     -------
     dict
         Top-level results sections ``robust``, ``figures`` and ``summary`` (the controller to
-        deploy, the headline ratios, :func:`~inferctl.pipeline.summary_results.summary_results`).  Without truth,
+        deploy, the headline ratios,
+        :func:`~inferctl.pipeline.summary_results.summary_results`).  Without truth,
         ``robust.truth`` holds the note and the rows on the truth are absent.
     """
     st: RobustStage = out["robust"]
@@ -165,7 +166,7 @@ def robust_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
         J[n] = {"J_model": rd.J_model[n], "J_wc": rd.J_wc[n]}
         if tr is not None:  # no J on the truth for a loop that is unstable on it
             J[n]["J_truth"] = (tr.J_truth.get(n) if tr.stable_on_twin.get(n, True)
-                               else {c: None for c in (tr.J_truth.get(n) or {"J4": 0, "J9": 0})})
+                               else dict.fromkeys(tr.J_truth.get(n) or {"J4": 0, "J9": 0}))
         J[n]["J_wc_grid"] = syn.J_wc_grid.get(n)
     wc9 = {n: rd.J_wc[n]["P9"] for n in names}
     step = float(cfg.data["step"]["step_m"])

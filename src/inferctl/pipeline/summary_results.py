@@ -18,12 +18,21 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
+import numpy as np
+
 from inferctl.design.evaluate import StepRun
 from inferctl.design.recommend import Candidate, Recommendation, eligibility, recommend_controller
 from inferctl.design.step_metrics import StepMetrics, step_metrics, step_metrics_dict
+from inferctl.lti.frd import FrequencyResponse
 from inferctl.pipeline.config import RunConfig
 
-__all__ = ["THESIS_HEADLINE", "export_name", "step_metrics_json", "step_metrics_of", "summary_results"]
+__all__ = ["THESIS_HEADLINE", "export_name", "fine_grid_hz", "fine_model_response", "step_metrics_json",
+           "step_metrics_of", "summary_results"]
+
+#: Points of the fine log grid on which models are drawn beside the data lines (Fig. 2.5, 4.17):
+#: at 4.55 Hz the spacing is 0.3 % (0.014 Hz), below the half-power width 2 zeta f of a mode with
+#: zeta >= 0.2 %, so a lightly damped peak is not flattened as on the 1 Hz data grid.
+N_FINE = 2000
 
 #: The thesis's headline ratios (Sec. 5.2 and 7.2).
 THESIS_HEADLINE = {"ratio_nominal": 4.16, "ratio_wc": 4.55, "ratio_wc_np": 6.48}
@@ -44,6 +53,47 @@ def export_name(name: str) -> str:
         ``<name>_identified`` for the nominal ones (and ``K_exp``), ``<name>_robust`` otherwise.
     """
     return f"{name}_identified" if name in _NOMINAL_EXPORTS else f"{name}_robust"
+
+
+def fine_grid_hz(freqs_hz: Any) -> Any:
+    """Log-spaced grid of :data:`N_FINE` points over the span of a data grid (Hz).
+
+    Parameters
+    ----------
+    freqs_hz : array_like
+        The data grid (positive frequencies).
+
+    Returns
+    -------
+    ndarray
+        The fine grid (Hz).
+    """
+    f = np.asarray(freqs_hz, dtype=float)
+    f = f[f > 0]
+    return np.geomspace(float(f[0]), float(f[-1]), N_FINE)
+
+
+def fine_model_response(sys: Any, freqs_hz: Any, prefix: str = "") -> dict[str, Any]:
+    """Return a model's ``[Gz; Gy]`` on :func:`fine_grid_hz` of a data grid, for a figure's data.
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+        The model ``u -> [z, y]`` (continuous or discrete: the grid stays below Nyquist).
+    freqs_hz : array_like
+        The data grid (Hz).
+    prefix : str
+        Key suffix (``"_fem"``, ``"_model"``).
+
+    Returns
+    -------
+    dict
+        ``{"fine_freqs_hz", "Gz<prefix>_fine", "Gy<prefix>_fine"}``.
+    """
+    fine = fine_grid_hz(freqs_hz)
+    G = FrequencyResponse.from_system(sys, 2 * np.pi * fine)
+    return {"fine_freqs_hz": fine, f"Gz{prefix}_fine": G.data[:, 0, 0],
+            f"Gy{prefix}_fine": G.data[:, 1, 0]}
 
 
 def step_metrics_of(run: StepRun | None, cfg: RunConfig) -> StepMetrics | None:
@@ -140,7 +190,7 @@ def _ratio(a: Any, b: Any) -> float | None:
 
 
 def summary_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
-    """The ``summary`` section: recommendation, candidates, headline, coverage, guarantee.
+    """Return the ``summary`` section: recommendation, candidates, headline, coverage, guarantee.
 
     Parameters
     ----------

@@ -30,7 +30,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from inferctl._io import atomic_write_json
 from inferctl.pipeline.config import load_config
 from inferctl.pipeline.run import run_pipeline
-from inferctl.pipeline.sweep_report import write_summary
+from inferctl.pipeline.sweep_report import robust_row, write_summary
 from inferctl.pipeline.sweep_spec import SweepSpec, Variant, nested_overrides
 
 __all__ = ["SweepOptions", "SweepResult", "run_sweep", "run_variant", "summary_row"]
@@ -158,6 +158,7 @@ def summary_row(results: Mapping[str, Any]) -> dict[str, Any]:
         "kexp_corners_adapted": bool(_get(results, "kexp", "safety", "corners_adapted")),
         "measured_delay_samples": _num(_get(results, "kexp", "safety", "measured_delay_samples")),
         "warnings": ",".join(codes),
+        **robust_row(results),
     }
 
 

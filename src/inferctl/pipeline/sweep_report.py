@@ -1,7 +1,12 @@
 """Summary table (CSV, Parquet) and report page of a sweep (``inferctl sweep``).
 
-The page has the table and, for every swept key with numeric values, one figure of
-``ratio_truth``, ``J9/best``, the ``K_exp`` margins and the identified order against it.
+The page has the table (it scrolls sideways inside the page when it is wider) and, for every
+swept key, one figure of the nominal and robust figures of merit against it: ``ratio_truth``,
+``J9/best``, the identified order, ``J_WC(P9, K9_RP)``, the worst-case ratio and the coverage
+of the truth.  The swept values are categories (seeds, names, a few levels): each gets one
+evenly spaced tick labelled with its value, never a numeric seed axis; the value axes carry no
+offset (no ``+1.931e1`` above the axis).  :func:`robust_row` adds the robust columns to a
+variant's row (read from its ``results.json``).
 """
 
 from __future__ import annotations
@@ -11,7 +16,7 @@ import csv
 import html
 import io
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -22,11 +27,58 @@ from matplotlib.figure import Figure
 from inferctl._io import atomic_write_bytes, atomic_write_text
 from inferctl.pipeline.sweep_spec import SweepSpec
 
-__all__ = ["table_columns", "write_summary"]
+__all__ = ["robust_row", "table_columns", "write_summary"]
 
-_METRICS = ("ratio_truth", "ratio_model", "j9_over_best", "order", "hinf_fit_error", "gm_db",
-            "pm_deg", "max_s_db", "kexp_gain_factor", "kexp_corners_adapted",
+_ROBUST = ("recommended", "jwc_p9_K9_RP", "ratio_wc", "ratio_wc_np", "guarantee_holds",
+           "coverage_u", "coverage_z", "n_invariant_violations")
+_METRICS = ("ratio_truth", "ratio_model", "j9_over_best", *_ROBUST, "order", "hinf_fit_error",
+            "gm_db", "pm_deg", "max_s_db", "kexp_gain_factor", "kexp_corners_adapted",
             "measured_delay_samples", "warnings", "elapsed_s")
+
+
+def _get(d: Mapping[str, Any], *path: str) -> Any:
+    node: Any = d
+    for p in path:
+        if not isinstance(node, Mapping) or p not in node:
+            return None
+        node = node[p]
+    return node
+
+
+def _num(x: Any) -> float:
+    return float(x) if isinstance(x, (int, float)) and not isinstance(x, bool) else math.nan
+
+
+def robust_row(results: Mapping[str, Any]) -> dict[str, Any]:
+    """Return the robust columns of a variant from its ``results.json``.
+
+    Parameters
+    ----------
+    results : Mapping
+        The parsed ``results.json``.
+
+    Returns
+    -------
+    dict
+        ``recommended`` (the controller to deploy), ``jwc_p9_K9_RP``, ``ratio_wc`` (J_WC(P9)
+        K4_RP/K9_RP, thesis 4.55), ``ratio_wc_np`` (K9_NP/K9_RP, thesis 6.48),
+        ``guarantee_holds``, ``coverage_u``/``coverage_z`` (fraction of lines where the truth
+        lies in the model set, consistent gamma) and ``n_invariant_violations``; NaN/None where
+        the run did not get that far.
+    """
+    cov = _get(results, "validation", "coverage_truth") or {}
+    inv = results.get("invariants")
+    holds = _get(results, "robust", "guarantee_holds")
+    return {
+        "recommended": _get(results, "summary", "recommended", "name"),
+        "jwc_p9_K9_RP": _num(_get(results, "robust", "J", "K9_RP", "J_wc", "P9")),
+        "ratio_wc": _num(_get(results, "robust", "ratio_wc")),
+        "ratio_wc_np": _num(_get(results, "robust", "ratio_wc_np")),
+        "guarantee_holds": holds if isinstance(holds, bool) else None,
+        "coverage_u": _num(cov.get("gamma_u_consistent")),
+        "coverage_z": _num(cov.get("gamma_z_consistent")),
+        "n_invariant_violations": _num(len(inv)) if isinstance(inv, list) else math.nan,
+    }
 _DROP = {"overrides", "traceback"}
 
 
@@ -72,27 +124,44 @@ def _arrow(cols: list[str], rows: Sequence[dict[str, Any]]) -> pa.Table:
     return pa.table(arrays)
 
 
+def _label(v: Any) -> str:
+    if isinstance(v, float) and v.is_integer():
+        return str(int(v))
+    return f"{v:.4g}" if isinstance(v, float) else str(v)
+
+
 def _figure(key: str, rows: Sequence[dict[str, Any]]) -> str | None:
-    rows = [r for r in rows
-            if isinstance(r.get(key), (int, float)) and not isinstance(r.get(key), bool)]
+    """Figures of merit against one swept key, its values as categories (one tick each)."""
+    rows = [r for r in rows if r.get(key) is not None]
     if not rows:
         return None
-    xs = [r[key] for r in rows]
-    fig = Figure(figsize=(13, 3.0))
-    axs = fig.subplots(1, 4)
-    panels = (("ratio_truth", "ratio_truth", 3.0), ("j9_over_best", "J9 / best", 1.15),
-              ("pm_deg", "K_exp phase margin [deg]", None), ("order", "identified order", None))
+    values = sorted({_label(r[key]) for r in rows}, key=lambda s: (0, float(s), s) if _is_number(s) else (1, 0.0, s))
+    pos = {v: i for i, v in enumerate(values)}
+    xs = [pos[_label(r[key])] for r in rows]
+    fig = Figure(figsize=(13, 5.6))
+    axs = fig.subplots(2, 3).ravel()
+    panels = (("ratio_truth", "J9(K4_NP)/J9(K9_NP), truth", 3.0),
+              ("j9_over_best", "J9 / best", 1.15),
+              ("order", "identified order", None),
+              ("jwc_p9_K9_RP", "J_WC(P9, K9_RP)", None),
+              ("ratio_wc", "J_WC(P9) K4_RP/K9_RP (thesis 4.55)", 4.55),
+              ("coverage_z", "coverage of the truth, z (consistent)", None))
     for ax, (col, label, limit) in zip(axs, panels, strict=True):
         ys = [r.get(col) for r in rows]
-        ok = [(x, y, r.get("status") == "ok") for x, y, r in zip(xs, ys, rows, strict=True)
-              if isinstance(y, (int, float)) and math.isfinite(y)]
-        ax.plot([p[0] for p in ok if p[2]], [p[1] for p in ok if p[2]], "o", color="C0")
-        bad = [r for x, r in zip(xs, rows, strict=True) if r.get("status") != "ok"]
+        ok = [(x, y) for x, y, r in zip(xs, ys, rows, strict=True)
+              if r.get("status") == "ok" and isinstance(y, (int, float)) and math.isfinite(y)]
+        ax.plot([p[0] for p in ok], [p[1] for p in ok], "o", color="C0")
         for x, r in zip(xs, rows, strict=True):
-            if r in bad:
+            if r.get("status") != "ok":
                 ax.axvline(x, color="C3", lw=0.8, ls=":")
         if limit is not None:
             ax.axhline(limit, color="0.5", lw=0.8, ls="--")
+        ax.set_xticks(range(len(values)))
+        tilt = len(values) > 4
+        ax.set_xticklabels(values, rotation=30 if tilt else 0, ha="right" if tilt else "center",
+                           fontsize=8)
+        ax.set_xlim(-0.5, len(values) - 0.5)
+        ax.ticklabel_format(axis="y", useOffset=False, style="plain")
         ax.set_xlabel(key.rsplit(".", 1)[-1])
         ax.set_title(label, fontsize=9)
         ax.grid(alpha=0.3)
@@ -100,6 +169,14 @@ def _figure(key: str, rows: Sequence[dict[str, Any]]) -> str | None:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=90)
     return base64.b64encode(buf.getvalue()).decode("ascii")
+
+
+def _is_number(s: str) -> bool:
+    try:
+        float(s)
+    except ValueError:
+        return False
+    return True
 
 
 def _fmt(v: Any) -> str:
@@ -115,7 +192,9 @@ def _html(spec: SweepSpec, cols: list[str], rows: Sequence[dict[str, Any]]) -> s
         "<tr>" + "".join(f"<td>{html.escape(_fmt(r.get(c)))}</td>" for c in cols) + "</tr>"
         for r in rows)
     figs = []
-    for key in spec.swept_keys:
+    for key in (*spec.swept_keys, "name"):
+        if key == "name" and len(spec.swept_keys) == 1:
+            continue  # one swept key: its values already name the variants
         png = _figure(key, rows)
         if png is not None:
             figs.append(f"<h2>against {html.escape(key)}</h2>"
@@ -123,10 +202,16 @@ def _html(spec: SweepSpec, cols: list[str], rows: Sequence[dict[str, Any]]) -> s
     return (f"<!doctype html><html><head><meta charset='utf-8'><title>sweep "
             f"{html.escape(spec.name)}</title><style>body{{font-family:sans-serif;margin:2em}}"
             "table{border-collapse:collapse;font-size:12px}td,th{border:1px solid #ccc;"
-            "padding:2px 6px}</style></head><body>"
+            "padding:2px 6px;white-space:nowrap}.wide{overflow-x:auto;max-width:100%}"
+            "img{max-width:100%}</style></head><body>"
             f"<h1>Sweep {html.escape(spec.name)}</h1><p>{n_ok} of {len(rows)} variants ran to "
-            "the end; dashed lines: ratio_truth 3, J9/best 1.15; dotted red: failed variants."
-            f"</p><table><tr>{head}</tr>{body}</table>{''.join(figs)}</body></html>")
+            "the end; dashed lines: ratio_truth 3, J9/best 1.15, J_WC ratio 4.55 (thesis); "
+            "dotted red: failed variants. Robust columns: the recommended controller, "
+            "J_WC(P9, K9_RP), J_WC ratios K4_RP/K9_RP and K9_NP/K9_RP, the guarantee J(truth) "
+            "<= J_WC, the coverage of the truth by the model set and the number of invariant "
+            "violations of the self-check."
+            f"</p><div class='wide'><table><tr>{head}</tr>{body}</table></div>{''.join(figs)}"
+            "</body></html>")
 
 
 def write_summary(spec: SweepSpec, rows: Sequence[dict[str, Any]],

@@ -1,4 +1,7 @@
-"""The run report: a summary, one section per stage of the graph, and the run's facts.
+"""The run report: the answer first, a summary, one section per stage, and the run's facts.
+
+The answer (:func:`~inferctl.report.summary.lead_html`): the controller to deploy, its
+guarantee, the headline ratios, the warnings.  A run on recorded data says so in the title.
 
 :func:`build_report` only renders: each section function reads the ``results`` dict the stages
 wrote (their numbers and the data of every figure, ``results["figures"]``, frequencies in Hz).
@@ -9,8 +12,8 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
-from inferctl.report.common import THESIS, fmt
 from inferctl.report.document import Section, Table, build_html
+from inferctl.report.summary import is_recorded, lead_html, summary_section
 
 __all__ = ["build_report", "run_section", "summary_section"]
 
@@ -26,41 +29,6 @@ def _get(r: Mapping[str, Any], *path: str) -> Any:
             return None
         cur = cur[p]
     return cur
-
-
-def summary_section(r: Mapping[str, Any]) -> Section:
-    """Render the thesis's headline figures against this run's (rows of stages that ran).
-
-    Parameters
-    ----------
-    r : Mapping
-        The results dict.
-
-    Returns
-    -------
-    Section
-        The summary.
-    """
-    s = Section("Summary: the thesis's headline figures on the twin")
-    rows = (
-        ("identified model order", THESIS["order"], _get(r, "identification", "order")),
-        ("J9(K4_NP)/J9(K9_NP), identified model", THESIS["ratio_nominal"],
-         _get(r, "nominal", "ratio_model")),
-        ("J9(K4_NP)/J9(K9_NP), twin's exact FRF", "-", _get(r, "nominal", "ratio_truth")),
-        ("J9(K4_NP)/J9(K9_NP), FEM model", "-", _get(r, "fem_design", "ratio_model")),
-        ("J9(truth, K9_NP) / best achievable", "-", _get(r, "nominal", "J9_truth_K9_NP_over_best")),
-        ("K_exp phase margin [deg]", THESIS["margins"]["phase_margin_deg"],
-         _get(r, "kexp", "margins", "phase_margin_deg")),
-        ("FRF max rel. error vs truth (<= 400 Hz)", "-", _get(r, "frf", "max_rel_error_vs_truth")),
-    )
-    s.table(Table("Headline figures", ("quantity", "thesis", "this run"),
-                  tuple((a, fmt(b), fmt(c, "{:.4g}")) for a, b, c in rows)))
-    s.text(
-        "Ratios carry over from the thesis's beam to the twin; absolute values do not (the twin's "
-        "units, damping and noise differ). The twin's exact FRF is the truth the thesis never had: "
-        "every controller is graded on it as well as on the model it was designed for."
-    )
-    return s
 
 
 def run_section(r: Mapping[str, Any]) -> Section:
@@ -112,8 +80,13 @@ def build_report(results: Mapping[str, Any], sections: Sequence[SectionRenderer]
     seed = _get(results, "config", "seed")
     run_id = _get(results, "run", "run_id")
     ident = f", run {run_id}" if run_id else ""
+    recorded = is_recorded(results)
+    where = "recorded data" if recorded else "the beam twin"
+    data = " Recorded data: no truth, no twin runs; performance is predicted on the model." \
+        if recorded else ""
     return build_html(
-        "inferctl: identification for robust inferential control on the beam twin",
+        f"inferctl: identification for robust inferential control on {where}",
         body,
-        meta=f"Seed {seed}{ident}. Method of Grassens (2010), TU/e. Frequencies in Hz.",
+        meta=f"Seed {seed}{ident}. Method of Grassens (2010), TU/e. Frequencies in Hz.{data}",
+        lead=lead_html(results),
     )

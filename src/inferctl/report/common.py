@@ -11,7 +11,9 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["COLORS", "NAMES", "STYLES", "THESIS", "fmt", "step_height_m", "step_time_s"]
+from inferctl.report.plots import Curve
+
+__all__ = ["COLORS", "NAMES", "STYLES", "THESIS", "fmt", "model_curves", "step_height_m", "step_time_s"]
 
 #: Thesis values for comparison (Fig. 2.3, Table 4.1, Table 5.1, Sec. 4.5.3).
 THESIS: dict[str, Any] = {
@@ -50,6 +52,39 @@ def fmt(x: Any, spec: str = "{:.3g}") -> str:
     if isinstance(x, float) and not np.isfinite(x):
         return "inf"
     return spec.format(x) if isinstance(x, (int, float)) else str(x)
+
+
+def model_curves(d: Mapping[str, Any], suffix: str, label: str, f_data: Any,
+                 styles: tuple[str, str] = ("C1--", "C3--")) -> tuple[Curve, ...]:
+    """Return the curves ``(Gy, Gz)`` of a model in a figure: on its fine grid if the stage gave one.
+
+    The stages compute models on a fine log grid (``fine_freqs_hz``, ``Gy<suffix>_fine``) so
+    that a lightly damped peak between two data lines is drawn, not flattened; older results
+    have only the data grid.
+
+    Parameters
+    ----------
+    d : Mapping
+        The figure's data.
+    suffix : str
+        ``"_fem"`` or ``"_model"``.
+    label : str
+        Legend text after ``Gy``/``Gz``.
+    f_data : array_like
+        The data grid (Hz) of ``G<y|z><suffix>``.
+    styles : tuple of str
+        Styles of the ``Gy`` and ``Gz`` curves.
+
+    Returns
+    -------
+    tuple of Curve
+        ``(Gy curve, Gz curve)``.
+    """
+    fine = f"Gy{suffix}_fine" in d and "fine_freqs_hz" in d
+    f = d["fine_freqs_hz"] if fine else f_data
+    grid = " (fine grid)" if fine else ""
+    return tuple(Curve(f"G{o} {label}{grid}", f, d[f"G{o}{suffix}_fine" if fine else f"G{o}{suffix}"], st)
+                 for o, st in zip(("y", "z"), styles, strict=True))
 
 
 def step_height_m(r: Mapping[str, Any]) -> float:

@@ -83,8 +83,8 @@ class Table:
         )
         note = f"<p class='note'>{html.escape(self.note)}</p>" if self.note else ""
         return (
-            f"<table><caption>{html.escape(self.caption)}</caption><thead><tr>{head}</tr></thead>"
-            f"<tbody>{body}</tbody></table>{note}"
+            f"<div class='wide'><table><caption>{html.escape(self.caption)}</caption><thead><tr>{head}"
+            f"</tr></thead><tbody>{body}</tbody></table></div>{note}"
         )
 
 
@@ -201,10 +201,15 @@ td,th{border:1px solid #bbb;padding:.25em .6em;text-align:right}th{background:#e
 td:first-child,th:first-child{text-align:left}
 figure{margin:1.5em 0}img{max-width:100%}figcaption{font-size:.92em;color:#444}
 .note{font-size:.9em;color:#555}.meta{color:#666;font-size:.9em}
+.lead{border:2px solid #345;border-radius:6px;padding:.4em 1em;margin:.6em 0 1em;background:#f7f9fb}
+.lead h2{margin:.2em 0 .3em}.lead p{margin:.35em 0}.lead table{margin:.3em 0;font-size:.92em}
+.cols{display:flex;flex-wrap:wrap;gap:1.2em;align-items:flex-start}
+.warn{color:#c00000;font-weight:bold}.lead ul{margin:.2em 0;padding-left:1.2em}
+.wide{overflow-x:auto;max-width:100%}
 """
 
 
-def build_html(title: str, sections: list[Section], *, meta: str = "") -> str:
+def build_html(title: str, sections: list[Section], *, meta: str = "", lead: str = "") -> str:
     """Assemble the full HTML document.
 
     Parameters
@@ -215,6 +220,8 @@ def build_html(title: str, sections: list[Section], *, meta: str = "") -> str:
         The sections, in order (a table of contents links them).
     meta : str
         Line printed under the title.
+    lead : str
+        HTML block shown first, above the table of contents (the answer of the run).
 
     Returns
     -------
@@ -233,5 +240,5 @@ def build_html(title: str, sections: list[Section], *, meta: str = "") -> str:
         "<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"
         f"<title>{html.escape(title)}</title><style>{_CSS}</style></head><body>"
         f"<h1>{html.escape(title)}</h1><p class='meta'>Generated {stamp}. {html.escape(meta)}</p>"
-        f"<ol>{toc}</ol>{body}</body></html>"
+        f"{lead}<ol>{toc}</ol>{body}</body></html>"
     )

@@ -28,6 +28,7 @@ from inferctl.errors import DataError
 from inferctl.lti.timebase import Discrete, timebase_of
 from inferctl.report.export_c import c_header_text
 from inferctl.report.export_sections import ControllerSections, controller_sections
+from inferctl.report.export_status import controller_status, status_readme
 
 __all__ = ["SECTION_EQUATIONS", "SIGN_CONVENTION", "UNITS", "c_header", "controller_dict",
            "export_controllers", "input_names", "mat_dict", "sections_dict"]
@@ -214,7 +215,11 @@ def mat_dict(d: dict[str, Any]) -> dict[str, Any]:
     f_cell = np.empty((len(blocks),), dtype=object)
     for i, b in enumerate(blocks):
         f_cell[i] = np.asarray(b["F"], dtype=float).reshape(b["size"], b["size"])
+    extra = {"status": "; ".join(d["status"])} if d.get("status") else {}
+    if d.get("warning"):
+        extra["warning"] = d["warning"]
     return {
+        **extra,
         "name": d["name"], "Ts": float(d["ts_s"]),
         "A": np.asarray(d["A"], dtype=float).reshape(n, n),
         "B": np.asarray(d["B"], dtype=float).reshape(n, m),
@@ -241,8 +246,14 @@ def mat_dict(d: dict[str, Any]) -> dict[str, Any]:
     }
 
 
-def export_controllers(controllers: dict[str, control.StateSpace], out_dir: str | Path) -> list[Path]:
+def export_controllers(controllers: dict[str, control.StateSpace], out_dir: str | Path, *,
+                       results: dict[str, Any] | None = None) -> list[Path]:
     """Write ``<name>.json``, ``<name>.h`` and ``<name>.mat`` for every controller (atomically).
+
+    With the run's ``results`` every file carries its status
+    (:func:`~inferctl.report.export_status.controller_status`: recommended, robust, nominal,
+    unstable on the twin with a warning, reduced order available) and ``README.md`` lists
+    them all.
 
     Parameters
     ----------
@@ -250,16 +261,23 @@ def export_controllers(controllers: dict[str, control.StateSpace], out_dir: str 
         ``{name: discrete controller}``.
     out_dir : str or Path
         Target folder.
+    results : dict, optional
+        The run's results (the status of each controller).
 
     Returns
     -------
     list of Path
-        The written files.
+        The written files (``README.md`` last, with ``results``).
     """
     out = Path(out_dir)
     paths = []
+    status = None if results is None else controller_status(results, controllers)
     for name, K in controllers.items():
         d = controller_dict(K, name)
+        if status is not None:
+            st = status[name]
+            d = {"name": d["name"], "status": st["status"], "recommended": st["recommended"],
+                 "warning": st["warning"], **{k: v for k, v in d.items() if k != "name"}}
         pj, ph, pm = out / f"{name}.json", out / f"{name}.h", out / f"{name}.mat"
         atomic_write_json(pj, d)
         atomic_write_text(ph, c_header_text(d))
@@ -267,4 +285,7 @@ def export_controllers(controllers: dict[str, control.StateSpace], out_dir: str 
         scipy.io.savemat(buf, mat_dict(d), do_compression=True)
         atomic_write_bytes(pm, buf.getvalue())
         paths += [pj, ph, pm]
+    if status is not None and results is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        paths.append(atomic_write_text(out / "README.md", status_readme(status, results)))
     return paths

@@ -143,8 +143,14 @@ def c_header_text(d: dict[str, Any]) -> str:
     kinds = ", ".join(f"{bl['kind']}({bl['size']}{', i' if bl['form'] == 'increment' else ''})"
                       for bl in blocks) or "none (static gain)"
     units = ", ".join(f"{k} [{v}]" for k, v in d["units"].items())
+    status = ""
+    if d.get("warning"):
+        bar = " * " + "!" * 72 + "\n"
+        status += f"{bar} * {d['warning']}\n{bar}"
+    if d.get("status"):
+        status += " * Status: " + "; ".join(d["status"]) + ".\n"
     head = f"""/* {d['name']}: discrete-time controller exported by inferctl {d.get('version', '')}.
- * Sampling time ts = {d['ts_s']:.9g} s ({1 / d['ts_s']:.6g} Hz).
+{status} * Sampling time ts = {d['ts_s']:.9g} s ({1 / d['ts_s']:.6g} Hz).
  * Inputs e[] in this order: {', '.join(d['inputs'])};  output: {', '.join(d['outputs'])}.
  * Units: {units}.
  * Sign convention: {d['sign_convention']}
@@ -163,7 +169,7 @@ def c_header_text(d: dict[str, Any]) -> str:
  */
 #ifndef INFERCTL_{ident}_H
 #define INFERCTL_{ident}_H
-#define {ident}_N {n}
+{"#warning " + chr(34) + d["warning"] + chr(34) + chr(10) if d.get("warning") else ""}#define {ident}_N {n}
 #define {ident}_M {m}
 #define {ident}_P {p}
 #define {ident}_TS {d['ts_s']:.17g}

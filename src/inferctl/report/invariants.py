@@ -84,7 +84,7 @@ class Violation:
 
 
 def _num(x: Any) -> float:
-    """A number, ``inf`` for ``None`` (JSON null of an infinite J_WC)."""
+    """Return a number, ``inf`` for ``None`` (JSON null of an infinite J_WC)."""
     return math.inf if x is None else float(x)
 
 

@@ -14,7 +14,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["Curve", "bode", "db", "lines", "magnitude_limits_db", "step_plot"]
+__all__ = ["Curve", "bode", "db", "lines", "magnitude_limits_db", "step_plot", "wrapped_phase_deg"]
 
 
 @dataclass(frozen=True)
@@ -63,6 +63,43 @@ def db(x: ArrayLike) -> NDArray[np.float64]:
     return 20 * np.log10(np.maximum(np.abs(np.asarray(x)), 1e-300))
 
 
+def wrapped_phase_deg(x: ArrayLike) -> NDArray[np.float64]:
+    """Phase in degrees wrapped to the window (-360, 0], NaN where it wraps (no vertical lines).
+
+    A lightly damped beam's phase unwrapped over a decade of modes and a delay runs to -1000
+    degrees and more, which hides the phase of each mode; wrapped to one turn it stays
+    readable, and a NaN at each wrap breaks the line there instead of drawing a jump.
+
+    Parameters
+    ----------
+    x : array_like
+        Complex response.
+
+    Returns
+    -------
+    ndarray
+        Phase in degrees in (-360, 0], with NaN inserted where consecutive points wrap.
+
+    Examples
+    --------
+    >>> wrapped_phase_deg(np.exp(1j * np.radians([-340.0, -350.0, -370.0]))).round(6).tolist()
+    [-340.0, -350.0, nan, -10.0]
+    """
+    xs = np.asarray(x, dtype=complex)
+    return _wrapped_xy(np.arange(xs.size, dtype=float), xs)[1]
+
+
+def _wrapped_xy(f: NDArray[np.float64], x: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Frequencies and wrapped phase, the frequencies duplicated at the NaN breaks."""
+    ph = np.degrees(np.unwrap(np.angle(np.asarray(x, dtype=complex))))
+    w = -np.mod(-ph, 360.0)  # (-360, 0]
+    jumps = np.nonzero(np.abs(np.diff(w)) > 180.0)[0]
+    if not jumps.size:
+        return np.asarray(f, dtype=float), w
+    return (np.insert(np.asarray(f, dtype=float), jumps + 1, np.nan),
+            np.insert(w, jumps + 1, np.nan))
+
+
 def magnitude_limits_db(responses: Sequence[ArrayLike], *, margin_db: float = 10.0,
                         max_span_db: float = 200.0) -> tuple[float, float]:
     """Magnitude axis limits (dB) from the data: its range plus a margin, at most ``max_span_db``.
@@ -102,7 +139,9 @@ def bode(
     ylabel: str = "magnitude [dB]",
     marks_hz: Sequence[float] = (),
 ) -> Figure:
-    """Bode diagram (magnitude in dB and unwrapped phase in degrees) against Hz, log axis.
+    """Bode diagram (magnitude in dB, phase in degrees wrapped to (-360, 0]) against Hz, log axis.
+
+    The legend sits outside the axes (right of them), never on the curves.
 
     Parameters
     ----------
@@ -137,8 +176,8 @@ def bode(
                 color=line.get_color(), alpha=0.25, lw=0,
             )
         if phase:
-            ph = np.degrees(np.unwrap(np.angle(c.response)))
-            axes[1].semilogx(c.freqs_hz, ph, _no_color(c.style), color=line.get_color(), lw=1.0)
+            fw, ph = _wrapped_xy(np.asarray(c.freqs_hz, dtype=float), c.response)
+            axes[1].semilogx(fw, ph, _no_color(c.style), color=line.get_color(), lw=1.0)
     ax_m.set_ylim(lo_db, hi_db)
     for f in marks_hz:
         for ax in axes:
@@ -146,11 +185,13 @@ def bode(
     ax_m.set_ylabel(ylabel)
     ax_m.grid(True, which="both", alpha=0.3)
     if curves:
-        ax_m.legend(fontsize=8, loc="best")
+        ax_m.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     if title:
         ax_m.set_title(title)
     if phase:
         axes[1].set_ylabel("phase [deg]")
+        axes[1].set_ylim(-365.0, 5.0)
+        axes[1].set_yticks([-360, -270, -180, -90, 0])
         axes[1].grid(True, which="both", alpha=0.3)
     axes[-1].set_xlabel("frequency [Hz]")
     if xlim_hz:
@@ -203,8 +244,8 @@ def lines(
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.grid(True, which="both", alpha=0.3)
-    if series or markers:
-        ax.legend(fontsize=8, loc="best")
+    if series or markers:  # outside the axes: never on the data
+        ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     if title:
         ax.set_title(title)
     fig.tight_layout()
@@ -266,7 +307,7 @@ def step_plot(
     ax_y.set_xlabel("time [s]")
     for ax in (ax_z, ax_y):
         ax.grid(True, alpha=0.3)
-    ax_z.legend(fontsize=8, loc="best", ncol=2)
+    ax_z.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     if title:
         ax_z.set_title(title)
     fig.tight_layout()

@@ -27,12 +27,14 @@ def _controller_fig(d: Mapping[str, Any]) -> Figure:
     return bode(out, ylabel="magnitude [dB re 1 A/m]")
 
 
-def _closed_loop_fig(d: Mapping[str, Any]) -> Figure:
+def _closed_loop_fig(d: Mapping[str, Any], stable: Mapping[str, bool]) -> Figure:
+    """Draw the closed loops on the model and, for loops stable on the twin, on its exact FRF."""
     f, curves = d["freqs_hz"], []
     for name in NAMES:
         curves.append(Curve(f"{name}: r_z -> z (model)", f, d[f"{name}_rz_z_model"], STYLES[name]))
-        curves.append(Curve(f"{name}: r_z -> z (twin truth)", f, d[f"{name}_rz_z_truth_mag"],
-                            COLORS[name] + ":"))
+        if stable.get(name, False):
+            curves.append(Curve(f"{name}: r_z -> z (twin truth)", f, d[f"{name}_rz_z_truth_mag"],
+                                COLORS[name] + ":"))
     return bode(curves, phase=False, ylabel="magnitude [dB re 1 m/m]")
 
 
@@ -61,8 +63,9 @@ def _jtable(n: Mapping[str, Any], caption: str, thesis: bool) -> Table:
     rows = []
     for name in NAMES:
         jm, jt = n["J_model"].get(name, {}), n["J_truth"].get(name, {})
-        row = [name, fmt(jm.get("J4")), fmt(jm.get("J9")), fmt(jt.get("J4")), fmt(jt.get("J9")),
-               "yes" if n["stable_on_twin"].get(name) else "NO"]
+        stable = bool(n["stable_on_twin"].get(name))
+        truth = [fmt(jt.get("J4")), fmt(jt.get("J9"))] if stable else ["unstable", "unstable"]
+        row = [name, fmt(jm.get("J4")), fmt(jm.get("J9")), *truth, "yes" if stable else "NO"]
         if thesis:
             t4, t9 = THESIS["table51"].get(name, (None, None))
             row += [fmt(t4), fmt(t9)]
@@ -73,8 +76,8 @@ def _jtable(n: Mapping[str, Any], caption: str, thesis: bool) -> Table:
     return Table(caption, tuple(head), tuple(rows),
                  note="J4 = ||F_l(P4, Ks)||inf (eq. 3.5), J9 = ||W F_l(P9, Ks) V||inf (eq. 3.14), "
                       "Ks = W1^-1 K; 'truth' evaluates the same criteria on the twin's exact FRF "
-                      "(2000 log-spaced frequencies, refined near the peaks); J on the truth is "
-                      "meaningful only for controllers that are stable on the twin.")
+                      "(2000 log-spaced frequencies, refined near the peaks); a loop that is "
+                      "unstable on the twin has no J there ('unstable').")
 
 
 def _step_cells(m: Mapping[str, Any] | None) -> list[str]:
@@ -121,8 +124,8 @@ def fem_section(r: Mapping[str, Any]) -> Section:
              "K4_NP (four-block) and the inferential K9_NP (nine-block, columns K1 for r_z and K2 "
              "for e_y).", _controller_fig(figs["fig4_9"]))
     s.figure("Fig. 4.10", "Closed-loop r_z -> z on the FEM model (and, dotted, with the twin's "
-             "exact FRF: meaningful only where the loop is stable on the twin).",
-             _closed_loop_fig(figs["fig4_10"]))
+             "exact FRF, for the loops that are stable on the twin).",
+             _closed_loop_fig(figs["fig4_10"], d["stable_on_twin"]))
     s.figure("Fig. 4.11", "Step responses on the FEM model (solid/dashed) and on the twin "
              "(dotted, only for controllers that are stable on the twin).",
              _steps_fig(r, figs["fig4_11"], "the FEM model", twin_main=False,
@@ -132,6 +135,9 @@ def fem_section(r: Mapping[str, Any]) -> Section:
     s.table(_step_table(d, "Step-response figures, FEM design"))
     unstable = [k for k, v in d["stable_on_twin"].items() if not v]
     s.text(f"J9(K4_NP)/J9(K9_NP) on the FEM model: {d['ratio_model']:.3g}. "
+           + ("" if all(d["stable_on_twin"].values()) else
+              "No J on the twin's truth for the loops that are unstable on it ('unstable' in the "
+              "table): a J of an unstable loop is the norm of a response that does not exist. ")
            + (f"Unstable on the twin: {', '.join(unstable)}: the FEM model lacks the twin's "
               "computational delay, zero-order hold, rotational modes and aliased high modes, and "
               "a 60 Hz-bandwidth design on it does not survive them. This is why the method "
@@ -145,7 +151,7 @@ def _nominal_text(n: Mapping[str, Any]) -> tuple[str, str]:
             f"model): {fmt(n.get('best_achievable_J9_truth'), '{:.4g}')}; J9(truth, K9_NP) is "
             f"{fmt(n.get('J9_truth_K9_NP_over_best'), '{:.3g}')} times that.")
     ratio = (f"J9(K4_NP)/J9(K9_NP): {n['ratio_model']:.3g} on the identified model, "
-             f"{n['ratio_truth']:.3g} on the twin's exact FRF (thesis, on its identified model: "
+             f"{fmt(n['ratio_truth'])} on the twin's exact FRF (thesis, on its identified model: "
              f"{THESIS['ratio_nominal']}).{best}")
     dc = (f"K9_NP_dc = [c K1, K2] with c = {n['dc_prefilter']:.3g}: the nine-block criterion (3.14) "
           "does not force z to track r_z at DC (its r_z column at DC, [beta2 beta1 (rho - 1); "
@@ -155,7 +161,7 @@ def _nominal_text(n: Mapping[str, Any]) -> tuple[str, str]:
           f"J9 = {fmt(n['J_model']['K9_NP_dc']['J9'])} instead of "
           f"{fmt(n['J_model']['K9_NP']['J9'])}. "
           f"J9(K4_NP)/J9(K9_NP_dc) = {n['ratio_model_dc']:.3g} on the model, "
-          f"{n['ratio_truth_dc']:.3g} on the truth.")
+          f"{fmt(n['ratio_truth_dc'])} on the truth.")
     return ratio, dc
 
 
@@ -180,7 +186,7 @@ def nominal_section(r: Mapping[str, Any]) -> Section:
         s.text(text)
     s.figure("Fig. 5.1", "Controllers for the identified model.", _controller_fig(figs["fig5_1"]))
     s.figure("Fig. 5.2", "Closed-loop r_z -> z with the identified model (and dotted with the "
-             "twin's exact FRF).", _closed_loop_fig(figs["fig5_2"]))
+             "twin's exact FRF).", _closed_loop_fig(figs["fig5_2"], n["stable_on_twin"]))
     steps = figs["fig5_4_5_5"]
     s.figure("Fig. 5.4", "Simulated step responses on the identified model.",
              _steps_fig(r, steps, "the identified model", twin_main=False,

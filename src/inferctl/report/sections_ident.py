@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from inferctl.report.common import model_curves
 from inferctl.report.document import Section, Table
 from inferctl.report.plots import Curve, bode, lines
 
@@ -96,9 +97,10 @@ def identification_section(r: Mapping[str, Any]) -> Section:
     pm = figs["fig4_17"]
     f = pm["freqs_hz"]
     s.figure("Fig. 4.17", "Measured FRF, identified plant and the twin's truth.",
-             bode([Curve("Gy FRF", f, frf["Gy"]), Curve("Gy identified", f, pm["Gy_model"], "--"),
-                   Curve("Gz FRF", f, frf["Gz"]), Curve("Gz identified", f, pm["Gz_model"], "--"),
-                   *([Curve("Gy truth", f, frf["Gy_true"], ":")] if "Gy_true" in frf else [])],
+             bode([Curve("Gy FRF (1 Hz lines)", f, frf["Gy"], "C0-"),
+                   Curve("Gz FRF (1 Hz lines)", f, frf["Gz"], "C2-"),
+                   *model_curves(pm, "_model", "identified", f),
+                   *([Curve("Gy truth (1 Hz lines)", f, frf["Gy_true"], "C7:")] if "Gy_true" in frf else [])],
                   ylabel="magnitude [dB re 1 m/A]"))
     osel = figs["order_selection"]
     s.figure("Order selection", f"H-infinity fit error against model order (20 Lawson "

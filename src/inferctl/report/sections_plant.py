@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from inferctl.report.common import THESIS
+from inferctl.report.common import THESIS, model_curves
 from inferctl.report.document import Section, Table
 from inferctl.report.plots import Curve, bode, lines
 
@@ -102,8 +102,9 @@ def experiment_section(r: Mapping[str, Any]) -> Section:
     if fem is not None:
         s.figure("Fig. 2.5", "Engineer's FEM model against the measured FRF: rotational modes, "
                  "aliasing, delay and the nonlinearity are what the FEM model lacks.",
-                 bode([Curve("Gy FRF", f, acc["Gy"]), Curve("Gy FEM model", f, fem["Gy_fem"], "--"),
-                       Curve("Gz FRF", f, acc["Gz"]), Curve("Gz FEM model", f, fem["Gz_fem"], "--")],
+                 bode([Curve("Gy FRF (1 Hz lines)", f, acc["Gy"], "C0-"),
+                       Curve("Gz FRF (1 Hz lines)", f, acc["Gz"], "C2-"),
+                       *model_curves(fem, "_fem", "FEM model", f)],
                       ylabel="magnitude [dB re 1 m/A]"))
     s.text(f"Output SNR of the raw record: y {r['twin']['snr_y_db']:.1f} dB, z "
            f"{r['twin']['snr_z_db']:.1f} dB (thesis: about 50 dB).")

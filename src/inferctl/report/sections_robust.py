@@ -163,7 +163,9 @@ def _table_7_1(rb: Mapping[str, Any]) -> Table:
         jm, jw, jt = j["J_model"], j["J_wc"], j.get("J_truth") or {}
         th = THESIS_TABLE_7_1.get(name, (None,) * 4)
         g4 = "{:.4g}"
-        cols = (fmt(jt.get("J4"), g4), fmt(jt.get("J9"), g4)) if truth else ()
+        stable = (rb.get("stable_on_twin") or {}).get(name, True)
+        cols = ((fmt(jt.get("J4"), g4), fmt(jt.get("J9"), g4)) if stable else ("unstable", "unstable")) \
+            if truth else ()
         rows.append((name, fmt(jm.get("J4"), g4), fmt(jm.get("J9"), g4), fmt(jw.get("P4"), g4),
                      fmt(jw.get("P9"), g4), *cols,
                      " / ".join(fmt(x, "{:.2f}") for x in th) if name in THESIS_TABLE_7_1 else "-"))
@@ -192,7 +194,8 @@ def _guarantee_table(rb: Mapping[str, Any]) -> Table:
                        "holds" if r["holds"] else "FAILS")
             rel = "-" if r["slack_rel"] is None else f"{r['slack_rel']:.2%}"
             rows.append((name, pset, "yes" if r["stable_on_truth"] else "NO",
-                         fmt(r["J_truth"], "{:.5g}"), fmt(r["J_wc"], "{:.5g}"), fmt(r["slack"]), rel,
+                         fmt(r["J_truth"], "{:.5g}") if r["stable_on_truth"] else "unstable",
+                         fmt(r["J_wc"], "{:.5g}"), fmt(r["slack"]), rel,
                          verdict))
     return Table("The guarantee on the twin: stable and J(truth, K) <= J_WC(P, K)",
                  ("controller", "set", "stable on twin", "J truth", "J_WC", "slack J_WC - J",
