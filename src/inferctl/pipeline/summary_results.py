@@ -211,8 +211,9 @@ def summary_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
     table = {}
     for c in cands:
         flags = eligibility(c, has_twin=has_twin)
+        # the flags of the rule: "stable_on_twin" is the test (True on recorded data, no twin)
         table[c.name] = {"J_wc_P9": c.J_wc_p9, "J_wc_P4": c.J_wc_p4, "J_model": c.J_model,
-                         "J_truth": c.J_truth, "stable_on_twin": c.stable_on_twin,
+                         "J_truth": c.J_truth,
                          "final_ratio_model": None if c.steps_model is None else c.steps_model.final_ratio,
                          "final_ratio_twin": None if c.steps_twin is None else c.steps_twin.final_ratio,
                          **flags, "eligible": all(flags.values()),

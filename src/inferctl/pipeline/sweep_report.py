@@ -27,7 +27,7 @@ from matplotlib.figure import Figure
 from inferctl._io import atomic_write_bytes, atomic_write_text
 from inferctl.pipeline.sweep_spec import SweepSpec
 
-__all__ = ["robust_row", "table_columns", "write_summary"]
+__all__ = ["robust_row", "sweep_figure", "table_columns", "write_summary"]
 
 _ROBUST = ("recommended", "jwc_p9_K9_RP", "ratio_wc", "ratio_wc_np", "guarantee_holds",
            "coverage_u", "coverage_z", "n_invariant_violations")
@@ -130,12 +130,26 @@ def _label(v: Any) -> str:
     return f"{v:.4g}" if isinstance(v, float) else str(v)
 
 
-def _figure(key: str, rows: Sequence[dict[str, Any]]) -> str | None:
-    """Figures of merit against one swept key, its values as categories (one tick each)."""
+def sweep_figure(key: str, rows: Sequence[dict[str, Any]]) -> Figure | None:
+    """Draw the figures of merit against one swept key, its values as categories (one tick each).
+
+    Parameters
+    ----------
+    key : str
+        A swept key (``seed``, ``twin.params.delay_samples``) or ``name``.
+    rows : sequence of dict
+        The summary rows.
+
+    Returns
+    -------
+    matplotlib.figure.Figure or None
+        Six panels; ``None`` when no row has a value of ``key``.
+    """
     rows = [r for r in rows if r.get(key) is not None]
     if not rows:
         return None
-    values = sorted({_label(r[key]) for r in rows}, key=lambda s: (0, float(s), s) if _is_number(s) else (1, 0.0, s))
+    values = sorted({_label(r[key]) for r in rows},
+                    key=lambda s: (0, float(s), s) if _is_number(s) else (1, 0.0, s))
     pos = {v: i for i, v in enumerate(values)}
     xs = [pos[_label(r[key])] for r in rows]
     fig = Figure(figsize=(13, 5.6))
@@ -166,6 +180,13 @@ def _figure(key: str, rows: Sequence[dict[str, Any]]) -> str | None:
         ax.set_title(label, fontsize=9)
         ax.grid(alpha=0.3)
     fig.tight_layout()
+    return fig
+
+
+def _figure(key: str, rows: Sequence[dict[str, Any]]) -> str | None:
+    fig = sweep_figure(key, rows)
+    if fig is None:
+        return None
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=90)
     return base64.b64encode(buf.getvalue()).decode("ascii")

@@ -70,7 +70,9 @@ def controller_status(results: Mapping[str, Any], stems: Iterable[str]) -> dict[
             stable = _get(results, "nominal", "stable_on_twin", name)
         elif kind == "robust":
             stable = _get(results, "robust", "stable_on_twin", name)
-        jwc = _get(results, "robust", "J", name, "J_wc")
+        # J_WC is of the controllers of Table 7.1 (identified-model and robust designs): a FEM
+        # design of the same name is another controller
+        jwc = _get(results, "robust", "J", name, "J_wc") if kind in ("nominal", "robust") else None
         p9 = None if jwc is None else _num(jwc.get("P9"))
         robust_ok = jwc is not None and (p9 is not None or _num(jwc.get("P4")) is not None)
         if stem == rec_stem:
@@ -80,6 +82,8 @@ def controller_status(results: Mapping[str, Any], stems: Iterable[str]) -> dict[
                        "robust": "robust (skewed-mu D-K on the validated model set)",
                        "reference": "reference only (designed on the twin's full linear model, "
                                     "which a real plant does not have)"}[kind])
+        if jwc is None and kind in ("nominal", "robust") and "robust" in results:
+            status.append("not graded on the validated model set (no J_WC)")
         if jwc is not None:
             status.append(f"robustly stable, guaranteed J_WC(P9) = {p9:.4g}" if p9 is not None else
                           "robustly stable on P4 only" if robust_ok else

@@ -146,8 +146,10 @@ def _noise(r: Mapping[str, Any]) -> Iterator[Violation]:
             ratio = st**2 / sn**2
         bad = np.isfinite(ratio) & (ratio < floor)
         if np.any(bad):
+            f = np.real(_arr(d["freqs_hz"]))[bad] if "freqs_hz" in d else np.zeros(0)
+            at = ", ".join(f"{x:.4g}" for x in f[:5])
             yield Violation("noise_le_total", f"BLA {out}: noise std above the total std beyond its "
-                            f"scatter on {int(np.sum(bad))} line(s) (var_total/var_noise down to "
+                            f"scatter on {int(np.sum(bad))} line(s) ({at} Hz; var_total/var_noise down to "
                             f"{float(np.min(ratio[bad])):.3g} < {floor:.3g}, M = {M}, P = {P}; "
                             f"relative std of the total std ~ {1 / math.sqrt(2 * (M - 1)):.2f})")
 
