@@ -59,7 +59,7 @@ def twin_results() -> dict[str, Any]:
                                 "K9_NP": {"J4": None, "J9": 6.4}}},
         "validation": {"coverage_truth": {"gamma_u_consistent": 0.995, "gamma_z_consistent": 0.993}},
         "robust": {"J": J, "ratio_wc": 28.2 / 8.53, "ratio_wc_np": None, "guarantee_holds": True,
-                   "stable_on_twin": {n: True for n in cands}, "warnings": [],
+                   "stable_on_twin": dict.fromkeys(cands, True), "warnings": [],
                    "guarantee": {"K9_RP_dc": {"holds": True, "applies": True}}},
         "summary": {
             "has_twin": True, "data": "twin",

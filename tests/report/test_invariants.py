@@ -12,11 +12,11 @@ import math
 
 import numpy as np
 import pytest
+from report_results_factory import recorded_results, twin_results
 from scipy.stats import chi2
 
 from inferctl._io import json_default
 from inferctl.report.invariants import NOISE_ALPHA, check_invariants
-from report_results_factory import recorded_results, twin_results
 
 
 def _codes(r):

@@ -39,7 +39,6 @@ from inferctl.design.nominal import (
     StepMetrics,
     StepResponse,
     design_nominal,
-    step_metrics,
     step_responses,
 )
 from inferctl.design.prefilter import dc_prefilter, scale_reference
@@ -91,7 +90,6 @@ __all__ = [
     "scale_reference",
     "shaped_controller",
     "stable_on_twin",
-    "step_metrics",
     "step_on_twin",
     "step_responses",
     "to_sampling_time",
