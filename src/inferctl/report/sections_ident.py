@@ -96,7 +96,8 @@ def identification_section(r: Mapping[str, Any]) -> Section:
     _convergence_figs(s, figs, idr)
     pm = figs["fig4_17"]
     f = pm["freqs_hz"]
-    s.figure("Fig. 4.17", "Measured FRF, identified plant and the twin's truth.",
+    s.figure("Fig. 4.17", "Measured FRF (1 Hz lines), identified plant (fine grid)"
+             + (" and the twin's truth." if "Gy_true" in frf else " (recorded data: no truth)."),
              bode([Curve("Gy FRF (1 Hz lines)", f, frf["Gy"], "C0-"),
                    Curve("Gz FRF (1 Hz lines)", f, frf["Gz"], "C2-"),
                    *model_curves(pm, "_model", "identified", f),

@@ -273,6 +273,8 @@ def _cause(key: str, lo: float, hi: float) -> str:
 def _outside_text(v: Mapping[str, Any]) -> list[str]:
     """One line per bound listing where the truth is outside, then the causes."""
     out, used = [], set()
+    if "coverage_truth" not in v:  # recorded data: no truth, nothing to say about it
+        return out
     names = {"gamma_u_consistent": "consistent gamma_u", "gamma_z_consistent": "consistent gamma_z",
              "overbound_u": "overbound W_u (10x finer grid)",
              "overbound_z": "overbound W_z (10x finer grid)"}
@@ -350,7 +352,10 @@ def _table(v: Mapping[str, Any], fig69: Mapping[str, Any]) -> Table:
         ("time: 3 experiments / validation [s]", "-",
          f"{fmt(timings.get('experiments'), '{:.1f}')} / {fmt(timings.get('validation'), '{:.1f}')}"),
     ]
-    return Table("Model validation against the thesis (Ch. 6)", ("quantity", "thesis", "twin"),
+    col = "twin" if "coverage_truth" in v else "this run (recorded data)"
+    if "coverage_truth" not in v:  # recorded data: no rows on the truth
+        rows = [row for row in rows if not str(row[0]).startswith("truth inside")]
+    return Table("Model validation against the thesis (Ch. 6)", ("quantity", "thesis", col),
                  tuple(rows), note="Overbounds: " + str(ou.get("method", "")))
 
 
@@ -384,11 +389,12 @@ def validation_section(r: Mapping[str, Any]) -> Section:
     d6 = figs["fig6_6"]
     s.figure("Fig. 6.6", f"Measured plant FRF ({d6['dataset']} data set) with the {100 * p:g} % "
              "interval of its disturbance model, and the identified model.", _fig6_6(d6, p))
+    truth = ("the twin's true |Delta| on a 10x finer grid (black; the thesis could not draw it)"
+             if "truth_delta_u" in figs["fig6_9"] else "no truth (recorded data)")
     s.figure("Fig. 6.9", "Per data set and frequency: the smallest gamma that does not invalidate "
              "the model (grey, thesis) and the largest consistent gamma (blue dots); the envelope "
-             "over the data sets (dashed), the automatic overbound |W| (green) and the twin's "
-             "true |Delta| on a 10x finer grid (black; the thesis could not draw it). Smallest "
-             "gammas of 0 (model not invalidated by any perturbation) are off the axis.",
+             f"over the data sets (dashed), the automatic overbound |W| (green) and {truth}. "
+             "Smallest gammas of 0 (model not invalidated by any perturbation) are off the axis.",
              _fig6_9(v, figs["fig6_9"]))
     if "truth_envelope_delta_u" in figs["fig6_9"]:
         s.figure("Fig. 6.9 (ratio)", "The twin's true |Delta| over the bounds: over the "
