@@ -6,7 +6,7 @@ included, in about a minute unloaded.  References: issue 18 (the invariants hold
 the first screen, the manifest and ``controllers/README.md`` name the recommended controller,
 which passes its own rule); the step metrics of ``design.step_metrics`` agree with the older
 ``steps_twin`` figures (same series: final value within the noise of one sample, 2 % settling
-at most one sample later as the older figure takes the last sample, not a 10 % mean).
+the same band as the older figure, which takes the last sample, not a 10 % mean).
 """
 
 import json
@@ -37,6 +37,8 @@ def run(tmp_path_factory):
 
 
 def test_invariants_hold_on_a_real_run(run):
+    """On main 1ad9c75 this finds K_exp's J_WC(P9) 154.49 < J9 154.58 and J_WC(P4) 95.75 < J4
+    95.96: the worst-case grid misses the nominal's peak, fixed in robust/ by another change."""
     _, r = run
     found = [str(v) for v in check_invariants(r)]
     assert found == [], found
@@ -63,6 +65,7 @@ def test_the_run_names_the_recommended_controller_everywhere(run):
 def test_step_metrics_for_every_controller_on_model_and_twin(run):
     _, r = run
     step = r["config"]["step"]["step_m"]
+    window = r["config"]["step"]["t_end_s"] - r["config"]["step"]["t_step_s"]
     for sec in ("nominal", "robust"):
         sm = r[sec]["step_metrics"]
         assert set(sm["model"]) == set(r[sec]["steps_model"])
@@ -72,9 +75,9 @@ def test_step_metrics_for_every_controller_on_model_and_twin(run):
             if m is None:
                 assert old is None
                 continue
-            # the older figure is the last sample; the new one the mean of the last 10 %:
-            # within 2 % of the step (the settling band) whenever the loop has settled
-            if old["settling_time_s"] is not None:
-                assert abs(m["final_ratio"] - old["final_m"] / step) < 0.02
+            # the older figure is the last sample, the new one the mean of the last 10 %; once the
+            # loop has settled (before the last 10 %) both lie in the +-2 % band around the step
+            if old["settling_time_s"] is not None and old["settling_time_s"] < 0.9 * window:
+                assert abs(m["final_ratio"] - old["final_m"] / step) <= 2 * 0.02 + 1e-12
                 assert m["settling_time_s"] is not None
             assert m["tracks"] == (abs(m["final_ratio"] - 1) <= 0.01)

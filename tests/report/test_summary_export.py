@@ -100,5 +100,5 @@ def test_without_results_the_files_are_as_before(tmp_path):
 def test_status_on_recorded_data():
     st = controller_status(recorded_results(), ["K9_RP_dc_robust", "K4_NP_identified"])
     assert st["K9_RP_dc_robust"]["recommended"]
-    assert "recorded data: stability checked on the model only" in st["K4_NP_identified"]["status"]
+    assert "recorded data: no twin to run it on" in st["K4_NP_identified"]["status"]
     assert st["K4_NP_identified"]["warning"] is None

@@ -95,7 +95,7 @@ def controller_status(results: Mapping[str, Any], stems: Iterable[str]) -> dict[
         elif stable is True:
             status.append("stable on the twin")
         elif recorded:
-            status.append("recorded data: stability checked on the model only")
+            status.append("recorded data: no twin to run it on")
         reduced = None
         if name in red:
             r = red[name]
