@@ -88,16 +88,22 @@ def _step_cells(m: Mapping[str, Any] | None) -> list[str]:
 
 def _step_table(n: Mapping[str, Any], caption: str, rms: Mapping[str, Any] | None = None) -> Table:
     rows = []
+    sm = n.get("step_metrics") or {}
     for name in NAMES:
         row = [name]
         for src in (n["steps_model"][name], n["steps_twin"][name]):
             row += _step_cells(src["z"]) + _step_cells(src["y"])
+        for where in ("model", "twin"):  # design.step_metrics: final value of z over the step
+            m = (sm.get(where) or {}).get(name)
+            row.append("unstable" if m is None and where in sm else
+                       "-" if m is None else fmt(m.get("final_ratio"), "{:.3f}"))
         if rms is not None:
             rr = rms.get(name) or {}
             row += [fmt(rr.get("z"), "{:.3g}"), fmt(rr.get("y"), "{:.3g}")]
         rows.append(tuple(row))
     head = ["controller", "model z OS %", "model z ts [s]", "model y OS %", "model y ts [s]",
-            "twin z OS %", "twin z ts [s]", "twin y OS %", "twin y ts [s]"]
+            "twin z OS %", "twin z ts [s]", "twin y OS %", "twin y ts [s]",
+            "model z final/step", "twin z final/step"]
     if rms is not None:
         head += ["RMS(z model - z twin)/step", "RMS(y model - y twin)/step"]
     return Table(caption, tuple(head), tuple(rows),
