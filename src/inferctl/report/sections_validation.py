@@ -272,7 +272,8 @@ def _cause(key: str, lo: float, hi: float) -> str:
 
 def _outside_text(v: Mapping[str, Any]) -> list[str]:
     """One line per bound listing where the truth is outside, then the causes."""
-    out, used = [], set()
+    out: list[str] = []
+    used: set[str] = set()
     if "coverage_truth" not in v:  # recorded data: no truth, nothing to say about it
         return out
     names = {"gamma_u_consistent": "consistent gamma_u", "gamma_z_consistent": "consistent gamma_z",
