@@ -8,8 +8,9 @@ and the test suite runs it on a real run.  Each check states its tolerance:
 ``jwc_ge_j``
     ``J_WC(P, K) >= J(P_CR, K)`` for every controller of Table 7.1 (the nominal model lies in
     the set: Delta = 0, thesis Sec. 7.1), with relative tolerance :data:`JWC_RTOL` = 1e-4: the
-    skewed-mu upper bound is solved to 1e-6 (``CentersOptions.rtol``) and J by the
-    H-infinity norm of the closed loop; a grid that misses the nominal's peak is a violation.
+    skewed-mu upper bound is solved to 1e-6 (``CentersOptions.rtol``) and J is the H-infinity
+    norm of the closed loop to 1e-10 (``lti.norms.hinf_norm``); a worst-case grid that misses
+    the nominal's peak is a violation.
 ``band_contains_nominal``
     The model-set bands (Fig. 6.10-6.12) contain the nominal's magnitude: ``mag_min <= |G_hat|
     <= mag_max`` per line, with relative tolerance :data:`BAND_RTOL` = 2e-5 (the figure data are
