@@ -193,7 +193,7 @@ class Section:
 
 
 _CSS = """
-body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;max-width:1100px;margin:2em auto;
+body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;max-width:1180px;margin:2em auto;
 padding:0 1em;color:#222;line-height:1.45}
 h1{border-bottom:2px solid #345;padding-bottom:.2em}h2{margin-top:2em;color:#234}
 table{border-collapse:collapse;margin:1em 0}caption{font-weight:600;text-align:left;padding:.3em 0}
@@ -202,8 +202,9 @@ td:first-child,th:first-child{text-align:left}
 figure{margin:1.5em 0}img{max-width:100%}figcaption{font-size:.92em;color:#444}
 .note{font-size:.9em;color:#555}.meta{color:#666;font-size:.9em}
 .lead{border:2px solid #345;border-radius:6px;padding:.4em 1em;margin:.6em 0 1em;background:#f7f9fb}
-.lead h2{margin:.2em 0 .3em}.lead p{margin:.35em 0}.lead table{margin:.3em 0;font-size:.92em}
-.cols{display:flex;flex-wrap:wrap;gap:1.2em;align-items:flex-start}
+.lead h2{margin:.2em 0 .3em}.lead p{margin:.35em 0}.lead table{margin:.3em 0;font-size:.86em}
+.lead td,.lead th{padding:.15em .5em}
+.cols{display:flex;flex-wrap:wrap;gap:1em;align-items:flex-start}.cols .wide{flex:0 1 auto}
 .warn{color:#c00000;font-weight:bold}.lead ul{margin:.2em 0;padding-left:1.2em}
 .wide{overflow-x:auto;max-width:100%}
 """

@@ -170,8 +170,8 @@ def lead_html(r: Mapping[str, Any]) -> str:
     parts.append("<div class='cols'>" + "".join(t.to_html() for t in tables) + "</div>")
     warns = run_warnings(r)
     if warns:
-        shown = warns[:6]
-        more = f"<li>... and {len(warns) - 6} more (sections below)</li>" if len(warns) > 6 else ""
+        shown = warns[:5]
+        more = f"<li>... and {len(warns) - 5} more (Summary section)</li>" if len(warns) > 5 else ""
         parts.append("<p class='warn'>Warnings:</p><ul class='warn'>"
                      + "".join(f"<li>{html.escape(w)}</li>" for w in shown) + more + "</ul>")
     else:
