@@ -136,10 +136,8 @@ def status_readme(status: Mapping[str, Mapping[str, Any]], results: Mapping[str,
     else:
         lines += ["No recommendation: the run stopped before the robust stage.", ""]
     bad = [s for s, v in status.items() if v.get("warning")]
-    for s in bad:
-        lines.append(f"**{status[s]['warning']}**")
-    if bad:
-        lines.append("")
+    for s in bad:  # one paragraph each
+        lines += [f"**{status[s]['warning']}**", ""]
     lines += [("Each controller is in three files: `<name>.json`, `<name>.h` (C header), "
                "`<name>.mat`; each states its status."), "",
               "| file | controller | status |", "|---|---|---|"]
