@@ -10,8 +10,11 @@ it is the figure to deploy by, provided the loop does what inferential control i
 2. **stable on the twin** when the run has a twin (a run on recorded data has none);
 3. **tracks**: the final value of ``z`` within 1 % of the step on the model, and on the twin
    when there is one (:meth:`~inferctl.design.step_metrics.StepMetrics.tracks`);
-4. among those, the smallest ``J_WC(P9)`` (ties broken by the name, so the choice does not
-   flip with the order of the input).
+4. among those, the smallest ``J_WC(P9)``.  Values within :data:`TIE_RTOL` (0.2 %, the D-K
+   iteration's own relative tolerance ``robust.dk_rel_tol``) of the smallest are a tie: below
+   the accuracy of ``J_WC`` (a robust design, its DC-scaled and its reduced version differ by
+   1e-5 relative once the design tracks), so the choice must not flip with rounding.  A tie goes
+   to the lowest controller order (the simplest to run), then to the name.
 
 If no controller passes 1-3, the best ``J_WC(P9)`` among those that pass 1-2 is returned with
 the caveat ``"no controller tracks z"``; if none passes 1-2, the best ``J_WC(P9)`` of all with
@@ -27,10 +30,13 @@ from dataclasses import dataclass
 from inferctl.design.step_metrics import StepMetrics
 from inferctl.errors import DataError
 
-__all__ = ["TRACK_REL_TOL", "Candidate", "Recommendation", "eligibility", "recommend_controller"]
+__all__ = ["TIE_RTOL", "TRACK_REL_TOL", "Candidate", "Recommendation", "eligibility",
+           "recommend_controller"]
 
 #: Final value of ``z`` within this fraction of the step counts as tracking (issue 17).
 TRACK_REL_TOL = 0.01
+#: ``J_WC(P9)`` values within this relative distance of the smallest are a tie.
+TIE_RTOL = 2e-3
 NO_TRACKING = "no controller tracks z"
 
 
@@ -53,6 +59,8 @@ class Candidate:
         Closed-loop stability on the twin; ``None`` when the run has no twin.
     steps_model, steps_twin : StepMetrics or None
         Step figures of ``z`` on the model and on the twin (``None``: not run / unstable).
+    order : int or None
+        Controller order (number of states): the tie-break.
     """
 
     name: str
@@ -63,6 +71,7 @@ class Candidate:
     stable_on_twin: bool | None
     steps_model: StepMetrics | None
     steps_twin: StepMetrics | None
+    order: int | None = None
 
 
 @dataclass(frozen=True)
@@ -137,6 +146,16 @@ def _key(c: Candidate) -> tuple[float, float, str]:
     return (float(p9), float(p4), c.name)  # type: ignore[arg-type]
 
 
+def _best(pool: Sequence[Candidate]) -> Candidate:
+    """Smallest ``J_WC(P9)`` up to :data:`TIE_RTOL`; a tie to the lowest order, then the name."""
+    first = min(pool, key=_key)
+    p9 = _key(first)[0]
+    if not math.isfinite(p9):
+        return first
+    tied = [c for c in pool if _key(c)[0] <= p9 * (1 + TIE_RTOL)]
+    return min(tied, key=lambda c: (c.order if c.order is not None else math.inf, c.name))
+
+
 def recommend_controller(candidates: Sequence[Candidate], *, has_twin: bool) -> Recommendation:
     """Pick the controller to deploy (the rule of the module docstring).
 
@@ -180,17 +199,18 @@ def recommend_controller(candidates: Sequence[Candidate], *, has_twin: bool) -> 
     safe = [c for c in candidates if flags[c.name]["robustly_stable"] and flags[c.name]["stable_on_twin"]]
     caveat: str | None
     if full:
-        best, caveat = min(full, key=_key), None
-        reason = (f"{best.name} has the smallest guaranteed worst case J_WC(P9) among the "
-                  f"controllers that are robustly stable on the validated model set{stable_where} "
-                  f"and track z (final value within 1 % of the step {where}).")
+        best, caveat = _best(full), None
+        reason = (f"{best.name} has the smallest guaranteed worst case J_WC(P9) (ties within "
+                  f"{100 * TIE_RTOL:g} % to the lowest order) among the controllers that are "
+                  f"robustly stable on the validated model set{stable_where} and track z (final "
+                  f"value within 1 % of the step {where}).")
     elif safe:
-        best, caveat = min(safe, key=_key), NO_TRACKING
+        best, caveat = _best(safe), NO_TRACKING
         reason = (f"{best.name} has the smallest guaranteed worst case J_WC(P9) among the robustly "
                   f"stable controllers{stable_where}, but {NO_TRACKING}: its final value misses "
                   f"the step by more than 1 % {where}.")
     else:
-        best = min(candidates, key=_key)
+        best = _best(candidates)
         caveat = ("no controller is robustly stable on the validated model set"
                   + (" and stable on the twin" if has_twin else ""))
         reason = f"{best.name} has the smallest J_WC(P9), but {caveat}: do not deploy without a new design."

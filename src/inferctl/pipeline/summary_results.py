@@ -163,9 +163,11 @@ def _candidates(cfg: RunConfig, out: Mapping[str, Any]) -> tuple[list[Candidate]
         if has_twin:
             stable = tr.stable_on_twin.get(name, getattr(nom, "stable_on_twin", {}).get(name))
         jt = _j9(tr.J_truth, name) if has_twin and stable else None
+        K = syn.controllers_discrete.get(name)
         cands.append(Candidate(name, _num(rd.J_wc[name].get("P9")), _num(rd.J_wc[name].get("P4")),
                                _j9(rd.J_model, name), jt, stable, step_metrics_of(sm, cfg),
-                               step_metrics_of(stw, cfg) if has_twin else None))
+                               step_metrics_of(stw, cfg) if has_twin else None,
+                               None if K is None else int(K.nstates)))
     return cands, has_twin
 
 
@@ -213,7 +215,7 @@ def summary_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
         flags = eligibility(c, has_twin=has_twin)
         # the flags of the rule: "stable_on_twin" is the test (True on recorded data, no twin)
         table[c.name] = {"J_wc_P9": c.J_wc_p9, "J_wc_P4": c.J_wc_p4, "J_model": c.J_model,
-                         "J_truth": c.J_truth,
+                         "J_truth": c.J_truth, "order": c.order,
                          "final_ratio_model": None if c.steps_model is None else c.steps_model.final_ratio,
                          "final_ratio_twin": None if c.steps_twin is None else c.steps_twin.final_ratio,
                          **flags, "eligible": all(flags.values()),

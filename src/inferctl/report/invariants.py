@@ -30,7 +30,8 @@ and the test suite runs it on a real run.  Each check states its tolerance:
 ``recommended_rule``
     The recommended controller (``summary.recommended``) passes its own rule
     (:mod:`inferctl.design.recommend`): robustly stable, stable on the twin, tracking (unless
-    the caveat says none tracks), and no eligible controller has a smaller ``J_WC(P9)``.
+    the caveat says none tracks), and no eligible controller has a ``J_WC(P9)`` smaller beyond
+    the rule's tie tolerance (``design.recommend.TIE_RTOL``, 0.2 %).
 
 Works on the in-memory results (numpy arrays) and on a loaded ``results.json`` (complex arrays
 as ``{"real", "imag"}``, ``null`` for inf/NaN).
@@ -46,6 +47,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 from scipy.stats import chi2
+
+from inferctl.design.recommend import TIE_RTOL
 
 __all__ = ["BAND_RTOL", "JWC_RTOL", "NOISE_ALPHA", "Violation", "check_invariants"]
 
@@ -190,7 +193,9 @@ def _recommended(r: Mapping[str, Any]) -> Iterator[Violation]:
         yield Violation("recommended_rule", f"the recommended {name} fails {', '.join(failed)}")
     pool = [n for n, x in cands.items()
             if all(x.get(k) for k in need) and (caveat or x.get("eligible"))]
-    better = [n for n in pool if _num(cands[n].get("J_wc_P9")) < _num(c.get("J_wc_P9"))]
+    # a smaller J_WC(P9) beyond the tie tolerance of the rule (TIE_RTOL) contradicts it
+    better = [n for n in pool
+              if _num(cands[n].get("J_wc_P9")) * (1 + TIE_RTOL) < _num(c.get("J_wc_P9"))]
     if better:
         yield Violation("recommended_rule", f"{', '.join(better)} pass(es) the rule with a smaller "
                         f"J_WC(P9) than the recommended {name}")
