@@ -64,15 +64,15 @@ def test_bad_input():
 
 
 def test_a_tie_within_the_tolerance_goes_to_the_lowest_order():
-    """Merged main, default run: K9_RP 7.509257 (93 states), K9_RP_dc 7.509247 (93), K9_RP_red
-    7.509183 (16): 1e-5 apart, far below J_WC's accuracy (TIE_RTOL = 0.2 %)."""
+    """Merged main, default run: K9_RP 7.509257 (92 states), K9_RP_dc 7.509247 (92), K9_RP_red
+    7.509183 (35): 1e-5 apart, far below J_WC's accuracy (TIE_RTOL = 0.2 %)."""
     def c(name, p9, order):
         return Candidate(name, p9, None, 7.3, 7.4, True, OK, OK, order)
-    cs = [c("K9_RP", 7.509257, 93), c("K9_RP_dc", 7.509247, 93), c("K9_RP_red", 7.509183, 16)]
+    cs = [c("K9_RP", 7.509257, 92), c("K9_RP_dc", 7.509247, 92), c("K9_RP_red", 7.509183, 35)]
     assert recommend_controller(cs, has_twin=True).name == "K9_RP_red"
     # rounding that reorders the three does not change the choice
-    cs2 = [c("K9_RP", 7.509183, 93), c("K9_RP_dc", 7.509247, 93), c("K9_RP_red", 7.509257, 16)]
+    cs2 = [c("K9_RP", 7.509183, 92), c("K9_RP_dc", 7.509247, 92), c("K9_RP_red", 7.509257, 35)]
     assert recommend_controller(cs2, has_twin=True).name == "K9_RP_red"
     # beyond the tolerance the smaller J_WC wins whatever its order
-    cs3 = [c("K9_RP", 7.509183 * (1 - 2 * TIE_RTOL), 93), c("K9_RP_red", 7.509183, 16)]
+    cs3 = [c("K9_RP", 7.509183 * (1 - 2 * TIE_RTOL), 92), c("K9_RP_red", 7.509183, 35)]
     assert recommend_controller(cs3, has_twin=True).name == "K9_RP"
