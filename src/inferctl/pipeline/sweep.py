@@ -32,7 +32,7 @@ from inferctl._threads import ThreadPolicy, apply_thread_policy, resolve_thread_
 from inferctl.pipeline.config import load_config
 from inferctl.pipeline.progress import CountProgress
 from inferctl.pipeline.run import run_pipeline
-from inferctl.pipeline.sweep_report import write_summary
+from inferctl.pipeline.sweep_report import robust_row, write_summary
 from inferctl.pipeline.sweep_spec import SweepSpec, Variant, nested_overrides
 
 __all__ = ["SweepOptions", "SweepResult", "ThreadPolicyPlugin", "run_sweep", "run_variant",
@@ -206,6 +206,7 @@ def summary_row(results: Mapping[str, Any]) -> dict[str, Any]:
         "kexp_corners_adapted": bool(_get(results, "kexp", "safety", "corners_adapted")),
         "measured_delay_samples": _num(_get(results, "kexp", "safety", "measured_delay_samples")),
         "warnings": ",".join(codes),
+        **robust_row(results),
     }
 
 
