@@ -38,3 +38,11 @@ def test_subset_keeps_what_the_table_reads():
     ref = json.loads((ROOT / "tests" / "reference" / "default_run.json").read_text(encoding="utf-8"))
     assert results_table_markdown(reference_subset(ref)) == results_table_markdown(ref)
     assert all(math.isfinite(float(x)) for x in ref["twin"]["modes_hz"])
+
+
+def test_readme_spread_table_is_the_stored_one():
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    m = re.search(r"<!-- spread:begin -->\n(.*?)\n<!-- spread:end -->", text, re.S)
+    assert m is not None, "README.md lacks the <!-- spread:begin/end --> markers"
+    stored = (ROOT / "tests" / "reference" / "spread.md").read_text(encoding="utf-8").rstrip("\n")
+    assert m.group(1) == stored, "regenerate: python -m inferctl.report.readme RESULTS LABEL=RESULTS ..."

@@ -19,7 +19,7 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
-__all__ = ["reference_subset", "results_table_markdown", "update_readme"]
+__all__ = ["reference_subset", "results_table_markdown", "spread_table_markdown", "update_readme"]
 
 #: Thesis values (Table 5.1, Table 7.1, Sec. 5.1, Sec. 7.3).
 THESIS_T71 = {"K_exp": ("123.01", "196.82", "125.50", "201.38"), "K4_NP": ("3.12", "32.44", "5.37", "39.30"),
@@ -32,8 +32,9 @@ USED = {"config": ("seed",), "twin": ("modes_hz",), "identification": ("order",)
         "weights": ("criterion", "tracking"), "nominal": ("ratio_model", "ratio_truth",
         "J9_truth_K9_NP_over_best", "steps_model", "steps_twin", "J9_thesis_criterion"),
         "validation": ("coverage_truth", "overbound_u", "overbound_z"),
-        "robust": ("table_7_1", "ratio_wc", "ratio_wc_np", "guarantee", "dk", "steps_model",
-                   "steps_twin", "steps_set", "thesis_criterion")}
+        "robust": ("table_7_1", "ratio_wc", "ratio_wc_np", "guarantee", "guarantee_holds", "dk",
+                   "steps_model", "steps_twin", "steps_set", "thesis_criterion"),
+        "summary": ("recommended",)}
 
 
 def _g(r: Mapping[str, Any], *path: str) -> Any:
@@ -179,35 +180,119 @@ def reference_subset(results: Mapping[str, Any]) -> dict[str, Any]:
     return out
 
 
-def update_readme(readme: Path, results: Mapping[str, Any]) -> None:
-    """Replace the README's ``results`` block with the table of ``results``.
+def _verdicts(r: Mapping[str, Any]) -> dict[str, Any]:
+    g = _g(r, "robust", "guarantee") or {}
+    t71 = _t71(r)
+    return {
+        "robustly stable": tuple(sorted(n for n, row in t71.items() if row[3] is not None)),
+        "guarantee holds": bool(_g(r, "robust", "guarantee_holds")),
+        "guarantee fails": tuple(sorted(n for n, v in g.items() if v.get("holds") is False)),
+        "order": _g(r, "identification", "order"),
+        "recommended": _g(r, "summary", "recommended", "name"),
+    }
+
+
+def _figures(r: Mapping[str, Any]) -> dict[str, float | None]:
+    t71 = _t71(r)
+    step = float(_g(r, "config", "step", "step_m") or 5e-5)
+
+    def final(sec: str, name: str) -> float | None:
+        v = _g(r, sec, "steps_twin", name, "z", "final_m")
+        return None if v is None else float(v) / step
+
+    return {
+        "J_WC(P9, K9_RP)": (t71.get("K9_RP") or [None] * 4)[3],
+        "J_WC(P9, K4_RP)/J_WC(P9, K9_RP)": _g(r, "robust", "ratio_wc"),
+        "J_WC(P9, K9_NP)/J_WC(P9, K9_RP)": _g(r, "robust", "ratio_wc_np"),
+        "J9(K4_NP)/J9(K9_NP), model": _g(r, "nominal", "ratio_model"),
+        "J9(truth, K9_NP)/best": _g(r, "nominal", "J9_truth_K9_NP_over_best"),
+        "W_u p90 \\|W\\|/gamma": _g(r, "validation", "overbound_u", "tightness_p90"),
+        "W_z p90 \\|W\\|/gamma": _g(r, "validation", "overbound_z", "tightness_p90"),
+        "z final/step on the twin, K9_NP": final("nominal", "K9_NP"),
+        "z final/step on the twin, K9_RP": final("robust", "K9_RP"),
+    }
+
+
+def spread_table_markdown(runs: Mapping[str, Mapping[str, Any]]) -> str:
+    """Render the spread of the headline figures and the verdicts over several runs.
+
+    Parameters
+    ----------
+    runs : Mapping
+        ``{label: results}`` (e.g. one default run per seed and per BLAS kernel).
+
+    Returns
+    -------
+    str
+        A markdown table: per figure the value of each run and max/min; per verdict whether it
+        is the same in every run.
+    """
+    labels = list(runs)
+    figs = {k: _figures(r) for k, r in runs.items()}
+    lines = ["| figure | " + " | ".join(labels) + " | max/min |",
+             "|---|" + "---|" * (len(labels) + 1)]
+    for name in figs[labels[0]]:
+        vals = [figs[k][name] for k in labels]
+        finite = [float(v) for v in vals if v is not None and math.isfinite(float(v)) and float(v) > 0]
+        spread = (f"{max(finite) / min(finite):.3f}" if len(finite) == len(vals) and finite
+                  else "- (some runs inf/none)")
+        lines.append(f"| {name} | " + " | ".join(_f(v, "{:.4g}") if v is not None else "inf"
+                                               for v in vals) + f" | {spread} |")
+    verd = {k: _verdicts(r) for k, r in runs.items()}
+    for name in verd[labels[0]]:
+        vals = [verd[k][name] for k in labels]
+        same = all(v == vals[0] for v in vals)
+        shown = [", ".join(v) if isinstance(v, tuple) else str(v) for v in vals]
+        lines.append(f"| verdict: {name} | " + " | ".join(s or "none" for s in shown)
+                     + f" | {'same in every run' if same else '**differs**'} |")
+    return "\n".join(lines)
+
+
+def update_readme(readme: Path, results: Mapping[str, Any], block: str = "results",
+                  text: str | None = None) -> None:
+    """Replace a generated README block (``<!-- NAME:begin -->`` .. ``<!-- NAME:end -->``).
 
     Parameters
     ----------
     readme : Path
         The README file.
     results : Mapping
-        The results to render.
+        The results to render (the ``results`` block).
+    block : str
+        Block name: ``"results"`` or ``"spread"``.
+    text : str, optional
+        The block's content (default: the table of ``results``).
     """
-    text = readme.read_text(encoding="utf-8")
-    block = f"<!-- results:begin -->\n{results_table_markdown(results)}\n<!-- results:end -->"
-    new, n = re.subn(r"<!-- results:begin -->\n.*?\n<!-- results:end -->", lambda _m: block, text,
+    body = results_table_markdown(results) if text is None else text
+    old = readme.read_text(encoding="utf-8")
+    pat = rf"<!-- {block}:begin -->\n.*?<!-- {block}:end -->"
+    new, n = re.subn(pat, lambda _m: f"<!-- {block}:begin -->\n{body}\n<!-- {block}:end -->", old,
                      flags=re.S)
     if n != 1:
-        raise ValueError(f"{readme} needs exactly one <!-- results:begin/end --> block, found {n}")
+        raise ValueError(f"{readme} needs exactly one <!-- {block}:begin/end --> block, found {n}")
     readme.write_text(new, encoding="utf-8")
 
 
 def _main(argv: list[str]) -> int:
-    if len(argv) != 1:
-        print("usage: python -m inferctl.report.readme OUT/results.json", file=sys.stderr)
+    """``python -m inferctl.report.readme RESULTS [LABEL=RESULTS ...]``: write both README blocks."""
+    if not argv:
+        print("usage: python -m inferctl.report.readme OUT/results.json [LABEL=results.json ...]",
+              file=sys.stderr)
         return 2
     root = Path(__file__).resolve().parents[3]
     results = json.loads(Path(argv[0]).read_text(encoding="utf-8"))
     sub = reference_subset(results)
-    ref = root / "tests" / "reference" / "default_run.json"
-    ref.write_text(json.dumps(sub, indent=1, sort_keys=True) + "\n", encoding="utf-8")
+    ref = root / "tests" / "reference"
+    (ref / "default_run.json").write_text(json.dumps(sub, indent=1, sort_keys=True) + "\n", encoding="utf-8")
     update_readme(root / "README.md", sub)
+    if len(argv) > 1:
+        runs = {}
+        for item in argv[1:]:
+            label, _, path = item.partition("=")
+            runs[label] = json.loads(Path(path).read_text(encoding="utf-8"))
+        table = spread_table_markdown(runs)
+        (ref / "spread.md").write_text(table + "\n", encoding="utf-8")
+        update_readme(root / "README.md", sub, "spread", table)
     return 0
 
 
