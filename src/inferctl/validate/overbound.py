@@ -1,42 +1,57 @@
 r"""Automatic parametric overbounds of the perturbation bounds (thesis Sec. 6.3, 8.2).
 
 The thesis shaped the 8th- and 15th-order overbounds of Fig. 6.9 by hand and asks for an
-algorithm (Sec. 8.2).  Method (see ``docs/validation.md`` for the reasoning):
+algorithm (Sec. 8.2).  Method (reasoning and measurements in ``docs/overbound.md``):
 
-* The weight is a discrete-time filter ``W(z)`` at the data's sampling time (the time base of
-  the identified model and of the synthesis).  Its squared magnitude on the unit circle is a
-  ratio of two polynomials in ``x = cos(omega ts)`` of degree ``n`` (the order):
-  ``|W|^2 = R(x) / Q(x)``, written in the Chebyshev basis ``T_k(x) = cos(k omega ts)`` -- an
-  orthogonal, perfectly conditioned basis on the whole band (no powers of ``omega``).
-* ``R(x_i) >= gamma_i^2 Q(x_i)`` at every data point is *linear* in the coefficients, so the
-  overbound is a linear program (HiGHS via ``scipy.optimize.linprog``).  Positivity of ``Q``
-  (``>= q_min``) and of ``R`` (``>= r_min > 0``) on a dense grid keeps poles and zeros off the
-  unit circle.  The objective is the mean relative excess ``sum (R_i / gamma_i^2 - Q_i) /
-  Q_i^{prev}`` over the envelope points, re-weighted with the previous denominator
-  (Sanathanan-Koerner style, a few iterations), i.e. the mean of ``|W_i|^2 / gamma_i^2 - 1``.
-* A stable, minimum-phase ``W`` follows by spectral factorization of ``R`` and ``Q`` (roots of
-  the palindromic Laurent polynomials, those inside the unit circle); the gain is finally raised
-  so that ``min |W_i| / gamma_i >= 1`` holds exactly at every data point.
-* Orders ``1 .. max_order`` are tried; the lowest whose median ratio is within the target wins
-  (else the tightest).
+* ``W(z)`` is a discrete-time filter at the data's sampling time (the time base of the
+  identified model, of the dual-Youla interconnection and of the synthesis).  On the unit circle
+  ``|W|^2 = R(x) / Q(x)`` with ``R, Q`` polynomials of degree ``n`` (the order) in
+  ``x = cos(omega ts)``, in the Chebyshev basis ``T_k(x) = cos(k omega ts)`` (on the uniform
+  grid of validation lines, nearly orthogonal).
+* Per order, the log-Chebyshev problem ``min t`` s.t. ``gamma_i^2 Q_i <= R_i <= t gamma_i^2
+  Q_i`` (:func:`inferctl.validate.logcheb.minimax_ratio`): LP feasibility (HiGHS) and bisection
+  on ``log t``, a unique optimal value ``t^*(n)``, non-increasing in ``n`` by construction (the
+  parametrizations nest, the bisection of order ``n + 1`` starts from order ``n``'s point).
+* The fit used is not an LP vertex but the unique point of a strictly convex problem on the
+  relaxed set ``t <= cap_relax * t^*(n)`` (:func:`inferctl.validate.logcheb.central_fit`):
+  barrier (central-path) minimizer of the mean log-ratio majorizer, a smooth function of the
+  data, strictly inside the cover constraint.
+* A stable, minimum-phase ``W`` follows by spectral factorization of ``R`` and ``Q``
+  (:func:`spectral_factor`); ``|W|^2 = R / Q`` is checked to :data:`FACTOR_RTOL` and the gain
+  is raised, if needed, so that ``|W_i| >= gamma_i`` holds at every data point in floating point.
+* Order: the smallest whose ``sqrt(t^*)`` (the largest ``|W| / gamma``) is within
+  ``order_tolerance`` of the highest order's (a margin, so that rounding cannot flip it between
+  two fits of different quality).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import control
 import numpy as np
-import scipy.optimize
 from numpy.polynomial import chebyshev as cheb
 from numpy.typing import ArrayLike, NDArray
 
 from inferctl._checks import as_array
 from inferctl.errors import ConvergenceError, DataError
+from inferctl.validate.logcheb import (
+    FitProblem,
+    OrderFit,
+    central_fit,
+    embed,
+    minimax_ratio,
+    split,
+)
 
-__all__ = ["Overbound", "OverboundOptions", "fit_overbound", "spectral_factor"]
+__all__ = ["FACTOR_RTOL", "Overbound", "OverboundOptions", "OrderRow", "fit_overbound",
+           "spectral_factor"]
 
 FArray = NDArray[np.float64]
+
+#: Largest relative error of ``|B|^2`` against the polynomial it factors that is accepted
+#: (root accuracy of the colleague matrix times the conditioning of the factors on the circle).
+FACTOR_RTOL = 1e-6
 
 
 @dataclass(frozen=True)
@@ -46,19 +61,56 @@ class OverboundOptions:
     Attributes
     ----------
     max_order : int
-        Highest order tried (thesis: 8 for ``gamma_u``, 15 for ``gamma_z``).
+        Highest order (thesis: 8 for ``gamma_u``, 15 for ``gamma_z``).
     tightness_target : float
-        Accept the lowest order whose median of ``|W| / gamma`` is at most this.
-    n_reweight : int
-        LP re-weighting iterations per order.
+        Median of ``|W| / gamma`` reported as met when at most this (the order rule below
+        decides).
+    order_tolerance : float
+        The chosen order is the smallest whose largest ratio ``sqrt(t^*)`` is at most this
+        times the highest order's.
+    cap_relax : float
+        The fit lives on ``R / (gamma^2 Q) <= cap_relax * t^*`` (in squared magnitude: 1.5
+        allows the largest ratio 22 % above the optimum, in exchange for a lower mean).
     n_dense : int
         Points of the dense positivity grid on ``[0, pi]``.
+    gamma_floor : float
+        ``gamma`` is floored at this fraction of its maximum in the fit (bounds the dynamic
+        range of ``R``); the reported ratios use the unfloored ``gamma``.
+    bisection_rtol : float
+        Relative width of the final ``t`` bracket.
     """
 
     max_order: int = 8
     tightness_target: float = 1.5
-    n_reweight: int = 6
+    order_tolerance: float = 1.05
+    cap_relax: float = 1.5
     n_dense: int = 600
+    gamma_floor: float = 1e-4
+    bisection_rtol: float = 2e-3
+
+
+@dataclass(frozen=True)
+class OrderRow:
+    """One order of the scan (magnitudes, not squares).
+
+    Attributes
+    ----------
+    order : int
+        ``n``.
+    minimax : float
+        ``sqrt(t^*(n))``: the smallest achievable largest ``|W| / gamma`` (non-increasing).
+    median, p90, max : float
+        Of ``|W| / gamma`` of the fit of this order on the envelope points.
+    n_lp : int
+        LPs of the bisection.
+    """
+
+    order: int
+    minimax: float
+    median: float
+    p90: float
+    max: float
+    n_lp: int
 
 
 @dataclass(frozen=True, eq=False)
@@ -83,6 +135,13 @@ class Overbound:
         The order scan and the median ratio of each order.
     method : str
         Short description of the method.
+    per_order : tuple of OrderRow
+        The scan: minimax value, median, p90, max per order.
+    lift : float
+        Gain factor applied after the factorization to restore ``|W| >= gamma`` exactly (1
+        when the fit's margin sufficed).
+    factor_error : float
+        Largest relative error of ``|W|^2`` against ``R / Q`` on the dense grid.
     """
 
     weight: control.StateSpace
@@ -96,6 +155,9 @@ class Overbound:
     orders_tried: NDArray[np.int_]
     medians: FArray
     method: str
+    per_order: tuple[OrderRow, ...] = field(default=())
+    lift: float = 1.0
+    factor_error: float = 0.0
 
     def magnitude(self, omega_rad_s: ArrayLike) -> FArray:
         """``|W(exp(j omega ts))|`` on a grid.
@@ -117,12 +179,20 @@ class Overbound:
         """Zeros and poles as s-plane equivalents ``ln(z) / (2 pi ts)`` in Hz (complex), and the gain.
 
         ``gain`` is the leading coefficient ``k`` of ``W(z) = k prod(z - z_i) / prod(z - p_i)``.
+        Roots at ``z = 0`` (a lower effective degree) are listed with ``-inf`` real part as None.
         """
         ts = float(self.weight.dt)
         zs, ps = np.roots(self.numerator), np.roots(self.denominator)
-        def conv(r: NDArray[np.generic]) -> list[list[float]]:
-            s_hz = np.log(r.astype(complex)) / (2 * np.pi * ts)
-            return [[float(v.real), float(v.imag)] for v in s_hz]
+
+        def conv(r: NDArray[np.generic]) -> list[list[float | None]]:
+            out: list[list[float | None]] = []
+            for v in r.astype(complex):
+                if v == 0:
+                    out.append([None, 0.0])
+                    continue
+                s_hz = np.log(v) / (2 * np.pi * ts)
+                out.append([float(s_hz.real), float(s_hz.imag)])
+            return out
 
         return {"zeros_hz": conv(zs), "poles_hz": conv(ps),
                 "gain": float(self.numerator[0] / self.denominator[0]), "ts_s": ts}
@@ -130,6 +200,14 @@ class Overbound:
 
 def spectral_factor(c: FArray) -> FArray:
     """Minimum-phase ``B(z)`` (degree n, real) with ``|B(e^{j t})|^2 = sum_k c_k cos(k t)``.
+
+    The roots ``x_k`` of the polynomial in ``x = cos t`` (colleague matrix, well conditioned in
+    the Chebyshev basis) map to ``z_k + 1/z_k = 2 x_k``; the root inside the unit circle of each
+    pair gives ``B = b_0 prod (z - z_k)`` because ``x - x_k = -(z - z_k)(1/z - z_k) / (2 z_k)``
+    and, for a conjugate-closed set, ``prod (1/z - z_k) = conj(prod (z - z_k))`` on ``|z| = 1``.
+    Top coefficients below ``1e-14`` of the sum of magnitudes lower the degree ``d``; the factor
+    is then padded with ``n - d`` roots at ``z = 0``.  The gain ``b_0`` matches the mean of
+    ``log |B|^2`` and of the polynomial on a grid of ``4 n + 8`` points in ``t``.
 
     Parameters
     ----------
@@ -146,72 +224,51 @@ def spectral_factor(c: FArray) -> FArray:
     DataError
         If the polynomial is not positive on the unit circle (roots on it).
     """
+    c = np.asarray(c, dtype=float)
     n = c.size - 1
-    if n == 0:
-        return np.array([np.sqrt(c[0])])
-    lau = np.concatenate([c[:0:-1] / 2, [c[0]], c[1:] / 2])  # z^n P(z), degree 2n
-    roots = np.roots(lau[::-1])
-    inside = roots[np.abs(roots) < 1.0]
-    if inside.size != n:
-        raise DataError(f"spectral factorization: {inside.size} of {n} root pairs inside the "
-                        "unit circle; the polynomial is not positive on it")
-    b = np.real(np.poly(inside))
-    val = cheb.chebval(1.0, c)  # |B(1)|^2
-    b *= np.sqrt(val) / abs(np.polyval(b, 1.0))
+    t_grid = np.linspace(0.0, np.pi, 4 * n + 8)
+    vals = cheb.chebval(np.cos(t_grid), c)
+    if np.any(vals <= 0):
+        raise DataError("spectral factorization: the polynomial is not positive on the unit circle")
+    d = n
+    while d > 0 and abs(c[d]) <= 1e-14 * float(np.sum(np.abs(c))):
+        d -= 1
+    if d == 0:
+        b = np.concatenate([[1.0], np.zeros(n)])
+    else:
+        xr = cheb.chebroots(c[: d + 1]).astype(complex)
+        sq = np.sqrt(xr * xr - 1.0)
+        z1, z2 = xr + sq, xr - sq
+        zk = np.where(np.abs(z1) < np.abs(z2), z1, z2)
+        if np.any(np.abs(zk) >= 1.0 - 1e-13):
+            raise DataError("spectral factorization: a root on the unit circle; the polynomial is "
+                            "not positive on it")
+        b = np.concatenate([np.real(np.poly(zk)), np.zeros(n - d)])
+    mag2 = np.abs(np.polyval(b, np.exp(1j * t_grid))) ** 2
+    b = b * np.exp(0.5 * float(np.mean(np.log(vals) - np.log(mag2))))
     return np.asarray(b, dtype=float)
 
 
-def _lp(Vd: FArray, g2: FArray, Vobj: FArray, w_r: FArray, w_q: FArray, Vg: FArray,
-        r_min: float, q_min: float) -> FArray | None:
-    """Solve one LP in ``[r; q]``: minimize ``sum w_r R_i - w_q Q_i`` (None: infeasible)."""
-    n1 = Vd.shape[1]
-    cost = np.concatenate([w_r @ Vobj, -(w_q @ Vobj)])
-    A_ub = np.vstack([
-        np.hstack([-Vd / g2[:, None], Vd]),  # R / g^2 - Q >= 0 at the data points (rows O(1))
-        np.hstack([-Vg, np.zeros_like(Vg)]),  # R >= r_min on the dense grid
-        np.hstack([np.zeros_like(Vg), -Vg]),  # Q >= q_min on the dense grid
-    ])
-    b_ub = np.concatenate([np.zeros(Vd.shape[0]), -r_min * np.ones(Vg.shape[0]),
-                           -q_min * np.ones(Vg.shape[0])])
-    A_eq = np.zeros((1, 2 * n1))
-    A_eq[0, n1] = 1.0  # q_0 = 1: the mean of Q over the circle
-    res = scipy.optimize.linprog(cost, A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=[1.0],
-                                 bounds=[(None, None)] * (2 * n1), method="highs")
-    return np.asarray(res.x) if res.status == 0 else None
+def _factor_order(y: FArray, n: int, x_check: FArray) -> tuple[FArray, FArray, float]:
+    """Numerator and denominator of ``W`` from the fit ``y``, and the factorization error."""
+    r, q = split(y, n)
+    num, den = spectral_factor(r), spectral_factor(q)
+    zc = np.exp(1j * np.arccos(np.clip(x_check, -1, 1)))
+    w2 = np.abs(np.polyval(num, zc) / np.polyval(den, zc)) ** 2
+    err = float(np.max(np.abs(w2 / (cheb.chebval(x_check, r) / cheb.chebval(x_check, q)) - 1)))
+    return num, den, err
 
 
-def _order_fit(n: int, xd: FArray, g2d: FArray, xo: FArray, g2o: FArray, xg: FArray,
-               opt: OverboundOptions, r_min: float, q_min: float
-               ) -> tuple[float, FArray, FArray] | None:
-    """Best ``(median ratio, num, den)`` of order ``n`` over the re-weighting iterations."""
-    Vd, Vo, Vg = (np.asarray(cheb.chebvander(x, n), dtype=np.float64) for x in (xd, xo, xg))
-    w_r, w_q = 1.0 / g2o, np.ones(xo.size)  # first pass: mean of |W|^2 / gamma^2 - 1
-    best = None
-    for _ in range(opt.n_reweight):
-        sol = _lp(Vd, g2d, Vo, w_r, w_q, Vg, r_min, q_min)
-        if sol is None:
-            break
-        r, q = sol[: n + 1], sol[n + 1:]
-        Rp, Qp = np.maximum(Vo @ r, r_min), np.maximum(Vo @ q, q_min)
-        # next pass: linearized mean log-ratio  sum R_i / Rp_i - Q_i / Qp_i
-        w_r, w_q = 1.0 / Rp, 1.0 / Qp
-        try:
-            num, den = spectral_factor(r), spectral_factor(q)
-        except DataError:
-            continue
-        zo = np.exp(1j * np.arccos(np.clip(xo, -1, 1)))
-        ratio = np.abs(np.polyval(num, zo) / np.polyval(den, zo)) / np.sqrt(g2o)
-        med = float(np.median(ratio))
-        if best is None or med < best[0]:
-            best = (med, num, den)
-    return best
+def _ratios(num: FArray, den: FArray, w: FArray, g: FArray, ts: float) -> FArray:
+    z = np.exp(1j * w * ts)
+    return np.asarray(np.abs(np.polyval(num, z) / np.polyval(den, z)) / g, dtype=float)
 
 
 def fit_overbound(omega_rad_s: ArrayLike, gamma: ArrayLike, ts_s: float, *,
                   envelope_omega_rad_s: ArrayLike | None = None,
                   envelope_gamma: ArrayLike | None = None,
                   options: OverboundOptions | None = None) -> Overbound:
-    """Lowest-order stable minimum-phase ``W(z)`` with ``|W| >= gamma`` at every point (LP).
+    """Log-Chebyshev-optimal stable minimum-phase ``W(z)`` with ``|W| >= gamma`` at every point.
 
     Parameters
     ----------
@@ -221,10 +278,10 @@ def fit_overbound(omega_rad_s: ArrayLike, gamma: ArrayLike, ts_s: float, *,
     ts_s : float
         Sampling time of ``W``.
     envelope_omega_rad_s, envelope_gamma : array_like, optional
-        The envelope (maximum over the data sets per frequency) on which tightness is
-        measured and optimized, and which the LP covers; default: the data points.
+        The envelope (maximum over the data sets per frequency): the points the LP constrains
+        and where tightness is measured; default: the data points.
     options : OverboundOptions, optional
-        Orders and target.
+        Orders, order rule, target.
 
     Returns
     -------
@@ -235,7 +292,7 @@ def fit_overbound(omega_rad_s: ArrayLike, gamma: ArrayLike, ts_s: float, *,
     DataError
         NaN, negative ``gamma``, frequencies beyond Nyquist, or no positive ``gamma``.
     ConvergenceError
-        If no order gives a feasible, factorizable LP solution.
+        If no order gives a fit.
     """
     opt = options or OverboundOptions()
     w = as_array(omega_rad_s, "omega_rad_s", ndim=1)
@@ -244,45 +301,64 @@ def fit_overbound(omega_rad_s: ArrayLike, gamma: ArrayLike, ts_s: float, *,
         raise DataError("gamma must be non-negative with at least one positive value")
     if np.any(w * ts_s > np.pi * (1 + 1e-12)) or np.any(w < 0):
         raise DataError("frequencies must lie in [0, Nyquist]")
+    if opt.max_order < 1 or opt.order_tolerance < 1 or opt.cap_relax <= 1:
+        raise DataError("overbound options: max_order >= 1, order_tolerance >= 1 and "
+                        "cap_relax > 1 are needed")
     we = w if envelope_omega_rad_s is None else as_array(envelope_omega_rad_s, "envelope_omega_rad_s")
     ge = g if envelope_gamma is None else as_array(envelope_gamma, "envelope_gamma", shape=(we.size,))
+    # the envelope must cover every data point (it is the maximum over the data sets)
     pos = ge > 0
     gmax = float(np.max(ge))
-    # normalized bound, floored at 1e-3 of its maximum: |W| spans at most three decades, which
-    # keeps the spectral factors accurate (tiny gamma are covered with room to spare)
-    gn2 = np.maximum((ge / gmax) ** 2, 1e-6)
-    xo, g2o = np.cos(we[pos] * ts_s), gn2[pos]
-    xg = np.cos(np.linspace(0.0, np.pi, opt.n_dense))
-    q_min, r_min = 1e-3, 1e-7
-    orders, medians = [], []
-    best = chosen = None
+    g2 = np.maximum((ge[pos] / gmax) ** 2, opt.gamma_floor ** 2)
+    prob = FitProblem(np.cos(we[pos] * ts_s), g2, np.cos(np.linspace(0.0, np.pi, opt.n_dense)))
+    x_check = np.cos(np.linspace(0.0, np.pi, 4 * opt.n_dense + 1))
+    rows: list[OrderRow] = []
+    fits: dict[int, tuple[FArray, FArray, float]] = {}
+    prev: OrderFit | None = None
     for n in range(1, int(opt.max_order) + 1):
-        fit = _order_fit(n, np.cos(we * ts_s), gn2, xo, g2o, xg, opt, r_min, q_min)
-        if fit is None:
+        warm = {}
+        if prev is not None:
+            y_up = prev.y_vertex
+            for k in range(prev.order, n):
+                y_up = embed(y_up, k)
+            warm = {"t_hi": prev.t_opt, "y_hi": y_up}
+        try:
+            of = minimax_ratio(prob, n, rtol=opt.bisection_rtol, **warm)  # type: ignore[arg-type]
+        except ConvergenceError:
             continue
-        orders.append(n)
-        medians.append(fit[0])
-        if best is None or fit[0] < best[1][0]:
-            best = (n, fit)
-        if fit[0] <= opt.tightness_target:
-            chosen = (n, fit)
-            break
-    if best is None:
-        raise ConvergenceError(f"no feasible overbound up to order {opt.max_order}")
-    n, (_, num, den) = chosen or best
-    num = num * gmax
-    z_d, z_e = np.exp(1j * w * ts_s), np.exp(1j * we * ts_s)
-    mag_d = np.abs(np.polyval(num, z_d) / np.polyval(den, z_d))
-    need = np.max(np.where(g > 0, g / np.maximum(mag_d, 1e-300), 0.0))
-    lift = max(1.0, float(need)) * (1 + 1e-12)  # exact cover despite LP / root rounding
+        prev = of
+        y = central_fit(prob, n, opt.cap_relax * of.t_opt)
+        if y is None:
+            continue
+        try:
+            num, den, err = _factor_order(y, n, x_check)
+        except DataError:
+            continue
+        if err > FACTOR_RTOL:
+            continue
+        rat = _ratios(num * gmax, den, we[pos], ge[pos], ts_s)
+        rows.append(OrderRow(n, float(np.sqrt(of.t_opt)), float(np.median(rat)),
+                             float(np.percentile(rat, 90)), float(np.max(rat)), of.n_lp))
+        fits[n] = (num * gmax, den, err)
+    if not rows:
+        raise ConvergenceError(f"no feasible, factorizable overbound up to order {opt.max_order}")
+    # order rule with a margin: smallest order within order_tolerance of the best minimax value
+    best = rows[-1].minimax
+    chosen = next(r for r in rows if r.minimax <= opt.order_tolerance * best)
+    num, den, err = fits[chosen.order]
+    pos_d = g > 0
+    need = float(np.max(g[pos_d] / _ratios(num, den, w[pos_d], np.ones(int(pos_d.sum())), ts_s)))
+    lift = max(1.0, need * (1 + 1e-12))  # exact cover in floating point (normally 1)
     num = num * lift
-    mag_d = mag_d * lift
-    mag_e = np.abs(np.polyval(num, z_e) / np.polyval(den, z_e))
-    ratio_e = mag_e[pos] / ge[pos]
+    rat_e = _ratios(num, den, we[pos], ge[pos], ts_s)
+    min_ratio = float(np.min(_ratios(num, den, w[pos_d], g[pos_d], ts_s)))
     W = control.ss(control.tf(num, den, ts_s))
+    med = float(np.median(rat_e))
     return Overbound(
-        W, n, num, den, float(np.median(ratio_e)), float(np.percentile(ratio_e, 90)),
-        float(np.min(mag_d[g > 0] / g[g > 0])), bool(np.median(ratio_e) <= opt.tightness_target),
-        np.asarray(orders), np.asarray(medians),
-        "LP (HiGHS) on |W|^2 = R/Q in the Chebyshev basis of cos(omega ts), re-weighted to the "
-        "mean log-ratio, spectral factorization; lowest order meeting the median target")
+        W, chosen.order, num, den, med, float(np.percentile(rat_e, 90)), min_ratio,
+        bool(med <= opt.tightness_target), np.asarray([r.order for r in rows]),
+        np.asarray([r.median for r in rows]),
+        "log-Chebyshev LP bisection (HiGHS) on |W|^2 = R/Q in the Chebyshev basis of "
+        "cos(omega ts), central-path fit on the relaxed optimal set, spectral factorization; "
+        f"smallest order within {opt.order_tolerance:g}x of the best largest ratio",
+        tuple(rows), lift, err)
