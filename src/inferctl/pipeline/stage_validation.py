@@ -39,9 +39,10 @@ from inferctl.validate import (
 )
 from inferctl.validate.bands import Band
 from inferctl.validate.disturbance import with_distortion_variance
+from inferctl.validate.overbound import Overbound
 
-__all__ = ["VALIDATION", "ValidationStage", "compute_validation", "validation_options",
-           "validation_results"]
+__all__ = ["VALIDATION", "ValidationStage", "compute_validation", "overbound_scan_json",
+           "validation_options", "validation_results"]
 
 FArray = NDArray[np.float64]
 
@@ -213,6 +214,31 @@ def _figures(v: ValidationStage) -> dict[str, Any]:
     return {k: _compact(x) for k, x in figs.items()}
 
 
+def overbound_scan_json(ob: Overbound) -> dict[str, Any]:
+    """The per-order table of an overbound (issue 16, item 2) and its certificates, JSON-ready.
+
+    Parameters
+    ----------
+    ob : Overbound
+        A fit of :func:`~inferctl.validate.overbound.fit_overbound`.
+
+    Returns
+    -------
+    dict
+        ``per_order``: per order the smallest achievable largest ``|W|/gamma`` (``minimax``,
+        non-increasing in the order), and the median, p90, largest and geometric mean of
+        ``|W|/gamma`` of that order's fit; ``lift`` (gain raised after the factorization, 1 if the fit's margin
+        sufficed) and ``factor_error`` (largest relative error of ``|W|^2`` against ``R/Q``).
+    """
+    return {"per_order": {"order": [r.order for r in ob.per_order],
+                          "minimax": [r.minimax for r in ob.per_order],
+                          "median": [r.median for r in ob.per_order],
+                          "p90": [r.p90 for r in ob.per_order],
+                          "max": [r.max for r in ob.per_order],
+                          "geo_mean": [r.geo_mean for r in ob.per_order]},
+            "lift": ob.lift, "factor_error": ob.factor_error}
+
+
 def validation_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
     """``results.json``: ``validation`` (issue 8, item 8) and the data of Fig. 6.5-6.12.
 
@@ -230,6 +256,8 @@ def validation_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]
     """
     v: ValidationStage = out["validation"]
     section = validation_to_json(v.result)
+    for blk in ("u", "z"):
+        section[f"overbound_{blk}"].update(overbound_scan_json(getattr(v.result, f"overbound_{blk}")))
     section["n_periods"] = dict(v.n_periods)
     section["identification_dataset"] = "the identification experiment (stage experiment)"
     section["stage_timings_s"] = {"experiments": v.experiments_s, "validation": v.validation_s}

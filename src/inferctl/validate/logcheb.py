@@ -124,13 +124,37 @@ def ratio_squared(p: FitProblem, y: FArray, n: int) -> FArray:
         return np.asarray(np.where(Q > 0, R / (p.g2 * Q), np.inf), dtype=float)
 
 
-def _feasible(p: FitProblem, n: int, t: float) -> FArray | None:
-    """A point of the LP feasibility problem at cap ``t`` (None: infeasible)."""
-    G, h, _ = p.rows(n, t)
-    res = scipy.optimize.linprog(np.zeros(G.shape[1]), A_ub=G, b_ub=h,
-                                 bounds=[(None, None)] * G.shape[1], method="highs",
+def _max_slack(p: FitProblem, n: int, t: float) -> tuple[float, FArray | None]:
+    """Largest smallest relative slack ``sigma`` at cap ``t`` (an always-feasible LP) and its point.
+
+    ``max sigma`` s.t. ``(h - G y) / size >= sigma``, ``sigma <= 1``, with the rows of
+    :meth:`FitProblem.rows` divided by their natural size, so the LP's absolute tolerance acts
+    on relative slacks.  The cap is strictly feasible iff ``sigma > 0``.  Unlike a pure
+    feasibility LP, this one is never infeasible (HiGHS takes minutes to prove infeasibility of
+    the nearly degenerate high-order problems, and seconds for this one).
+    """
+    G, h, size = p.rows(n, t)
+    m = G.shape[1]
+    res = scipy.optimize.linprog(np.concatenate([np.zeros(m), [-1.0]]),
+                                 A_ub=np.hstack([G / size[:, None], np.ones((G.shape[0], 1))]),
+                                 b_ub=h / size, bounds=[(None, None)] * m + [(None, 1.0)],
+                                 method="highs",
                                  options={"primal_feasibility_tolerance": LP_FEAS_TOL})
-    return np.asarray(res.x) if res.status == 0 else None
+    if res.status != 0:
+        return -np.inf, None
+    return float(res.x[-1]), np.asarray(res.x[:m])
+
+
+def _feasible(p: FitProblem, n: int, t: float) -> FArray | None:
+    """A point feasible at cap ``t`` (``sigma > 0``; None otherwise).
+
+    The sign of ``sigma`` is exact up to the LP tolerance on the relative slacks
+    (:data:`LP_FEAS_TOL`), so ``t^*`` is found to the bisection width plus that tolerance; the
+    fit itself (:func:`central_fit`) lives on a relaxed cap with a true interior and its cover
+    is certified afterwards in floating point.
+    """
+    sigma, y = _max_slack(p, n, t)
+    return y if sigma > 0.0 else None
 
 
 @dataclass(frozen=True)

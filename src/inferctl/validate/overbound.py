@@ -19,9 +19,9 @@ algorithm (Sec. 8.2).  Method (reasoning and measurements in ``docs/overbound.md
 * A stable, minimum-phase ``W`` follows by spectral factorization of ``R`` and ``Q``
   (:func:`spectral_factor`); ``|W|^2 = R / Q`` is checked to :data:`FACTOR_RTOL` and the gain
   is raised, if needed, so that ``|W_i| >= gamma_i`` holds at every data point in floating point.
-* Order: the smallest whose ``sqrt(t^*)`` (the largest ``|W| / gamma``) is within
-  ``order_tolerance`` of the highest order's (a margin, so that rounding cannot flip it between
-  two fits of different quality).
+* Order: the smallest whose ``sqrt(t^*)`` (the largest ``|W| / gamma``) and whose geometric
+  mean of ``|W| / gamma`` are both within ``order_tolerance`` of the best over the orders (a
+  margin, so that rounding can only flip it between two fits of nearly equal quality).
 """
 
 from __future__ import annotations
@@ -49,9 +49,13 @@ __all__ = ["FACTOR_RTOL", "Overbound", "OverboundOptions", "OrderRow", "fit_over
 
 FArray = NDArray[np.float64]
 
-#: Largest relative error of ``|B|^2`` against the polynomial it factors that is accepted
-#: (root accuracy of the colleague matrix times the conditioning of the factors on the circle).
-FACTOR_RTOL = 1e-6
+#: Largest relative error of ``|W|^2`` against ``R / Q`` on the dense check grid that is accepted.
+#: The colleague-matrix roots are backward stable (error ~ eps times the coefficient norm);
+#: near a root at distance ``d`` from the circle the relative error of ``|B|^2`` grows like
+#: ``eps |c| / (|B|^2 d)``, which at the floors of ``R``/``Q`` (1e-10, 1e-8 of the mean) and
+#: ``d`` down to 1e-3 is ~1e-5.  The cover itself does not rest on it: it is checked on the
+#: final ``W``.
+FACTOR_RTOL = 1e-4
 
 
 @dataclass(frozen=True)
@@ -66,8 +70,8 @@ class OverboundOptions:
         Median of ``|W| / gamma`` reported as met when at most this (the order rule below
         decides).
     order_tolerance : float
-        The chosen order is the smallest whose largest ratio ``sqrt(t^*)`` is at most this
-        times the highest order's.
+        The chosen order is the smallest whose largest ratio ``sqrt(t^*)`` and geometric-mean
+        ratio are both at most this times the best over the orders.
     cap_relax : float
         The fit lives on ``R / (gamma^2 Q) <= cap_relax * t^*`` (in squared magnitude: 1.5
         allows the largest ratio 22 % above the optimum, in exchange for a lower mean).
@@ -99,8 +103,9 @@ class OrderRow:
         ``n``.
     minimax : float
         ``sqrt(t^*(n))``: the smallest achievable largest ``|W| / gamma`` (non-increasing).
-    median, p90, max : float
-        Of ``|W| / gamma`` of the fit of this order on the envelope points.
+    median, p90, max, geo_mean : float
+        Of ``|W| / gamma`` of the fit of this order on the envelope points (``geo_mean``: the
+        geometric mean, the fit's own objective).
     n_lp : int
         LPs of the bisection.
     """
@@ -110,6 +115,7 @@ class OrderRow:
     median: float
     p90: float
     max: float
+    geo_mean: float
     n_lp: int
 
 
@@ -310,7 +316,10 @@ def fit_overbound(omega_rad_s: ArrayLike, gamma: ArrayLike, ts_s: float, *,
     pos = ge > 0
     gmax = float(np.max(ge))
     g2 = np.maximum((ge[pos] / gmax) ** 2, opt.gamma_floor ** 2)
-    prob = FitProblem(np.cos(we[pos] * ts_s), g2, np.cos(np.linspace(0.0, np.pi, opt.n_dense)))
+    # R >= 1 % of the smallest gamma^2 everywhere: no zero of W closer to the circle than the
+    # data ask for (between lines and at Nyquist the mean log-ratio would otherwise push R down)
+    prob = FitProblem(np.cos(we[pos] * ts_s), g2, np.cos(np.linspace(0.0, np.pi, opt.n_dense)),
+                      r_min=1e-2 * float(np.min(g2)))
     x_check = np.cos(np.linspace(0.0, np.pi, 4 * opt.n_dense + 1))
     rows: list[OrderRow] = []
     fits: dict[int, tuple[FArray, FArray, float]] = {}
@@ -338,13 +347,18 @@ def fit_overbound(omega_rad_s: ArrayLike, gamma: ArrayLike, ts_s: float, *,
             continue
         rat = _ratios(num * gmax, den, we[pos], ge[pos], ts_s)
         rows.append(OrderRow(n, float(np.sqrt(of.t_opt)), float(np.median(rat)),
-                             float(np.percentile(rat, 90)), float(np.max(rat)), of.n_lp))
+                             float(np.percentile(rat, 90)), float(np.max(rat)),
+                             float(np.exp(np.mean(np.log(rat)))), of.n_lp))
         fits[n] = (num * gmax, den, err)
     if not rows:
         raise ConvergenceError(f"no feasible, factorizable overbound up to order {opt.max_order}")
-    # order rule with a margin: smallest order within order_tolerance of the best minimax value
-    best = rows[-1].minimax
-    chosen = next(r for r in rows if r.minimax <= opt.order_tolerance * best)
+    # order rule with a margin: the smallest order within order_tolerance of the best largest
+    # ratio (minimax, non-increasing) and of the best geometric mean (the fit's objective;
+    # the minimax alone plateaus where a dip no order can follow sets it)
+    best_mm = min(r.minimax for r in rows)
+    best_gm = min(r.geo_mean for r in rows)
+    chosen = next(r for r in rows if r.minimax <= opt.order_tolerance * best_mm
+                  and r.geo_mean <= opt.order_tolerance * best_gm)
     num, den, err = fits[chosen.order]
     pos_d = g > 0
     need = float(np.max(g[pos_d] / _ratios(num, den, w[pos_d], np.ones(int(pos_d.sum())), ts_s)))
@@ -360,5 +374,6 @@ def fit_overbound(omega_rad_s: ArrayLike, gamma: ArrayLike, ts_s: float, *,
         np.asarray([r.median for r in rows]),
         "log-Chebyshev LP bisection (HiGHS) on |W|^2 = R/Q in the Chebyshev basis of "
         "cos(omega ts), central-path fit on the relaxed optimal set, spectral factorization; "
-        f"smallest order within {opt.order_tolerance:g}x of the best largest ratio",
+        f"smallest order within {opt.order_tolerance:g}x of the best largest and geometric-mean "
+        "ratio",
         tuple(rows), lift, err)

@@ -28,6 +28,7 @@ from inferctl.design.problems import as_controller_12
 from inferctl.design.weights import Weights
 from inferctl.errors import DataError
 from inferctl.lti import lft as _lft
+from inferctl.lti.frd import FrequencyResponse
 from inferctl.lti.ssops import is_stable
 from inferctl.robust.dk import closed_loop_response
 from inferctl.robust.plants import robust_nine_block_plant
@@ -118,7 +119,7 @@ def overbound_cost(model: control.StateSpace, ks_exp: control.StateSpace, weight
     M = closed_loop_response(P9, K, om)  # rows [v_z, v_u, e_z, y, u] (eq. 6.27)
 
     def mag(W: control.LTI) -> FArray:
-        return np.abs(np.asarray(control.frequency_response(W, om).fresp).reshape(-1))
+        return np.abs(np.asarray(FrequencyResponse.from_system(W, om).data)[:, 0, 0])
 
     def wc(rz: FArray, ru: FArray) -> WorstCase:
         A = M.copy()
