@@ -140,7 +140,15 @@ def test_fit_covers_every_point_and_is_tight():
     assert np.all(ob.magnitude(w) >= gamma)  # the constraint, in floating point
     assert ob.lift == 1.0  # the fit's own margin sufficed
     assert ob.factor_error <= FACTOR_RTOL
-    assert ob.order <= 4 and ob.tightness_median <= 1.3
+    # W0 (order 4) times 1.3 covers gamma with ratios in [1, 1.3]: every order >= 4 reaches a
+    # largest ratio <= 1.3 (bisection width 2e-3 in t), and the fit's median is below it
+    for r in ob.per_order:
+        if r.order >= 4:
+            assert r.minimax <= 1.3 * (1 + 2e-3)
+    assert ob.order >= 4 and ob.tightness_median <= 1.3
+    chosen = next(r for r in ob.per_order if r.order == ob.order)
+    assert chosen.minimax <= 1.05 * min(r.minimax for r in ob.per_order)
+    assert chosen.geo_mean <= 1.05 * min(r.geo_mean for r in ob.per_order)
     assert np.all(np.abs(np.roots(ob.denominator)) < 1)  # stable
     assert np.all(np.abs(np.roots(ob.numerator)) < 1)  # minimum phase
     minimax = [r.minimax for r in ob.per_order]

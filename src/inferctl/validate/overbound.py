@@ -316,10 +316,11 @@ def fit_overbound(omega_rad_s: ArrayLike, gamma: ArrayLike, ts_s: float, *,
     pos = ge > 0
     gmax = float(np.max(ge))
     g2 = np.maximum((ge[pos] / gmax) ** 2, opt.gamma_floor ** 2)
-    # R >= 1 % of the smallest gamma^2 everywhere: no zero of W closer to the circle than the
-    # data ask for (between lines and at Nyquist the mean log-ratio would otherwise push R down)
+    # R >= 1e-4 of the smallest gamma^2 everywhere (R = |W|^2 Q with Q down to ~1e-3 of its
+    # mean at the data's notches): no zero of W much closer to the circle than the data ask
+    # for (between lines and at Nyquist the mean log-ratio would otherwise push R to 0)
     prob = FitProblem(np.cos(we[pos] * ts_s), g2, np.cos(np.linspace(0.0, np.pi, opt.n_dense)),
-                      r_min=1e-2 * float(np.min(g2)))
+                      r_min=1e-4 * float(np.min(g2)))
     x_check = np.cos(np.linspace(0.0, np.pi, 4 * opt.n_dense + 1))
     rows: list[OrderRow] = []
     fits: dict[int, tuple[FArray, FArray, float]] = {}
