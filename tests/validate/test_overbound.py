@@ -14,6 +14,8 @@ References (provenance of every number):
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -152,7 +154,7 @@ def test_fit_covers_every_point_and_is_tight():
     assert np.all(np.abs(np.roots(ob.denominator)) < 1)  # stable
     assert np.all(np.abs(np.roots(ob.numerator)) < 1)  # minimum phase
     minimax = [r.minimax for r in ob.per_order]
-    assert all(b <= a for a, b in zip(minimax, minimax[1:], strict=False))
+    assert all(b <= a for a, b in itertools.pairwise(minimax))
     zpk = ob.zpk_hz()
     # the resonance is found: a pole pair within 5 Hz of 185 Hz
     assert min(abs(pz[1] - 185.0) for pz in zpk["poles_hz"]) < 5.0  # type: ignore[union-attr]

@@ -215,7 +215,7 @@ def _figures(v: ValidationStage) -> dict[str, Any]:
 
 
 def overbound_scan_json(ob: Overbound) -> dict[str, Any]:
-    """The per-order table of an overbound (issue 16, item 2) and its certificates, JSON-ready.
+    """Return the per-order table of an overbound (issue 16, item 2) and its certificates.
 
     Parameters
     ----------
@@ -227,8 +227,8 @@ def overbound_scan_json(ob: Overbound) -> dict[str, Any]:
     dict
         ``per_order``: per order the smallest achievable largest ``|W|/gamma`` (``minimax``,
         non-increasing in the order), and the median, p90, largest and geometric mean of
-        ``|W|/gamma`` of that order's fit; ``lift`` (gain raised after the factorization, 1 if the fit's margin
-        sufficed) and ``factor_error`` (largest relative error of ``|W|^2`` against ``R/Q``).
+        ``|W|/gamma`` of that order's fit; ``lift`` (gain raised after the factorization, 1 if
+        the fit's margin sufficed) and ``factor_error`` (largest relative error of ``|W|^2`` against ``R/Q``).
     """
     return {"per_order": {"order": [r.order for r in ob.per_order],
                           "minimax": [r.minimax for r in ob.per_order],

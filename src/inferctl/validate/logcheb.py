@@ -111,7 +111,7 @@ def split(y: FArray, n: int) -> tuple[FArray, FArray]:
 
 
 def embed(y: FArray, n: int) -> FArray:
-    """The order-``n`` point ``y`` as an order-``n + 1`` point (zero top coefficients)."""
+    """Return the order-``n`` point ``y`` as an order-``n + 1`` point (zero top coefficients)."""
     r, q = split(y, n)
     return np.concatenate([r, [0.0], q[1:], [0.0]])
 
@@ -146,7 +146,7 @@ def _max_slack(p: FitProblem, n: int, t: float) -> tuple[float, FArray | None]:
 
 
 def _feasible(p: FitProblem, n: int, t: float) -> FArray | None:
-    """A point feasible at cap ``t`` (``sigma > 0``; None otherwise).
+    """Return a point feasible at cap ``t`` (``sigma > 0``; None otherwise).
 
     The sign of ``sigma`` is exact up to the LP tolerance on the relative slacks
     (:data:`LP_FEAS_TOL`), so ``t^*`` is found to the bisection width plus that tolerance; the
@@ -287,7 +287,7 @@ def _newton_barrier(G: FArray, h: FArray, c: FArray, y: FArray, w: FArray | None
 
 
 def _strict_start(G: FArray, h: FArray, scale: FArray) -> FArray | None:
-    """A strictly feasible point of ``G y <= h`` (phase I by the barrier method).
+    """Return a strictly feasible point of ``G y <= h`` (phase I by the barrier method).
 
     Maximizes the smallest relative slack ``sigma`` (``h - G y >= sigma scale``, ``sigma <= 1``)
     from the LP's (HiGHS) point of the same problem, which may violate rows by the LP
@@ -319,13 +319,14 @@ def _strict_start(G: FArray, h: FArray, scale: FArray) -> FArray | None:
 
 def central_fit(p: FitProblem, n: int, t_cap: float, *, n_passes: int = 3,
                 mu_final: float = 1e-4) -> FArray | None:
-    """The unique fit of order ``n`` on ``{cover, R/(g^2 Q) <= t_cap, positivity}``.
+    """Return the unique fit of order ``n`` on ``{cover, R/(g^2 Q) <= t_cap, positivity}``.
 
     First the analytic centre of the polytope (strictly convex barrier, unique); then
-    ``n_passes`` passes, each minimizing the mean log-ratio linearized at the current point,
-    ``mean(R_i / R_i^c - Q_i / Q_i^c)`` (the tangent of ``mean log(R_i / Q_i)``), plus
-    ``mu`` times the barrier, with ``mu`` decreased geometrically to ``mu_final``: a point of
-    the central path, unique and a smooth function of the data (no LP vertex).
+    ``n_passes`` passes, each minimizing a convex majorizer of the mean log-ratio
+    ``mean(log R_i - log Q_i)`` at the current point (``log R_i`` linearized, ``-log Q_i``
+    kept), plus ``mu`` times the barrier, with ``mu`` decreased geometrically to
+    ``mu_final``: a point of the central path, unique and a smooth function of the data (no
+    LP vertex).
 
     Parameters
     ----------

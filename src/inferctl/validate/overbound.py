@@ -44,7 +44,7 @@ from inferctl.validate.logcheb import (
     split,
 )
 
-__all__ = ["FACTOR_RTOL", "Overbound", "OverboundOptions", "OrderRow", "fit_overbound",
+__all__ = ["FACTOR_RTOL", "OrderRow", "Overbound", "OverboundOptions", "fit_overbound",
            "spectral_factor"]
 
 FArray = NDArray[np.float64]
