@@ -19,9 +19,10 @@ algorithm (Sec. 8.2).  Method (reasoning and measurements in ``docs/overbound.md
 * A stable, minimum-phase ``W`` follows by spectral factorization of ``R`` and ``Q``
   (:func:`spectral_factor`); ``|W|^2 = R / Q`` is checked to :data:`FACTOR_RTOL` and the gain
   is raised, if needed, so that ``|W_i| >= gamma_i`` holds at every data point in floating point.
-* Order: the smallest whose ``sqrt(t^*)`` (the largest ``|W| / gamma``) and whose geometric
-  mean of ``|W| / gamma`` are both within ``order_tolerance`` of the best over the orders (a
-  margin, so that rounding can only flip it between two fits of nearly equal quality).
+* Order: the smallest whose score, the larger of ``sqrt(t^*)`` (the largest ``|W| / gamma``)
+  and the geometric mean of ``|W| / gamma``, each relative to its best over the orders, is
+  within ``order_tolerance`` of the best score (a margin, so that rounding can only flip it
+  between two fits of nearly equal quality).
 """
 
 from __future__ import annotations
@@ -70,8 +71,9 @@ class OverboundOptions:
         Median of ``|W| / gamma`` reported as met when at most this (the order rule below
         decides).
     order_tolerance : float
-        The chosen order is the smallest whose largest ratio ``sqrt(t^*)`` and geometric-mean
-        ratio are both at most this times the best over the orders.
+        The chosen order is the smallest whose score (the larger of its largest ratio
+        ``sqrt(t^*)`` and its geometric-mean ratio, each over its best across the orders) is at
+        most this times the best score.
     cap_relax : float
         The fit lives on ``R / (gamma^2 Q) <= cap_relax * t^*`` (in squared magnitude: 1.5
         allows the largest ratio 22 % above the optimum, in exchange for a lower mean).
@@ -356,10 +358,13 @@ def fit_overbound(omega_rad_s: ArrayLike, gamma: ArrayLike, ts_s: float, *,
     # order rule with a margin: the smallest order within order_tolerance of the best largest
     # ratio (minimax, non-increasing) and of the best geometric mean (the fit's objective;
     # the minimax alone plateaus where a dip no order can follow sets it)
+    # (score: the worse of the two relative to its best; the best score is 1 when one order is
+    # best in both, and the rule always has a candidate)
     best_mm = min(r.minimax for r in rows)
     best_gm = min(r.geo_mean for r in rows)
-    chosen = next(r for r in rows if r.minimax <= opt.order_tolerance * best_mm
-                  and r.geo_mean <= opt.order_tolerance * best_gm)
+    score = [max(r.minimax / best_mm, r.geo_mean / best_gm) for r in rows]
+    chosen = next(r for r, sc in zip(rows, score, strict=True)
+                  if sc <= opt.order_tolerance * min(score))
     num, den, err = fits[chosen.order]
     pos_d = g > 0
     need = float(np.max(g[pos_d] / _ratios(num, den, w[pos_d], np.ones(int(pos_d.sum())), ts_s)))
