@@ -153,8 +153,8 @@ KEYS: dict[str, Key] = {
                                   lo=1, hi=40),
     "validation.max_order_z": Key("int", "-", "highest order of the overbound W_z (thesis: 15)",
                                   lo=1, hi=40),
-    "validation.tightness_target": Key("float", "-", "median |W|/gamma at which the order search "
-                                       "stops", lo=1.0, lo_open=True, hi=100.0),
+    "validation.tightness_target": Key("float", "-", "median |W|/gamma reported as met "
+                                       "(met_target)", lo=1.0, lo_open=True, hi=100.0),
     # [robust] (thesis Ch. 7; stage robust)
     "robust.dk_max_iter": Key("int", "iterations", "bound on D-K iterations per design (eq. 7.6)",
                               lo=1, hi=30),
