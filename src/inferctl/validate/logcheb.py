@@ -318,7 +318,7 @@ def _strict_start(G: FArray, h: FArray, scale: FArray) -> FArray | None:
 
 
 def central_fit(p: FitProblem, n: int, t_cap: float, *, n_passes: int = 3,
-                mu_final: float = 1e-4) -> FArray | None:
+                mu_final: float = 1e-4, weights: FArray | None = None) -> FArray | None:
     """Return the unique fit of order ``n`` on ``{cover, R/(g^2 Q) <= t_cap, positivity}``.
 
     First the analytic centre of the polytope (strictly convex barrier, unique); then
@@ -341,6 +341,8 @@ def central_fit(p: FitProblem, n: int, t_cap: float, *, n_passes: int = 3,
     mu_final : float
         Final barrier weight relative to the linear objective (per constraint row the duality
         gap of the central point is ``mu_final`` of the mean linearized log-ratio).
+    weights : ndarray, optional
+        Positive weights of the points in the mean log-ratio (default: equal).
 
     Returns
     -------
@@ -354,6 +356,7 @@ def central_fit(p: FitProblem, n: int, t_cap: float, *, n_passes: int = 3,
     y = _newton_barrier(G, h, np.zeros(G.shape[1]), y0)
     V = np.asarray(cheb.chebvander(p.x, n), dtype=float)
     n_pts, m_rows = p.x.size, G.shape[0]
+    wp = np.ones(n_pts) if weights is None else np.asarray(weights, dtype=float) / np.mean(weights)
     # -log Q_i at the points as weighted log rows: Q_i = V_i0 + V_i[1:] q_rest > 0
     Gq = np.hstack([np.zeros((n_pts, n + 1)), -V[:, 1:]])
     G2, h2 = np.vstack([G, Gq]), np.concatenate([h, V[:, 0]])
@@ -361,9 +364,9 @@ def central_fit(p: FitProblem, n: int, t_cap: float, *, n_passes: int = 3,
         r, _q = split(y, n)
         Rc = V @ r
         # convex majorizer of mean(log R - log Q): log R linearized (concave), -log Q kept
-        c = np.concatenate([(V / Rc[:, None]).mean(axis=0), np.zeros(n)])
+        c = np.concatenate([(wp[:, None] * V / Rc[:, None]).mean(axis=0), np.zeros(n)])
         for mu in np.geomspace(1.0, mu_final, 5):
             tb = m_rows / mu
-            w = np.concatenate([np.ones(m_rows), np.full(n_pts, tb / n_pts)])
+            w = np.concatenate([np.ones(m_rows), wp * (tb / n_pts)])
             y = _newton_barrier(G2, h2, tb * c, y, w)
     return y

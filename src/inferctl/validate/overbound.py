@@ -84,6 +84,10 @@ class OverboundOptions:
         range of ``R``); the reported ratios use the unfloored ``gamma``.
     bisection_rtol : float
         Relative width of the final ``t`` bracket.
+    peak_weight : float
+        Exponent ``p`` of the weights ``max(1, gamma_i / median(gamma))^p`` of the mean
+        log-ratio: lines where the bound stands above its typical level (the resonances, where
+        robust stability is decided) weigh in proportion (``p = 1``); 0 gives the plain mean.
     """
 
     max_order: int = 8
@@ -93,6 +97,7 @@ class OverboundOptions:
     n_dense: int = 600
     gamma_floor: float = 1e-4
     bisection_rtol: float = 2e-3
+    peak_weight: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -324,6 +329,8 @@ def fit_overbound(omega_rad_s: ArrayLike, gamma: ArrayLike, ts_s: float, *,
     prob = FitProblem(np.cos(we[pos] * ts_s), g2, np.cos(np.linspace(0.0, np.pi, opt.n_dense)),
                       r_min=1e-4 * float(np.min(g2)))
     x_check = np.cos(np.linspace(0.0, np.pi, 4 * opt.n_dense + 1))
+    # weights of the mean log-ratio: lines above the median bound weigh (g / median)^p
+    wts = np.maximum(1.0, ge[pos] / float(np.median(ge[pos]))) ** opt.peak_weight
     rows: list[OrderRow] = []
     fits: dict[int, tuple[FArray, FArray, float]] = {}
     prev: OrderFit | None = None
@@ -339,7 +346,7 @@ def fit_overbound(omega_rad_s: ArrayLike, gamma: ArrayLike, ts_s: float, *,
         except ConvergenceError:
             continue
         prev = of
-        y = central_fit(prob, n, opt.cap_relax * of.t_opt)
+        y = central_fit(prob, n, opt.cap_relax * of.t_opt, weights=wts)
         if y is None:
             continue
         try:
