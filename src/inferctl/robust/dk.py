@@ -19,6 +19,7 @@ import math
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass, field
+from typing import cast
 
 import control
 import numpy as np
@@ -29,11 +30,13 @@ from inferctl.errors import AssumptionError, ConvergenceError, DataError, ShapeE
 from inferctl.lti import lft as _lft
 from inferctl.lti.frd import FrequencyResponse
 from inferctl.lti.genplant import GeneralizedPlant
+from inferctl.lti.norms import hinf_norm
 from inferctl.lti.ssops import is_stable
 from inferctl.lti.timebase import Discrete
 from inferctl.robust.blocks import BlockStructure
 from inferctl.robust.centers import CentersOptions
-from inferctl.robust.dscale_fit import DScaleFit, fit_dscale
+from inferctl.robust.dscale_fit import DScaleFit
+from inferctl.robust.dstep import DStep, d_step
 from inferctl.robust.mu_upper import mu_upper_bound
 from inferctl.robust.skewed import skew_columns, skewed_mu
 
@@ -66,10 +69,15 @@ class DKOptions:
         Bound on D-K iterations.
     max_order : int
         Largest D-scale fit order.
-    fit_tol_log10 : float
-        D-scale fit tolerance (weighted RMS, decades).
+    fit_loss_tol : float
+        D-step: accept the lowest D-scale order whose fit loss (the grid peak of
+        ``sigma_max(D_fit M U D_fit^{-1})`` over that with the optimal D, minus 1) is below this
+        (:func:`inferctl.robust.dstep.d_step`).
+    peak_power : float
+        D-step: weight ``(mu / mu_peak)^peak_power`` of the least-squares fit of ``log |d|``.
     rel_tol : float
-        Stop when the best peak improved by less than this (relative) in an iteration.
+        Stop ("converged") when the best peak improved by less than this (relative) in an
+        iteration.
     max_stall : int
         Stop after this many iterations without improving the best peak.
     gamma_rel_tol : float
@@ -79,18 +87,27 @@ class DKOptions:
     rs_boost : float
         Skewed synthesis: factor on ``alpha`` (the weight of the uncertainty channels) after an
         iteration whose controller is not robustly stable for the fixed bound.
+    max_probe : int
+        Bound per iteration on the frequencies added where the scaled loop's continuous peak
+        (H-infinity norm) exceeds its grid peak; they stay on the grid for later iterations.
+    kstep_inner : int
+        Skewed synthesis: bound on the H-infinity syntheses of one K-step (the first at the
+        current peak, the others at the level reached, see :func:`_k_step`).
     """
 
     omega_rad_s: tuple[float, ...] | None = None
     n_freq: int = 120
-    max_iter: int = 8
-    max_order: int = 4
-    fit_tol_log10: float = 0.02
-    rel_tol: float = 2e-3
+    max_iter: int = 10
+    max_order: int = 8
+    fit_loss_tol: float = 1e-3
+    peak_power: float = 8.0
+    rel_tol: float = 5e-3
     max_stall: int = 2
     gamma_rel_tol: float = 1e-3
     centers: CentersOptions = field(default_factory=lambda: CentersOptions(rtol=1e-6))
     rs_boost: float = 10.0
+    max_probe: int = 3
+    kstep_inner: int = 3
 
 
 @dataclass(frozen=True, eq=False)
@@ -119,6 +136,18 @@ class DKIteration:
         The upper bound per frequency.
     stable : bool
         Closed loop ``F_l(P, K)`` internally stable.
+    fit_loss : float
+        D-step after this iteration: ``beta / mu_peak(M U) - 1`` with ``beta`` the grid peak of
+        the fitted-D scaled matrix (``nan`` without a D-step): what the fit costs the next K-step.
+    peak_region_errors_log10 : tuple of float
+        Per fitted block: largest ``log10`` error of ``|d|`` where ``mu >= 0.9`` of its peak.
+    time_s : float
+        Wall time of this iteration (K-step, analysis, D-step).
+    probe_omega_rad_s, probe_mu : ndarray
+        Frequencies added to the grid (continuous peaks of the scaled loop between grid
+        points, at DC or Nyquist) and the upper bound there; ``mu_peak`` covers them.
+    n_kstep : int
+        H-infinity syntheses of this iteration's K-step (:func:`_k_step`).
     """
 
     index: int
@@ -131,6 +160,12 @@ class DKIteration:
     fit_errors_log10: tuple[float, ...]
     mu_curve: Array = field(repr=False)
     stable: bool = True
+    fit_loss: float = math.nan
+    peak_region_errors_log10: tuple[float, ...] = ()
+    time_s: float = 0.0
+    probe_omega_rad_s: Array = field(repr=False, default_factory=lambda: np.zeros(0))
+    probe_mu: Array = field(repr=False, default_factory=lambda: np.zeros(0))
+    n_kstep: int = 1
 
 
 @dataclass(frozen=True, eq=False)
@@ -277,17 +312,91 @@ def scaled_plant(P: GeneralizedPlant, structure: BlockStructure,
     return GeneralizedPlant(control.ss(sys), P.n_u, P.n_y)
 
 
-def _fit_scales(omega: Array, ub_val: Array, d_blocks: tuple[CArray, ...], structure: BlockStructure,
-                P: GeneralizedPlant, opt: DKOptions) -> dict[int, DScaleFit]:
-    fits: dict[int, DScaleFit] = {}
-    wt = (ub_val / max(float(np.max(ub_val)), 1e-300)) ** 4 + 1e-3
-    for j in range(structure.n_blocks):
-        d = np.abs(d_blocks[j][:, 0, 0])
-        if np.allclose(d, 1.0, rtol=1e-9):
-            continue  # the normalized block
-        fits[j] = fit_dscale(omega, np.clip(d, 1e-8, 1e8), P.timebase, weight=wt,
-                             max_order=opt.max_order, tol_log10=opt.fit_tol_log10)
-    return fits
+def _d_step(omega: Array, Mu: CArray, ub_val: Array, d_blocks: tuple[CArray, ...],
+            structure: BlockStructure, P: GeneralizedPlant, opt: DKOptions) -> DStep:
+    d_opt = {j: np.abs(d_blocks[j][:, 0, 0]) for j in range(structure.n_blocks)
+             if not np.allclose(np.abs(d_blocks[j][:, 0, 0]), 1.0, rtol=1e-9)}  # not the normalized block
+    return d_step(omega, Mu, ub_val, d_opt, structure, P.timebase, max_order=opt.max_order,
+                  loss_tol=opt.fit_loss_tol, peak_power=opt.peak_power)
+
+
+@dataclass(frozen=True, eq=False)
+class _Analysis:
+    alpha: float
+    curve: Array
+    rs_peak: float
+    peak: float
+    Mu: CArray
+    ub_value: Array
+    d_blocks: tuple[CArray, ...]
+
+
+def _analyse(P: GeneralizedPlant, K: control.StateSpace, structure: BlockStructure,
+             plain: BlockStructure, omega: Array, stable: bool, alpha: float, opt: DKOptions) -> _Analysis:
+    """Analysis of ``F_l(P, K)`` on the grid and the (skewed) matrix of the next D-step."""
+    M = closed_loop_response(P, K, omega)
+    if structure.has_fixed:
+        sk = skewed_mu(M, structure, opt.centers, n_iter=20)
+        curve, rs_peak = sk.upper, float(np.max(sk.rs_upper))
+    else:
+        curve, rs_peak = mu_upper_bound(M, plain, opt.centers).value, math.nan
+    peak = float(np.max(curve)) if stable else math.inf
+    # D-step at the skewing of this controller's peak (eq. (7.6)); while the controller is
+    # not robustly stable for the fixed bound, weight the uncertainty channels up instead
+    if structure.has_fixed and math.isfinite(peak):
+        alpha = peak
+    elif structure.has_fixed:
+        alpha = min(alpha * opt.rs_boost, 1e6)
+    Mu = skew_columns(M, structure, alpha) if structure.has_fixed else M
+    ub = mu_upper_bound(Mu, plain, opt.centers)
+    return _Analysis(alpha, curve, rs_peak, peak, Mu, ub.value, ub.d_blocks)
+
+
+def _k_step(P: GeneralizedPlant, structure: BlockStructure, fits: dict[int, DScaleFit],
+            alpha: float, skewed_inner: bool, opt: DKOptions) -> tuple[_hinf.HinfSynthesisResult, int]:
+    """K-step: H-infinity synthesis on the scaled plant; skewed: also lower the skewing.
+
+    With the D-scales fixed, ``g(a) = min_K ||D F_l(P, K) U_a D^{-1}||_inf`` is nondecreasing in
+    ``a`` (``U_a`` scales the uncertainty inputs by ``a``) and the skewed-mu value of a controller
+    with ``||D F_l(P, K) U_a D^{-1}||_inf <= a`` is at most ``a`` (eq. (7.5), the scaled bound
+    at every frequency).  So the fixed-point steps ``a_{j+1} = g(a_j)``, started at the current
+    peak, decrease ``a`` monotonically towards the skewed optimum for these D-scales (eq. (7.6));
+    at most ``opt.kstep_inner`` steps, stopped when ``a`` decreases by less than ``opt.rel_tol / 4``.
+    """
+    res = _hinf.hinfsyn(scaled_plant(P, structure, fits, alpha), gamma_rel_tol=opt.gamma_rel_tol)
+    n = 1
+    a = alpha
+    while skewed_inner and n < opt.kstep_inner and res.gamma < a * (1 - 0.25 * opt.rel_tol):
+        a = float(res.gamma)
+        try:
+            nxt = _hinf.hinfsyn(scaled_plant(P, structure, fits, a), gamma_rel_tol=opt.gamma_rel_tol)
+        except (ConvergenceError, AssumptionError, DataError, np.linalg.LinAlgError):
+            break
+        n += 1
+        if nxt.gamma > a * (1 + opt.gamma_rel_tol):
+            break  # not better than the level it was asked for (tolerance): keep the last
+        res = nxt
+    return res, n
+
+
+def _continuous_peak(P: GeneralizedPlant, structure: BlockStructure, fits: dict[int, DScaleFit],
+                     alpha: float, K: control.StateSpace) -> tuple[float, float] | None:
+    """H-infinity norm and peak frequency (rad/s) of the scaled loop the next K-step starts from."""
+    try:
+        h = hinf_norm(_lft.lft_lower(scaled_plant(P, structure, fits, alpha), K))
+    except (ConvergenceError, AssumptionError, np.linalg.LinAlgError):
+        return None
+    if not (h.stable and math.isfinite(h.value)):
+        return None
+    return float(h.value), float(h.peak_omega_rad_s)
+
+
+def _inside(w: float, omega: Array) -> float:
+    """Return a probe frequency inside the D-scale fit's range: (0, Nyquist) open, near the grid's ends."""
+    lo, hi = float(omega[0]), float(omega[-1])
+    if not math.isfinite(w) or w <= 0:
+        return 0.5 * lo
+    return float(min(w, hi + 0.99 * (w - hi)) if w > hi else w)
 
 
 def _key(it: DKIteration) -> tuple[float, float]:
@@ -346,9 +455,12 @@ def dk_iteration(P: GeneralizedPlant, structure: BlockStructure,
     best = -1
     reason = f"max_iter = {opt.max_iter} iterations done"
     stall = 0
+    extra = np.zeros(0)
     for k in range(opt.max_iter):
+        t_it = time.perf_counter()
         try:
-            res = _hinf.hinfsyn(scaled_plant(P, structure, fits, alpha), gamma_rel_tol=opt.gamma_rel_tol)
+            res, n_inner = _k_step(P, structure, fits, alpha, skewed and best >= 0
+                                   and math.isfinite(its[best].mu_peak), opt)
         except (ConvergenceError, AssumptionError, DataError, np.linalg.LinAlgError) as exc:
             if best < 0:
                 raise ConvergenceError(f"D-K iteration: the first H-infinity step failed: {exc}") from exc
@@ -356,28 +468,32 @@ def dk_iteration(P: GeneralizedPlant, structure: BlockStructure,
             break
         K = res.controller
         stable = is_stable(_lft.lft_lower(P, K))
-        M = closed_loop_response(P, K, omega)
-        if skewed:
-            sk = skewed_mu(M, structure, opt.centers, n_iter=20)
-            curve, rs_peak = sk.upper, float(np.max(sk.rs_upper))
-        else:
-            curve, rs_peak = mu_upper_bound(M, plain, opt.centers).value, math.nan
-        peak = float(np.max(curve)) if stable else math.inf
-        # D-step at the skewing of this controller's peak (eq. (7.6)); while the controller is
-        # not robustly stable for the fixed bound, weight the uncertainty channels up instead
-        if skewed and math.isfinite(peak):
-            alpha = peak
-        elif skewed:
-            alpha = min(alpha * opt.rs_boost, 1e6)
-        Mu = skew_columns(M, structure, alpha) if skewed else M
-        ub = mu_upper_bound(Mu, plain, opt.centers)
-        try:
-            new_fits = _fit_scales(omega, ub.value, ub.d_blocks, plain, P, opt)
-        except DataError as exc:
-            new_fits, reason = fits, f"D-scale fit failed at iteration {k}: {exc}"
+        alpha_in = alpha
+        for _ in range(opt.max_probe + 1):
+            om_all = np.union1d(omega, extra)
+            on_grid = np.isin(om_all, omega)
+            an = _analyse(P, K, structure, plain, om_all, stable, alpha_in, opt)
+            alpha, curve_all, rs_peak, peak = an.alpha, an.curve, an.rs_peak, an.peak
+            loss, region_err = math.nan, cast("tuple[float, ...]", ())
+            try:
+                ds = _d_step(om_all, an.Mu, an.ub_value, an.d_blocks, plain, P, opt)
+                new_fits, loss, region_err = ds.fits, ds.loss, ds.peak_region_error_log10
+            except DataError as exc:
+                new_fits, reason = fits, f"D-scale fit failed at iteration {k}: {exc}"
+                break
+            # the next K-step sees the scaled loop at every frequency, not only on the grid:
+            # where its continuous peak exceeds the grid's (between lines, at DC or Nyquist),
+            # add that frequency and do the analysis and the D-step again (bounded)
+            probe = _continuous_peak(P, structure, new_fits, alpha, K)
+            if probe is None or probe[0] <= ds.peak_fitted * (1 + opt.fit_loss_tol):
+                break
+            extra = np.union1d(extra, [_inside(probe[1], omega)])
+        curve = curve_all[on_grid]
         it = DKIteration(k, float(res.gamma), peak, rs_peak, alpha, int(K.nstates),
                          tuple(f.order for f in new_fits.values()),
-                         tuple(f.error_log10 for f in new_fits.values()), curve, stable)
+                         tuple(f.error_log10 for f in new_fits.values()), curve, stable,
+                         loss, region_err, time.perf_counter() - t_it,
+                         om_all[~on_grid], curve_all[~on_grid], n_inner)
         its.append(it)
         ctrls.append(K)
         prev_best = _key(its[best])[0] if best >= 0 else math.inf
@@ -387,17 +503,21 @@ def dk_iteration(P: GeneralizedPlant, structure: BlockStructure,
         fits = new_fits
         if reason.startswith("D-scale fit failed"):
             break
-        gain = (prev_best - its[best].mu_peak) / its[best].mu_peak if math.isfinite(prev_best) else 1.0
-        if best != k:
+        if not (math.isfinite(prev_best) and math.isfinite(it.mu_peak)):
+            continue  # not robustly stable yet (or the first finite peak): go on
+        # relative change of this iteration's peak against the best before it
+        gain = (prev_best - it.mu_peak) / prev_best
+        if abs(gain) < opt.rel_tol:
+            reason = (f"converged: the peak changed by {-gain:+.2e} (relative), less than "
+                      f"rel_tol = {opt.rel_tol:g}; best is iteration {best}")
+            break
+        if gain < 0:
             stall += 1
             if stall >= opt.max_stall:
                 reason = f"stalled: no improvement in {stall} iterations; best is iteration {best}"
                 break
         else:
             stall = 0
-            if k > 0 and 0 <= gain < opt.rel_tol:
-                reason = f"converged: peak improved by {gain:.2e} < rel_tol = {opt.rel_tol:g}"
-                break
     info = DKInfo(tuple(its), best, tuple(best_peaks), reason, omega, skewed,
                   time.perf_counter() - t0)
     b = its[best]
