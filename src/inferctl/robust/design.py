@@ -27,6 +27,7 @@ from inferctl.design.weights import Weights
 from inferctl.lti.genplant import GeneralizedPlant
 from inferctl.lti.timebase import Discrete, timebase_of
 from inferctl.robust.blocks import BlockStructure
+from inferctl.robust.certify import WorstCaseInterval
 from inferctl.robust.dk import DKInfo, DKOptions, dk_iteration
 from inferctl.robust.plants import robust_four_block_plant, robust_nine_block_plant
 from inferctl.robust.reduce import ReductionResult, reduce_controller
@@ -34,7 +35,8 @@ from inferctl.robust.worst_case import WorstCase, worst_case_performance
 from inferctl.validate.interconnect import uncertain_plant_weighted
 from inferctl.validate.youla import dual_youla_identified
 
-__all__ = ["TABLE_7_1_ROWS", "RobustDesign", "RobustOptions", "design_robust", "robust_grid_rad_s"]
+__all__ = ["TABLE_7_1_ROWS", "RobustDesign", "RobustOptions", "design_robust", "robust_grid_rad_s",
+           "with_frequency"]
 
 Array = NDArray[np.float64]
 TABLE_7_1_ROWS = ("K_exp", "K4_NP", "K9_NP", "K4_RP", "K9_RP")
@@ -62,7 +64,7 @@ class RobustOptions:
         Issue 9: 2 %.
     """
 
-    dk: DKOptions = field(default_factory=lambda: DKOptions(max_iter=6))
+    dk: DKOptions = field(default_factory=DKOptions)
     freqs_hz: tuple[float, ...] | None = None
     n_freq: int = 150
     dc_tracking: bool = True
@@ -95,6 +97,14 @@ class RobustDesign:
         Analysis grid (rad/s).
     plants : dict of str to GeneralizedPlant
         ``"P4"``, ``"P9"``: the robust generalized plants.
+    J_model_peak_hz : dict
+        ``{name: {"J4": Hz or None, "J9": Hz}}``: where the nominal criterion peaks; the
+        worst-case grid of that controller contains it (the nominal model is in the set, so
+        ``J_WC >= J`` holds on the grid too, issue 18).
+    intervals : dict
+        ``{name: {"P4": WorstCaseInterval or None, "P9": ...}}``: ``J_WC`` certified over all
+        frequencies, ``[lower, upper]`` (:func:`inferctl.robust.certify.certify_worst_case`);
+        filled by :func:`inferctl.robust.refine.refine_worst_case`.
     """
 
     controllers: dict[str, control.StateSpace]
@@ -107,6 +117,8 @@ class RobustDesign:
     reductions: dict[str, ReductionResult]
     omega_rad_s: Array = field(repr=False)
     plants: dict[str, GeneralizedPlant] = field(repr=False, default_factory=dict)
+    J_model_peak_hz: dict[str, dict[str, float | None]] = field(default_factory=dict)
+    intervals: dict[str, dict[str, WorstCaseInterval | None]] = field(default_factory=dict)
 
     def table_7_1(self) -> list[tuple[str, float | None, float | None, float | None, float | None]]:
         """Rows ``(name, J(P4_CR), J(P9_CR), J_WC(P4), J_WC(P9))`` in the order of Table 7.1.
@@ -143,6 +155,27 @@ def robust_grid_rad_s(model: control.StateSpace, n_freq: int) -> Array:
 
 def _wc(P: GeneralizedPlant, st: BlockStructure, Ks: control.StateSpace, om: Array) -> WorstCase:
     return worst_case_performance(P, Ks, st, om)
+
+
+def with_frequency(om: Array, peak_hz: float | None) -> Array:
+    """Return the grid with a nominal criterion's peak frequency added (DC: just below the grid).
+
+    Parameters
+    ----------
+    om : ndarray
+        Grid (rad/s), increasing.
+    peak_hz : float or None
+        Peak frequency (Hz); ``None`` or NaN leaves the grid alone.
+
+    Returns
+    -------
+    ndarray
+    """
+    if peak_hz is None or not math.isfinite(peak_hz):
+        return om
+    w = 2 * np.pi * float(peak_hz)
+    w = w if w > 0 else 0.5 * float(om[0])  # DC: the closed loop is evaluated just above it
+    return np.union1d(om, [min(w, float(om[-1]) + 0.999 * max(w - float(om[-1]), 0.0))])
 
 
 def design_robust(
@@ -215,15 +248,19 @@ def design_robust(
     J_model: dict[str, dict[str, float | None]] = {}
     J_wc: dict[str, dict[str, float | None]] = {}
     wcs: dict[str, dict[str, WorstCase | None]] = {}
+    peaks: dict[str, dict[str, float | None]] = {}
     for name, Ks in shaped.items():
         siso = Ks.ninputs == 1
-        w4 = _wc(P4, st4, Ks, om) if siso else None
-        w9 = _wc(P9, st9, as_controller_12(Ks, Ks.dt), om)
+        c4 = J4(model, None, weights, K_s=Ks) if siso else None
+        c9 = J9(model, None, weights, K_s=Ks)
+        peaks[name] = {"J4": None if c4 is None else c4.peak_hz, "J9": c9.peak_hz}
+        # the nominal model is in the set: its criterion's peak frequency is on the grid
+        w4 = _wc(P4, st4, Ks, with_frequency(om, peaks[name]["J4"])) if siso else None
+        w9 = _wc(P9, st9, as_controller_12(Ks, Ks.dt), with_frequency(om, c9.peak_hz))
         wcs[name] = {"P4": w4, "P9": w9}
         J_wc[name] = {"P4": None if w4 is None else w4.value, "P9": w9.value}
-        J_model[name] = {"J4": J4(model, None, weights, K_s=Ks).value if siso else None,
-                         "J9": J9(model, None, weights, K_s=Ks).value}
+        J_model[name] = {"J4": None if c4 is None else c4.value, "J9": c9.value}
     finals = {n: final_controller(k, weights, tb) for n, k in shaped.items()
               if n.startswith(("K4_RP", "K9_RP"))}
     return RobustDesign(finals, shaped, dk4, dk9, J_model, J_wc, wcs, reductions, om,
-                        {"P4": P4, "P9": P9})
+                        {"P4": P4, "P9": P9}, peaks)

@@ -313,11 +313,12 @@ def scaled_plant(P: GeneralizedPlant, structure: BlockStructure,
 
 
 def _d_step(omega: Array, Mu: CArray, ub_val: Array, d_blocks: tuple[CArray, ...],
-            structure: BlockStructure, P: GeneralizedPlant, opt: DKOptions) -> DStep:
+            structure: BlockStructure, P: GeneralizedPlant, opt: DKOptions,
+            warm: dict[int, DScaleFit] | None = None) -> DStep:
     d_opt = {j: np.abs(d_blocks[j][:, 0, 0]) for j in range(structure.n_blocks)
              if not np.allclose(np.abs(d_blocks[j][:, 0, 0]), 1.0, rtol=1e-9)}  # not the normalized block
     return d_step(omega, Mu, ub_val, d_opt, structure, P.timebase, max_order=opt.max_order,
-                  loss_tol=opt.fit_loss_tol, peak_power=opt.peak_power)
+                  loss_tol=opt.fit_loss_tol, peak_power=opt.peak_power, warm=warm)
 
 
 @dataclass(frozen=True, eq=False)
@@ -469,6 +470,7 @@ def dk_iteration(P: GeneralizedPlant, structure: BlockStructure,
         K = res.controller
         stable = is_stable(_lft.lft_lower(P, K))
         alpha_in = alpha
+        warm = fits or None
         for _ in range(opt.max_probe + 1):
             om_all = np.union1d(omega, extra)
             on_grid = np.isin(om_all, omega)
@@ -476,7 +478,8 @@ def dk_iteration(P: GeneralizedPlant, structure: BlockStructure,
             alpha, curve_all, rs_peak, peak = an.alpha, an.curve, an.rs_peak, an.peak
             loss, region_err = math.nan, cast("tuple[float, ...]", ())
             try:
-                ds = _d_step(om_all, an.Mu, an.ub_value, an.d_blocks, plain, P, opt)
+                ds = _d_step(om_all, an.Mu, an.ub_value, an.d_blocks, plain, P, opt,
+                             warm=warm)
                 new_fits, loss, region_err = ds.fits, ds.loss, ds.peak_region_error_log10
             except DataError as exc:
                 new_fits, reason = fits, f"D-scale fit failed at iteration {k}: {exc}"
@@ -488,6 +491,7 @@ def dk_iteration(P: GeneralizedPlant, structure: BlockStructure,
             if probe is None or probe[0] <= ds.peak_fitted * (1 + opt.fit_loss_tol):
                 break
             extra = np.union1d(extra, [_inside(probe[1], omega)])
+            warm = new_fits
         curve = curve_all[on_grid]
         it = DKIteration(k, float(res.gamma), peak, rs_peak, alpha, int(K.nstates),
                          tuple(f.order for f in new_fits.values()),

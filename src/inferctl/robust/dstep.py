@@ -123,6 +123,7 @@ def d_step(
     peak_power: float = 8.0,
     polish_nfev: int = 200,
     polish_from: int = 2,
+    warm: dict[int, DScaleFit] | None = None,
 ) -> DStep:
     """Fit the D-scales where ``mu`` peaks, with the order the peak needs (eq. (7.4)).
 
@@ -151,6 +152,9 @@ def d_step(
         peak of the fitted-D matrix, run when the log fit of an order misses ``loss_tol``).
     polish_from : int
         Lowest order that is polished.
+    warm : dict of int to DScaleFit, optional
+        Fits of the previous D-step (same blocks): polished first, and kept if they reach
+        ``loss_tol`` (warm start; the order search runs only if they do not).
 
     Returns
     -------
@@ -164,6 +168,14 @@ def d_step(
                                     max_order=max_order) for j, d in d_opt.items()}
     tried: list[tuple[int, float]] = []
     best: tuple[float, int, dict[int, DScaleFit], Array] | None = None
+    if warm and set(warm) == set(d_opt) and len({f.order for f in warm.values()}) == 1:
+        n_w = next(iter(warm.values())).order
+        pf = _polish(om, M, structure, timebase, warm, d_opt, wt, peak, loss_tol, polish_nfev)
+        pc = scaled_sigma(M, structure, {j: dscale_magnitude(f, om, timebase) for j, f in pf.items()})
+        pl = float(np.max(pc)) / peak - 1.0 if peak > 0 else 0.0
+        tried.append((-n_w - 1, pl))
+        if pl <= loss_tol:
+            return _result(pf, n_w, peak, pc, d_opt, om, timebase, region, tried)
     for n in range(max_order + 1):
         fits = {j: next(g) for j, g in gens.items()}
         mags = {j: dscale_magnitude(f, om, timebase) for j, f in fits.items()}
@@ -184,11 +196,17 @@ def d_step(
         if loss <= loss_tol:
             break
     assert best is not None
-    loss, n, fits, curve = best
+    _, n, fits, curve = best
+    return _result(fits, n, peak, curve, d_opt, om, timebase, region, tried)
+
+
+def _result(fits: dict[int, DScaleFit], n: int, peak: float, curve: Array, d_opt: dict[int, Array],
+            om: Array, timebase: TimeBase, region: NDArray[np.bool_], tried: list[tuple[int, float]]
+            ) -> DStep:
     errs = tuple(float(np.max(np.abs(np.log10(dscale_magnitude(f, om, timebase))
                                      - np.log10(np.clip(d_opt[j], 1e-8, 1e8)))[region]))
                  for j, f in fits.items())
-    return DStep(fits, n, peak, peak * (1 + loss), errs, tuple(tried), curve)
+    return DStep(fits, n, peak, float(np.max(curve)), errs, tuple(tried), curve)
 
 
 def _polish(om: Array, M: CArray, structure: BlockStructure, timebase: TimeBase,

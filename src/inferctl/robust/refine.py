@@ -21,7 +21,8 @@ from inferctl.design.problems import as_controller_12, shaped_controller
 from inferctl.design.weights import Weights
 from inferctl.lti.genplant import GeneralizedPlant
 from inferctl.robust.blocks import BlockStructure
-from inferctl.robust.design import RobustDesign
+from inferctl.robust.certify import WorstCaseInterval, certify_worst_case
+from inferctl.robust.design import RobustDesign, with_frequency
 from inferctl.robust.plants import robust_four_block_plant, robust_nine_block_plant
 from inferctl.robust.worst_case import worst_case_performance
 from inferctl.validate.interconnect import uncertain_plant_weighted
@@ -74,13 +75,17 @@ def _peak_grid(upper: np.ndarray, omega_rad_s: np.ndarray, n_peaks: int, n_fine:
 
 
 def refine_worst_case(rd: RobustDesign, plants: dict[str, SetPlant], *, n_peaks: int = 3,
-                      n_fine: int = 16) -> RobustDesign:
-    """Refine every finite ``J_WC`` near the peaks of its skewed-mu curve.
+                      n_fine: int = 16, certify: tuple[str, ...] | None = None) -> RobustDesign:
+    """Refine every finite ``J_WC`` near its peaks and certify it over all frequencies.
 
     Around the ``n_peaks`` largest local maxima of the upper bound (and its maximum) the bound
     is evaluated again on ``n_fine`` log-spaced points between the neighbouring grid
     frequencies; the value never decreases (on the default grid ``J_WC(P9, K9_NP)`` moved from
-    7.1 to 8.8 between 120 and 150 points before this refinement).
+    7.1 to 8.8 between 120 and 150 points before this refinement).  On that grid with the
+    nominal criterion's peak frequency, :func:`~inferctl.robust.certify.certify_worst_case`
+    brackets ``J_WC`` over *every* frequency, ``[lower, upper]``; the reported ``J_WC`` is the
+    certified ``upper`` (never below the true peak of the set between grid points), or the
+    refined grid value where no level could be certified.
 
     Parameters
     ----------
@@ -90,20 +95,47 @@ def refine_worst_case(rd: RobustDesign, plants: dict[str, SetPlant], *, n_peaks:
         ``{"P4": (P4, structure), "P9": (P9, structure)}`` of :func:`robust_set_plants`.
     n_peaks, n_fine : int
         Local maxima refined, points per refined interval.
+    certify : tuple of str, optional
+        Controllers to certify (default: all).
 
     Returns
     -------
     RobustDesign
-        ``rd`` with the refined ``J_wc`` (the curves in ``worst_case`` stay on the grid).
+        ``rd`` with the refined or certified ``J_wc`` and ``intervals`` (the curves in
+        ``worst_case`` stay on the grid).
     """
     J_wc = {n: dict(v) for n, v in rd.J_wc.items()}
+    intervals: dict[str, dict[str, WorstCaseInterval | None]] = {}
     for name, sets in rd.worst_case.items():
+        intervals[name] = {}
         for pset, w in sets.items():
-            if w is None or not math.isfinite(w.value):
+            if w is None:
+                intervals[name][pset] = None
+                continue
+            if not math.isfinite(w.value):
+                # not robustly stable: a lower bound of mu_s is infinite where a model of the
+                # set destabilizes (certified), else the interval is [lower, inf)
+                intervals[name][pset] = WorstCaseInterval(w.lower, math.inf, w.value,
+                                                          w.peak_freq_hz, 0, 0, w.reason)
                 continue
             P, st = plants[pset]
             Ks = rd.shaped[name]
             K = as_controller_12(Ks, Ks.dt) if pset == "P9" else Ks
             fine = _peak_grid(w.upper_curve, w.omega_rad_s, n_peaks, n_fine)
-            J_wc[name][pset] = max(w.value, worst_case_performance(P, K, st, fine).value)
-    return dataclasses.replace(rd, J_wc=J_wc)
+            refined = max(w.value, worst_case_performance(P, K, st, fine).value)
+            J_wc[name][pset] = refined
+            if certify is not None and name not in certify:
+                continue
+            crit = "J9" if pset == "P9" else "J4"
+            grid = with_frequency(np.union1d(w.omega_rad_s, fine),
+                                  rd.J_model_peak_hz.get(name, {}).get(crit))
+            iv = certify_worst_case(P, K, st, grid)
+            j_nom = rd.J_model.get(name, {}).get(crit)
+            if j_nom is not None and math.isfinite(j_nom) and j_nom > iv.lower:
+                # the nominal model is in the set: its criterion is a lower bound too
+                iv = dataclasses.replace(iv, lower=float(j_nom),
+                                         lower_freq_hz=float(rd.J_model_peak_hz[name][crit] or 0.0))
+            intervals[name][pset] = iv
+            if math.isfinite(iv.upper):
+                J_wc[name][pset] = max(iv.upper, refined)
+    return dataclasses.replace(rd, J_wc=J_wc, intervals=intervals)
