@@ -165,6 +165,10 @@ KEYS: dict[str, Key] = {
                                lo=1, hi=30),
     "robust.kstep_gamma_rel_tol": Key("float", "-", "gamma bisection tolerance of each K-step",
                                       lo=0.0, lo_open=True, hi=0.1),
+    "robust.dscale_fit_loss_tol": Key("float", "-", "D-step: lowest D-scale order whose fitted-D "
+                                      "peak is within this of the optimal D's", lo=0.0,
+                                      lo_open=True, hi=0.1),
+    "robust.certify": Key("bool", "-", "certify J_WC over all frequencies ([lower, upper])"),
     "robust.n_freq": Key("int", "-", "analysis grid (0.1 Hz to Nyquist, log-spaced)", lo=20, hi=2000),
     "robust.dc_tracking": Key("bool", "-", "also grade K9_RP_dc = [c K1, K2]"),
     "robust.reduce": Key("bool", "-", "reduce K4_RP, K9_RP (coprime balanced truncation)"),

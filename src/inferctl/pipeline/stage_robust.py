@@ -118,6 +118,7 @@ def robust_options(cfg: RunConfig) -> RobustOptions:
     """
     r = cfg.section("robust")
     dk = DKOptions(max_iter=int(r["dk_max_iter"]), max_order=int(r["dscale_max_order"]),
+                   fit_loss_tol=float(r["dscale_fit_loss_tol"]),
                    rel_tol=float(r["dk_rel_tol"]), max_stall=int(r["dk_max_stall"]),
                    gamma_rel_tol=float(r["kstep_gamma_rel_tol"]))
     return RobustOptions(dk=dk, n_freq=int(r["n_freq"]), dc_tracking=bool(r["dc_tracking"]),
@@ -152,7 +153,8 @@ def synthesize_robust(inp: StageInputs) -> RobustSynthesis:
     J_wc_grid = {n: dict(v) for n, v in rd.J_wc.items()}
     plants = robust_set_plants(G, kx.K_discrete, w, val.overbound_u.weight,
                                val.overbound_z.weight)
-    rd = refine_worst_case(rd, plants)
+    # J_WC refined at the peaks; certified over all frequencies, [lower, upper] (issue 16)
+    rd = refine_worst_case(rd, plants, certify=None if inp.cfg.section("robust")["certify"] else ())
     design_s = time.perf_counter() - t0
     inp.progress(0.8, 1.0)
     robust_model = dict(rd.controllers)
@@ -198,7 +200,7 @@ def _export_robust(st: RobustStage) -> dict[str, control.StateSpace]:
 
 
 ROBUST = Stage(
-    name="robust", version="2", label="K4_RP, K9_RP by skewed-mu D-K", thesis="Ch. 7, Table 7.1",
+    name="robust", version="3", label="K4_RP, K9_RP by skewed-mu D-K", thesis="Ch. 7, Table 7.1",
     what="K4_RP, K9_RP (and K9_RP_dc, reduced ones) by skewed-mu D-K iteration (eq. 7.6) on the "
          "validated model set, Table 7.1 (J on the model, J_WC on the sets); on the twin also graded "
          "on its exact FRF and runs (Fig. 7.3, 7.4), the guarantee J(truth) <= J_WC checked",

@@ -43,7 +43,42 @@ def _dk_json(d: DKInfo) -> dict[str, Any]:
             "dscale_orders": [list(it.d_orders) for it in d.iterations],
             "dscale_fit_errors_log10": [list(it.fit_errors_log10) for it in d.iterations],
             "stop_reason": d.stop_reason, "skewed": d.skewed, "time_s": d.time_s,
-            "n_freq": int(d.omega_rad_s.size)}
+            "n_freq": int(d.omega_rad_s.size),
+            # issue 16: the D-step's fit loss (what the fit costs the next K-step) against the
+            # improvement it bought, the probes added at continuous peaks, per iteration
+            "fit_loss_per_iteration": [it.fit_loss for it in d.iterations],
+            "dscale_peak_region_errors_log10": [list(it.peak_region_errors_log10)
+                                                for it in d.iterations],
+            "improvement_per_iteration": _improvements(d),
+            "kstep_syntheses_per_iteration": [it.n_kstep for it in d.iterations],
+            "probe_freqs_hz_per_iteration": [list(it.probe_omega_rad_s / (2 * np.pi))
+                                             for it in d.iterations],
+            "time_s_per_iteration": [it.time_s for it in d.iterations],
+            "converged": d.stop_reason.startswith("converged")}
+
+
+def _improvements(d: DKInfo) -> list[float | None]:
+    """Relative decrease of the peak against the previous iteration's (``None``: not finite)."""
+    out: list[float | None] = [None]
+    for a, b in zip(d.iterations, d.iterations[1:], strict=False):
+        ok = math.isfinite(a.mu_peak) and math.isfinite(b.mu_peak) and a.mu_peak > 0
+        out.append((a.mu_peak - b.mu_peak) / a.mu_peak if ok else None)
+    return out
+
+
+def _intervals(rd: Any) -> dict[str, Any]:
+    """``J_WC`` certified over all frequencies: ``[lower, upper]`` and the gap (issue 16)."""
+    out: dict[str, Any] = {}
+    for name, sets in getattr(rd, "intervals", {}).items():
+        out[name] = {p: None if iv is None else
+                     {"lower": iv.lower, "upper": iv.upper, "gap_rel": iv.gap,
+                      "grid_upper": iv.grid_upper, "lower_freq_hz": iv.lower_freq_hz,
+                      "n_probes": iv.n_probes, "n_norms": iv.n_norms, "reason": iv.reason,
+                      "J_model": rd.J_model.get(name, {}).get("J9" if p == "P9" else "J4"),
+                      "J_model_peak_hz": rd.J_model_peak_hz.get(name, {}).get(
+                          "J9" if p == "P9" else "J4")}
+                     for p, iv in sets.items()}
+    return out
 
 
 def _metrics(m: StepMetrics | None) -> dict[str, float] | None:
@@ -189,6 +224,7 @@ def robust_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
         "steps_model": {k: {"z": _metrics(s.metrics_z), "y": _metrics(s.metrics_y)}
                         for k, s in syn.steps_model.items()},
         "analysis_n_freq": int(rd.omega_rad_s.size),
+        "J_wc_interval": _intervals(rd),
         **truth,
         "stage_timings_s": {"design": syn.design_s,
                             **({} if tr is None else {"grading": tr.grading_s})},

@@ -217,6 +217,51 @@ def _dk_table(rb: Mapping[str, Any]) -> Table:
                       "frequencies; the kept controller has the lowest peak.")
 
 
+def _dk_convergence_table(rb: Mapping[str, Any]) -> Table:
+    """D-K per iteration: peak, fit loss of the D-step against the improvement it bought."""
+    rows = []
+    for key, d in rb["dk"].items():
+        if "fit_loss_per_iteration" not in d:
+            continue
+        imp = d["improvement_per_iteration"]
+        for i, peak in enumerate(d["mu_peak_per_iteration"]):
+            rows.append((key, i, fmt(peak, "{:.5g}"), fmt(imp[i], "{:+.2%}"),
+                         fmt(d["fit_loss_per_iteration"][i], "{:.2e}"),
+                         ",".join(str(o) for o in d["dscale_orders"][i]) or "-",
+                         ", ".join(fmt(e, "{:.3f}") for e in d["dscale_peak_region_errors_log10"][i])
+                         or "-", d["kstep_syntheses_per_iteration"][i],
+                         len(d["probe_freqs_hz_per_iteration"][i]),
+                         fmt(d["time_s_per_iteration"][i], "{:.1f}")))
+    return Table("D-K convergence: peak per iteration, the D-step's fit loss and the improvement",
+                 ("design", "iteration", "peak mu_s", "improvement", "fit loss", "D orders",
+                  "peak-region |d| error [dec]", "K-step syntheses", "probes", "time [s]"),
+                 tuple(rows),
+                 note="fit loss: grid peak of sigma_max(D_fit M U D_fit^-1) over that with the "
+                      "optimal D, minus 1 (what the fitted D-scales cost the next K-step); "
+                      "improvement: decrease of the peak against the previous iteration; "
+                      "probes: frequencies added where the scaled loop's continuous peak "
+                      "(H-infinity norm) exceeded the grid's.")
+
+
+def _interval_table(rb: Mapping[str, Any]) -> Table:
+    """``J_WC`` in ``[lower, upper]`` over all frequencies, with the gap."""
+    rows = []
+    for name in ROBUST_NAMES:
+        for pset, iv in (rb.get("J_wc_interval", {}).get(name) or {}).items():
+            if iv is None:
+                continue
+            rows.append((name, pset, fmt(iv["J_model"], "{:.5g}"), fmt(iv["lower"], "{:.5g}"),
+                         fmt(iv["upper"], "{:.5g}"), fmt(iv["gap_rel"], "{:.2%}"),
+                         fmt(iv["grid_upper"], "{:.5g}"), iv["n_probes"], iv["reason"] or "-"))
+    return Table("Certified worst case: J_WC in [lower, upper] over all frequencies",
+                 ("controller", "set", "J nominal", "lower", "upper", "gap", "grid peak",
+                  "probes", "note"), tuple(rows),
+                 note="lower: the largest skewed-mu lower bound (a model of the set attains it) "
+                      "or the nominal criterion (the nominal model is in the set); upper: a level "
+                      "a with ||D F_l(P, K) U_a D^-1||_inf <= a for fitted D-scales, a bound at "
+                      "every frequency (docs/robust.md). J_WC in Table 7.1 is the upper value.")
+
+
 def _red_table(rb: Mapping[str, Any]) -> Table:
     rows = [(name, r["full_order"], r["order"], fmt(r["J_wc_full"], "{:.4g}"),
              fmt(r["J_wc_reduced"], "{:.4g}"), fmt(r["error_bound"], "{:.3g}"),
@@ -291,6 +336,10 @@ def robust_section(r: Mapping[str, Any]) -> Section:
     s.figure("Fig. 7.6 (worst case)", "Skewed mu on the nine-block set P9 per frequency: its "
              "peak is J_WC(P9, K).", _wc_fig(figs["fig7_wc"]))
     s.table(_dk_table(rb))
+    if any("fit_loss_per_iteration" in d for d in rb["dk"].values()):
+        s.table(_dk_convergence_table(rb))
+    if rb.get("J_wc_interval"):
+        s.table(_interval_table(rb))
     if figs.get("fig7_hsv"):
         s.figure("Fig. 7.7 (reduction)", "Hankel singular values of the normalized coprime "
                  "factors [N~ M~] of the robust controllers (from a balanced realization); "

@@ -34,11 +34,12 @@ from numpy.typing import NDArray
 
 from inferctl.errors import AssumptionError, ConvergenceError, DataError
 from inferctl.lti import lft as _lft
+from inferctl.lti.frd import FrequencyResponse
 from inferctl.lti.genplant import GeneralizedPlant
 from inferctl.lti.norms import hinf_norm
 from inferctl.lti.ssops import is_stable
 from inferctl.robust.blocks import BlockStructure
-from inferctl.robust.dk import closed_loop_response, scaled_plant
+from inferctl.robust.dk import scaled_plant
 from inferctl.robust.dstep import d_step
 from inferctl.robust.mu_upper import mu_upper_bound
 from inferctl.robust.skewed import skew_columns, skewed_mu
@@ -137,7 +138,8 @@ def certify_worst_case(
     WorstCaseInterval
     """
     om = np.unique(np.asarray(omega_rad_s, dtype=float))
-    if not is_stable(_lft.lft_lower(P, K)):
+    cl = _lft.lft_lower(P, K)
+    if not is_stable(cl):
         return WorstCaseInterval(math.inf, math.inf, math.inf, math.nan, 0, 0,
                                  "the controller does not stabilize the nominal model", om)
     plain = structure.sub(range(structure.n_blocks), unfix=True)
@@ -145,7 +147,7 @@ def certify_worst_case(
     upper, reason = math.inf, "no level certified by the fitted D-scales"
     fits: dict | None = None  # warm start of every D-step from the last
     for _ in range(max_probe + 1):
-        M = closed_loop_response(P, K, om)
+        M = np.asarray(FrequencyResponse.from_system(cl, om).data)  # DC too (closed loop)
         sk = skewed_mu(M, structure)
         k_lo = int(np.argmax(sk.lower))
         lower = float(sk.lower[k_lo])
@@ -158,7 +160,8 @@ def certify_worst_case(
         for j in range(max_raise):
             a = grid_upper * (1 + rel_tol * 2.0**j)
             try:
-                fits = _fit_at(om, M, structure, plain, P, a, rel_tol, max_order, fits)
+                pos = om > 0  # D-scales are fitted at positive frequencies
+                fits = _fit_at(om[pos], M[pos], structure, plain, P, a, rel_tol, max_order, fits)
             except DataError as exc:
                 return WorstCaseInterval(lower, math.inf, grid_upper, om[k_lo] / (2 * np.pi),
                                          n_probes, n_norms, f"D-scale fit failed: {exc}", om)
@@ -172,7 +175,7 @@ def certify_worst_case(
         if upper <= grid_upper * (1 + rel_tol) or not math.isfinite(w_pk) or n_probes >= max_probe:
             break
         # the continuous peak lies off the grid: add it (inside the fit's range) and start again
-        w_new = min(max(w_pk, 0.5 * om[0]), om[-1] + 0.999 * max(w_pk - om[-1], 0.0))
+        w_new = min(max(w_pk, 0.0), om[-1] + 0.999 * max(w_pk - om[-1], 0.0))
         if np.any(np.isclose(om, w_new, rtol=1e-9)):
             break
         om = np.union1d(om, [w_new])

@@ -158,7 +158,7 @@ def _wc(P: GeneralizedPlant, st: BlockStructure, Ks: control.StateSpace, om: Arr
 
 
 def with_frequency(om: Array, peak_hz: float | None) -> Array:
-    """Return the grid with a nominal criterion's peak frequency added (DC: just below the grid).
+    """Return the grid with a nominal criterion's peak frequency added (DC included as 0 rad/s).
 
     Parameters
     ----------
@@ -174,7 +174,7 @@ def with_frequency(om: Array, peak_hz: float | None) -> Array:
     if peak_hz is None or not math.isfinite(peak_hz):
         return om
     w = 2 * np.pi * float(peak_hz)
-    w = w if w > 0 else 0.5 * float(om[0])  # DC: the closed loop is evaluated just above it
+    w = max(w, 0.0)  # DC itself: the closed loop's state space is evaluated there
     return np.union1d(om, [min(w, float(om[-1]) + 0.999 * max(w - float(om[-1]), 0.0))])
 
 

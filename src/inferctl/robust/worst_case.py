@@ -21,11 +21,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from inferctl.lti import lft as _lft
+from inferctl.lti.frd import FrequencyResponse
 from inferctl.lti.genplant import GeneralizedPlant
 from inferctl.lti.ssops import is_stable
 from inferctl.robust.blocks import BlockStructure, as_matrix_stack
 from inferctl.robust.centers import CentersOptions
-from inferctl.robust.dk import closed_loop_response
 from inferctl.robust.skewed import skewed_mu
 
 __all__ = ["WorstCase", "worst_case_of_response", "worst_case_performance"]
@@ -127,9 +127,12 @@ def worst_case_performance(P: GeneralizedPlant, K: control.StateSpace, structure
         whole set.
     """
     om = np.asarray(omega_rad_s, dtype=float)
-    if not is_stable(_lft.lft_lower(P, K)):
+    cl = _lft.lft_lower(P, K)
+    if not is_stable(cl):
         nan = np.full(om.size, np.inf)
         return WorstCase(math.inf, math.inf, False,
                          "the controller does not stabilize the nominal model (F_l(P, K) unstable)",
                          math.nan, math.inf, om, nan, nan)
-    return worst_case_of_response(closed_loop_response(P, K, om), structure, om, options)
+    # from the closed loop's state space: well defined at DC even when K has an integrator
+    M = np.asarray(FrequencyResponse.from_system(cl, om).data)
+    return worst_case_of_response(M, structure, om, options)
