@@ -146,13 +146,14 @@ def certify_worst_case(
     n_norms = n_probes = 0
     upper, reason = math.inf, "no level certified by the fitted D-scales"
     fits: dict | None = None  # warm start of every D-step from the last
+    M = np.asarray(FrequencyResponse.from_system(cl, om).data)  # DC too (closed loop)
+    sk = skewed_mu(M, structure)
+    up, lo, rs = sk.upper, sk.lower, sk.rs_upper
     for _ in range(max_probe + 1):
-        M = np.asarray(FrequencyResponse.from_system(cl, om).data)  # DC too (closed loop)
-        sk = skewed_mu(M, structure)
-        k_lo = int(np.argmax(sk.lower))
-        lower = float(sk.lower[k_lo])
-        grid_upper = float(np.max(sk.upper))
-        if not (sk.robustly_stable and math.isfinite(grid_upper)):
+        k_lo = int(np.argmax(lo))
+        lower = float(lo[k_lo])
+        grid_upper = float(np.max(up))
+        if not (np.all(rs < 1.0) and math.isfinite(grid_upper)):
             return WorstCaseInterval(lower, math.inf, grid_upper, om[k_lo] / (2 * np.pi), n_probes,
                                      n_norms, "not robustly stable on the grid", om)
         w_pk = math.nan
@@ -178,7 +179,14 @@ def certify_worst_case(
         w_new = min(max(w_pk, 0.0), om[-1] + 0.999 * max(w_pk - om[-1], 0.0))
         if np.any(np.isclose(om, w_new, rtol=1e-9)):
             break
-        om = np.union1d(om, [w_new])
+        # the bounds are per frequency: evaluate the new line alone and insert it
+        Mn = np.asarray(FrequencyResponse.from_system(cl, np.array([w_new])).data)
+        skn = skewed_mu(Mn, structure)
+        i = int(np.searchsorted(om, w_new))
+        om = np.insert(om, i, w_new)
+        M = np.insert(M, i, Mn[0], axis=0)
+        up, lo, rs = (np.insert(up, i, skn.upper[0]), np.insert(lo, i, skn.lower[0]),
+                      np.insert(rs, i, skn.rs_upper[0]))
         upper = math.inf
         n_probes += 1
     return WorstCaseInterval(lower, upper, grid_upper, om[k_lo] / (2 * np.pi), n_probes, n_norms,

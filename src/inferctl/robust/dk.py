@@ -4,10 +4,15 @@ Each iteration (a) K-step: H-infinity synthesis (:func:`inferctl.design.hinfsyn.
 scaled plant ``diag(D_L, I) P diag(D_R^{-1} U, I)``; (b) analysis: the closed loop
 ``M = F_l(P, K)`` on a frequency grid, its ``mu`` upper bound (or skewed ``mu`` when the structure
 has fixed blocks, Def. 7.1); (c) D-step: the optimal scalings of ``M U`` per frequency
-(:mod:`inferctl.robust.mu_upper`) fitted by stable minimum-phase rational functions of
-automatically chosen order (:mod:`inferctl.robust.dscale_fit`).  For skewed ``mu`` the skewing
-``U = diag(I_P, alpha I_Delta)`` takes ``alpha`` = the current skewed-``mu`` peak, updated every
-iteration (eq. (7.6); see :mod:`inferctl.robust.skewed` for why ``alpha`` and not ``1/alpha``).
+(:mod:`inferctl.robust.mu_upper`) fitted by stable minimum-phase rational functions where
+``mu`` peaks, of the order the peak needs (:mod:`inferctl.robust.dstep`: the fit loss
+``beta / mu_peak - 1`` of the fitted-D peak against the optimal one decides); (d) probes: where
+the scaled loop's H-infinity norm (all frequencies) exceeds its grid peak, that frequency is
+added to the grid and (b)-(c) are redone (bounded).  The skewed K-step lowers the skewing by
+fixed-point steps ``a <- min_K ||D F_l(P, K) U_a D^{-1}||_inf`` (:func:`_k_step`).  For
+skewed ``mu`` the skewing ``U = diag(I_P, alpha I_Delta)`` takes ``alpha`` = the current
+skewed-``mu`` peak, updated every iteration (eq. (7.6); see :mod:`inferctl.robust.skewed` for
+why ``alpha`` and not ``1/alpha``).
 The best controller seen is kept and returned (lowest peak; among controllers that are not
 robustly stable, the best robust-stability margin), so the returned peak never increases with
 the iteration count.  Every loop is bounded and the stop reason is reported.

@@ -69,8 +69,10 @@ def _peak_grid(upper: np.ndarray, omega_rad_s: np.ndarray, n_peaks: int, n_fine:
     inner = np.flatnonzero((sig[1:-1] >= sig[:-2]) & (sig[1:-1] >= sig[2:])) + 1
     top = np.argsort(np.where(np.isfinite(sig), sig, -np.inf))[::-1][:1]
     peaks = np.unique(np.concatenate([inner[np.argsort(sig[inner])[::-1][:n_peaks]], top]))
-    fine = np.concatenate([np.geomspace(om[max(k - 1, 0)], om[min(k + 1, om.size - 1)], n_fine)
-                           for k in peaks])
+    def seg(a: float, b: float) -> np.ndarray:  # log-spaced, linear from DC
+        return np.geomspace(a, b, n_fine) if a > 0 else np.linspace(a, b, n_fine)
+
+    fine = np.concatenate([seg(om[max(k - 1, 0)], om[min(k + 1, om.size - 1)]) for k in peaks])
     return np.unique(fine)
 
 
