@@ -154,7 +154,10 @@ def synthesize_robust(inp: StageInputs) -> RobustSynthesis:
     plants = robust_set_plants(G, kx.K_discrete, w, val.overbound_u.weight,
                                val.overbound_z.weight)
     # J_WC refined at the peaks; certified over all frequencies, [lower, upper] (issue 16)
-    rd = refine_worst_case(rd, plants, certify=None if inp.cfg.section("robust")["certify"] else ())
+    if inp.cfg.section("robust")["certify"]:
+        rd = refine_worst_case(rd, plants)
+    else:
+        rd = refine_worst_case(rd, plants, certify=())
     design_s = time.perf_counter() - t0
     inp.progress(0.8, 1.0)
     robust_model = dict(rd.controllers)

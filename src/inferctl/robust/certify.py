@@ -105,10 +105,11 @@ def certify_worst_case(
     structure: BlockStructure,
     omega_rad_s: Array,
     *,
-    max_probe: int = 4,
-    max_raise: int = 6,
+    max_probe: int = 3,
+    max_raise: int = 4,
     rel_tol: float = 1e-3,
-    max_order: int = 8,
+    max_order: int = 4,
+    warm: dict | None = None,
 ) -> WorstCaseInterval:
     """Bracket ``J_WC(P, K)`` over every frequency (see the module docstring for the argument).
 
@@ -132,6 +133,8 @@ def certify_worst_case(
         First margin over the grid peak; a certified level within it ends the probing.
     max_order : int
         Bound on the D-scale order.
+    warm : dict of int to DScaleFit, optional
+        D-scales to start from (for a D-K controller: those of its last D-step).
 
     Returns
     -------
@@ -145,7 +148,7 @@ def certify_worst_case(
     plain = structure.sub(range(structure.n_blocks), unfix=True)
     n_norms = n_probes = 0
     upper, reason = math.inf, "no level certified by the fitted D-scales"
-    fits: dict | None = None  # warm start of every D-step from the last
+    fits: dict | None = warm  # warm start of every D-step from the last
     M = np.asarray(FrequencyResponse.from_system(cl, om).data)  # DC too (closed loop)
     sk = skewed_mu(M, structure)
     up, lo, rs = sk.upper, sk.lower, sk.rs_upper
@@ -200,4 +203,4 @@ def _fit_at(om: Array, M: NDArray[np.complex128], structure: BlockStructure, pla
     d_opt = {j: np.abs(ub.d_blocks[j][:, 0, 0]) for j in range(plain.n_blocks)
              if not np.allclose(np.abs(ub.d_blocks[j][:, 0, 0]), 1.0, rtol=1e-9)}
     return d_step(om, Mu, ub.value, d_opt, plain, P.timebase, max_order=max_order,
-                  loss_tol=0.25 * rel_tol, warm=warm).fits
+                  loss_tol=0.25 * rel_tol, warm=warm, polish_nfev=80).fits

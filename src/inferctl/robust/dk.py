@@ -193,6 +193,11 @@ class DKInfo:
         Skewed-mu synthesis (structure with fixed blocks).
     time_s : float
         Wall time.
+    best_fits : dict of int to DScaleFit
+        The D-scales of the D-step after the kept iteration (fitted at its peak): a warm start
+        for the certificate of its worst case (:mod:`inferctl.robust.certify`).
+    probe_omega_rad_s : ndarray
+        All frequencies added by the probes.
     """
 
     iterations: tuple[DKIteration, ...]
@@ -202,6 +207,8 @@ class DKInfo:
     omega_rad_s: Array = field(repr=False)
     skewed: bool = False
     time_s: float = 0.0
+    best_fits: dict[int, DScaleFit] = field(repr=False, default_factory=dict)
+    probe_omega_rad_s: Array = field(repr=False, default_factory=lambda: np.zeros(0))
 
 
 @dataclass(frozen=True, eq=False)
@@ -462,6 +469,7 @@ def dk_iteration(P: GeneralizedPlant, structure: BlockStructure,
     reason = f"max_iter = {opt.max_iter} iterations done"
     stall = 0
     extra = np.zeros(0)
+    best_fits: dict[int, DScaleFit] = {}
     for k in range(opt.max_iter):
         t_it = time.perf_counter()
         try:
@@ -508,6 +516,7 @@ def dk_iteration(P: GeneralizedPlant, structure: BlockStructure,
         prev_best = _key(its[best])[0] if best >= 0 else math.inf
         if best < 0 or _key(it) < _key(its[best]):
             best = k
+            best_fits = new_fits
         best_peaks.append(its[best].mu_peak)
         fits = new_fits
         if reason.startswith("D-scale fit failed"):
@@ -528,7 +537,7 @@ def dk_iteration(P: GeneralizedPlant, structure: BlockStructure,
         else:
             stall = 0
     info = DKInfo(tuple(its), best, tuple(best_peaks), reason, omega, skewed,
-                  time.perf_counter() - t0)
+                  time.perf_counter() - t0, best_fits, extra)
     b = its[best]
     if skewed and not math.isfinite(b.mu_peak):
         margins = [1.0 / i.rs_peak for i in its if i.stable and i.rs_peak > 0]

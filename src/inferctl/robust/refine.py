@@ -22,7 +22,7 @@ from inferctl.design.weights import Weights
 from inferctl.lti.genplant import GeneralizedPlant
 from inferctl.robust.blocks import BlockStructure
 from inferctl.robust.certify import WorstCaseInterval, certify_worst_case
-from inferctl.robust.design import RobustDesign, with_frequency
+from inferctl.robust.design import TABLE_7_1_ROWS, RobustDesign, with_frequency
 from inferctl.robust.plants import robust_four_block_plant, robust_nine_block_plant
 from inferctl.robust.worst_case import worst_case_performance
 from inferctl.validate.interconnect import uncertain_plant_weighted
@@ -77,7 +77,8 @@ def _peak_grid(upper: np.ndarray, omega_rad_s: np.ndarray, n_peaks: int, n_fine:
 
 
 def refine_worst_case(rd: RobustDesign, plants: dict[str, SetPlant], *, n_peaks: int = 3,
-                      n_fine: int = 16, certify: tuple[str, ...] | None = None) -> RobustDesign:
+                      n_fine: int = 16, certify: tuple[str, ...] | None = TABLE_7_1_ROWS
+                      ) -> RobustDesign:
     """Refine every finite ``J_WC`` near its peaks and certify it over all frequencies.
 
     Around the ``n_peaks`` largest local maxima of the upper bound (and its maximum) the bound
@@ -98,7 +99,7 @@ def refine_worst_case(rd: RobustDesign, plants: dict[str, SetPlant], *, n_peaks:
     n_peaks, n_fine : int
         Local maxima refined, points per refined interval.
     certify : tuple of str, optional
-        Controllers to certify (default: all).
+        Controllers to certify (default: the rows of Table 7.1; ``None``: all).
 
     Returns
     -------
@@ -131,7 +132,11 @@ def refine_worst_case(rd: RobustDesign, plants: dict[str, SetPlant], *, n_peaks:
             crit = "J9" if pset == "P9" else "J4"
             grid = with_frequency(np.union1d(w.omega_rad_s, fine),
                                   rd.J_model_peak_hz.get(name, {}).get(crit))
-            iv = certify_worst_case(P, K, st, grid)
+            dk = {"K4_RP": rd.dk4, "K9_RP": rd.dk9}.get(name) if pset == ("P4" if name == "K4_RP"
+                                                                              else "P9") else None
+            if dk is not None:  # its D-K probes and D-scales: where its peaks are, warm start
+                grid = np.union1d(grid, dk.probe_omega_rad_s)
+            iv = certify_worst_case(P, K, st, grid, warm=None if dk is None else dk.best_fits or None)
             j_nom = rd.J_model.get(name, {}).get(crit)
             if j_nom is not None and math.isfinite(j_nom) and j_nom > iv.lower:
                 # the nominal model is in the set: its criterion is a lower bound too
