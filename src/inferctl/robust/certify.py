@@ -190,7 +190,7 @@ def certify_worst_case(
         M = np.insert(M, i, Mn[0], axis=0)
         up, lo, rs = (np.insert(up, i, skn.upper[0]), np.insert(lo, i, skn.lower[0]),
                       np.insert(rs, i, skn.rs_upper[0]))
-        upper = math.inf
+        upper, reason = math.inf, "no level certified by the fitted D-scales"
         n_probes += 1
     return WorstCaseInterval(lower, upper, grid_upper, om[k_lo] / (2 * np.pi), n_probes, n_norms,
                              reason, om)

@@ -153,6 +153,10 @@ class DKIteration:
         points, at DC or Nyquist) and the upper bound there; ``mu_peak`` covers them.
     n_kstep : int
         H-infinity syntheses of this iteration's K-step (:func:`_k_step`).
+    kstep_level, kstep_norm : float
+        Skewing ``a`` of the scaled plant of the returned synthesis and the re-checked norm
+        ``||D F_l(P, K) U_a D^{-1}||_inf`` (all frequencies): ``kstep_norm <= kstep_level``
+        certifies ``mu_s <= kstep_level`` at every frequency (:mod:`inferctl.robust.certify`).
     """
 
     index: int
@@ -171,6 +175,8 @@ class DKIteration:
     probe_omega_rad_s: Array = field(repr=False, default_factory=lambda: np.zeros(0))
     probe_mu: Array = field(repr=False, default_factory=lambda: np.zeros(0))
     n_kstep: int = 1
+    kstep_level: float = math.nan
+    kstep_norm: float = math.nan
 
 
 @dataclass(frozen=True, eq=False)
@@ -366,7 +372,8 @@ def _analyse(P: GeneralizedPlant, K: control.StateSpace, structure: BlockStructu
 
 
 def _k_step(P: GeneralizedPlant, structure: BlockStructure, fits: dict[int, DScaleFit],
-            alpha: float, skewed_inner: bool, opt: DKOptions) -> tuple[_hinf.HinfSynthesisResult, int]:
+            alpha: float, skewed_inner: bool, opt: DKOptions
+            ) -> tuple[_hinf.HinfSynthesisResult, int, float]:
     """K-step: H-infinity synthesis on the scaled plant; skewed: also lower the skewing.
 
     With the D-scales fixed, ``g(a) = min_K ||D F_l(P, K) U_a D^{-1}||_inf`` is nondecreasing in
@@ -378,7 +385,7 @@ def _k_step(P: GeneralizedPlant, structure: BlockStructure, fits: dict[int, DSca
     """
     res = _hinf.hinfsyn(scaled_plant(P, structure, fits, alpha), gamma_rel_tol=opt.gamma_rel_tol)
     n = 1
-    a = alpha
+    a = level = alpha
     while skewed_inner and n < opt.kstep_inner and res.gamma < a * (1 - 0.25 * opt.rel_tol):
         a = float(res.gamma)
         try:
@@ -388,8 +395,8 @@ def _k_step(P: GeneralizedPlant, structure: BlockStructure, fits: dict[int, DSca
         n += 1
         if nxt.gamma > a * (1 + opt.gamma_rel_tol):
             break  # not better than the level it was asked for (tolerance): keep the last
-        res = nxt
-    return res, n
+        res, level = nxt, a
+    return res, n, level
 
 
 def _continuous_peak(P: GeneralizedPlant, structure: BlockStructure, fits: dict[int, DScaleFit],
@@ -473,7 +480,7 @@ def dk_iteration(P: GeneralizedPlant, structure: BlockStructure,
     for k in range(opt.max_iter):
         t_it = time.perf_counter()
         try:
-            res, n_inner = _k_step(P, structure, fits, alpha, skewed and best >= 0
+            res, n_inner, k_level = _k_step(P, structure, fits, alpha, skewed and best >= 0
                                    and math.isfinite(its[best].mu_peak), opt)
         except (ConvergenceError, AssumptionError, DataError, np.linalg.LinAlgError) as exc:
             if best < 0:
@@ -510,7 +517,8 @@ def dk_iteration(P: GeneralizedPlant, structure: BlockStructure,
                          tuple(f.order for f in new_fits.values()),
                          tuple(f.error_log10 for f in new_fits.values()), curve, stable,
                          loss, region_err, time.perf_counter() - t_it,
-                         om_all[~on_grid], curve_all[~on_grid], n_inner)
+                         om_all[~on_grid], curve_all[~on_grid], n_inner, k_level,
+                         float(res.closed_loop_norm))
         its.append(it)
         ctrls.append(K)
         prev_best = _key(its[best])[0] if best >= 0 else math.inf

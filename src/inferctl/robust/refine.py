@@ -23,6 +23,7 @@ from inferctl.lti.genplant import GeneralizedPlant
 from inferctl.robust.blocks import BlockStructure
 from inferctl.robust.certify import WorstCaseInterval, certify_worst_case
 from inferctl.robust.design import TABLE_7_1_ROWS, RobustDesign, with_frequency
+from inferctl.robust.dk import DKInfo
 from inferctl.robust.plants import robust_four_block_plant, robust_nine_block_plant
 from inferctl.robust.worst_case import worst_case_performance
 from inferctl.validate.interconnect import uncertain_plant_weighted
@@ -74,6 +75,20 @@ def _peak_grid(upper: np.ndarray, omega_rad_s: np.ndarray, n_peaks: int, n_fine:
 
     fine = np.concatenate([seg(om[max(k - 1, 0)], om[min(k + 1, om.size - 1)]) for k in peaks])
     return np.unique(fine)
+
+
+def _kstep_certificate(iv: WorstCaseInterval, dk: DKInfo) -> WorstCaseInterval:
+    """Return the interval with the kept K-step's certificate (``J_WC <= a`` if its norm is).
+
+    The synthesis re-checks the norm of the scaled closed loop at every frequency
+    (:func:`inferctl.design.hinfsyn.hinfsyn`), so when it is at most the skewing ``a`` of its
+    scaled plant, ``a`` is an upper bound by the argument of :mod:`inferctl.robust.certify`.
+    """
+    it = dk.iterations[dk.best_iteration]
+    a, h = it.kstep_level, it.kstep_norm
+    if not (math.isfinite(a) and math.isfinite(h) and h <= a and a < iv.upper):
+        return iv
+    return dataclasses.replace(iv, upper=float(max(a, iv.lower)), reason="")
 
 
 def refine_worst_case(rd: RobustDesign, plants: dict[str, SetPlant], *, n_peaks: int = 3,
@@ -137,6 +152,8 @@ def refine_worst_case(rd: RobustDesign, plants: dict[str, SetPlant], *, n_peaks:
             if dk is not None:  # its D-K probes and D-scales: where its peaks are, warm start
                 grid = np.union1d(grid, dk.probe_omega_rad_s)
             iv = certify_worst_case(P, K, st, grid, warm=None if dk is None else dk.best_fits or None)
+            if dk is not None:
+                iv = _kstep_certificate(iv, dk)
             j_nom = rd.J_model.get(name, {}).get(crit)
             if j_nom is not None and math.isfinite(j_nom) and j_nom > iv.lower:
                 # the nominal model is in the set: its criterion is a lower bound too
