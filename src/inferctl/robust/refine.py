@@ -92,8 +92,8 @@ def _kstep_certificate(iv: WorstCaseInterval, dk: DKInfo) -> WorstCaseInterval:
 
 
 def refine_worst_case(rd: RobustDesign, plants: dict[str, SetPlant], *, n_peaks: int = 3,
-                      n_fine: int = 16, certify: tuple[str, ...] | None = TABLE_7_1_ROWS
-                      ) -> RobustDesign:
+                      n_fine: int = 16, certify: tuple[str, ...] | None = TABLE_7_1_ROWS,
+                      rel_kstep: float = 0.01) -> RobustDesign:
     """Refine every finite ``J_WC`` near its peaks and certify it over all frequencies.
 
     Around the ``n_peaks`` largest local maxima of the upper bound (and its maximum) the bound
@@ -115,6 +115,9 @@ def refine_worst_case(rd: RobustDesign, plants: dict[str, SetPlant], *, n_peaks:
         Local maxima refined, points per refined interval.
     certify : tuple of str, optional
         Controllers to certify (default: the rows of Table 7.1; ``None``: all).
+    rel_kstep : float
+        A D-K controller's K-step certificate (:func:`_kstep_certificate`) is kept without the
+        refitted one when its gap is below this.
 
     Returns
     -------
@@ -140,7 +143,8 @@ def refine_worst_case(rd: RobustDesign, plants: dict[str, SetPlant], *, n_peaks:
             Ks = rd.shaped[name]
             K = as_controller_12(Ks, Ks.dt) if pset == "P9" else Ks
             fine = _peak_grid(w.upper_curve, w.omega_rad_s, n_peaks, n_fine)
-            refined = max(w.value, worst_case_performance(P, K, st, fine).value)
+            wf = worst_case_performance(P, K, st, fine)
+            refined = max(w.value, wf.value)
             J_wc[name][pset] = refined
             if certify is not None and name not in certify:
                 continue
@@ -151,9 +155,21 @@ def refine_worst_case(rd: RobustDesign, plants: dict[str, SetPlant], *, n_peaks:
                                                                               else "P9") else None
             if dk is not None:  # its D-K probes and D-scales: where its peaks are, warm start
                 grid = np.union1d(grid, dk.probe_omega_rad_s)
-            iv = certify_worst_case(P, K, st, grid, warm=None if dk is None else dk.best_fits or None)
+            iv = None
             if dk is not None:
-                iv = _kstep_certificate(iv, dk)
+                # the K-step's own certificate first (no extra cost); the refitted one if it
+                # is missing or leaves a gap above rel_kstep
+                kc = _kstep_certificate(WorstCaseInterval(
+                    max(w.lower, wf.lower), math.inf, refined,
+                    float(wf.peak_freq_hz if wf.lower >= w.lower else w.peak_freq_hz), 0, 0,
+                    "", grid), dk)
+                if math.isfinite(kc.upper) and kc.gap < rel_kstep:
+                    iv = kc
+            if iv is None:
+                iv = certify_worst_case(P, K, st, grid,
+                                        warm=None if dk is None else dk.best_fits or None)
+                if dk is not None:
+                    iv = _kstep_certificate(iv, dk)
             j_nom = rd.J_model.get(name, {}).get(crit)
             if j_nom is not None and math.isfinite(j_nom) and j_nom > iv.lower:
                 # the nominal model is in the set: its criterion is a lower bound too
