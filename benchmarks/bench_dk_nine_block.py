@@ -24,6 +24,7 @@ import time
 import warnings
 from pathlib import Path
 
+import control
 import numpy as np
 
 from inferctl.pipeline.config import load_config
@@ -38,6 +39,15 @@ def _load(out: str, name: str) -> object:
     path = sorted(Path(out, "cache").glob(f"{name}-*.pkl"), key=os.path.getmtime)[-1]
     with path.open("rb") as fh:
         return pickle.load(fh)
+
+
+def _d2c_tustin(sys: control.StateSpace) -> control.StateSpace:
+    """Continuous system whose Tustin map is ``sys`` (inverse of scipy's bilinear, alpha = 1/2)."""
+    A, B, C, D = (np.asarray(x, dtype=float) for x in (sys.A, sys.B, sys.C, sys.D))
+    T = float(sys.dt)
+    Ri = np.linalg.inv(A + np.eye(A.shape[0]))
+    return control.ss((2 / T) * (np.eye(A.shape[0]) - 2 * Ri), 2 * Ri @ B / T, 2 * C @ Ri,
+                      D - C @ Ri @ B)
 
 
 def main() -> None:
@@ -67,10 +77,14 @@ def main() -> None:
                                structured_singular_value=dkpy.SsvLmiBisection(),
                                d_scale_fit=dkpy.DScaleFitSlicot(), n_iterations=n_iter, fit_order=4)
     t0 = time.perf_counter()
+    # dkpy needs continuous time: the plant's exact inverse-Tustin twin on the prewarped grid,
+    # its controller mapped back by Tustin (the same map, so the loops agree on the grid)
+    grid_c = (2 / ts) * np.tan(grid * ts / 2)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        Kd, _, mu_d, _, _ = dk.synthesize(P.sys, P.n_y, P.n_u, grid,
+        Kc, _, mu_d, _, _ = dk.synthesize(_d2c_tustin(P.sys), P.n_y, P.n_u, grid_c,
                                           np.array([[1, 1], [1, 1], [3, 3]]))
+    Kd = control.c2d(Kc, ts, method="tustin")
     rows.append((f"dkpy 0.1.9, {n_iter} iterations, D order 4", time.perf_counter() - t0,
                  float(mu_d), mu_upper_bound(closed_loop_response(P, Kd, fine), plain).peak,
                  int(Kd.nstates), "fixed iterations"))
