@@ -53,7 +53,7 @@ def _dk_json(d: DKInfo) -> dict[str, Any]:
             "kstep_syntheses_per_iteration": [it.n_kstep for it in d.iterations],
             "probe_freqs_hz_per_iteration": [list(it.probe_omega_rad_s / (2 * np.pi))
                                              for it in d.iterations],
-            "time_s_per_iteration": [it.time_s for it in d.iterations],
+            "timings_s": {"per_iteration": [it.time_s for it in d.iterations]},
             "converged": d.stop_reason.startswith("converged")}
 
 

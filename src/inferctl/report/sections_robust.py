@@ -231,7 +231,7 @@ def _dk_convergence_table(rb: Mapping[str, Any]) -> Table:
                          ", ".join(fmt(e, "{:.3f}") for e in d["dscale_peak_region_errors_log10"][i])
                          or "-", d["kstep_syntheses_per_iteration"][i],
                          len(d["probe_freqs_hz_per_iteration"][i]),
-                         fmt(d["time_s_per_iteration"][i], "{:.1f}")))
+                         fmt(d["timings_s"]["per_iteration"][i], "{:.1f}")))
     return Table("D-K convergence: peak per iteration, the D-step's fit loss and the improvement",
                  ("design", "iteration", "peak mu_s", "improvement", "fit loss", "D orders",
                   "peak-region |d| error [dec]", "K-step syntheses", "probes", "time [s]"),
