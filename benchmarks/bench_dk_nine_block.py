@@ -70,6 +70,7 @@ def main() -> None:
     rows.append(("inferctl dk_iteration (standard mu)", time.perf_counter() - t0, mu,
                  mu_upper_bound(closed_loop_response(P, K, fine), plain).peak, int(K.nstates),
                  info.stop_reason))
+    print(f"ours: {rows[0]}", flush=True)  # dkpy (cvxpy LMIs per line) can take > 20 min here
     import dkpy  # noqa: PLC0415 -- optional dependency (dev lock)
 
     logging.disable(logging.WARNING)
