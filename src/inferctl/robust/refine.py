@@ -21,7 +21,9 @@ from inferctl.design.problems import as_controller_12, shaped_controller
 from inferctl.design.weights import Weights
 from inferctl.lti.genplant import GeneralizedPlant
 from inferctl.robust.blocks import BlockStructure
-from inferctl.robust.design import RobustDesign
+from inferctl.robust.certify import WorstCaseInterval, certify_worst_case
+from inferctl.robust.design import TABLE_7_1_ROWS, RobustDesign, with_frequency
+from inferctl.robust.dk import DKInfo
 from inferctl.robust.plants import robust_four_block_plant, robust_nine_block_plant
 from inferctl.robust.worst_case import worst_case_performance
 from inferctl.validate.interconnect import uncertain_plant_weighted
@@ -68,19 +70,40 @@ def _peak_grid(upper: np.ndarray, omega_rad_s: np.ndarray, n_peaks: int, n_fine:
     inner = np.flatnonzero((sig[1:-1] >= sig[:-2]) & (sig[1:-1] >= sig[2:])) + 1
     top = np.argsort(np.where(np.isfinite(sig), sig, -np.inf))[::-1][:1]
     peaks = np.unique(np.concatenate([inner[np.argsort(sig[inner])[::-1][:n_peaks]], top]))
-    fine = np.concatenate([np.geomspace(om[max(k - 1, 0)], om[min(k + 1, om.size - 1)], n_fine)
-                           for k in peaks])
+    def seg(a: float, b: float) -> np.ndarray:  # log-spaced, linear from DC
+        return np.geomspace(a, b, n_fine) if a > 0 else np.linspace(a, b, n_fine)
+
+    fine = np.concatenate([seg(om[max(k - 1, 0)], om[min(k + 1, om.size - 1)]) for k in peaks])
     return np.unique(fine)
 
 
+def _kstep_certificate(iv: WorstCaseInterval, dk: DKInfo) -> WorstCaseInterval:
+    """Return the interval with the kept K-step's certificate (``J_WC <= a`` if its norm is).
+
+    The synthesis re-checks the norm of the scaled closed loop at every frequency
+    (:func:`inferctl.design.hinfsyn.hinfsyn`), so when it is at most the skewing ``a`` of its
+    scaled plant, ``a`` is an upper bound by the argument of :mod:`inferctl.robust.certify`.
+    """
+    it = dk.iterations[dk.best_iteration]
+    a, h = it.kstep_level, it.kstep_norm
+    if not (math.isfinite(a) and math.isfinite(h) and h <= a and a < iv.upper):
+        return iv
+    return dataclasses.replace(iv, upper=float(max(a, iv.lower)), reason="")
+
+
 def refine_worst_case(rd: RobustDesign, plants: dict[str, SetPlant], *, n_peaks: int = 3,
-                      n_fine: int = 16) -> RobustDesign:
-    """Refine every finite ``J_WC`` near the peaks of its skewed-mu curve.
+                      n_fine: int = 16, certify: tuple[str, ...] | None = TABLE_7_1_ROWS,
+                      rel_kstep: float = 0.01) -> RobustDesign:
+    """Refine every finite ``J_WC`` near its peaks and certify it over all frequencies.
 
     Around the ``n_peaks`` largest local maxima of the upper bound (and its maximum) the bound
     is evaluated again on ``n_fine`` log-spaced points between the neighbouring grid
     frequencies; the value never decreases (on the default grid ``J_WC(P9, K9_NP)`` moved from
-    7.1 to 8.8 between 120 and 150 points before this refinement).
+    7.1 to 8.8 between 120 and 150 points before this refinement).  On that grid with the
+    nominal criterion's peak frequency, :func:`~inferctl.robust.certify.certify_worst_case`
+    brackets ``J_WC`` over *every* frequency, ``[lower, upper]``; the reported ``J_WC`` is the
+    certified ``upper`` (never below the true peak of the set between grid points), or the
+    refined grid value where no level could be certified.
 
     Parameters
     ----------
@@ -90,20 +113,69 @@ def refine_worst_case(rd: RobustDesign, plants: dict[str, SetPlant], *, n_peaks:
         ``{"P4": (P4, structure), "P9": (P9, structure)}`` of :func:`robust_set_plants`.
     n_peaks, n_fine : int
         Local maxima refined, points per refined interval.
+    certify : tuple of str, optional
+        Controllers to certify (default: the rows of Table 7.1; ``None``: all).
+    rel_kstep : float
+        A D-K controller's K-step certificate (:func:`_kstep_certificate`) is kept without the
+        refitted one when its gap is below this.
 
     Returns
     -------
     RobustDesign
-        ``rd`` with the refined ``J_wc`` (the curves in ``worst_case`` stay on the grid).
+        ``rd`` with the refined or certified ``J_wc`` and ``intervals`` (the curves in
+        ``worst_case`` stay on the grid).
     """
     J_wc = {n: dict(v) for n, v in rd.J_wc.items()}
+    intervals: dict[str, dict[str, WorstCaseInterval | None]] = {}
     for name, sets in rd.worst_case.items():
+        intervals[name] = {}
         for pset, w in sets.items():
-            if w is None or not math.isfinite(w.value):
+            if w is None:
+                intervals[name][pset] = None
+                continue
+            if not math.isfinite(w.value):
+                # not robustly stable: a lower bound of mu_s is infinite where a model of the
+                # set destabilizes (certified), else the interval is [lower, inf)
+                intervals[name][pset] = WorstCaseInterval(w.lower, math.inf, w.value,
+                                                          w.peak_freq_hz, 0, 0, w.reason)
                 continue
             P, st = plants[pset]
             Ks = rd.shaped[name]
             K = as_controller_12(Ks, Ks.dt) if pset == "P9" else Ks
             fine = _peak_grid(w.upper_curve, w.omega_rad_s, n_peaks, n_fine)
-            J_wc[name][pset] = max(w.value, worst_case_performance(P, K, st, fine).value)
-    return dataclasses.replace(rd, J_wc=J_wc)
+            wf = worst_case_performance(P, K, st, fine)
+            refined = max(w.value, wf.value)
+            J_wc[name][pset] = refined
+            if certify is not None and name not in certify:
+                continue
+            crit = "J9" if pset == "P9" else "J4"
+            grid = with_frequency(np.union1d(w.omega_rad_s, fine),
+                                  rd.J_model_peak_hz.get(name, {}).get(crit))
+            dk = {"K4_RP": rd.dk4, "K9_RP": rd.dk9}.get(name) if pset == ("P4" if name == "K4_RP"
+                                                                              else "P9") else None
+            if dk is not None:  # its D-K probes and D-scales: where its peaks are, warm start
+                grid = np.union1d(grid, dk.probe_omega_rad_s)
+            iv = None
+            if dk is not None:
+                # the K-step's own certificate first (no extra cost); the refitted one if it
+                # is missing or leaves a gap above rel_kstep
+                kc = _kstep_certificate(WorstCaseInterval(
+                    max(w.lower, wf.lower), math.inf, refined,
+                    float(wf.peak_freq_hz if wf.lower >= w.lower else w.peak_freq_hz), 0, 0,
+                    "", grid), dk)
+                if math.isfinite(kc.upper) and kc.gap < rel_kstep:
+                    iv = kc
+            if iv is None:
+                iv = certify_worst_case(P, K, st, grid,
+                                        warm=None if dk is None else dk.best_fits or None)
+                if dk is not None:
+                    iv = _kstep_certificate(iv, dk)
+            j_nom = rd.J_model.get(name, {}).get(crit)
+            if j_nom is not None and math.isfinite(j_nom) and j_nom > iv.lower:
+                # the nominal model is in the set: its criterion is a lower bound too
+                iv = dataclasses.replace(iv, lower=float(j_nom),
+                                         lower_freq_hz=float(rd.J_model_peak_hz[name][crit] or 0.0))
+            intervals[name][pset] = iv
+            if math.isfinite(iv.upper):
+                J_wc[name][pset] = max(iv.upper, refined)
+    return dataclasses.replace(rd, J_wc=J_wc, intervals=intervals)
