@@ -18,7 +18,7 @@ SRC = Path(__file__).resolve().parents[1] / "src"
 PKG = SRC / "inferctl"
 
 LAYERS = {
-    "_io": 0, "_version": 0, "_checks": 0, "_threads": 0, "errors": 0, "config": 0,
+    "_io": 0, "_version": 0, "_checks": 0, "_threads": 0, "_paths": 0, "errors": 0, "config": 0,
     "lti": 1,
     "plant": 2, "experiment": 2,
     "design": 3,

@@ -28,6 +28,7 @@ from dask.distributed import Client, LocalCluster, as_completed
 from distributed.diagnostics.plugin import WorkerPlugin
 
 from inferctl._io import atomic_write_json
+from inferctl._paths import get_path as _get
 from inferctl._threads import ThreadPolicy, apply_thread_policy, resolve_thread_policy
 from inferctl.pipeline.config import load_config
 from inferctl.pipeline.progress import CountProgress
@@ -156,15 +157,6 @@ class SweepResult:
     report_path: Path
     skipped: tuple[str, ...]
     elapsed_s: float
-
-
-def _get(d: Mapping[str, Any], *path: str) -> Any:
-    node: Any = d
-    for p in path:
-        if not isinstance(node, Mapping) or p not in node:
-            return None
-        node = node[p]
-    return node
 
 
 def _num(x: Any) -> float:

@@ -25,6 +25,7 @@ import pyarrow.parquet as pq
 from matplotlib.figure import Figure
 
 from inferctl._io import atomic_write_bytes, atomic_write_text
+from inferctl._paths import get_path as _get
 from inferctl.pipeline.sweep_spec import SweepSpec
 
 __all__ = ["robust_row", "sweep_figure", "table_columns", "write_summary"]
@@ -34,15 +35,6 @@ _ROBUST = ("recommended", "jwc_p9_K9_RP", "ratio_wc", "ratio_wc_np", "guarantee_
 _METRICS = ("ratio_truth", "ratio_model", "j9_over_best", *_ROBUST, "order", "hinf_fit_error",
             "gm_db", "pm_deg", "max_s_db", "kexp_gain_factor", "kexp_corners_adapted",
             "measured_delay_samples", "warnings", "elapsed_s")
-
-
-def _get(d: Mapping[str, Any], *path: str) -> Any:
-    node: Any = d
-    for p in path:
-        if not isinstance(node, Mapping) or p not in node:
-            return None
-        node = node[p]
-    return node
 
 
 def _num(x: Any) -> float:

@@ -12,6 +12,7 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
+from inferctl._paths import get_path as _get
 from inferctl.report.document import Section, Table, build_html
 from inferctl.report.summary import is_recorded, lead_html, summary_section
 
@@ -19,16 +20,6 @@ __all__ = ["build_report", "run_section", "summary_section"]
 
 #: A section renderer: ``render(results) -> Section``.
 SectionRenderer = Callable[[Mapping[str, Any]], Section]
-
-
-def _get(r: Mapping[str, Any], *path: str) -> Any:
-    """``r[path[0]][path[1]]...`` or ``None`` when a stage did not run."""
-    cur: Any = r
-    for p in path:
-        if not isinstance(cur, Mapping) or p not in cur:
-            return None
-        cur = cur[p]
-    return cur
 
 
 def run_section(r: Mapping[str, Any]) -> Section:

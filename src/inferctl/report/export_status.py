@@ -14,16 +14,9 @@ import math
 from collections.abc import Iterable, Mapping
 from typing import Any
 
+from inferctl._paths import get_path as _get
+
 __all__ = ["controller_status", "status_readme"]
-
-
-def _get(r: Mapping[str, Any], *path: str) -> Any:
-    cur: Any = r
-    for p in path:
-        if not isinstance(cur, Mapping) or p not in cur:
-            return None
-        cur = cur[p]
-    return cur
 
 
 def _origin(stem: str) -> tuple[str, str]:

@@ -19,6 +19,8 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
+from inferctl._paths import get_path as _g
+
 __all__ = ["reference_subset", "results_table_markdown", "spread_table_markdown", "update_readme"]
 
 #: Thesis values (Table 5.1, Table 7.1, Sec. 5.1, Sec. 7.3).
@@ -35,15 +37,6 @@ USED = {"config": ("seed",), "twin": ("modes_hz",), "identification": ("order",)
         "robust": ("table_7_1", "ratio_wc", "ratio_wc_np", "guarantee", "guarantee_holds", "dk",
                    "steps_model", "steps_twin", "steps_set", "thesis_criterion"),
         "summary": ("recommended",)}
-
-
-def _g(r: Mapping[str, Any], *path: str) -> Any:
-    x: Any = r
-    for p in path:
-        if not isinstance(x, Mapping) or p not in x:
-            return None
-        x = x[p]
-    return x
 
 
 def _f(x: Any, fmt: str = "{:.3g}") -> str:

@@ -14,6 +14,7 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
+from inferctl._paths import get_path as _get
 from inferctl.report.common import THESIS, fmt
 from inferctl.report.document import Section, Table
 from inferctl.report.invariants import check_invariants
@@ -21,15 +22,6 @@ from inferctl.report.invariants import check_invariants
 __all__ = ["is_recorded", "lead_html", "run_warnings", "summary_section"]
 
 _THESIS_WC = {"ratio_wc": 4.55, "ratio_wc_np": 6.48}
-
-
-def _get(r: Mapping[str, Any], *path: str) -> Any:
-    cur: Any = r
-    for p in path:
-        if not isinstance(cur, Mapping) or p not in cur:
-            return None
-        cur = cur[p]
-    return cur
 
 
 def is_recorded(r: Mapping[str, Any]) -> bool:
