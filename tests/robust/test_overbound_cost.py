@@ -10,18 +10,23 @@ block, so smaller ``gamma`` gives ``ratio >= 1``.  The model set is the closed-f
 
 from __future__ import annotations
 
+import sys
+from pathlib import Path
+
 import control
 import numpy as np
 import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "validate"))
 from _vsetup import controller, plant
 
 from inferctl.design.problems import as_controller_12, shaped_controller
 from inferctl.design.weights import Weights
 from inferctl.errors import DataError
+from inferctl.robust.overbound_cost import overbound_cost
 from inferctl.robust.plants import robust_nine_block_plant
 from inferctl.robust.worst_case import worst_case_performance
 from inferctl.validate.interconnect import uncertain_plant_weighted
-from inferctl.validate.overbound_cost import overbound_cost
 from inferctl.validate.youla import dual_youla_identified
 
 WEIGHTS = Weights(w1=control.tf([1.0], [1.0]), alpha=2.0)
