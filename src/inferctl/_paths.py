@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from typing import Any
 
-__all__ = ["get_path"]
+__all__ = ["as_number", "get_path"]
 
 
 def get_path(d: Mapping[str, Any], *path: str) -> Any:
@@ -34,3 +35,24 @@ def get_path(d: Mapping[str, Any], *path: str) -> Any:
             return None
         node = node[p]
     return node
+
+
+def as_number(x: Any) -> float:
+    """Return ``x`` as a float if it is a real number (not a bool), else NaN.
+
+    Parameters
+    ----------
+    x : Any
+        A value read from a results mapping.
+
+    Returns
+    -------
+    float
+        The number, or ``nan`` (missing, ``None``, a string, a bool).
+
+    Examples
+    --------
+    >>> as_number(2), as_number(None) != as_number(None), as_number(True) != as_number(True)
+    (2.0, True, True)
+    """
+    return float(x) if isinstance(x, (int, float)) and not isinstance(x, bool) else math.nan

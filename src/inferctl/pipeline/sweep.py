@@ -28,6 +28,7 @@ from dask.distributed import Client, LocalCluster, as_completed
 from distributed.diagnostics.plugin import WorkerPlugin
 
 from inferctl._io import atomic_write_json
+from inferctl._paths import as_number as _num
 from inferctl._paths import get_path as _get
 from inferctl._threads import ThreadPolicy, apply_thread_policy, resolve_thread_policy
 from inferctl.pipeline.config import load_config
@@ -158,9 +159,6 @@ class SweepResult:
     skipped: tuple[str, ...]
     elapsed_s: float
 
-
-def _num(x: Any) -> float:
-    return float(x) if isinstance(x, (int, float)) and not isinstance(x, bool) else math.nan
 
 
 def summary_row(results: Mapping[str, Any]) -> dict[str, Any]:

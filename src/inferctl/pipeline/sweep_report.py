@@ -25,6 +25,7 @@ import pyarrow.parquet as pq
 from matplotlib.figure import Figure
 
 from inferctl._io import atomic_write_bytes, atomic_write_text
+from inferctl._paths import as_number as _num
 from inferctl._paths import get_path as _get
 from inferctl.pipeline.sweep_spec import SweepSpec
 
@@ -36,9 +37,6 @@ _METRICS = ("ratio_truth", "ratio_model", "j9_over_best", *_ROBUST, "order", "hi
             "gm_db", "pm_deg", "max_s_db", "kexp_gain_factor", "kexp_corners_adapted",
             "measured_delay_samples", "warnings", "elapsed_s")
 
-
-def _num(x: Any) -> float:
-    return float(x) if isinstance(x, (int, float)) and not isinstance(x, bool) else math.nan
 
 
 def robust_row(results: Mapping[str, Any]) -> dict[str, Any]:
