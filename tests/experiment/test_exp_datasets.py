@@ -105,3 +105,44 @@ def test_run_validation_experiments_on_twin_stand_in_and_recorded_plant(tmp_path
                                         n_periods=8, n_transient=2)
     for k in DATASET_NAMES:
         np.testing.assert_array_equal(replay[k].frf.plant.data, res[k].frf.plant.data)
+
+
+def test_dense_fifth_data_set_lines_and_seeds():
+    """Issue 16 item 4: the dense set's lines, and the four thesis sets' seeds unchanged."""
+    from inferctl.experiment import DENSE_NAME, DenseGrid
+
+    four = validation_experiments(MultisineSpec(), seed=11)
+    five = validation_experiments(MultisineSpec(), seed=11, dense=DenseGrid(20.0, 30.0))
+    assert tuple(five) == (*DATASET_NAMES, DENSE_NAME)
+    for k in DATASET_NAMES:  # spawn keys do not depend on the count of children
+        np.testing.assert_array_equal(five[k].phases, four[k].phases)
+    d = five[DENSE_NAME]
+    assert d.period_s == pytest.approx(20.0)
+    # every harmonic of 1/20 Hz from the lowest identification line (1 Hz) to 30 Hz
+    np.testing.assert_allclose(d.freqs_hz, np.arange(20, 601) / 20.0, rtol=0, atol=1e-12)
+    assert d.rms == pytest.approx(four["identification"].rms, rel=1e-12)
+    seeds = experiment_seeds(11)
+    assert seeds[f"{DENSE_NAME}.noise"] not in {seeds[f"{k}.noise"] for k in DATASET_NAMES}
+
+
+@pytest.mark.parametrize("zeta", [0.002, 0.008, 0.03])
+@pytest.mark.parametrize("f0", [4.37, 9.93, 21.1])
+def test_dense_spacing_bounds_a_resonance_peak(f0, zeta):
+    """The docstring's between-line bound for one resonance (closed form of a second-order system).
+
+    |H|max / max over lines <= sqrt(1 + (1 / (2 T zeta f0))^2) from the Lorentzian shape near the
+    peak; the exact second-order response deviates from it by a relative O(d / f0) with
+    d <= 1 / (2 T), the tolerance used here (first-order term of the expansion, times 2).
+    """
+    period = 20.0
+    lines = np.arange(20, 601) / period
+    w0 = 2 * np.pi * f0
+
+    def mag(f):
+        w = 2 * np.pi * np.asarray(f)
+        return 1.0 / np.abs(w0**2 - w**2 + 2j * zeta * w0 * w)
+
+    fine = np.linspace(f0 - 0.5, f0 + 0.5, 200001)
+    peak = mag(fine).max()
+    bound = np.sqrt(1 + (1 / (2 * period * zeta * f0)) ** 2)
+    assert peak / mag(lines).max() <= bound * (1 + 2 * (1 / (2 * period)) / f0)

@@ -9,6 +9,8 @@ from inferctl.experiment.bla import (
 )
 from inferctl.experiment.datasets import (
     DATASET_NAMES,
+    DENSE_NAME,
+    DenseGrid,
     ExperimentResult,
     MultisineSpec,
     experiment_seeds,
@@ -41,8 +43,10 @@ from inferctl.experiment.records_check import RecordTolerance, check_record
 
 __all__ = [
     "DATASET_NAMES",
+    "DENSE_NAME",
     "BestLinearApproximation",
     "ClosedLoopFRF",
+    "DenseGrid",
     "ExperimentResult",
     "Multisine",
     "MultisineSpec",

@@ -14,6 +14,19 @@ Sec. 6.2.2 validates the model against four periodic closed-loop experiments:
 
 The last two are unrelated to the identification input, so they show whether the
 identified model depends on the input signal.
+
+Beyond the thesis, an optional fifth data set (issue 16, item 4):
+
+``"dense_low"``
+    lines every ``1/T_d`` Hz (default ``T_d = 20 s``: 0.05 Hz) from the identification's lowest
+    line up to ``f_max_hz`` (default 30 Hz), with random phases (:class:`DenseGrid`).  A mode
+    of damping ``zeta`` at ``f0`` has the half-power bandwidth ``2 zeta f0`` (0.16 Hz for the
+    twin's 10 Hz rotational mode), narrower than the 0.5 Hz spacing of the four sets
+    together: its peak can fall between two lines, where no data constrain the model set.
+    For one resonance, ``|H|`` at a distance ``d`` from the peak is
+    ``|H|_max / sqrt(1 + (d / (zeta f0))^2)``, so lines ``1/T_d`` apart bound the peak within
+    ``sqrt(1 + (1 / (2 T_d zeta f0))^2)`` of the nearest line (1.10 at 10 Hz, ``zeta = 0.008``).
+    docs/validation.md states the argument.
 """
 
 from __future__ import annotations
@@ -32,6 +45,8 @@ from inferctl.experiment.protocol import Plant, Record, check_ts
 
 __all__ = [
     "DATASET_NAMES",
+    "DENSE_NAME",
+    "DenseGrid",
     "ExperimentResult",
     "MultisineSpec",
     "experiment_seeds",
@@ -41,6 +56,36 @@ __all__ = [
 ]
 
 DATASET_NAMES: tuple[str, ...] = ("identification", "new_noise", "new_phases", "offset_grid")
+"""The four data sets of Sec. 6.2.2, in order."""
+
+DENSE_NAME = "dense_low"
+"""Name of the optional fifth data set: dense lines at low frequency (:class:`DenseGrid`)."""
+
+_SEED_NAMES: tuple[str, ...] = (*DATASET_NAMES, DENSE_NAME)
+
+
+@dataclass(frozen=True)
+class DenseGrid:
+    """The fifth validation data set: every harmonic of ``1/period_s`` up to ``f_max_hz``.
+
+    Attributes
+    ----------
+    period_s : float
+        Period ``T_d`` in s; the line spacing is ``1/T_d`` Hz (default 20 s: 0.05 Hz).  A
+        resonance of damping ``zeta`` at ``f0`` Hz peaks at most
+        ``sqrt(1 + (1 / (2 T_d zeta f0))^2)`` above the nearest line (module docstring).
+    f_max_hz : float
+        Highest line in Hz (default 30 Hz: below it the 0.5 Hz grid of the four thesis sets is
+        coarser than the half-power bandwidth ``2 zeta f0`` of a mode with ``zeta = 0.008``).
+    """
+
+    period_s: float = 20.0
+    f_max_hz: float = 30.0
+
+    def __post_init__(self) -> None:
+        """Check that the period and the band are positive."""
+        as_positive_float(self.period_s, "period_s")
+        as_positive_float(self.f_max_hz, "f_max_hz")
 
 Progress = Callable[[str, float], None]
 """Progress callback ``progress(message, fraction_done)`` with ``0 <= fraction_done <= 1``."""
@@ -105,7 +150,8 @@ def _spec_of(base: MultisineSpec | Mapping[str, Any]) -> MultisineSpec:
 def experiment_seeds(seed: int) -> dict[str, int]:
     """Independent seeds per data set: ``{name: {"phase": ..., "noise": ...}}`` flattened.
 
-    Returns keys ``"<name>.phase"`` and ``"<name>.noise"`` for each of :data:`DATASET_NAMES`,
+    Returns keys ``"<name>.phase"`` and ``"<name>.noise"`` for each of :data:`DATASET_NAMES`
+    and :data:`DENSE_NAME`,
     derived with ``numpy.random.SeedSequence(seed).spawn`` (reproducible, independent).
 
     Parameters
@@ -118,9 +164,10 @@ def experiment_seeds(seed: int) -> dict[str, int]:
     dict
         ``{"<name>.phase": int, "<name>.noise": int}``.
     """
-    children = np.random.SeedSequence(int(seed)).spawn(2 * len(DATASET_NAMES))
+    # spawn keys (i,) do not depend on the count: the four thesis sets keep their seeds
+    children = np.random.SeedSequence(int(seed)).spawn(2 * len(_SEED_NAMES))
     out: dict[str, int] = {}
-    for i, name in enumerate(DATASET_NAMES):
+    for i, name in enumerate(_SEED_NAMES):
         out[f"{name}.phase"] = int(children[2 * i].generate_state(1)[0])
         out[f"{name}.noise"] = int(children[2 * i + 1].generate_state(1)[0])
     # same input signal for the repeated measurement (Sec. 6.2.2)
@@ -130,7 +177,7 @@ def experiment_seeds(seed: int) -> dict[str, int]:
 
 def validation_experiments(
     base: MultisineSpec | Mapping[str, Any] | Any = None, seed: int = 0, *,
-    identification: Multisine | None = None,
+    identification: Multisine | None = None, dense: DenseGrid | None = None,
 ) -> dict[str, Multisine]:
     """Return the four excitation signals of Sec. 6.2.2, keyed by :data:`DATASET_NAMES`.
 
@@ -150,11 +197,14 @@ def validation_experiments(
     identification : Multisine, optional
         The identification input actually used (e.g. that of an experiment already run); it
         is then also the ``"new_noise"`` input.  Default: designed from ``base`` and ``seed``.
+    dense : DenseGrid, optional
+        Also the fifth data set :data:`DENSE_NAME`: lines every ``1/dense.period_s`` Hz from
+        the identification's lowest line to ``dense.f_max_hz``, random phases, the same rms.
 
     Returns
     -------
     dict of Multisine
-        One excitation per name of :data:`DATASET_NAMES`.
+        One excitation per name of :data:`DATASET_NAMES` (and :data:`DENSE_NAME`).
     """
     spec = _spec_of(MultisineSpec() if base is None else base)
     seeds = experiment_seeds(seed)
@@ -165,8 +215,13 @@ def validation_experiments(
         seeds["offset_grid.phase"], period_s=2 * spec.period_s, harmonic_step=2 * spec.harmonic_step,
         grid_offset_hz=line_hz / 2, phases="random",
     )
-    return {"identification": ident, "new_noise": ident, "new_phases": new_phases,
-            "offset_grid": offset}
+    out = {"identification": ident, "new_noise": ident, "new_phases": new_phases,
+           "offset_grid": offset}
+    if dense is not None:
+        out[DENSE_NAME] = spec.design(
+            seeds[f"{DENSE_NAME}.phase"], period_s=dense.period_s, harmonic_step=1,
+            f_min_hz=float(ident.freqs_hz[0]), f_max_hz=dense.f_max_hz, phases="random")
+    return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -279,6 +334,7 @@ def run_validation_experiments(
     progress: Progress | None = None,
     names: Sequence[str] | None = None,
     identification: Multisine | None = None,
+    dense: DenseGrid | None = None,
 ) -> dict[str, ExperimentResult]:
     """Run the four experiments of Sec. 6.2.2 (keys :data:`DATASET_NAMES`), or some of them.
 
@@ -309,6 +365,8 @@ def run_validation_experiments(
         ``"identification"`` when the identification experiment has already been run.
     identification : Multisine, optional
         The identification input actually used (see :func:`validation_experiments`).
+    dense : DenseGrid, optional
+        Also the fifth data set :data:`DENSE_NAME` (see :func:`validation_experiments`).
 
     Returns
     -------
@@ -318,16 +376,17 @@ def run_validation_experiments(
     Raises
     ------
     DataError
-        For a name not in :data:`DATASET_NAMES`.
+        For a name not in :data:`DATASET_NAMES` (or :data:`DENSE_NAME` with ``dense``).
     """
-    wanted = DATASET_NAMES if names is None else tuple(names)
-    unknown = [n for n in wanted if n not in DATASET_NAMES]
+    known = (*DATASET_NAMES, DENSE_NAME) if dense is not None else DATASET_NAMES
+    wanted = known if names is None else tuple(names)
+    unknown = [n for n in wanted if n not in known]
     if unknown or not wanted:
-        raise DataError(f"names must be a non-empty subset of {list(DATASET_NAMES)}, got {list(wanted)}")
-    signals = validation_experiments(base, seed, identification=identification)
+        raise DataError(f"names must be a non-empty subset of {list(known)}, got {list(wanted)}")
+    signals = validation_experiments(base, seed, identification=identification, dense=dense)
     seeds = experiment_seeds(seed)
     out: dict[str, ExperimentResult] = {}
-    todo = [n for n in DATASET_NAMES if n in wanted]
+    todo = [n for n in known if n in wanted]
     for i, name in enumerate(todo):
         ms = signals[name]
         ratio = max(1, round(ms.period_samples / signals["identification"].period_samples))

@@ -162,6 +162,11 @@ KEYS: dict[str, Key] = {
                                   lo=1, hi=40),
     "validation.max_order_z": Key("int", "-", "highest order of the overbound W_z (thesis: 15)",
                                   lo=1, hi=40),
+    "validation.dense_period_s": Key("float", "s", "period of the fifth data set, dense lines every "
+                                     "1/T Hz at low frequency (0: no fifth set; issue 16)", lo=0.0,
+                                     hi=1000.0),
+    "validation.dense_f_max_hz": Key("float", "Hz", "highest line of the dense fifth data set",
+                                     lo=0.0, lo_open=True, hi=1e5),
     "validation.tightness_target": Key("float", "-", "median |W|/gamma reported as met "
                                        "(met_target)", lo=1.0, lo_open=True, hi=100.0),
     # [robust] (thesis Ch. 7; stage robust)
@@ -498,6 +503,11 @@ def _cross_validation(cfg: dict[str, Any], errors: list[str]) -> None:
         errors.append(f"validation.n_periods = {v['n_periods']!r}: must be at least experiment."
                       f"n_transient_periods + 2 = {n_tr + 2} (two periods for a covariance, eq. 6.30); "
                       f"fix: validation.n_periods = {max(n_tr + 2, 120)}")
+    t_d, t_1 = float(v["dense_period_s"]), float(cfg["experiment"]["period_s"])
+    if t_d > 0 and abs(t_d / t_1 - round(t_d / t_1)) > 1e-9 * (t_d / t_1):
+        errors.append(f"validation.dense_period_s = {t_d!r}: must be a whole multiple of experiment."
+                      f"period_s = {t_1!r} (or 0: no dense data set); fix: validation.dense_period_s"
+                      f" = {max(1, round(t_d / t_1)) * t_1!r}")
 
 
 def _cross_step(cfg: dict[str, Any], errors: list[str]) -> None:

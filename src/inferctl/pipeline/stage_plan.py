@@ -24,7 +24,7 @@ from inferctl._io import atomic_write_bytes, atomic_write_json, atomic_write_tex
 from inferctl._version import __version__
 from inferctl.design.kexp import ExperimentalController, design_kexp
 from inferctl.errors import DataError
-from inferctl.experiment.datasets import experiment_seeds, validation_experiments
+from inferctl.experiment.datasets import DENSE_NAME, experiment_seeds, validation_experiments
 from inferctl.experiment.multisine import Multisine
 from inferctl.experiment.plan import (
     MANIFEST_FORMAT,
@@ -38,6 +38,7 @@ from inferctl.pipeline.config import RunConfig
 from inferctl.pipeline.kexp_steps import kexp_params, kexp_stage
 from inferctl.pipeline.plan_kexp import kexp_record
 from inferctl.pipeline.stage_bla import detect_and_shape, detection_multisines
+from inferctl.pipeline.stage_validation import dense_grid
 from inferctl.pipeline.stages import (
     engineer_model_stage,
     identification_multisine,
@@ -99,7 +100,8 @@ def _signals(cfg: RunConfig, ts_s: float, shaped: ShapedMultisine | None, *, pil
     n_tr = int(ex["n_transient_periods"])
     n_real, n_det, n_id = realization_periods(cfg)
     n_val = int(cfg.data.get("validation", {}).get("n_periods", round(ex["duration_s"] / ex["period_s"])))
-    val = validation_experiments(spec, seed_for(cfg, "validation"))
+    dense = dense_grid(cfg)
+    val = validation_experiments(spec, seed_for(cfg, "validation"), dense=dense)
     tr2 = -(-n_tr // 2)
     out: dict[str, tuple[Multisine, int, int, str]] = {}
     if pilot:
@@ -125,6 +127,12 @@ def _signals(cfg: RunConfig, ts_s: float, shaped: ShapedMultisine | None, *, pil
                          "validation: same lines, new random phases (Sec. 6.2.2)")
     out["offset_grid"] = (val["offset_grid"], max(n_val // 2, tr2 + 2), tr2,
                           "validation: lines between the identification lines, 2x period (Sec. 6.2.2)")
+    if dense is not None:
+        ratio = max(1, round(val[DENSE_NAME].period_samples / val["identification"].period_samples))
+        tr_d = -(-n_tr // ratio)
+        out[DENSE_NAME] = (val[DENSE_NAME], max(n_val // ratio, tr_d + 2), tr_d,
+                           ("validation: dense low-frequency lines, so a lightly damped mode's "
+                            "peak cannot fall between lines (docs/validation.md)"))
     return out, pending
 
 
@@ -271,7 +279,7 @@ def _noise_seeds(cfg: RunConfig) -> dict[str, int]:
             **{n: seed_for(cfg, "id_noise") + m
                for m, n in enumerate(_realization_names("identification", n_real))}}
     return {"pilot": seed_for(cfg, "pilot_noise"), **real,
-            **{n: val[f"{n}.noise"] for n in ("new_noise", "new_phases", "offset_grid")}}
+            **{n: val[f"{n}.noise"] for n in ("new_noise", "new_phases", "offset_grid", DENSE_NAME)}}
 
 
 def simulate_plan(cfg: RunConfig, plan_dir: str | os.PathLike[str], twin: DigitalTwin, *,

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from inferctl.experiment.datasets import DATASET_NAMES, run_validation_experiments
+from inferctl.experiment.datasets import DATASET_NAMES, DENSE_NAME, DenseGrid, run_validation_experiments
 from inferctl.experiment.shaping import distortion_ratio
 from inferctl.lti.frd import FrequencyResponse
 from inferctl.pipeline.config import RunConfig
@@ -72,6 +72,25 @@ class ValidationStage:
     validation_s: float
 
 
+def dense_grid(cfg: RunConfig) -> DenseGrid | None:
+    """Return the fifth data set's grid from ``[validation]`` (``None`` when ``dense_period_s = 0``).
+
+    Parameters
+    ----------
+    cfg : RunConfig
+        Reads ``validation.dense_period_s`` (s) and ``validation.dense_f_max_hz`` (Hz).
+
+    Returns
+    -------
+    DenseGrid or None
+        The grid, or ``None``: only the four data sets of Sec. 6.2.2.
+    """
+    v = cfg.section("validation")
+    if float(v["dense_period_s"]) <= 0:
+        return None
+    return DenseGrid(period_s=float(v["dense_period_s"]), f_max_hz=float(v["dense_f_max_hz"]))
+
+
 def validation_options(cfg: RunConfig) -> ValidationOptions:
     """Options of the validation from the ``[validation]`` section.
 
@@ -92,7 +111,7 @@ def validation_options(cfg: RunConfig) -> ValidationOptions:
 
 
 def compute_validation(inp: StageInputs) -> ValidationStage:
-    """Run the three further experiments of Sec. 6.2.2 and validate the identified model.
+    """Run the three further experiments of Sec. 6.2.2 (and the dense fifth) and validate the model.
 
     Parameters
     ----------
@@ -111,7 +130,9 @@ def compute_validation(inp: StageInputs) -> ValidationStage:
     n_periods = int(cfg.section("validation")["n_periods"])
     n_tr = int(cfg.section("experiment")["n_transient_periods"])
     spec = multisine_spec(cfg, twin.ts_s)
+    dense = dense_grid(cfg)
     others = tuple(n for n in DATASET_NAMES if n != "identification")
+    others += (DENSE_NAME,) if dense is not None else ()
     # the identification experiment itself is the first data set (Sec. 6.2.2)
     data: dict[str, ValidationData] = {"identification": validation_data(exp.frf, exp.multisine,
                                                                          "identification")}
@@ -121,7 +142,7 @@ def compute_validation(inp: StageInputs) -> ValidationStage:
         # one experiment at a time: only its validation data set (no raw record) is kept
         run = run_validation_experiments(
             twin, kexp.K_discrete, spec, seed=seed_for(cfg, "validation"), n_periods=n_periods,
-            n_transient=n_tr, names=(name,), identification=exp.multisine)
+            n_transient=n_tr, names=(name,), identification=exp.multisine, dense=dense)
         data.update(datasets_from_experiments(run))
         periods[name] = int(run[name].record.u.size // run[name].multisine.period_samples)
         inp.progress(0.6 * (k + 1) / len(others), 1.0)
@@ -265,9 +286,9 @@ def validation_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]
 
 
 VALIDATION = Stage(
-    name="validation", version="1", label="model validation (3 more experiments)", thesis="Ch. 6, App. B",
-    what="the identification data set and three more closed-loop experiments (same input, new "
-         "noise; new phases; 0.5 Hz offset grid), disturbance model (eq. 6.29-6.34), dual-Youla "
+    name="validation", version="1", label="model validation (4 more experiments)", thesis="Ch. 6, App. B",
+    what="the identification data set and four more closed-loop experiments (same input, new "
+         "noise; new phases; 0.5 Hz offset grid; dense 0.05 Hz lines to 30 Hz), disturbance model (eq. 6.29-6.34), dual-Youla "
          "perturbations: smallest (Prop. 6.1, GSSV-checked) and largest consistent gamma per "
          "frequency, automatic overbounds W_u, W_z, model-set bands (App. B), the twin's true "
          "Delta against them",

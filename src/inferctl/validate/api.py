@@ -33,7 +33,7 @@ from inferctl.validate.ssv import bisection_gamma
 from inferctl.validate.truth import TruthFrf, coverage, outside_bands, true_deltas
 from inferctl.validate.youla import DualYoula, YoulaGrid, dual_youla_identified, youla_grid
 
-__all__ = ["datasets_from_experiments", "validate_identified", "validate_model"]
+__all__ = ["datasets_from_experiments", "subdivided_grid_hz", "validate_identified", "validate_model"]
 
 FArray = NDArray[np.float64]
 
@@ -109,14 +109,44 @@ def _envelope(per: Mapping[str, DatasetGammas]) -> Envelope:
                     vals["gamma_z_consistent"])
 
 
+def subdivided_grid_hz(freqs_hz: NDArray[np.float64], factor: int) -> NDArray[np.float64]:
+    """Return the lines ``freqs_hz`` with every interval between two lines cut into ``factor``.
+
+    The truth check (issue 16, item 4) must see what happens *between* the lines of every data
+    set together, also where the dense fifth set makes them 0.05 Hz apart: a grid ``factor``
+    times finer than the local line spacing, not than the first data set's.
+
+    Parameters
+    ----------
+    freqs_hz : ndarray
+        Excited lines in Hz (any order; duplicates ignored).
+    factor : int
+        Sub-intervals per interval (``>= 1``).
+
+    Returns
+    -------
+    ndarray
+        Sorted grid in Hz that contains every line.
+
+    Examples
+    --------
+    >>> subdivided_grid_hz(np.array([1.0, 2.0, 2.5]), 2).tolist()
+    [1.0, 1.5, 2.0, 2.25, 2.5]
+    """
+    f = np.unique(np.asarray(freqs_hz, dtype=float))
+    if f.size < 2:
+        return f
+    t = np.arange(int(factor)) / int(factor)
+    inner = (f[:-1, None] + np.diff(f)[:, None] * t[None, :]).ravel()
+    return np.append(inner, f[-1])
+
+
 def _truth(dy: DualYoula, truth: TruthFrf, env: Envelope, per: Mapping[str, DatasetGammas],
            obu: Overbound, obz: Overbound, opt: ValidationOptions) -> TruthCheck:
     w_env = 2 * np.pi * env.freqs_hz
     d_env = true_deltas(dy, truth, w_env)
     du, dz = np.abs(d_env.delta_u), np.abs(d_env.delta_z)
-    first = next(iter(per.values())).freqs_hz
-    step = float(np.median(np.diff(first))) / opt.fine_factor
-    f_fine = np.arange(env.freqs_hz.min(), env.freqs_hz.max() + step / 2, step)
+    f_fine = subdivided_grid_hz(env.freqs_hz, opt.fine_factor)
     d_fine = true_deltas(dy, truth, 2 * np.pi * f_fine)
     fu, fz = np.abs(d_fine.delta_u), np.abs(d_fine.delta_z)
     wu = obu.magnitude(2 * np.pi * f_fine)

@@ -142,8 +142,9 @@ def _radial_points(p: CArray, rho: FArray, sign: float) -> CArray:
     """Nearest (``sign = -1``) or farthest (``+1``) point of each circle from the origin."""
     mag = np.abs(p)
     unit = np.where(mag > 0, p / np.where(mag > 0, mag, 1.0), 1.0 + 0j)
-    pt = unit * (mag + sign * rho)  # also right when the origin is inside (mag < rho)
-    return np.where(np.isfinite(rho), pt, np.nan + 0j)
+    fin = np.isfinite(rho)
+    # also right when the origin is inside (mag < rho); inactive discs (rho = inf) give NaN
+    return np.where(fin, unit * (mag + sign * np.where(fin, rho, 0.0)), np.nan + 0j)
 
 
 def nearest_modulus(p: CArray, rho: FArray) -> FArray:

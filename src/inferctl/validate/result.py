@@ -46,7 +46,8 @@ class ValidationOptions:
     gssv_rtol : float
         Relative bracket of the bisection.
     fine_factor : int
-        The truth is also checked on a grid this many times finer than the first data set's.
+        The truth is also checked on a grid this many times finer than the local spacing of the
+        lines of all data sets together (:func:`~inferctl.validate.api.subdivided_grid_hz`).
     """
 
     probability: float = 0.99
