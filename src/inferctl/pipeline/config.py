@@ -20,7 +20,7 @@ from typing import Any
 from inferctl.errors import DataError
 from inferctl.pipeline.config_schema import check_config, describe_key, resolve_plant_dir
 
-__all__ = ["ConfigError", "RunConfig", "default_config", "default_config_text", "load_config"]
+__all__ = ["ConfigError", "RunConfig", "default_config", "load_config"]
 
 _DEFAULT = "default.toml"
 

@@ -21,8 +21,7 @@ from inferctl.errors import DataError
 from inferctl.plant.twin import TwinParams
 from inferctl.plant.twin_config import TWIN_PARAM_SPECS, twin_param_docs, twin_params_from_mapping
 
-__all__ = ["KEYS", "MIN_USEFUL_PERIODS", "PLANT_KINDS", "Key", "check_config", "describe_key",
-           "resolve_plant_dir", "twin_default"]
+__all__: list[str] = []
 
 #: Periods used for the FRF covariance below which a warning is given: with fewer, the
 #: sample covariance of the periods is too noisy to weight the fit (2 periods gave an FRF

@@ -34,8 +34,7 @@ from inferctl.design.weights import Weights
 from inferctl.lti.frd import FrequencyResponse
 from inferctl.plant.twin import DigitalTwin
 
-__all__ = ["ControllerStage", "StepSpec", "controller_stage", "response_figure_data", "stage_summary",
-           "steps_figure_data"]
+__all__: list[str] = []
 
 
 @dataclass(frozen=True)

@@ -21,8 +21,7 @@ from inferctl.pipeline.stage_plant import STAGE as PLANT
 from inferctl.pipeline.stage_robust import ROBUST
 from inferctl.pipeline.stage_validation import VALIDATION
 
-__all__ = ["STAGES", "check_graph", "stage_names", "stage_table_markdown", "stage_table_text",
-           "stages_until"]
+__all__ = ["STAGES", "stage_names", "stage_table_markdown"]
 
 #: The method, in the order it runs.
 STAGES: tuple[Stage, ...] = (

@@ -22,13 +22,7 @@ from inferctl.identify import (
 )
 from inferctl.pipeline.stages import IdentificationExperiment
 
-__all__ = [
-    "IdentificationStage",
-    "controller_row",
-    "identification_stage",
-    "model_factors_shaped",
-    "shaped_closed_loop",
-]
+__all__ = ["controller_row", "model_factors_shaped", "shaped_closed_loop"]
 
 #: Result of the identification stage (the library's result type).
 IdentificationStage = ControlRelevantIdentification

@@ -33,7 +33,7 @@ from inferctl.pipeline.config import RunConfig
 from inferctl.pipeline.stages import EngineerModel, multisine_spec, seed_for
 from inferctl.plant.twin import DigitalTwin
 
-__all__ = ["KexpStage", "PilotAttempt", "kexp_limits", "kexp_params", "kexp_stage"]
+__all__: list[str] = []
 
 
 @dataclass(frozen=True)

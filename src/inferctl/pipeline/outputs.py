@@ -35,8 +35,7 @@ try:  # POSIX only; on other systems the lock is advisory-free (pid file only)
 except ImportError:  # pragma: no cover
     fcntl = None  # type: ignore[assignment]
 
-__all__ = ["ENTRIES", "OutputError", "commit_output", "output_lock", "prepare_output_dir", "read_json",
-           "recover_output", "remove_orphans", "staging_dir", "verify_output", "write_manifest"]
+__all__ = ["OutputError", "verify_output"]
 
 #: The entries of a run's output, in commit order (the manifest last marks completeness).
 ENTRIES = ("controllers", "results.json", "report.html", "manifest.json")

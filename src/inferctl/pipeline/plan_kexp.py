@@ -20,7 +20,7 @@ from inferctl.design.weights import LeadLagIntegrator
 from inferctl.errors import DataError
 from inferctl.experiment.plan import MANIFEST_NAME, load_controller, load_manifest
 
-__all__ = ["kexp_record", "planned_kexp"]
+__all__: list[str] = []
 
 
 def kexp_record(k: ExperimentalController) -> dict[str, float]:

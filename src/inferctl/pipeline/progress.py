@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING, Any, TextIO
 if TYPE_CHECKING:
     from rich.progress import Progress
 
-__all__ = ["CountProgress", "ProgressCallback", "Reporter", "fraction_progress", "log_line"]
+__all__: list[str] = []
 
 #: Callback a long computation calls with ``(done, total)``.
 ProgressCallback = Callable[[float, float], None]

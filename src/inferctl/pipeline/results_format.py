@@ -22,7 +22,7 @@ import re
 from collections.abc import Mapping
 from typing import Any
 
-__all__ = ["NOTES", "SCHEMA_VERSION", "UNITS", "finalize_results"]
+__all__ = ["SCHEMA_VERSION"]
 
 #: Version of the results format (major.minor).
 SCHEMA_VERSION = "2.0"

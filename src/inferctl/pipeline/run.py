@@ -46,7 +46,7 @@ from inferctl.report.build import build_report
 from inferctl.report.export import export_controllers
 from inferctl.report.invariants import check_invariants
 
-__all__ = ["RunInterrupted", "RunResult", "new_run_id", "resolve_plant", "run_pipeline"]
+__all__ = ["RunInterrupted", "RunResult", "run_pipeline"]
 
 
 class RunInterrupted(KeyboardInterrupt):

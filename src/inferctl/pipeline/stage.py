@@ -20,7 +20,7 @@ from inferctl.pipeline.config import RunConfig
 from inferctl.pipeline.progress import ProgressCallback
 from inferctl.report.document import Section
 
-__all__ = ["Stage", "StageInputs", "stage_inputs"]
+__all__ = ["Stage", "StageInputs"]
 
 
 @dataclass(frozen=True)

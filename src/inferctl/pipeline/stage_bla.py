@@ -42,9 +42,7 @@ from inferctl.pipeline.stages import identification_multisine, realization_perio
 from inferctl.report.document import Section, Table
 from inferctl.report.plots import lines
 
-__all__ = ["BAND_HZ", "BLA", "SCATTER_BAND_LEVEL", "DetectionStage", "bla_results", "bla_section",
-           "bla_summary", "compute_bla", "detect_and_shape", "detection_multisines",
-           "noise_consistency", "scatter_band"]
+__all__: list[str] = []
 
 #: Frequency bands (Hz) of the summary: below the bracket, the bracket.
 BAND_HZ = {"below_100": (0.0, 100.0), "bracket_170_190": (170.0, 190.0)}

@@ -42,7 +42,7 @@ from inferctl.pipeline.config import RunConfig
 from inferctl.pipeline.stage import Stage, StageInputs
 from inferctl.report.document import Section, Table
 
-__all__ = ["CHECKS", "RunWarning", "collect_warnings", "warnings_results", "warnings_section"]
+__all__ = ["RunWarning"]
 
 #: Relative disagreement of the model's and the truth's J9 ratio that raises a warning.
 _RATIO_TOL = 0.10

@@ -23,8 +23,7 @@ from inferctl.pipeline.stages import seed_for
 from inferctl.pipeline.summary_results import step_metrics_json
 from inferctl.report.sections_control import fem_section, nominal_section
 
-__all__ = ["BEST", "FEM_DESIGN", "NOMINAL", "best_results", "compute_best", "compute_fem_design",
-           "compute_nominal", "fem_results", "nominal_results"]
+__all__: list[str] = []
 
 
 def _step_spec(cfg: RunConfig) -> StepSpec:

@@ -22,8 +22,7 @@ from inferctl.pipeline.stages import IdentificationExperiment, identification_ex
 from inferctl.pipeline.summary_results import fine_model_response
 from inferctl.report.sections_plant import experiment_section
 
-__all__ = ["EXPERIMENT", "WEIGHTS", "compute_experiment", "compute_weights", "experiment_results",
-           "weights_results", "weights_stage", "weights_to_json"]
+__all__: list[str] = []
 
 
 def compute_experiment(inp: StageInputs) -> IdentificationExperiment:

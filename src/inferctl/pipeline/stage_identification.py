@@ -18,7 +18,7 @@ from inferctl.pipeline.stage import Stage, StageInputs
 from inferctl.pipeline.summary_results import fine_model_response
 from inferctl.report.sections_ident import identification_section
 
-__all__ = ["IDENTIFICATION", "compute_identification", "identification_results"]
+__all__: list[str] = []
 
 
 def compute_identification(inp: StageInputs) -> IdentificationStage:

@@ -21,8 +21,7 @@ from inferctl.pipeline.stage import Stage, StageInputs
 from inferctl.pipeline.stages import EngineerModel, IdentificationExperiment
 from inferctl.report.sections_plant import kexp_section
 
-__all__ = ["KEXP", "MARGINS", "KexpMargins", "compute_kexp", "kexp_margins", "kexp_results",
-           "margins_results"]
+__all__: list[str] = []
 
 
 def compute_kexp(inp: StageInputs) -> KexpStage:

@@ -49,7 +49,7 @@ from inferctl.pipeline.stages import (
 from inferctl.plant.twin import DigitalTwin
 from inferctl.report.export import SIGN_CONVENTION, export_controllers
 
-__all__ = ["PILOT_PERIODS", "ExperimentPlan", "plan_experiments", "simulate_all", "simulate_plan"]
+__all__ = ["ExperimentPlan", "plan_experiments", "simulate_all", "simulate_plan"]
 
 #: Periods of the pilot experiment (as in :func:`~inferctl.pipeline.stages.kexp_stage`).
 PILOT_PERIODS = 24

@@ -16,7 +16,7 @@ from inferctl.pipeline.stages import EngineerModel, build_twin, engineer_model_s
 from inferctl.plant.twin import DigitalTwin
 from inferctl.report.sections_plant import plant_section
 
-__all__ = ["STAGE", "PlantStage", "compute_plant", "plant_results"]
+__all__: list[str] = []
 
 #: Positions (m) along the 0.5 m beam at which the mode shapes of Fig. 2.4 are drawn.
 _SHAPE_X_M = np.linspace(0, 0.5, 201)

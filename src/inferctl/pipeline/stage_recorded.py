@@ -54,13 +54,7 @@ from inferctl.pipeline.stages import (
 )
 from inferctl.pipeline.summary_results import fine_model_response
 
-__all__ = [
-    "TRUTH_ONLY_STAGES",
-    "ExternalMargins",
-    "ExternalPlantStage",
-    "external_plant_graph",
-    "plant_digest",
-]
+__all__: list[str] = []
 
 #: Stages that need the twin's truth and are left out for other plants: the best achievable
 #: design is synthesized on the twin's full linear model.  (``robust`` runs: its grading on

@@ -27,7 +27,7 @@ from inferctl.pipeline.stage_recorded_report import model_controller_section
 from inferctl.pipeline.summary_results import step_metrics_json
 from inferctl.report.document import Section
 
-__all__ = ["ModelControllerStage", "model_controller_stage", "model_stages"]
+__all__: list[str] = []
 
 
 @dataclass(frozen=True, eq=False)

@@ -32,7 +32,7 @@ from inferctl.pipeline.stage import Stage, StageInputs
 from inferctl.pipeline.stage_kexp import kexp_results
 from inferctl.plant.twin import DigitalTwin
 
-__all__ = ["GivenKexp", "check_loop_controller", "external_kexp_stage", "loop_controller_residual"]
+__all__: list[str] = []
 
 
 @dataclass(frozen=True, eq=False)

@@ -16,8 +16,7 @@ from inferctl.report.common import NAMES, STYLES, fmt, model_curves
 from inferctl.report.document import Section, Table
 from inferctl.report.plots import Curve, bode, lines, step_plot
 
-__all__ = ["NO_TRUTH_NOTE", "model_controller_section", "recorded_experiment_section",
-           "recorded_margins_section", "recorded_plant_section"]
+__all__: list[str] = []
 
 NO_TRUTH_NOTE = ("Recorded data: the plant's exact frequency response is unknown and new "
                  "controllers cannot be run on it, so the comparisons with the truth, the runs on "

@@ -48,8 +48,7 @@ from inferctl.robust import (
 )
 from inferctl.robust.set_steps import SetStepMetrics, set_step_metrics
 
-__all__ = ["ROBUST", "RobustStage", "RobustSynthesis", "compute_robust", "robust_options",
-           "synthesize_robust"]
+__all__: list[str] = []
 
 
 @dataclass(frozen=True, eq=False)

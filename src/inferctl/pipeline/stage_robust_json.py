@@ -31,7 +31,7 @@ from inferctl.robust import DKInfo
 if TYPE_CHECKING:
     from inferctl.pipeline.stage_robust import RobustStage, RobustSynthesis
 
-__all__ = ["robust_results"]
+__all__: list[str] = []
 
 
 def _dk_json(d: DKInfo) -> dict[str, Any]:

@@ -26,8 +26,7 @@ from inferctl.lti.frd import FrequencyResponse
 from inferctl.pipeline.stage import StageInputs
 from inferctl.pipeline.stages import seed_for
 
-__all__ = ["NOMINAL_NAMES", "NO_TRUTH_ROBUST", "RobustTruthGrading", "grade_on_truth",
-           "guarantee_failures", "guarantee_table"]
+__all__: list[str] = []
 
 #: Controllers graded in the robust stage that come from the ``nominal`` stage.
 NOMINAL_NAMES = ("K_exp", "K4_NP", "K9_NP")

@@ -41,8 +41,7 @@ from inferctl.validate.bands import Band
 from inferctl.validate.disturbance import with_distortion_variance
 from inferctl.validate.overbound import Overbound
 
-__all__ = ["VALIDATION", "ValidationStage", "compute_validation", "overbound_scan_json",
-           "validation_options", "validation_results"]
+__all__: list[str] = []
 
 FArray = NDArray[np.float64]
 

@@ -29,21 +29,7 @@ from inferctl.plant.fem import engineer_model, engineer_modes_hz
 from inferctl.plant.twin import DigitalTwin, TwinParams
 from inferctl.plant.twin_config import twin_params_from_mapping
 
-__all__ = [
-    "EngineerModel",
-    "FrfAccuracy",
-    "IdentificationExperiment",
-    "build_twin",
-    "engineer_model_stage",
-    "frf_accuracy",
-    "identification_experiment",
-    "identification_multisine",
-    "multisine_spec",
-    "realization_periods",
-    "seed_for",
-    "truth_grid_rad_s",
-    "twin_params",
-]
+__all__: list[str] = []
 
 #: Seeds of the independent random streams of a run, derived from the master seed.
 _SEED_OFFSETS = {"pilot_phases": 1, "pilot_noise": 2, "id_phases": 3, "id_noise": 4, "step_noise": 5}

@@ -25,8 +25,7 @@ import numpy as np
 
 from inferctl._io import atomic_write_bytes, json_default
 
-__all__ = ["DEFAULT_CACHE_MAX_MB", "StageCache", "cache_size_bytes", "dumps", "prune_cache", "source_digest",
-           "stable_hash"]
+__all__ = ["StageCache", "prune_cache"]
 
 #: Default size cap of a cache folder: after each run the least recently used entries beyond
 #: it are removed (never those the run used).  One default configuration takes about 40 MB.

@@ -26,8 +26,7 @@ from inferctl.design.step_metrics import StepMetrics, step_metrics, step_metrics
 from inferctl.lti.frd import FrequencyResponse
 from inferctl.pipeline.config import RunConfig
 
-__all__ = ["THESIS_HEADLINE", "export_name", "fine_grid_hz", "fine_model_response", "step_metrics_json",
-           "step_metrics_of", "summary_results"]
+__all__: list[str] = []
 
 #: Points of the fine log grid on which models are drawn beside the data lines (Fig. 2.5, 4.17):
 #: at 4.55 Hz the spacing is 0.3 % (0.014 Hz), below the half-power width 2 zeta f of a mode with

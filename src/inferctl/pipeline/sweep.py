@@ -37,8 +37,7 @@ from inferctl.pipeline.run import run_pipeline
 from inferctl.pipeline.sweep_report import robust_row, write_summary
 from inferctl.pipeline.sweep_spec import SweepSpec, Variant, nested_overrides
 
-__all__ = ["SweepOptions", "SweepResult", "ThreadPolicyPlugin", "run_sweep", "run_variant",
-           "summary_row", "worker_env"]
+__all__ = ["SweepOptions", "SweepResult", "run_sweep"]
 
 _STATUS = "variant.json"
 #: Environment of the local workers besides the thread policy's variables.

@@ -29,7 +29,7 @@ from inferctl._paths import as_number as _num
 from inferctl._paths import get_path as _get
 from inferctl.pipeline.sweep_spec import SweepSpec
 
-__all__ = ["robust_row", "sweep_figure", "table_columns", "write_summary"]
+__all__: list[str] = []
 
 _ROBUST = ("recommended", "jwc_p9_K9_RP", "ratio_wc", "ratio_wc_np", "guarantee_holds",
            "coverage_u", "coverage_z", "n_invariant_violations")

@@ -39,7 +39,7 @@ from inferctl.errors import DataError
 from inferctl.pipeline.config import load_config
 from inferctl.pipeline.stages import twin_params
 
-__all__ = ["SweepSpec", "Variant", "load_sweep", "nested_overrides", "sweep_from_dict"]
+__all__ = ["SweepSpec", "Variant", "load_sweep"]
 
 
 @dataclass(frozen=True)

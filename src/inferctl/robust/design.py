@@ -227,6 +227,30 @@ def design_robust(
         No controller is robustly stable for the validated bound (message: best margin found).
     AssumptionError
         ``K_exp`` does not stabilize the model (the dual-Youla premise, Thm 6.1).
+
+    Examples
+    --------
+    A closed-form model ``Gy = 10/((s+1)(s+10))``, ``Gz = 5(s+3)/((s+1)(s+10))`` with
+    ``K_exp = 2(s+2)/(s(0.05 s+1))`` and constant overbounds ``|Delta_u| <= 0.2``,
+    ``|Delta_z| <= 0.3`` (one D-K iteration, no reduction, to keep it short).  The references
+    are the two statements of Table 7.1 that hold by construction: the nominal model is in the
+    set, so ``J_WC >= J`` for every controller (up to the grid, 2 %), and the robust designs
+    beat ``K_exp`` in the worst case:
+
+    >>> import control
+    >>> from inferctl.design import Weights
+    >>> from inferctl.robust import DKOptions, RobustOptions, design_robust
+    >>> G = control.ss([[0, 1], [-10, -11]], [[0], [1]], [[15, 5], [10, 0]], [[0], [0]])
+    >>> K_exp = control.ss(control.tf([2, 4], [0.05, 1, 0]))
+    >>> w = Weights(w1=control.tf([1.0], [1.0]), alpha=2.0)
+    >>> opt = RobustOptions(n_freq=30, dk=DKOptions(max_iter=1), reduce=False, dc_tracking=False)
+    >>> rd = design_robust(G, K_exp, w, control.tf([0.2], [1.0]), control.tf([0.3], [1.0]), opt)
+    >>> [row[0] for row in rd.table_7_1()]
+    ['K_exp', 'K4_RP', 'K9_RP']
+    >>> all(rd.J_wc[n]["P9"] >= 0.98 * rd.J_model[n]["J9"] for n in rd.J_wc)
+    True
+    >>> rd.J_wc["K9_RP"]["P9"] < rd.J_wc["K_exp"]["P9"], rd.J_wc["K4_RP"]["P4"] < rd.J_wc["K_exp"]["P4"]
+    (True, True)
     """
     opt = options or RobustOptions()
     om = (2 * np.pi * np.asarray(opt.freqs_hz, dtype=float) if opt.freqs_hz is not None

@@ -452,6 +452,26 @@ def dk_iteration(P: GeneralizedPlant, structure: BlockStructure,
         Skewed synthesis found no controller that is robustly stable for the fixed uncertainty
         bound (the message gives the best robust-stability margin found), or the first K-step
         failed.
+
+    Examples
+    --------
+    ``z1 = 4/(s+1) w2``, ``z2 = [w1; u]``, ``y = w1 + w2``, one scalar block ``w1 <- z1`` and one
+    full ``1x2`` block ``w2 <- z2``.  The control only adds to ``z2``, so ``K = 0`` is optimal;
+    the unscaled H-infinity level (iteration 0) is ``sigma_max`` at DC, ``4``, and ``mu`` of the
+    closed loop is ``2 / sqrt|j omega + 1|`` (as in :func:`~inferctl.robust.mu_bounds`), which
+    the D-scaling finds: peak ``2`` at the lowest grid point:
+
+    >>> import control
+    >>> import numpy as np
+    >>> from inferctl.lti.genplant import GeneralizedPlant
+    >>> from inferctl.robust import BlockStructure, DKOptions, dk_iteration, full_block
+    >>> D = [[0, 0, 0], [1, 0, 0], [0, 0, 1], [1, 1, 0]]     # [w1, w2, u] -> [z1, z2, y]
+    >>> sys = control.ss([[-1.0]], [[0.0, 4.0, 0.0]], [[1.0], [0.0], [0.0], [0.0]], D)
+    >>> P = GeneralizedPlant(sys, n_u=1, n_y=1)
+    >>> st = BlockStructure((full_block(1), full_block(2, 1)))
+    >>> res = dk_iteration(P, st, DKOptions(omega_rad_s=tuple(np.logspace(-2, 2, 21)), max_iter=3))
+    >>> round(res.info.iterations[0].gamma, 2), round(res.mu_peak, 3)
+    (4.0, 2.0)
     """
     opt = options or DKOptions()
     if (structure.n_z, structure.n_w) != (P.n_z, P.n_w):

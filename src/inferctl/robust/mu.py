@@ -100,6 +100,21 @@ def mu_bounds(
     ------
     ShapeError
         ``M`` does not match the structure.
+
+    Examples
+    --------
+    Two scalar blocks on ``M = [[0, 4], [1, 0]]``: ``det(I - M diag(d1, d2)) = 1 - 4 d1 d2``, so
+    the smallest destabilizing ``|d1| = |d2|`` is ``1/2`` and ``mu = 2`` exactly, half of
+    ``sigma_max(M) = 4`` (the bound for one full block).  Both bounds attain it:
+
+    >>> import numpy as np
+    >>> from inferctl.robust import BlockStructure, full_block, mu_bounds
+    >>> M = np.array([[0.0, 4.0], [1.0, 0.0]])
+    >>> b = mu_bounds(M, BlockStructure((full_block(1), full_block(1))))
+    >>> round(float(b.upper.value[0]), 6), round(float(b.lower.value[0]), 6)
+    (2.0, 2.0)
+    >>> bool(b.gap[0] < 1e-6)
+    True
     """
     st = structure.sub(range(structure.n_blocks), unfix=True)
     A = as_matrix_stack(M, st)

@@ -187,6 +187,21 @@ def skewed_mu(
     ------
     ShapeError
         ``M`` does not match the structure, or the structure has no fixed or no free block.
+
+    Examples
+    --------
+    A performance channel ``m_PP = 1`` and a unit-bounded uncertainty ``|delta| <= 1`` that
+    feeds it through ``m_PD m_DP = 1 * 0.5`` with ``m_DD = 0``: the worst performance is
+    ``max |m_PP + m_PD delta m_DP| = 1 + 0.5 = 1.5`` (Def. 7.1), and ``mu`` of the uncertainty
+    loop alone is ``|m_DD| = 0`` (robustly stable):
+
+    >>> import numpy as np
+    >>> from inferctl.robust import BlockStructure, full_block, skewed_mu
+    >>> M = np.array([[1.0, 1.0], [0.5, 0.0]])        # rows/columns: [performance, uncertainty]
+    >>> st = BlockStructure((full_block(1), full_block(1, fixed=True)))
+    >>> s = skewed_mu(M, st)
+    >>> round(float(s.upper[0]), 6), round(float(s.lower[0]), 6), s.robustly_stable
+    (1.5, 1.5, True)
     """
     A = as_matrix_stack(M, structure)
     fixed, free = structure.indices(True), structure.indices(False)

@@ -125,6 +125,25 @@ def worst_case_performance(P: GeneralizedPlant, K: control.StateSpace, structure
     WorstCase
         ``value = inf`` with the reason when ``K`` does not stabilize the nominal model or the
         whole set.
+
+    Examples
+    --------
+    A static plant: ``z_Delta = 0.5 u``, ``z_P = w_Delta + w_P``, ``y = w_P``, with ``K = 1``.
+    The closed loop is ``M = [[0, 0.5], [1, 1]]`` (rows ``[z_Delta, z_P]``, columns
+    ``[w_Delta, w_P]``): nominal performance 1, and the worst unit-bounded ``Delta`` adds
+    ``|1 * 0.5|``, so ``J_WC = 1.5`` at every frequency (Table 7.1's column, closed form):
+
+    >>> import control
+    >>> import numpy as np
+    >>> from inferctl.lti.genplant import GeneralizedPlant
+    >>> from inferctl.robust import BlockStructure, full_block, worst_case_performance
+    >>> D = [[0.0, 0.0, 0.5], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]]   # [w_Delta, w_P, u] -> [z_Delta, z_P, y]
+    >>> P = GeneralizedPlant(control.ss([], np.zeros((0, 3)), np.zeros((3, 0)), D), n_u=1, n_y=1)
+    >>> K = control.ss([], np.zeros((0, 1)), np.zeros((1, 0)), [[1.0]])
+    >>> st = BlockStructure((full_block(1, fixed=True), full_block(1)))
+    >>> wc = worst_case_performance(P, K, st, np.logspace(-1, 2, 7))
+    >>> round(wc.value, 6), round(wc.lower, 6), wc.robustly_stable
+    (1.5, 1.5, True)
     """
     om = np.asarray(omega_rad_s, dtype=float)
     cl = _lft.lft_lower(P, K)

@@ -163,6 +163,40 @@ def validate_model(dy: DualYoula, datasets: Mapping[str, ValidationData], *,
     ------
     DataError
         No data sets, an unknown ``bound``, or bad data (see the data-set constructors).
+
+    Examples
+    --------
+    A closed-form model ``G = [5(s+3); 10] / ((s+1)(s+10))`` (Tustin, 1 kHz) in the loop with
+    ``K = 2(s+2)/(s(0.05 s+1))``; the "plant" is the model with 10 % more gain, and the data
+    set is its exact closed-loop column ``[z; y; u] / r_u = [Gz; Gy; 1] / (1 + K Gy)`` with a
+    disturbance of standard deviation ``1e-4``.  The reference is the disturbance model's
+    statement (Def. 6.2): the consistent set contains the true perturbation at every frequency:
+
+    >>> import control
+    >>> import numpy as np
+    >>> from inferctl.design import Weights
+    >>> from inferctl.design.problems import shaped_controller
+    >>> from inferctl.lti.frd import FrequencyResponse
+    >>> from inferctl.validate import (ValidationData, ValidationOptions, dual_youla_identified,
+    ...                                validate_model)
+    >>> def beam(gain):                                   # u -> [z, y]
+    ...     sys = control.ss([[0, 1], [-10, -11]], [[0], [1]], [[15 * gain, 5 * gain], [10 * gain, 0]],
+    ...                      [[0], [0]])
+    ...     return control.c2d(sys, 1e-3, "tustin")
+    >>> model, truth = beam(1.0), beam(1.1)
+    >>> K = control.c2d(control.ss(control.tf([2, 4], [0.05, 1, 0])), 1e-3, "tustin")
+    >>> w = Weights(w1=control.tf([1.0], [1.0]), alpha=2.0)
+    >>> dy = dual_youla_identified(model, shaped_controller(K, w), w)
+    >>> om = 2 * np.pi * np.geomspace(0.1, 200.0, 60)
+    >>> Gt = FrequencyResponse.from_system(truth, om).data[:, :, 0]
+    >>> S = 1 / (1 + FrequencyResponse.from_system(K, om).data[:, 0, 0] * Gt[:, 1])
+    >>> col = np.stack([Gt[:, 0] * S, Gt[:, 1] * S, S], axis=1)
+    >>> cov = np.broadcast_to(1e-8 * np.eye(3), (om.size, 3, 3)).astype(complex)
+    >>> data = {"exact": ValidationData("exact", om, col, cov, 10)}
+    >>> res = validate_model(dy, data, options=ValidationOptions(max_order_u=2, max_order_z=2),
+    ...                      truth=lambda w: FrequencyResponse.from_system(truth, w))
+    >>> res.truth.coverage["gamma_u_consistent"], res.truth.coverage["gamma_z_consistent"]
+    (1.0, 1.0)
     """
     opt = options or ValidationOptions()
     if opt.bound not in ("consistent", "smallest"):
