@@ -16,7 +16,8 @@ each subpackage lists its own in ``__all__``:
   :func:`nine_block_plant`, :func:`hinfsyn`, :func:`design_nominal`, :func:`J4`, :func:`J9`,
   :func:`dc_prefilter`, :func:`best_achievable`;
 - identification: :func:`identify_control_relevant` (the whole Ch. 4 on a user's FRF),
-  :func:`control_relevant_factors`, :func:`fit_control_relevant`, :func:`select_order`;
+  :func:`control_relevant_factors`, :func:`fit_control_relevant`, :func:`select_order`, the
+  options :class:`IdentificationOptions`, :class:`FitOptions`, :class:`LawsonOptions`;
 - norms and robustness: :func:`hinf_norm`, :func:`linf_norm`, :func:`ncf_margin`, :func:`h2syn`,
   :func:`mixed_sensitivity_plant`;
 - model validation (Ch. 6): :func:`run_validation_experiments` (the four data sets of Sec. 6.2.2),
@@ -80,6 +81,7 @@ if TYPE_CHECKING:
         CRFit,
         FitOptions,
         IdentificationOptions,
+        LawsonOptions,
         control_relevant_factors,
         fit_control_relevant,
         identify_control_relevant,
@@ -133,6 +135,7 @@ _LAZY: dict[str, str] = {
     "H2SynthesisResult": "inferctl.design.h2syn",
     "IdentificationOptions": "inferctl.identify",
     "InferctlError": "inferctl.errors",
+    "LawsonOptions": "inferctl.identify",
     "J4": "inferctl.design",
     "J9": "inferctl.design",
     "MuBounds": "inferctl.robust",
@@ -206,6 +209,7 @@ __all__ = [
     "H2SynthesisResult",
     "IdentificationOptions",
     "InferctlError",
+    "LawsonOptions",
     "MuBounds",
     "NcfMargin",
     "RecordedPlant",

@@ -36,7 +36,8 @@ __all__ = ["EXIT_CODES", "main"]
 EXIT_CODES = {
     0: "success",
     1: "the computation failed (an inferctl error while running a stage)",
-    2: "usage error (unknown command or option, bad option value)",
+    2: "usage error (unknown command or option, bad option value, a command whose optional extra "
+       "is not installed)",
     3: "invalid configuration (file or value), found before any computing",
     4: "output folder unusable (a file, not writable, or locked by another run)",
     70: "internal error (a bug: please report it with the output of --debug)",
@@ -190,12 +191,13 @@ def _build_parser() -> argparse.ArgumentParser:
 
 def _add_sweep_parser(sub: Any, parser: argparse.ArgumentParser) -> None:
     sw = sub.add_parser(
-        "sweep", help="run variants of the configuration in parallel on Dask",
+        "sweep", help="run variants of the configuration in parallel on Dask (extra inferctl[sweep])",
         **_help(parser, description="Run every variant of a sweep TOML (a product of [[sweep.axis]] "
                 "values and seeds, or a list of [[sweep.variant]]; format in docs/SWEEP.md) as the "
                 "normal pipeline, each in OUT/variants/NAME with its own cache, on a Dask cluster. "
                 "Failures are recorded per variant; finished variants are skipped on a second run. "
-                "Writes OUT/summary.csv, OUT/summary.parquet and OUT/sweep.html."))
+                "Writes OUT/summary.csv, OUT/summary.parquet and OUT/sweep.html.  Needs the optional "
+                "extra: pip install 'inferctl[sweep]' (dask, distributed, pyarrow)."))
     _common(sw)
     sw.add_argument("sweep_file", type=Path, help="the sweep TOML")
     sw.add_argument("--out", type=Path, default=Path("out-sweep"), help="output folder")
@@ -211,8 +213,21 @@ def _add_sweep_parser(sub: Any, parser: argparse.ArgumentParser) -> None:
     _threads_option(sw)
 
 
+#: The modules of the optional extra ``inferctl[sweep]`` and the line printed when one is missing.
+SWEEP_EXTRA_MODULES = ("dask", "distributed", "pyarrow")
+SWEEP_EXTRA_MISSING = """inferctl sweep needs the optional extra "sweep": pip install 'inferctl[sweep]'"""
+
+
 def _cmd_sweep(args: argparse.Namespace) -> int:
-    from inferctl.pipeline.sweep import SweepOptions, run_sweep
+    try:
+        from inferctl.pipeline.sweep import SweepOptions, run_sweep
+    except ImportError as exc:
+        if (exc.name or "").split(".")[0] not in SWEEP_EXTRA_MODULES:
+            raise
+        if getattr(args, "debug", False):
+            traceback.print_exception(exc)
+        sys.stderr.write(SWEEP_EXTRA_MISSING + "\n")
+        return 2
     from inferctl.pipeline.sweep_spec import load_sweep
 
     spec = load_sweep(args.sweep_file)
