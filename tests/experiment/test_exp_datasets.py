@@ -7,6 +7,8 @@ from _exp_sim import TS, LoopPlant, default_loop
 from inferctl.errors import DataError
 from inferctl.experiment import (
     DATASET_NAMES,
+    DENSE_NAME,
+    DenseGrid,
     MultisineSpec,
     RecordedPlant,
     design_multisine,
@@ -109,8 +111,6 @@ def test_run_validation_experiments_on_twin_stand_in_and_recorded_plant(tmp_path
 
 def test_dense_fifth_data_set_lines_and_seeds():
     """Issue 16 item 4: the dense set's lines, and the four thesis sets' seeds unchanged."""
-    from inferctl.experiment import DENSE_NAME, DenseGrid
-
     four = validation_experiments(MultisineSpec(), seed=11)
     five = validation_experiments(MultisineSpec(), seed=11, dense=DenseGrid(20.0, 30.0))
     assert tuple(five) == (*DATASET_NAMES, DENSE_NAME)
