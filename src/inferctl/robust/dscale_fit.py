@@ -31,8 +31,8 @@ from inferctl.errors import DataError
 from inferctl.lti.timebase import Discrete, TimeBase
 
 __all__ = ["DScaleFit", "dscale_fits_by_order", "dscale_from_params", "dscale_log_magnitude",
-           "dscale_magnitude", "dscale_param_bounds", "dscale_params", "first_order_cascade",
-           "fit_dscale"]
+           "dscale_log_magnitude_jac", "dscale_magnitude", "dscale_param_bounds", "dscale_params",
+           "first_order_cascade", "fit_dscale"]
 
 Array = NDArray[np.float64]
 
@@ -246,6 +246,29 @@ def dscale_param_bounds(omega_rad_s: Array, order: int, timebase: TimeBase) -> t
 def dscale_log_magnitude(theta: Array, order: int, omega_rad_s: Array, timebase: TimeBase) -> Array:
     """``log |d(j omega)|`` of the parameters (Tustin: at the prewarped frequencies, exact)."""
     return _model(theta, _prewarp(np.asarray(omega_rad_s, dtype=float), timebase), order)
+
+
+def dscale_log_magnitude_jac(theta: Array, order: int, omega_rad_s: Array,
+                             timebase: TimeBase) -> Array:
+    """Return the derivative of :func:`dscale_log_magnitude` in ``(log k, log z_i, log p_i)`` (closed form).
+
+    Parameters
+    ----------
+    theta : ndarray, shape (1 + 2 order,)
+        ``(log k, log z_i, log p_i)``.
+    order : int
+        Number of pole/zero pairs.
+    omega_rad_s : ndarray, shape (n_freq,)
+        Frequencies (rad/s; prewarped for a discrete time base, as the magnitude).
+    timebase : TimeBase
+        Time base.
+
+    Returns
+    -------
+    ndarray, shape (n_freq, 1 + 2 order)
+        ``d log|d(j omega)| / d theta``.
+    """
+    return _model_jac(theta, _prewarp(np.asarray(omega_rad_s, dtype=float), timebase), order)
 
 
 def dscale_from_params(theta: Array, order: int, omega_rad_s: Array, d: Array, timebase: TimeBase,

@@ -37,12 +37,13 @@ from inferctl.robust.dscale_fit import (
     dscale_fits_by_order,
     dscale_from_params,
     dscale_log_magnitude,
+    dscale_log_magnitude_jac,
     dscale_magnitude,
     dscale_param_bounds,
     dscale_params,
 )
 
-__all__ = ["DStep", "d_step", "scaled_sigma"]
+__all__ = ["DStep", "d_step", "scaled_sigma", "scaled_sigma_grad"]
 
 Array = NDArray[np.float64]
 CArray = NDArray[np.complex128]
@@ -108,6 +109,45 @@ def scaled_sigma(M: CArray, structure: BlockStructure, mags: dict[int, Array]) -
             dr[:, cs] = mags[j][:, None]
     B = dl[:, :, None] * M / dr[:, None, :]
     return np.asarray(np.linalg.svd(B, compute_uv=False)[:, 0], dtype=float)
+
+
+def scaled_sigma_grad(M: CArray, structure: BlockStructure,
+                      mags: dict[int, Array]) -> tuple[Array, dict[int, Array]]:
+    """``sigma_max(D M D^{-1})`` and its derivative in ``log d_j`` per frequency.
+
+    With ``B = D M D^{-1}`` and its top singular pair ``(u, v)`` (``B v = sigma u``), scaling
+    block ``j`` by ``e^t`` multiplies its rows of ``B`` by ``e^t`` and its columns by ``e^-t``,
+    so ``d sigma / d t = Re(u^H (P_j B - B Q_j) v) = sigma (|u_j|^2 - |v_j|^2)`` (``P_j``,
+    ``Q_j``: the block's row and column selectors): ``d log sigma / d log d_j = |u_j|^2 -
+    |v_j|^2``.  Exact where ``sigma_max`` is simple; a subgradient where it is repeated.
+
+    Parameters
+    ----------
+    M : ndarray, shape (n_freq, n_z, n_w)
+        Matrices.
+    structure : BlockStructure
+        Full-block structure.
+    mags : dict of int to ndarray
+        ``|d_j|`` per frequency for the scaled blocks (others 1).
+
+    Returns
+    -------
+    sigma : ndarray, shape (n_freq,)
+        As :func:`scaled_sigma`.
+    grads : dict of int to ndarray, shape (n_freq,)
+        ``d log sigma / d log d_j`` for each key of ``mags``.
+    """
+    nf = M.shape[0]
+    dl, dr = np.ones((nf, structure.n_z)), np.ones((nf, structure.n_w))
+    rows, cols = list(structure.row_slices()), list(structure.col_slices())
+    for j in mags:
+        dl[:, rows[j]] = mags[j][:, None]
+        dr[:, cols[j]] = mags[j][:, None]
+    B = dl[:, :, None] * M / dr[:, None, :]
+    U, S, Vh = np.linalg.svd(B, full_matrices=False)
+    u, v = np.abs(U[:, :, 0]) ** 2, np.abs(Vh[:, 0, :]) ** 2
+    grads = {j: np.sum(u[:, rows[j]], axis=1) - np.sum(v[:, cols[j]], axis=1) for j in mags}
+    return np.asarray(S[:, 0], dtype=float), grads
 
 
 def d_step(
@@ -229,16 +269,33 @@ def _polish(om: Array, M: CArray, structure: BlockStructure, timebase: TimeBase,
     sw = np.sqrt(wt / float(np.sum(wt)))
     log_target = math.log(peak * (1 + 0.5 * loss_tol))
 
-    def res(th: Array) -> Array:
-        logs = {j: dscale_log_magnitude(th[i * npar:(i + 1) * npar], n, om, timebase)
-                for i, j in enumerate(keys)}
-        sig = scaled_sigma(M, structure, {j: np.exp(v) for j, v in logs.items()})
-        excess = np.maximum(np.log(np.maximum(sig, 1e-300)) - log_target, 0.0)
-        fit = np.concatenate([0.1 * sw * (logs[j] - y[j]) for j in keys])
-        return np.concatenate([10.0 * excess, fit])
+    cache: dict[bytes, tuple[Array, Array]] = {}
+
+    def both(th: Array) -> tuple[Array, Array]:
+        # residual and its Jacobian from one SVD: d log sigma / d log d_j = |u_j|^2 - |v_j|^2
+        key = th.tobytes()
+        if key not in cache:
+            cache.clear()
+            parts = [th[i * npar:(i + 1) * npar] for i in range(len(keys))]
+            logs = {j: dscale_log_magnitude(t, n, om, timebase) for j, t in zip(keys, parts, strict=True)}
+            sig, grads = scaled_sigma_grad(M, structure, {j: np.exp(v) for j, v in logs.items()})
+            excess = np.log(np.maximum(sig, 1e-300)) - log_target
+            active = (excess > 0.0).astype(float)
+            r = np.concatenate([10.0 * np.maximum(excess, 0.0),
+                                *[0.1 * sw * (logs[j] - y[j]) for j in keys]])
+            jac = np.zeros((r.size, th.size))
+            nf = om.size
+            for i, (j, t) in enumerate(zip(keys, parts, strict=True)):
+                dl = dscale_log_magnitude_jac(t, n, om, timebase)
+                cols = slice(i * npar, (i + 1) * npar)
+                jac[:nf, cols] = (10.0 * active * grads[j])[:, None] * dl
+                jac[nf * (1 + i):nf * (2 + i), cols] = (0.1 * sw)[:, None] * dl
+            cache[key] = (r, jac)
+        return cache[key]
 
     try:
-        sol = scipy.optimize.least_squares(res, th0, method="trf", bounds=(lo, hi), max_nfev=max_nfev,
+        sol = scipy.optimize.least_squares(lambda t: both(t)[0], th0, jac=lambda t: both(t)[1],
+                                           method="trf", bounds=(lo, hi), max_nfev=max_nfev,
                                            x_scale=1.0)
     except (ValueError, np.linalg.LinAlgError):
         return fits
