@@ -209,7 +209,9 @@ def _figures(v: ValidationStage) -> dict[str, Any]:
                    "Gy_radius": ident.plant_radius[:, 1],
                    "Gz_model": v.model_frf.response(0, 0), "Gy_model": v.model_frf.response(1, 0)},
     }
-    f_fine = res.bands_parametric.freqs_hz
+    # the overbounds on the truth's check grid (10x the local line spacing) when there is a truth,
+    # so that the figure's ratio |Delta_true| / |W| is the coverage check itself
+    f_fine = res.bands_parametric.freqs_hz if res.truth is None else res.truth.fine_freqs_hz
     w_fine = 2 * np.pi * f_fine
     fig69: dict[str, Any] = {"fine_freqs_hz": f_fine, "overbound_u": res.overbound_u.magnitude(w_fine),
                              "overbound_z": res.overbound_z.magnitude(w_fine)}
