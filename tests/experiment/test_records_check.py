@@ -58,7 +58,8 @@ def _edit(path, **changes):
 
 def test_clean_records_pass_with_rounding_residual(plan_dir):
     plant = load_recorded(plan_dir)
-    assert set(plant.names) == {"pilot", "identification", "new_noise", "new_phases", "offset_grid"}
+    assert set(plant.names) == {"pilot", "identification", "new_noise", "new_phases", "offset_grid",
+                                 "dense_low"}
     for c in plant.checks.values():
         assert c.controller_residual_a < 1e-12       # the twin's loop, to double rounding
         assert np.max(c.periodicity["y"][2:]) < 0.05  # ~ 10^(-49 dB / 20) = 3.5e-3

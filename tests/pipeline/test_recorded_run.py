@@ -144,6 +144,7 @@ def test_truth_only_results_are_left_out_with_a_note(runs):
     assert "The guarantee on the twin" not in rob and "Fig. 7.4" not in rob
     checks = rec["plant_source"]["records"]
     assert set(checks) == {"pilot", "detection_1", "detection_2", "identification_1",
-                           "identification_2", "new_noise", "new_phases", "offset_grid"}
+                           "identification_2", "new_noise", "new_phases", "offset_grid",
+                           "dense_low"}
     for c in checks.values():  # the twin's loop is u = K(r_y - y) + r_u to rounding
         assert c["controller_residual_a"] < 1e-12 < c["controller_tolerance_a"]

@@ -18,6 +18,7 @@ import pytest
 from inferctl.errors import DataError
 from inferctl.experiment.datasets import (
     DATASET_NAMES,
+    DENSE_NAME,
     MultisineSpec,
     run_validation_experiments,
     validation_experiments,
@@ -54,8 +55,9 @@ def test_results_have_the_validation_section_of_issue_8(first_run):
     assert res.stages[-1] == "validation"
     v = r["validation"]
     assert v["probability"] == 0.99 and v["bound"] == "consistent"
-    assert tuple(v["datasets"]) == DATASET_NAMES
-    for name in DATASET_NAMES:
+    # the four data sets of Sec. 6.2.2 and the dense fifth (issue 16 item 4, default config)
+    assert tuple(v["datasets"]) == (*DATASET_NAMES, DENSE_NAME)
+    for name in (*DATASET_NAMES, DENSE_NAME):
         d = v["per_dataset"][name]
         f = _arr(d["freqs_hz"])
         for k in ("gamma_u", "gamma_z", "gamma_u_consistent", "gamma_z_consistent"):
@@ -73,8 +75,11 @@ def test_results_have_the_validation_section_of_issue_8(first_run):
                                rtol=1e-5)  # figure data: 6 significant digits
     np.testing.assert_allclose(_arr(v["per_dataset"]["offset_grid"]["freqs_hz"]),
                                np.arange(1.0, 499.0) + 0.5)
+    # dense set: 20 s periods, ceil(5 / 20) = 1 dropped, at least 2 kept: max(40 // 20, 1 + 2)
+    np.testing.assert_allclose(_arr(v["per_dataset"][DENSE_NAME]["freqs_hz"]),
+                               np.arange(20, 601) / 20.0, rtol=1e-12)
     assert v["n_periods"] == {"identification": 40, "new_noise": 40, "new_phases": 40,
-                              "offset_grid": 20}
+                              "offset_grid": 20, DENSE_NAME: 3}
     for blk, max_order in (("u", 8), ("z", 15)):
         ob = v[f"overbound_{blk}"]
         assert set(ob) >= OVERBOUND_KEYS
