@@ -130,6 +130,8 @@ class LoopPlant:
     def ts_s(self) -> float:
         return self.loop.ts_s
 
+    truth = None  # a plant without known dynamics (as hardware)
+
     def run_closed_loop(self, controller, r_z, r_y, r_u, *, seed):
         self.calls.append(seed)
         rng = np.random.default_rng(seed)

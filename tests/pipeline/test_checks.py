@@ -11,10 +11,11 @@ from inferctl.pipeline.stage_checks import _nominal_warnings
 
 
 def _up(jm, jt, *, adapted, delay=3.5554):
-    nominal = SimpleNamespace(J_model={"K4_NP": {"J9": 4 * jm}, "K9_NP": {"J9": jm}},
-                              J_truth={"K4_NP": {"J9": 4 * jt}, "K9_NP": {"J9": jt}},
-                              stable_on_twin={"K9_NP": True})
-    kexp = SimpleNamespace(delay_samples=delay, tuning=SimpleNamespace(corners_adapted=adapted))
+    truth = SimpleNamespace(J_truth={"K4_NP": {"J9": 4 * jt}, "K9_NP": {"J9": jt}},
+                            stable_on_twin={"K9_NP": True})
+    nominal = SimpleNamespace(J_model={"K4_NP": {"J9": 4 * jm}, "K9_NP": {"J9": jm}}, truth=truth)
+    pilot = SimpleNamespace(delay_samples=delay, tuning=SimpleNamespace(corners_adapted=adapted))
+    kexp = SimpleNamespace(pilot=pilot)
     return {"nominal": nominal, "kexp": kexp}
 
 
@@ -38,16 +39,18 @@ def _kexp_up(delay, f_hz):
     m = SimpleNamespace(gain_margin_db=20.0, gain_margin_hz=150.0,
                         phase_margin_deg=lim.min_phase_margin_deg - 5.0, phase_margin_hz=f_hz,
                         modulus_margin_db=lim.max_sensitivity_db - 1.0, modulus_margin_hz=40.0)
-    return SimpleNamespace(tuning=SimpleNamespace(margins_at_target=m), limits=lim,
-                           delay_samples=delay, kexp=SimpleNamespace(K_discrete=SimpleNamespace(dt=1e-3)))
+    pilot = SimpleNamespace(tuning=SimpleNamespace(margins_at_target=m), delay_samples=delay)
+    kexp = SimpleNamespace(limits=lim, pilot=pilot,
+                           kexp=SimpleNamespace(K_discrete=SimpleNamespace(dt=1e-3)))
+    return kexp, pilot
 
 
 def test_kexp_adaptation_names_the_delay_only_when_it_lags():
     from inferctl.pipeline.stage_checks import _adaptation_cause  # noqa: PLC0415
 
     # 0.5 samples at 1 kHz lag 360 * 40 * 0.5e-3 = 7.2 deg at 40 Hz: the delay is named
-    assert "delay of 0.50 samples beyond the model lags 7.2 deg" in _adaptation_cause(_kexp_up(0.5, 40.0))
+    assert "delay of 0.50 samples beyond the model lags 7.2 deg" in _adaptation_cause(*_kexp_up(0.5, 40.0))
     # 0.1 samples lag 1.4 deg there: the plant near 40 Hz is named instead
-    msg = _adaptation_cause(_kexp_up(0.1, 40.0))
+    msg = _adaptation_cause(*_kexp_up(0.1, 40.0))
     assert "differs from the model near 40 Hz" in msg
     assert "lags only 1.4 deg" in msg

@@ -32,7 +32,7 @@ def test_bla_stage_matches_the_library_and_renders():
         out[st.name] = st.compute(StageInputs(cfg, {n: out[n] for n in st.needs}, lambda *a: None))
     det = out["bla"]
     assert det.bla.n_realizations == 4 and det.bla.n_periods == 35 and det.truth is not None
-    twin, K = out["plant"].twin, out["kexp"].kexp.K_discrete
+    twin, K = out["plant"].plant, out["kexp"].kexp.K_discrete
     base = multisine_spec(cfg, twin.ts_s).design(seed_for(cfg, "id_phases"))
     ref = run_realizations(twin, K, base, n_realizations=4, n_periods=40, n_transient=5,
                            phase_seed=seed_for(cfg, "bla_phases"),

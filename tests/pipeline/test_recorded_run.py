@@ -16,9 +16,9 @@ from inferctl.experiment.plan import load_recorded
 from inferctl.pipeline.config import load_config
 from inferctl.pipeline.run import run_pipeline
 from inferctl.pipeline.stage_plan import plan_experiments, simulate_all, simulate_plan
-from inferctl.pipeline.stage_recorded_report import NO_TRUTH_NOTE
 from inferctl.pipeline.stages import build_twin
 from inferctl.plant.twin import DigitalTwin
+from inferctl.report.sections_recorded import NO_TRUTH_NOTE
 
 SHORT = {
     "experiment": {"duration_s": 40.0, "n_transient_periods": 5, "n_realizations": 2,

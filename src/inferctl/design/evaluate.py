@@ -20,10 +20,10 @@ from inferctl.design.criteria import J4, J9, closed_loop_rz
 from inferctl.design.nominal import StepMetrics, StepResponse, step_metrics
 from inferctl.design.tracking import low_frequency_grid_rad_s
 from inferctl.design.weights import Weights, discretize
+from inferctl.experiment.truth import Truth
 from inferctl.lti.frd import FrequencyResponse
 from inferctl.lti.ssops import is_stable
 from inferctl.lti.timebase import Continuous, timebase_of
-from inferctl.plant.twin import DigitalTwin
 
 __all__ = [
     "ClosedLoopResponses",
@@ -200,13 +200,13 @@ def criteria_on_frd(truth: FrequencyResponse, controllers: Mapping[str, control.
     return out
 
 
-def stable_on_twin(twin: DigitalTwin, K: control.StateSpace) -> bool:
+def stable_on_twin(twin: Truth, K: control.StateSpace) -> bool:
     """Return True if ``K`` stabilizes the twin's exact linear model (Def. 3.1).
 
     Parameters
     ----------
-    twin : DigitalTwin
-        The plant.
+    twin : Truth
+        The plant's known dynamics (the twin's, :class:`~inferctl.experiment.truth.Truth`).
     K : control.StateSpace
         Discrete controller at the twin's rate (SISO or ``[K1 K2]``).
 
@@ -218,14 +218,14 @@ def stable_on_twin(twin: DigitalTwin, K: control.StateSpace) -> bool:
     return is_stable(twin.linear_closed_loop(K))
 
 
-def step_on_twin(twin: DigitalTwin, K: control.StateSpace, *, step_m: float, t_step_s: float,
+def step_on_twin(twin: Truth, K: control.StateSpace, *, step_m: float, t_step_s: float,
                  t_end_s: float, seed: int, stable: bool | None = None) -> StepRun:
     """Step of ``r_z`` on the twin (Fig. 5.5); an unstable loop is reported, not simulated.
 
     Parameters
     ----------
-    twin : DigitalTwin
-        The plant (noise, quantization and nonlinearity included).
+    twin : Truth
+        The plant with known dynamics (the twin: noise, quantization and nonlinearity included).
     K : control.StateSpace
         Discrete controller at the twin's rate.
     step_m, t_step_s, t_end_s : float
@@ -302,7 +302,7 @@ class ClosedLoopResponses:
     controllers: dict[str, FrequencyResponse]
 
 
-def closed_loop_responses(G: control.StateSpace, truth: FrequencyResponse,
+def closed_loop_responses(G: control.StateSpace, truth: FrequencyResponse | None,
                           model_controllers: Mapping[str, control.StateSpace],
                           discrete_controllers: Mapping[str, control.StateSpace],
                           omega_rad_s: NDArray[np.float64]) -> ClosedLoopResponses:
@@ -312,8 +312,9 @@ def closed_loop_responses(G: control.StateSpace, truth: FrequencyResponse,
     ----------
     G : control.StateSpace
         Design model ``u -> [z, y]``.
-    truth : FrequencyResponse
-        The plant's exact FRF (any grid).
+    truth : FrequencyResponse or None
+        The plant's exact FRF (any grid); ``None`` for a plant without truth (no
+        ``truth_rz_z_mag``).
     model_controllers : mapping
         Controllers in ``G``'s time base.
     discrete_controllers : mapping
@@ -329,9 +330,11 @@ def closed_loop_responses(G: control.StateSpace, truth: FrequencyResponse,
     om = np.asarray(omega_rad_s, dtype=float)
     model, truth_mag, ctrl = {}, {}, {}
     for name, Kd in discrete_controllers.items():
-        cl_t = cast(FrequencyResponse, closed_loop_rz(truth, Kd))  # FRF data in, FRF data out
         cl_m = closed_loop_rz(G, model_controllers[name])
         model[name] = FrequencyResponse.from_system(cl_m, om)
-        truth_mag[name] = np.interp(np.log(om), np.log(truth.omega_rad_s), np.abs(cl_t.data[:, 0, 0]))
+        if truth is not None:
+            cl_t = cast(FrequencyResponse, closed_loop_rz(truth, Kd))  # FRF data in, FRF data out
+            truth_mag[name] = np.interp(np.log(om), np.log(truth.omega_rad_s),
+                                        np.abs(cl_t.data[:, 0, 0]))
         ctrl[name] = FrequencyResponse.from_system(Kd, om)
     return ClosedLoopResponses(om, model, truth_mag, ctrl)

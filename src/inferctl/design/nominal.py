@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 from inferctl._checks import as_positive_float
 from inferctl.design.criteria import J4, J9
 from inferctl.design.hinfsyn import hinfsyn
+from inferctl.design.names import ControllerName as Ctrl
 from inferctl.design.problems import (
     final_controller,
     four_block_plant,
@@ -70,7 +71,7 @@ class NominalDesign:
     @property
     def improvement(self) -> float:
         """``J9(K4_NP) / J9(K9_NP)`` (thesis: 4.16, Sec. 5.1)."""
-        return float(self.J_table["K4_NP"]["J9"] / self.J_table["K9_NP"]["J9"])  # type: ignore[operator]
+        return float(self.J_table[Ctrl.K4_NP]["J9"] / self.J_table[Ctrl.K9_NP]["J9"])  # type: ignore[operator]
 
 
 def design_nominal(
@@ -129,11 +130,11 @@ def design_nominal(
             "J4": J4(G, K, weights).value if siso else None,
             "J9": J9(G, K, weights).value,
         }
-    table["K4_NP"] = {
+    table[Ctrl.K4_NP] = {
         "J4": J4(G, None, weights, K_s=K4_s).value,
         "J9": J9(G, None, weights, K_s=K4_s).value,
     }
-    table["K9_NP"] = {"J4": None, "J9": J9(G, None, weights, K_s=K9_s).value}
+    table[Ctrl.K9_NP] = {"J4": None, "J9": J9(G, None, weights, K_s=K9_s).value}
     return NominalDesign(
         K4, K9, K4_s, K9_s, float(r4.gamma), float(r9.gamma), r4, r9, table, weights
     )

@@ -29,6 +29,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from inferctl._checks import as_positive_float
 from inferctl.errors import DataError
+from inferctl.experiment.truth import Truth
 
 __all__ = [
     "SIGNALS",
@@ -104,6 +105,10 @@ class Plant(Protocol):
     ----------
     ts_s : float
         Sampling time (s).
+    truth : Truth or None
+        The plant's known dynamics (:class:`~inferctl.experiment.truth.Truth`: exact FRF,
+        linear model, runs of any controller), or ``None`` when they are unknown (recorded
+        data, hardware).
 
     Methods
     -------
@@ -114,6 +119,11 @@ class Plant(Protocol):
     @property
     def ts_s(self) -> float:
         """Sampling time in s."""
+        ...
+
+    @property
+    def truth(self) -> Truth | None:
+        """The known dynamics, or ``None`` (recorded data, hardware)."""
         ...
 
     def run_closed_loop(
@@ -435,6 +445,11 @@ class RecordedPlant:
     def ts_s(self) -> float:
         """Sampling time in s (shared by all records)."""
         return self._ts_s
+
+    @property
+    def truth(self) -> None:
+        """No truth: the dynamics behind recorded data are unknown."""
+        return None
 
     @property
     def names(self) -> tuple[str, ...]:

@@ -25,15 +25,17 @@ from __future__ import annotations
 import itertools
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from inferctl.errors import DataError
-from inferctl.experiment.protocol import Record, validate_record
+from inferctl.experiment.protocol import Plant, Record, RecordedPlant, validate_record
 
-__all__ = ["ControllerMatrices", "ExpectedRecord", "RecordCheck", "RecordTolerance", "check_record",
-           "controller_output", "periodicity_statistic"]
+__all__ = ["ControllerMatrices", "ExpectedRecord", "RecordCheck", "RecordTolerance",
+           "check_loop_controller", "check_record", "controller_output",
+           "loop_controller_residual", "periodicity_statistic"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -301,3 +303,74 @@ def check_record(record: Record, expected: ExpectedRecord,
                         f"{worst:.3g} of its rms (limit {tol.max_periodicity}); the loop was not in "
                         "steady state, or the record is not of the planned excitation")
     return RecordCheck(expected.file, res, tol_a, stats)
+
+
+def loop_controller_residual(record: Record, K: Any, *, period: int,
+                             n_transient: int) -> float:
+    """Largest ``|u - r_u - K e|`` on the steady-state periods of a record, after the constant.
+
+    The loop of thesis Fig. 3.9: ``u = u_c + r_u`` with ``u_c = K [r_z; e_y]``,
+    ``e_y = r_y - y`` (as :func:`~inferctl.experiment.records_check.check_record`, whose
+    tolerance it is compared with).
+
+    Parameters
+    ----------
+    record : Record
+        The record.
+    K : control.StateSpace
+        The discrete controller (``A, B, C, D``, ``dt``).
+    period, n_transient : int
+        Samples per period, transient periods left out.
+
+    Returns
+    -------
+    float
+        The residual (A).
+    """
+    km = ControllerMatrices(np.asarray(K.A, dtype=float), np.asarray(K.B, dtype=float),
+                            np.asarray(K.C, dtype=float), np.asarray(K.D, dtype=float),
+                            float(K.dt))
+    uc = controller_output(km, record.r_z, record.r_y - record.y)
+    res = (record.u - record.r_u - uc)[n_transient * period:]
+    return float(np.max(np.abs(res - res.mean()))) if res.size else 0.0
+
+
+def check_loop_controller(plant: Plant, K: Any, *, n_transient: int) -> None:
+    """Check that the identification records of ``plant`` were made with the run's ``K_exp``.
+
+    Every record named ``identification`` (or ``identification_<m>``, one per realization) is
+    held to the tolerance of its own check against the plan (quantization and logging
+    precision, :class:`~inferctl.experiment.records_check.RecordTolerance`).  A plant without
+    such checks (hardware runs the controller it is given) is not checked.
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant (a :class:`~inferctl.experiment.RecordedPlant` with ``checks``).
+    K : control.StateSpace
+        The run's ``K_exp`` (discrete).
+    n_transient : int
+        Transient periods left out.
+
+    Raises
+    ------
+    DataError
+        Naming the file, if ``u - r_u`` is not ``K e`` within the tolerance.
+    """
+    if not isinstance(plant, RecordedPlant):
+        return
+    for name, chk in plant.checks.items():
+        if not (name == "identification" or name.startswith("identification_")):
+            continue
+        n_per = np.asarray(chk.periodicity.get("u", ())).size
+        if chk.controller_tolerance_a is None or n_per == 0:
+            continue
+        rec = plant.record(name)
+        res = loop_controller_residual(rec, K, period=rec.u.size // n_per, n_transient=n_transient)
+        if not res <= chk.controller_tolerance_a:
+            raise DataError(
+                f"{chk.file}: the record was not made with the K_exp of this run (|u - r_u - "
+                f"K_exp e| up to {res:.3g} A, tolerance {chk.controller_tolerance_a:.3g} A): the "
+                "plan's K_exp was given by the user, not tuned on the pilot; run on the plan "
+                "folder (run_pipeline(cfg, out, plant=DIR), inferctl run --plant recorded --data "
+                "DIR) or pass kexp=planned_kexp(DIR)")

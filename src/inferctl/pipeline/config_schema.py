@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from inferctl.errors import DataError
+from inferctl.experiment.schedule import periods_per_realization
 from inferctl.plant.twin import TwinParams
 from inferctl.plant.twin_config import TWIN_PARAM_SPECS, twin_param_docs, twin_params_from_mapping
 
@@ -408,12 +409,13 @@ def _cross_experiment(cfg: dict[str, Any], nyq: float, errors: list[str], warnin
     if 0 < rmax <= 1:
         errors.append(f"experiment.distortion_ratio_max = {rmax!r}: must be 0 (off) or > 1; fix: "
                       f"experiment.distortion_ratio_max = 4")
-    if det > 0 and round(det / per) // max(n_real, 1) - ntr < 2:
-        errors.append(f"experiment.detection_duration_s = {det!r}: {round(det / per) // max(n_real, 1)} "
+    n_det = periods_per_realization(det, per, n_real)
+    if det > 0 and n_det - ntr < 2:
+        errors.append(f"experiment.detection_duration_s = {det!r}: {n_det} "
                       f"periods per realization, fewer than {ntr} transient + 2; fix: "
                       f"experiment.detection_duration_s >= {(ntr + 2) * n_real * per:g}")
     k = max(n_real, 1)
-    per_real = round(n) // k
+    per_real = periods_per_realization(dur, per, n_real)
     n_cov = per_real - ntr
     what = (f"{round(n)} periods" if k == 1 else
             f"{per_real} periods per realization (experiment.n_realizations = {k})")

@@ -1,4 +1,4 @@
-"""Controllers graded on the model, the twin's truth and the twin (Sec. 4.5.2, Ch. 5, Table 5.1).
+"""Controllers graded on the model and, with a truth, on it and the twin (Sec. 4.5.2, Ch. 5, Table 5.1).
 
 :func:`controller_stage` is the compute step of the stages ``fem_design`` (on the engineer's
 FEM model) and ``nominal`` (on the identified model): it calls the library's
@@ -28,14 +28,16 @@ from inferctl.design.evaluate import (
     step_run_from_response,
     to_sampling_time,
 )
+from inferctl.design.names import ControllerName as Ctrl
 from inferctl.design.nominal import NominalDesign, StepMetrics, design_nominal, step_responses
 from inferctl.design.prefilter import dc_prefilter, scale_reference
 from inferctl.design.weights import Weights
+from inferctl.experiment.truth import Truth
 from inferctl.lti.frd import FrequencyResponse
-from inferctl.plant.twin import DigitalTwin
+from inferctl.report.figures import ClosedLoopFigure, ControllerFigure, StepFigure
 
-__all__ = ["ControllerStage", "StepSpec", "controller_stage", "response_figure_data", "stage_summary",
-           "steps_figure_data"]
+__all__ = ["ControllerStage", "StepSpec", "TruthGrading", "controller_stage", "response_figure_data",
+           "stage_summary", "steps_figure_data"]
 
 
 @dataclass(frozen=True)
@@ -57,8 +59,31 @@ class StepSpec:
 
 
 @dataclass(frozen=True, eq=False)
+class TruthGrading:
+    """The nominal controllers graded on the truth (twin only: Table 5.1 truth columns, Fig. 5.5).
+
+    Attributes
+    ----------
+    J_truth : dict
+        ``{name: {"J4": ..., "J9": ...}}`` on the twin's exact FRF (dense grid, refined).
+    stable_on_twin : dict
+        ``{name: bool}``: closed-loop stability with the twin's exact linear model.
+    steps_twin : dict of StepRun
+        Step responses run on the twin (noise and nonlinearity included).
+    J9_thesis_truth : dict
+        With the tracking criterion: ``J9`` on the thesis's criterion (3.14) on the exact FRF;
+        empty with the thesis criterion.
+    """
+
+    J_truth: dict[str, dict[str, float | None]]
+    stable_on_twin: dict[str, bool]
+    steps_twin: dict[str, StepRun]
+    J9_thesis_truth: dict[str, float]
+
+
+@dataclass(frozen=True, eq=False)
 class ControllerStage:
-    """Nominal controllers for one model, graded on the model, the twin's truth and the twin.
+    """Nominal controllers for one model, graded on the model and, with a truth, on it and the twin.
 
     Attributes
     ----------
@@ -69,22 +94,19 @@ class ControllerStage:
     dc_prefilter : float
         Static gain ``c`` of ``K9_NP_dc = [c K1, K2]`` (:func:`~inferctl.design.prefilter.dc_prefilter`).
     controllers_discrete : dict
-        Controllers at the twin's rate (Tustin of continuous designs), incl. ``K_exp``.
+        Controllers at the plant's rate (Tustin of continuous designs), incl. ``K_exp``.
     controllers_model : dict
         The same controllers in the model's time base.
-    J_truth : dict
-        ``{name: {"J4": ..., "J9": ...}}`` on the twin's exact FRF (dense grid, refined).
-    stable_on_twin : dict
-        ``{name: bool}``: closed-loop stability with the twin's exact linear model.
-    steps_model, steps_twin : dict of StepRun
-        Step responses on the model and on the twin (noise and nonlinearity included).
+    steps_model : dict of StepRun
+        Step responses on the model.
     responses : ClosedLoopResponses
-        Closed loops on the model and the truth and the controllers' FRFs (Fig. 4.9-4.10,
+        Closed loops on the model (and the truth) and the controllers' FRFs (Fig. 4.9-4.10,
         5.1-5.2) on the experiment's grid.
-    J9_thesis_model, J9_thesis_truth : dict
+    J9_thesis_model : dict
         With the tracking criterion: ``J9`` of every controller on the thesis's criterion (3.14)
-        on the model and on the twin's exact FRF (the price of tracking in the thesis's own
-        terms, docs/tracking.md); empty with the thesis criterion.
+        on the model (docs/tracking.md); empty with the thesis criterion.
+    truth : TruthGrading or None
+        The grading on the truth; ``None`` for a plant without truth.
     """
 
     design: NominalDesign
@@ -92,59 +114,57 @@ class ControllerStage:
     dc_prefilter: float
     controllers_discrete: dict[str, control.StateSpace]
     controllers_model: dict[str, control.StateSpace]
-    J_truth: dict[str, dict[str, float | None]]
-    stable_on_twin: dict[str, bool]
     steps_model: dict[str, StepRun]
-    steps_twin: dict[str, StepRun]
     responses: ClosedLoopResponses
     J9_thesis_model: dict[str, float]
-    J9_thesis_truth: dict[str, float]
+    truth: TruthGrading | None
 
 
-def _thesis_grades(G: control.StateSpace, design: NominalDesign, kexp: control.StateSpace,
-                   truth: FrequencyResponse, discrete: Mapping[str, control.StateSpace],
-                   weights: Weights, twin: DigitalTwin) -> tuple[dict[str, float], dict[str, float]]:
-    """``J9`` on the thesis's criterion (3.14) on the model and the truth (tracking designs only)."""
+def _thesis_on_model(G: control.StateSpace, design: NominalDesign, kexp: control.StateSpace,
+                     weights: Weights) -> dict[str, float]:
+    """``J9`` on the thesis's criterion (3.14) on the model (tracking designs only)."""
     if weights.tracking is None:
-        return {}, {}
+        return {}
     thesis = weights.with_tracking(None)
-    on_model = {"K_exp": J9(G, kexp, thesis).value,
-                "K4_NP": J9(G, None, thesis, K_s=design.K4_s).value,
-                "K9_NP": J9(G, None, thesis, K_s=design.K9_s).value}
-    graded = criteria_on_frd(truth, {k: discrete[k] for k in on_model}, thesis, twin.frf)
-    on_truth = {k: float(v["J9"]) for k, v in graded.items() if v["J9"] is not None}
-    return on_model, on_truth
+    return {Ctrl.K_EXP: J9(G, kexp, thesis).value,
+            Ctrl.K4_NP: J9(G, None, thesis, K_s=design.K4_s).value,
+            Ctrl.K9_NP: J9(G, None, thesis, K_s=design.K9_s).value}
 
 
 def _controllers(G: control.StateSpace, design: NominalDesign, kexp: Mapping[str, control.StateSpace],
                  c: float, ts_s: float) -> tuple[dict[str, control.StateSpace],
                                                  dict[str, control.StateSpace]]:
-    """Return the graded controllers in the model's time base and at the twin's rate."""
+    """Return the graded controllers in the model's time base and at the plant's rate."""
     K9dc = scale_reference(design.K9, c)
-    model = {"K_exp": kexp["model"], "K4_NP": design.K4, "K9_NP": design.K9, "K9_NP_dc": K9dc}
-    discrete = {"K_exp": kexp["discrete"], "K4_NP": to_sampling_time(design.K4, ts_s),
-                "K9_NP": to_sampling_time(design.K9, ts_s), "K9_NP_dc": to_sampling_time(K9dc, ts_s)}
+    model = {Ctrl.K_EXP: kexp["model"], Ctrl.K4_NP: design.K4, Ctrl.K9_NP: design.K9, Ctrl.K9_NP_DC: K9dc}
+    discrete = {Ctrl.K_EXP: kexp["discrete"], Ctrl.K4_NP: to_sampling_time(design.K4, ts_s),
+                Ctrl.K9_NP: to_sampling_time(design.K9, ts_s), Ctrl.K9_NP_DC: to_sampling_time(K9dc, ts_s)}
     return model, discrete
 
 
-def _steps(G: control.StateSpace, twin: DigitalTwin, model: Mapping[str, control.StateSpace],
-           discrete: Mapping[str, control.StateSpace], stable: Mapping[str, bool],
-           step: StepSpec) -> tuple[dict[str, StepRun], dict[str, StepRun]]:
-    """Step responses on the model (simulated) and on the twin (run, if stable)."""
-    sm = step_responses(G, model, step_m=step.step_m, t_step_s=step.t_step_s,
-                        t_end_s=step.t_end_s, ts_s=twin.ts_s)
-    on_model = {k: step_run_from_response(v) for k, v in sm.items()}
-    on_twin = {k: step_on_twin(twin, K, step_m=step.step_m, t_step_s=step.t_step_s,
+def _grade_on_truth(truth: Truth, truth_dense: FrequencyResponse,
+                    discrete: Mapping[str, control.StateSpace], weights: Weights, step: StepSpec,
+                    thesis_model: Mapping[str, float]) -> TruthGrading:
+    """Stability, step runs and criteria of the controllers on the truth."""
+    stable = {k: stable_on_twin(truth, K) for k, K in discrete.items()}
+    on_twin = {k: step_on_twin(truth, K, step_m=step.step_m, t_step_s=step.t_step_s,
                                t_end_s=step.t_end_s, seed=step.seed, stable=stable[k])
                for k, K in discrete.items()}
-    return on_model, on_twin
+    J_truth = criteria_on_frd(truth_dense, discrete, weights, truth.frf)
+    on_truth: dict[str, float] = {}
+    if weights.tracking is not None:
+        graded = criteria_on_frd(truth_dense, {k: discrete[k] for k in thesis_model},
+                                 weights.with_tracking(None), truth.frf)
+        on_truth = {k: float(v["J9"]) for k, v in graded.items() if v["J9"] is not None}
+    return TruthGrading(J_truth, stable, on_twin, on_truth)
 
 
-def controller_stage(G: control.StateSpace, weights: Weights, twin: DigitalTwin,
-                     truth: FrequencyResponse, kexp: Mapping[str, control.StateSpace], *,
+def controller_stage(G: control.StateSpace, weights: Weights, ts_s: float,
+                     truth: tuple[Truth, FrequencyResponse] | None,
+                     kexp: Mapping[str, control.StateSpace], *,
                      gamma_rel_tol: float, step: StepSpec,
                      omega_rad_s: NDArray[np.float64]) -> ControllerStage:
-    """Design ``K4_NP``, ``K9_NP`` on ``G`` and grade them on the model, the truth and the twin.
+    """Design ``K4_NP``, ``K9_NP`` on ``G``; grade them on the model and, given one, on the truth.
 
     Parameters
     ----------
@@ -152,12 +172,12 @@ def controller_stage(G: control.StateSpace, weights: Weights, twin: DigitalTwin,
         Model ``u -> [z, y]`` (continuous FEM model or discrete identified model).
     weights : Weights
         Weights of Sec. 4.5.2 (``W1`` gain fixed from the measured FRF).
-    twin : DigitalTwin
-        The plant the controllers are run on.
-    truth : FrequencyResponse
-        The twin's exact FRF on a dense grid.
+    ts_s : float
+        Sampling time of the plant (s).
+    truth : tuple or None
+        ``(truth, exact FRF on a dense grid)`` of a plant with a truth (the twin), or ``None``.
     kexp : mapping
-        ``{"model": K_exp in G's time base, "discrete": K_exp at the twin's rate}``.
+        ``{"model": K_exp in G's time base, "discrete": K_exp at the plant's rate}``.
     gamma_rel_tol : float
         Tolerance of the gamma bisection.
     step : StepSpec
@@ -168,21 +188,24 @@ def controller_stage(G: control.StateSpace, weights: Weights, twin: DigitalTwin,
     Returns
     -------
     ControllerStage
-        Designs, J tables, stability, steps and responses.
+        Designs, J tables, steps and responses; with a truth, its grading.
     """
     design = design_nominal(G, weights, gamma_rel_tol=gamma_rel_tol,
-                            extra_controllers={"K_exp": kexp["model"]})
+                            extra_controllers={Ctrl.K_EXP: kexp["model"]})
     c = dc_prefilter(G, design.K9)
     j9_dc = J9(G, None, weights, K_s=scale_reference(design.K9_s, c)).value
-    J_model = {**design.J_table, "K9_NP_dc": {"J4": None, "J9": j9_dc}}
-    model, discrete = _controllers(G, design, kexp, c, twin.ts_s)
-    stable = {k: stable_on_twin(twin, K) for k, K in discrete.items()}
-    steps_model, steps_twin = _steps(G, twin, model, discrete, stable, step)
-    J_truth = criteria_on_frd(truth, discrete, weights, twin.frf)
-    responses = closed_loop_responses(G, truth, model, discrete, omega_rad_s)
-    j9t_model, j9t_truth = _thesis_grades(G, design, kexp["model"], truth, discrete, weights, twin)
-    return ControllerStage(design, J_model, c, discrete, model, J_truth, stable, steps_model,
-                           steps_twin, responses, j9t_model, j9t_truth)
+    J_model = {**design.J_table, Ctrl.K9_NP_DC: {"J4": None, "J9": j9_dc}}
+    model, discrete = _controllers(G, design, kexp, c, ts_s)
+    sm = step_responses(G, model, step_m=step.step_m, t_step_s=step.t_step_s,
+                        t_end_s=step.t_end_s, ts_s=ts_s)
+    steps_model = {k: step_run_from_response(v) for k, v in sm.items()}
+    thesis_model = _thesis_on_model(G, design, kexp["model"], weights)
+    graded = None if truth is None else _grade_on_truth(truth[0], truth[1], discrete, weights,
+                                                         step, thesis_model)
+    responses = closed_loop_responses(G, None if truth is None else truth[1], model, discrete,
+                                      omega_rad_s)
+    return ControllerStage(design, J_model, c, discrete, model, steps_model, responses,
+                           thesis_model, graded)
 
 
 def _ratio(table: Mapping[str, Mapping[str, float | None]], num: str, den: str) -> float:
@@ -225,27 +248,43 @@ def stage_summary(stage: ControllerStage) -> dict[str, Any]:
     -------
     dict
         The ``fem_design`` / ``nominal`` section of ``results.json``; ``J_truth`` and the
-        ratios on the truth are ``None`` for loops that are unstable on the twin.
+        ratios on the truth are ``None`` for loops that are unstable on the twin.  Without
+        truth: the model's columns, ``J``, and ``steps``, ``truth`` saying what is left out.
     """
     d = stage.design
-    J_truth = _stable_only(stage.J_truth, stage.stable_on_twin)
+    steps_model = {k: {"z": _metrics(s.metrics_z), "y": _metrics(s.metrics_y)}
+                   for k, s in stage.steps_model.items()}
+    orders = {k: int(K.nstates) for k, K in stage.controllers_discrete.items()}
+    tr = stage.truth
+    if tr is None:
+        J = stage.J_model
+        return {
+            "gamma4": d.gamma4, "gamma9": d.gamma9, "J_model": J, "J": d.J_table,
+            "dc_prefilter": stage.dc_prefilter,
+            "ratio_model": float(J[Ctrl.K4_NP]["J9"] or np.nan) / float(J[Ctrl.K9_NP]["J9"] or np.nan),
+            "ratio_model_dc": (float(J[Ctrl.K4_NP]["J9"] or np.nan)
+                               / float(J[Ctrl.K9_NP_DC]["J9"] or np.nan)),
+            "controller_orders": orders, "steps_model": steps_model,
+            "steps": "predicted on the model (no plant to run a new controller on)",
+            "truth": "left out: no exact FRF of the plant (recorded data)",
+        }
+    J_truth = _stable_only(tr.J_truth, tr.stable_on_twin)
     return {
         "gamma4": d.gamma4,
         "gamma9": d.gamma9,
         "J_model": stage.J_model,
         "dc_prefilter": stage.dc_prefilter,
-        "ratio_model_dc": _ratio(stage.J_model, "K4_NP", "K9_NP_dc"),
-        "ratio_truth_dc": _ratio_if_stable(J_truth, "K4_NP", "K9_NP_dc"),
+        "ratio_model_dc": _ratio(stage.J_model, Ctrl.K4_NP, Ctrl.K9_NP_DC),
+        "ratio_truth_dc": _ratio_if_stable(J_truth, Ctrl.K4_NP, Ctrl.K9_NP_DC),
         "J_truth": J_truth,
-        "ratio_model": _ratio(d.J_table, "K4_NP", "K9_NP"),
-        "ratio_truth": _ratio_if_stable(J_truth, "K4_NP", "K9_NP"),
-        "stable_on_twin": stage.stable_on_twin,
-        "J9_thesis_criterion": {"model": stage.J9_thesis_model, "truth": stage.J9_thesis_truth},
-        "controller_orders": {k: int(K.nstates) for k, K in stage.controllers_discrete.items()},
-        "steps_model": {k: {"z": _metrics(s.metrics_z), "y": _metrics(s.metrics_y)}
-                        for k, s in stage.steps_model.items()},
+        "ratio_model": _ratio(d.J_table, Ctrl.K4_NP, Ctrl.K9_NP),
+        "ratio_truth": _ratio_if_stable(J_truth, Ctrl.K4_NP, Ctrl.K9_NP),
+        "stable_on_twin": tr.stable_on_twin,
+        "J9_thesis_criterion": {"model": stage.J9_thesis_model, "truth": tr.J9_thesis_truth},
+        "controller_orders": orders,
+        "steps_model": steps_model,
         "steps_twin": {k: {"z": _metrics(s.metrics_z), "y": _metrics(s.metrics_y),
-                           "stable": s.stable} for k, s in stage.steps_twin.items()},
+                           "stable": s.stable} for k, s in tr.steps_twin.items()},
     }
 
 
@@ -265,19 +304,11 @@ def response_figure_data(stage: ControllerStage) -> tuple[dict[str, Any], dict[s
     """
     r = stage.responses
     f = r.omega_rad_s / (2 * np.pi)
-    ctrl: dict[str, Any] = {"freqs_hz": f}
-    for name, K in r.controllers.items():
-        if K.shape[1] == 2:
-            ctrl[f"{name}_K1"], ctrl[f"{name}_K2"] = K.data[:, 0, 0], K.data[:, 0, 1]
-        else:
-            ctrl[name] = K.data[:, 0, 0]
-    cl: dict[str, Any] = {"freqs_hz": f}
-    for name, m in r.model.items():
-        cl[f"{name}_rz_z_model"] = m.response(0, 0)
-        cl[f"{name}_rz_y_model"] = m.response(1, 0)
-    for name, mag in r.truth_rz_z_mag.items():
-        cl[f"{name}_rz_z_truth_mag"] = mag
-    return ctrl, cl
+    ctrl = ControllerFigure(f, {name: (K.data[:, 0, 0], K.data[:, 0, 1]) if K.shape[1] == 2
+                                else K.data[:, 0, 0] for name, K in r.controllers.items()})
+    cl = ClosedLoopFigure(f, {name: (m.response(0, 0), m.response(1, 0)) for name, m in r.model.items()},
+                          dict(r.truth_rz_z_mag))
+    return ctrl.to_json(), cl.to_json()
 
 
 def steps_figure_data(stage: ControllerStage) -> dict[str, Any]:
@@ -295,10 +326,9 @@ def steps_figure_data(stage: ControllerStage) -> dict[str, Any]:
         twin, ``{name}_z_twin``, ``{name}_y_twin``.
     """
     t = next(iter(stage.steps_model.values())).t_s
-    data: dict[str, Any] = {"t_s": t}
-    data.update({f"{k}_z_model": v.z for k, v in stage.steps_model.items()})
-    data.update({f"{k}_y_model": v.y for k, v in stage.steps_model.items()})
-    twin = {k: v for k, v in stage.steps_twin.items() if v.stable and v.z.size == t.size}
-    data.update({f"{k}_z_twin": v.z for k, v in twin.items()})
-    data.update({f"{k}_y_twin": v.y for k, v in twin.items()})
-    return data
+    runs = {"model": {k: (v.z, v.y) for k, v in stage.steps_model.items()}}
+    on_twin = {} if stage.truth is None else stage.truth.steps_twin
+    twin = {k: (v.z, v.y) for k, v in on_twin.items() if v.stable and v.z.size == t.size}
+    if twin:
+        runs["twin"] = twin
+    return StepFigure(t, runs).to_json()

@@ -39,8 +39,7 @@ from inferctl.pipeline.outputs import (
 from inferctl.pipeline.plan_kexp import planned_kexp
 from inferctl.pipeline.progress import Reporter
 from inferctl.pipeline.results_format import finalize_results
-from inferctl.pipeline.stage import Stage, StageInputs, stage_inputs
-from inferctl.pipeline.stage_recorded import external_plant_graph
+from inferctl.pipeline.stage import PlantSource, Stage, StageInputs, stage_inputs
 from inferctl.pipeline.store import DEFAULT_CACHE_MAX_MB, StageCache, prune_cache, source_digest
 from inferctl.report.build import build_report
 from inferctl.report.export import export_controllers
@@ -107,29 +106,37 @@ class RunResult:
 
 
 def _compute_stage(stage: Stage, cfg: RunConfig, outputs: Mapping[str, Any], keys: Mapping[str, str],
-                   cache: StageCache, rep: Reporter) -> tuple[Any, str]:
+                   cache: StageCache, rep: Reporter,
+                   source: PlantSource | None) -> tuple[Any, str]:
     """Run one stage (or fetch it from the cache); return ``(result, key)``."""
-    key = cache.key(stage.name, stage.version, stage_inputs(stage, cfg, keys))
-    with rep.stage(stage.label) as update:
-        inp = StageInputs(cfg, {n: outputs[n] for n in stage.needs}, update)
+    key = cache.key(stage.name, stage.version, stage_inputs(stage, cfg, keys, source))
+    label = stage.label_for(_has_truth(source))
+    with rep.stage(label) as update:
+        inp = StageInputs(cfg, {n: outputs[n] for n in stage.needs}, update, source)
         if stage.cached:
             n_hits = len(cache.hits)
             result = cache.fetch(stage.name, key, lambda: stage.compute(inp))
             if len(cache.hits) > n_hits:
-                rep.mark_cached(stage.label)
+                rep.mark_cached(label)
         else:
             result = stage.compute(inp)
     return result, key
 
 
-def _compute_all(stages: tuple[Stage, ...], cfg: RunConfig, cache: StageCache,
-                 rep: Reporter) -> tuple[dict[str, Any], dict[str, str]]:
+def _compute_all(stages: tuple[Stage, ...], cfg: RunConfig, cache: StageCache, rep: Reporter,
+                 source: PlantSource | None) -> tuple[dict[str, Any], dict[str, str]]:
     """Run the stages in order; return their results and keys by name."""
     outputs: dict[str, Any] = {}
     keys: dict[str, str] = {}
     for stage in stages:
-        outputs[stage.name], keys[stage.name] = _compute_stage(stage, cfg, outputs, keys, cache, rep)
+        outputs[stage.name], keys[stage.name] = _compute_stage(stage, cfg, outputs, keys, cache,
+                                                               rep, source)
     return outputs, keys
+
+
+def _has_truth(source: PlantSource | None) -> bool:
+    """Whether the run's plant has a truth (the twin built from ``[twin]`` has one)."""
+    return source is None or source.plant.truth is not None
 
 
 def _merge_section(results: dict[str, Any], part: Mapping[str, Any]) -> None:
@@ -244,8 +251,9 @@ def run_pipeline(cfg: RunConfig, out_dir: str | Path, *, use_cache: bool = True,
         :class:`~inferctl.experiment.RecordedPlant` (e.g. from
         :func:`~inferctl.experiment.plan.load_recorded`), a hardware driver, or a plan folder
         (records loaded and checked, a user's ``K_exp`` taken from its manifest).  Default: the
-        ``[plant]`` section of ``cfg`` (:func:`resolve_plant`).  Stages that need the twin's
-        truth are left out (:func:`~inferctl.pipeline.stage_recorded.external_plant_graph`).
+        ``[plant]`` section of ``cfg`` (:func:`resolve_plant`).  Every stage grades on the
+        truth only when the plant has one (``plant.truth``); the truth-only stages
+        (``Stage.truth_only``) do not run without it.
     kexp : ExperimentalController, optional
         With a plant other than the twin: the ``K_exp`` its experiments ran with, used as it
         is (not re-tuned on the pilot record); a plan folder brings its own.
@@ -273,10 +281,10 @@ def run_pipeline(cfg: RunConfig, out_dir: str | Path, *, use_cache: bool = True,
     ...     res.stages, res.report_path.name
     (('plant',), 'report.html')
     """
-    stages = stages_until(until)
     ext, given = resolve_plant(cfg, plant, kexp)
-    if ext is not None:
-        stages = external_plant_graph(stages, ext, kexp=given)
+    source = None if ext is None else PlantSource(ext, given)
+    has_truth = _has_truth(source)
+    stages = tuple(st for st in stages_until(until) if has_truth or not st.truth_only)
     check_graph(stages)
     out = prepare_output_dir(Path(out_dir))
     rep = Reporter(enabled=progress)
@@ -290,7 +298,7 @@ def run_pipeline(cfg: RunConfig, out_dir: str | Path, *, use_cache: bool = True,
             # the small dense problems of the method run 10-30x slower with threaded OpenBLAS
             # on a busy machine, however the run is started
             with blas_threads(None):
-                return _run_locked(stages, cfg, out, rep, use_cache=use_cache,
+                return _run_locked(stages, cfg, out, rep, source, use_cache=use_cache,
                                    cache_max_mb=cache_max_mb)
     except RunInterrupted:
         raise
@@ -298,14 +306,15 @@ def run_pipeline(cfg: RunConfig, out_dir: str | Path, *, use_cache: bool = True,
         raise RunInterrupted(rep.current or "writing the outputs") from exc
 
 
-def _run_locked(stages: tuple[Stage, ...], cfg: RunConfig, out: Path, rep: Reporter, *,
-                use_cache: bool, cache_max_mb: float | None) -> RunResult:
+def _run_locked(stages: tuple[Stage, ...], cfg: RunConfig, out: Path, rep: Reporter,
+                source: PlantSource | None, *, use_cache: bool,
+                cache_max_mb: float | None) -> RunResult:
     """Run the stages and write the outputs, with the output folder locked and clean."""
     run_id = new_run_id()
     cache = StageCache(out / "cache", enabled=use_cache, code_digest=source_digest())
     t_start = time.perf_counter()
     with rep.session():
-        outputs, keys = _compute_all(stages, cfg, cache, rep)
+        outputs, keys = _compute_all(stages, cfg, cache, rep, source)
         results = _assemble_results(stages, cfg, outputs, keys)
         results["run"] = _run_info(cache, rep, run_id)
         results = finalize_results(results)

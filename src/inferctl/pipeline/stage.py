@@ -10,17 +10,60 @@ table are all derived from it.  See ``docs/ARCHITECTURE.md``.
 
 from __future__ import annotations
 
+import hashlib
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, TypeVar
 
 import control
+import numpy as np
 
+from inferctl.design.kexp import ExperimentalController
+from inferctl.experiment.protocol import Plant, RecordedPlant
 from inferctl.pipeline.config import RunConfig
+from inferctl.pipeline.keys import ResultKey
 from inferctl.pipeline.progress import ProgressCallback
 from inferctl.report.document import Section
 
-__all__ = ["Stage", "StageInputs", "stage_inputs"]
+__all__ = ["PlantSource", "Stage", "StageInputs", "stage_inputs"]
+
+T = TypeVar("T")
+
+
+@dataclass(frozen=True, eq=False)
+class PlantSource:
+    """The plant a run is given instead of the twin built from ``[twin]`` (issue 10).
+
+    Attributes
+    ----------
+    plant : Plant
+        A :class:`~inferctl.experiment.RecordedPlant` (a plan's records) or a hardware driver;
+        its ``truth`` says whether the stages can grade on a known truth.
+    kexp : ExperimentalController or None
+        The ``K_exp`` the plan's experiments ran with when the user gave it (used as it is:
+        no pilot, no re-tuning); ``None``: tuned on the pilot record as on the twin.
+    """
+
+    plant: Plant
+    kexp: ExperimentalController | None = None
+
+    @property
+    def digest(self) -> str:
+        """Identity of the plant (and given ``K_exp``) for the cache keys (hex).
+
+        A :class:`~inferctl.experiment.RecordedPlant` has the digest of its records; any other
+        plant (hardware) gets a unique one, so its stages are never served from an old cache.
+        """
+        if isinstance(self.plant, RecordedPlant):
+            h = hashlib.sha256(self.plant.digest.encode())
+        else:
+            h = hashlib.sha256(f"{type(self.plant).__qualname__}:{id(self.plant)}:"
+                               f"{np.random.SeedSequence().entropy}".encode())
+        if self.kexp is not None:
+            K = self.kexp.K_discrete
+            h.update(b"".join(np.ascontiguousarray(np.asarray(m, dtype=float)).tobytes()
+                              for m in (K.A, K.B, K.C, K.D, self.kexp.k, self.kexp.ts_s)))
+        return h.hexdigest()
 
 
 @dataclass(frozen=True)
@@ -35,11 +78,29 @@ class StageInputs:
         ``{stage name: frozen result}`` of the stages it depends on (``Stage.needs``).
     progress : callable
         ``progress(done, total)`` advancing the stage's progress bar.
+    source : PlantSource or None
+        The plant given to the run (read by the ``plant`` stage only); ``None``: the twin.
     """
 
     cfg: RunConfig
     up: Mapping[str, Any]
     progress: ProgressCallback
+    source: PlantSource | None = None
+
+    def get(self, key: ResultKey[T]) -> T:
+        """Return the result of a stage this one needs, typed (``inp.get(keys.KEXP).kexp``).
+
+        Parameters
+        ----------
+        key : ResultKey
+            The stage's key (:mod:`inferctl.pipeline.keys`).
+
+        Returns
+        -------
+        object
+            Its frozen result.
+        """
+        return key.of(self.up)
 
 
 #: ``compute(inputs) -> frozen result``.
@@ -86,6 +147,11 @@ class Stage:
         Keep the result in the on-disk cache (False for cheap stages).
     exports : callable, optional
         Discrete controllers to write to ``OUT/controllers``.
+    truth_only : bool
+        The stage is graded on the truth only (it has no model-based part): it runs only on
+        a plant with a truth (``Plant.truth``).
+    label_without_truth : str, optional
+        The label on a plant without truth (default: ``label``).
     """
 
     name: str
@@ -100,9 +166,27 @@ class Stage:
     report: ReportSection | None = None
     cached: bool = True
     exports: Exports | None = None
+    truth_only: bool = False
+    label_without_truth: str | None = None
+
+    def label_for(self, has_truth: bool) -> str:
+        """Return the label on a plant with or without truth.
+
+        Parameters
+        ----------
+        has_truth : bool
+            Whether the run's plant has a truth.
+
+        Returns
+        -------
+        str
+            ``label``, or ``label_without_truth`` when given and there is no truth.
+        """
+        return self.label if has_truth or self.label_without_truth is None else self.label_without_truth
 
 
-def stage_inputs(stage: Stage, cfg: RunConfig, keys: Mapping[str, str]) -> dict[str, Any]:
+def stage_inputs(stage: Stage, cfg: RunConfig, keys: Mapping[str, str],
+                 source: PlantSource | None = None) -> dict[str, Any]:
     """Everything that determines a stage's result, for its cache key.
 
     Parameters
@@ -113,12 +197,18 @@ def stage_inputs(stage: Stage, cfg: RunConfig, keys: Mapping[str, str]) -> dict[
         The configuration.
     keys : mapping
         Keys of the stages computed so far (must contain ``stage.needs``).
+    source : PlantSource, optional
+        The plant given to the run: its digest enters the keys of the stages that need no
+        other (the ``plant`` stage), and through them every key downstream.
 
     Returns
     -------
     dict
-        ``{"config": {section: value}, "up": {stage: key}}``; the cache adds the stage's
-        version and the code digest.
+        ``{"config": {section: value}, "up": {stage: key}}`` (and ``"plant"``: the given
+        plant's digest); the cache adds the stage's version and the code digest.
     """
-    return {"config": {c: cfg.data[c] for c in stage.config},
-            "up": {n: keys[n] for n in stage.needs}}
+    out: dict[str, Any] = {"config": {c: cfg.data[c] for c in stage.config},
+                           "up": {n: keys[n] for n in stage.needs}}
+    if source is not None and not stage.needs:
+        out["plant"] = source.digest
+    return out

@@ -24,27 +24,20 @@ from scipy import stats
 from inferctl.design.kexp import ExperimentalController
 from inferctl.errors import DataError
 from inferctl.experiment.bla import BestLinearApproximation
-from inferctl.experiment.multisine import Multisine
 from inferctl.experiment.protocol import Plant
-from inferctl.experiment.shaping import (
-    AmplitudeShaping,
-    ShapedMultisine,
-    distortion_ratio,
-    realization_multisines,
-    run_realizations,
-    shape_multisine,
-)
+from inferctl.experiment.schedule import run_group
+from inferctl.experiment.shaping import AmplitudeShaping, ShapedMultisine, distortion_ratio, shape_multisine
 from inferctl.lti.frd import FrequencyResponse
+from inferctl.pipeline import keys
 from inferctl.pipeline.config import RunConfig
 from inferctl.pipeline.progress import fraction_progress
 from inferctl.pipeline.stage import Stage, StageInputs
-from inferctl.pipeline.stages import identification_multisine, realization_periods, seed_for
+from inferctl.pipeline.stages import experiment_schedule_of
 from inferctl.report.document import Section, Table
 from inferctl.report.plots import lines
 
 __all__ = ["BAND_HZ", "BLA", "SCATTER_BAND_LEVEL", "DetectionStage", "bla_results", "bla_section",
-           "bla_summary", "compute_bla", "detect_and_shape", "detection_multisines",
-           "noise_consistency", "scatter_band"]
+           "bla_summary", "compute_bla", "detect_and_shape", "noise_consistency", "scatter_band"]
 
 #: Frequency bands (Hz) of the summary: below the bracket, the bracket.
 BAND_HZ = {"below_100": (0.0, 100.0), "bracket_170_190": (170.0, 190.0)}
@@ -82,28 +75,6 @@ class DetectionStage:
         return self.shaped if self.ratio_max > 0 else None
 
 
-def detection_multisines(cfg: RunConfig, ts_s: float) -> list[Multisine]:
-    """Return the detection excitations (the identification design with new phases).
-
-    Parameters
-    ----------
-    cfg : RunConfig
-        Reads ``[experiment]`` and the seed.
-    ts_s : float
-        Sampling time of the plant (s).
-
-    Returns
-    -------
-    list of Multisine
-        One per realization (empty without detection).
-    """
-    n_real, n_det, _ = realization_periods(cfg)
-    if n_det <= 0:
-        return []
-    return realization_multisines(identification_multisine(cfg, ts_s), n_real,
-                                  seed_for(cfg, "bla_phases"))
-
-
 def detect_and_shape(cfg: RunConfig, plant: Plant, kexp: ExperimentalController, *,
                      truth: Callable[[Any], FrequencyResponse] | None = None,
                      progress: Any = None) -> DetectionStage:
@@ -129,14 +100,14 @@ def detect_and_shape(cfg: RunConfig, plant: Plant, kexp: ExperimentalController,
     """
     ex = cfg.section("experiment")
     rmax = float(ex["distortion_ratio_max"])
-    n_real, n_det, n_id = realization_periods(cfg)
-    if n_det <= 0:
+    sched = experiment_schedule_of(cfg, plant.ts_s)
+    entries = sched.group("detection")
+    if not entries:
         return DetectionStage(None, None, None, rmax)
-    n_tr = int(ex["n_transient_periods"])
-    base = identification_multisine(cfg, plant.ts_s)
-    meas = run_realizations(plant, kexp.K_discrete, base, n_realizations=n_real, n_periods=n_det,
-                            n_transient=n_tr, phase_seed=seed_for(cfg, "bla_phases"),
-                            noise_seed=seed_for(cfg, "bla_noise"), progress=progress)
+    n_tr = entries[0].n_transient
+    n_id = sched.group("identification")[0].n_periods
+    base = entries[0].base
+    meas = run_group(plant, kexp.K_discrete, entries, progress=progress)
     bla = meas.bla
     if bla is None:  # pragma: no cover - n_real >= 2 here
         raise DataError("the detection needs experiment.n_realizations >= 2")
@@ -159,8 +130,9 @@ def compute_bla(inp: StageInputs) -> DetectionStage:
     DetectionStage
         See :func:`detect_and_shape`.
     """
-    p = inp.up["plant"]
-    return detect_and_shape(inp.cfg, p.plant, inp.up["kexp"].kexp, truth=p.truth,
+    p = inp.get(keys.PLANT)
+    return detect_and_shape(inp.cfg, p.plant, inp.get(keys.KEXP).kexp,
+                            truth=None if p.truth is None else p.truth.frf,
                             progress=fraction_progress(inp.progress))
 
 
@@ -286,14 +258,14 @@ def bla_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
     cfg : RunConfig
         Reads ``[experiment]`` (the single-experiment period count of the ratio).
     out : Mapping
-        Stage results; reads ``out["bla"]``.
+        Stage results; reads ``keys.BLA.of(out)``.
 
     Returns
     -------
     dict
         Top-level results sections (``{"bla": {"detected": false}}`` without detection).
     """
-    d: DetectionStage = out["bla"]
+    d: DetectionStage = keys.BLA.of(out)
     if d.bla is None or d.shaped is None:
         return {"bla": {"detected": False}}
     sh = d.shaped

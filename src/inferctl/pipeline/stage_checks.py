@@ -37,8 +37,13 @@ from typing import Any
 
 import numpy as np
 
+from inferctl.design.kexp_pilot import PilotTuning
 from inferctl.design.kexp_safe import margins_ok
+from inferctl.design.names import ControllerName as Ctrl
+from inferctl.pipeline import keys
 from inferctl.pipeline.config import RunConfig
+from inferctl.pipeline.control_stages import ControllerStage
+from inferctl.pipeline.kexp_steps import KexpStage
 from inferctl.pipeline.stage import Stage, StageInputs
 from inferctl.report.document import Section, Table
 
@@ -71,27 +76,30 @@ class RunWarning:
 
 def _kexp_warnings(up: Mapping[str, Any]) -> list[RunWarning]:
     out = []
-    kx, m = up["kexp"], up["kexp_margins"].from_frf
+    kx, m = keys.KEXP.of(up), keys.KEXP_MARGINS.of(up).from_frf
     if not margins_ok(m, kx.limits):
         out.append(RunWarning("kexp_low_margin", "kexp_margins", (
             f"K_exp margins on the identification FRF: {m.gain_margin_db:.2f} dB, "
             f"{m.phase_margin_deg:.1f} deg, max |S| {m.modulus_margin_db:.2f} dB; minima "
             f"{kx.limits.min_gain_margin_db} dB, {kx.limits.min_phase_margin_deg} deg, max |S| "
             f"{kx.limits.max_sensitivity_db} dB")))
-    t = kx.tuning
-    if t is not None and (t.gain_factor < 1 or t.corners_adapted):
+    pt = kx.pilot
+    if pt is None:  # a K_exp given with the records: no pilot, no tuning
+        return out
+    t = pt.tuning
+    if t.gain_factor < 1 or t.corners_adapted:
         out.append(RunWarning("kexp_adapted", "kexp", (
-            f"K_exp adapted on the pilot FRF: {_adaptation_cause(kx)}; now gain "
+            f"K_exp adapted on the pilot FRF: {_adaptation_cause(kx, pt)}; now gain "
             f"x{t.gain_factor:.3g}, corners fp {t.kexp.params.fp_hz:.4g} Hz, fr "
             f"{t.kexp.params.fr_hz:.4g} Hz, crossover {t.kexp.crossover_hz:.3g} Hz")))
-    if len(kx.attempts) > 1:
+    if len(pt.attempts) > 1:
         out.append(RunWarning("kexp_pilot_retried", "kexp", (
-            f"{len(kx.attempts) - 1} pilot(s) unbounded or not periodic; the pilot ran at "
-            f"x{kx.attempts[-1].gain_factor:.3g} of the model-tuned gain")))
+            f"{len(pt.attempts) - 1} pilot(s) unbounded or not periodic; the pilot ran at "
+            f"x{pt.attempts[-1].gain_factor:.3g} of the model-tuned gain")))
     return out
 
 
-def _adaptation_cause(kx: Any) -> str:
+def _adaptation_cause(kx: KexpStage, pt: PilotTuning) -> str:
     """Name what made the target tuning fail its minima: the delay, or the plant near a frequency.
 
     For every margin of the original corners at the target crossover that misses its minimum,
@@ -99,9 +107,9 @@ def _adaptation_cause(kx: Any) -> str:
     is compared with 5 deg: above, the delay is named; below, the pilot FRF's difference from
     the model near that frequency (a mode that moved) is.
     """
-    m, lim = kx.tuning.margins_at_target, kx.limits
+    m, lim = pt.tuning.margins_at_target, kx.limits
     ts = float(kx.kexp.K_discrete.dt or 0.0)
-    d = float(kx.delay_samples) if kx.delay_samples is not None else 0.0
+    d = float(pt.delay_samples)
     misses = [(name, v, f) for name, v, f, bad in (
         ("gain margin", f"{m.gain_margin_db:.3g} dB < {lim.min_gain_margin_db:.3g} dB", m.gain_margin_hz,
          m.gain_margin_db < lim.min_gain_margin_db),
@@ -124,7 +132,7 @@ def _adaptation_cause(kx: Any) -> str:
 
 def _ident_warnings(up: Mapping[str, Any]) -> list[RunWarning]:
     out = []
-    ident = up["identification"]
+    ident = keys.IDENTIFICATION.of(up)
     dropped = [int(n) for n, s in zip(ident.orders, ident.order_stable, strict=True) if s is False]
     if dropped:
         out.append(RunWarning("orders_dropped", "identification",
@@ -146,32 +154,33 @@ def _ident_warnings(up: Mapping[str, Any]) -> list[RunWarning]:
 
 
 def _ratio(j: Mapping[str, Any]) -> float:
-    a, b = j.get("K4_NP", {}).get("J9"), j.get("K9_NP", {}).get("J9")
+    a, b = j.get(Ctrl.K4_NP, {}).get("J9"), j.get(Ctrl.K9_NP, {}).get("J9")
     return float(a / b) if a is not None and b else float("nan")
 
 
 def _nominal_warnings(up: Mapping[str, Any]) -> list[RunWarning]:
-    out = []
-    st = up["nominal"]
-    # a recorded plant has no twin: no stability on the twin, no criterion on the truth
-    bad = sorted(k for k, s in (getattr(st, "stable_on_twin", None) or {}).items() if not s)
+    out: list[RunWarning] = []
+    st: ControllerStage = keys.NOMINAL.of(up)
+    tr = st.truth
+    if tr is None:  # a plant without truth: no stability on the twin, no criterion on the truth
+        return out
+    bad = sorted(k for k, s in tr.stable_on_twin.items() if not s)
     if bad:
         out.append(RunWarning("unstable_on_twin", "nominal",
                               f"controllers {bad} do not stabilize the twin; their J on the truth is "
                               "not a performance number"))
-    rm = _ratio(getattr(st, "J_model", None) or {})
-    rt = _ratio(getattr(st, "J_truth", None) or {})
+    rm = _ratio(st.J_model)
+    rt = _ratio(tr.J_truth)
     if np.isfinite(rm) and np.isfinite(rt) and abs(rm - rt) > _RATIO_TOL * abs(rt):
         out.append(RunWarning("model_truth_disagreement", "nominal",
                               f"J9(K4_NP)/J9(K9_NP) is {rm:.3g} on the model but {rt:.3g} on the "
                               "twin's exact FRF"))
-    jm = (getattr(st, "J_model", None) or {}).get("K9_NP", {}).get("J9")
-    jt = (getattr(st, "J_truth", None) or {}).get("K9_NP", {}).get("J9")
+    jm = st.J_model.get(Ctrl.K9_NP, {}).get("J9")
+    jt = tr.J_truth.get(Ctrl.K9_NP, {}).get("J9")
     if jm and jt is not None and jt > (1 + _GAP_TOL) * jm:
-        kx = up.get("kexp")
-        delay = getattr(kx, "delay_samples", None)
-        tuning = getattr(kx, "tuning", None)
-        adapted = tuning is not None and bool(tuning.corners_adapted)
+        pt = keys.KEXP.of(up).pilot
+        delay = None if pt is None else pt.delay_samples
+        adapted = pt is not None and bool(pt.tuning.corners_adapted)
         cause = (f"; the pilot measured {delay:.2f} samples of delay (K_exp adapted to it), which "
                  "the rational model of the chosen order does not capture over the whole band"
                  if adapted and delay is not None else
@@ -211,7 +220,7 @@ def warnings_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
     cfg : RunConfig
         Unused.
     out : Mapping
-        Stage results; reads ``out["checks"]``.
+        Stage results; reads ``keys.CHECKS.of(out)``.
 
     Returns
     -------
@@ -219,7 +228,7 @@ def warnings_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
         ``{"warnings": [...]}``.
     """
     return {"warnings": [{"code": w.code, "stage": w.stage, "message": w.message}
-                         for w in out["checks"]]}
+                         for w in keys.CHECKS.of(out)]}
 
 
 def warnings_section(results: Mapping[str, Any]) -> Section:

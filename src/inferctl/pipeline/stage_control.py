@@ -9,6 +9,9 @@ import control
 
 from inferctl.design.best import BestAchievable, best_achievable
 from inferctl.design.evaluate import rms_step_difference
+from inferctl.design.names import ControllerName as Ctrl
+from inferctl.errors import DataError
+from inferctl.pipeline import keys
 from inferctl.pipeline.config import RunConfig
 from inferctl.pipeline.control_stages import (
     ControllerStage,
@@ -19,9 +22,12 @@ from inferctl.pipeline.control_stages import (
     steps_figure_data,
 )
 from inferctl.pipeline.stage import Stage, StageInputs
+from inferctl.pipeline.stage_plant import PlantStage
 from inferctl.pipeline.stages import seed_for
 from inferctl.pipeline.summary_results import step_metrics_json
+from inferctl.report.document import Section
 from inferctl.report.sections_control import fem_section, nominal_section
+from inferctl.report.sections_recorded import model_controller_section
 
 __all__ = ["BEST", "FEM_DESIGN", "NOMINAL", "best_results", "compute_best", "compute_fem_design",
            "compute_nominal", "fem_results", "nominal_results"]
@@ -33,13 +39,15 @@ def _step_spec(cfg: RunConfig) -> StepSpec:
 
 
 def _graded(inp: StageInputs, G: control.StateSpace, K_exp_model: control.StateSpace) -> ControllerStage:
-    """:func:`controller_stage` on ``G`` with the run's twin, truth, weights and step."""
-    p, kx = inp.up["plant"], inp.up["kexp"].kexp
+    """:func:`controller_stage` on ``G`` with the run's plant (its truth, if any), weights and step."""
+    p: PlantStage = inp.get(keys.PLANT)
+    kx = inp.get(keys.KEXP).kexp
+    truth = None if p.truth is None or p.truth_dense is None else (p.truth, p.truth_dense)
     return controller_stage(
-        G, inp.up["weights"], p.twin, p.truth_dense,
+        G, inp.get(keys.WEIGHTS), float(p.plant.ts_s), truth,
         {"model": K_exp_model, "discrete": kx.K_discrete},
         gamma_rel_tol=inp.cfg.data["synthesis"]["gamma_rel_tol"], step=_step_spec(inp.cfg),
-        omega_rad_s=inp.up["experiment"].frf.plant.omega_rad_s)
+        omega_rad_s=inp.get(keys.EXPERIMENT).frf.plant.omega_rad_s)
 
 
 def compute_fem_design(inp: StageInputs) -> ControllerStage:
@@ -55,7 +63,7 @@ def compute_fem_design(inp: StageInputs) -> ControllerStage:
     ControllerStage
         The graded designs.
     """
-    return _graded(inp, inp.up["plant"].fem.sys, inp.up["kexp"].kexp.K_continuous)
+    return _graded(inp, inp.get(keys.PLANT).fem.sys, inp.get(keys.KEXP).kexp.K_continuous)
 
 
 def compute_nominal(inp: StageInputs) -> ControllerStage:
@@ -71,7 +79,7 @@ def compute_nominal(inp: StageInputs) -> ControllerStage:
     ControllerStage
         The graded designs.
     """
-    return _graded(inp, inp.up["identification"].model, inp.up["kexp"].kexp.K_discrete)
+    return _graded(inp, inp.get(keys.IDENTIFICATION).model, inp.get(keys.KEXP).kexp.K_discrete)
 
 
 def compute_best(inp: StageInputs) -> BestAchievable:
@@ -87,16 +95,21 @@ def compute_best(inp: StageInputs) -> BestAchievable:
     BestAchievable
         The best achievable ``J9`` on the truth.
     """
-    p = inp.up["plant"]
-    return best_achievable(p.twin.linear_model(), inp.up["weights"], p.truth_dense,
-                           evaluate=p.twin.frf,
+    p: PlantStage = inp.get(keys.PLANT)
+    if p.truth is None or p.truth_dense is None:
+        raise DataError("the best achievable design needs the plant's truth (its full linear "
+                        "model): a truth-only stage, run on the twin")
+    return best_achievable(p.truth.linear_model(), inp.get(keys.WEIGHTS), p.truth_dense,
+                           evaluate=p.truth.frf,
                            gamma_rel_tol=inp.cfg.data["synthesis"]["gamma_rel_tol"])
 
 
 def _step_metrics(st: ControllerStage, cfg: RunConfig) -> dict[str, Any]:
     """Step figures of z (:mod:`inferctl.design.step_metrics`) on the model and on the twin."""
-    return {"model": step_metrics_json(st.steps_model, cfg),
-            "twin": step_metrics_json(st.steps_twin, cfg)}
+    out = {"model": step_metrics_json(st.steps_model, cfg)}
+    if st.truth is not None:
+        out["twin"] = step_metrics_json(st.truth.steps_twin, cfg)
+    return out
 
 
 def fem_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
@@ -107,14 +120,14 @@ def fem_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
     cfg : RunConfig
         Reads ``[step]`` (the step metrics).
     out : Mapping
-        Stage results; reads ``out["fem_design"]``.
+        Stage results; reads ``keys.FEM_DESIGN.of(out)``.
 
     Returns
     -------
     dict
         Top-level results sections.
     """
-    st: ControllerStage = out["fem_design"]
+    st: ControllerStage = keys.FEM_DESIGN.of(out)
     ctrl, cl = response_figure_data(st)
     return {"fem_design": {**stage_summary(st), "J": st.design.J_table,
                            "step_metrics": _step_metrics(st, cfg)},
@@ -129,14 +142,14 @@ def best_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
     cfg : RunConfig
         Unused.
     out : Mapping
-        Stage results; reads ``out["best_achievable"]``.
+        Stage results; reads ``keys.BEST_ACHIEVABLE.of(out)``.
 
     Returns
     -------
     dict
         ``{"best_achievable": {"gamma9", "J9_truth", "n_states_model"}}``.
     """
-    b: BestAchievable = out["best_achievable"]
+    b: BestAchievable = keys.BEST_ACHIEVABLE.of(out)
     return {"best_achievable": {"gamma9": b.gamma9, "J9_truth": b.J9_truth,
                                 "n_states_model": b.n_states_model}}
 
@@ -149,27 +162,30 @@ def nominal_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
     cfg : RunConfig
         Reads ``[step]``.
     out : Mapping
-        Stage results; reads ``out["nominal"]`` and ``out["best_achievable"]``.
+        Stage results; reads ``keys.NOMINAL.of(out)`` and ``keys.BEST_ACHIEVABLE.of(out)``.
 
     Returns
     -------
     dict
         Top-level results sections.
     """
-    st: ControllerStage = out["nominal"]
-    step = cfg.data["step"]["step_m"]
+    st: ControllerStage = keys.NOMINAL.of(out)
+    ctrl, cl = response_figure_data(st)
+    figures = {"fig5_1": ctrl, "fig5_2": cl, "fig5_4_5_5": steps_figure_data(st)}
     nom = stage_summary(st)
+    if st.truth is None:  # no truth: the model's columns only, no best achievable
+        return {"nominal": {**nom, "step_metrics": _step_metrics(st, cfg)}, "figures": figures}
+    step = cfg.data["step"]["step_m"]
     nom["rms_model_vs_twin_rel_step"] = {
-        k: rms_step_difference(st.steps_model[k], st.steps_twin[k], step) for k in st.steps_model}
-    best: BestAchievable = out["best_achievable"]
-    k9_truth = nom["J_truth"]["K9_NP"]["J9"]  # None when K9_NP is unstable on the twin
+        k: rms_step_difference(st.steps_model[k], st.truth.steps_twin[k], step)
+        for k in st.steps_model}
+    best: BestAchievable = keys.BEST_ACHIEVABLE.of(out)
+    k9_truth = nom["J_truth"][Ctrl.K9_NP]["J9"]  # None when K9_NP is unstable on the twin
     nom["step_metrics"] = _step_metrics(st, cfg)
     nom["best_achievable_J9_truth"] = best.J9_truth
     nom["J9_truth_K9_NP_over_best"] = (k9_truth / best.J9_truth
                                        if best.J9_truth and k9_truth is not None else None)
-    ctrl, cl = response_figure_data(st)
-    return {"nominal": nom,
-            "figures": {"fig5_1": ctrl, "fig5_2": cl, "fig5_4_5_5": steps_figure_data(st)}}
+    return {"nominal": nom, "figures": figures}
 
 
 def _export_nominal(st: ControllerStage) -> dict[str, control.StateSpace]:
@@ -179,11 +195,28 @@ def _export_nominal(st: ControllerStage) -> dict[str, control.StateSpace]:
 def _export_fem(st: ControllerStage) -> dict[str, control.StateSpace]:
     # K_exp is exported by the nominal stage; the FEM K9 designs do not stabilize the sampled
     # FEM model (closed-loop spectral radius 1.02), which the export files state
-    return {f"{k}_fem": K for k, K in st.controllers_discrete.items() if k != "K_exp"}
+    return {f"{k}_fem": K for k, K in st.controllers_discrete.items() if k != Ctrl.K_EXP}
 
 
 def _export_best(b: BestAchievable) -> dict[str, control.StateSpace]:
     return {"K9_best_twin": b.K9}
+
+
+def _fem_report(r: Mapping[str, Any]) -> Section:
+    """Render ``fem_design``: graded on the truth and the twin, or on the model only."""
+    if "J_truth" in r["fem_design"]:
+        return fem_section(r)
+    return model_controller_section(r, "fem_design", "K4_NP, K9_NP on the FEM model (Sec. 4.5.2)",
+                                    ("fig4_9", "fig4_10", "fig4_11"))
+
+
+def _nominal_report(r: Mapping[str, Any]) -> Section:
+    """Render ``nominal``: graded on the truth and the twin, or on the model only."""
+    if "J_truth" in r["nominal"]:
+        return nominal_section(r)
+    return model_controller_section(r, "nominal",
+                                    "Nominal controllers for the identified model (Ch. 5)",
+                                    ("fig5_1", "fig5_2", "fig5_4_5_5"))
 
 
 _GRADED = ("plant", "kexp", "experiment", "weights")
@@ -193,7 +226,7 @@ FEM_DESIGN = Stage(
     what="K4_NP (four-block, eq. 3.4) and K9_NP (nine-block inferential, eq. 3.12) on the FEM "
          "model, graded on the model, the twin's exact FRF and the twin",
     needs=_GRADED, config=("seed", "synthesis", "step"), compute=compute_fem_design,
-    results=fem_results, report=fem_section, exports=_export_fem,
+    results=fem_results, report=_fem_report, exports=_export_fem,
 )
 
 BEST = Stage(
@@ -201,7 +234,7 @@ BEST = Stage(
     thesis="(not in the thesis)",
     what="K9 synthesized on the twin's full linear model: the best J9 achievable on the truth",
     needs=("plant", "weights"), config=("synthesis",), compute=compute_best, results=best_results,
-    exports=_export_best,
+    exports=_export_best, truth_only=True,
 )
 
 NOMINAL = Stage(
@@ -209,6 +242,6 @@ NOMINAL = Stage(
     what="K4_NP, K9_NP on the identified model, Table 5.1 on model and truth, step responses on "
          "model and twin (Fig. 5.4, 5.5), compared with the best achievable J9 on the truth",
     needs=(*_GRADED, "identification"), config=("seed", "synthesis", "step"),
-    compute=compute_nominal, results=nominal_results, report=nominal_section,
+    compute=compute_nominal, results=nominal_results, report=_nominal_report,
     exports=_export_nominal,
 )

@@ -13,14 +13,19 @@ from inferctl.design.kexp import gy_magnitude_at
 from inferctl.design.tracking import TrackingSpec, kappa_from_frf
 from inferctl.design.weights import LeadLagIntegrator, Weights
 from inferctl.errors import DataError
+from inferctl.experiment.records_check import check_loop_controller
 from inferctl.lti.frd import FrequencyResponse
+from inferctl.pipeline import keys
 from inferctl.pipeline.config import RunConfig
 from inferctl.pipeline.progress import fraction_progress
 from inferctl.pipeline.stage import Stage, StageInputs
 from inferctl.pipeline.stage_bla import bla_summary
+from inferctl.pipeline.stage_plant import PlantStage
 from inferctl.pipeline.stages import IdentificationExperiment, identification_experiment
 from inferctl.pipeline.summary_results import fine_model_response
+from inferctl.report.document import Section
 from inferctl.report.sections_plant import experiment_section
+from inferctl.report.sections_recorded import recorded_experiment_section
 
 __all__ = ["EXPERIMENT", "WEIGHTS", "compute_experiment", "compute_weights", "experiment_results",
            "weights_results", "weights_stage", "weights_to_json"]
@@ -28,6 +33,10 @@ __all__ = ["EXPERIMENT", "WEIGHTS", "compute_experiment", "compute_weights", "ex
 
 def compute_experiment(inp: StageInputs) -> IdentificationExperiment:
     """Run the identification experiment with the tuned ``K_exp``.
+
+    Records of it must have been made with the run's ``K_exp``
+    (:func:`~inferctl.experiment.records_check.check_loop_controller`: a record made with
+    another controller would give a wrong model silently).
 
     Parameters
     ----------
@@ -37,11 +46,13 @@ def compute_experiment(inp: StageInputs) -> IdentificationExperiment:
     Returns
     -------
     IdentificationExperiment
-        FRFs with covariance, the BLA, the truth and the FEM model on the grid.
+        FRFs with covariance, the BLA, the truth (if any) and the FEM model on the grid.
     """
-    p = inp.up["plant"]
-    return identification_experiment(inp.cfg, p.plant, inp.up["kexp"].kexp, fem=p.fem,
-                                     shaped=inp.up["bla"].excitation,
+    p: PlantStage = inp.get(keys.PLANT)
+    check_loop_controller(p.plant, inp.get(keys.KEXP).kexp.K_discrete,
+                          n_transient=int(inp.cfg.section("experiment")["n_transient_periods"]))
+    return identification_experiment(inp.cfg, p.plant, inp.get(keys.KEXP).kexp, fem=p.fem,
+                                     shaped=inp.get(keys.BLA).excitation,
                                      progress=fraction_progress(inp.progress))
 
 
@@ -53,30 +64,37 @@ def experiment_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]
     cfg : RunConfig
         Unused.
     out : Mapping
-        Stage results; reads ``out["experiment"]``.
+        Stage results; reads ``keys.EXPERIMENT.of(out)``.
 
     Returns
     -------
     dict
         Top-level results sections.
     """
-    exp: IdentificationExperiment = out["experiment"]
+    exp: IdentificationExperiment = keys.EXPERIMENT.of(out)
     plant, truth = exp.frf.plant, exp.truth
-    assert truth is not None and exp.accuracy is not None  # the twin's stage
     std = plant.std()
     f = plant.freqs_hz
     gy, gz = plant.response("y", 0), plant.response("z", 0)
-    gy_t, gz_t = truth.response("y", 0), truth.response("z", 0)
     figures: dict[str, Any] = {
-        "fig2_3": {"freqs_hz": f, "Gz": gz, "Gy": gy, "Gz_std": std[:, 0, 0], "Gy_std": std[:, 1, 0]},
-        "fig2_3b": {"freqs_hz": f, "rel_error_gy": np.abs(gy - gy_t) / np.abs(gy_t),
-                    "rel_error_gz": np.abs(gz - gz_t) / np.abs(gz_t),
-                    "rel_std_gy": std[:, 1, 0] / np.abs(gy)},
-    }
-    if exp.fem_frf is not None:
-        figures["fig2_5"] = {"freqs_hz": f, "Gy_fem": exp.fem_frf.response("y", 0),
-                             "Gz_fem": exp.fem_frf.response("z", 0),
-                             **fine_model_response(out["plant"].fem.sys, f, "_fem")}
+        "fig2_3": {"freqs_hz": f, "Gz": gz, "Gy": gy, "Gz_std": std[:, 0, 0], "Gy_std": std[:, 1, 0]}}
+    fem = {} if exp.fem_frf is None else {"fig2_5": {
+        "freqs_hz": f, "Gy_fem": exp.fem_frf.response("y", 0), "Gz_fem": exp.fem_frf.response("z", 0),
+        **fine_model_response(keys.PLANT.of(out).fem.sys, f, "_fem")}}
+    ms = exp.multisine
+    if truth is None or exp.accuracy is None:  # no truth: no error figure, no accuracy
+        return {"plant_source": {"snr_y_db": exp.snr_y_db, "snr_z_db": exp.snr_z_db},
+                "experiment": {"n_periods": exp.n_periods, "n_periods_used": exp.frf.n_periods_used,
+                               "period_s": ms.period_s, "n_freq": int(ms.n_freq),
+                               "crest_factor": float(ms.crest_factor), "rms_a": float(ms.rms)},
+                "frf": {"freqs_hz": f, "Gy": gy, "Gz": gz, "Gy_std": std[:, 1, 0],
+                        "Gz_std": std[:, 0, 0]},
+                "figures": {**figures, **fem}}
+    gy_t, gz_t = truth.response("y", 0), truth.response("z", 0)
+    figures["fig2_3b"] = {"freqs_hz": f, "rel_error_gy": np.abs(gy - gy_t) / np.abs(gy_t),
+                          "rel_error_gz": np.abs(gz - gz_t) / np.abs(gz_t),
+                          "rel_std_gy": std[:, 1, 0] / np.abs(gy)}
+    figures.update(fem)
     return {
         "twin": {"snr_y_db": exp.snr_y_db, "snr_z_db": exp.snr_z_db},
         "experiment": {
@@ -94,6 +112,22 @@ def experiment_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]
                 "Gy_std": std[:, 1, 0], "Gz_std": std[:, 0, 0], "Gy_true": gy_t, "Gz_true": gz_t},
         "figures": figures,
     }
+
+
+def experiment_report(r: Mapping[str, Any]) -> Section:
+    """Render the identification experiment: with the error against the truth when there is one.
+
+    Parameters
+    ----------
+    r : Mapping
+        The results.
+
+    Returns
+    -------
+    Section
+        The section.
+    """
+    return experiment_section(r) if "twin" in r else recorded_experiment_section(r)
 
 
 def weights_stage(cfg: RunConfig, gy: FrequencyResponse | control.LTI,
@@ -175,7 +209,7 @@ def compute_weights(inp: StageInputs) -> Weights:
     Weights
         The weights.
     """
-    plant = inp.up["experiment"].frf.plant
+    plant = inp.get(keys.EXPERIMENT).frf.plant
     return weights_stage(inp.cfg, plant["y", "u"], plant)
 
 
@@ -187,14 +221,14 @@ def weights_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
     cfg : RunConfig
         Unused.
     out : Mapping
-        Stage results; reads ``out["weights"]``.
+        Stage results; reads ``keys.WEIGHTS.of(out)``.
 
     Returns
     -------
     dict
         ``{"weights": ...}``.
     """
-    return {"weights": weights_to_json(out["weights"])}
+    return {"weights": weights_to_json(keys.WEIGHTS.of(out))}
 
 
 EXPERIMENT = Stage(
@@ -204,7 +238,7 @@ EXPERIMENT = Stage(
          "realization, averaged FRFs (BLA) with per-frequency covariance (noise + distortion), "
          "compared with the twin's exact FRF",
     needs=("plant", "kexp", "bla"), config=("seed", "experiment"), compute=compute_experiment,
-    results=experiment_results, report=experiment_section,
+    results=experiment_results, report=experiment_report,
 )
 
 WEIGHTS = Stage(

@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from inferctl.pipeline import keys
 from inferctl.pipeline.config import RunConfig
 from inferctl.pipeline.identify_stage import IdentificationStage, identification_stage
 from inferctl.pipeline.stage import Stage, StageInputs
@@ -36,7 +37,7 @@ def compute_identification(inp: StageInputs) -> IdentificationStage:
     """
     idc = inp.cfg.data["identification"]
     return identification_stage(
-        inp.up["experiment"], inp.up["kexp"].kexp, inp.up["weights"], order=idc["order"],
+        inp.get(keys.EXPERIMENT), inp.get(keys.KEXP).kexp, inp.get(keys.WEIGHTS), order=idc["order"],
         n_lawson=int(idc["n_lawson"]),
         order_range=tuple(idc["order_range"]) if idc["order_range"] else None,
         progress=inp.progress)
@@ -55,14 +56,14 @@ def identification_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, 
     cfg : RunConfig
         Unused.
     out : Mapping
-        Stage results; reads ``out["identification"]``.
+        Stage results; reads ``keys.IDENTIFICATION.of(out)``.
 
     Returns
     -------
     dict
         Top-level results sections.
     """
-    ident: IdentificationStage = out["identification"]
+    ident: IdentificationStage = keys.IDENTIFICATION.of(out)
     fit = ident.fit
     F, M = ident.factors.data, fit.factors_model
     f = F.freqs_hz

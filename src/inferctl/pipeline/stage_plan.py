@@ -23,8 +23,8 @@ import numpy as np
 from inferctl._io import atomic_write_bytes, atomic_write_json, atomic_write_text
 from inferctl._version import __version__
 from inferctl.design.kexp import ExperimentalController, design_kexp
+from inferctl.design.names import ControllerName as Ctrl
 from inferctl.errors import DataError
-from inferctl.experiment.datasets import experiment_seeds, validation_experiments
 from inferctl.experiment.multisine import Multisine
 from inferctl.experiment.plan import (
     MANIFEST_FORMAT,
@@ -33,26 +33,18 @@ from inferctl.experiment.plan import (
     load_manifest,
 )
 from inferctl.experiment.protocol import RecordedPlant, load_record, save_record
-from inferctl.experiment.shaping import ShapedMultisine, realization_multisines
+from inferctl.experiment.schedule import PILOT_PERIODS
+from inferctl.experiment.shaping import ShapedMultisine
 from inferctl.pipeline.config import RunConfig
 from inferctl.pipeline.kexp_steps import kexp_params, kexp_stage
 from inferctl.pipeline.plan_kexp import kexp_record
-from inferctl.pipeline.stage_bla import detect_and_shape, detection_multisines
-from inferctl.pipeline.stages import (
-    engineer_model_stage,
-    identification_multisine,
-    multisine_spec,
-    realization_periods,
-    seed_for,
-    twin_params,
-)
+from inferctl.pipeline.stage_bla import detect_and_shape
+from inferctl.pipeline.stages import engineer_model_stage, experiment_schedule_of, twin_params
 from inferctl.plant.twin import DigitalTwin
 from inferctl.report.export import SIGN_CONVENTION, export_controllers
 
 __all__ = ["PILOT_PERIODS", "ExperimentPlan", "plan_experiments", "simulate_all", "simulate_plan"]
 
-#: Periods of the pilot experiment (as in :func:`~inferctl.pipeline.stages.kexp_stage`).
-PILOT_PERIODS = 24
 
 
 @dataclass(frozen=True, eq=False)
@@ -80,62 +72,36 @@ class ExperimentPlan:
     files: tuple[Path, ...]
 
 
-def _realization_names(base: str, n: int) -> list[str]:
-    """Return ``[base]`` for one realization, else ``[base_1, ..., base_n]``."""
-    return [base] if n == 1 else [f"{base}_{m}" for m in range(1, n + 1)]
-
-
 def _signals(cfg: RunConfig, ts_s: float, shaped: ShapedMultisine | None, *, pilot: bool = True
              ) -> tuple[dict[str, tuple[Multisine, int, int, str]], tuple[str, ...]]:
-    """Return the twin run's experiments ``{name: (multisine, n_periods, n_transient, purpose)}``.
+    """Return the schedule's experiments ``{name: (multisine, n_periods, n_transient, purpose)}``.
 
     With a detection (``[experiment] detection_duration_s > 0``) the identification signals
     and ``new_noise`` (which repeats the identification input) need the shaped excitation
     from the detection records; without it they are returned as pending names.  Without
     ``pilot`` (a ``K_exp`` given by the user needs no first FRF) the pilot is left out.
     """
-    ex = cfg.section("experiment")
-    spec = multisine_spec(cfg, ts_s)
-    n_tr = int(ex["n_transient_periods"])
-    n_real, n_det, n_id = realization_periods(cfg)
-    n_val = int(cfg.data.get("validation", {}).get("n_periods", round(ex["duration_s"] / ex["period_s"])))
-    val = validation_experiments(spec, seed_for(cfg, "validation"))
-    tr2 = -(-n_tr // 2)
+    base = None if shaped is None else shaped.multisine
     out: dict[str, tuple[Multisine, int, int, str]] = {}
-    if pilot:
-        out["pilot"] = (spec.design(seed_for(cfg, "pilot_phases")), PILOT_PERIODS, n_tr,
-                        "first FRF, to tune K_exp (Sec. 4.5.2); run with K_exp_pilot")
-    for name, ms in zip(_realization_names("detection", n_real), detection_multisines(cfg, ts_s),
-                        strict=False):
-        out[name] = (ms, n_det, n_tr, ("nonlinear-distortion detection: one random-phase "
-                                       "realization of the identification lines (BLA)"))
-    ident_names = _realization_names("identification", n_real)
-    pending: tuple[str, ...] = ()
-    if n_det > 0 and shaped is None:
-        pending = (*ident_names, "new_noise")
-    else:
-        base = identification_multisine(cfg, ts_s) if shaped is None else shaped.multisine
-        for name, ms in zip(ident_names,
-                            realization_multisines(base, n_real, seed_for(cfg, "id_realizations")),
-                            strict=True):
-            out[name] = (ms, n_id, n_tr, ("identification data (Sec. 2.2.3, 4.5.3), one "
-                                          "realization (distorted lines lowered after the detection)"))
-        out["new_noise"] = (base, n_val, n_tr, "validation: same input, new noise (Sec. 6.2.2)")
-    out["new_phases"] = (val["new_phases"], n_val, n_tr,
-                         "validation: same lines, new random phases (Sec. 6.2.2)")
-    out["offset_grid"] = (val["offset_grid"], max(n_val // 2, tr2 + 2), tr2,
-                          "validation: lines between the identification lines, 2x period (Sec. 6.2.2)")
-    return out, pending
+    pending: list[str] = []
+    for e in experiment_schedule_of(cfg, ts_s).entries:
+        if e.group == "pilot" and not pilot:
+            continue
+        if e.shaped and base is None:
+            pending.append(e.name)
+            continue
+        out[e.name] = (e.excitation(base), e.n_periods, e.n_transient, e.purpose)
+    return out, tuple(pending)
 
 
 def _shaped_from_records(cfg: RunConfig, root: Path, kexp: ExperimentalController | None,
                          ts_s: float) -> ShapedMultisine | None:
     """Return the shaped identification excitation from the detection records, if all exist."""
-    n_real, n_det, _ = realization_periods(cfg)
-    if kexp is None or n_det <= 0:
+    detection = experiment_schedule_of(cfg, ts_s).group("detection")
+    if kexp is None or not detection:
         return None
     recs = {}
-    for name in _realization_names("detection", n_real):
+    for name in (e.name for e in detection):
         cand = [root / "records" / f"{name}.{ext}" for ext in ("npz", "csv")]
         found = next((c for c in cand if c.is_file()), None)
         if found is None:
@@ -158,8 +124,7 @@ def _pilot_kexp(cfg: RunConfig, root: Path, pilot: Any) -> ExperimentalControlle
     if pilot is None:
         return None
     rec = load_record(pilot) if isinstance(pilot, (str, os.PathLike)) else pilot
-    return kexp_stage(cfg, RecordedPlant({"pilot": rec}), engineer_model_stage(cfg),  # type: ignore[arg-type]
-                      pilot_periods=PILOT_PERIODS).kexp
+    return kexp_stage(cfg, RecordedPlant({"pilot": rec}), engineer_model_stage(cfg)).kexp
 
 
 def _write_signal(root: Path, name: str, ms: Multisine, n_p: int, n_tr: int) -> tuple[Path, Path]:
@@ -215,7 +180,7 @@ def plan_experiments(cfg: RunConfig, out_dir: str | os.PathLike[str], *,
     k_main = kexp if kexp is not None else _pilot_kexp(cfg, root, pilot)
     ctrls = {} if kexp is not None else {"K_exp_pilot": k_pilot.K_discrete}
     if k_main is not None:
-        ctrls["K_exp"] = k_main.K_discrete
+        ctrls[Ctrl.K_EXP] = k_main.K_discrete
     files = export_controllers(ctrls, root / "controllers")
     (root / "records").mkdir(parents=True, exist_ok=True)
     experiments: dict[str, Any] = {}
@@ -230,7 +195,7 @@ def plan_experiments(cfg: RunConfig, out_dir: str | os.PathLike[str], *,
             "period_samples": int(ms.period_samples), "period_s": float(ms.period_s),
             "n_periods": int(n_p), "n_transient_periods": int(n_tr),
             "duration_s": float(n_p * ms.period_s), "rms_a": float(ms.rms),
-            "controller": "K_exp_pilot" if name == "pilot" else "K_exp",
+            "controller": "K_exp_pilot" if name == "pilot" else Ctrl.K_EXP,
             "record": f"records/{name}.npz"}
     manifest = {
         "format": MANIFEST_FORMAT, "created_by": f"inferctl {__version__}",
@@ -263,15 +228,8 @@ def plan_experiments(cfg: RunConfig, out_dir: str | os.PathLike[str], *,
     return ExperimentPlan(root, manifest, k_main, k_pilot, tuple(files))
 
 
-def _noise_seeds(cfg: RunConfig) -> dict[str, int]:
-    val = experiment_seeds(seed_for(cfg, "validation"))
-    n_real = int(cfg.section("experiment")["n_realizations"])
-    real = {**{n: seed_for(cfg, "bla_noise") + m
-               for m, n in enumerate(_realization_names("detection", n_real))},
-            **{n: seed_for(cfg, "id_noise") + m
-               for m, n in enumerate(_realization_names("identification", n_real))}}
-    return {"pilot": seed_for(cfg, "pilot_noise"), **real,
-            **{n: val[f"{n}.noise"] for n in ("new_noise", "new_phases", "offset_grid")}}
+def _noise_seeds(cfg: RunConfig, ts_s: float) -> dict[str, int]:
+    return {e.name: e.noise_seed for e in experiment_schedule_of(cfg, ts_s).entries}
 
 
 def simulate_plan(cfg: RunConfig, plan_dir: str | os.PathLike[str], twin: DigitalTwin, *,
@@ -301,7 +259,7 @@ def simulate_plan(cfg: RunConfig, plan_dir: str | os.PathLike[str], twin: Digita
     """
     root = Path(plan_dir)
     _, planned = load_manifest(root)
-    seeds = _noise_seeds(cfg)
+    seeds = _noise_seeds(cfg, twin.ts_s)
     out = []
     for name, exp in planned.items():
         cfile = root / "controllers" / f"{exp.controller}.json"

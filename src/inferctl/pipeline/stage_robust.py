@@ -30,8 +30,10 @@ import control
 
 from inferctl.design.criteria import closed_loop_rz
 from inferctl.design.evaluate import StepRun, step_run_from_response, to_sampling_time
+from inferctl.design.names import ControllerName as Ctrl
 from inferctl.design.nominal import step_responses
 from inferctl.lti.frd import FrequencyResponse
+from inferctl.pipeline import keys
 from inferctl.pipeline.config import RunConfig
 from inferctl.pipeline.stage import Stage, StageInputs
 from inferctl.pipeline.stage_robust_json import robust_results
@@ -145,15 +147,15 @@ def synthesize_robust(inp: StageInputs) -> RobustSynthesis:
         The designs, ``J`` and ``J_WC`` (Table 7.1), the controllers at the plant's rate and
         their responses on the model.
     """
-    kx, w = inp.up["kexp"].kexp, inp.up["weights"]
-    G = inp.up["identification"].model
-    nom = inp.up["nominal"]
-    val = inp.up["validation"].result
-    ts = float(inp.up["plant"].plant.ts_s)
+    kx, w = inp.get(keys.KEXP).kexp, inp.get(keys.WEIGHTS)
+    G = inp.get(keys.IDENTIFICATION).model
+    nom = inp.get(keys.NOMINAL)
+    val = inp.get(keys.VALIDATION).result
+    ts = float(inp.get(keys.PLANT).plant.ts_s)
     t0 = time.perf_counter()
     rd = design_robust(G, kx.K_discrete, w, val.overbound_u.weight, val.overbound_z.weight,
                        robust_options(inp.cfg),
-                       nominal_shaped={"K4_NP": nom.design.K4_s, "K9_NP": nom.design.K9_s})
+                       nominal_shaped={Ctrl.K4_NP: nom.design.K4_s, Ctrl.K9_NP: nom.design.K9_s})
     inp.progress(0.6, 1.0)
     J_wc_grid = {n: dict(v) for n, v in rd.J_wc.items()}
     plants = robust_set_plants(G, kx.K_discrete, w, val.overbound_u.weight,
@@ -171,7 +173,7 @@ def synthesize_robust(inp: StageInputs) -> RobustSynthesis:
     s = inp.cfg.section("step")
     sm = step_responses(G, robust_model, step_m=s["step_m"], t_step_s=s["t_step_s"],
                         t_end_s=s["t_end_s"], ts_s=ts)
-    om = inp.up["experiment"].frf.plant.omega_rad_s
+    om = inp.get(keys.EXPERIMENT).frf.plant.omega_rad_s
     cl = {k: FrequencyResponse.from_system(closed_loop_rz(G, K), om) for k, K in robust_model.items()}
     kf = {k: FrequencyResponse.from_system(K, om) for k, K in robust_discrete.items()}
     discrete = {**{k: nom.controllers_discrete[k] for k in NOMINAL_NAMES}, **robust_discrete}
@@ -189,8 +191,8 @@ def compute_robust(inp: StageInputs) -> RobustStage:
     Parameters
     ----------
     inp : StageInputs
-        As for :func:`synthesize_robust`; the grading reads ``plant.truth_dense``, its twin,
-        the seed.
+        As for :func:`synthesize_robust`; the grading reads ``plant.truth``, ``truth_dense``,
+        the nominal stage's grading on the truth and the seed.
 
     Returns
     -------
@@ -199,9 +201,10 @@ def compute_robust(inp: StageInputs) -> RobustStage:
     """
     syn = synthesize_robust(inp)
     truth = None
-    if inp.up["plant"].truth is not None:
+    p, nom = inp.get(keys.PLANT), inp.get(keys.NOMINAL)
+    if p.truth is not None and p.truth_dense is not None and nom.truth is not None:
         robust = {k: K for k, K in syn.controllers_discrete.items() if k not in NOMINAL_NAMES}
-        truth = grade_on_truth(inp, robust, syn.omega_rad_s)
+        truth = grade_on_truth(inp, p.truth, p.truth_dense, nom.truth, robust, syn.omega_rad_s)
     inp.progress(1.0, 1.0)
     return RobustStage(syn, truth)
 

@@ -16,8 +16,11 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from inferctl.design.evaluate import rms_step_difference
+from inferctl.design.names import ControllerName as Ctrl
 from inferctl.design.nominal import StepMetrics
+from inferctl.pipeline import keys
 from inferctl.pipeline.config import RunConfig
+from inferctl.pipeline.control_stages import ControllerStage
 from inferctl.pipeline.stage_robust_truth import (
     NO_TRUTH_ROBUST,
     NOMINAL_NAMES,
@@ -26,6 +29,7 @@ from inferctl.pipeline.stage_robust_truth import (
     guarantee_table,
 )
 from inferctl.pipeline.summary_results import step_metrics_json, summary_results
+from inferctl.report.figures import ClosedLoopFigure, ControllerFigure, StepFigure
 from inferctl.robust import DKInfo
 
 if TYPE_CHECKING:
@@ -71,7 +75,7 @@ def _improvements(d: DKInfo) -> list[float | None]:
 def _intervals(rd: Any) -> dict[str, Any]:
     """``J_WC`` certified over all frequencies: ``[lower, upper]`` and the gap (issue 16)."""
     out: dict[str, Any] = {}
-    for name, sets in getattr(rd, "intervals", {}).items():
+    for name, sets in rd.intervals.items():
         out[name] = {p: None if iv is None else
                      {"lower": iv.lower, "upper": iv.upper, "gap_rel": iv.gap,
                       "grid_upper": iv.grid_upper, "lower_freq_hz": iv.lower_freq_hz,
@@ -96,53 +100,39 @@ def _ratio(a: float | None, b: float | None) -> float | None:
     return float(a) / float(b)
 
 
-def _nominal_responses(nom: Any) -> tuple[Mapping[str, Any], Mapping[str, Any], Mapping[str, Any]]:
-    """Return the controller FRFs and closed loops (model, truth) of the ``nominal`` stage.
-
-    A twin run's stage keeps them in ``responses``; a run without truth
-    (:class:`~inferctl.pipeline.stage_recorded_control.ModelControllerStage`) has no truth.
-    """
-    r = getattr(nom, "responses", None)
-    if r is not None:
-        return r.controllers, r.model, r.truth_rz_z_mag
-    return nom.controller_frf, nom.closed_loop_model, {}
-
-
-def _figures(st: RobustStage, nom: Any) -> dict[str, Any]:
+def _figures(st: RobustStage, nom: ControllerStage) -> dict[str, Any]:
     """Return the data of Fig. 7.1-7.4, the mu curves per D-K iteration, the worst-case curves, the HSVs."""
     syn, tr = st.synthesis, st.truth
     rd = syn.design
     f = syn.omega_rad_s / (2 * np.pi)
-    ctrl: dict[str, Any] = {"freqs_hz": f}
-    cl: dict[str, Any] = {"freqs_hz": f}
-    n_ctrl, n_cl, n_truth = _nominal_responses(nom)
+    ctrl = ControllerFigure(f)
+    cl = ClosedLoopFigure(f)
+    r = nom.responses
+    n_ctrl, n_cl, n_truth = r.controllers, r.model, r.truth_rz_z_mag
     truth_mag = {} if tr is None else tr.truth_rz_z_mag
     for (ks, cls, mags), names in (((n_ctrl, n_cl, n_truth), NOMINAL_NAMES),
                                    ((syn.controller_frf, syn.closed_loop_model, truth_mag),
                                     tuple(syn.controller_frf))):
         for name in names:
             K = ks[name]
-            if K.shape[1] == 2:
-                ctrl[f"{name}_K1"], ctrl[f"{name}_K2"] = K.data[:, 0, 0], K.data[:, 0, 1]
-            else:
-                ctrl[name] = K.data[:, 0, 0]
-            cl[f"{name}_rz_z_model"] = cls[name].response(0, 0)
-            cl[f"{name}_rz_y_model"] = cls[name].response(1, 0)
+            ctrl.responses[name] = ((K.data[:, 0, 0], K.data[:, 0, 1]) if K.shape[1] == 2
+                                    else K.data[:, 0, 0])
+            cl.model[name] = (cls[name].response(0, 0), cls[name].response(1, 0))
             if name in mags:
-                cl[f"{name}_rz_z_truth_mag"] = mags[name]
+                cl.truth_mag[name] = mags[name]
     t = next(iter(syn.steps_model.values())).t_s
-    steps: dict[str, Any] = {"t_s": t}
-    twin_nom = getattr(nom, "steps_twin", {})
-    runs = {**{k: (nom.steps_model[k], twin_nom.get(k)) for k in ("K9_NP",)},
+    steps = StepFigure(t, {"model": {}, "twin": {}})
+    twin_nom = {} if nom.truth is None else nom.truth.steps_twin
+    runs = {**{k: (nom.steps_model[k], twin_nom.get(k)) for k in (Ctrl.K9_NP,)},
             **{k: (syn.steps_model[k], None if tr is None else tr.steps_twin[k])
                for k in syn.steps_model}}
     for k, (m, tw) in runs.items():
-        steps[f"{k}_z_model"], steps[f"{k}_y_model"] = m.z, m.y
+        steps.runs["model"][k] = (m.z, m.y)
         if tw is not None and tw.stable and tw.z.size == t.size:
-            steps[f"{k}_z_twin"], steps[f"{k}_y_twin"] = tw.z, tw.y
+            steps.runs["twin"][k] = (tw.z, tw.y)
     # flat figure dicts of arrays (the results schema: a figure maps names to arrays)
     mu: dict[str, Any] = {}
-    for key, d in (("K4_RP", rd.dk4), ("K9_RP", rd.dk9)):
+    for key, d in ((Ctrl.K4_RP, rd.dk4), (Ctrl.K9_RP, rd.dk9)):
         mu[f"{key}_freqs_hz"] = d.omega_rad_s / (2 * np.pi)
         mu[f"{key}_curves"] = [it.mu_curve for it in d.iterations]
     wc: dict[str, Any] = {}
@@ -152,8 +142,8 @@ def _figures(st: RobustStage, nom: Any) -> dict[str, Any]:
                 wc[f"{name}_{pset}_freqs_hz"] = w.omega_rad_s / (2 * np.pi)
                 wc[f"{name}_{pset}_upper"] = w.upper_curve
     hsv = {f"{name}_hsv": red.reduced.hankel_singular_values for name, red in rd.reductions.items()}
-    return {"fig7_1": ctrl, "fig7_2": cl, "fig7_3_7_4": steps, "fig7_mu": mu, "fig7_wc": wc,
-            "fig7_hsv": hsv}
+    return {"fig7_1": ctrl.to_json(), "fig7_2": cl.to_json(), "fig7_3_7_4": steps.to_json(),
+            "fig7_mu": mu, "fig7_wc": wc, "fig7_hsv": hsv}
 
 
 def _truth_part(syn: RobustSynthesis, tr: RobustTruthGrading, step: float) -> dict[str, Any]:
@@ -164,7 +154,7 @@ def _truth_part(syn: RobustSynthesis, tr: RobustTruthGrading, step: float) -> di
         "guarantee": g,
         "guarantee_holds": all(r.get("holds") is not False and
                                (r.get("P4") or {}).get("holds") is not False for r in g.values()),
-        "conservatism": _ratio(rd.J_wc["K9_RP"]["P9"], tr.J_truth.get("K9_RP", {}).get("J9")),
+        "conservatism": _ratio(rd.J_wc[Ctrl.K9_RP]["P9"], tr.J_truth.get(Ctrl.K9_RP, {}).get("J9")),
         "stable_on_twin": tr.stable_on_twin,
         "steps_twin": {k: {"z": _metrics(s.metrics_z), "y": _metrics(s.metrics_y),
                            "stable": s.stable} for k, s in tr.steps_twin.items()},
@@ -183,7 +173,7 @@ def robust_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
     cfg : RunConfig
         Reads ``[step]``.
     out : Mapping
-        Stage results; reads ``out["robust"]`` and ``out["nominal"]``.
+        Stage results; reads ``keys.ROBUST.of(out)`` and ``keys.NOMINAL.of(out)``.
 
     Returns
     -------
@@ -193,7 +183,7 @@ def robust_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
         :func:`~inferctl.pipeline.summary_results.summary_results`).  Without truth,
         ``robust.truth`` holds the note and the rows on the truth are absent.
     """
-    st: RobustStage = out["robust"]
+    st: RobustStage = keys.ROBUST.of(out)
     syn, tr = st.synthesis, st.truth
     rd = syn.design
     names = list(rd.J_wc)
@@ -213,15 +203,15 @@ def robust_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
         "table_7_1": [list(row) for row in rd.table_7_1()],
         "thesis_criterion": rd.J_thesis,
         "steps_set": {k: asdict(v) for k, v in syn.steps_set.items()},
-        "ratio_wc": _ratio(wc9.get("K4_RP"), wc9.get("K9_RP")),
-        "ratio_wc_np": _ratio(wc9.get("K9_NP"), wc9.get("K9_RP")),
-        "conservatism_model": _ratio(wc9.get("K9_RP"), rd.J_model["K9_RP"]["J9"]),
+        "ratio_wc": _ratio(wc9.get(Ctrl.K4_RP), wc9.get(Ctrl.K9_RP)),
+        "ratio_wc_np": _ratio(wc9.get(Ctrl.K9_NP), wc9.get(Ctrl.K9_RP)),
+        "conservatism_model": _ratio(wc9.get(Ctrl.K9_RP), rd.J_model[Ctrl.K9_RP]["J9"]),
         "worst_case": {n: {p: None if w is None else
                            {"value": w.value, "lower": w.lower, "robustly_stable": w.robustly_stable,
                             "reason": w.reason, "peak_freq_hz": w.peak_freq_hz,
                             "rs_peak": w.rs_peak}
                            for p, w in sets.items()} for n, sets in rd.worst_case.items()},
-        "dk": {"K4_RP": _dk_json(rd.dk4), "K9_RP": _dk_json(rd.dk9)},
+        "dk": {Ctrl.K4_RP: _dk_json(rd.dk4), Ctrl.K9_RP: _dk_json(rd.dk9)},
         "reduction": {n: {"full_order": int(rd.shaped[n].nstates), "order": red.reduced.order,
                           "J_wc_full": red.full_value, "J_wc_reduced": red.value,
                           "error_bound": red.reduced.error_bound,
@@ -241,4 +231,4 @@ def robust_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
     if tr is None:
         section["truth"] = NO_TRUTH_ROBUST
         section["steps"] = "predicted on the model (no plant to run a new controller on)"
-    return {"robust": section, "figures": _figures(st, out["nominal"]), **summary_results(cfg, out)}
+    return {"robust": section, "figures": _figures(st, keys.NOMINAL.of(out)), **summary_results(cfg, out)}

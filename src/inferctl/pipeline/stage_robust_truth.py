@@ -22,7 +22,11 @@ from numpy.typing import NDArray
 
 from inferctl.design.criteria import closed_loop_rz
 from inferctl.design.evaluate import StepRun, criteria_on_frd, stable_on_twin, step_on_twin
+from inferctl.design.names import ControllerName as Ctrl
+from inferctl.experiment.truth import Truth
 from inferctl.lti.frd import FrequencyResponse
+from inferctl.pipeline import keys
+from inferctl.pipeline.control_stages import TruthGrading
 from inferctl.pipeline.stage import StageInputs
 from inferctl.pipeline.stages import seed_for
 
@@ -30,7 +34,7 @@ __all__ = ["NOMINAL_NAMES", "NO_TRUTH_ROBUST", "RobustTruthGrading", "grade_on_t
            "guarantee_failures", "guarantee_table"]
 
 #: Controllers graded in the robust stage that come from the ``nominal`` stage.
-NOMINAL_NAMES = ("K_exp", "K4_NP", "K9_NP")
+NOMINAL_NAMES: tuple[str, ...] = (Ctrl.K_EXP, Ctrl.K4_NP, Ctrl.K9_NP)
 #: The nine-block criterion's name per model set.
 _CRIT = {"P4": "J4", "P9": "J9"}
 #: The note of a robust stage without truth (``results["robust"]["truth"]``).
@@ -69,11 +73,10 @@ class RobustTruthGrading:
     grading_s: float
 
 
-def _steps_on_twin(inp: StageInputs, discrete: Mapping[str, control.StateSpace],
+def _steps_on_twin(inp: StageInputs, twin: Truth, discrete: Mapping[str, control.StateSpace],
                    stable: Mapping[str, bool]) -> tuple[dict[str, StepRun], dict[str, str]]:
     """Step of ``r_z`` run on the twin (if stable); a run that diverges is reported, not raised."""
     s = inp.cfg.section("step")
-    twin = inp.up["plant"].twin
     on_twin: dict[str, StepRun] = {}
     errors: dict[str, str] = {}
     for k, K in discrete.items():
@@ -90,15 +93,21 @@ def _steps_on_twin(inp: StageInputs, discrete: Mapping[str, control.StateSpace],
     return on_twin, errors
 
 
-def grade_on_truth(inp: StageInputs, robust_discrete: Mapping[str, control.StateSpace],
+def grade_on_truth(inp: StageInputs, twin: Truth, truth: FrequencyResponse,
+                   nominal: TruthGrading, robust_discrete: Mapping[str, control.StateSpace],
                    omega_rad_s: NDArray[np.float64]) -> RobustTruthGrading:
     """Grade the robust controllers on the twin, next to the nominal ones of the ``nominal`` stage.
 
     Parameters
     ----------
     inp : StageInputs
-        The robust stage's inputs; reads ``plant`` (its ``twin`` and ``truth_dense``),
-        ``weights``, ``nominal``, ``[step]`` and the seed.
+        The robust stage's inputs; reads ``weights``, ``[step]`` and the seed.
+    twin : Truth
+        The plant's truth (the twin).
+    truth : FrequencyResponse
+        Its exact FRF on the dense grid.
+    nominal : TruthGrading
+        The ``nominal`` stage's grading on the truth.
     robust_discrete : mapping
         The robust controllers at the twin's rate (well-conditioned realizations).
     omega_rad_s : ndarray
@@ -110,13 +119,12 @@ def grade_on_truth(inp: StageInputs, robust_discrete: Mapping[str, control.State
         Criteria on the truth, stability, step runs.
     """
     t0 = time.perf_counter()
-    p, w, nom = inp.up["plant"], inp.up["weights"], inp.up["nominal"]
-    twin, truth = p.twin, p.truth_dense
+    w = inp.get(keys.WEIGHTS)
     stable = {k: stable_on_twin(twin, K) for k, K in robust_discrete.items()}
-    J_truth = {**{k: nom.J_truth[k] for k in NOMINAL_NAMES},
+    J_truth = {**{k: nominal.J_truth[k] for k in NOMINAL_NAMES},
                **criteria_on_frd(truth, robust_discrete, w, twin.frf)}
-    stable_all = {**{k: nom.stable_on_twin[k] for k in NOMINAL_NAMES}, **stable}
-    steps_twin, errors = _steps_on_twin(inp, robust_discrete, stable)
+    stable_all = {**{k: nominal.stable_on_twin[k] for k in NOMINAL_NAMES}, **stable}
+    steps_twin, errors = _steps_on_twin(inp, twin, robust_discrete, stable)
     om = np.asarray(omega_rad_s, dtype=float)
     mag = {}
     for name, Kd in robust_discrete.items():  # as design.evaluate.closed_loop_responses

@@ -20,12 +20,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from inferctl.experiment.datasets import DATASET_NAMES, run_validation_experiments
+from inferctl.experiment.schedule import run_planned
 from inferctl.experiment.shaping import distortion_ratio
 from inferctl.lti.frd import FrequencyResponse
+from inferctl.pipeline import keys
 from inferctl.pipeline.config import RunConfig
 from inferctl.pipeline.stage import Stage, StageInputs
-from inferctl.pipeline.stages import multisine_spec, seed_for
+from inferctl.pipeline.stages import experiment_schedule_of
 from inferctl.report.sections_validation import validation_section
 from inferctl.validate import (
     ValidationData,
@@ -106,26 +107,24 @@ def compute_validation(inp: StageInputs) -> ValidationStage:
         The validation result and what its figures need.
     """
     cfg = inp.cfg
-    twin, kexp = inp.up["plant"].twin, inp.up["kexp"].kexp
-    exp, ident = inp.up["experiment"], inp.up["identification"]
-    n_periods = int(cfg.section("validation")["n_periods"])
-    n_tr = int(cfg.section("experiment")["n_transient_periods"])
-    spec = multisine_spec(cfg, twin.ts_s)
-    others = tuple(n for n in DATASET_NAMES if n != "identification")
+    p, kexp = inp.get(keys.PLANT), inp.get(keys.KEXP).kexp
+    plant = p.plant
+    exp, ident = inp.get(keys.EXPERIMENT), inp.get(keys.IDENTIFICATION)
+    planned = experiment_schedule_of(cfg, plant.ts_s).group("validation")
+    others = tuple(e.name for e in planned)
     # the identification experiment itself is the first data set (Sec. 6.2.2)
     data: dict[str, ValidationData] = {"identification": validation_data(exp.frf, exp.multisine,
                                                                          "identification")}
     periods = {"identification": int(exp.n_periods)}
     t0 = time.perf_counter()
-    for k, name in enumerate(others):
-        # one experiment at a time: only its validation data set (no raw record) is kept
-        run = run_validation_experiments(
-            twin, kexp.K_discrete, spec, seed=seed_for(cfg, "validation"), n_periods=n_periods,
-            n_transient=n_tr, names=(name,), identification=exp.multisine)
-        data.update(datasets_from_experiments(run))
-        periods[name] = int(run[name].record.u.size // run[name].multisine.period_samples)
-        inp.progress(0.6 * (k + 1) / len(others), 1.0)
-    det = inp.up["bla"]
+    for k, entry in enumerate(planned):
+        # one experiment at a time: only its validation data set (no raw record) is kept;
+        # the repeated input is the identification input as run (shaped)
+        run = run_planned(plant, kexp.K_discrete, entry, shaped=exp.multisine)
+        data.update(datasets_from_experiments({entry.name: run}))
+        periods[entry.name] = int(run.record.u.size // run.multisine.period_samples)
+        inp.progress(0.6 * (k + 1) / len(planned), 1.0)
+    det = inp.get(keys.BLA)
     if cfg.section("validation")["disturbance_variance"] == "noise+distortion" and det.bla is not None:
         # the single-realization data sets: their period-to-period covariance is noise only; the
         # identification data set is the BLA, whose covariance has the distortion already
@@ -133,8 +132,9 @@ def compute_validation(inp: StageInputs) -> ValidationStage:
             ratio = distortion_ratio(det.bla, n_periods=data[name].n_periods)
             data[name] = with_distortion_variance(data[name], det.bla.plant.omega_rad_s, ratio)
     t1 = time.perf_counter()
-    dy = dual_youla_identified(ident.model, ident.Ks_exp, inp.up["weights"])
-    res = validate_model(dy, data, options=validation_options(cfg), truth=twin.frf)
+    dy = dual_youla_identified(ident.model, ident.Ks_exp, inp.get(keys.WEIGHTS))
+    res = validate_model(dy, data, options=validation_options(cfg),
+                         truth=None if p.truth is None else p.truth.frf)
     t2 = time.perf_counter()
     inp.progress(1.0, 1.0)
     model_frf = FrequencyResponse.from_system(ident.model, data["identification"].omega_rad_s)
@@ -247,14 +247,14 @@ def validation_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]
     cfg : RunConfig
         Unused.
     out : Mapping
-        Stage results; reads ``out["validation"]``.
+        Stage results; reads ``keys.VALIDATION.of(out)``.
 
     Returns
     -------
     dict
         Top-level results sections ``validation`` and ``figures``.
     """
-    v: ValidationStage = out["validation"]
+    v: ValidationStage = keys.VALIDATION.of(out)
     section = validation_to_json(v.result)
     for blk in ("u", "z"):
         section[f"overbound_{blk}"].update(overbound_scan_json(getattr(v.result, f"overbound_{blk}")))

@@ -7,7 +7,6 @@ Frequencies in the configuration are in Hz; the functions convert to rad/s.
 
 from __future__ import annotations
 
-import zlib
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -16,13 +15,19 @@ import numpy as np
 from numpy.typing import NDArray
 
 from inferctl.design.kexp import ExperimentalController
-from inferctl.errors import DataError
 from inferctl.experiment.bla import BestLinearApproximation
 from inferctl.experiment.datasets import MultisineSpec
 from inferctl.experiment.frf import ClosedLoopFRF
 from inferctl.experiment.multisine import Multisine
 from inferctl.experiment.protocol import Plant
-from inferctl.experiment.shaping import ShapedMultisine, run_realizations
+from inferctl.experiment.schedule import (
+    ExperimentConfig,
+    ExperimentSchedule,
+    experiment_schedule,
+    run_group,
+    stream_seed,
+)
+from inferctl.experiment.shaping import ShapedMultisine
 from inferctl.lti.frd import FrequencyResponse
 from inferctl.pipeline.config import RunConfig
 from inferctl.plant.fem import engineer_model, engineer_modes_hz
@@ -35,46 +40,49 @@ __all__ = [
     "IdentificationExperiment",
     "build_twin",
     "engineer_model_stage",
+    "experiment_schedule_of",
     "frf_accuracy",
     "identification_experiment",
-    "identification_multisine",
     "multisine_spec",
-    "realization_periods",
     "seed_for",
     "truth_grid_rad_s",
     "twin_params",
 ]
 
-#: Seeds of the independent random streams of a run, derived from the master seed.
-_SEED_OFFSETS = {"pilot_phases": 1, "pilot_noise": 2, "id_phases": 3, "id_noise": 4, "step_noise": 5}
-
-
 def seed_for(cfg: RunConfig, stream: str) -> int:
-    """Seed of one random stream of the run (phases, noise, ...), derived from the master seed.
+    """Seed of one random stream of the run (:func:`~inferctl.experiment.schedule.stream_seed`).
 
     Parameters
     ----------
     cfg : RunConfig
         The configuration (its master seed).
     stream : str
-        ``pilot_phases``, ``pilot_noise``, ``id_phases``, ``id_noise``, ``step_noise``, or the
-        name of a new stream (a new stage's): its offset is derived from the name (CRC-32), so
-        adding a stream changes no other stream.
+        One of :data:`~inferctl.experiment.schedule.STREAMS`, or the name of a new stream.
 
     Returns
     -------
     int
-        A seed independent of the other streams' (``numpy.random.SeedSequence``).
-
-    Raises
-    ------
-    DataError
-        If ``stream`` is not an identifier.
+        The seed.
     """
-    if not stream or not stream.isidentifier():
-        raise DataError(f"a random stream needs an identifier as its name, got {stream!r}")
-    offset = _SEED_OFFSETS.get(stream, 1000 + zlib.crc32(stream.encode("ascii", "replace")))
-    return int(np.random.SeedSequence([cfg.seed, offset]).generate_state(1)[0])
+    return stream_seed(cfg.seed, stream)
+
+
+def experiment_schedule_of(cfg: RunConfig, ts_s: float) -> ExperimentSchedule:
+    """Return the run's experiment schedule (:func:`~inferctl.experiment.schedule.experiment_schedule`).
+
+    Parameters
+    ----------
+    cfg : RunConfig
+        Reads ``[experiment]``, ``[validation] n_periods`` and the seed.
+    ts_s : float
+        Sampling time of the plant (s).
+
+    Returns
+    -------
+    ExperimentSchedule
+        Every planned experiment.
+    """
+    return experiment_schedule(ExperimentConfig.from_config(cfg.data), ts_s)
 
 
 # ----------------------------------------------------------------------------- plant (Ch. 2)
@@ -173,15 +181,7 @@ def multisine_spec(cfg: RunConfig, ts_s: float) -> MultisineSpec:
     MultisineSpec
         The design parameters.
     """
-    ex = cfg.section("experiment")
-    return MultisineSpec(
-        ts_s=ts_s,
-        period_s=ex["period_s"],
-        f_min_hz=ex["f_min_hz"],
-        f_max_hz=ex["f_max_hz"],
-        rms=ex["rms_a"],
-        phases=ex["phases"],
-    )
+    return ExperimentConfig.from_config(cfg.data).spec(ts_s)
 
 
 @dataclass(frozen=True)
@@ -260,53 +260,16 @@ class IdentificationExperiment:
     shaped: ShapedMultisine | None = None
 
 
-def identification_multisine(cfg: RunConfig, ts_s: float) -> Multisine:
-    """Return the configured identification multisine before any shaping (Sec. 2.2.3).
-
-    Parameters
-    ----------
-    cfg : RunConfig
-        Reads ``[experiment]`` and the seed.
-    ts_s : float
-        Sampling time of the plant (s).
-
-    Returns
-    -------
-    Multisine
-        Realization 0 of the detection and, unshaped, of the identification experiment.
-    """
-    return multisine_spec(cfg, ts_s).design(seed_for(cfg, "id_phases"))
-
-
-def realization_periods(cfg: RunConfig) -> tuple[int, int, int]:
-    """Return ``(n_realizations, periods per detection realization, per identification one)``.
-
-    Parameters
-    ----------
-    cfg : RunConfig
-        Reads ``[experiment]``.
-
-    Returns
-    -------
-    tuple of int
-        Transient periods included in both period counts; the detection count is 0 when
-        there is no detection (``detection_duration_s = 0`` or one realization).
-    """
-    ex = cfg.section("experiment")
-    n_real = int(ex["n_realizations"])
-    n_det = round(float(ex["detection_duration_s"]) / ex["period_s"]) // n_real if n_real > 1 else 0
-    return n_real, n_det, round(ex["duration_s"] / ex["period_s"]) // n_real
-
-
-def identification_experiment(cfg: RunConfig, twin: Plant, kexp: ExperimentalController, *,
+def identification_experiment(cfg: RunConfig, plant: Plant, kexp: ExperimentalController, *,
                               fem: EngineerModel | None = None,
                               shaped: ShapedMultisine | None = None,
                               progress: Any = None) -> IdentificationExperiment:
     """Run the closed-loop identification experiment with ``K_exp`` and estimate the FRFs.
 
+    The identification entries of the schedule (:mod:`inferctl.experiment.schedule`):
     ``[experiment] duration_s`` is split into ``n_realizations`` random-phase realizations of
     the multisine (one: the thesis's experiment of Sec. 2.2.3), averaged to the BLA
-    (:func:`~inferctl.experiment.shaping.run_realizations`); with ``shaped`` the lines the
+    (:func:`~inferctl.experiment.schedule.run_group`); with ``shaped`` the lines the
     detection found distorted have the lower amplitudes of
     :func:`~inferctl.experiment.shaping.shape_multisine`.
 
@@ -314,8 +277,8 @@ def identification_experiment(cfg: RunConfig, twin: Plant, kexp: ExperimentalCon
     ----------
     cfg : RunConfig
         Reads ``[experiment]`` and the seed.
-    twin : Plant
-        The plant: the twin (its exact FRF is compared) or any other plant (no truth).
+    plant : Plant
+        The plant: its exact FRF (``plant.truth``) is compared when it has one.
     kexp : ExperimentalController
         The controller in the loop.
     fem : EngineerModel, optional
@@ -331,14 +294,12 @@ def identification_experiment(cfg: RunConfig, twin: Plant, kexp: ExperimentalCon
         FRFs, BLA, truth (``None`` without one), SNR and accuracy.
     """
     ex = cfg.section("experiment")
-    ms = identification_multisine(cfg, twin.ts_s) if shaped is None else shaped.multisine
-    n_real, _, n_per_real = realization_periods(cfg)
+    entries = experiment_schedule_of(cfg, plant.ts_s).group("identification")
+    base = None if shaped is None else shaped.multisine
+    ms = entries[0].excitation(base)
     n_periods = round(ex["duration_s"] / ex["period_s"])
-    n_tr = int(ex["n_transient_periods"])
-    meas = run_realizations(twin, kexp.K_discrete, ms, n_realizations=n_real,
-                            n_periods=n_per_real, n_transient=n_tr,
-                            phase_seed=seed_for(cfg, "id_realizations"),
-                            noise_seed=seed_for(cfg, "id_noise"), progress=progress)
+    n_tr = entries[0].n_transient
+    meas = run_group(plant, kexp.K_discrete, entries, shaped=base, progress=progress)
     rec = meas.results[0].record
     n2 = 2 * ms.period_samples
     excerpt = {"t_s": np.asarray(np.arange(n2) * rec.ts_s, dtype=float), "r_u": rec.r_u[:n2],
@@ -346,7 +307,7 @@ def identification_experiment(cfg: RunConfig, twin: Plant, kexp: ExperimentalCon
     snr = _record_snr_db(rec, ms.period_samples, n_tr)
     frf = meas.frf
     om = frf.omega_rad_s
-    truth = twin.frf(om) if isinstance(twin, DigitalTwin) else None
+    truth = None if plant.truth is None else plant.truth.frf(om)
     acc = (frf_accuracy(frf.plant, truth, f_max_hz=ex["frf_error_f_max_hz"])
            if truth is not None else None)
     fem_frf = None if fem is None else FrequencyResponse.from_system(fem.sys, om)
@@ -413,13 +374,13 @@ def frf_accuracy(est: FrequencyResponse, truth: FrequencyResponse, *, f_max_hz: 
     )
 
 
-def truth_grid_rad_s(twin: DigitalTwin, n: int = 2000) -> NDArray[np.float64]:
+def truth_grid_rad_s(fs_hz: float, n: int = 2000) -> NDArray[np.float64]:
     """Dense log grid 0.5 Hz .. 0.999 Nyquist for criteria on the twin's exact FRF.
 
     Parameters
     ----------
-    twin : DigitalTwin
-        The plant (its sampling rate sets the upper end).
+    fs_hz : float
+        Sampling frequency of the plant (Hz; it sets the upper end).
     n : int
         Number of points.
 
@@ -428,4 +389,4 @@ def truth_grid_rad_s(twin: DigitalTwin, n: int = 2000) -> NDArray[np.float64]:
     ndarray
         Frequencies in rad/s.
     """
-    return 2 * np.pi * np.logspace(np.log10(0.5), np.log10(0.999 * twin.fs_hz / 2), n)
+    return 2 * np.pi * np.logspace(np.log10(0.5), np.log10(0.999 * fs_hz / 2), n)

@@ -21,9 +21,11 @@ from typing import Any
 import numpy as np
 
 from inferctl.design.evaluate import StepRun
+from inferctl.design.names import ControllerName as Ctrl
 from inferctl.design.recommend import Candidate, Recommendation, eligibility, recommend_controller
 from inferctl.design.step_metrics import StepMetrics, step_metrics, step_metrics_dict
 from inferctl.lti.frd import FrequencyResponse
+from inferctl.pipeline import keys
 from inferctl.pipeline.config import RunConfig
 
 __all__ = ["THESIS_HEADLINE", "export_name", "fine_grid_hz", "fine_model_response", "step_metrics_json",
@@ -36,7 +38,7 @@ N_FINE = 2000
 
 #: The thesis's headline ratios (Sec. 5.2 and 7.2).
 THESIS_HEADLINE = {"ratio_nominal": 4.16, "ratio_wc": 4.55, "ratio_wc_np": 6.48}
-_NOMINAL_EXPORTS = ("K_exp", "K4_NP", "K9_NP", "K9_NP_dc")
+_NOMINAL_EXPORTS = (Ctrl.K_EXP, Ctrl.K4_NP, Ctrl.K9_NP, Ctrl.K9_NP_DC)
 
 
 def export_name(name: str) -> str:
@@ -148,11 +150,12 @@ def _num(x: float | None) -> float | None:
 
 
 def _candidates(cfg: RunConfig, out: Mapping[str, Any]) -> tuple[list[Candidate], bool]:
-    st, nom = out["robust"], out["nominal"]
+    st, nom = keys.ROBUST.of(out), keys.NOMINAL.of(out)
     syn, tr = st.synthesis, st.truth
     rd = syn.design
     has_twin = tr is not None
-    nom_twin = getattr(nom, "steps_twin", {})
+    nom_tr = nom.truth
+    nom_twin = {} if nom_tr is None else nom_tr.steps_twin
     cands = []
     for name in rd.J_wc:
         if name in syn.steps_model:
@@ -160,9 +163,10 @@ def _candidates(cfg: RunConfig, out: Mapping[str, Any]) -> tuple[list[Candidate]
         else:
             sm, stw = nom.steps_model.get(name), nom_twin.get(name)
         stable = None
-        if has_twin:
-            stable = tr.stable_on_twin.get(name, getattr(nom, "stable_on_twin", {}).get(name))
-        jt = _j9(tr.J_truth, name) if has_twin and stable else None
+        if tr is not None:
+            nom_stable = {} if nom_tr is None else nom_tr.stable_on_twin
+            stable = tr.stable_on_twin.get(name, nom_stable.get(name))
+        jt = _j9(tr.J_truth, name) if tr is not None and stable else None
         K = syn.controllers_discrete.get(name)
         cands.append(Candidate(name, _num(rd.J_wc[name].get("P9")), _num(rd.J_wc[name].get("P4")),
                                _j9(rd.J_model, name), jt, stable, step_metrics_of(sm, cfg),
@@ -208,8 +212,8 @@ def summary_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
     """
     cands, has_twin = _candidates(cfg, out)
     rec = recommend_controller(cands, has_twin=has_twin)
-    rd = out["robust"].synthesis.design
-    nom = out["nominal"]
+    rd = keys.ROBUST.of(out).synthesis.design
+    nom = keys.NOMINAL.of(out)
     table = {}
     for c in cands:
         flags = eligibility(c, has_twin=has_twin)
@@ -223,18 +227,18 @@ def summary_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
     jm = nom.design.J_table
     wc9 = {n: rd.J_wc[n].get("P9") for n in rd.J_wc}
     headline: dict[str, Any] = {
-        "ratio_nominal": _ratio(_j9(jm, "K4_NP"), _j9(jm, "K9_NP")),
-        "ratio_wc": _ratio(wc9.get("K4_RP"), wc9.get("K9_RP")),
-        "ratio_wc_np": _ratio(wc9.get("K9_NP"), wc9.get("K9_RP")),
+        "ratio_nominal": _ratio(_j9(jm, Ctrl.K4_NP), _j9(jm, Ctrl.K9_NP)),
+        "ratio_wc": _ratio(wc9.get(Ctrl.K4_RP), wc9.get(Ctrl.K9_RP)),
+        "ratio_wc_np": _ratio(wc9.get(Ctrl.K9_NP), wc9.get(Ctrl.K9_RP)),
         "thesis": dict(THESIS_HEADLINE),
     }
-    if has_twin:
-        headline["ratio_nominal_truth"] = _ratio(_j9(nom.J_truth, "K4_NP"), _j9(nom.J_truth, "K9_NP"))
+    if nom.truth is not None:
+        headline["ratio_nominal_truth"] = _ratio(_j9(nom.truth.J_truth, Ctrl.K4_NP),
+                                                 _j9(nom.truth.J_truth, Ctrl.K9_NP))
     summary: dict[str, Any] = {"recommended": _recommended_json(rec), "candidates": table,
                                "headline": headline, "has_twin": has_twin,
                                "data": "twin" if has_twin else "recorded data"}
-    val = out.get("validation")
-    truth = getattr(getattr(val, "result", None), "truth", None) if has_twin else None
+    truth = keys.VALIDATION.of(out).result.truth if has_twin else None
     if truth is not None:  # fraction of lines where the truth lies in the model set (Ch. 6)
         summary["coverage_truth"] = {k: float(v) for k, v in dict(truth.coverage).items()}
     return {"summary": summary}

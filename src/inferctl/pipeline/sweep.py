@@ -31,6 +31,7 @@ from inferctl._io import atomic_write_json
 from inferctl._paths import as_number as _num
 from inferctl._paths import get_path as _get
 from inferctl._threads import ThreadPolicy, apply_thread_policy, resolve_thread_policy
+from inferctl.design.names import ControllerName as Ctrl
 from inferctl.pipeline.config import load_config
 from inferctl.pipeline.progress import CountProgress
 from inferctl.pipeline.run import run_pipeline
@@ -178,7 +179,7 @@ def summary_row(results: Mapping[str, Any]) -> dict[str, Any]:
         (``kexp_gain_factor``, ``kexp_corners_adapted``, ``measured_delay_samples``), and the
         warning codes; NaN where the run did not get that far.
     """
-    j9 = _num(_get(results, "nominal", "J_truth", "K9_NP", "J9"))
+    j9 = _num(_get(results, "nominal", "J_truth", Ctrl.K9_NP, "J9"))
     best = _num(_get(results, "best_achievable", "J9_truth"))
     m = _get(results, "kexp", "margins") or {}
     warns = results.get("warnings") or []

@@ -27,6 +27,7 @@ from matplotlib.figure import Figure
 from inferctl._io import atomic_write_bytes, atomic_write_text
 from inferctl._paths import as_number as _num
 from inferctl._paths import get_path as _get
+from inferctl.design.names import ControllerName as Ctrl
 from inferctl.pipeline.sweep_spec import SweepSpec
 
 __all__ = ["robust_row", "sweep_figure", "table_columns", "write_summary"]
@@ -61,7 +62,7 @@ def robust_row(results: Mapping[str, Any]) -> dict[str, Any]:
     holds = _get(results, "robust", "guarantee_holds")
     return {
         "recommended": _get(results, "summary", "recommended", "name"),
-        "jwc_p9_K9_RP": _num(_get(results, "robust", "J", "K9_RP", "J_wc", "P9")),
+        "jwc_p9_K9_RP": _num(_get(results, "robust", "J", Ctrl.K9_RP, "J_wc", "P9")),
         "ratio_wc": _num(_get(results, "robust", "ratio_wc")),
         "ratio_wc_np": _num(_get(results, "robust", "ratio_wc_np")),
         "guarantee_holds": holds if isinstance(holds, bool) else None,

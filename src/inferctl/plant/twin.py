@@ -402,6 +402,11 @@ class DigitalTwin:
         """Discrete time base of the sampled data."""
         return Discrete(self.ts_s)
 
+    @property
+    def truth(self) -> DigitalTwin:
+        """The twin's truth capability (:class:`~inferctl.experiment.truth.Truth`): itself."""
+        return self
+
     def modes_hz(self) -> NDArray[np.float64]:
         """Undamped eigenfrequencies in Hz, ascending, of the linear structure.
 

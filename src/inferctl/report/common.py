@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from inferctl.design.names import ControllerName as Ctrl
 from inferctl.report.plots import Curve
 
 __all__ = ["COLORS", "NAMES", "STYLES", "THESIS", "fmt", "model_curves", "step_height_m", "step_time_s"]
@@ -20,16 +21,16 @@ THESIS: dict[str, Any] = {
     "modes_hz": "4-5, 10, 35, ~100, 185, ~330, 430",
     "margins": {"gain_margin_db": 11.0, "gain_margin_hz": 184.0, "phase_margin_deg": 22.9,
                 "phase_margin_hz": 37.2, "modulus_margin_db": 8.64, "modulus_margin_hz": 38.0},
-    "table51": {"K_exp": (123.01, 196.82), "K4_NP": (3.12, 32.44), "K9_NP": (None, 7.80)},
+    "table51": {Ctrl.K_EXP: (123.01, 196.82), Ctrl.K4_NP: (3.12, 32.44), Ctrl.K9_NP: (None, 7.80)},
     "ratio_nominal": 4.16,
     "order": 9,
 }
 
 #: Colour and line style per controller.
-COLORS = {"K_exp": "C0", "K4_NP": "C1", "K9_NP": "C2", "K9_NP_dc": "C3"}
-STYLES = {"K_exp": "C0-.", "K4_NP": "C1--", "K9_NP": "C2-", "K9_NP_dc": "C3-"}
+COLORS = {Ctrl.K_EXP: "C0", Ctrl.K4_NP: "C1", Ctrl.K9_NP: "C2", Ctrl.K9_NP_DC: "C3"}
+STYLES = {Ctrl.K_EXP: "C0-.", Ctrl.K4_NP: "C1--", Ctrl.K9_NP: "C2-", Ctrl.K9_NP_DC: "C3-"}
 #: Controllers in the order of the tables.
-NAMES = ("K_exp", "K4_NP", "K9_NP", "K9_NP_dc")
+NAMES: tuple[str, ...] = (Ctrl.K_EXP, Ctrl.K4_NP, Ctrl.K9_NP, Ctrl.K9_NP_DC)
 
 
 def fmt(x: Any, spec: str = "{:.3g}") -> str:

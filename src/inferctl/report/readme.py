@@ -20,15 +20,17 @@ from pathlib import Path
 from typing import Any
 
 from inferctl._paths import get_path as _g
+from inferctl.design.names import ControllerName as Ctrl
 
 __all__ = ["reference_subset", "results_table_markdown", "spread_table_markdown", "update_readme"]
 
 #: Thesis values (Table 5.1, Table 7.1, Sec. 5.1, Sec. 7.3).
-THESIS_T71 = {"K_exp": ("123.01", "196.82", "125.50", "201.38"), "K4_NP": ("3.12", "32.44", "5.37", "39.30"),
-              "K9_NP": ("-", "7.80", "-", "70.54"), "K4_RP": ("4.09", "41.18", "4.10", "49.45"),
-              "K9_RP": ("-", "9.34", "-", "10.88")}
+THESIS_T71 = {Ctrl.K_EXP: ("123.01", "196.82", "125.50", "201.38"),
+              Ctrl.K4_NP: ("3.12", "32.44", "5.37", "39.30"),
+              Ctrl.K9_NP: ("-", "7.80", "-", "70.54"), Ctrl.K4_RP: ("4.09", "41.18", "4.10", "49.45"),
+              Ctrl.K9_RP: ("-", "9.34", "-", "10.88")}
 #: The controllers of the step-metrics rows.
-STEP_ROWS = ("K_exp", "K4_NP", "K9_NP", "K4_RP", "K9_RP")
+STEP_ROWS = (Ctrl.K_EXP, Ctrl.K4_NP, Ctrl.K9_NP, Ctrl.K4_RP, Ctrl.K9_RP)
 #: Top-level sections (and keys inside them) that the table reads: the stored reference subset.
 USED = {"config": ("seed",), "twin": ("modes_hz",), "identification": ("order",),
         "weights": ("criterion", "tracking"), "nominal": ("ratio_model", "ratio_truth",
@@ -60,7 +62,7 @@ def _row_t71(r: Mapping[str, Any], name: str) -> str:
 
 
 def _step(r: Mapping[str, Any], name: str) -> str:
-    sec = "nominal" if name in ("K_exp", "K4_NP", "K9_NP") else "robust"
+    sec = "nominal" if name in (Ctrl.K_EXP, Ctrl.K4_NP, Ctrl.K9_NP) else "robust"
     out = []
     for where in ("steps_model", "steps_twin"):
         z = _g(r, sec, where, name, "z")
@@ -88,7 +90,7 @@ def _guarantee(r: Mapping[str, Any]) -> str:
 
 def _dk(r: Mapping[str, Any]) -> str:
     parts = []
-    for name in ("K4_RP", "K9_RP"):
+    for name in (Ctrl.K4_RP, Ctrl.K9_RP):
         d = _g(r, "robust", "dk", name) or {}
         peaks = [p for p in (d.get("mu_peak_per_iteration") or []) if p is not None]
         parts.append(f"{name}: {len(d.get('mu_peak_per_iteration') or [])} iterations, peaks "
@@ -109,7 +111,7 @@ def _rows(r: Mapping[str, Any]) -> list[str]:
     modes = _g(r, "twin", "modes_hz") or []
     crit = _g(r, "weights", "criterion") or "thesis"
     cov = _g(r, "validation", "coverage_truth") or {}
-    j9t = _g(r, "nominal", "J9_thesis_criterion", "model", "K9_NP")
+    j9t = _g(r, "nominal", "J9_thesis_criterion", "model", Ctrl.K9_NP)
     rows: list[Callable[[], str]] = [
         lambda: f"| seed; nine-block criterion | -; thesis | {_g(r, 'config', 'seed')}; {crit} |",
         lambda: (f"| twin modes [Hz] | 4-5, 10, 35, ~100, 185, ~330, 430 | "
@@ -194,15 +196,15 @@ def _figures(r: Mapping[str, Any]) -> dict[str, float | None]:
         return None if v is None else float(v) / step
 
     return {
-        "J_WC(P9, K9_RP)": (t71.get("K9_RP") or [None] * 4)[3],
+        "J_WC(P9, K9_RP)": (t71.get(Ctrl.K9_RP) or [None] * 4)[3],
         "J_WC(P9, K4_RP)/J_WC(P9, K9_RP)": _g(r, "robust", "ratio_wc"),
         "J_WC(P9, K9_NP)/J_WC(P9, K9_RP)": _g(r, "robust", "ratio_wc_np"),
         "J9(K4_NP)/J9(K9_NP), model": _g(r, "nominal", "ratio_model"),
         "J9(truth, K9_NP)/best": _g(r, "nominal", "J9_truth_K9_NP_over_best"),
         "W_u p90 \\|W\\|/gamma": _g(r, "validation", "overbound_u", "tightness_p90"),
         "W_z p90 \\|W\\|/gamma": _g(r, "validation", "overbound_z", "tightness_p90"),
-        "z final/step on the twin, K9_NP": final("nominal", "K9_NP"),
-        "z final/step on the twin, K9_RP": final("robust", "K9_RP"),
+        "z final/step on the twin, K9_NP": final("nominal", Ctrl.K9_NP),
+        "z final/step on the twin, K9_RP": final("robust", Ctrl.K9_RP),
     }
 
 

@@ -10,6 +10,7 @@ from matplotlib.figure import Figure
 
 from inferctl.report.common import COLORS, NAMES, STYLES, THESIS, fmt, step_height_m, step_time_s
 from inferctl.report.document import Section, Table
+from inferctl.report.figures import ClosedLoopFigure, ControllerFigure, StepFigure
 from inferctl.report.plots import Curve, bode, step_plot
 
 __all__ = ["fem_section", "nominal_section"]
@@ -17,30 +18,34 @@ __all__ = ["fem_section", "nominal_section"]
 
 def _controller_fig(d: Mapping[str, Any]) -> Figure:
     """Bode curves of the controllers at the twin's rate (K9 as its two columns)."""
-    f, out = d["freqs_hz"], []
+    fig = ControllerFigure.from_json(d)
+    f, out = fig.freqs_hz, []
     for name in NAMES:
-        if f"{name}_K1" in d:
-            out.append(Curve(f"{name} K1 (r_z)", f, d[f"{name}_K1"], STYLES[name]))
-            out.append(Curve(f"{name} K2 (e_y)", f, d[f"{name}_K2"], COLORS[name] + ":"))
-        elif name in d:
-            out.append(Curve(name, f, d[name], STYLES[name]))
+        K = fig.responses.get(name)
+        if isinstance(K, tuple):
+            out.append(Curve(f"{name} K1 (r_z)", f, K[0], STYLES[name]))
+            out.append(Curve(f"{name} K2 (e_y)", f, K[1], COLORS[name] + ":"))
+        elif K is not None:
+            out.append(Curve(name, f, K, STYLES[name]))
     return bode(out, ylabel="magnitude [dB re 1 A/m]")
 
 
 def _closed_loop_fig(d: Mapping[str, Any], stable: Mapping[str, bool]) -> Figure:
     """Draw the closed loops on the model and, for loops stable on the twin, on its exact FRF."""
-    f, curves = d["freqs_hz"], []
+    fig = ClosedLoopFigure.from_json(d)
+    f, curves = fig.freqs_hz, []
     for name in NAMES:
-        curves.append(Curve(f"{name}: r_z -> z (model)", f, d[f"{name}_rz_z_model"], STYLES[name]))
+        curves.append(Curve(f"{name}: r_z -> z (model)", f, fig.model[name][0], STYLES[name]))
         if stable.get(name, False):
-            curves.append(Curve(f"{name}: r_z -> z (twin truth)", f, d[f"{name}_rz_z_truth_mag"],
+            curves.append(Curve(f"{name}: r_z -> z (twin truth)", f, fig.truth_mag[name],
                                 COLORS[name] + ":"))
     return bode(curves, phase=False, ylabel="magnitude [dB re 1 m/m]")
 
 
 def _runs(d: Mapping[str, Any], where: str) -> dict[str, tuple[Any, Any]]:
     """``{name: (z, y)}`` of the runs ``where`` (``"model"`` or ``"twin"``) in a steps figure."""
-    return {k: (d[f"{k}_z_{where}"], d[f"{k}_y_{where}"]) for k in NAMES if f"{k}_z_{where}" in d}
+    runs = StepFigure.from_json(d).on(where)
+    return {k: runs[k] for k in NAMES if k in runs}
 
 
 def _steps_fig(r: Mapping[str, Any], d: Mapping[str, Any], on: str, *, twin_main: bool,
@@ -90,7 +95,7 @@ def _step_table(n: Mapping[str, Any], caption: str, rms: Mapping[str, Any] | Non
     rows = []
     sm = n.get("step_metrics") or {}
     for name in NAMES:
-        row = [name]
+        row: list[str] = [name]
         for src in (n["steps_model"][name], n["steps_twin"][name]):
             row += _step_cells(src["z"]) + _step_cells(src["y"])
         for where in ("model", "twin"):  # design.step_metrics: final value of z over the step

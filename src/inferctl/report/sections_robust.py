@@ -17,8 +17,10 @@ import numpy as np
 from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
+from inferctl.design.names import ControllerName as Ctrl
 from inferctl.report.common import fmt, step_height_m, step_time_s
 from inferctl.report.document import Section, Table
+from inferctl.report.figures import ClosedLoopFigure, ControllerFigure, StepFigure
 from inferctl.report.plots import Curve, bode, db, step_plot
 
 __all__ = ["ROBUST_NAMES", "THESIS_TABLE_7_1", "robust_section"]
@@ -27,16 +29,17 @@ FArray = NDArray[np.float64]
 
 #: Thesis Table 7.1: ``J(P4_CR), J(P9_CR), J_WC(P4), J_WC(P9)``.
 THESIS_TABLE_7_1: dict[str, tuple[float | None, ...]] = {
-    "K_exp": (123.01, 196.82, 125.50, 201.38), "K4_NP": (3.12, 32.44, 5.37, 39.30),
-    "K9_NP": (None, 7.80, None, 70.54), "K4_RP": (4.09, 41.18, 4.10, 49.45),
-    "K9_RP": (None, 9.34, None, 10.88)}
+    Ctrl.K_EXP: (123.01, 196.82, 125.50, 201.38), Ctrl.K4_NP: (3.12, 32.44, 5.37, 39.30),
+    Ctrl.K9_NP: (None, 7.80, None, 70.54), Ctrl.K4_RP: (4.09, 41.18, 4.10, 49.45),
+    Ctrl.K9_RP: (None, 9.34, None, 10.88)}
 #: Thesis ratios (Sec. 7.2) and conservatism 10.88 / 9.34.
 THESIS_RATIOS = {"ratio_wc": 4.55, "ratio_wc_np": 6.48, "conservatism": 1.16}
 #: Controllers in table order.
-ROBUST_NAMES = ("K_exp", "K4_NP", "K9_NP", "K4_RP", "K9_RP", "K9_RP_dc", "K4_RP_red", "K9_RP_red")
+ROBUST_NAMES: tuple[str, ...] = (Ctrl.K_EXP, Ctrl.K4_NP, Ctrl.K9_NP, Ctrl.K4_RP, Ctrl.K9_RP,
+                                 Ctrl.K9_RP_DC, Ctrl.K4_RP_RED, Ctrl.K9_RP_RED)
 #: Style per controller (thesis Fig. 7.1: K_exp blue -., K4_RP cyan --, K9_RP magenta -).
-_STYLES = {"K_exp": "C0-.", "K4_NP": "C1--", "K9_NP": "C2-", "K4_RP": "C9--", "K9_RP": "C6-",
-           "K9_RP_dc": "C3-", "K4_RP_red": "C7--", "K9_RP_red": "C8-"}
+_STYLES = {Ctrl.K_EXP: "C0-.", Ctrl.K4_NP: "C1--", Ctrl.K9_NP: "C2-", Ctrl.K4_RP: "C9--", Ctrl.K9_RP: "C6-",
+           Ctrl.K9_RP_DC: "C3-", Ctrl.K4_RP_RED: "C7--", Ctrl.K9_RP_RED: "C8-"}
 _RED = '<p style="color:#c00000;font-weight:bold">{}</p>'
 
 
@@ -53,33 +56,37 @@ def _f(x: Any) -> FArray:
 
 
 def _fig7_1(d: Mapping[str, Any]) -> Figure:
-    f, out = d["freqs_hz"], []
-    for name in ("K_exp", "K4_RP", "K9_RP"):  # as thesis Fig. 7.1 (the nominal ones: Fig. 5.1)
-        if f"{name}_K1" in d:
-            out.append(Curve(f"{name} K1 (r_z)", f, d[f"{name}_K1"], _STYLES[name]))
-            out.append(Curve(f"{name} K2 (e_y)", f, d[f"{name}_K2"], _color(name) + ":"))
-        elif name in d:
-            out.append(Curve(name, f, d[name], _STYLES[name]))
+    fig = ControllerFigure.from_json(d)
+    f, out = fig.freqs_hz, []
+    for name in (Ctrl.K_EXP, Ctrl.K4_RP, Ctrl.K9_RP):  # as thesis Fig. 7.1 (the nominal ones: Fig. 5.1)
+        K = fig.responses.get(name)
+        if isinstance(K, tuple):
+            out.append(Curve(f"{name} K1 (r_z)", f, K[0], _STYLES[name]))
+            out.append(Curve(f"{name} K2 (e_y)", f, K[1], _color(name) + ":"))
+        elif K is not None:
+            out.append(Curve(name, f, K, _STYLES[name]))
     return bode(out, ylabel="|K| [dB re 1 A/m]")
 
 
 def _fig7_2(d: Mapping[str, Any]) -> Figure:
-    f, curves = d["freqs_hz"], []
-    for name in ("K_exp", "K4_RP", "K9_RP", "K9_NP"):
-        if f"{name}_rz_z_model" not in d:
+    fig = ClosedLoopFigure.from_json(d)
+    f, curves = fig.freqs_hz, []
+    for name in (Ctrl.K_EXP, Ctrl.K4_RP, Ctrl.K9_RP, Ctrl.K9_NP):
+        if name not in fig.model:
             continue
-        curves.append(Curve(f"{name}: r_z -> z (model)", f, d[f"{name}_rz_z_model"], _STYLES[name]))
-        curves.append(Curve(f"{name}: r_z -> y (model)", f, d[f"{name}_rz_y_model"],
-                            _color(name) + ":"))
+        z, y = fig.model[name]
+        curves.append(Curve(f"{name}: r_z -> z (model)", f, z, _STYLES[name]))
+        curves.append(Curve(f"{name}: r_z -> y (model)", f, y, _color(name) + ":"))
     return bode(curves, phase=False, ylabel="|T| [dB re 1 m/m]")
 
 
 def _runs(d: Mapping[str, Any], where: str, names: tuple[str, ...]) -> dict[str, tuple[Any, Any]]:
-    return {k: (d[f"{k}_z_{where}"], d[f"{k}_y_{where}"]) for k in names if f"{k}_z_{where}" in d}
+    runs = StepFigure.from_json(d).on(where)
+    return {k: runs[k] for k in names if k in runs}
 
 
 def _steps_fig(r: Mapping[str, Any], d: Mapping[str, Any], *, twin: bool) -> Figure:
-    names = ("K4_RP", "K9_RP", "K9_RP_dc", "K9_NP")
+    names = (Ctrl.K4_RP, Ctrl.K9_RP, Ctrl.K9_RP_DC, Ctrl.K9_NP)
     t = _f(d["t_s"])
     ref = np.where(t >= step_time_s(r) - 1e-12, step_height_m(r), 0.0)
     model = _runs(d, "model", names)
@@ -96,7 +103,7 @@ def _steps_fig(r: Mapping[str, Any], d: Mapping[str, Any], *, twin: bool) -> Fig
 def _mu_fig(d: Mapping[str, Any], dk: Mapping[str, Any]) -> Figure:
     fig = Figure(figsize=(8.0, 6.0))
     axes = fig.subplots(2, 1, sharex=True)
-    for ax, key in zip(axes, ("K4_RP", "K9_RP"), strict=True):
+    for ax, key in zip(axes, (Ctrl.K4_RP, Ctrl.K9_RP), strict=True):
         if f"{key}_curves" not in d:
             continue
         f = _f(d[f"{key}_freqs_hz"])
@@ -330,7 +337,7 @@ def robust_section(r: Mapping[str, Any]) -> Section:
     steps = figs["fig7_3_7_4"]
     s.figure("Fig. 7.3", "Simulated step responses on the identified model (K9_NP for "
              "comparison).", _steps_fig(r, steps, twin=False))
-    if _runs(steps, "twin", ("K4_RP", "K9_RP", "K9_RP_dc", "K9_NP")):
+    if _runs(steps, "twin", (Ctrl.K4_RP, Ctrl.K9_RP, Ctrl.K9_RP_DC, Ctrl.K9_NP)):
         s.figure("Fig. 7.4", "Step responses measured on the twin (noise, quantization, "
                  "nonlinearity), the model's prediction dotted.", _steps_fig(r, steps, twin=True))
     s.figure("Fig. 7.5 (mu per D-K iteration)", "Skewed-mu upper bound of the closed loop per "

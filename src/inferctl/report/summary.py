@@ -15,6 +15,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from inferctl._paths import get_path as _get
+from inferctl.design.names import ControllerName as Ctrl
 from inferctl.report.common import THESIS, fmt
 from inferctl.report.document import Section, Table
 from inferctl.report.invariants import check_invariants
@@ -107,8 +108,8 @@ def _headline_rows(r: Mapping[str, Any], recorded: bool) -> tuple[tuple[str, str
     rows = [("J9(K4_NP)/J9(K9_NP), identified model", fmt(THESIS["ratio_nominal"]), fmt(nom_ratio))]
     if "robust" in r:
         wc_np = h.get("ratio_wc_np", rb.get("ratio_wc_np"))
-        wc = _get(rb, "J", "K9_NP", "J_wc", "P9")
-        np_inf = "K9_NP" in (rb.get("J") or {}) and (wc is None or not math.isfinite(float(wc)))
+        wc = _get(rb, "J", Ctrl.K9_NP, "J_wc", "P9")
+        np_inf = Ctrl.K9_NP in (rb.get("J") or {}) and (wc is None or not math.isfinite(float(wc)))
         rows += [("J_WC(P9,K4_RP)/J_WC(P9,K9_RP)", fmt(_THESIS_WC["ratio_wc"]),
                   fmt(h.get("ratio_wc", rb.get("ratio_wc")))),
                  ("J_WC(P9,K9_NP)/J_WC(P9,K9_RP)", fmt(_THESIS_WC["ratio_wc_np"]),

@@ -21,6 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from inferctl.design.criteria import J4, J9
+from inferctl.design.names import ControllerName as Ctrl
 from inferctl.design.prefilter import dc_prefilter, scale_reference
 from inferctl.design.problems import (
     as_controller_12,
@@ -46,7 +47,7 @@ __all__ = ["TABLE_7_1_ROWS", "RobustDesign", "RobustOptions", "design_robust", "
            "with_frequency"]
 
 Array = NDArray[np.float64]
-TABLE_7_1_ROWS = ("K_exp", "K4_NP", "K9_NP", "K4_RP", "K9_RP")
+TABLE_7_1_ROWS = (Ctrl.K_EXP, Ctrl.K4_NP, Ctrl.K9_NP, Ctrl.K4_RP, Ctrl.K9_RP)
 
 
 @dataclass(frozen=True)
@@ -140,7 +141,7 @@ class RobustDesign:
         list of tuple
             ``None`` where a column does not apply (1x2 controllers on the four-block problem).
         """
-        names = [n for n in (*TABLE_7_1_ROWS, "K9_RP_dc", "K4_RP_red", "K9_RP_red")
+        names = [n for n in (*TABLE_7_1_ROWS, Ctrl.K9_RP_DC, Ctrl.K4_RP_RED, Ctrl.K9_RP_RED)
                  if n in self.J_wc]
         return [(n, self.J_model[n]["J4"], self.J_model[n]["J9"], self.J_wc[n]["P4"],
                  self.J_wc[n]["P9"]) for n in names]
@@ -250,13 +251,13 @@ def design_robust(
     r9 = dk_iteration(P9_syn, st9, dko)
     K4s, K9s, dk4, dk9 = r4.controller, standard_controller(r9.controller, T9), r4.info, r9.info
     tb = timebase_of(model)
-    shaped: dict[str, control.StateSpace] = {"K_exp": ks_exp, **(nominal_shaped or {}),
-                                             "K4_RP": K4s, "K9_RP": K9s}
+    shaped: dict[str, control.StateSpace] = {Ctrl.K_EXP: ks_exp, **(nominal_shaped or {}),
+                                             Ctrl.K4_RP: K4s, Ctrl.K9_RP: K9s}
     if opt.dc_tracking:
-        shaped["K9_RP_dc"] = scale_reference(K9s, dc_prefilter(model, final_controller(K9s, weights, tb)))
+        shaped[Ctrl.K9_RP_DC] = scale_reference(K9s, dc_prefilter(model, final_controller(K9s, weights, tb)))
     reductions: dict[str, ReductionResult] = {}
     if opt.reduce:
-        for name, P, st in (("K4_RP", P4, st4), ("K9_RP", P9, st9)):
+        for name, P, st in ((Ctrl.K4_RP, P4, st4), (Ctrl.K9_RP, P9, st9)):
             def j(Kr: control.StateSpace, P: GeneralizedPlant = P, st: BlockStructure = st) -> float:
                 Kc = as_controller_12(Kr, Kr.dt) if P is P9 else Kr
                 return _wc(P, st, Kc, om_red).value
@@ -280,7 +281,7 @@ def design_robust(
         J_wc[name] = {"P4": None if w4 is None else w4.value, "P9": w9.value}
         J_model[name] = {"J4": None if c4 is None else c4.value, "J9": c9.value}
     finals = {n: final_controller(k, weights, tb) for n, k in shaped.items()
-              if n.startswith(("K4_RP", "K9_RP"))}
+              if n.startswith((Ctrl.K4_RP, Ctrl.K9_RP))}
     J_thesis = _thesis_grades(model, Q, weights, shaped, om)
     return RobustDesign(finals, shaped, dk4, dk9, J_model, J_wc, wcs, reductions, om,
                         {"P4": P4, "P9": P9}, peaks, J_thesis=J_thesis)
@@ -294,7 +295,7 @@ def _thesis_grades(model: control.StateSpace, Q: control.StateSpace, weights: We
     thesis = weights.with_tracking(None)
     P9t, st9t = robust_nine_block_plant(Q, thesis)
     out: dict[str, dict[str, float]] = {}
-    for name in ("K9_NP", "K9_RP"):
+    for name in (Ctrl.K9_NP, Ctrl.K9_RP):
         if name in shaped:
             Ks = as_controller_12(shaped[name], shaped[name].dt)
             out[name] = {"J9": J9(model, None, thesis, K_s=Ks).value, "J_wc": _wc(P9t, st9t, Ks, om).value}

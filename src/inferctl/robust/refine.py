@@ -17,6 +17,7 @@ import math
 import control
 import numpy as np
 
+from inferctl.design.names import ControllerName as Ctrl
 from inferctl.design.problems import as_controller_12, shaped_controller
 from inferctl.design.weights import Weights
 from inferctl.lti.genplant import GeneralizedPlant
@@ -151,7 +152,7 @@ def refine_worst_case(rd: RobustDesign, plants: dict[str, SetPlant], *, n_peaks:
             crit = "J9" if pset == "P9" else "J4"
             grid = with_frequency(np.union1d(w.omega_rad_s, fine),
                                   rd.J_model_peak_hz.get(name, {}).get(crit))
-            dk = {"K4_RP": rd.dk4, "K9_RP": rd.dk9}.get(name) if pset == ("P4" if name == "K4_RP"
+            dk = {Ctrl.K4_RP: rd.dk4, Ctrl.K9_RP: rd.dk9}.get(name) if pset == ("P4" if name == Ctrl.K4_RP
                                                                               else "P9") else None
             if dk is not None:  # its D-K probes and D-scales: where its peaks are, warm start
                 grid = np.union1d(grid, dk.probe_omega_rad_s)

@@ -14,6 +14,7 @@ import numpy as np
 
 from inferctl.report.common import NAMES, STYLES, fmt, model_curves
 from inferctl.report.document import Section, Table
+from inferctl.report.figures import ClosedLoopFigure, ControllerFigure, StepFigure
 from inferctl.report.plots import Curve, bode, lines, step_plot
 
 __all__ = ["NO_TRUTH_NOTE", "model_controller_section", "recorded_experiment_section",
@@ -148,23 +149,25 @@ def model_controller_section(r: Mapping[str, Any], name: str, title: str,
                   ("controller", "J4 model", "J9 model", "order"), rows,
                   note="Columns on the twin's truth are left out: recorded data has no truth."))
     s.text(f"J9(K4_NP) / J9(K9_NP) on the model: {n['ratio_model']:.3g}.")
-    c = figs[fig_ids[0]]
-    f = c["freqs_hz"]
+    c = ControllerFigure.from_json(figs[fig_ids[0]])
+    f = c.freqs_hz
     curves = []
     for k in NAMES:
-        if f"{k}_K1" in c:
-            curves += [Curve(f"{k} K1 (r_z)", f, c[f"{k}_K1"], STYLES[k]),
-                       Curve(f"{k} K2 (e_y)", f, c[f"{k}_K2"], STYLES[k])]
-        elif k in c:
-            curves.append(Curve(k, f, c[k], STYLES[k]))
+        K = c.responses.get(k)
+        if isinstance(K, tuple):
+            curves += [Curve(f"{k} K1 (r_z)", f, K[0], STYLES[k]),
+                       Curve(f"{k} K2 (e_y)", f, K[1], STYLES[k])]
+        elif K is not None:
+            curves.append(Curve(k, f, K, STYLES[k]))
     s.figure(fig_ids[0], "Controllers at the plant's rate.", bode(curves))
-    cl = figs[fig_ids[1]]
+    cl = ClosedLoopFigure.from_json(figs[fig_ids[1]])
     s.figure(fig_ids[1], "Closed-loop r_z -> z on the model.",
-             bode([Curve(k, f, cl[f"{k}_rz_z_model"], STYLES[k]) for k in NAMES
-                   if f"{k}_rz_z_model" in cl], phase=False))
-    st = figs[fig_ids[2]]
-    t = st["t_s"]
-    runs = {k: (st[f"{k}_z_model"], st[f"{k}_y_model"]) for k in NAMES if f"{k}_z_model" in st}
+             bode([Curve(k, f, cl.model[k][0], STYLES[k]) for k in NAMES if k in cl.model],
+                  phase=False))
+    st = StepFigure.from_json(figs[fig_ids[2]])
+    t = st.t_s
+    model = st.on("model")
+    runs = {k: model[k] for k in NAMES if k in model}
     s.figure(fig_ids[2], "Step responses predicted on the model (a recorded plant cannot run "
              "a new controller).", step_plot(t, runs, title="predicted on the model",
                                              styles=STYLES))

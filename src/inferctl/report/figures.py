@@ -1,0 +1,192 @@
+"""Typed payloads of the controller figures: one ``to_json`` (the stages) and one ``from_json`` (the report).
+
+The figures of the controllers (Fig. 4.9, 5.1, 7.1), their closed loops (Fig. 4.10, 5.2, 7.2)
+and their step responses (Fig. 4.11, 5.4/5.5, 7.3/7.4) are written to ``results["figures"]``
+by the stages and read back by the report sections.  Their flat keys (``K9_NP_K1``,
+``K9_NP_rz_z_model``, ``K9_NP_z_twin``, ...) are spelled in this module only: a stage builds a
+payload and calls :meth:`to_json`, a section calls :meth:`from_json` and reads typed fields.
+Frequencies in Hz, times in s.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+__all__ = ["ClosedLoopFigure", "ControllerFigure", "StepFigure"]
+
+#: Suffixes of the flat keys.
+_K1, _K2 = "_K1", "_K2"
+_RZ_Z, _RZ_Y, _RZ_Z_TRUTH = "_rz_z_model", "_rz_y_model", "_rz_z_truth_mag"
+_Z, _Y = "_z_", "_y_"
+
+
+def _key(name: str, suffix: str) -> str:
+    return name + suffix
+
+
+@dataclass(frozen=True, eq=False)
+class ControllerFigure:
+    """Frequency responses of controllers (Fig. 4.9, 5.1, 7.1).
+
+    Attributes
+    ----------
+    freqs_hz : array_like
+        Grid (Hz).
+    responses : dict
+        ``{name: K}`` for a one-input controller, ``{name: (K1, K2)}`` for ``[K1 K2]``.
+    """
+
+    freqs_hz: Any
+    responses: dict[str, Any] = field(default_factory=dict)
+
+    def to_json(self) -> dict[str, Any]:
+        """Return the flat ``results.json`` form (``name`` or ``name_K1``, ``name_K2``).
+
+        Returns
+        -------
+        dict
+            The figure data.
+        """
+        out: dict[str, Any] = {"freqs_hz": self.freqs_hz}
+        for name, K in self.responses.items():
+            if isinstance(K, tuple):
+                out[_key(name, _K1)], out[_key(name, _K2)] = K
+            else:
+                out[name] = K
+        return out
+
+    @classmethod
+    def from_json(cls, d: Mapping[str, Any]) -> ControllerFigure:
+        """Read the flat form back.
+
+        Parameters
+        ----------
+        d : Mapping
+            The figure data of ``results.json``.
+
+        Returns
+        -------
+        ControllerFigure
+            The payload.
+        """
+        resp: dict[str, Any] = {}
+        for key, v in d.items():
+            if key == "freqs_hz" or key.endswith(_K2):
+                continue
+            if key.endswith(_K1):
+                name = key[: -len(_K1)]
+                resp[name] = (v, d[_key(name, _K2)])
+            else:
+                resp[key] = v
+        return cls(d["freqs_hz"], resp)
+
+
+@dataclass(frozen=True, eq=False)
+class ClosedLoopFigure:
+    """Closed loops ``r_z -> [z; y]`` of controllers on a model, and ``|r_z -> z|`` on the truth.
+
+    Attributes
+    ----------
+    freqs_hz : array_like
+        Grid (Hz).
+    model : dict
+        ``{name: (r_z -> z, r_z -> y)}`` on the model (complex).
+    truth_mag : dict
+        ``{name: |r_z -> z|}`` on the plant's exact FRF (empty without truth).
+    """
+
+    freqs_hz: Any
+    model: dict[str, tuple[Any, Any]] = field(default_factory=dict)
+    truth_mag: dict[str, Any] = field(default_factory=dict)
+
+    def to_json(self) -> dict[str, Any]:
+        """Return the flat ``results.json`` form.
+
+        Returns
+        -------
+        dict
+            ``freqs_hz``, ``name_rz_z_model``, ``name_rz_y_model``, ``name_rz_z_truth_mag``.
+        """
+        out: dict[str, Any] = {"freqs_hz": self.freqs_hz}
+        for name, (z, y) in self.model.items():
+            out[_key(name, _RZ_Z)], out[_key(name, _RZ_Y)] = z, y
+        for name, mag in self.truth_mag.items():
+            out[_key(name, _RZ_Z_TRUTH)] = mag
+        return out
+
+    @classmethod
+    def from_json(cls, d: Mapping[str, Any]) -> ClosedLoopFigure:
+        """Read the flat form back.
+
+        Parameters
+        ----------
+        d : Mapping
+            The figure data of ``results.json``.
+
+        Returns
+        -------
+        ClosedLoopFigure
+            The payload.
+        """
+        model = {k[: -len(_RZ_Z)]: (v, d[_key(k[: -len(_RZ_Z)], _RZ_Y)])
+                 for k, v in d.items() if k.endswith(_RZ_Z)}
+        truth = {k[: -len(_RZ_Z_TRUTH)]: v for k, v in d.items() if k.endswith(_RZ_Z_TRUTH)}
+        return cls(d["freqs_hz"], model, truth)
+
+
+@dataclass(frozen=True, eq=False)
+class StepFigure:
+    """Step responses of controllers: simulated on the model, run on the twin.
+
+    Attributes
+    ----------
+    t_s : array_like
+        Time (s).
+    runs : dict
+        ``{where: {name: (z, y)}}`` with ``where`` ``"model"`` or ``"twin"``.
+    """
+
+    t_s: Any
+    runs: dict[str, dict[str, tuple[Any, Any]]] = field(default_factory=dict)
+
+    def on(self, where: str) -> dict[str, tuple[Any, Any]]:
+        """Return ``{name: (z, y)}`` of the runs on ``where`` (``"model"`` or ``"twin"``)."""
+        return dict(self.runs.get(where, {}))
+
+    def to_json(self) -> dict[str, Any]:
+        """Return the flat ``results.json`` form.
+
+        Returns
+        -------
+        dict
+            ``t_s``, ``name_z_model``, ``name_y_model``, ``name_z_twin``, ``name_y_twin``.
+        """
+        out: dict[str, Any] = {"t_s": self.t_s}
+        for where, runs in self.runs.items():
+            out.update({_key(k, _Z + where): z for k, (z, _) in runs.items()})
+            out.update({_key(k, _Y + where): y for k, (_, y) in runs.items()})
+        return out
+
+    @classmethod
+    def from_json(cls, d: Mapping[str, Any]) -> StepFigure:
+        """Read the flat form back.
+
+        Parameters
+        ----------
+        d : Mapping
+            The figure data of ``results.json``.
+
+        Returns
+        -------
+        StepFigure
+            The payload.
+        """
+        runs: dict[str, dict[str, tuple[Any, Any]]] = {}
+        for where in ("model", "twin"):
+            sz = _Z + where
+            names = [k[: -len(sz)] for k in d if k.endswith(sz)]
+            if names:
+                runs[where] = {n: (d[_key(n, sz)], d[_key(n, _Y + where)]) for n in names}
+        return cls(d["t_s"], runs)
