@@ -71,3 +71,19 @@ def test_figure_payloads_round_trip():
     st = StepFigure(f, {"model": {"K4_NP": (a, b)}, "twin": {"K4_NP": (b, a)}}).to_json()
     assert sorted(st) == ["K4_NP_y_model", "K4_NP_y_twin", "K4_NP_z_model", "K4_NP_z_twin", "t_s"]
     assert StepFigure.from_json(st).on("twin") == {"K4_NP": (b, a)}
+
+
+def test_a_stage_sees_only_the_config_sections_of_its_cache_key():
+    from dataclasses import replace  # noqa: PLC0415
+
+    from inferctl.pipeline.config import load_config  # noqa: PLC0415
+    from inferctl.pipeline.stage import declared_config, stage_inputs  # noqa: PLC0415
+
+    cfg = load_config()
+    kexp = next(st for st in STAGES if st.name == "kexp")
+    view = declared_config(kexp, cfg)
+    assert stage_inputs(kexp, cfg, {"plant": "k"})["config"] == dict(view.data)
+    assert set(view.data) == {"seed", "kexp", "experiment"} and view.seed == cfg.seed
+    with pytest.raises(KeyError, match="does not declare it in Stage"):
+        view.section("weights")
+    assert set(declared_config(replace(kexp, config=()), cfg).data) == set()

@@ -130,7 +130,8 @@ class ExperimentConfig:
         Transient periods dropped per experiment.
     validation_periods : int
         Periods of each validation experiment (``[validation] n_periods``, of the
-        identification period).
+        identification period; without a ``[validation]`` section, e.g. for a stage that
+        does not declare it and runs no validation entry, the identification periods).
     """
 
     seed: int

@@ -39,7 +39,7 @@ from inferctl.pipeline.outputs import (
 from inferctl.pipeline.plan_kexp import planned_kexp
 from inferctl.pipeline.progress import Reporter
 from inferctl.pipeline.results_format import finalize_results
-from inferctl.pipeline.stage import PlantSource, Stage, StageInputs, stage_inputs
+from inferctl.pipeline.stage import PlantSource, Stage, StageInputs, declared_config, stage_inputs
 from inferctl.pipeline.store import DEFAULT_CACHE_MAX_MB, StageCache, prune_cache, source_digest
 from inferctl.report.build import build_report
 from inferctl.report.export import export_controllers
@@ -112,7 +112,9 @@ def _compute_stage(stage: Stage, cfg: RunConfig, outputs: Mapping[str, Any], key
     key = cache.key(stage.name, stage.version, stage_inputs(stage, cfg, keys, source))
     label = stage.label_for(_has_truth(source))
     with rep.stage(label) as update:
-        inp = StageInputs(cfg, {n: outputs[n] for n in stage.needs}, update, source)
+        # compute sees only the declared sections: exactly what its key is made of
+        inp = StageInputs(declared_config(stage, cfg), {n: outputs[n] for n in stage.needs},
+                          update, source)
         if stage.cached:
             n_hits = len(cache.hits)
             result = cache.fetch(stage.name, key, lambda: stage.compute(inp))

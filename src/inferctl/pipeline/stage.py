@@ -25,7 +25,7 @@ from inferctl.pipeline.keys import ResultKey
 from inferctl.pipeline.progress import ProgressCallback
 from inferctl.report.document import Section
 
-__all__ = ["PlantSource", "Stage", "StageInputs", "stage_inputs"]
+__all__ = ["PlantSource", "Stage", "StageInputs", "declared_config", "stage_inputs"]
 
 T = TypeVar("T")
 
@@ -185,6 +185,40 @@ class Stage:
         return self.label if has_truth or self.label_without_truth is None else self.label_without_truth
 
 
+class _DeclaredSections(dict[str, Any]):
+    """The configuration sections a stage declares; reading another one raises (issue 19)."""
+
+    def __init__(self, data: Mapping[str, Any], stage: str, sections: tuple[str, ...]) -> None:
+        super().__init__({k: data[k] for k in sections})
+        self.stage = stage
+
+    def __missing__(self, key: str) -> Any:
+        raise KeyError(f"stage {self.stage!r} reads the configuration key {key!r} but does not "
+                       "declare it in Stage.config, so its cache key would not change with it; "
+                       "add it to the stage's config")
+
+
+def declared_config(stage: Stage, cfg: RunConfig) -> RunConfig:
+    """Return the configuration as the stage sees it: only the sections it declares.
+
+    A stage's ``compute`` receives this view, and its cache key (:func:`stage_inputs`) is made
+    of exactly these sections, so the key covers everything the computation can read.
+
+    Parameters
+    ----------
+    stage : Stage
+        The stage (its ``config``).
+    cfg : RunConfig
+        The run's configuration.
+
+    Returns
+    -------
+    RunConfig
+        The view; ``data[key]`` and ``section(key)`` raise ``KeyError`` for an undeclared key.
+    """
+    return RunConfig(_DeclaredSections(cfg.data, stage.name, stage.config), cfg.warnings)
+
+
 def stage_inputs(stage: Stage, cfg: RunConfig, keys: Mapping[str, str],
                  source: PlantSource | None = None) -> dict[str, Any]:
     """Everything that determines a stage's result, for its cache key.
@@ -207,7 +241,7 @@ def stage_inputs(stage: Stage, cfg: RunConfig, keys: Mapping[str, str],
         ``{"config": {section: value}, "up": {stage: key}}`` (and ``"plant"``: the given
         plant's digest); the cache adds the stage's version and the code digest.
     """
-    out: dict[str, Any] = {"config": {c: cfg.data[c] for c in stage.config},
+    out: dict[str, Any] = {"config": dict(declared_config(stage, cfg).data),
                            "up": {n: keys[n] for n in stage.needs}}
     if source is not None and not stage.needs:
         out["plant"] = source.digest
