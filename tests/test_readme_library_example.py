@@ -5,9 +5,11 @@ README.md is executed unchanged (in a fresh namespace, from a temporary folder).
 
 - the guarantee of Sec. 7.2 on the twin: ``J9(truth, K9_RP) <= J_WC(P9, K9_RP)`` (the truth
   lies in the validated set, so its performance cannot exceed the worst case over the set);
-- the default run (``tests/reference/default_run.json``, ``robust.guarantee.K9_RP``:
-  ``J_wc = 6.591``, ``J_truth = 6.567``): the shortened experiment (60 + 40 periods instead of
-  1200, one D-K iteration, 20 Lawson iterations) gives both within 5 %;
+- the default run (``tests/reference/default_run.json``, ``robust.guarantee.K9_RP``): the
+  shortened experiment (60 + 40 periods instead of 1200, no dense fifth data set, one D-K
+  iteration, 20 Lawson iterations) gives both within 10 %: J_WC(K9_RP) spreads by a factor 1.05
+  over five noise seeds of the default run (README, "Spread over seeds and kernels"), and the
+  shorter, coarser experiment and the single D-K iteration add up to 5 % more (a larger set);
 The example fixes the model order at the default run's choice (``identification.order = 13``
 of the same reference) instead of scanning orders 5-14, which alone takes minutes.
 """
@@ -57,5 +59,5 @@ def test_the_readme_library_example_runs_as_written(tmp_path, monkeypatch):
     assert ref["identification"]["order"] == 13  # the order the example fixes
     assert j_truth <= j_wc  # the guarantee (Sec. 7.2), as in the default run
     assert g["holds"]
-    assert j_wc == pytest.approx(g["J_wc"], rel=0.05)
-    assert j_truth == pytest.approx(g["J_truth"], rel=0.05)
+    assert j_wc == pytest.approx(g["J_wc"], rel=0.10)
+    assert j_truth == pytest.approx(g["J_truth"], rel=0.10)
