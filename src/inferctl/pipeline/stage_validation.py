@@ -38,6 +38,7 @@ from inferctl.validate import (
     validation_data,
     validation_to_json,
 )
+from inferctl.validate.api import subdivided_grid_hz
 from inferctl.validate.bands import Band
 from inferctl.validate.disturbance import with_distortion_variance
 from inferctl.validate.overbound import Overbound
@@ -188,9 +189,10 @@ def _figures(v: ValidationStage) -> dict[str, Any]:
                    "Gy_radius": ident.plant_radius[:, 1],
                    "Gz_model": v.model_frf.response(0, 0), "Gy_model": v.model_frf.response(1, 0)},
     }
-    # the overbounds on the truth's check grid (10x the local line spacing) when there is a truth,
-    # so that the figure's ratio |Delta_true| / |W| is the coverage check itself
-    f_fine = res.bands_parametric.freqs_hz if res.truth is None else res.truth.fine_freqs_hz
+    # the overbounds on the truth's check grid (10x the local line spacing), with or without a
+    # truth: the figure's ratio |Delta_true| / |W| is the coverage check itself, and a recorded
+    # run's figure data equal the twin run's
+    f_fine = subdivided_grid_hz(res.envelope.freqs_hz, ValidationOptions().fine_factor)
     w_fine = 2 * np.pi * f_fine
     fig69: dict[str, Any] = {"fine_freqs_hz": f_fine, "overbound_u": res.overbound_u.magnitude(w_fine),
                              "overbound_z": res.overbound_z.magnitude(w_fine)}
