@@ -101,14 +101,19 @@ def scaled_sigma(M: CArray, structure: BlockStructure, mags: dict[int, Array]) -
     -------
     ndarray, shape (n_freq,)
     """
+    B = _scaled(M, structure, mags)
+    return np.asarray(np.linalg.svd(B, compute_uv=False)[:, 0], dtype=float)
+
+
+def _scaled(M: CArray, structure: BlockStructure, mags: dict[int, Array]) -> CArray:
+    """``D M D^{-1}`` per frequency, ``D = diag(d_j I)`` (``|d_j|`` for the keys of ``mags``)."""
     nf = M.shape[0]
     dl, dr = np.ones((nf, structure.n_z)), np.ones((nf, structure.n_w))
     for j, (rs, cs) in enumerate(zip(structure.row_slices(), structure.col_slices(), strict=True)):
         if j in mags:
             dl[:, rs] = mags[j][:, None]
             dr[:, cs] = mags[j][:, None]
-    B = dl[:, :, None] * M / dr[:, None, :]
-    return np.asarray(np.linalg.svd(B, compute_uv=False)[:, 0], dtype=float)
+    return np.asarray(dl[:, :, None] * M / dr[:, None, :])
 
 
 def scaled_sigma_grad(M: CArray, structure: BlockStructure,
@@ -137,14 +142,8 @@ def scaled_sigma_grad(M: CArray, structure: BlockStructure,
     grads : dict of int to ndarray, shape (n_freq,)
         ``d log sigma / d log d_j`` for each key of ``mags``.
     """
-    nf = M.shape[0]
-    dl, dr = np.ones((nf, structure.n_z)), np.ones((nf, structure.n_w))
     rows, cols = list(structure.row_slices()), list(structure.col_slices())
-    for j in mags:
-        dl[:, rows[j]] = mags[j][:, None]
-        dr[:, cols[j]] = mags[j][:, None]
-    B = dl[:, :, None] * M / dr[:, None, :]
-    U, S, Vh = np.linalg.svd(B, full_matrices=False)
+    U, S, Vh = np.linalg.svd(_scaled(M, structure, mags), full_matrices=False)
     u, v = np.abs(U[:, :, 0]) ** 2, np.abs(Vh[:, 0, :]) ** 2
     grads = {j: np.sum(u[:, rows[j]], axis=1) - np.sum(v[:, cols[j]], axis=1) for j in mags}
     return np.asarray(S[:, 0], dtype=float), grads
