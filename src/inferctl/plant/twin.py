@@ -30,6 +30,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
 
 import control
 import numpy as np
@@ -54,6 +55,10 @@ from inferctl.plant.fem import (
     assemble,
     modal_analysis,
 )
+
+if TYPE_CHECKING:
+    from inferctl.plant.channels import Channels
+    from inferctl.plant.twin_channels import ChannelTwin
 
 __all__ = ["REFERENCE_EXCITATION", "ClosedLoopRecord", "DigitalTwin", "TwinParams"]
 
@@ -406,6 +411,27 @@ class DigitalTwin:
     def truth(self) -> DigitalTwin:
         """The twin's truth capability (:class:`~inferctl.experiment.truth.Truth`): itself."""
         return self
+
+    def with_channels(self, channels: Channels | str) -> ChannelTwin:
+        """The twin with a selection of inputs, measured outputs and performance variables.
+
+        Parameters
+        ----------
+        channels : Channels or str
+            A :class:`~inferctl.plant.channels.Channels` or a preset name (``"siso"``,
+            ``"a1_a3"``, ``"over_actuated"``).
+
+        Returns
+        -------
+        ChannelTwin
+            Exact FRF, linear model, linear closed loop and closed-loop runs for ``m`` inputs
+            and ``p`` outputs (:mod:`inferctl.plant.twin_channels`).
+        """
+        from inferctl.plant.channels import Channels as _Channels  # noqa: PLC0415 (cycle)
+        from inferctl.plant.twin_channels import ChannelTwin as _ChannelTwin  # noqa: PLC0415
+
+        ch = _Channels.preset(channels) if isinstance(channels, str) else channels
+        return _ChannelTwin(self, ch)
 
     def modes_hz(self) -> NDArray[np.float64]:
         """Undamped eigenfrequencies in Hz, ascending, of the linear structure.
