@@ -101,9 +101,9 @@ def loop_mimo_py(
         if nd > 0:
             for j in range(m):
                 ua[j] = dbuf[0, j]
-            for d in range(nd - 1):
+            for dd in range(nd - 1):
                 for j in range(m):
-                    dbuf[d, j] = dbuf[d + 1, j]
+                    dbuf[dd, j] = dbuf[dd + 1, j]
             for j in range(m):
                 dbuf[nd - 1, j] = u_out[k, j]
         else:

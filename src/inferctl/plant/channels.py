@@ -171,11 +171,11 @@ class Channels:
                 raise DataError(f"channels {self.name!r}: measured output "
                                 f"{getattr(c, 'name', c)!r} must be a Combination of s1, s2, s3 "
                                 "in m")
-        for c in self.performance:
-            if not isinstance(c, (Combination, PointMotion)) or (
-                    isinstance(c, Combination) and c.unit != "m"):
+        for v in self.performance:
+            if not isinstance(v, (Combination, PointMotion)) or (
+                    isinstance(v, Combination) and v.unit != "m"):
                 raise DataError(f"channels {self.name!r}: performance variable "
-                                f"{getattr(c, 'name', c)!r} must be a sensor Combination in m or "
+                                f"{getattr(v, 'name', v)!r} must be a sensor Combination in m or "
                                 "a PointMotion")
         names = [*self.input_names, *self.output_names, *self.performance_names]
         dup = sorted({n for n in names if names.count(n) > 1})
@@ -239,7 +239,7 @@ class Channels:
     # ------------------------------------------------------------------ presets
     @classmethod
     def preset(cls, name: str) -> Channels:
-        """A named selection: ``"siso"``, ``"a1_a3"`` or ``"over_actuated"`` (:data:`CHANNEL_PRESETS`).
+        """Return a named selection: ``"siso"``, ``"a1_a3"`` or ``"over_actuated"`` (:data:`CHANNEL_PRESETS`).
 
         Parameters
         ----------

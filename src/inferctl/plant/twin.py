@@ -413,7 +413,7 @@ class DigitalTwin:
         return self
 
     def with_channels(self, channels: Channels | str) -> ChannelTwin:
-        """The twin with a selection of inputs, measured outputs and performance variables.
+        """Return the twin with a selection of inputs, measured outputs and performance variables.
 
         Parameters
         ----------

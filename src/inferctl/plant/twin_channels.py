@@ -240,7 +240,8 @@ class ChannelTwin:
     def controller_matrices(self, controller: object) -> tuple[NDArray, NDArray, NDArray, NDArray]:
         """Check a controller and return ``(A, B, C, D)`` with inputs ``[r_z (q); e_y (p)]``.
 
-        A controller with ``p`` inputs (feedback on ``e_y``) gets zero ``r_z`` columns.
+        A controller with ``p`` inputs is pure feedback on ``e_y``: its ``r_z`` columns are zero
+        (``K1 = 0``; the SISO twin's one-input convention ``K1 = K2`` is given here as ``[K K]``).
 
         Parameters
         ----------
