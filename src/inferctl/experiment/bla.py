@@ -34,7 +34,7 @@ from inferctl.experiment.multisine import Multisine
 from inferctl.experiment.protocol import Plant
 from inferctl.lti.frd import FrequencyResponse
 
-__all__ = ["BestLinearApproximation", "bla_from_experiments", "check_realizations",
+__all__ = ["BestLinearApproximation", "bla_from_experiments", "bla_moments", "check_realizations",
            "odd_random_multisine", "random_phase_realizations", "run_bla_experiments"]
 
 
@@ -190,6 +190,30 @@ def check_realizations(results: Sequence[ExperimentResult]) -> None:
             raise DataError("BLA realizations must share the frequency grid (same lines)")
 
 
+def bla_moments(G: NDArray[np.complex128], s2n: NDArray[np.float64]
+                ) -> tuple[NDArray[np.complex128], NDArray[np.float64], NDArray[np.float64]]:
+    """Return the BLA and its two variances from ``M`` realizations (the module docstring's formulas).
+
+    Parameters
+    ----------
+    G : ndarray, shape (M, ...)
+        Per-realization FRFs (any trailing shape: outputs, or outputs by inputs).
+    s2n : ndarray, same shape as ``G``
+        Per-realization noise variances of ``G``.
+
+    Returns
+    -------
+    tuple of ndarray
+        ``G_bla = mean_m G_m``, ``var_total = sum_m |G_m - G_bla|^2 / (M (M - 1))`` and
+        ``var_noise = mean_m s2n_m / M``.
+    """
+    M = G.shape[0]
+    g_bla = G.mean(axis=0)
+    var_total = np.sum(np.abs(G - g_bla) ** 2, axis=0) / (M * (M - 1))
+    var_noise = s2n.mean(axis=0) / M
+    return g_bla, var_total, var_noise
+
+
 def bla_from_experiments(results: Sequence[ExperimentResult]) -> BestLinearApproximation:
     """Estimate the robust BLA from ``M >= 2`` realizations on one grid (see the module docstring).
 
@@ -213,9 +237,7 @@ def bla_from_experiments(results: Sequence[ExperimentResult]) -> BestLinearAppro
     G = np.stack([r.frf.plant.data[:, :, 0] for r in results])          # (M, F, 2)
     s2n = np.stack([r.frf.plant.std()[:, :, 0] ** 2 for r in results])  # (M, F, 2)
     M = G.shape[0]
-    g_bla = G.mean(axis=0)
-    var_total = np.sum(np.abs(G - g_bla) ** 2, axis=0) / (M * (M - 1))
-    var_noise = s2n.mean(axis=0) / M
+    g_bla, var_total, var_noise = bla_moments(G, s2n)
     frd = FrequencyResponse(om, g_bla[:, :, None], outputs=("z", "y"), inputs=("u",))
     dof = sum(int(r.frf.spectra.noise_dof) for r in results)
     return BestLinearApproximation(frd, var_noise, var_total, M,
