@@ -18,9 +18,9 @@ transform of independent experiments) and the rows of one column are correlated,
 
 import math
 
-import control
 import numpy as np
 import pytest
+from _mimo_sim import diag_controller, exact_closed_loop
 
 from inferctl.errors import DataError
 from inferctl.experiment.mimo_frf import mimo_bla, mimo_closed_loop_frf, run_mimo_experiments
@@ -38,36 +38,6 @@ M_KEPT, N_TR = 8, 2
 def c_median(nu: float) -> float:
     """Median of |e|/s for an F(2, 2 nu) ratio |e|^2/s^2 (module docstring)."""
     return math.sqrt(nu * (2 ** (1 / nu) - 1)) if math.isfinite(nu) else math.sqrt(math.log(2))
-
-
-def _kexp(twin: DigitalTwin) -> control.StateSpace:
-    w = [2 * math.pi * f for f in (3.67, 77.0, 2.75, 121.0)]
-    K = (control.tf([1 / w[0], 1], [1 / w[1], 1]) * control.tf([1 / w[2], 1], [1, 0])
-         * control.tf([1], [1 / w[3], 1]))
-    Kd = control.c2d(K, TS, "tustin")
-    wc = 2 * math.pi * 11.0
-    gy = twin.frf(np.array([wc])).response("y", "u")[0]
-    return control.ss(Kd * (1 / abs(gy * Kd(np.exp(1j * wc * TS)))))
-
-
-def diag_controller(twin: DigitalTwin, preset: str) -> control.StateSpace:
-    """K_exp per loop: a1 <- s1, a3 <- s3 (a2, if present, gets no feedback)."""
-    K = _kexp(twin)
-    K2 = control.append(K, K)
-    if preset == "a1_a3":
-        return K2
-    C, D = np.asarray(K2.C), np.asarray(K2.D)
-    return control.ss(np.asarray(K2.A), np.asarray(K2.B), np.vstack([C[0], 0 * C[0], C[1]]),
-                      np.vstack([D[0], [0.0, 0.0], D[1]]), TS)
-
-
-def exact_closed_loop(ct, K, w):
-    """[Gz; Gy; I] (I + K Gy)^-1 from the twin's exact FRF: u = K (r_y - y) + r_u."""
-    G = ct.frf(w).data
-    p = ct.channels.n_outputs
-    Kf = np.moveaxis(np.asarray(K(np.exp(1j * w * TS))), 2, 0)
-    Si = np.linalg.inv(np.eye(ct.channels.n_inputs) + Kf @ G[:, -p:, :])
-    return np.concatenate([G @ Si, Si], axis=1), G
 
 
 @pytest.fixture(scope="module")

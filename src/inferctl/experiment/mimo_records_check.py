@@ -166,8 +166,9 @@ def _controller_hint(rec: MimoSignalRecord, K: ControllerMatrices, start: int,
     for i in range(d.shape[1]):
         den = float(u0[:, i] @ u0[:, i])
         a = float(d0[:, i] @ u0[:, i]) / den if den > 0 else math.inf
-        ok = float(np.max(np.abs(d0[:, i] - a * u0[:, i]))) <= 1e-3 * float(np.max(np.abs(d0[:, i])))
-        if math.isfinite(a) and abs(a - 1) > 1e-3 and ok:
+        if not math.isfinite(a) or abs(a - 1) <= 1e-3:
+            continue
+        if float(np.max(np.abs(d0[:, i] - a * u0[:, i]))) <= 1e-3 * float(np.max(np.abs(d0[:, i]))):
             return (f"u - r_u of input {rec.input_names[i]!r} is {a:.4g} x K(r_y - y): that input "
                     "or the output it feeds back is scaled (wrong unit? u in A, y in m)")
     return "the controller in the loop was not the planned one, or a channel is mislabelled"
