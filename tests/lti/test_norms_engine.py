@@ -112,3 +112,18 @@ def test_stiff_closed_loop_narrow_peak_regression():
     mod = prepare(d["A"], d["B"], d["C"], d["D"])
     grid = sigma_exact(mod, np.linspace(170.0, 182.0, 6001))
     assert np.max(grid) <= r.value * (1 + 1e-12)
+
+
+def test_dk_scaled_loop_with_a_nearly_cancelled_pole_regression():
+    # D-scaled closed loop of the default run's K9_RP D-K (188 states, ||A||_1 = 1e11 raw,
+    # 5e5 balanced; a pole at -2.7e-7 rad/s nearly cancelled by a zero).  The Schur search
+    # evaluator is off by 20x at DC there (a guide only); the reported value must not be.
+    # References: sigma_max(G(0)) = 7.431573220068075 from mpmath (40 digits, LU of A);
+    # the peak 13.723756135053865 at 1286.03 rad/s from the previous engine (batched LU of the
+    # raw matrices, refined in long double), an independent route through the exact values.
+    d = np.load(Path(__file__).parent / "data" / "dk_scaled_loop_cancellation.npz")
+    mod = prepare(d["A"], d["B"], d["C"], d["D"])
+    assert float(sigma_exact(mod, np.array([0.0]))[0]) == pytest.approx(7.431573220068075, rel=1e-10)
+    r = hinf_norm(control.ss(d["A"], d["B"], d["C"], d["D"]))
+    assert r.value == pytest.approx(13.723756135053865, rel=1e-9)
+    assert r.peak_omega_rad_s == pytest.approx(1286.0345, rel=1e-5)

@@ -10,6 +10,7 @@ import json
 import numpy as np
 import pytest
 
+from helpers.shared_cache import shared_out
 from inferctl.pipeline.config import load_config
 from inferctl.pipeline.run import run_pipeline
 
@@ -24,8 +25,8 @@ SHORT = {
 
 @pytest.fixture(scope="module")
 def first_run(tmp_path_factory):
-    out = tmp_path_factory.mktemp("run")
-    res = run_pipeline(load_config(overrides=SHORT), out, progress=False, until="validation")
+    with shared_out(tmp_path_factory, "run") as out:  # the session's short run, to validation
+        res = run_pipeline(load_config(overrides=SHORT), out, progress=False, until="validation")
     return out, res
 
 

@@ -12,6 +12,7 @@ import json
 import numpy as np
 import pytest
 
+from helpers.shared_cache import shared_out
 from inferctl.experiment.plan import load_recorded
 from inferctl.pipeline.config import load_config
 from inferctl.pipeline.run import run_pipeline
@@ -51,7 +52,8 @@ def _records_from_twin(cfg, plan_dir):
 def runs(tmp_path_factory):
     cfg = load_config(overrides=SHORT)
     d = tmp_path_factory.mktemp("recorded")
-    run_pipeline(cfg, d / "twin", progress=False, use_cache=False)  # the whole twin run
+    with shared_out(tmp_path_factory, "twin", path=d / "twin") as twin_out:  # the session's short run
+        run_pipeline(cfg, twin_out, progress=False)
     plan = _records_from_twin(cfg, d / "plan")
     gc.collect()
     assert not [o for o in gc.get_objects() if isinstance(o, DigitalTwin)]  # no twin reachable

@@ -15,6 +15,7 @@ import math
 
 import pytest
 
+from helpers.shared_cache import shared_out
 from inferctl.errors import DataError
 from inferctl.pipeline.config import load_config
 from inferctl.pipeline.run import run_pipeline
@@ -38,8 +39,8 @@ pytestmark = pytest.mark.slow  # one short main job (~60 s unloaded) shared by t
 
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
-    out = tmp_path_factory.mktemp("robust")
-    res = run_pipeline(load_config(overrides=SHORT), out, progress=False)
+    with shared_out(tmp_path_factory, "robust") as out:  # the session's short run, computed once
+        res = run_pipeline(load_config(overrides=SHORT), out, progress=False)
     return out, res, json.loads((out / "results.json").read_text())
 
 

@@ -15,6 +15,7 @@ import json
 import numpy as np
 import pytest
 
+from helpers.shared_cache import shared_out
 from inferctl.errors import DataError
 from inferctl.experiment.datasets import (
     DATASET_NAMES,
@@ -41,8 +42,8 @@ COVERAGE_KEYS = {"gamma_u", "gamma_z", "gamma_u_consistent", "gamma_z_consistent
 
 @pytest.fixture(scope="module")
 def first_run(tmp_path_factory):
-    out = tmp_path_factory.mktemp("val")
-    res = run_pipeline(load_config(overrides=SHORT), out, progress=False, until="validation")
+    with shared_out(tmp_path_factory, "val") as out:  # the session's short run, to validation
+        res = run_pipeline(load_config(overrides=SHORT), out, progress=False, until="validation")
     return out, res, json.loads((out / "results.json").read_text())
 
 

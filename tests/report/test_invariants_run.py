@@ -13,6 +13,7 @@ import json
 
 import pytest
 
+from helpers.shared_cache import shared_out
 from inferctl.pipeline.config import load_config
 from inferctl.pipeline.run import run_pipeline
 from inferctl.report.invariants import check_invariants
@@ -31,8 +32,8 @@ pytestmark = pytest.mark.slow
 
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
-    out = tmp_path_factory.mktemp("invariants")
-    run_pipeline(load_config(overrides=SHORT), out, progress=False)
+    with shared_out(tmp_path_factory, "invariants") as out:  # the session's short run
+        run_pipeline(load_config(overrides=SHORT), out, progress=False)
     return out, json.loads((out / "results.json").read_text())
 
 

@@ -1,9 +1,12 @@
 """Frequency-response peak search used by the H-infinity and L-infinity norms.
 
 The steps of the level-set algorithm in :mod:`inferctl.lti.linf`: a balanced model with a modal
-evaluator of ``sigma_max(G(j omega))`` (O(n m p) per frequency), candidate frequencies from the
-poles, a vectorized local refinement of the best candidates (zooming grids), and the exact
-(LU) evaluation used for every value that is reported.  See ``docs/norms.md``.
+evaluator of ``sigma_max(G(j omega))`` (O(n m p) per frequency), or, when the eigenvectors are
+too ill conditioned for it, a Schur evaluator (O(n^2 m) per frequency: back substitution with
+the triangular factor of the complex Schur form), candidate frequencies from the poles, a
+vectorized local refinement of the best candidates (zooming grids), and the exact evaluation
+(Schur solve refined once against the given matrices in extended precision) used for every
+value that is reported.  See ``docs/norms.md``.
 """
 
 from __future__ import annotations
@@ -14,7 +17,7 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import NDArray
 
-__all__ = ["Model", "candidates", "prepare", "refine", "sigma_exact", "sigma_modal"]
+__all__ = ["Model", "candidates", "prepare", "refine", "sigma_exact", "sigma_modal", "sigma_schur"]
 
 Array = NDArray[np.float64]
 
@@ -51,7 +54,12 @@ class Model:
         Eigenvalues of ``A`` (rad/s).
     residues : ndarray of complex, shape (n, p*m) or None
         ``K[k] = (C v_k)(w_k^T B)`` flattened, or ``None`` if the eigenvectors are too ill
-        conditioned for a modal evaluation (then every evaluation is exact).
+        conditioned for a modal evaluation (then the Schur evaluator searches).
+    schur : tuple of ndarray
+        ``(T, Z^H S^-1 B, C S Z, Z)`` of the complex Schur form ``S^-1 A S = Z T Z^H`` of the
+        balanced ``A`` (``T`` upper triangular, ``Z`` unitary).
+    scale : ndarray
+        The balancing ``S = diag(scale)`` (powers of 2: exact).
     """
 
     A: Array
@@ -61,6 +69,9 @@ class Model:
     raw: tuple[Array, Array, Array]
     poles: NDArray[np.complex128]
     residues: NDArray[np.complex128] | None
+    schur: tuple[NDArray[np.complex128], NDArray[np.complex128], NDArray[np.complex128],
+                 NDArray[np.complex128]]
+    scale: Array
 
 
 def prepare(A: Array, B: Array, C: Array, D: Array) -> Model:
@@ -78,7 +89,10 @@ def prepare(A: Array, B: Array, C: Array, D: Array) -> Model:
     """
     n = A.shape[0]
     if n == 0:
-        return Model(A, B, C, D, (A, B, C), np.zeros(0, dtype=complex), np.zeros((0, D.size), dtype=complex))
+        e = np.zeros((0, 0), dtype=complex)
+        return Model(A, B, C, D, (A, B, C), np.zeros(0, dtype=complex),
+                     np.zeros((0, D.size), dtype=complex), (e, B.astype(complex), C.astype(complex), e),
+                     np.ones(0))
     Ab, (s, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
     Bb, Cb = B / s[:, None], C * s[None, :]
     nb, nc = float(np.linalg.norm(Bb)), float(np.linalg.norm(Cb))
@@ -95,7 +109,13 @@ def prepare(A: Array, B: Array, C: Array, D: Array) -> Model:
         residues = (CV.T[:, :, None] * WB[:, None, :]).reshape(n, -1)
         if not _modal_accurate(lam, residues, D, rcond):
             residues = None
-    return Model(Ab, Bb, Cb, D, (A, B, C), lam, residues)
+    # Schur form of the balanced A: the scaling s is by powers of 2 (exact), so
+    # C (jw I - A)^-1 B = (C S)(jw I - S^-1 A S)^-1 (S^-1 B) exactly, and the Schur form's
+    # backward error eps ||S^-1 A S|| is not that of the raw A (graded closed loops: 2e11 -> 5e5)
+    T, Z = scipy.linalg.schur(Ab, output="complex", check_finite=False)
+    Zh = np.conj(Z.T)
+    return Model(Ab, Bb, Cb, D, (A, B, C), lam, residues,
+                 (T, Zh @ (B / s[:, None]), (C * s[None, :]) @ Z, Z), s)
 
 
 def _modal_accurate(lam: NDArray[np.complex128], K: NDArray[np.complex128], D: Array, rcond: float) -> bool:
@@ -140,7 +160,7 @@ def _smax(G: NDArray[np.complex128]) -> Array:
 
 
 def sigma_modal(mod: Model, omega: Array) -> Array:
-    """Largest singular value of ``G(j omega)`` from the modal residues.
+    """Largest singular value of ``G(j omega)`` from the modal residues (search evaluator).
 
     Parameters
     ----------
@@ -152,10 +172,11 @@ def sigma_modal(mod: Model, omega: Array) -> Array:
     Returns
     -------
     ndarray
-        ``sigma_max`` per frequency (exact evaluation if the model has no trusted residues).
+        ``sigma_max`` per frequency (from the Schur form, :func:`sigma_schur`, if the model has
+        no trusted residues).
     """
     if mod.residues is None:
-        return sigma_exact(mod, omega)
+        return sigma_schur(mod, omega)
     p, m = mod.D.shape
     with np.errstate(divide="ignore", invalid="ignore"):
         r = 1.0 / (1j * omega.reshape(-1)[:, None] - mod.poles[None, :])
@@ -163,12 +184,86 @@ def sigma_modal(mod: Model, omega: Array) -> Array:
     return _smax(G)
 
 
-def sigma_exact(mod: Model, omega: Array) -> Array:
-    """Largest singular value of ``G(j omega)`` by batched LU solves of ``(j omega I - A) X = B``.
+def _triangular_solve(T: NDArray[np.complex128], W: NDArray[np.complex128],
+                      jw: NDArray[np.complex128]) -> NDArray[np.complex128]:
+    """Solve ``(jw_k I - T) X_k = W_k`` for every ``k``, ``T`` upper triangular.
 
-    One step of iterative refinement with the residual and ``C X`` formed in extended precision
-    (``numpy.longdouble``) makes the value accurate for the given matrices even when
-    ``j omega I - A`` is badly conditioned (closed loops with poles at ``-1e10``).
+    Back substitution, row by row from the bottom, vectorized over the frequencies and columns:
+    ``X_i = (W_i + sum_{l > i} T_il X_l) / (jw_k - T_ii)``.  Backward stable (Higham 2002,
+    Thm 8.5); ``O(n^2 K m)`` work.
+
+    Parameters
+    ----------
+    T : ndarray, shape (n, n)
+        Upper triangular.
+    W : ndarray, shape (n, K, m)
+        Right-hand sides, one ``n x m`` block per frequency.
+    jw : ndarray, shape (K,)
+        ``j omega_k`` (rad/s).
+
+    Returns
+    -------
+    ndarray, shape (n, K, m)
+    """
+    n, k, m = W.shape
+    X = np.empty((n, k, m), dtype=complex)
+    Xf = X.reshape(n, k * m)
+    Wf = W.reshape(n, k * m)
+    den = jw[:, None] - np.diag(T)[None, :]  # (K, n)
+    for i in range(n - 1, -1, -1):
+        acc = Wf[i] + T[i, i + 1:] @ Xf[i + 1:] if i < n - 1 else Wf[i].copy()
+        Xf[i] = (acc.reshape(k, m) / den[:, i, None]).reshape(-1)
+    return X
+
+
+def _solve_shifted(mod: Model, R: NDArray[np.complex128], w: Array) -> NDArray[np.complex128]:
+    """``(j omega I - A)^{-1} R`` per frequency via the Schur form; ``R`` of shape (n, K, m)."""
+    T, _, _, Z = mod.schur
+    n, k, m = R.shape
+    Rt = (np.conj(Z.T) @ R.reshape(n, -1)).reshape(n, k, m)
+    Xt = _triangular_solve(T, Rt, 1j * w)
+    return (Z @ Xt.reshape(n, -1)).reshape(n, k, m)
+
+
+def sigma_schur(mod: Model, omega: Array) -> Array:
+    """Largest singular value of ``G(j omega)`` from the complex Schur form (search evaluator).
+
+    ``G = (C Z) (j omega I - T)^{-1} (Z^H B) + D`` by back substitution: backward stable,
+    ``O(n^2 m)`` per frequency, no refinement.  Used to locate peaks; reported values come
+    from :func:`sigma_exact`.
+
+    Parameters
+    ----------
+    mod : Model
+        Prepared model.
+    omega : ndarray
+        Frequencies in rad/s (not on a pole).
+
+    Returns
+    -------
+    ndarray
+        ``sigma_max`` per frequency.
+    """
+    w = np.asarray(omega, dtype=float).reshape(-1)
+    T, ZhB, CZ, _ = mod.schur
+    n = T.shape[0]
+    if n == 0:
+        return _smax(np.broadcast_to(mod.D.astype(complex), (w.size, *mod.D.shape)))
+    m = ZhB.shape[1]
+    Xt = _triangular_solve(T, np.broadcast_to(ZhB[:, None, :], (n, w.size, m)), 1j * w)
+    G = (CZ @ Xt.reshape(n, -1)).reshape(CZ.shape[0], w.size, m)
+    return _smax(np.transpose(G, (1, 0, 2)) + mod.D)
+
+
+def sigma_exact(mod: Model, omega: Array) -> Array:
+    """Largest singular value of ``G(j omega)``, refined against the given matrices.
+
+    ``X = (j omega I - A)^{-1} B`` from the Schur form (backward stable, like an LU solve:
+    the computed Schur form is that of ``A + E``, ``||E|| = O(eps ||A||)``), then one step of
+    iterative refinement with the residual ``B - (j omega I - A) X`` and ``C X`` formed in
+    extended precision (``numpy.longdouble``) with the original ``A, B, C``.  This makes the
+    value accurate for the given matrices when ``cond(j omega I - A) eps`` is well below 1,
+    even when ``j omega I - A`` is badly scaled (closed loops with poles at ``-1e10``).
 
     Parameters
     ----------
@@ -187,16 +282,29 @@ def sigma_exact(mod: Model, omega: Array) -> Array:
     n = A.shape[0]
     if n == 0:
         return _smax(np.broadcast_to(mod.D.astype(complex), (w.size, *mod.D.shape)))
-    lhs = 1j * w[:, None, None] * np.eye(n) - A
-    Bc = np.broadcast_to(B.astype(complex), (w.size, *B.shape))
-    X = np.linalg.solve(lhs, Bc)
-    # residual B - (j w I - A) X = B - j w X + A X, and C X, in extended precision
-    Xe = X.astype(np.clongdouble)
+    # the balanced coordinates: S^-1 A S, S^-1 B, C S are exact (powers of 2)
+    s = mod.scale
+    A, B, C = A * (s[None, :] / s[:, None]), B / s[:, None], C * s[None, :]
+    k, m = w.size, B.shape[1]
+    X = _solve_shifted(mod, np.broadcast_to(B.astype(complex)[:, None, :], (n, k, m)), w)
+    # residual B - (j w I - A) X = B - j w X + A X in extended precision (A real: two real
+    # products), then the correction from the same Schur solve
     Ae = A.astype(np.longdouble)
-    R = B.astype(np.longdouble) - 1j * w.astype(np.longdouble)[:, None, None] * Xe + Ae @ Xe
-    Xr = Xe + np.linalg.solve(lhs, R.astype(complex)).astype(np.clongdouble)
-    G = C.astype(np.longdouble) @ Xr + mod.D.astype(np.longdouble)
-    return _smax(G.astype(complex))
+    Xf = X.reshape(n, k * m)
+    AXr = (Ae @ Xf.real.astype(np.longdouble)).reshape(n, k, m)
+    AXi = (Ae @ Xf.imag.astype(np.longdouble)).reshape(n, k, m)
+    we = w.astype(np.longdouble)[None, :, None]
+    Be = B.astype(np.longdouble)[:, None, :]
+    Rr = Be + we * X.imag.astype(np.longdouble) + AXr  # Re(B - j w X + A X)
+    Ri = -we * X.real.astype(np.longdouble) + AXi  # Im
+    dX = _solve_shifted(mod, (Rr.astype(float) + 1j * Ri.astype(float)), w)
+    Xr_r = X.real.astype(np.longdouble) + dX.real.astype(np.longdouble)
+    Xr_i = X.imag.astype(np.longdouble) + dX.imag.astype(np.longdouble)
+    Ce = C.astype(np.longdouble)
+    Gr = (Ce @ Xr_r.reshape(n, -1)).reshape(-1, k, m) + mod.D.astype(np.longdouble)[:, None, :]
+    Gi = (Ce @ Xr_i.reshape(n, -1)).reshape(-1, k, m)
+    G = Gr.astype(float) + 1j * Gi.astype(float)
+    return _smax(np.transpose(G, (1, 0, 2)))
 
 
 def candidates(mod: Model) -> tuple[Array, Array]:
@@ -253,7 +361,7 @@ def refine(mod: Model, w0: Array, h0: Array, sig0: Array) -> tuple[float, float]
     best = int(order[0])
     w_best, s_best = float(w0[best]), float(sig0[best])
     sel = order[w0[order] > 0]
-    if sel.size == 0 or mod.residues is None:  # no cheap evaluator: the level sets do the work
+    if sel.size == 0:
         return w_best, s_best
     c, h, s_c = w0[sel].astype(float), h0[sel].astype(float), sig0[sel].astype(float)
     h_stop = np.maximum(_ZOOM_SHRINK * h, _ZOOM_FLOOR)
