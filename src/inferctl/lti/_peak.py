@@ -221,7 +221,7 @@ def _solve_shifted(mod: Model, R: NDArray[np.complex128], w: Array) -> NDArray[n
     T, _, _, Z = mod.schur
     n, k, m = R.shape
     Rt = (np.conj(Z.T) @ R.reshape(n, -1)).reshape(n, k, m)
-    Xt = _triangular_solve(T, Rt, 1j * w)
+    Xt = _triangular_solve(T, Rt, (1j * w).astype(complex))
     return (Z @ Xt.reshape(n, -1)).reshape(n, k, m)
 
 
