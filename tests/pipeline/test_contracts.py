@@ -6,6 +6,7 @@ keys of :mod:`inferctl.pipeline.keys` (``inp.get(keys.KEXP)``), never by string 
 fallback; the twin's graph is the only graph.
 """
 
+import ast
 from pathlib import Path
 
 import pytest
@@ -53,6 +54,55 @@ def test_no_f_string_figure_keys():
         if n:
             bad[f.name] = n
     assert bad == {}
+
+
+#: Modules of ``pipeline/`` that write no ``results.json`` keys (with the reason).
+_NOT_WRITERS = {"config_schema.py": "dotted names of [twin.params] keys, for its own error messages"}
+
+
+def _f_string_keys(tree: ast.AST) -> list[int]:
+    """Lines of f-strings used as a dict key: literal, comprehension or subscript assignment."""
+    lines = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Dict):
+            keys_ = [k for k in node.keys if k is not None]
+        elif isinstance(node, ast.DictComp):
+            keys_ = [node.key]
+        elif isinstance(node, ast.Subscript) and isinstance(node.ctx, ast.Store):
+            keys_ = [node.slice]
+        else:
+            continue
+        lines += [k.lineno for k in keys_ if isinstance(k, ast.JoinedStr)]
+    return lines
+
+
+def test_the_f_string_key_counter_counts():
+    src = 'a = {f"{n}_x": 1}\nb = {f"it{k}": v for k, v in s}\nc[f"{n}_y"] = 2\nd = {"x": f"{n}"}\n'
+    assert _f_string_keys(ast.parse(src)) == [1, 2, 3]
+
+
+def test_no_f_string_dict_keys_in_the_pipeline_writers():
+    bad = {}
+    for f in sorted(PIPELINE.glob("*.py")):
+        if f.name not in _NOT_WRITERS:
+            lines = _f_string_keys(ast.parse(f.read_text(encoding="utf-8")))
+            if lines:
+                bad[f.name] = lines
+    assert bad == {}
+
+
+def test_fine_response_and_snapshots_round_trip():
+    import numpy as np  # noqa: PLC0415
+
+    from inferctl.report.figures import FineResponse, Snapshots  # noqa: PLC0415
+
+    f, a, b = np.arange(3.0), np.ones(3), np.zeros(3)
+    fr = FineResponse.from_json(FineResponse(f, a, b).to_json())
+    assert (fr.freqs_hz, fr.Gz, fr.Gy) == (f, a, b)
+    # snapshots of iterations 15 and 50 of a run that stopped after 9 are dropped
+    snaps = Snapshots.of({50: b, 4: a, 15: b, 5: b, 9: a}, max_iteration=9)
+    assert snaps.to_json() == {"iterations": [4, 5, 9], "values": [a, b, a]}
+    assert Snapshots.from_json(snaps.to_json()).items() == [(4, a), (5, b), (9, a)]
 
 
 def test_figure_payloads_round_trip():

@@ -233,15 +233,12 @@ def test_finalize_results_renames_and_drops():
     f = np.arange(3.0)
     arr = np.arange(9.0).reshape(3, 3) * (1 + 1j)
     r = finalize_results({
-        "figures": {"fig4_13": {"freqs_hz": f, "data": arr, "model": arr},
-                    "fig4_15": {"freqs_hz": f, "it4": f, "it5": f, "it9": f, "it15": f, "it50": f}},
-        "identification": {"lawson_iterations": 9},
+        "figures": {"fig4_13": {"freqs_hz": f, "data": arr, "model": arr}},
         "fem_design": {"J": {"K": 1}, "J_model": {"K": 1}},
     })
     assert r["schema_version"] == SCHEMA_VERSION
     assert list(r["figures"]["fig4_13"]["data"]) == ["N_z", "N_y", "D"]
     assert r["figures"]["fig4_13"]["data"]["N_y"] == {"real": [1.0, 4.0, 7.0], "imag": [1.0, 4.0, 7.0]}
-    assert sorted(r["figures"]["fig4_15"]) == ["freqs_hz", "it4", "it5", "it9"]
     assert "J" not in r["fem_design"] and r["fem_design"]["J_model"] == {"K": 1}
     assert r["units"]["frf.Gy"] == "m/A" and r["units"]["kexp.gain"] == "A/m"
     assert "settling_time_s" in r["notes"]

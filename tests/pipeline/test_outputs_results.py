@@ -72,7 +72,7 @@ def test_no_snapshot_of_an_iteration_that_did_not_run(short_run):
     n_iter = r["identification"]["lawson_iterations"]
     assert n_iter <= 6
     for fid in ("fig4_15", "fig4_16"):
-        its = [int(k[2:]) for k in r["figures"][fid] if re.fullmatch(r"it\d+", k)]
+        its = r["figures"][fid]["snapshots"]["iterations"]
         assert its and max(its) <= n_iter, (fid, its)
     html = (out / "report.html").read_text()
     assert "iterations 4, 5" in html and "iteration 15" not in html and "iteration 50" not in html

@@ -45,7 +45,7 @@ def test_bla_stage_matches_the_library_and_renders():
     np.testing.assert_array_equal(exp.multisine.amplitudes, shaped.multisine.amplitudes)
     assert exp.bla.n_realizations == 4 and exp.frf.n_periods_used == 4 * 35
     r = bla_results(cfg, out)
-    assert r["bla"]["detected"] and set(r["bla"]["ratio_total_over_noise_below_100"]) == {"z", "y"}
+    assert r["bla"]["detected"] and set(r["bla"]["ratio_total_over_noise"]["below_100"]) == {"z", "y"}
     assert r["bla"]["shaping"]["n_lines_shaped"] == shaped.n_shaped
     assert r["bla"]["max_error_over_total_std_130_190"] > 0
     html = build_html("bla", [bla_section(r)])

@@ -10,7 +10,6 @@ The stages return their sections (:func:`inferctl.pipeline.run._assemble_results
   in m, ...);
 * ``notes``: what ``null`` means where it can occur (``settling_time_s``: not settled);
 * the columns of Fig. 4.13 named (``N_z``, ``N_y``, ``D``) instead of a bare 2-D array;
-* no snapshots of Lawson iterations that did not run (Fig. 4.15/4.16);
 * no duplicate sections (``fem_design.J`` repeated ``fem_design.J_model``).
 
 Numbers are not changed, only moved or renamed.
@@ -18,14 +17,13 @@ Numbers are not changed, only moved or renamed.
 
 from __future__ import annotations
 
-import re
 from collections.abc import Mapping
 from typing import Any
 
 __all__ = ["SCHEMA_VERSION"]
 
 #: Version of the results format (major.minor).
-SCHEMA_VERSION = "2.0"
+SCHEMA_VERSION = "3.0"
 
 #: Units of keys whose names carry none (``*`` matches one key).  Complex arrays are stored
 #: as ``{"real": [...], "imag": [...]}``; magnitudes and standard deviations have the unit of
@@ -37,15 +35,16 @@ UNITS: dict[str, str] = {
     "figures.fig2_3.Gy_std": "m/A", "figures.fig2_3.Gz_std": "m/A",
     "figures.fig2_3b.*": "1 (relative)",
     "figures.fig2_4.shapes": "1 (mass-normalized shape, scaled to max 1)",
-    "figures.fig2_5.*_fem": "m/A",
+    "figures.fig2_5.*_fem": "m/A", "figures.fig2_5.fine.Gz": "m/A", "figures.fig2_5.fine.Gy": "m/A",
     "figures.fig4_6.*": "1 (loop gain / sensitivity)",
     "figures.fig4_9.*": "A/m", "figures.fig5_1.*": "A/m",
     "figures.fig4_10.*": "m/m (r_z to z or y)", "figures.fig5_2.*": "m/m (r_z to z or y)",
     "figures.fig4_11.*": "m", "figures.fig5_4_5_5.*": "m",
     "figures.fig4_13.*": "1 (control-relevant coprime factor, eq. 4.8)",
-    "figures.fig4_14.*": "1", "figures.fig4_15.*": "1 (Lawson weight)",
+    "figures.fig4_14.*": "1", "figures.fig4_15.snapshots.values": "1 (Lawson weight)",
     "figures.fig4_16.*": "1 (weighted fit error, eq. 4.10)",
-    "figures.fig4_17.*": "m/A",
+    "figures.fig4_16.snapshots.values": "1 (weighted fit error, eq. 4.10)",
+    "figures.fig4_17.*": "m/A", "figures.fig4_17.fine.Gz": "m/A", "figures.fig4_17.fine.Gy": "m/A",
     "identification.sigma_final": "1", "identification.hinf_per_iteration": "1",
     "identification.criterion_per_iteration": "1",
     "kexp.gain": "A/m", "kexp.gain_from_fem_model": "A/m", "weights.w1.gain": "A/m",
@@ -69,7 +68,6 @@ NOTES: dict[str, str] = {
 
 #: Names of the columns of Fig. 4.13 (the factors' outputs, eq. 4.8).
 _FIG4_13_COLUMNS = ("N_z", "N_y", "D")
-_SNAPSHOT = re.compile(r"^it(\d+)$")
 
 
 def _name_columns(fig: dict[str, Any]) -> dict[str, Any]:
@@ -89,17 +87,6 @@ def _name_columns(fig: dict[str, Any]) -> dict[str, Any]:
             re_j = [row[j] for row in real]
             cols[name] = re_j if imag is None else {"real": re_j, "imag": [row[j] for row in imag]}
         out[part] = cols
-    return out
-
-
-def _drop_unrun_snapshots(fig: dict[str, Any], n_iter: int) -> dict[str, Any]:
-    """Keep ``it<k>`` snapshots only for iterations that ran (k <= n_iter)."""
-    out = {}
-    for key, val in fig.items():
-        m = _SNAPSHOT.match(key)
-        if m and int(m.group(1)) > n_iter:
-            continue
-        out[key] = val
     return out
 
 
@@ -130,12 +117,6 @@ def finalize_results(results: dict[str, Any]) -> dict[str, Any]:
     if "fig4_13" in figures:
         f13 = {k: _to_plain(v) for k, v in figures["fig4_13"].items()}
         figures["fig4_13"] = _name_columns(f13)
-    ident = r.get("identification")
-    if isinstance(ident, Mapping) and "lawson_iterations" in ident:
-        n_iter = int(ident["lawson_iterations"])
-        for fid in ("fig4_15", "fig4_16"):
-            if fid in figures:
-                figures[fid] = _drop_unrun_snapshots(figures[fid], n_iter)
     if figures:
         r["figures"] = figures
     fem = r.get("fem_design")

@@ -153,23 +153,27 @@ def bla_summary(b: BestLinearApproximation, truth: FrequencyResponse | None, *,
     Returns
     -------
     dict
-        ``n_realizations``, ``n_periods``, ``ratio_total_over_noise_<band>`` (median per output),
-        ``ratio_single_experiment_<band>`` (with ``n_single``) and
+        ``n_realizations``, ``n_periods``, ``ratio_total_over_noise`` (``{band: {"z", "y"}}``,
+        median per output), ``ratio_single_experiment`` (``{band: {"z", "y", "n_periods"}}``,
+        with ``n_single``) and
         ``max_error_over_{noise,total}_std_130_190`` (single realization, twin only).
     """
     f = b.plant.freqs_hz
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = b.var_total / b.var_noise
-    summary: dict[str, Any] = {"n_realizations": b.n_realizations, "n_periods": b.n_periods}
+    total: dict[str, Any] = {}
+    single_exp: dict[str, Any] = {}
     for name, (lo, hi) in BAND_HZ.items():
         s = (f >= lo) & (f <= hi)
-        summary[f"ratio_total_over_noise_{name}"] = {
-            "z": float(np.median(ratio[s, 0])), "y": float(np.median(ratio[s, 1]))}
+        total[name] = {"z": float(np.median(ratio[s, 0])), "y": float(np.median(ratio[s, 1]))}
         if n_single is not None:
             single = 1.0 + np.maximum(ratio[s] - 1.0, 0.0) * (n_single / b.n_periods)
-            summary[f"ratio_single_experiment_{name}"] = {
-                "z": float(np.median(single[:, 0])), "y": float(np.median(single[:, 1])),
-                "n_periods": int(n_single)}
+            single_exp[name] = {"z": float(np.median(single[:, 0])), "y": float(np.median(single[:, 1])),
+                                "n_periods": int(n_single)}
+    summary: dict[str, Any] = {"n_realizations": b.n_realizations, "n_periods": b.n_periods,
+                               "ratio_total_over_noise": total}
+    if n_single is not None:
+        summary["ratio_single_experiment"] = single_exp
     if truth is not None:
         br = (f >= 130) & (f <= 190)
         err = np.abs(b.realizations[0] - truth.data[:, :, 0])[br]
@@ -330,10 +334,8 @@ def bla_section(r: Mapping[str, Any]) -> Section:
                f"{nc['simultaneous_lower']:.2f}).")
     rows = tuple((band, f"{v['z']:.3g}", f"{v['y']:.3g}",
                   *((f"{w['z']:.3g}", f"{w['y']:.3g}") if w else ("-", "-")))
-                 for band, v, w in ((k.removeprefix("ratio_total_over_noise_"), b[k],
-                                     b.get("ratio_single_experiment_" +
-                                           k.removeprefix("ratio_total_over_noise_")))
-                                    for k in b if k.startswith("ratio_total_over_noise_")))
+                 for band, v, w in ((band, v, b.get("ratio_single_experiment", {}).get(band))
+                                    for band, v in b["ratio_total_over_noise"].items()))
     s.table(Table("Median of (noise + distortion) / noise variance: of the detection BLA, and "
                   "predicted for the thesis's single-realization experiment",
                   ("band", "z (BLA)", "y (BLA)", "z (single)", "y (single)"), rows))

@@ -26,6 +26,7 @@ from inferctl.pipeline.stage_plant import PlantStage
 from inferctl.pipeline.stages import seed_for
 from inferctl.pipeline.summary_results import step_metrics_json
 from inferctl.report.document import Section
+from inferctl.report.export_status import export_stem
 from inferctl.report.sections_control import fem_section, nominal_section
 from inferctl.report.sections_recorded import model_controller_section
 
@@ -188,13 +189,13 @@ def nominal_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def _export_nominal(st: ControllerStage) -> dict[str, control.StateSpace]:
-    return {f"{k}_identified": K for k, K in st.controllers_discrete.items()}
+    return {export_stem(k, "nominal"): K for k, K in st.controllers_discrete.items()}
 
 
 def _export_fem(st: ControllerStage) -> dict[str, control.StateSpace]:
     # K_exp is exported by the nominal stage; the FEM K9 designs do not stabilize the sampled
     # FEM model (closed-loop spectral radius 1.02), which the export files state
-    return {f"{k}_fem": K for k, K in st.controllers_discrete.items() if k != Ctrl.K_EXP}
+    return {export_stem(k, "fem"): K for k, K in st.controllers_discrete.items() if k != Ctrl.K_EXP}
 
 
 def _export_best(b: BestAchievable) -> dict[str, control.StateSpace]:

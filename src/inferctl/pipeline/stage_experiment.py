@@ -79,7 +79,7 @@ def experiment_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]
         "fig2_3": {"freqs_hz": f, "Gz": gz, "Gy": gy, "Gz_std": std[:, 0, 0], "Gy_std": std[:, 1, 0]}}
     fem = {} if exp.fem_frf is None else {"fig2_5": {
         "freqs_hz": f, "Gy_fem": exp.fem_frf.response("y", 0), "Gz_fem": exp.fem_frf.response("z", 0),
-        **fine_model_response(keys.PLANT.of(out).fem.sys, f, "_fem")}}
+        "fine": fine_model_response(keys.PLANT.of(out).fem.sys, f)}}
     ms = exp.multisine
     if truth is None or exp.accuracy is None:  # no truth: no error figure, no accuracy
         return {"plant_source": {"snr_y_db": exp.snr_y_db, "snr_z_db": exp.snr_z_db},

@@ -17,6 +17,7 @@ from inferctl.pipeline.config import RunConfig
 from inferctl.pipeline.identify_stage import IdentificationStage, identification_stage
 from inferctl.pipeline.stage import Stage, StageInputs
 from inferctl.pipeline.summary_results import fine_model_response
+from inferctl.report.figures import Snapshots
 from inferctl.report.sections_ident import identification_section
 
 __all__: list[str] = []
@@ -41,11 +42,6 @@ def compute_identification(inp: StageInputs) -> IdentificationStage:
         n_lawson=int(idc["n_lawson"]),
         order_range=tuple(idc["order_range"]) if idc["order_range"] else None,
         progress=inp.progress)
-
-
-def _snapshots(snaps: Mapping[Any, Any]) -> dict[str, Any]:
-    """Per-iteration snapshots as ``{"it<k>": array}``."""
-    return {f"it{k}": v for k, v in snaps.items()}
 
 
 def identification_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
@@ -96,11 +92,13 @@ def identification_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, 
         "fig4_13": {"freqs_hz": f, "data": F.data[:, :, 0], "model": M.data[:, :, 0]},
         "fig4_14": {"iteration": it, "criterion": fit.criterion_per_iteration,
                     "hinf": fit.hinf_per_iteration},
-        "fig4_15": {"freqs_hz": f, **_snapshots(fit.lawson_weights)},
+        "fig4_15": {"freqs_hz": f,
+                    "snapshots": Snapshots.of(fit.lawson_weights, fit.n_iter).to_json()},
         "fig4_16": {"freqs_hz": f, "final": fit.sigma, "equiripple_freqs_hz": f[eq],
-                    "equiripple_sigma": fit.sigma[eq], **_snapshots(fit.error_sigma)},
+                    "equiripple_sigma": fit.sigma[eq],
+                    "snapshots": Snapshots.of(fit.error_sigma, fit.n_iter).to_json()},
         "fig4_17": {"freqs_hz": f, "Gy_model": pm.response("y", 0), "Gz_model": pm.response("z", 0),
-                    **fine_model_response(ident.model, f, "_model")},
+                    "fine": fine_model_response(ident.model, f)},
         "order_selection": {"orders": ident.orders, "hinf_fit_error": ident.order_errors},
     }
     return {"identification": section, "figures": figures}

@@ -38,6 +38,7 @@ from inferctl.pipeline.config import RunConfig
 from inferctl.pipeline.stage import Stage, StageInputs
 from inferctl.pipeline.stage_robust_json import robust_results
 from inferctl.pipeline.stage_robust_truth import NOMINAL_NAMES, RobustTruthGrading, grade_on_truth
+from inferctl.report.export_status import export_stem
 from inferctl.report.sections_robust import robust_section
 from inferctl.robust import (
     DKOptions,
@@ -209,7 +210,7 @@ def compute_robust(inp: StageInputs) -> RobustStage:
 
 
 def _export_robust(st: RobustStage) -> dict[str, control.StateSpace]:
-    return {f"{k}_robust": K for k, K in st.synthesis.controllers_discrete.items() if "_RP" in k}
+    return {export_stem(k, "robust"): K for k, K in st.synthesis.controllers_discrete.items() if "_RP" in k}
 
 
 ROBUST = Stage(

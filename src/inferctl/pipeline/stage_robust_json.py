@@ -130,18 +130,13 @@ def _figures(st: RobustStage, nom: ControllerStage) -> dict[str, Any]:
         steps.runs["model"][k] = (m.z, m.y)
         if tw is not None and tw.stable and tw.z.size == t.size:
             steps.runs["twin"][k] = (tw.z, tw.y)
-    # flat figure dicts of arrays (the results schema: a figure maps names to arrays)
-    mu: dict[str, Any] = {}
-    for key, d in ((Ctrl.K4_RP, rd.dk4), (Ctrl.K9_RP, rd.dk9)):
-        mu[f"{key}_freqs_hz"] = d.omega_rad_s / (2 * np.pi)
-        mu[f"{key}_curves"] = [it.mu_curve for it in d.iterations]
-    wc: dict[str, Any] = {}
-    for name, sets in rd.worst_case.items():
-        for pset, w in sets.items():
-            if w is not None:
-                wc[f"{name}_{pset}_freqs_hz"] = w.omega_rad_s / (2 * np.pi)
-                wc[f"{name}_{pset}_upper"] = w.upper_curve
-    hsv = {f"{name}_hsv": red.reduced.hankel_singular_values for name, red in rd.reductions.items()}
+    # nested per controller name (and per set P4/P9 for the worst case)
+    mu = {key: {"freqs_hz": d.omega_rad_s / (2 * np.pi), "curves": [it.mu_curve for it in d.iterations]}
+          for key, d in ((Ctrl.K4_RP, rd.dk4), (Ctrl.K9_RP, rd.dk9))}
+    wc = {name: {pset: {"freqs_hz": w.omega_rad_s / (2 * np.pi), "upper": w.upper_curve}
+                 for pset, w in sets.items() if w is not None}
+          for name, sets in rd.worst_case.items()}
+    hsv = {name: red.reduced.hankel_singular_values for name, red in rd.reductions.items()}
     return {"fig7_1": ctrl.to_json(), "fig7_2": cl.to_json(), "fig7_3_7_4": steps.to_json(),
             "fig7_mu": mu, "fig7_wc": wc, "fig7_hsv": hsv}
 

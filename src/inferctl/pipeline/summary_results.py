@@ -27,6 +27,8 @@ from inferctl.design.step_metrics import StepMetrics, step_metrics, step_metrics
 from inferctl.lti.frd import FrequencyResponse
 from inferctl.pipeline import keys
 from inferctl.pipeline.config import RunConfig
+from inferctl.report.export_status import export_stem
+from inferctl.report.figures import FineResponse
 
 __all__: list[str] = []
 
@@ -53,7 +55,7 @@ def export_name(name: str) -> str:
     str
         ``<name>_identified`` for the nominal ones (and ``K_exp``), ``<name>_robust`` otherwise.
     """
-    return f"{name}_identified" if name in _NOMINAL_EXPORTS else f"{name}_robust"
+    return export_stem(name, "nominal" if name in _NOMINAL_EXPORTS else "robust")
 
 
 def fine_grid_hz(freqs_hz: Any) -> Any:
@@ -74,7 +76,7 @@ def fine_grid_hz(freqs_hz: Any) -> Any:
     return np.geomspace(float(f[0]), float(f[-1]), N_FINE)
 
 
-def fine_model_response(sys: Any, freqs_hz: Any, prefix: str = "") -> dict[str, Any]:
+def fine_model_response(sys: Any, freqs_hz: Any) -> dict[str, Any]:
     """Return a model's ``[Gz; Gy]`` on :func:`fine_grid_hz` of a data grid, for a figure's data.
 
     Parameters
@@ -83,18 +85,16 @@ def fine_model_response(sys: Any, freqs_hz: Any, prefix: str = "") -> dict[str, 
         The model ``u -> [z, y]`` (continuous or discrete: the grid stays below Nyquist).
     freqs_hz : array_like
         The data grid (Hz).
-    prefix : str
-        Key suffix (``"_fem"``, ``"_model"``).
 
     Returns
     -------
     dict
-        ``{"fine_freqs_hz", "Gz<prefix>_fine", "Gy<prefix>_fine"}``.
+        :meth:`FineResponse.to_json <inferctl.report.figures.FineResponse.to_json>`:
+        ``{"freqs_hz", "Gz", "Gy"}`` (the figure's ``fine`` entry).
     """
     fine = fine_grid_hz(freqs_hz)
     G = FrequencyResponse.from_system(sys, 2 * np.pi * fine)
-    return {"fine_freqs_hz": fine, f"Gz{prefix}_fine": G.data[:, 0, 0],
-            f"Gy{prefix}_fine": G.data[:, 1, 0]}
+    return FineResponse(fine, G.data[:, 0, 0], G.data[:, 1, 0]).to_json()
 
 
 def step_metrics_of(run: StepRun | None, cfg: RunConfig) -> StepMetrics | None:

@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from inferctl.design.names import ControllerName as Ctrl
+from inferctl.report.figures import FineResponse
 from inferctl.report.plots import Curve
 
 __all__ = ["COLORS", "NAMES", "STYLES", "THESIS", "fmt", "model_curves", "step_height_m", "step_time_s"]
@@ -59,16 +60,16 @@ def model_curves(d: Mapping[str, Any], suffix: str, label: str, f_data: Any,
                  styles: tuple[str, str] = ("C1--", "C3--")) -> tuple[Curve, ...]:
     """Return the curves ``(Gy, Gz)`` of a model in a figure: on its fine grid if the stage gave one.
 
-    The stages compute models on a fine log grid (``fine_freqs_hz``, ``Gy<suffix>_fine``) so
-    that a lightly damped peak between two data lines is drawn, not flattened; older results
-    have only the data grid.
+    The stages compute models on a fine log grid (the figure's ``fine`` entry, a
+    :class:`~inferctl.report.figures.FineResponse`) so that a lightly damped peak between two
+    data lines is drawn, not flattened; older results have only the data grid.
 
     Parameters
     ----------
     d : Mapping
         The figure's data.
     suffix : str
-        ``"_fem"`` or ``"_model"``.
+        ``"_fem"`` or ``"_model"``: the data-grid keys ``G<y|z><suffix>``.
     label : str
         Legend text after ``Gy``/``Gz``.
     f_data : array_like
@@ -81,10 +82,11 @@ def model_curves(d: Mapping[str, Any], suffix: str, label: str, f_data: Any,
     tuple of Curve
         ``(Gy curve, Gz curve)``.
     """
-    fine = f"Gy{suffix}_fine" in d and "fine_freqs_hz" in d
-    f = d["fine_freqs_hz"] if fine else f_data
-    grid = " (fine grid)" if fine else ""
-    return tuple(Curve(f"G{o} {label}{grid}", f, d[f"G{o}{suffix}_fine" if fine else f"G{o}{suffix}"], st)
+    if "fine" in d:
+        fine = FineResponse.from_json(d["fine"])
+        return (Curve(f"Gy {label} (fine grid)", fine.freqs_hz, fine.Gy, styles[0]),
+                Curve(f"Gz {label} (fine grid)", fine.freqs_hz, fine.Gz, styles[1]))
+    return tuple(Curve(f"G{o} {label}", f_data, d[f"G{o}{suffix}"], st)
                  for o, st in zip(("y", "z"), styles, strict=True))
 
 

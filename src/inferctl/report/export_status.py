@@ -16,11 +16,33 @@ from typing import Any
 
 from inferctl._paths import get_path as _get
 
-__all__ = ["controller_status", "status_readme"]
+__all__ = ["EXPORT_SUFFIX", "controller_status", "export_stem", "status_readme"]
+
+#: File-stem suffix of an exported controller per design kind (the one spelling: the stages'
+#: ``exports`` write ``export_stem(name, kind)``, :func:`controller_status` reads it back).
+EXPORT_SUFFIX: dict[str, str] = {"nominal": "_identified", "fem": "_fem", "robust": "_robust"}
+
+
+def export_stem(name: str, kind: str) -> str:
+    """File stem of an exported controller (``export_stem("K9_RP", "robust")`` is ``K9_RP_robust``).
+
+    Parameters
+    ----------
+    name : str
+        Controller name (:class:`~inferctl.design.names.ControllerName`).
+    kind : str
+        ``"nominal"`` (designed on the identified model, and ``K_exp``), ``"fem"`` or ``"robust"``.
+
+    Returns
+    -------
+    str
+        ``name`` followed by :data:`EXPORT_SUFFIX` of ``kind``.
+    """
+    return name + EXPORT_SUFFIX[kind]
 
 
 def _origin(stem: str) -> tuple[str, str]:
-    for suffix, kind in (("_identified", "nominal"), ("_fem", "fem"), ("_robust", "robust")):
+    for kind, suffix in EXPORT_SUFFIX.items():
         if stem.endswith(suffix):
             return stem[: -len(suffix)], kind
     return stem, "reference"

@@ -6,6 +6,12 @@ by the stages and read back by the report sections.  Their flat keys (``K9_NP_K1
 ``K9_NP_rz_z_model``, ``K9_NP_z_twin``, ...) are spelled in this module only: a stage builds a
 payload and calls :meth:`to_json`, a section calls :meth:`from_json` and reads typed fields.
 Frequencies in Hz, times in s.
+
+Two more payloads replace keys that were built by formatting strings: the fine-grid response
+of a model (:class:`FineResponse`, Fig. 2.5 and 4.17: ``{"freqs_hz", "Gz", "Gy"}`` under one
+key, instead of ``Gz_model_fine``) and the per-iteration snapshots of Lawson's iteration
+(:class:`Snapshots`, Fig. 4.15/4.16: ``{"iterations": [k], "values": [array]}`` instead of
+``it<k>`` keys).
 """
 
 from __future__ import annotations
@@ -14,7 +20,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-__all__ = ["ClosedLoopFigure", "ControllerFigure", "StepFigure"]
+__all__ = ["ClosedLoopFigure", "ControllerFigure", "FineResponse", "Snapshots", "StepFigure"]
 
 #: Suffixes of the flat keys.
 _K1, _K2 = "_K1", "_K2"
@@ -190,3 +196,120 @@ class StepFigure:
             if names:
                 runs[where] = {n: (d[_key(n, sz)], d[_key(n, _Y + where)]) for n in names}
         return cls(d["t_s"], runs)
+
+
+@dataclass(frozen=True, eq=False)
+class FineResponse:
+    """Response ``u -> [z; y]`` of a model on a fine log grid (Fig. 2.5, 4.17).
+
+    The stages evaluate models on a fine grid so that a lightly damped peak between two data
+    lines is drawn, not flattened.
+
+    Attributes
+    ----------
+    freqs_hz : array_like
+        The fine grid (Hz).
+    Gz, Gy : array_like
+        The complex responses ``u -> z`` and ``u -> y`` (m/A) on that grid.
+    """
+
+    freqs_hz: Any
+    Gz: Any
+    Gy: Any
+
+    def to_json(self) -> dict[str, Any]:
+        """Return the ``results.json`` form ``{"freqs_hz", "Gz", "Gy"}``.
+
+        Returns
+        -------
+        dict
+            The figure part.
+        """
+        return {"freqs_hz": self.freqs_hz, "Gz": self.Gz, "Gy": self.Gy}
+
+    @classmethod
+    def from_json(cls, d: Mapping[str, Any]) -> FineResponse:
+        """Read the form of :meth:`to_json` back.
+
+        Parameters
+        ----------
+        d : Mapping
+            The figure part.
+
+        Returns
+        -------
+        FineResponse
+            The payload.
+        """
+        return cls(d["freqs_hz"], d["Gz"], d["Gy"])
+
+
+@dataclass(frozen=True, eq=False)
+class Snapshots:
+    """Per-iteration snapshots of a curve (Fig. 4.15 Lawson weights, Fig. 4.16 fit error).
+
+    Attributes
+    ----------
+    iterations : tuple of int
+        The iterations (1-based, increasing).
+    values : tuple of array_like
+        One curve per iteration, on the figure's ``freqs_hz``.
+    """
+
+    iterations: tuple[int, ...]
+    values: tuple[Any, ...]
+
+    @classmethod
+    def of(cls, snaps: Mapping[int, Any], max_iteration: int | None = None) -> Snapshots:
+        """Collect ``{k: curve}`` in increasing ``k``, keeping ``k <= max_iteration`` if given.
+
+        Parameters
+        ----------
+        snaps : Mapping
+            ``{iteration: curve}``.
+        max_iteration : int, optional
+            The last iteration that ran (snapshots of later ones are dropped).
+
+        Returns
+        -------
+        Snapshots
+            The payload.
+        """
+        ks = tuple(sorted(int(k) for k in snaps if max_iteration is None or int(k) <= max_iteration))
+        return cls(ks, tuple(snaps[k] for k in ks))
+
+    def items(self) -> list[tuple[int, Any]]:
+        """Return ``[(iteration, curve)]`` in increasing iteration.
+
+        Returns
+        -------
+        list of tuple
+            The snapshots.
+        """
+        return list(zip(self.iterations, self.values, strict=True))
+
+    def to_json(self) -> dict[str, Any]:
+        """Return the ``results.json`` form ``{"iterations": [k], "values": [curve]}``.
+
+        Returns
+        -------
+        dict
+            The figure part.
+        """
+        return {"iterations": list(self.iterations), "values": list(self.values)}
+
+    @classmethod
+    def from_json(cls, d: Mapping[str, Any]) -> Snapshots:
+        """Read the form of :meth:`to_json` back.
+
+        Parameters
+        ----------
+        d : Mapping
+            The figure part.
+
+        Returns
+        -------
+        Snapshots
+            The payload.
+        """
+        return cls(tuple(int(k) for k in d["iterations"]), tuple(d["values"]))

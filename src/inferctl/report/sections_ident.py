@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import re
 from collections.abc import Mapping
 from typing import Any
 
@@ -10,15 +9,15 @@ import numpy as np
 
 from inferctl.report.common import model_curves
 from inferctl.report.document import Section, Table
+from inferctl.report.figures import Snapshots
 from inferctl.report.plots import Curve, bode, lines
 
 __all__ = ["identification_section"]
 
 
 def _iterations(d: Mapping[str, Any]) -> list[tuple[int, Any]]:
-    """``[(k, data)]`` of the ``it<k>`` snapshots of a figure, by iteration."""
-    its = [(int(m.group(1)), v) for key, v in d.items() if (m := re.fullmatch(r"it(\d+)", key))]
-    return sorted(its, key=lambda kv: kv[0])
+    """``[(k, data)]`` of the snapshots of a figure, by iteration."""
+    return Snapshots.from_json(d["snapshots"]).items()
 
 
 def _complex(x: Any) -> Any:

@@ -104,11 +104,11 @@ def _mu_fig(d: Mapping[str, Any], dk: Mapping[str, Any]) -> Figure:
     fig = Figure(figsize=(8.0, 6.0))
     axes = fig.subplots(2, 1, sharex=True)
     for ax, key in zip(axes, (Ctrl.K4_RP, Ctrl.K9_RP), strict=True):
-        if f"{key}_curves" not in d:
+        if key not in d:
             continue
-        f = _f(d[f"{key}_freqs_hz"])
+        f = _f(d[key]["freqs_hz"])
         kept = dk[key]["best_iteration"]
-        for i, c in enumerate(d[f"{key}_curves"]):
+        for i, c in enumerate(d[key]["curves"]):
             best = i == kept
             ax.plot(f, _f(c), "-", lw=1.8 if best else 0.9,
                     color=f"C{i % 10}", label=f"iteration {i}" + (" (kept)" if best else ""))
@@ -126,11 +126,11 @@ def _wc_fig(d: Mapping[str, Any]) -> Figure:
     fig = Figure(figsize=(8.0, 4.2))
     ax = fig.subplots(1, 1)
     for name in ROBUST_NAMES:
-        key = f"{name}_P9"
-        if f"{key}_upper" not in d or name.endswith("_red"):
+        p9 = d.get(name, {}).get("P9")
+        if p9 is None or name.endswith("_red"):
             continue
-        up = _f(d[f"{key}_upper"])
-        ax.plot(_f(d[f"{key}_freqs_hz"]), db(np.where(np.isfinite(up), up, np.nan)), _STYLES[name],
+        up = _f(p9["upper"])
+        ax.plot(_f(p9["freqs_hz"]), db(np.where(np.isfinite(up), up, np.nan)), _STYLES[name],
                 lw=1.2, label=name)
     ax.set_xscale("log")
     ax.grid(True, which="both", alpha=0.3)
@@ -145,9 +145,9 @@ def _hsv_fig(d: Mapping[str, Any], red: Mapping[str, Any]) -> Figure:
     fig = Figure(figsize=(8.0, 3.8))
     ax = fig.subplots(1, 1)
     for name, r in red.items():
-        if f"{name}_hsv" not in d:
+        if name not in d:
             continue
-        s = _f(d[f"{name}_hsv"])
+        s = _f(d[name])
         k = np.arange(1, s.size + 1)
         ax.semilogy(k, np.maximum(s, 1e-16), "o-", ms=3, color=_color(name), lw=0.8,
                     label=f"{name} (order {r['full_order']}, kept {r['order']})")
