@@ -120,6 +120,24 @@ KEYS: dict[str, Key] = {
     "kexp.fr_hz": Key("float", "Hz", "K_exp roll-off pole (eq. 4.19)", lo=0.0, lo_open=True),
     "kexp.crossover_hz": Key("float", "Hz", "first crossover of |Gy K_exp| (Sec. 4.5.2)",
                              lo=0.0, lo_open=True),
+    "kexp.min_gain_margin_db": Key("float", "dB", "smallest accepted gain margin of K_exp",
+                                   lo=0.0, hi=60.0),
+    "kexp.min_phase_margin_deg": Key("float", "deg", "smallest accepted phase margin of K_exp",
+                                     lo=0.0, hi=90.0),
+    "kexp.max_sensitivity_db": Key("float", "dB", "largest accepted max |S| (the modulus margin)",
+                                   lo=0.0, lo_open=True, hi=60.0),
+    "kexp.pilot_assumed_delay_samples": Key("float", "samples", "extra delay assumed on the FEM "
+                                            "model for the pilot gain", lo=0.0, hi=1000.0),
+    "kexp.pilot_min_gain_margin_db": Key("float", "dB", "gain margin of the pilot on the delayed "
+                                         "FEM model", lo=0.0, hi=60.0),
+    "kexp.min_crossover_ratio": Key("float", "-", "lowest accepted crossover, fraction of "
+                                    "crossover_hz", lo=0.0, lo_open=True, hi=1.0),
+    "kexp.pilot_max_abs_u": Key("float", "A", "a pilot run beyond this |u| is unbounded",
+                                lo=0.0, lo_open=True),
+    "kexp.pilot_periodicity_tol": Key("float", "-", "rms(last - previous period) / rms(last period) "
+                                      "of a periodic pilot", lo=0.0, lo_open=True),
+    "kexp.max_pilot_attempts": Key("int", "-", "pilots tried; each failed one halves the gain",
+                                   lo=1, hi=100),
     "weights.w1_fz_hz": Key("float", "Hz", "W1 lead zero (Sec. 4.5.2)", lo=0.0, lo_open=True),
     "weights.w1_fp_hz": Key("float", "Hz", "W1 lead pole", lo=0.0, lo_open=True),
     "weights.w1_fi_hz": Key("float", "Hz", "W1 integrator zero", lo=0.0, lo_open=True),

@@ -20,6 +20,7 @@ from inferctl.design.weights import LeadLagIntegrator
 from inferctl.errors import DataError
 from inferctl.experiment.protocol import Plant
 from inferctl.pipeline.config import RunConfig
+from inferctl.pipeline.config_sections import KexpSection
 from inferctl.pipeline.stages import EngineerModel, experiment_schedule_of
 
 __all__: list[str] = []
@@ -62,9 +63,8 @@ def kexp_params(cfg: RunConfig) -> LeadLagIntegrator:
     LeadLagIntegrator
         Unit-gain ``K_exp``.
     """
-    k = cfg.section("kexp")
-    return LeadLagIntegrator(gain=1.0, fz_hz=k["fz_hz"], fp_hz=k["fp_hz"], fi_hz=k["fi_hz"],
-                             fr_hz=k["fr_hz"])
+    k = KexpSection.of(cfg)
+    return LeadLagIntegrator(gain=1.0, fz_hz=k.fz_hz, fp_hz=k.fp_hz, fi_hz=k.fi_hz, fr_hz=k.fr_hz)
 
 
 def kexp_limits(cfg: RunConfig) -> KexpLimits:
@@ -85,8 +85,8 @@ def kexp_limits(cfg: RunConfig) -> KexpLimits:
     DataError
         For a negative or non-finite limit.
     """
-    k = cfg.section("kexp")
-    vals = {f.name: k[f.name] for f in dataclasses.fields(KexpLimits) if f.name in k}
+    k = KexpSection.of(cfg)
+    vals = {f.name: getattr(k, f.name) for f in dataclasses.fields(KexpLimits)}
     for name, v in vals.items():
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v) or v < 0:
             raise DataError(f"kexp.{name} must be a finite number >= 0, got {v!r}")
@@ -118,7 +118,7 @@ def kexp_stage(cfg: RunConfig, plant: Plant, fem: EngineerModel, *,
     pilot = experiment_schedule_of(cfg, plant.ts_s).entry("pilot")
     limits = kexp_limits(cfg)
     kexp, k_model, pt = tune_on_pilot(plant, pilot, fem.sys[1, 0], params=kexp_params(cfg),
-                                      crossover_hz=cfg.section("kexp")["crossover_hz"],
+                                      crossover_hz=KexpSection.of(cfg).crossover_hz,
                                       limits=limits, progress=progress)
     return KexpStage(kexp, k_model, limits, pt)
 
@@ -141,5 +141,5 @@ def kexp_given(cfg: RunConfig, kexp: ExperimentalController, fem: EngineerModel)
         The controller, the one tuned on the model and the limits; ``pilot`` is ``None``.
     """
     model = design_kexp(fem.sys[1, 0], params=kexp_params(cfg),
-                        crossover_hz=cfg.section("kexp")["crossover_hz"], ts_s=kexp.ts_s)
+                        crossover_hz=KexpSection.of(cfg).crossover_hz, ts_s=kexp.ts_s)
     return KexpStage(kexp, model, kexp_limits(cfg), None)

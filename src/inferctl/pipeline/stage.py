@@ -21,6 +21,7 @@ import numpy as np
 from inferctl.design.kexp import ExperimentalController
 from inferctl.experiment.protocol import Plant, RecordedPlant
 from inferctl.pipeline.config import RunConfig
+from inferctl.pipeline.config_sections import ConfigSection
 from inferctl.pipeline.keys import ResultKey
 from inferctl.pipeline.progress import ProgressCallback
 from inferctl.report.document import Section
@@ -28,6 +29,7 @@ from inferctl.report.document import Section
 __all__ = ["Stage", "StageInputs"]
 
 T = TypeVar("T")
+S = TypeVar("S", bound=ConfigSection)
 
 
 @dataclass(frozen=True, eq=False)
@@ -101,6 +103,22 @@ class StageInputs:
             Its frozen result.
         """
         return key.of(self.up)
+
+    def section(self, cls: type[S]) -> S:
+        """Return a configuration section this stage declares, typed (``inp.section(StepSection)``).
+
+        Parameters
+        ----------
+        cls : type
+            A :mod:`~inferctl.pipeline.config_sections` class.
+
+        Returns
+        -------
+        ConfigSection
+            The section, built from the stage's declared configuration (``KeyError`` naming
+            the stage for a section outside ``Stage.config``, hence outside its cache key).
+        """
+        return cls.of(self.cfg)
 
 
 #: ``compute(inputs) -> frozen result``.

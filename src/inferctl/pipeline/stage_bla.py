@@ -30,6 +30,7 @@ from inferctl.experiment.shaping import AmplitudeShaping, ShapedMultisine, disto
 from inferctl.lti.frd import FrequencyResponse
 from inferctl.pipeline import keys
 from inferctl.pipeline.config import RunConfig
+from inferctl.pipeline.config_sections import ExperimentSection
 from inferctl.pipeline.progress import fraction_progress
 from inferctl.pipeline.stage import Stage, StageInputs
 from inferctl.pipeline.stages import experiment_schedule_of
@@ -97,8 +98,8 @@ def detect_and_shape(cfg: RunConfig, plant: Plant, kexp: ExperimentalController,
     DetectionStage
         The BLA, the shaped multisine and the exact FRF (``None`` parts without detection).
     """
-    ex = cfg.section("experiment")
-    rmax = float(ex["distortion_ratio_max"])
+    ex = ExperimentSection.of(cfg)
+    rmax = float(ex.distortion_ratio_max)
     sched = experiment_schedule_of(cfg, plant.ts_s)
     entries = sched.group("detection")
     if not entries:
@@ -111,7 +112,7 @@ def detect_and_shape(cfg: RunConfig, plant: Plant, kexp: ExperimentalController,
     if bla is None:  # pragma: no cover - n_real >= 2 here
         raise DataError("the detection needs experiment.n_realizations >= 2")
     ratio = distortion_ratio(bla, n_periods=max(n_id - n_tr, 1))
-    shaped = shape_multisine(base, ratio, AmplitudeShaping(rmax, float(ex["min_amplitude_scale"])))
+    shaped = shape_multisine(base, ratio, AmplitudeShaping(rmax, float(ex.min_amplitude_scale)))
     return DetectionStage(bla, shaped, None if truth is None else truth(bla.plant.omega_rad_s),
                           rmax)
 
@@ -274,8 +275,8 @@ def bla_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
     sh = d.shaped
     f = d.bla.plant.freqs_hz
     low = sh.scale < 1.0
-    ex = cfg.section("experiment")
-    n_single = round(ex["duration_s"] / ex["period_s"]) - int(ex["n_transient_periods"])
+    ex = ExperimentSection.of(cfg)
+    n_single = round(ex.duration_s / ex.period_s) - int(ex.n_transient_periods)
     summary = {"detected": True, **bla_summary(d.bla, d.truth, n_single=n_single),
                "noise_consistency": noise_consistency(d.bla), "shaping": {
         "ratio_max": d.ratio_max, "n_lines_shaped": sh.n_shaped,

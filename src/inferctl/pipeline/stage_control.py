@@ -13,6 +13,7 @@ from inferctl.design.names import ControllerName as Ctrl
 from inferctl.errors import DataError
 from inferctl.pipeline import keys
 from inferctl.pipeline.config import RunConfig
+from inferctl.pipeline.config_sections import StepSection, SynthesisSection
 from inferctl.pipeline.control_stages import (
     ControllerStage,
     StepSpec,
@@ -33,9 +34,9 @@ from inferctl.report.sections_recorded import model_controller_section
 __all__: list[str] = []
 
 
-def _step_spec(cfg: RunConfig) -> StepSpec:
-    s = cfg.section("step")
-    return StepSpec(s["step_m"], s["t_step_s"], s["t_end_s"], seed_for(cfg, "step_noise"))
+def _step_spec(inp: StageInputs) -> StepSpec:
+    s = inp.section(StepSection)
+    return StepSpec(s.step_m, s.t_step_s, s.t_end_s, seed_for(inp.cfg, "step_noise"))
 
 
 def _graded(inp: StageInputs, G: control.StateSpace, K_exp_model: control.StateSpace) -> ControllerStage:
@@ -46,7 +47,7 @@ def _graded(inp: StageInputs, G: control.StateSpace, K_exp_model: control.StateS
     return controller_stage(
         G, inp.get(keys.WEIGHTS), float(p.plant.ts_s), truth,
         {"model": K_exp_model, "discrete": kx.K_discrete},
-        gamma_rel_tol=inp.cfg.data["synthesis"]["gamma_rel_tol"], step=_step_spec(inp.cfg),
+        gamma_rel_tol=inp.section(SynthesisSection).gamma_rel_tol, step=_step_spec(inp),
         omega_rad_s=inp.get(keys.EXPERIMENT).frf.plant.omega_rad_s)
 
 
@@ -101,7 +102,7 @@ def compute_best(inp: StageInputs) -> BestAchievable:
                         "model): a truth-only stage, run on the twin")
     return best_achievable(p.truth.linear_model(), inp.get(keys.WEIGHTS), p.truth_dense,
                            evaluate=p.truth.frf,
-                           gamma_rel_tol=inp.cfg.data["synthesis"]["gamma_rel_tol"])
+                           gamma_rel_tol=inp.section(SynthesisSection).gamma_rel_tol)
 
 
 def _step_metrics(st: ControllerStage, cfg: RunConfig) -> dict[str, Any]:
@@ -175,7 +176,7 @@ def nominal_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
     nom = stage_summary(st)
     if st.truth is None:  # no truth: the model's columns only, no best achievable
         return {"nominal": {**nom, "step_metrics": _step_metrics(st, cfg)}, "figures": figures}
-    step = cfg.data["step"]["step_m"]
+    step = StepSection.of(cfg).step_m
     nom["rms_model_vs_twin_rel_step"] = {
         k: rms_step_difference(st.steps_model[k], st.truth.steps_twin[k], step)
         for k in st.steps_model}

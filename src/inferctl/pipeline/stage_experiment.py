@@ -17,6 +17,7 @@ from inferctl.experiment.records_check import check_loop_controller
 from inferctl.lti.frd import FrequencyResponse
 from inferctl.pipeline import keys
 from inferctl.pipeline.config import RunConfig
+from inferctl.pipeline.config_sections import ExperimentSection, WeightsSection
 from inferctl.pipeline.progress import fraction_progress
 from inferctl.pipeline.stage import Stage, StageInputs
 from inferctl.pipeline.stage_bla import bla_summary
@@ -49,7 +50,7 @@ def compute_experiment(inp: StageInputs) -> IdentificationExperiment:
     """
     p: PlantStage = inp.get(keys.PLANT)
     check_loop_controller(p.plant, inp.get(keys.KEXP).kexp.K_discrete,
-                          n_transient=int(inp.cfg.section("experiment")["n_transient_periods"]))
+                          n_transient=inp.section(ExperimentSection).n_transient_periods)
     return identification_experiment(inp.cfg, p.plant, inp.get(keys.KEXP).kexp, fem=p.fem,
                                      shaped=inp.get(keys.BLA).excitation,
                                      progress=fraction_progress(inp.progress))
@@ -129,7 +130,7 @@ def experiment_report(r: Mapping[str, Any]) -> Section:
     return experiment_section(r) if "twin" in r else recorded_experiment_section(r)
 
 
-def weights_stage(cfg: RunConfig, gy: FrequencyResponse | control.LTI,
+def weights_stage(w: WeightsSection, gy: FrequencyResponse | control.LTI,
                   plant: FrequencyResponse | None = None) -> Weights:
     """Weights of Sec. 4.5.2 with the ``W1`` gain set for ``|W1 Gy| = 1`` at the bandwidth.
 
@@ -141,8 +142,8 @@ def weights_stage(cfg: RunConfig, gy: FrequencyResponse | control.LTI,
 
     Parameters
     ----------
-    cfg : RunConfig
-        Reads ``[weights]``.
+    w : WeightsSection
+        The ``[weights]`` section.
     gy : FrequencyResponse or control.LTI
         Measured FRF (or a model) of ``Gy``.
     plant : FrequencyResponse, optional
@@ -153,20 +154,19 @@ def weights_stage(cfg: RunConfig, gy: FrequencyResponse | control.LTI,
     Weights
         The weights with the ``W1`` gain set.
     """
-    w = cfg.section("weights")
-    shape = LeadLagIntegrator(gain=1.0, fz_hz=w["w1_fz_hz"], fp_hz=w["w1_fp_hz"],
-                              fi_hz=w["w1_fi_hz"], fr_hz=w["w1_fr_hz"])
-    fb = w["w1_bandwidth_hz"]
+    shape = LeadLagIntegrator(gain=1.0, fz_hz=w.w1_fz_hz, fp_hz=w.w1_fp_hz, fi_hz=w.w1_fi_hz,
+                              fr_hz=w.w1_fr_hz)
+    fb = w.w1_bandwidth_hz
     mag_w1 = float(np.abs(shape.freqresp(np.array([2 * np.pi * fb])))[0])
     gain = 1.0 / (mag_w1 * gy_magnitude_at(gy, fb))
     tracking = None
-    if w["criterion"] == "tracking":
+    if w.criterion == "tracking":
         if plant is None:
             raise DataError("the tracking criterion needs the measured 2x1 FRF [Gz; Gy] for kappa")
-        tracking = TrackingSpec(corner_hz=w["tracking_corner_hz"], dc_gain=w["tracking_dc_gain"],
+        tracking = TrackingSpec(corner_hz=w.tracking_corner_hz, dc_gain=w.tracking_dc_gain,
                                 kappa=kappa_from_frf(plant))
-    return Weights(w1=replace(shape, gain=gain), alpha=w["alpha"], tr_fb_hz=w["tr_fb_hz"],
-                   beta1=w["beta1"], beta2=w["beta2"], tracking=tracking)
+    return Weights(w1=replace(shape, gain=gain), alpha=w.alpha, tr_fb_hz=w.tr_fb_hz,
+                   beta1=w.beta1, beta2=w.beta2, tracking=tracking)
 
 
 def weights_to_json(weights: Weights) -> dict[str, Any]:
@@ -209,7 +209,7 @@ def compute_weights(inp: StageInputs) -> Weights:
         The weights.
     """
     plant = inp.get(keys.EXPERIMENT).frf.plant
-    return weights_stage(inp.cfg, plant["y", "u"], plant)
+    return weights_stage(inp.section(WeightsSection), plant["y", "u"], plant)
 
 
 def weights_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:

@@ -14,6 +14,7 @@ import numpy as np
 
 from inferctl.pipeline import keys
 from inferctl.pipeline.config import RunConfig
+from inferctl.pipeline.config_sections import IdentificationSection
 from inferctl.pipeline.identify_stage import IdentificationStage, identification_stage
 from inferctl.pipeline.stage import Stage, StageInputs
 from inferctl.pipeline.summary_results import fine_model_response
@@ -36,11 +37,11 @@ def compute_identification(inp: StageInputs) -> IdentificationStage:
     IdentificationStage
         Factors, fit and order scan.
     """
-    idc = inp.cfg.data["identification"]
+    idc = inp.section(IdentificationSection)
     return identification_stage(
-        inp.get(keys.EXPERIMENT), inp.get(keys.KEXP).kexp, inp.get(keys.WEIGHTS), order=idc["order"],
-        n_lawson=int(idc["n_lawson"]),
-        order_range=tuple(idc["order_range"]) if idc["order_range"] else None,
+        inp.get(keys.EXPERIMENT), inp.get(keys.KEXP).kexp, inp.get(keys.WEIGHTS), order=idc.order,
+        n_lawson=idc.n_lawson,
+        order_range=(idc.order_range[0], idc.order_range[1]) if idc.order_range else None,
         progress=inp.progress)
 
 

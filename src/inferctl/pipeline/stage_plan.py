@@ -35,6 +35,7 @@ from inferctl.experiment.plan import (
 from inferctl.experiment.protocol import RecordedPlant, load_record, save_record
 from inferctl.experiment.shaping import ShapedMultisine
 from inferctl.pipeline.config import RunConfig
+from inferctl.pipeline.config_sections import KexpSection
 from inferctl.pipeline.kexp_steps import kexp_params, kexp_stage
 from inferctl.pipeline.plan_kexp import kexp_record
 from inferctl.pipeline.stage_bla import detect_and_shape
@@ -173,9 +174,8 @@ def plan_experiments(cfg: RunConfig, out_dir: str | os.PathLike[str], *,
     root = Path(out_dir)
     ts = float(twin_params(cfg).ts_s)
     fem = engineer_model_stage(cfg)
-    k = cfg.section("kexp")
-    k_pilot = design_kexp(fem.sys[1, 0], params=kexp_params(cfg), crossover_hz=k["crossover_hz"],
-                          ts_s=ts)
+    k_pilot = design_kexp(fem.sys[1, 0], params=kexp_params(cfg),
+                          crossover_hz=KexpSection.of(cfg).crossover_hz, ts_s=ts)
     k_main = kexp if kexp is not None else _pilot_kexp(cfg, root, pilot)
     ctrls = {} if kexp is not None else {"K_exp_pilot": k_pilot.K_discrete}
     if k_main is not None:

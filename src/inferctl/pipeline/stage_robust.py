@@ -34,7 +34,7 @@ from inferctl.design.names import ControllerName as Ctrl
 from inferctl.design.nominal import step_responses
 from inferctl.lti.frd import FrequencyResponse
 from inferctl.pipeline import keys
-from inferctl.pipeline.config import RunConfig
+from inferctl.pipeline.config_sections import RobustSection, StepSection
 from inferctl.pipeline.stage import Stage, StageInputs
 from inferctl.pipeline.stage_robust_json import robust_results
 from inferctl.pipeline.stage_robust_truth import NOMINAL_NAMES, RobustTruthGrading, grade_on_truth
@@ -109,27 +109,25 @@ class RobustStage:
     truth: RobustTruthGrading | None
 
 
-def robust_options(cfg: RunConfig) -> RobustOptions:
+def robust_options(r: RobustSection) -> RobustOptions:
     """Options of :func:`~inferctl.robust.design_robust` from the ``[robust]`` section.
 
     Parameters
     ----------
-    cfg : RunConfig
-        Reads ``[robust]`` (checked by :func:`~inferctl.pipeline.config.load_config`); the
-        K-step has its own bisection tolerance ``kstep_gamma_rel_tol``.
+    r : RobustSection
+        The ``[robust]`` section (checked by :func:`~inferctl.pipeline.config.load_config`);
+        the K-step has its own bisection tolerance ``kstep_gamma_rel_tol``.
 
     Returns
     -------
     RobustOptions
         D-K iteration bounds, D-scale order, analysis grid, reduction tolerance.
     """
-    r = cfg.section("robust")
-    dk = DKOptions(max_iter=int(r["dk_max_iter"]), max_order=int(r["dscale_max_order"]),
-                   fit_loss_tol=float(r["dscale_fit_loss_tol"]),
-                   rel_tol=float(r["dk_rel_tol"]), max_stall=int(r["dk_max_stall"]),
-                   gamma_rel_tol=float(r["kstep_gamma_rel_tol"]))
-    return RobustOptions(dk=dk, n_freq=int(r["n_freq"]), dc_tracking=bool(r["dc_tracking"]),
-                         reduce=bool(r["reduce"]), reduce_rel_tol=float(r["reduce_rel_tol"]))
+    dk = DKOptions(max_iter=r.dk_max_iter, max_order=r.dscale_max_order,
+                   fit_loss_tol=r.dscale_fit_loss_tol, rel_tol=r.dk_rel_tol,
+                   max_stall=r.dk_max_stall, gamma_rel_tol=r.kstep_gamma_rel_tol)
+    return RobustOptions(dk=dk, n_freq=r.n_freq, dc_tracking=r.dc_tracking, reduce=r.reduce,
+                         reduce_rel_tol=r.reduce_rel_tol)
 
 
 def synthesize_robust(inp: StageInputs) -> RobustSynthesis:
@@ -154,14 +152,14 @@ def synthesize_robust(inp: StageInputs) -> RobustSynthesis:
     ts = float(inp.get(keys.PLANT).plant.ts_s)
     t0 = time.perf_counter()
     rd = design_robust(G, kx.K_discrete, w, val.overbound_u.weight, val.overbound_z.weight,
-                       robust_options(inp.cfg),
+                       robust_options(inp.section(RobustSection)),
                        nominal_shaped={Ctrl.K4_NP: nom.design.K4_s, Ctrl.K9_NP: nom.design.K9_s})
     inp.progress(0.6, 1.0)
     J_wc_grid = {n: dict(v) for n, v in rd.J_wc.items()}
     plants = robust_set_plants(G, kx.K_discrete, w, val.overbound_u.weight,
                                val.overbound_z.weight)
     # J_WC refined at the peaks; certified over all frequencies, [lower, upper] (issue 16)
-    if inp.cfg.section("robust")["certify"]:
+    if inp.section(RobustSection).certify:
         rd = refine_worst_case(rd, plants)
     else:
         rd = refine_worst_case(rd, plants, certify=())
@@ -170,16 +168,16 @@ def synthesize_robust(inp: StageInputs) -> RobustSynthesis:
     robust_model = dict(rd.controllers)
     # well-conditioned realizations (the library's are scaled up to ~1e9, see balanced_realization)
     robust_discrete = {k: balanced_realization(to_sampling_time(K, ts)) for k, K in robust_model.items()}
-    s = inp.cfg.section("step")
-    sm = step_responses(G, robust_model, step_m=s["step_m"], t_step_s=s["t_step_s"],
-                        t_end_s=s["t_end_s"], ts_s=ts)
+    s = inp.section(StepSection)
+    sm = step_responses(G, robust_model, step_m=s.step_m, t_step_s=s.t_step_s, t_end_s=s.t_end_s,
+                        ts_s=ts)
     om = inp.get(keys.EXPERIMENT).frf.plant.omega_rad_s
     cl = {k: FrequencyResponse.from_system(closed_loop_rz(G, K), om) for k, K in robust_model.items()}
     kf = {k: FrequencyResponse.from_system(K, om) for k, K in robust_discrete.items()}
     discrete = {**{k: nom.controllers_discrete[k] for k in NOMINAL_NAMES}, **robust_discrete}
     on_set = set_step_metrics(G, kx.K_discrete, w, val.overbound_u.weight, val.overbound_z.weight,
                               {k: Ks for k, Ks in rd.shaped.items() if not k.endswith("_dc")},
-                              step_m=s["step_m"], t_step_s=s["t_step_s"], t_end_s=s["t_end_s"])
+                              step_m=s.step_m, t_step_s=s.t_step_s, t_end_s=s.t_end_s)
     return RobustSynthesis(rd, J_wc_grid, discrete,
                            {k: step_run_from_response(v) for k, v in sm.items()}, om, cl, kf,
                            design_s, on_set)

@@ -20,6 +20,7 @@ from inferctl.design.names import ControllerName as Ctrl
 from inferctl.design.nominal import StepMetrics
 from inferctl.pipeline import keys
 from inferctl.pipeline.config import RunConfig
+from inferctl.pipeline.config_sections import StepSection
 from inferctl.pipeline.control_stages import ControllerStage
 from inferctl.pipeline.stage_robust_truth import (
     NO_TRUTH_ROBUST,
@@ -190,7 +191,7 @@ def robust_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
                                else dict.fromkeys(tr.J_truth.get(n) or {"J4": 0, "J9": 0}))
         J[n]["J_wc_grid"] = syn.J_wc_grid.get(n)
     wc9 = {n: rd.J_wc[n]["P9"] for n in names}
-    step = float(cfg.data["step"]["step_m"])
+    step = StepSection.of(cfg).step_m
     truth = {"warnings": []} if tr is None else _truth_part(syn, tr, step)
     section: dict[str, Any] = {
         "controllers": names,

@@ -26,6 +26,7 @@ from inferctl.design.names import ControllerName as Ctrl
 from inferctl.experiment.truth import Truth
 from inferctl.lti.frd import FrequencyResponse
 from inferctl.pipeline import keys
+from inferctl.pipeline.config_sections import StepSection
 from inferctl.pipeline.control_stages import TruthGrading
 from inferctl.pipeline.stage import StageInputs
 from inferctl.pipeline.stages import seed_for
@@ -75,13 +76,13 @@ class RobustTruthGrading:
 def _steps_on_twin(inp: StageInputs, twin: Truth, discrete: Mapping[str, control.StateSpace],
                    stable: Mapping[str, bool]) -> tuple[dict[str, StepRun], dict[str, str]]:
     """Step of ``r_z`` run on the twin (if stable); a run that diverges is reported, not raised."""
-    s = inp.cfg.section("step")
+    s = inp.section(StepSection)
     on_twin: dict[str, StepRun] = {}
     errors: dict[str, str] = {}
     for k, K in discrete.items():
         try:
-            on_twin[k] = step_on_twin(twin, K, step_m=s["step_m"], t_step_s=s["t_step_s"],
-                                      t_end_s=s["t_end_s"], seed=seed_for(inp.cfg, "step_noise"),
+            on_twin[k] = step_on_twin(twin, K, step_m=s.step_m, t_step_s=s.t_step_s,
+                                      t_end_s=s.t_end_s, seed=seed_for(inp.cfg, "step_noise"),
                                       stable=stable[k])
         except (ZeroDivisionError, FloatingPointError, OverflowError, ValueError) as exc:
             # the compiled twin kernel (fastmath) raises on a non-finite state: the run diverged

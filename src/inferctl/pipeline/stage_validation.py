@@ -25,6 +25,7 @@ from inferctl.experiment.shaping import distortion_ratio
 from inferctl.lti.frd import FrequencyResponse
 from inferctl.pipeline import keys
 from inferctl.pipeline.config import RunConfig
+from inferctl.pipeline.config_sections import ValidationSection
 from inferctl.pipeline.stage import Stage, StageInputs
 from inferctl.pipeline.stages import experiment_schedule_of
 from inferctl.report.sections_validation import validation_section
@@ -73,23 +74,21 @@ class ValidationStage:
     validation_s: float
 
 
-def validation_options(cfg: RunConfig) -> ValidationOptions:
+def validation_options(v: ValidationSection) -> ValidationOptions:
     """Options of the validation from the ``[validation]`` section.
 
     Parameters
     ----------
-    cfg : RunConfig
-        Reads ``[validation]``.
+    v : ValidationSection
+        The ``[validation]`` section.
 
     Returns
     -------
     ValidationOptions
         Probability, selected bound, overbound orders and tightness target.
     """
-    v = cfg.section("validation")
-    return ValidationOptions(probability=float(v["probability"]), bound=str(v["bound"]),
-                             max_order_u=int(v["max_order_u"]), max_order_z=int(v["max_order_z"]),
-                             tightness_target=float(v["tightness_target"]))
+    return ValidationOptions(probability=v.probability, bound=v.bound, max_order_u=v.max_order_u,
+                             max_order_z=v.max_order_z, tightness_target=v.tightness_target)
 
 
 def compute_validation(inp: StageInputs) -> ValidationStage:
@@ -125,7 +124,8 @@ def compute_validation(inp: StageInputs) -> ValidationStage:
         periods[entry.name] = int(run.record.u.size // run.multisine.period_samples)
         inp.progress(0.6 * (k + 1) / len(planned), 1.0)
     det = inp.get(keys.BLA)
-    if cfg.section("validation")["disturbance_variance"] == "noise+distortion" and det.bla is not None:
+    vsec = inp.section(ValidationSection)
+    if vsec.disturbance_variance == "noise+distortion" and det.bla is not None:
         # the single-realization data sets: their period-to-period covariance is noise only; the
         # identification data set is the BLA, whose covariance has the distortion already
         for name in others:
@@ -133,7 +133,7 @@ def compute_validation(inp: StageInputs) -> ValidationStage:
             data[name] = with_distortion_variance(data[name], det.bla.plant.omega_rad_s, ratio)
     t1 = time.perf_counter()
     dy = dual_youla_identified(ident.model, ident.Ks_exp, inp.get(keys.WEIGHTS))
-    res = validate_model(dy, data, options=validation_options(cfg),
+    res = validate_model(dy, data, options=validation_options(vsec),
                          truth=None if p.truth is None else p.truth.frf)
     t2 = time.perf_counter()
     inp.progress(1.0, 1.0)

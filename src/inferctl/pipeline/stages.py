@@ -30,6 +30,7 @@ from inferctl.experiment.schedule import (
 from inferctl.experiment.shaping import ShapedMultisine
 from inferctl.lti.frd import FrequencyResponse
 from inferctl.pipeline.config import RunConfig
+from inferctl.pipeline.config_sections import ExperimentSection, TwinSection
 from inferctl.plant.fem import engineer_model, engineer_modes_hz
 from inferctl.plant.twin import DigitalTwin, TwinParams
 from inferctl.plant.twin_config import twin_params_from_mapping
@@ -95,11 +96,11 @@ def twin_params(cfg: RunConfig) -> TwinParams:
         For an unknown key, a wrong type, a value out of range or a list of the wrong length
         (the message names the key).
     """
-    sec = cfg.section("twin")
-    p = twin_params_from_mapping(sec.get("params", {}))
-    if not sec["noise"]:
+    sec = TwinSection.of(cfg)
+    p = twin_params_from_mapping(dict(sec.params))
+    if not sec.noise:
         p = replace(p, quantization_m=0.0, noise_std_m=0.0, drift_std_m=0.0)
-    if not sec["nonlinearity"]:
+    if not sec.nonlinearity:
         p = replace(p, bracket_k3_n_m3=0.0)
     return p
 
@@ -280,11 +281,11 @@ def identification_experiment(cfg: RunConfig, plant: Plant, kexp: ExperimentalCo
     IdentificationExperiment
         FRFs, BLA, truth (``None`` without one), SNR and accuracy.
     """
-    ex = cfg.section("experiment")
+    ex = ExperimentSection.of(cfg)
     entries = experiment_schedule_of(cfg, plant.ts_s).group("identification")
     base = None if shaped is None else shaped.multisine
     ms = entries[0].excitation(base)
-    n_periods = round(ex["duration_s"] / ex["period_s"])
+    n_periods = round(ex.duration_s / ex.period_s)
     n_tr = entries[0].n_transient
     meas = run_group(plant, kexp.K_discrete, entries, shaped=base, progress=progress)
     rec = meas.results[0].record
@@ -295,7 +296,7 @@ def identification_experiment(cfg: RunConfig, plant: Plant, kexp: ExperimentalCo
     frf = meas.frf
     om = frf.omega_rad_s
     truth = None if plant.truth is None else plant.truth.frf(om)
-    acc = (frf_accuracy(frf.plant, truth, f_max_hz=ex["frf_error_f_max_hz"])
+    acc = (frf_accuracy(frf.plant, truth, f_max_hz=ex.frf_error_f_max_hz)
            if truth is not None else None)
     fem_frf = None if fem is None else FrequencyResponse.from_system(fem.sys, om)
     return IdentificationExperiment(frf, ms, truth, excerpt, snr["y"], snr["z"], n_periods,

@@ -27,6 +27,7 @@ from inferctl.design.step_metrics import StepMetrics, step_metrics, step_metrics
 from inferctl.lti.frd import FrequencyResponse
 from inferctl.pipeline import keys
 from inferctl.pipeline.config import RunConfig
+from inferctl.pipeline.config_sections import StepSection
 from inferctl.report.export_status import export_stem
 from inferctl.report.figures import FineResponse
 
@@ -114,9 +115,9 @@ def step_metrics_of(run: StepRun | None, cfg: RunConfig) -> StepMetrics | None:
     """
     if run is None or not run.stable or run.z.size < 2:
         return None
-    s = cfg.data["step"]
+    s = StepSection.of(cfg)
     u = run.u if run.u.shape == run.z.shape else None
-    return step_metrics(run.t_s, run.z, u, step=float(s["step_m"]), t_step_s=float(s["t_step_s"]))
+    return step_metrics(run.t_s, run.z, u, step=s.step_m, t_step_s=s.t_step_s)
 
 
 def step_metrics_json(runs: Mapping[str, StepRun], cfg: RunConfig) -> dict[str, dict[str, Any] | None]:
