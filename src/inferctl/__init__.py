@@ -9,7 +9,9 @@ The names below are the curated entry points (``import inferctl as ic; ic.hinfsy
 each subpackage lists its own in ``__all__``:
 
 - plant and experiment: :class:`DigitalTwin`, :func:`design_multisine`,
-  :func:`run_experiment`, :class:`RecordedPlant`, :func:`save_record`, :func:`load_record`;
+  :func:`run_experiment`, :class:`RecordedPlant`, :func:`save_record`, :func:`load_record`,
+  :class:`Truth` (the capability of a plant with known dynamics: ``plant.truth``),
+  :func:`stream_seed` (the seed of one random stream of a run);
 - LTI core: :class:`FrequencyResponse`, :class:`GeneralizedPlant`, :func:`lft_lower`,
   :func:`hinf_norm`;
 - design: :class:`Weights`, :func:`design_kexp`, :func:`margins`, :func:`four_block_plant`,
@@ -77,6 +79,8 @@ if TYPE_CHECKING:
         run_validation_experiments,
         save_record,
     )
+    from inferctl.experiment.schedule import stream_seed
+    from inferctl.experiment.truth import Truth
     from inferctl.identify import (
         CRFit,
         FitOptions,
@@ -141,6 +145,7 @@ _LAZY: dict[str, str] = {
     "MuBounds": "inferctl.robust",
     "NcfMargin": "inferctl.design.ncf_margin",
     "RecordedPlant": "inferctl.experiment",
+    "Truth": "inferctl.experiment.truth",
     "RobustDesign": "inferctl.robust",
     "RobustOptions": "inferctl.robust",
     "RunConfig": "inferctl.pipeline",
@@ -176,6 +181,7 @@ _LAZY: dict[str, str] = {
     "linf_norm": "inferctl.lti.norms",
     "load_config": "inferctl.pipeline",
     "load_record": "inferctl.experiment",
+    "stream_seed": "inferctl.experiment.schedule",
     "margins": "inferctl.design.margins",
     "mixed_sensitivity_plant": "inferctl.design.mixed_sensitivity",
     "mu_bounds": "inferctl.robust",
@@ -219,6 +225,7 @@ __all__ = [
     "ShapeError",
     "SkewedMu",
     "ThreadPolicy",
+    "Truth",
     "TwinParams",
     "ValidationData",
     "ValidationOptions",
@@ -260,6 +267,7 @@ __all__ = [
     "save_record",
     "select_order",
     "skewed_mu",
+    "stream_seed",
     "validate_identified",
     "validate_model",
     "worst_case_performance",

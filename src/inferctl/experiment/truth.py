@@ -46,6 +46,14 @@ class Truth(Protocol):
         Run the loop with any controller (noise and nonlinearity included).
     modes_hz(), mode_shapes(x_m)
         Eigenfrequencies (Hz) and mode shapes at positions ``x_m`` (m).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from inferctl.plant import DigitalTwin
+    >>> truth = DigitalTwin.build().truth      # a recorded plant's truth is None
+    >>> isinstance(truth, Truth), truth.ts_s, truth.frf(2 * np.pi * np.array([10.0])).data.shape
+    (True, 0.001, (1, 2, 1))
     """
 
     @property
