@@ -132,6 +132,27 @@ ReportSection = Callable[[Mapping[str, Any]], Section]
 Exports = Callable[[Any], dict[str, control.StateSpace]]
 
 
+def report_by_truth(with_truth: ReportSection, without_truth: ReportSection,
+                    has_truth: Callable[[Mapping[str, Any]], bool]) -> ReportSection:
+    """Return a renderer that picks a stage's section variant from what its results hold.
+
+    Parameters
+    ----------
+    with_truth, without_truth : callable
+        The section renderers of a run on a plant with a truth and without one.
+    has_truth : callable
+        ``has_truth(results)``: whether the stage wrote its variant with the truth.
+
+    Returns
+    -------
+    callable
+        ``render(results) -> Section``.
+    """
+    def render(r: Mapping[str, Any]) -> Section:
+        return with_truth(r) if has_truth(r) else without_truth(r)
+    return render
+
+
 @dataclass(frozen=True)
 class Stage:
     """One step of the method in the pipeline's graph.

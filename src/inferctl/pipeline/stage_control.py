@@ -22,11 +22,10 @@ from inferctl.pipeline.control_stages import (
     stage_summary,
     steps_figure_data,
 )
-from inferctl.pipeline.stage import Stage, StageInputs
+from inferctl.pipeline.stage import ReportSection, Stage, StageInputs, report_by_truth
 from inferctl.pipeline.stage_plant import PlantStage
 from inferctl.pipeline.stages import seed_for
 from inferctl.pipeline.summary_results import step_metrics_json
-from inferctl.report.document import Section
 from inferctl.report.export_status import export_stem
 from inferctl.report.sections_control import fem_section, nominal_section
 from inferctl.report.sections_recorded import model_controller_section
@@ -203,21 +202,9 @@ def _export_best(b: BestAchievable) -> dict[str, control.StateSpace]:
     return {"K9_best_twin": b.K9}
 
 
-def _fem_report(r: Mapping[str, Any]) -> Section:
-    """Render ``fem_design``: graded on the truth and the twin, or on the model only."""
-    if "J_truth" in r["fem_design"]:
-        return fem_section(r)
-    return model_controller_section(r, "fem_design", "K4_NP, K9_NP on the FEM model (Sec. 4.5.2)",
-                                    ("fig4_9", "fig4_10", "fig4_11"))
-
-
-def _nominal_report(r: Mapping[str, Any]) -> Section:
-    """Render ``nominal``: graded on the truth and the twin, or on the model only."""
-    if "J_truth" in r["nominal"]:
-        return nominal_section(r)
-    return model_controller_section(r, "nominal",
-                                    "Nominal controllers for the identified model (Ch. 5)",
-                                    ("fig5_1", "fig5_2", "fig5_4_5_5"))
+def _model_only(stage: str, title: str, figs: tuple[str, str, str]) -> ReportSection:
+    """Return the section of a design stage run without truth: graded on the model only."""
+    return lambda r: model_controller_section(r, stage, title, figs)
 
 
 _GRADED = ("plant", "kexp", "experiment", "weights")
@@ -227,7 +214,10 @@ FEM_DESIGN = Stage(
     what="K4_NP (four-block, eq. 3.4) and K9_NP (nine-block inferential, eq. 3.12) on the FEM "
          "model, graded on the model, the twin's exact FRF and the twin",
     needs=_GRADED, config=("seed", "synthesis", "step"), compute=compute_fem_design,
-    results=fem_results, report=_fem_report, exports=_export_fem,
+    results=fem_results, report=report_by_truth(
+        fem_section, _model_only("fem_design", "K4_NP, K9_NP on the FEM model (Sec. 4.5.2)",
+                                 ("fig4_9", "fig4_10", "fig4_11")),
+        lambda r: "J_truth" in r["fem_design"]), exports=_export_fem,
 )
 
 BEST = Stage(
@@ -243,6 +233,9 @@ NOMINAL = Stage(
     what="K4_NP, K9_NP on the identified model, Table 5.1 on model and truth, step responses on "
          "model and twin (Fig. 5.4, 5.5), compared with the best achievable J9 on the truth",
     needs=(*_GRADED, "identification"), config=("seed", "synthesis", "step"),
-    compute=compute_nominal, results=nominal_results, report=_nominal_report,
+    compute=compute_nominal, results=nominal_results, report=report_by_truth(
+        nominal_section, _model_only("nominal", "Nominal controllers for the identified model (Ch. 5)",
+                                     ("fig5_1", "fig5_2", "fig5_4_5_5")),
+        lambda r: "J_truth" in r["nominal"]),
     exports=_export_nominal,
 )

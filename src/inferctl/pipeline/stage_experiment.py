@@ -19,12 +19,11 @@ from inferctl.pipeline import keys
 from inferctl.pipeline.config import RunConfig
 from inferctl.pipeline.config_sections import ExperimentSection, WeightsSection
 from inferctl.pipeline.progress import fraction_progress
-from inferctl.pipeline.stage import Stage, StageInputs
+from inferctl.pipeline.stage import Stage, StageInputs, report_by_truth
 from inferctl.pipeline.stage_bla import bla_summary
 from inferctl.pipeline.stage_plant import PlantStage
 from inferctl.pipeline.stages import IdentificationExperiment, identification_experiment
 from inferctl.pipeline.summary_results import fine_model_response
-from inferctl.report.document import Section
 from inferctl.report.sections_plant import experiment_section
 from inferctl.report.sections_recorded import recorded_experiment_section
 
@@ -112,22 +111,6 @@ def experiment_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]
                 "Gy_std": std[:, 1, 0], "Gz_std": std[:, 0, 0], "Gy_true": gy_t, "Gz_true": gz_t},
         "figures": figures,
     }
-
-
-def experiment_report(r: Mapping[str, Any]) -> Section:
-    """Render the identification experiment: with the error against the truth when there is one.
-
-    Parameters
-    ----------
-    r : Mapping
-        The results.
-
-    Returns
-    -------
-    Section
-        The section.
-    """
-    return experiment_section(r) if "twin" in r else recorded_experiment_section(r)
 
 
 def weights_stage(w: WeightsSection, gy: FrequencyResponse | control.LTI,
@@ -237,7 +220,8 @@ EXPERIMENT = Stage(
          "realization, averaged FRFs (BLA) with per-frequency covariance (noise + distortion), "
          "compared with the twin's exact FRF",
     needs=("plant", "kexp", "bla"), config=("seed", "experiment"), compute=compute_experiment,
-    results=experiment_results, report=experiment_report,
+    results=experiment_results,
+    report=report_by_truth(experiment_section, recorded_experiment_section, lambda r: "twin" in r),
 )
 
 WEIGHTS = Stage(

@@ -19,10 +19,9 @@ from inferctl.pipeline import keys
 from inferctl.pipeline.config import RunConfig
 from inferctl.pipeline.kexp_steps import KexpStage, kexp_given, kexp_stage
 from inferctl.pipeline.progress import fraction_progress
-from inferctl.pipeline.stage import Stage, StageInputs
+from inferctl.pipeline.stage import Stage, StageInputs, report_by_truth
 from inferctl.pipeline.stage_plant import PlantStage
 from inferctl.pipeline.stages import EngineerModel, IdentificationExperiment
-from inferctl.report.document import Section
 from inferctl.report.sections_plant import kexp_section
 from inferctl.report.sections_recorded import recorded_margins_section
 
@@ -221,22 +220,6 @@ def margins_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
     }
 
 
-def margins_report(r: Mapping[str, Any]) -> Section:
-    """Render Table 4.1 and Fig. 4.6: with the truth column on the twin, without it otherwise.
-
-    Parameters
-    ----------
-    r : Mapping
-        The results.
-
-    Returns
-    -------
-    Section
-        The section.
-    """
-    return kexp_section(r) if "margins_truth" in r["kexp"] else recorded_margins_section(r)
-
-
 KEXP = Stage(
     name="kexp", version="2", label="K_exp: pilot experiment and tuning",
     thesis="Sec. 4.5.2, eq. (4.19)",
@@ -252,5 +235,6 @@ MARGINS = Stage(
     what="gain, phase and modulus margins of K_exp on the measured FRF, the twin's exact FRF and "
          "the FEM model",
     needs=("plant", "kexp", "experiment"), config=(), compute=compute_margins,
-    results=margins_results, report=margins_report, cached=False,
+    results=margins_results, report=report_by_truth(kexp_section, recorded_margins_section,
+                           lambda r: "margins_truth" in r["kexp"]), cached=False,
 )

@@ -22,7 +22,7 @@ from inferctl.experiment.truth import Truth
 from inferctl.lti.frd import FrequencyResponse
 from inferctl.pipeline import keys
 from inferctl.pipeline.config import RunConfig
-from inferctl.pipeline.stage import Stage, StageInputs
+from inferctl.pipeline.stage import Stage, StageInputs, report_by_truth
 from inferctl.pipeline.stages import EngineerModel, build_twin, engineer_model_stage, truth_grid_rad_s
 from inferctl.report.sections_plant import plant_section
 from inferctl.report.sections_recorded import recorded_plant_section
@@ -150,28 +150,13 @@ def plant_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
     }
 
 
-def plant_report(r: Mapping[str, Any]) -> Any:
-    """Render the plant section: the twin's modes, or the records and their checks.
-
-    Parameters
-    ----------
-    r : Mapping
-        The results.
-
-    Returns
-    -------
-    Section
-        The section.
-    """
-    return plant_section(r) if "twin" in r else recorded_plant_section(r)
-
-
 STAGE = Stage(
     name="plant", version="1", label="twin and engineer's FEM model", thesis="Ch. 2",
     what="digital twin (50-element FEM with 20 modes up to 4.7 kHz, leaf springs, actuator/sensor "
          "mismatch, ZOH, one-sample delay, sensor noise and 0.25 um quantization, a weak "
          "nonlinear bracket) and the engineer's 12-element FEM model",
     needs=(), config=("twin",), compute=compute_plant, results=plant_results,
-    report=plant_report, cached=False,
+    report=report_by_truth(plant_section, recorded_plant_section, lambda r: "twin" in r),
+    cached=False,
     label_without_truth="recorded plant and engineer's FEM model",
 )
