@@ -18,9 +18,10 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, TypeVar
 
-__all__ = ["ClosedLoopFigure", "ControllerFigure", "FineResponse", "Snapshots", "StepFigure"]
+__all__ = ["ClosedLoopFigure", "ControllerFigure", "FigurePayload", "FineResponse", "Snapshots",
+           "StepFigure"]
 
 #: Suffixes of the flat keys.
 _K1, _K2 = "_K1", "_K2"
@@ -32,8 +33,52 @@ def _key(name: str, suffix: str) -> str:
     return name + suffix
 
 
+P = TypeVar("P", bound="FigurePayload")
+
+
+class FigurePayload:
+    """Base of the payloads: :meth:`to_json` for the stages, :meth:`from_json` for the report.
+
+    A payload class implements ``_write(self) -> dict`` and ``_read(cls, d) -> payload``;
+    the two public methods are documented here once.
+    """
+
+    def _write(self) -> dict[str, Any]:  # pragma: no cover - every payload overrides it
+        raise NotImplementedError
+
+    @classmethod
+    def _read(cls: type[P], d: Mapping[str, Any]) -> P:  # pragma: no cover - overridden
+        raise NotImplementedError
+
+    def to_json(self) -> dict[str, Any]:
+        """Return the ``results.json`` form of the payload (arrays as they are).
+
+        Returns
+        -------
+        dict
+            The figure data (or the figure part) as the class docstring describes it.
+        """
+        return self._write()
+
+    @classmethod
+    def from_json(cls: type[P], d: Mapping[str, Any]) -> P:
+        """Read the form of :meth:`to_json` back.
+
+        Parameters
+        ----------
+        d : Mapping
+            The figure data of ``results.json``.
+
+        Returns
+        -------
+        FigurePayload
+            The payload.
+        """
+        return cls._read(d)
+
+
 @dataclass(frozen=True, eq=False)
-class ControllerFigure:
+class ControllerFigure(FigurePayload):
     """Frequency responses of controllers (Fig. 4.9, 5.1, 7.1).
 
     Attributes
@@ -42,19 +87,14 @@ class ControllerFigure:
         Grid (Hz).
     responses : dict
         ``{name: K}`` for a one-input controller, ``{name: (K1, K2)}`` for ``[K1 K2]``.
+
+    Its ``results.json`` form: ``freqs_hz`` and ``name`` or ``name_K1``, ``name_K2``.
     """
 
     freqs_hz: Any
     responses: dict[str, Any] = field(default_factory=dict)
 
-    def to_json(self) -> dict[str, Any]:
-        """Return the flat ``results.json`` form (``name`` or ``name_K1``, ``name_K2``).
-
-        Returns
-        -------
-        dict
-            The figure data.
-        """
+    def _write(self) -> dict[str, Any]:
         out: dict[str, Any] = {"freqs_hz": self.freqs_hz}
         for name, K in self.responses.items():
             if isinstance(K, tuple):
@@ -64,19 +104,7 @@ class ControllerFigure:
         return out
 
     @classmethod
-    def from_json(cls, d: Mapping[str, Any]) -> ControllerFigure:
-        """Read the flat form back.
-
-        Parameters
-        ----------
-        d : Mapping
-            The figure data of ``results.json``.
-
-        Returns
-        -------
-        ControllerFigure
-            The payload.
-        """
+    def _read(cls, d: Mapping[str, Any]) -> ControllerFigure:
         resp: dict[str, Any] = {}
         for key, v in d.items():
             if key == "freqs_hz" or key.endswith(_K2):
@@ -90,7 +118,7 @@ class ControllerFigure:
 
 
 @dataclass(frozen=True, eq=False)
-class ClosedLoopFigure:
+class ClosedLoopFigure(FigurePayload):
     """Closed loops ``r_z -> [z; y]`` of controllers on a model, and ``|r_z -> z|`` on the truth.
 
     Attributes
@@ -101,20 +129,16 @@ class ClosedLoopFigure:
         ``{name: (r_z -> z, r_z -> y)}`` on the model (complex).
     truth_mag : dict
         ``{name: |r_z -> z|}`` on the plant's exact FRF (empty without truth).
+
+    Its ``results.json`` form: ``freqs_hz``, ``name_rz_z_model``, ``name_rz_y_model``,
+    ``name_rz_z_truth_mag``.
     """
 
     freqs_hz: Any
     model: dict[str, tuple[Any, Any]] = field(default_factory=dict)
     truth_mag: dict[str, Any] = field(default_factory=dict)
 
-    def to_json(self) -> dict[str, Any]:
-        """Return the flat ``results.json`` form.
-
-        Returns
-        -------
-        dict
-            ``freqs_hz``, ``name_rz_z_model``, ``name_rz_y_model``, ``name_rz_z_truth_mag``.
-        """
+    def _write(self) -> dict[str, Any]:
         out: dict[str, Any] = {"freqs_hz": self.freqs_hz}
         for name, (z, y) in self.model.items():
             out[_key(name, _RZ_Z)], out[_key(name, _RZ_Y)] = z, y
@@ -123,19 +147,7 @@ class ClosedLoopFigure:
         return out
 
     @classmethod
-    def from_json(cls, d: Mapping[str, Any]) -> ClosedLoopFigure:
-        """Read the flat form back.
-
-        Parameters
-        ----------
-        d : Mapping
-            The figure data of ``results.json``.
-
-        Returns
-        -------
-        ClosedLoopFigure
-            The payload.
-        """
+    def _read(cls, d: Mapping[str, Any]) -> ClosedLoopFigure:
         model = {k[: -len(_RZ_Z)]: (v, d[_key(k[: -len(_RZ_Z)], _RZ_Y)])
                  for k, v in d.items() if k.endswith(_RZ_Z)}
         truth = {k[: -len(_RZ_Z_TRUTH)]: v for k, v in d.items() if k.endswith(_RZ_Z_TRUTH)}
@@ -143,7 +155,7 @@ class ClosedLoopFigure:
 
 
 @dataclass(frozen=True, eq=False)
-class StepFigure:
+class StepFigure(FigurePayload):
     """Step responses of controllers: simulated on the model, run on the twin.
 
     Attributes
@@ -152,6 +164,9 @@ class StepFigure:
         Time (s).
     runs : dict
         ``{where: {name: (z, y)}}`` with ``where`` ``"model"`` or ``"twin"``.
+
+    Its ``results.json`` form: ``t_s``, ``name_z_model``, ``name_y_model``, ``name_z_twin``,
+    ``name_y_twin``.
     """
 
     t_s: Any
@@ -161,14 +176,7 @@ class StepFigure:
         """Return ``{name: (z, y)}`` of the runs on ``where`` (``"model"`` or ``"twin"``)."""
         return dict(self.runs.get(where, {}))
 
-    def to_json(self) -> dict[str, Any]:
-        """Return the flat ``results.json`` form.
-
-        Returns
-        -------
-        dict
-            ``t_s``, ``name_z_model``, ``name_y_model``, ``name_z_twin``, ``name_y_twin``.
-        """
+    def _write(self) -> dict[str, Any]:
         out: dict[str, Any] = {"t_s": self.t_s}
         for where, runs in self.runs.items():
             out.update({_key(k, _Z + where): z for k, (z, _) in runs.items()})
@@ -176,19 +184,7 @@ class StepFigure:
         return out
 
     @classmethod
-    def from_json(cls, d: Mapping[str, Any]) -> StepFigure:
-        """Read the flat form back.
-
-        Parameters
-        ----------
-        d : Mapping
-            The figure data of ``results.json``.
-
-        Returns
-        -------
-        StepFigure
-            The payload.
-        """
+    def _read(cls, d: Mapping[str, Any]) -> StepFigure:
         runs: dict[str, dict[str, tuple[Any, Any]]] = {}
         for where in ("model", "twin"):
             sz = _Z + where
@@ -199,7 +195,7 @@ class StepFigure:
 
 
 @dataclass(frozen=True, eq=False)
-class FineResponse:
+class FineResponse(FigurePayload):
     """Response ``u -> [z; y]`` of a model on a fine log grid (Fig. 2.5, 4.17).
 
     The stages evaluate models on a fine grid so that a lightly damped peak between two data
@@ -211,41 +207,24 @@ class FineResponse:
         The fine grid (Hz).
     Gz, Gy : array_like
         The complex responses ``u -> z`` and ``u -> y`` (m/A) on that grid.
+
+    Its ``results.json`` form: ``{"freqs_hz", "Gz", "Gy"}`` (a figure's ``fine`` entry).
     """
 
     freqs_hz: Any
     Gz: Any
     Gy: Any
 
-    def to_json(self) -> dict[str, Any]:
-        """Return the ``results.json`` form ``{"freqs_hz", "Gz", "Gy"}``.
-
-        Returns
-        -------
-        dict
-            The figure part.
-        """
+    def _write(self) -> dict[str, Any]:
         return {"freqs_hz": self.freqs_hz, "Gz": self.Gz, "Gy": self.Gy}
 
     @classmethod
-    def from_json(cls, d: Mapping[str, Any]) -> FineResponse:
-        """Read the form of :meth:`to_json` back.
-
-        Parameters
-        ----------
-        d : Mapping
-            The figure part.
-
-        Returns
-        -------
-        FineResponse
-            The payload.
-        """
+    def _read(cls, d: Mapping[str, Any]) -> FineResponse:
         return cls(d["freqs_hz"], d["Gz"], d["Gy"])
 
 
 @dataclass(frozen=True, eq=False)
-class Snapshots:
+class Snapshots(FigurePayload):
     """Per-iteration snapshots of a curve (Fig. 4.15 Lawson weights, Fig. 4.16 fit error).
 
     Attributes
@@ -254,6 +233,9 @@ class Snapshots:
         The iterations (1-based, increasing).
     values : tuple of array_like
         One curve per iteration, on the figure's ``freqs_hz``.
+
+    Its ``results.json`` form: ``{"iterations": [k], "values": [curve]}`` (a figure's
+    ``snapshots`` entry).
     """
 
     iterations: tuple[int, ...]
@@ -288,28 +270,9 @@ class Snapshots:
         """
         return list(zip(self.iterations, self.values, strict=True))
 
-    def to_json(self) -> dict[str, Any]:
-        """Return the ``results.json`` form ``{"iterations": [k], "values": [curve]}``.
-
-        Returns
-        -------
-        dict
-            The figure part.
-        """
+    def _write(self) -> dict[str, Any]:
         return {"iterations": list(self.iterations), "values": list(self.values)}
 
     @classmethod
-    def from_json(cls, d: Mapping[str, Any]) -> Snapshots:
-        """Read the form of :meth:`to_json` back.
-
-        Parameters
-        ----------
-        d : Mapping
-            The figure part.
-
-        Returns
-        -------
-        Snapshots
-            The payload.
-        """
+    def _read(cls, d: Mapping[str, Any]) -> Snapshots:
         return cls(tuple(int(k) for k in d["iterations"]), tuple(d["values"]))
