@@ -137,3 +137,10 @@ def test_a_stage_sees_only_the_config_sections_of_its_cache_key():
     with pytest.raises(KeyError, match="does not declare it in Stage"):
         view.section("weights")
     assert set(declared_config(replace(kexp, config=()), cfg).data) == set()
+
+
+def test_report_by_truth_picks_the_variant_the_stage_wrote():
+    from inferctl.pipeline.stage import report_by_truth  # noqa: PLC0415
+
+    render = report_by_truth(lambda r: "with truth", lambda r: "without", lambda r: "twin" in r)
+    assert (render({"twin": {}}), render({"plant_source": {}})) == ("with truth", "without")
