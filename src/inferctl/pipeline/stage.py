@@ -21,6 +21,7 @@ import numpy as np
 from inferctl.design.kexp import ExperimentalController
 from inferctl.experiment.protocol import Plant, RecordedPlant
 from inferctl.pipeline.config import RunConfig
+from inferctl.pipeline.config_sections import ConfigSection
 from inferctl.pipeline.keys import ResultKey
 from inferctl.pipeline.progress import ProgressCallback
 from inferctl.report.document import Section
@@ -28,6 +29,7 @@ from inferctl.report.document import Section
 __all__ = ["Stage", "StageInputs"]
 
 T = TypeVar("T")
+S = TypeVar("S", bound=ConfigSection)
 
 
 @dataclass(frozen=True, eq=False)
@@ -102,6 +104,22 @@ class StageInputs:
         """
         return key.of(self.up)
 
+    def section(self, cls: type[S]) -> S:
+        """Return a configuration section this stage declares, typed (``inp.section(StepSection)``).
+
+        Parameters
+        ----------
+        cls : type
+            A :mod:`~inferctl.pipeline.config_sections` class.
+
+        Returns
+        -------
+        ConfigSection
+            The section, built from the stage's declared configuration (``KeyError`` naming
+            the stage for a section outside ``Stage.config``, hence outside its cache key).
+        """
+        return cls.of(self.cfg)
+
 
 #: ``compute(inputs) -> frozen result``.
 Compute = Callable[[StageInputs], Any]
@@ -112,6 +130,27 @@ ResultsSection = Callable[[RunConfig, Mapping[str, Any]], dict[str, Any]]
 ReportSection = Callable[[Mapping[str, Any]], Section]
 #: ``controllers(result) -> {file stem: discrete controller}`` to export to ``OUT/controllers``.
 Exports = Callable[[Any], dict[str, control.StateSpace]]
+
+
+def report_by_truth(with_truth: ReportSection, without_truth: ReportSection,
+                    has_truth: Callable[[Mapping[str, Any]], bool]) -> ReportSection:
+    """Return a renderer that picks a stage's section variant from what its results hold.
+
+    Parameters
+    ----------
+    with_truth, without_truth : callable
+        The section renderers of a run on a plant with a truth and without one.
+    has_truth : callable
+        ``has_truth(results)``: whether the stage wrote its variant with the truth.
+
+    Returns
+    -------
+    callable
+        ``render(results) -> Section``.
+    """
+    def render(r: Mapping[str, Any]) -> Section:
+        return with_truth(r) if has_truth(r) else without_truth(r)
+    return render
 
 
 @dataclass(frozen=True)

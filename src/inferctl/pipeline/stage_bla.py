@@ -30,6 +30,7 @@ from inferctl.experiment.shaping import AmplitudeShaping, ShapedMultisine, disto
 from inferctl.lti.frd import FrequencyResponse
 from inferctl.pipeline import keys
 from inferctl.pipeline.config import RunConfig
+from inferctl.pipeline.config_sections import ExperimentSection
 from inferctl.pipeline.progress import fraction_progress
 from inferctl.pipeline.stage import Stage, StageInputs
 from inferctl.pipeline.stages import experiment_schedule_of
@@ -97,8 +98,8 @@ def detect_and_shape(cfg: RunConfig, plant: Plant, kexp: ExperimentalController,
     DetectionStage
         The BLA, the shaped multisine and the exact FRF (``None`` parts without detection).
     """
-    ex = cfg.section("experiment")
-    rmax = float(ex["distortion_ratio_max"])
+    ex = ExperimentSection.of(cfg)
+    rmax = float(ex.distortion_ratio_max)
     sched = experiment_schedule_of(cfg, plant.ts_s)
     entries = sched.group("detection")
     if not entries:
@@ -111,7 +112,7 @@ def detect_and_shape(cfg: RunConfig, plant: Plant, kexp: ExperimentalController,
     if bla is None:  # pragma: no cover - n_real >= 2 here
         raise DataError("the detection needs experiment.n_realizations >= 2")
     ratio = distortion_ratio(bla, n_periods=max(n_id - n_tr, 1))
-    shaped = shape_multisine(base, ratio, AmplitudeShaping(rmax, float(ex["min_amplitude_scale"])))
+    shaped = shape_multisine(base, ratio, AmplitudeShaping(rmax, float(ex.min_amplitude_scale)))
     return DetectionStage(bla, shaped, None if truth is None else truth(bla.plant.omega_rad_s),
                           rmax)
 
@@ -153,23 +154,27 @@ def bla_summary(b: BestLinearApproximation, truth: FrequencyResponse | None, *,
     Returns
     -------
     dict
-        ``n_realizations``, ``n_periods``, ``ratio_total_over_noise_<band>`` (median per output),
-        ``ratio_single_experiment_<band>`` (with ``n_single``) and
+        ``n_realizations``, ``n_periods``, ``ratio_total_over_noise`` (``{band: {"z", "y"}}``,
+        median per output), ``ratio_single_experiment`` (``{band: {"z", "y", "n_periods"}}``,
+        with ``n_single``) and
         ``max_error_over_{noise,total}_std_130_190`` (single realization, twin only).
     """
     f = b.plant.freqs_hz
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = b.var_total / b.var_noise
-    summary: dict[str, Any] = {"n_realizations": b.n_realizations, "n_periods": b.n_periods}
+    total: dict[str, Any] = {}
+    single_exp: dict[str, Any] = {}
     for name, (lo, hi) in BAND_HZ.items():
         s = (f >= lo) & (f <= hi)
-        summary[f"ratio_total_over_noise_{name}"] = {
-            "z": float(np.median(ratio[s, 0])), "y": float(np.median(ratio[s, 1]))}
+        total[name] = {"z": float(np.median(ratio[s, 0])), "y": float(np.median(ratio[s, 1]))}
         if n_single is not None:
             single = 1.0 + np.maximum(ratio[s] - 1.0, 0.0) * (n_single / b.n_periods)
-            summary[f"ratio_single_experiment_{name}"] = {
-                "z": float(np.median(single[:, 0])), "y": float(np.median(single[:, 1])),
-                "n_periods": int(n_single)}
+            single_exp[name] = {"z": float(np.median(single[:, 0])), "y": float(np.median(single[:, 1])),
+                                "n_periods": int(n_single)}
+    summary: dict[str, Any] = {"n_realizations": b.n_realizations, "n_periods": b.n_periods,
+                               "ratio_total_over_noise": total}
+    if n_single is not None:
+        summary["ratio_single_experiment"] = single_exp
     if truth is not None:
         br = (f >= 130) & (f <= 190)
         err = np.abs(b.realizations[0] - truth.data[:, :, 0])[br]
@@ -270,8 +275,8 @@ def bla_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
     sh = d.shaped
     f = d.bla.plant.freqs_hz
     low = sh.scale < 1.0
-    ex = cfg.section("experiment")
-    n_single = round(ex["duration_s"] / ex["period_s"]) - int(ex["n_transient_periods"])
+    ex = ExperimentSection.of(cfg)
+    n_single = round(ex.duration_s / ex.period_s) - int(ex.n_transient_periods)
     summary = {"detected": True, **bla_summary(d.bla, d.truth, n_single=n_single),
                "noise_consistency": noise_consistency(d.bla), "shaping": {
         "ratio_max": d.ratio_max, "n_lines_shaped": sh.n_shaped,
@@ -330,10 +335,8 @@ def bla_section(r: Mapping[str, Any]) -> Section:
                f"{nc['simultaneous_lower']:.2f}).")
     rows = tuple((band, f"{v['z']:.3g}", f"{v['y']:.3g}",
                   *((f"{w['z']:.3g}", f"{w['y']:.3g}") if w else ("-", "-")))
-                 for band, v, w in ((k.removeprefix("ratio_total_over_noise_"), b[k],
-                                     b.get("ratio_single_experiment_" +
-                                           k.removeprefix("ratio_total_over_noise_")))
-                                    for k in b if k.startswith("ratio_total_over_noise_")))
+                 for band, v, w in ((band, v, b.get("ratio_single_experiment", {}).get(band))
+                                    for band, v in b["ratio_total_over_noise"].items()))
     s.table(Table("Median of (noise + distortion) / noise variance: of the detection BLA, and "
                   "predicted for the thesis's single-realization experiment",
                   ("band", "z (BLA)", "y (BLA)", "z (single)", "y (single)"), rows))

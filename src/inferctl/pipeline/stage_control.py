@@ -13,6 +13,7 @@ from inferctl.design.names import ControllerName as Ctrl
 from inferctl.errors import DataError
 from inferctl.pipeline import keys
 from inferctl.pipeline.config import RunConfig
+from inferctl.pipeline.config_sections import StepSection, SynthesisSection
 from inferctl.pipeline.control_stages import (
     ControllerStage,
     StepSpec,
@@ -21,20 +22,20 @@ from inferctl.pipeline.control_stages import (
     stage_summary,
     steps_figure_data,
 )
-from inferctl.pipeline.stage import Stage, StageInputs
+from inferctl.pipeline.stage import ReportSection, Stage, StageInputs, report_by_truth
 from inferctl.pipeline.stage_plant import PlantStage
 from inferctl.pipeline.stages import seed_for
 from inferctl.pipeline.summary_results import step_metrics_json
-from inferctl.report.document import Section
+from inferctl.report.export_status import export_stem
 from inferctl.report.sections_control import fem_section, nominal_section
 from inferctl.report.sections_recorded import model_controller_section
 
 __all__: list[str] = []
 
 
-def _step_spec(cfg: RunConfig) -> StepSpec:
-    s = cfg.section("step")
-    return StepSpec(s["step_m"], s["t_step_s"], s["t_end_s"], seed_for(cfg, "step_noise"))
+def _step_spec(inp: StageInputs) -> StepSpec:
+    s = inp.section(StepSection)
+    return StepSpec(s.step_m, s.t_step_s, s.t_end_s, seed_for(inp.cfg, "step_noise"))
 
 
 def _graded(inp: StageInputs, G: control.StateSpace, K_exp_model: control.StateSpace) -> ControllerStage:
@@ -45,7 +46,7 @@ def _graded(inp: StageInputs, G: control.StateSpace, K_exp_model: control.StateS
     return controller_stage(
         G, inp.get(keys.WEIGHTS), float(p.plant.ts_s), truth,
         {"model": K_exp_model, "discrete": kx.K_discrete},
-        gamma_rel_tol=inp.cfg.data["synthesis"]["gamma_rel_tol"], step=_step_spec(inp.cfg),
+        gamma_rel_tol=inp.section(SynthesisSection).gamma_rel_tol, step=_step_spec(inp),
         omega_rad_s=inp.get(keys.EXPERIMENT).frf.plant.omega_rad_s)
 
 
@@ -100,7 +101,7 @@ def compute_best(inp: StageInputs) -> BestAchievable:
                         "model): a truth-only stage, run on the twin")
     return best_achievable(p.truth.linear_model(), inp.get(keys.WEIGHTS), p.truth_dense,
                            evaluate=p.truth.frf,
-                           gamma_rel_tol=inp.cfg.data["synthesis"]["gamma_rel_tol"])
+                           gamma_rel_tol=inp.section(SynthesisSection).gamma_rel_tol)
 
 
 def _step_metrics(st: ControllerStage, cfg: RunConfig) -> dict[str, Any]:
@@ -174,7 +175,7 @@ def nominal_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
     nom = stage_summary(st)
     if st.truth is None:  # no truth: the model's columns only, no best achievable
         return {"nominal": {**nom, "step_metrics": _step_metrics(st, cfg)}, "figures": figures}
-    step = cfg.data["step"]["step_m"]
+    step = StepSection.of(cfg).step_m
     nom["rms_model_vs_twin_rel_step"] = {
         k: rms_step_difference(st.steps_model[k], st.truth.steps_twin[k], step)
         for k in st.steps_model}
@@ -188,34 +189,22 @@ def nominal_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def _export_nominal(st: ControllerStage) -> dict[str, control.StateSpace]:
-    return {f"{k}_identified": K for k, K in st.controllers_discrete.items()}
+    return {export_stem(k, "nominal"): K for k, K in st.controllers_discrete.items()}
 
 
 def _export_fem(st: ControllerStage) -> dict[str, control.StateSpace]:
     # K_exp is exported by the nominal stage; the FEM K9 designs do not stabilize the sampled
     # FEM model (closed-loop spectral radius 1.02), which the export files state
-    return {f"{k}_fem": K for k, K in st.controllers_discrete.items() if k != Ctrl.K_EXP}
+    return {export_stem(k, "fem"): K for k, K in st.controllers_discrete.items() if k != Ctrl.K_EXP}
 
 
 def _export_best(b: BestAchievable) -> dict[str, control.StateSpace]:
     return {"K9_best_twin": b.K9}
 
 
-def _fem_report(r: Mapping[str, Any]) -> Section:
-    """Render ``fem_design``: graded on the truth and the twin, or on the model only."""
-    if "J_truth" in r["fem_design"]:
-        return fem_section(r)
-    return model_controller_section(r, "fem_design", "K4_NP, K9_NP on the FEM model (Sec. 4.5.2)",
-                                    ("fig4_9", "fig4_10", "fig4_11"))
-
-
-def _nominal_report(r: Mapping[str, Any]) -> Section:
-    """Render ``nominal``: graded on the truth and the twin, or on the model only."""
-    if "J_truth" in r["nominal"]:
-        return nominal_section(r)
-    return model_controller_section(r, "nominal",
-                                    "Nominal controllers for the identified model (Ch. 5)",
-                                    ("fig5_1", "fig5_2", "fig5_4_5_5"))
+def _model_only(stage: str, title: str, figs: tuple[str, str, str]) -> ReportSection:
+    """Return the section of a design stage run without truth: graded on the model only."""
+    return lambda r: model_controller_section(r, stage, title, figs)
 
 
 _GRADED = ("plant", "kexp", "experiment", "weights")
@@ -225,7 +214,10 @@ FEM_DESIGN = Stage(
     what="K4_NP (four-block, eq. 3.4) and K9_NP (nine-block inferential, eq. 3.12) on the FEM "
          "model, graded on the model, the twin's exact FRF and the twin",
     needs=_GRADED, config=("seed", "synthesis", "step"), compute=compute_fem_design,
-    results=fem_results, report=_fem_report, exports=_export_fem,
+    results=fem_results, report=report_by_truth(
+        fem_section, _model_only("fem_design", "K4_NP, K9_NP on the FEM model (Sec. 4.5.2)",
+                                 ("fig4_9", "fig4_10", "fig4_11")),
+        lambda r: "J_truth" in r["fem_design"]), exports=_export_fem,
 )
 
 BEST = Stage(
@@ -241,6 +233,9 @@ NOMINAL = Stage(
     what="K4_NP, K9_NP on the identified model, Table 5.1 on model and truth, step responses on "
          "model and twin (Fig. 5.4, 5.5), compared with the best achievable J9 on the truth",
     needs=(*_GRADED, "identification"), config=("seed", "synthesis", "step"),
-    compute=compute_nominal, results=nominal_results, report=_nominal_report,
+    compute=compute_nominal, results=nominal_results, report=report_by_truth(
+        nominal_section, _model_only("nominal", "Nominal controllers for the identified model (Ch. 5)",
+                                     ("fig5_1", "fig5_2", "fig5_4_5_5")),
+        lambda r: "J_truth" in r["nominal"]),
     exports=_export_nominal,
 )

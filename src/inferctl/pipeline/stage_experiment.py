@@ -17,13 +17,13 @@ from inferctl.experiment.records_check import check_loop_controller
 from inferctl.lti.frd import FrequencyResponse
 from inferctl.pipeline import keys
 from inferctl.pipeline.config import RunConfig
+from inferctl.pipeline.config_sections import ExperimentSection, WeightsSection
 from inferctl.pipeline.progress import fraction_progress
-from inferctl.pipeline.stage import Stage, StageInputs
+from inferctl.pipeline.stage import Stage, StageInputs, report_by_truth
 from inferctl.pipeline.stage_bla import bla_summary
 from inferctl.pipeline.stage_plant import PlantStage
 from inferctl.pipeline.stages import IdentificationExperiment, identification_experiment
 from inferctl.pipeline.summary_results import fine_model_response
-from inferctl.report.document import Section
 from inferctl.report.sections_plant import experiment_section
 from inferctl.report.sections_recorded import recorded_experiment_section
 
@@ -49,7 +49,7 @@ def compute_experiment(inp: StageInputs) -> IdentificationExperiment:
     """
     p: PlantStage = inp.get(keys.PLANT)
     check_loop_controller(p.plant, inp.get(keys.KEXP).kexp.K_discrete,
-                          n_transient=int(inp.cfg.section("experiment")["n_transient_periods"]))
+                          n_transient=inp.section(ExperimentSection).n_transient_periods)
     return identification_experiment(inp.cfg, p.plant, inp.get(keys.KEXP).kexp, fem=p.fem,
                                      shaped=inp.get(keys.BLA).excitation,
                                      progress=fraction_progress(inp.progress))
@@ -79,7 +79,7 @@ def experiment_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]
         "fig2_3": {"freqs_hz": f, "Gz": gz, "Gy": gy, "Gz_std": std[:, 0, 0], "Gy_std": std[:, 1, 0]}}
     fem = {} if exp.fem_frf is None else {"fig2_5": {
         "freqs_hz": f, "Gy_fem": exp.fem_frf.response("y", 0), "Gz_fem": exp.fem_frf.response("z", 0),
-        **fine_model_response(keys.PLANT.of(out).fem.sys, f, "_fem")}}
+        "fine": fine_model_response(keys.PLANT.of(out).fem.sys, f)}}
     ms = exp.multisine
     if truth is None or exp.accuracy is None:  # no truth: no error figure, no accuracy
         return {"plant_source": {"snr_y_db": exp.snr_y_db, "snr_z_db": exp.snr_z_db},
@@ -113,23 +113,7 @@ def experiment_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]
     }
 
 
-def experiment_report(r: Mapping[str, Any]) -> Section:
-    """Render the identification experiment: with the error against the truth when there is one.
-
-    Parameters
-    ----------
-    r : Mapping
-        The results.
-
-    Returns
-    -------
-    Section
-        The section.
-    """
-    return experiment_section(r) if "twin" in r else recorded_experiment_section(r)
-
-
-def weights_stage(cfg: RunConfig, gy: FrequencyResponse | control.LTI,
+def weights_stage(w: WeightsSection, gy: FrequencyResponse | control.LTI,
                   plant: FrequencyResponse | None = None) -> Weights:
     """Weights of Sec. 4.5.2 with the ``W1`` gain set for ``|W1 Gy| = 1`` at the bandwidth.
 
@@ -141,8 +125,8 @@ def weights_stage(cfg: RunConfig, gy: FrequencyResponse | control.LTI,
 
     Parameters
     ----------
-    cfg : RunConfig
-        Reads ``[weights]``.
+    w : WeightsSection
+        The ``[weights]`` section.
     gy : FrequencyResponse or control.LTI
         Measured FRF (or a model) of ``Gy``.
     plant : FrequencyResponse, optional
@@ -153,20 +137,19 @@ def weights_stage(cfg: RunConfig, gy: FrequencyResponse | control.LTI,
     Weights
         The weights with the ``W1`` gain set.
     """
-    w = cfg.section("weights")
-    shape = LeadLagIntegrator(gain=1.0, fz_hz=w["w1_fz_hz"], fp_hz=w["w1_fp_hz"],
-                              fi_hz=w["w1_fi_hz"], fr_hz=w["w1_fr_hz"])
-    fb = w["w1_bandwidth_hz"]
+    shape = LeadLagIntegrator(gain=1.0, fz_hz=w.w1_fz_hz, fp_hz=w.w1_fp_hz, fi_hz=w.w1_fi_hz,
+                              fr_hz=w.w1_fr_hz)
+    fb = w.w1_bandwidth_hz
     mag_w1 = float(np.abs(shape.freqresp(np.array([2 * np.pi * fb])))[0])
     gain = 1.0 / (mag_w1 * gy_magnitude_at(gy, fb))
     tracking = None
-    if w["criterion"] == "tracking":
+    if w.criterion == "tracking":
         if plant is None:
             raise DataError("the tracking criterion needs the measured 2x1 FRF [Gz; Gy] for kappa")
-        tracking = TrackingSpec(corner_hz=w["tracking_corner_hz"], dc_gain=w["tracking_dc_gain"],
+        tracking = TrackingSpec(corner_hz=w.tracking_corner_hz, dc_gain=w.tracking_dc_gain,
                                 kappa=kappa_from_frf(plant))
-    return Weights(w1=replace(shape, gain=gain), alpha=w["alpha"], tr_fb_hz=w["tr_fb_hz"],
-                   beta1=w["beta1"], beta2=w["beta2"], tracking=tracking)
+    return Weights(w1=replace(shape, gain=gain), alpha=w.alpha, tr_fb_hz=w.tr_fb_hz,
+                   beta1=w.beta1, beta2=w.beta2, tracking=tracking)
 
 
 def weights_to_json(weights: Weights) -> dict[str, Any]:
@@ -209,7 +192,7 @@ def compute_weights(inp: StageInputs) -> Weights:
         The weights.
     """
     plant = inp.get(keys.EXPERIMENT).frf.plant
-    return weights_stage(inp.cfg, plant["y", "u"], plant)
+    return weights_stage(inp.section(WeightsSection), plant["y", "u"], plant)
 
 
 def weights_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
@@ -237,7 +220,8 @@ EXPERIMENT = Stage(
          "realization, averaged FRFs (BLA) with per-frequency covariance (noise + distortion), "
          "compared with the twin's exact FRF",
     needs=("plant", "kexp", "bla"), config=("seed", "experiment"), compute=compute_experiment,
-    results=experiment_results, report=experiment_report,
+    results=experiment_results,
+    report=report_by_truth(experiment_section, recorded_experiment_section, lambda r: "twin" in r),
 )
 
 WEIGHTS = Stage(
