@@ -54,7 +54,7 @@ class MimoFitOptions:
     weighting : {"control_relevant", "covariance"}
         ``"control_relevant"``: the error ``W (F - F_hat)`` of eq. (4.9); ``"covariance"``:
         additionally divided entrywise by the std of the factor estimate (needs its covariance;
-        entries with zero std get weight 0).
+        entries with zero std get the weight of the smallest nonzero std).
     """
 
     lawson: LawsonOptions = field(default_factory=LawsonOptions)
@@ -207,8 +207,11 @@ def _problem(setup: MimoCRSetup, nu: int, opts: MimoFitOptions) -> MimoRationalP
         if F.covariance is None:
             raise DataError("weighting='covariance' needs the covariance of the factors")
         s = F.std()
-        with np.errstate(divide="ignore"):
-            S = np.where(s > 0, 1.0 / np.where(s > 0, s, 1.0), 0.0)
+        if not np.any(s > 0):
+            raise DataError("weighting='covariance' needs a nonzero std of the factors")
+        # entries known exactly (std 0, e.g. the u row of an input without feedback) are
+        # weighted as the most precise entry of the data
+        S = 1.0 / np.where(s > 0, s, np.min(s[s > 0]))
     return MimoRationalProblem(timebase_point(F.timebase, F.omega_rad_s), F.data, L,
                                np.asarray(setup.factors.W, dtype=complex), S, int(nu), q + p,
                                opts.relative_degree)
