@@ -61,7 +61,7 @@ def _setup(m: int, nu: int = 2):
 # ---------------------------------------------------------------------- (a) exact data
 @pytest.mark.parametrize("m", [2, 3])
 def test_exact_data_of_a_rational_plant_are_recovered(m):
-    setup, Gf, K = _setup(m)
+    setup, Gf, _ = _setup(m)
     fit = fit_mimo_control_relevant(setup, order=2 * m,
                                     options=MimoFitOptions(lawson=LawsonOptions(n_lawson=3)))
     assert fit.order == 2 * m and fit.model.nstates == 2 * m
@@ -137,7 +137,7 @@ def test_noisy_factors_median_error_in_std_units():
     factor 2 for the chi-square fluctuation of ``n_par = 26`` terms the bound is
     ``sqrt(2 n_par / (N R m))``.
     """
-    setup, Gf, K = _setup(2)
+    setup, _, _ = _setup(2)
     F = setup.factors.data
     N, R, m = F.data.shape
     s = 0.02 * np.max(np.abs(F.data), axis=0)[None] * np.ones((N, 1, 1))

@@ -202,7 +202,7 @@ def _problem(setup: MimoCRSetup, nu: int, opts: MimoFitOptions) -> MimoRationalP
     q, p, m = setup.n_z, setup.n_y, setup.n_u
     c = setup.Ne2.data @ np.linalg.inv(setup.V2)                     # (N, m, p)
     L = np.concatenate([np.zeros((N, m, q), dtype=complex), c, setup.De.data], axis=2)
-    S = None
+    S = np.ones(F.data.shape)
     if opts.weighting == "covariance":
         if F.covariance is None:
             raise DataError("weighting='covariance' needs the covariance of the factors")
@@ -340,7 +340,9 @@ def select_mimo_order(setup: MimoCRSetup, orders: Sequence[int], *,
     if not ords:
         raise DataError("the order scan needs at least one order")
     fits: dict[int, MimoCRFit] = {}
-    errs, stab, failures = [], [], []
+    errs: list[float] = []
+    stab: list[bool | None] = []
+    failures: list[str] = []
     r = OrderRule() if rule is None else rule
     for n in ords:
         try:

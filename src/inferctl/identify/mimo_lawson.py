@@ -348,4 +348,5 @@ def sigma_of_data(prob: MimoRationalProblem) -> NDArray[np.float64]:
     -------
     ndarray, shape (N,)
     """
-    return np.linalg.svd(prob.S * (prob.W @ prob.F), compute_uv=False)[:, 0]
+    return np.asarray(np.linalg.svd(prob.S * (prob.W @ prob.F), compute_uv=False)[:, 0],
+                      dtype=np.float64)

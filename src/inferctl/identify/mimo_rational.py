@@ -88,7 +88,7 @@ class MimoRationalProblem:
         if F.ndim != 3:
             raise ShapeError(f"F must have shape (N, R, m), got {F.shape}")
         N, R, m = F.shape
-        if R != self.n_num + m:
+        if self.n_num + m != R:
             raise ShapeError(f"F has {R} rows but n_num + m = {self.n_num} + {m}")
         if np.shape(self.L) != (N, m, R):
             raise ShapeError(f"L must have shape ({N}, {m}, {R}), got {np.shape(self.L)}")
@@ -116,7 +116,7 @@ class MimoRationalProblem:
         return int(self.F.shape[2])
 
     @property
-    def R(self) -> int:  # noqa: N802
+    def R(self) -> int:
         """Rows of ``P``."""
         return int(self.F.shape[1])
 
