@@ -8,6 +8,9 @@
   :class:`PolishOptions`.
 - :func:`select_order`: criterion against order, rule :class:`OrderRule`.
 - :func:`arnoldi_basis`: orthonormal polynomial basis on the data.
+- MIMO (issue 20, ``docs/mimo.md``): :func:`mimo_control_relevant_factors` (eq. (4.8) for
+  ``m`` inputs), :func:`fit_mimo_control_relevant` (common-degree RMFD, Lawson + SK + LM),
+  :func:`select_mimo_order`, :func:`pair_diagnostics`.
 
 Derivations: ``docs/identification.md``.
 """
@@ -26,6 +29,16 @@ from inferctl.identify.crfactors import CRFactors, control_relevant_factors, mod
 from inferctl.identify.diagnostics import equiripple, local_maxima
 from inferctl.identify.fit import CRFit, FitOptions, fit_control_relevant
 from inferctl.identify.lawson import LawsonOptions, LawsonResult, lawson_fit
+from inferctl.identify.mimo_crfactors import MimoCRSetup, mimo_control_relevant_factors
+from inferctl.identify.mimo_fit import (
+    MimoCRFit,
+    MimoFitOptions,
+    MimoOrderScan,
+    PairDiagnostics,
+    fit_mimo_control_relevant,
+    pair_diagnostics,
+    select_mimo_order,
+)
 from inferctl.identify.model import ClosedLoopCheck, closed_loop_check, coprime_factors_ss
 from inferctl.identify.order import OrderRule, OrderSelection, select_order
 from inferctl.identify.polish import PolishOptions, minimax_polish
@@ -41,9 +54,14 @@ __all__ = [
     "IdentificationOptions",
     "LawsonOptions",
     "LawsonResult",
+    "MimoCRFit",
+    "MimoCRSetup",
+    "MimoFitOptions",
+    "MimoOrderScan",
     "OrderRule",
     "OrderSelection",
     "OrthonormalBasis",
+    "PairDiagnostics",
     "PolishOptions",
     "RationalProblem",
     "arnoldi_basis",
@@ -54,12 +72,16 @@ __all__ = [
     "coprime_factors_ss",
     "equiripple",
     "fit_control_relevant",
+    "fit_mimo_control_relevant",
     "identify_control_relevant",
     "lawson_fit",
     "local_maxima",
+    "mimo_control_relevant_factors",
     "minimax_polish",
     "model_factors",
     "model_factors_shaped",
+    "pair_diagnostics",
+    "select_mimo_order",
     "select_order",
     "shaped_closed_loop",
     "shaping_rows",
