@@ -94,7 +94,13 @@ class PairDiagnostics:
     worst_hz: NDArray[np.float64]
 
     def overall_median(self) -> float:
-        """Median of all finite per-pair medians."""
+        """Median of all finite per-pair medians.
+
+        Returns
+        -------
+        float
+            ``nan`` if no pair has a finite median.
+        """
         v = self.median[np.isfinite(self.median)]
         return float(np.median(v)) if v.size else float("nan")
 

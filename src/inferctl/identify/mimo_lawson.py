@@ -64,6 +64,8 @@ class MimoLawsonResult:
         Weights or max error converged, or the data are reproduced.
     stop_reason : str
         ``"exact"``, ``"weights"``, ``"hinf"``, ``"stalled"``, ``"diverged"`` or ``"cap"``.
+    sk_steps : list of int
+        SK steps per Lawson iteration (only the first runs SK).
     """
 
     best: MimoIterate
