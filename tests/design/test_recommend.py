@@ -65,7 +65,7 @@ def test_bad_input():
 
 def test_a_tie_within_the_tolerance_goes_to_the_lowest_order():
     """Merged main, default run: K9_RP 7.509257 (92 states), K9_RP_dc 7.509247 (92), K9_RP_red
-    7.509183 (35): 1e-5 apart, far below J_WC's accuracy (TIE_RTOL = 0.2 %)."""
+    7.509183 (35): 1e-5 apart, far below J_WC's accuracy (TIE_RTOL = 2 %)."""
     def c(name, p9, order):
         return Candidate(name, p9, None, 7.3, 7.4, True, OK, OK, order)
     cs = [c("K9_RP", 7.509257, 92), c("K9_RP_dc", 7.509247, 92), c("K9_RP_red", 7.509183, 35)]

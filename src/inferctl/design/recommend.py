@@ -10,12 +10,15 @@ it is the figure to deploy by, provided the loop does what inferential control i
 2. **stable on the twin** when the run has a twin (a run on recorded data has none);
 3. **tracks**: the final value of ``z`` within 1 % of the step on the model, and on the twin
    when there is one (:meth:`~inferctl.design.step_metrics.StepMetrics.tracks`);
-4. among those, the smallest ``J_WC(P9)``.  Values within :data:`TIE_RTOL` (0.2 %, the D-K
-   iteration's own relative tolerance ``robust.dk_rel_tol``) of the smallest are a tie: below
-   the accuracy of ``J_WC`` (a robust design, its DC-scaled and its reduced version differ by
-   1e-5 relative once the design tracks), so the choice must not flip with rounding.  A tie goes
-   to the lowest controller order (the simplest to run), then to the name.
-
+4. among those, the smallest ``J_WC(P9)``.  Values within :data:`TIE_RTOL` (2 %) of the
+   smallest are a tie, which goes to the lowest controller order (the simplest to run), then to
+   the name.  2 % is the accuracy the reduction is asked for (``robust.reduce_rel_tol``: the
+   reduced controller is the lowest order whose verified ``J_WC`` is within 2 % of the full
+   one) and above D-K's own stop tolerance (``robust.dk_rel_tol``, 0.5 %): a robust design,
+   its DC-scaled and its reduced version are one design at that accuracy, so the choice among
+   them must not follow the noise (issue 16: with a 0.2 % tie the recommendation flipped
+   between K9_RP and K9_RP_red, 0.3-0.6 % apart, across seeds).  Different designs (K4_RP,
+   K9_NP, K9_RP) are 60-400 % apart.
 If no controller passes 1-3, the best ``J_WC(P9)`` among those that pass 1-2 is returned with
 the caveat ``"no controller tracks z"``; if none passes 1-2, the best ``J_WC(P9)`` of all with
 the caveat that none is robustly stable (and stable on the twin).
@@ -36,7 +39,7 @@ __all__ = ["TIE_RTOL", "TRACK_REL_TOL", "Candidate", "Recommendation", "eligibil
 #: Final value of ``z`` within this fraction of the step counts as tracking (issue 17).
 TRACK_REL_TOL = 0.01
 #: ``J_WC(P9)`` values within this relative distance of the smallest are a tie.
-TIE_RTOL = 2e-3
+TIE_RTOL = 2e-2
 NO_TRACKING = "no controller tracks z"
 
 

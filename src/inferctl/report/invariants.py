@@ -31,7 +31,7 @@ and the test suite runs it on a real run.  Each check states its tolerance:
     The recommended controller (``summary.recommended``) passes its own rule
     (:mod:`inferctl.design.recommend`): robustly stable, stable on the twin, tracking (unless
     the caveat says none tracks), and no eligible controller has a ``J_WC(P9)`` smaller beyond
-    the rule's tie tolerance (``design.recommend.TIE_RTOL``, 0.2 %).
+    the rule's tie tolerance (``design.recommend.TIE_RTOL``, 2 %).
 
 Works on the in-memory results (numpy arrays) and on a loaded ``results.json`` (complex arrays
 as ``{"real", "imag"}``, ``null`` for inf/NaN).
