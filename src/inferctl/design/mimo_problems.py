@@ -81,7 +81,7 @@ def shaped_four_block_plant(Gs: control.LTI) -> GeneralizedPlant:
     Mo_dir = np.vstack([np.zeros((p, p + 2 * m)), np.hstack([np.zeros((m, p)), I_m, I_m]),
                         np.hstack([I_p, np.zeros((p, 2 * m))])])
     return GeneralizedPlant(_wrap(gs, Mi, Mo_dyn, Mo_dir), n_u=m, n_y=p,
-                            w_groups=(("r_y", p), ("r_u", m)), z_groups=(("y", p), ("u", m)))
+                            w_groups=(("r_y", p), ("r_u", m)), z_groups=(("z_y", p), ("z_u", m)))
 
 
 def mimo_four_block_plant(G: control.LTI, weights: MimoWeights) -> GeneralizedPlant:
@@ -173,7 +173,7 @@ def mimo_nine_block_plant(G: control.LTI, weights: MimoWeights, *, n_z: int) -> 
     ])
     return GeneralizedPlant(_wrap(dyn, Mi, Mo_dyn, Mo_dir), n_u=m, n_y=q + p,
                             w_groups=(("r_z", q), ("r_y", p), ("r_u", m)),
-                            z_groups=(("e_z", q), ("y", p), ("u", m)))
+                            z_groups=(("e_z", q), ("z_y", p), ("z_u", m)))
 
 
 def mimo_final_controller(K_s: control.LTI, weights: MimoWeights) -> control.StateSpace:

@@ -281,7 +281,8 @@ class MimoWeights:
                 diag[:, i, i] = np.asarray(sys(np.exp(1j * w * ts_s))).reshape(-1)
         idx = np.arange(p, m)
         diag[:, idx, idx] = self.null_gain
-        return self.output_matrix()[None] @ diag
+        out: NDArray[np.complex128] = self.output_matrix()[None] @ diag
+        return out
 
     # ------------------------------------------------------------------ Tr, V, W
     def tr_ss(self, n_z: int, ts_s: float | None = None) -> control.StateSpace:
@@ -331,7 +332,7 @@ def mimo_weights_for_plant(
     base: LeadLagIntegrator | None = None,
     model: control.LTI | None = None,
     n_lines: int = 3,
-    null_scale: float = 1.0,
+    null_scale: float = 0.03,
     alpha: float = 1.0,
     tr_fb_hz: float = 60.0,
     beta1: float = 1.25,
