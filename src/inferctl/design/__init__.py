@@ -14,6 +14,9 @@ are not re-exported here: their names are those of their modules (``inferctl.des
 must stay the module); the package top level has them (``inferctl.hinfsyn``, ``inferctl.margins``).
 - :func:`J4`, :func:`J9`, :func:`criteria_on_frd`, :func:`refined_criterion`: the criteria
   (eq. 3.5, 3.14) on models or data.
+- :func:`mimo_weights_for_plant`, :func:`mimo_four_block_plant`, :func:`mimo_nine_block_plant`,
+  :func:`design_nominal_mimo`, :func:`mimo_J4`, :func:`mimo_J9`: the same for ``m`` inputs,
+  ``p`` measurements and ``q`` performance variables (static decoupling, docs/mimo.md).
 - :func:`dc_prefilter`, :func:`best_achievable`: the static reference prefilter and the best
   nine-block design on a plant's exact model.
 """
@@ -34,6 +37,26 @@ from inferctl.design.evaluate import (
 from inferctl.design.hinfsyn import GammaFeasibility, HinfSynthesisResult, hinfsyn_gamma
 from inferctl.design.kexp import KEXP_PARAMS, ExperimentalController, design_kexp, gy_magnitude_at
 from inferctl.design.margins import Margins, loop_frd, margins_from_frd, margins_from_model
+from inferctl.design.mimo_nominal import (
+    MimoCriteria,
+    MimoNominalDesign,
+    design_nominal_mimo,
+    mimo_J4,
+    mimo_J9,
+    reference_map,
+)
+from inferctl.design.mimo_problems import (
+    mimo_final_controller,
+    mimo_four_block_plant,
+    mimo_nine_block_plant,
+    shaped_four_block_plant,
+)
+from inferctl.design.mimo_weights import (
+    MimoWeights,
+    StaticDecoupling,
+    mimo_weights_for_plant,
+    static_decoupling,
+)
 from inferctl.design.nominal import (
     NominalDesign,
     StepMetrics,
@@ -62,9 +85,13 @@ __all__ = [
     "HinfSynthesisResult",
     "LeadLagIntegrator",
     "Margins",
+    "MimoCriteria",
+    "MimoNominalDesign",
+    "MimoWeights",
     "NominalDesign",
     "StepMetrics",
     "StepResponse",
+    "StaticDecoupling",
     "StepRun",
     "Weights",
     "best_achievable",
@@ -75,6 +102,7 @@ __all__ = [
     "default_w1",
     "design_kexp",
     "design_nominal",
+    "design_nominal_mimo",
     "discretize",
     "final_controller",
     "four_block_plant",
@@ -84,11 +112,20 @@ __all__ = [
     "loop_frd",
     "margins_from_frd",
     "margins_from_model",
+    "mimo_J4",
+    "mimo_J9",
+    "reference_map",
+    "mimo_final_controller",
+    "mimo_four_block_plant",
+    "mimo_nine_block_plant",
+    "mimo_weights_for_plant",
     "nine_block_plant",
     "refined_criterion",
     "rms_step_difference",
     "scale_reference",
+    "static_decoupling",
     "shaped_controller",
+    "shaped_four_block_plant",
     "stable_on_twin",
     "step_on_twin",
     "step_responses",

@@ -281,7 +281,7 @@ class MimoWeights:
                 diag[:, i, i] = np.asarray(sys(np.exp(1j * w * ts_s))).reshape(-1)
         idx = np.arange(p, m)
         diag[:, idx, idx] = self.null_gain
-        out: NDArray[np.complex128] = self.output_matrix()[None] @ diag
+        out = np.asarray(self.output_matrix()[None] @ diag, dtype=complex)
         return out
 
     # ------------------------------------------------------------------ Tr, V, W
