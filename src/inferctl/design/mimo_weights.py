@@ -281,8 +281,7 @@ class MimoWeights:
                 diag[:, i, i] = np.asarray(sys(np.exp(1j * w * ts_s))).reshape(-1)
         idx = np.arange(p, m)
         diag[:, idx, idx] = self.null_gain
-        out = np.asarray(self.output_matrix()[None] @ diag, dtype=complex)
-        return out
+        return np.asarray(self.output_matrix()[None] @ diag, dtype=complex)
 
     # ------------------------------------------------------------------ Tr, V, W
     def tr_ss(self, n_z: int, ts_s: float | None = None) -> control.StateSpace:
