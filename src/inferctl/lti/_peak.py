@@ -1,23 +1,24 @@
 """Frequency-response peak search used by the H-infinity and L-infinity norms.
 
 The steps of the level-set algorithm in :mod:`inferctl.lti.linf`: a balanced model with a modal
-evaluator of ``sigma_max(G(j omega))`` (O(n m p) per frequency), or, when the eigenvectors are
-too ill conditioned for it, a Schur evaluator (O(n^2 m) per frequency: back substitution with
-the triangular factor of the complex Schur form), candidate frequencies from the poles, a
-vectorized local refinement of the best candidates (zooming grids), and the exact evaluation
-(Schur solve refined once against the given matrices in extended precision) used for every
-value that is reported.  See ``docs/norms.md``.
+evaluator of ``sigma_max(G(j omega))`` (O(n m p) per frequency), candidate frequencies from the
+poles, a vectorized local refinement of the best candidates (zooming grids), and the exact
+evaluation used for every value that is reported: a solve with the complex Schur form of the
+balanced ``A`` (O(n^2 m) per frequency, back substitution), refined once against the given
+matrices in extended precision, with batched LU solves where that refinement does not
+converge (stiff systems).  See ``docs/norms.md``.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
 from numpy.typing import NDArray
 
-__all__ = ["Model", "candidates", "prepare", "refine", "sigma_exact", "sigma_modal", "sigma_schur"]
+__all__ = ["Model", "candidates", "prepare", "refine", "sigma_exact", "sigma_modal"]
 
 Array = NDArray[np.float64]
 
@@ -54,7 +55,7 @@ class Model:
         Eigenvalues of ``A`` (rad/s).
     residues : ndarray of complex, shape (n, p*m) or None
         ``K[k] = (C v_k)(w_k^T B)`` flattened, or ``None`` if the eigenvectors are too ill
-        conditioned for a modal evaluation (then the Schur evaluator searches).
+        conditioned for a modal evaluation (then every evaluation is exact).
     schur : tuple of ndarray
         ``(T, Z^H S^-1 B, C S Z, Z)`` of the complex Schur form ``S^-1 A S = Z T Z^H`` of the
         balanced ``A`` (``T`` upper triangular, ``Z`` unitary).
@@ -172,11 +173,12 @@ def sigma_modal(mod: Model, omega: Array) -> Array:
     Returns
     -------
     ndarray
-        ``sigma_max`` per frequency (from the Schur form, :func:`sigma_schur`, if the model has
-        no trusted residues).
+        ``sigma_max`` per frequency (exact evaluation, :func:`sigma_exact`, if the model has no
+        trusted residues: the unrefined Schur values are wrong by up to 2x on stiff closed loops,
+        ``||A|| ~ 1e11`` with poles from 0.7 to 3.5e10 rad/s).
     """
     if mod.residues is None:
-        return sigma_schur(mod, omega)
+        return sigma_exact(mod, omega)
     p, m = mod.D.shape
     with np.errstate(divide="ignore", invalid="ignore"):
         r = 1.0 / (1j * omega.reshape(-1)[:, None] - mod.poles[None, :])
@@ -225,45 +227,69 @@ def _solve_shifted(mod: Model, R: NDArray[np.complex128], w: Array) -> NDArray[n
     return (Z @ Xt.reshape(n, -1)).reshape(n, k, m)
 
 
-def sigma_schur(mod: Model, omega: Array) -> Array:
-    """Largest singular value of ``G(j omega)`` from the complex Schur form (search evaluator).
+#: largest relative size of the refinement's correction for which the Schur route's value is
+#: kept (the refined error is then about its square); above it, the dense LU route is used
+_REFINE_RTOL = 1e-6
 
-    ``G = (C Z) (j omega I - T)^{-1} (Z^H B) + D`` by back substitution: backward stable,
-    ``O(n^2 m)`` per frequency, no refinement.  Used to locate peaks; reported values come
-    from :func:`sigma_exact`.
 
-    Parameters
-    ----------
-    mod : Model
-        Prepared model.
-    omega : ndarray
-        Frequencies in rad/s (not on a pole).
+def _refine_long_double(A: Array, B: Array, C: Array, D: Array, w: Array, X: NDArray[np.complex128],
+                        solve: Callable[[NDArray[np.complex128]], NDArray[np.complex128]]
+                        ) -> tuple[NDArray[np.complex128], Array]:
+    """One step of iterative refinement of ``X = (jw I - A)^{-1} B``, ``C X + D`` in long double.
+
+    The residual ``B - j w X + A X`` is formed in ``numpy.longdouble`` (``A`` real: two real
+    products); ``solve`` gives the correction.  ``X`` has shape ``(n, K, m)``.
 
     Returns
     -------
-    ndarray
-        ``sigma_max`` per frequency.
+    tuple
+        ``G`` of shape ``(K, p, m)`` and the relative size of the correction per frequency.
     """
-    w = np.asarray(omega, dtype=float).reshape(-1)
-    T, ZhB, CZ, _ = mod.schur
-    n = T.shape[0]
-    if n == 0:
-        return _smax(np.broadcast_to(mod.D.astype(complex), (w.size, *mod.D.shape)))
-    m = ZhB.shape[1]
-    Xt = _triangular_solve(T, np.broadcast_to(ZhB[:, None, :], (n, w.size, m)), 1j * w)
-    G = (CZ @ Xt.reshape(n, -1)).reshape(CZ.shape[0], w.size, m)
-    return _smax(np.transpose(G, (1, 0, 2)) + mod.D)
+    n, k, m = X.shape
+    Ae = A.astype(np.longdouble)
+    Xf = X.reshape(n, k * m)
+    AXr = (Ae @ Xf.real.astype(np.longdouble)).reshape(n, k, m)
+    AXi = (Ae @ Xf.imag.astype(np.longdouble)).reshape(n, k, m)
+    we = w.astype(np.longdouble)[None, :, None]
+    Be = B.astype(np.longdouble)[:, None, :]
+    Rr = Be + we * X.imag.astype(np.longdouble) + AXr  # Re(B - j w X + A X)
+    Ri = -we * X.real.astype(np.longdouble) + AXi  # Im
+    dX = solve(Rr.astype(float) + 1j * Ri.astype(float))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rel = np.sqrt(np.sum(np.abs(dX) ** 2, axis=(0, 2)) / np.sum(np.abs(X) ** 2, axis=(0, 2)))
+    Xr_r = X.real.astype(np.longdouble) + dX.real.astype(np.longdouble)
+    Xr_i = X.imag.astype(np.longdouble) + dX.imag.astype(np.longdouble)
+    Ce = C.astype(np.longdouble)
+    Gr = (Ce @ Xr_r.reshape(n, -1)).reshape(-1, k, m) + D.astype(np.longdouble)[:, None, :]
+    Gi = (Ce @ Xr_i.reshape(n, -1)).reshape(-1, k, m)
+    G = Gr.astype(float) + 1j * Gi.astype(float)
+    return np.transpose(G, (1, 0, 2)), np.nan_to_num(rel, nan=np.inf)
+
+
+def _sigma_lu(A: Array, B: Array, C: Array, D: Array, w: Array) -> Array:
+    """Evaluate by the dense route: batched LU solves of ``(jw I - A) X = B``, refined in long double."""
+    n, m = B.shape
+    lhs = 1j * w[:, None, None] * np.eye(n) - A
+
+    def solve(R: NDArray[np.complex128]) -> NDArray[np.complex128]:  # (n, K, m) layout
+        return np.transpose(np.linalg.solve(lhs, np.transpose(R, (1, 0, 2))), (1, 0, 2))
+
+    X = solve(np.broadcast_to(B.astype(complex)[:, None, :], (n, w.size, m)))
+    G, _ = _refine_long_double(A, B, C, D, w, X, solve)
+    return _smax(G)
 
 
 def sigma_exact(mod: Model, omega: Array) -> Array:
     """Largest singular value of ``G(j omega)``, refined against the given matrices.
 
-    ``X = (j omega I - A)^{-1} B`` from the Schur form (backward stable, like an LU solve:
-    the computed Schur form is that of ``A + E``, ``||E|| = O(eps ||A||)``), then one step of
-    iterative refinement with the residual ``B - (j omega I - A) X`` and ``C X`` formed in
-    extended precision (``numpy.longdouble``) with the original ``A, B, C``.  This makes the
-    value accurate for the given matrices when ``cond(j omega I - A) eps`` is well below 1,
-    even when ``j omega I - A`` is badly scaled (closed loops with poles at ``-1e10``).
+    ``X = (j omega I - A)^{-1} B`` from the Schur form of the balanced ``A`` (backward stable:
+    the computed Schur form is that of ``A + E``, ``||E|| = O(eps ||S^-1 A S||)``), then one
+    step of iterative refinement with the residual ``B - (j omega I - A) X`` and ``C X`` formed
+    in extended precision (``numpy.longdouble``) with the given matrices.  Where the correction
+    is larger than :data:`_REFINE_RTOL` of ``X`` (stiff systems, ``||S^-1 A S|| eps`` not small
+    against the slow poles: the Schur route's error is then not removed by one step), those
+    frequencies are evaluated by batched LU solves of ``j omega I - A`` with partial pivoting
+    (accurate on graded matrices), refined the same way.
 
     Parameters
     ----------
@@ -284,27 +310,19 @@ def sigma_exact(mod: Model, omega: Array) -> Array:
         return _smax(np.broadcast_to(mod.D.astype(complex), (w.size, *mod.D.shape)))
     # the balanced coordinates: S^-1 A S, S^-1 B, C S are exact (powers of 2)
     s = mod.scale
-    A, B, C = A * (s[None, :] / s[:, None]), B / s[:, None], C * s[None, :]
+    Ab, Bb, Cb = A * (s[None, :] / s[:, None]), B / s[:, None], C * s[None, :]
     k, m = w.size, B.shape[1]
-    X = _solve_shifted(mod, np.broadcast_to(B.astype(complex)[:, None, :], (n, k, m)), w)
-    # residual B - (j w I - A) X = B - j w X + A X in extended precision (A real: two real
-    # products), then the correction from the same Schur solve
-    Ae = A.astype(np.longdouble)
-    Xf = X.reshape(n, k * m)
-    AXr = (Ae @ Xf.real.astype(np.longdouble)).reshape(n, k, m)
-    AXi = (Ae @ Xf.imag.astype(np.longdouble)).reshape(n, k, m)
-    we = w.astype(np.longdouble)[None, :, None]
-    Be = B.astype(np.longdouble)[:, None, :]
-    Rr = Be + we * X.imag.astype(np.longdouble) + AXr  # Re(B - j w X + A X)
-    Ri = -we * X.real.astype(np.longdouble) + AXi  # Im
-    dX = _solve_shifted(mod, (Rr.astype(float) + 1j * Ri.astype(float)), w)
-    Xr_r = X.real.astype(np.longdouble) + dX.real.astype(np.longdouble)
-    Xr_i = X.imag.astype(np.longdouble) + dX.imag.astype(np.longdouble)
-    Ce = C.astype(np.longdouble)
-    Gr = (Ce @ Xr_r.reshape(n, -1)).reshape(-1, k, m) + mod.D.astype(np.longdouble)[:, None, :]
-    Gi = (Ce @ Xr_i.reshape(n, -1)).reshape(-1, k, m)
-    G = Gr.astype(float) + 1j * Gi.astype(float)
-    return _smax(np.transpose(G, (1, 0, 2)))
+
+    def solve(R: NDArray[np.complex128]) -> NDArray[np.complex128]:
+        return _solve_shifted(mod, R, w)
+
+    X = solve(np.broadcast_to(Bb.astype(complex)[:, None, :], (n, k, m)))
+    G, rel = _refine_long_double(Ab, Bb, Cb, mod.D, w, X, solve)
+    sig = _smax(G)
+    bad = ~(rel <= _REFINE_RTOL) | ~np.isfinite(sig)
+    if np.any(bad):
+        sig[bad] = _sigma_lu(A, B, C, mod.D, w[bad])
+    return sig
 
 
 def candidates(mod: Model) -> tuple[Array, Array]:
@@ -361,7 +379,7 @@ def refine(mod: Model, w0: Array, h0: Array, sig0: Array) -> tuple[float, float]
     best = int(order[0])
     w_best, s_best = float(w0[best]), float(sig0[best])
     sel = order[w0[order] > 0]
-    if sel.size == 0:
+    if sel.size == 0 or mod.residues is None:  # no cheap evaluator: the level sets do the work
         return w_best, s_best
     c, h, s_c = w0[sel].astype(float), h0[sel].astype(float), sig0[sel].astype(float)
     h_stop = np.maximum(_ZOOM_SHRINK * h, _ZOOM_FLOOR)
