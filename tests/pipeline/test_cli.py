@@ -169,13 +169,20 @@ def test_interrupt_in_process_names_the_stage(monkeypatch, tmp_path, capsys):
     assert not (tmp_path / "o" / "results.json").exists()
 
 
+def _default_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_ctrl_c_real_signal(tmp_path):
     """SIGINT to a real ``inferctl run`` during the identification: exit 130, one line."""
     env = {**os.environ, "PYTHONPATH": SRC, "MPLBACKEND": "Agg", "OMP_NUM_THREADS": "1"}
     out = tmp_path / "o"
     proc = subprocess.Popen([sys.executable, "-m", "inferctl.cli.main", "run", "--out", str(out),
                              "--duration", "160", "--until", "identification"],
-                            stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=env)
+                            stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=env,
+                            # SIGINT back to default in the child: a suite started in the
+                            # background (nohup, `&`) passes SIGINT on as ignored
+                            preexec_fn=_default_sigint)  # noqa: PLW1509 - takes no lock
     lines = []
     deadline = time.monotonic() + 120
     assert proc.stderr is not None

@@ -104,7 +104,8 @@ def test_results_have_the_validation_section_of_issue_8(first_run):
 
 def test_changing_the_probability_recomputes_only_the_validation(first_run):
     out, first, r0 = first_run
-    assert "validation" in first.cache_misses
+    # the first run computed or (shared session cache) loaded the validation stage
+    assert "validation" in set(first.cache_misses) | set(first.cache_hits)
     cfg = load_config(overrides={**SHORT, "validation": {"n_periods": 40, "probability": 0.9}})
     res = run_pipeline(cfg, out, progress=False, until="validation")
     assert set(res.cache_misses) == {"validation"}
