@@ -18,7 +18,7 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import NDArray
 
-__all__ = ["Model", "candidates", "prepare", "refine", "sigma_exact", "sigma_modal"]
+__all__ = ["Model", "candidates", "prepare", "refine", "sigma_exact", "sigma_modal", "sigma_schur"]
 
 Array = NDArray[np.float64]
 
@@ -173,12 +173,11 @@ def sigma_modal(mod: Model, omega: Array) -> Array:
     Returns
     -------
     ndarray
-        ``sigma_max`` per frequency (exact evaluation, :func:`sigma_exact`, if the model has no
-        trusted residues: the unrefined Schur values are wrong by up to 2x on stiff closed loops,
-        ``||A|| ~ 1e11`` with poles from 0.7 to 3.5e10 rad/s).
+        ``sigma_max`` per frequency; without trusted residues, from the Schur form of the
+        balanced ``A`` without refinement (:func:`sigma_schur`).
     """
     if mod.residues is None:
-        return sigma_exact(mod, omega)
+        return sigma_schur(mod, omega)
     p, m = mod.D.shape
     with np.errstate(divide="ignore", invalid="ignore"):
         r = 1.0 / (1j * omega.reshape(-1)[:, None] - mod.poles[None, :])
@@ -225,6 +224,42 @@ def _solve_shifted(mod: Model, R: NDArray[np.complex128], w: Array) -> NDArray[n
     Rt = (np.conj(Z.T) @ R.reshape(n, -1)).reshape(n, k, m)
     Xt = _triangular_solve(T, Rt, (1j * w).astype(complex))
     return (Z @ Xt.reshape(n, -1)).reshape(n, k, m)
+
+
+def sigma_schur(mod: Model, omega: Array) -> Array:
+    """Largest singular value of ``G(j omega)`` from the Schur form, unrefined (search only).
+
+    ``G = (C S Z) (j omega I - T)^{-1} (Z^H S^-1 B) + D`` by back substitution: ``O(n^2 m)`` per
+    frequency.  Backward stable for the balanced ``A``, but not accurate where the system is
+    stiff against that backward error (wrong by 2.7x on an SB10AD closed loop with poles from
+    0.7 to 3.5e10 rad/s, by 20x at DC next to a nearly cancelled pole at 2.7e-7 rad/s): it only
+    places the points of the local search (:func:`refine`); every value that is reported, and
+    the lower bound the level sets start from, is :func:`sigma_exact`.
+
+    Parameters
+    ----------
+    mod : Model
+        Prepared model.
+    omega : ndarray
+        Frequencies in rad/s (not on a pole).
+
+    Returns
+    -------
+    ndarray
+        ``sigma_max`` per frequency (search values).
+    """
+    w = np.asarray(omega, dtype=float).reshape(-1)
+    T, ZhB, CZ, _ = mod.schur
+    n = T.shape[0]
+    if n == 0:
+        return _smax(np.broadcast_to(mod.D.astype(complex), (w.size, *mod.D.shape)))
+    m = ZhB.shape[1]
+    Xt = _triangular_solve(T, np.broadcast_to(ZhB[:, None, :], (n, w.size, m)),
+                           (1j * w).astype(complex))
+    G = (CZ @ Xt.reshape(n, -1)).reshape(CZ.shape[0], w.size, m)
+    with np.errstate(invalid="ignore", over="ignore"):
+        sig = _smax(np.transpose(G, (1, 0, 2)) + mod.D)
+    return np.nan_to_num(sig, nan=0.0, posinf=0.0)
 
 
 #: largest relative size of the refinement's correction for which the Schur route's value is
@@ -379,7 +414,7 @@ def refine(mod: Model, w0: Array, h0: Array, sig0: Array) -> tuple[float, float]
     best = int(order[0])
     w_best, s_best = float(w0[best]), float(sig0[best])
     sel = order[w0[order] > 0]
-    if sel.size == 0 or mod.residues is None:  # no cheap evaluator: the level sets do the work
+    if sel.size == 0:
         return w_best, s_best
     c, h, s_c = w0[sel].astype(float), h0[sel].astype(float), sig0[sel].astype(float)
     h_stop = np.maximum(_ZOOM_SHRINK * h, _ZOOM_FLOOR)
