@@ -147,12 +147,9 @@ def test_fit_covers_every_point_and_is_tight():
     for r in ob.per_order:
         if r.order >= 4:
             assert r.minimax <= 1.3 * (1 + 2e-3)
-    assert ob.order >= 4 and ob.tightness_median <= 1.3
-    mm = min(r.minimax for r in ob.per_order)
-    gm = min(r.geo_mean for r in ob.per_order)
-    score = {r.order: max(r.minimax / mm, r.geo_mean / gm) for r in ob.per_order}
-    assert score[ob.order] <= 1.05 * min(score.values())
-    assert all(score[n] > 1.05 * min(score.values()) for n in score if n < ob.order)
+    # the order is the cap (no data-driven choice, issue 16): every order factorizes here
+    assert ob.order == 6 and ob.tightness_median <= 1.3
+    assert [r.order for r in ob.per_order] == [1, 2, 3, 4, 5, 6]
     assert np.all(np.abs(np.roots(ob.denominator)) < 1)  # stable
     assert np.all(np.abs(np.roots(ob.numerator)) < 1)  # minimum phase
     minimax = [r.minimax for r in ob.per_order]

@@ -176,9 +176,9 @@ KEYS: dict[str, Key] = {
                                            choices=("noise", "noise+distortion")),
     "validation.n_periods": Key("int", "periods", "periods per validation data set (Sec. 6.2.2)",
                                 lo=2, hi=10**6),
-    "validation.max_order_u": Key("int", "-", "highest order of the overbound W_u (thesis: 8)",
+    "validation.max_order_u": Key("int", "-", "order of the overbound W_u (thesis: 8; lower only if no fit)",
                                   lo=1, hi=40),
-    "validation.max_order_z": Key("int", "-", "highest order of the overbound W_z (thesis: 15)",
+    "validation.max_order_z": Key("int", "-", "order of the overbound W_z (thesis: 15; lower only if no fit)",
                                   lo=1, hi=40),
     "validation.dense_period_s": Key("float", "s", "period of the fifth data set, dense lines every "
                                      "1/T Hz at low frequency (0: no fifth set; issue 16)", lo=0.0,

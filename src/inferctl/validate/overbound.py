@@ -19,10 +19,11 @@ algorithm (Sec. 8.2).  Method (reasoning and measurements in ``docs/overbound.md
 * A stable, minimum-phase ``W`` follows by spectral factorization of ``R`` and ``Q``
   (:func:`spectral_factor`); ``|W|^2 = R / Q`` is checked to :data:`FACTOR_RTOL` and the gain
   is raised, if needed, so that ``|W_i| >= gamma_i`` holds at every data point in floating point.
-* Order: the smallest whose score, the larger of ``sqrt(t^*)`` (the largest ``|W| / gamma``)
-  and the geometric mean of ``|W| / gamma``, each relative to its best over the orders, is
-  within ``order_tolerance`` of the best score (a margin, so that rounding can only flip it
-  between two fits of nearly equal quality).
+* Order: the cap ``max_order`` (or the highest order below it that gives a factorizable fit).
+  It is not chosen from the data: ``sqrt(t^*(n))`` is non-increasing in ``n``, so the cap's fit
+  is the tightest in its worst line, and a data-driven choice of a lower order compares LP
+  values with a threshold, which flipped between two BLAS kernels on the same records
+  (issue 16).
 """
 
 from __future__ import annotations
@@ -66,14 +67,10 @@ class OverboundOptions:
     Attributes
     ----------
     max_order : int
-        Highest order (thesis: 8 for ``gamma_u``, 15 for ``gamma_z``).
+        Order of the fit (thesis: 8 for ``gamma_u``, 15 for ``gamma_z``); a lower order only
+        if this one gives no factorizable fit.
     tightness_target : float
-        Median of ``|W| / gamma`` reported as met when at most this (the order rule below
-        decides).
-    order_tolerance : float
-        The chosen order is the smallest whose score (the larger of its largest ratio
-        ``sqrt(t^*)`` and its geometric-mean ratio, each over its best across the orders) is at
-        most this times the best score.
+        Median of ``|W| / gamma`` reported as met when at most this.
     cap_relax : float
         The fit lives on ``R / (gamma^2 Q) <= cap_relax * t^*`` (in squared magnitude: 1.5
         allows the largest ratio 22 % above the optimum, in exchange for a lower mean).
@@ -92,7 +89,6 @@ class OverboundOptions:
 
     max_order: int = 8
     tightness_target: float = 1.5
-    order_tolerance: float = 1.05
     cap_relax: float = 1.5
     n_dense: int = 600
     gamma_floor: float = 1e-4
@@ -314,9 +310,8 @@ def fit_overbound(omega_rad_s: ArrayLike, gamma: ArrayLike, ts_s: float, *,
         raise DataError("gamma must be non-negative with at least one positive value")
     if np.any(w * ts_s > np.pi * (1 + 1e-12)) or np.any(w < 0):
         raise DataError("frequencies must lie in [0, Nyquist]")
-    if opt.max_order < 1 or opt.order_tolerance < 1 or opt.cap_relax <= 1:
-        raise DataError("overbound options: max_order >= 1, order_tolerance >= 1 and "
-                        "cap_relax > 1 are needed")
+    if opt.max_order < 1 or opt.cap_relax <= 1:
+        raise DataError("overbound options: max_order >= 1 and cap_relax > 1 are needed")
     we = w if envelope_omega_rad_s is None else as_array(envelope_omega_rad_s, "envelope_omega_rad_s")
     ge = g if envelope_gamma is None else as_array(envelope_gamma, "envelope_gamma", shape=(we.size,))
     # the envelope must cover every data point (it is the maximum over the data sets)
@@ -362,16 +357,14 @@ def fit_overbound(omega_rad_s: ArrayLike, gamma: ArrayLike, ts_s: float, *,
         fits[n] = (num * gmax, den, err)
     if not rows:
         raise ConvergenceError(f"no feasible, factorizable overbound up to order {opt.max_order}")
-    # order rule with a margin: the smallest order within order_tolerance of the best largest
-    # ratio (minimax, non-increasing) and of the best geometric mean (the fit's objective;
-    # the minimax alone plateaus where a dip no order can follow sets it)
-    # (score: the worse of the two relative to its best; the best score is 1 when one order is
-    # best in both, and the rule always has a candidate)
-    best_mm = min(r.minimax for r in rows)
-    best_gm = min(r.geo_mean for r in rows)
-    score = [max(r.minimax / best_mm, r.geo_mean / best_gm) for r in rows]
-    chosen = next(r for r, sc in zip(rows, score, strict=True)
-                  if sc <= opt.order_tolerance * min(score))
+    # order: the highest that gives a fit (the cap, normally); no choice is made from the data.
+    # The smallest achievable largest ratio sqrt(t*) is non-increasing in the order (nested
+    # parametrizations), so the cap's fit is the tightest in its worst line.  A rule that picks
+    # a lower order "within 5 % of the best" compares LP bisection values with a threshold: on
+    # the same records under two OpenBLAS kernels it chose W_z of order 14 and 11 (issue 16),
+    # because the high-order log-Chebyshev LPs are ill conditioned (their minimax values moved
+    # by up to 5 % between the kernels at orders 11-12).
+    chosen = rows[-1]
     num, den, err = fits[chosen.order]
     pos_d = g > 0
     need = float(np.max(g[pos_d] / _ratios(num, den, w[pos_d], np.ones(int(pos_d.sum())), ts_s)))
@@ -387,6 +380,5 @@ def fit_overbound(omega_rad_s: ArrayLike, gamma: ArrayLike, ts_s: float, *,
         np.asarray([r.median for r in rows]),
         "log-Chebyshev LP bisection (HiGHS) on |W|^2 = R/Q in the Chebyshev basis of "
         "cos(omega ts), central-path fit on the relaxed optimal set, spectral factorization; "
-        f"smallest order within {opt.order_tolerance:g}x of the best largest and geometric-mean "
-        "ratio",
+        "the highest order that factorizes (the cap)",
         tuple(rows), lift, err)
