@@ -24,6 +24,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from inferctl.robust.blocks import BlockStructure, full_block
+from inferctl.robust.mimo_worst_case import balance_blocks
 from inferctl.robust.skewed import skewed_mu
 from inferctl.validate.mimo_consistent import MimoEllipsoid
 
@@ -92,7 +93,7 @@ def mimo_consistent_gamma(ellipsoid: MimoEllipsoid) -> MimoGammaResult:
     M[:, :r, c:] = P
     M[:, r:, :c] = Q
     st = BlockStructure((full_block(r, c), full_block(c, r, fixed=True)))
-    s = skewed_mu(M, st)
+    s = skewed_mu(balance_blocks(M, st), st)
     exact = loss <= 1 + 1e-9
     lower = np.where(exact, np.maximum(ellipsoid.lower, s.lower), ellipsoid.lower)
     upper = np.maximum(s.upper, lower)

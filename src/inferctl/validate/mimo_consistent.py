@@ -99,7 +99,7 @@ class MimoValidationData:
 
 
 def mimo_validation_data(frf: MimoClosedLoopFRF, name: str) -> MimoValidationData:
-    """Validation data set from a MIMO closed-loop estimate (excitation ``r_u``).
+    """Build a validation data set from a MIMO closed-loop estimate (excitation ``r_u``).
 
     Parameters
     ----------
@@ -264,8 +264,8 @@ def _nearest_kron(S: CArray, r: int, c: int) -> tuple[CArray, CArray, FArray]:
     S1 = S1 / ph[:, None, None]
     S2 = S2 * ph[:, None, None]
     out = []
-    for X in (S1, S2):
-        X = 0.5 * (X + np.conj(np.swapaxes(X, 1, 2)))
+    for X0 in (S1, S2):
+        X = 0.5 * (X0 + np.conj(np.swapaxes(X0, 1, 2)))
         lam, V = np.linalg.eigh(X)
         top = np.max(np.abs(lam), axis=1, keepdims=True)
         lam = np.maximum(np.abs(lam), 1e-9 * top)  # |.|: the rearrangement fixes only the sign
@@ -289,8 +289,8 @@ def _ascent(center: CArray, G: CArray, n_iter: int, seed: int) -> FArray:
                   for _ in range(2))
     best = np.zeros(F)
     GT = np.swapaxes(G, 1, 2)
-    for xi in starts:
-        xi = xi / np.maximum(np.linalg.norm(xi, axis=1, keepdims=True), 1e-300)
+    for xi0 in starts:
+        xi = xi0 / np.maximum(np.linalg.norm(xi0, axis=1, keepdims=True), 1e-300)
         d = d0 + np.einsum("fij,fj->fi", G, xi)
         for _ in range(n_iter):
             U, s, Vh = np.linalg.svd(d.reshape(F, r, c))
@@ -364,7 +364,7 @@ class MimoEllipsoid:
         loss : ndarray, shape (F,)
             ``sqrt(t)`` (1: the covariance is a Kronecker product, no loss).
         """
-        F, r, c = self.center.shape
+        _, r, c = self.center.shape
         S1, S2, t = _nearest_kron(self.shape_matrix, r, c)
         P = self.radius * np.sqrt(t)[:, None, None] * _sqrtm_psd(S1)
         Q = np.swapaxes(_sqrtm_psd(S2), 1, 2)

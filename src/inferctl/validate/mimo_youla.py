@@ -198,7 +198,7 @@ def mimo_youla_grid(plant: object, controller: object, n_z: int, omega_rad_s: Ar
                               f"(relative; tolerance {bezout_tol:g}): the factors are inconsistent")
     S = np.concatenate([np.concatenate([N[:, q:, :], Dk], axis=2),
                         np.concatenate([D, -Nk], axis=2)], axis=1)  # (F, p + m, m + p)
-    L = np.linalg.inv(S)[:, m:, :]
+    L = np.asarray(np.linalg.inv(S)[:, m:, :], dtype=complex)
     return MimoYoulaGrid(w, N[:, :q, :], N[:, q:, :], D, De, Nt, Nk, Dk, L, bez, cop)
 
 
@@ -249,7 +249,7 @@ def mimo_plant_from_delta(grid: MimoYoulaGrid, delta_z: ArrayLike, delta_u: Arra
 
 
 def mimo_closed_loop_column(grid: MimoYoulaGrid, delta_z: ArrayLike, delta_u: ArrayLike) -> CArray:
-    """Closed loop ``r_u -> [z; y; u]`` of a plant in the set (eq. 6.45), ``(F, q + p + m, m)``.
+    """Return the closed loop ``r_u -> [z; y; u]`` of a plant in the set (eq. 6.45), ``(F, q+p+m, m)``.
 
     Parameters
     ----------
