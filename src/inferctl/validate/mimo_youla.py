@@ -184,7 +184,7 @@ def mimo_youla_grid(plant: object, controller: object, n_z: int, omega_rad_s: Ar
         k = int(np.argmax(~(cond < 1e12)))
         raise AssumptionError("Bezout", f"De + Nt Gy is singular at {w[k] / (2 * np.pi):.6g} Hz: "
                               "K does not stabilize the model there (pole on the unit circle)")
-    D = np.linalg.inv(Dinv)
+    D = np.asarray(np.linalg.inv(Dinv), dtype=complex)
     N = G @ D
     rcf = normalized_rcf(float(rcf_weight) * K)
     Nk = _resp(rcf.N, w) / float(rcf_weight)
