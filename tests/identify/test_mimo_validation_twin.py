@@ -25,8 +25,8 @@ from inferctl.identify.mimo_crfactors import mimo_control_relevant_factors
 from inferctl.identify.mimo_fit import MimoFitOptions, fit_mimo_control_relevant
 from inferctl.lti.frd import FrequencyResponse
 from inferctl.plant.twin import DigitalTwin, TwinParams
+from inferctl.robust.mimo_analysis import mimo_robust_response, mimo_worst_case
 from inferctl.robust.mimo_gamma import mimo_consistent_gamma
-from inferctl.robust.mimo_worst_case import mimo_robust_response, mimo_worst_case
 from inferctl.validate.mimo_consistent import mimo_block_problem, mimo_ellipsoid, mimo_validation_data
 from inferctl.validate.mimo_youla import mimo_delta_from_plant, mimo_youla_grid
 from inferctl.validate.overbound import fit_overbound

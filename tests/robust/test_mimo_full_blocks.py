@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 
 from inferctl.robust import BlockStructure, full_block
+from inferctl.robust.mimo_analysis import balance_blocks
 from inferctl.robust.mimo_gamma import mimo_consistent_gamma
-from inferctl.robust.mimo_worst_case import balance_blocks
 from inferctl.robust.mu_lower import mu_lower_bound
 from inferctl.robust.mu_upper import mu_upper_bound
 from inferctl.robust.skewed import skewed_mu

@@ -24,7 +24,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from inferctl.robust.blocks import BlockStructure, full_block
-from inferctl.robust.mimo_worst_case import balance_blocks
+from inferctl.robust.mimo_analysis import balance_blocks
 from inferctl.robust.skewed import skewed_mu
 from inferctl.validate.mimo_consistent import MimoEllipsoid
 

@@ -13,6 +13,9 @@
 - :mod:`~inferctl.validate.overbound`: automatic parametric overbounds (Sec. 6.3, 8.2).
 - :mod:`~inferctl.validate.bands`: model-set bands (App. B, Fig. 6.10-6.12).
 - :mod:`~inferctl.validate.truth`: the twin's true perturbation against the set.
+- :mod:`~inferctl.validate.mimo_youla`, :mod:`~inferctl.validate.mimo_consistent`: the MIMO
+  dual-Youla set with full (non-square) blocks and its consistent ellipsoids (issue 20 item 5;
+  the consistent gamma as a skewed mu is :func:`inferctl.robust.mimo_consistent_gamma`).
 - :mod:`~inferctl.validate.api`: :func:`validate_model`, the one entry point;
   :func:`validation_to_json` gives the ``validation`` section of ``results.json``.
 """
@@ -31,6 +34,23 @@ from inferctl.validate.interconnect import (
     uncertain_plant,
     uncertain_plant_weighted,
     weighted_interconnection,
+)
+from inferctl.validate.mimo_consistent import (
+    MimoBlockProblem,
+    MimoEllipsoid,
+    MimoValidationData,
+    ellipsoid_radius,
+    mimo_block_problem,
+    mimo_ellipsoid,
+    mimo_validation_data,
+)
+from inferctl.validate.mimo_youla import (
+    MimoDeltas,
+    MimoYoulaGrid,
+    mimo_closed_loop_column,
+    mimo_delta_from_plant,
+    mimo_plant_from_delta,
+    mimo_youla_grid,
 )
 from inferctl.validate.overbound import Overbound, OverboundOptions, fit_overbound
 from inferctl.validate.perturbation import GammaResult, block_problem, exact_gamma
@@ -56,6 +76,11 @@ __all__ = [
     "DualYoula",
     "GammaResult",
     "GssvBlock",
+    "MimoBlockProblem",
+    "MimoDeltas",
+    "MimoEllipsoid",
+    "MimoValidationData",
+    "MimoYoulaGrid",
     "ModelSetBands",
     "Overbound",
     "OverboundOptions",
@@ -72,9 +97,17 @@ __all__ = [
     "disturbance_model",
     "dual_youla",
     "dual_youla_identified",
+    "ellipsoid_radius",
     "exact_gamma",
     "fit_overbound",
     "gssv",
+    "mimo_block_problem",
+    "mimo_closed_loop_column",
+    "mimo_delta_from_plant",
+    "mimo_ellipsoid",
+    "mimo_plant_from_delta",
+    "mimo_validation_data",
+    "mimo_youla_grid",
     "model_set_bands",
     "plant_from_delta",
     "plant_from_delta_ss",
