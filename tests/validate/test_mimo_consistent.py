@@ -30,6 +30,7 @@ from inferctl.robust.mimo_gamma import mimo_consistent_gamma
 from inferctl.validate.disturbance import ValidationData
 from inferctl.validate.mimo_consistent import (
     MimoValidationData,
+    column_scaling,
     ellipsoid_radius,
     mimo_block_problem,
     mimo_ellipsoid,
@@ -184,3 +185,20 @@ def test_siso_special_case_equals_the_disc_method():
                                                  probability=0.99))
         np.testing.assert_allclose(g.upper, ref, rtol=1e-6)
         np.testing.assert_allclose(g.lower, ref, rtol=1e-6)
+
+
+def test_column_scaling_is_a_change_of_coordinates(setup):
+    """``Delta`` in the set iff ``Delta diag(s)^{-1}`` in the scaled set (same quadratic form)."""
+    q, p, m, _, w, grid, dz0, du0 = setup
+    rng = np.random.default_rng(8)
+    L = 0.05 * _cplx(rng, w.size, (q + p + m) * m, (q + p + m) * m)
+    cov = L @ np.conj(np.swapaxes(L, 1, 2))
+    data = MimoValidationData("s", w, mimo_closed_loop_column(grid, dz0, du0), cov)
+    el = mimo_ellipsoid(mimo_block_problem(grid, data, "u"), probability=0.9)
+    s = column_scaling(el)
+    assert s.shape == (m,) and np.max(s) == 1.0
+    sc = el.column_scaled(np.array([1.0, 1e-3]))
+    for k in range(20):
+        D = el.center + 0.3 * k / 10 * _cplx(rng, w.size, p, m) * np.sqrt(
+            np.real(np.diagonal(el.shape_matrix, axis1=1, axis2=2))).reshape(w.size, p, m)
+        np.testing.assert_array_equal(el.contains(D), sc.contains(D / np.array([1.0, 1e-3])))

@@ -128,8 +128,9 @@ def _weight(Wv: ArrayLike, F: int, name: str) -> CArray:
 
 
 def mimo_robust_response(grid: MimoYoulaGrid, weights: MimoWeights, K_s: control.LTI,
-                         W_z: ArrayLike, W_u: ArrayLike, *,
-                         problem: str = "nine") -> MimoRobustResponse:
+                         W_z: ArrayLike, W_u: ArrayLike, *, problem: str = "nine",
+                         scale_z: ArrayLike | None = None,
+                         scale_u: ArrayLike | None = None) -> MimoRobustResponse:
     """``M(omega)`` of the robust nine- or four-block problem (module docstring).
 
     Parameters
@@ -146,6 +147,10 @@ def mimo_robust_response(grid: MimoYoulaGrid, weights: MimoWeights, K_s: control
         for the four-block problem.
     problem : {"nine", "four"}
         Which problem.
+    scale_z, scale_u : array_like, shape (m,), optional
+        Static column scalings ``s`` of the blocks (:meth:`~inferctl.validate.mimo_consistent.
+        MimoEllipsoid.column_scaled`): ``Delta = W Delta_bar diag(s)``, i.e. ``v`` enters the
+        block as ``W diag(s) v`` (default ones).
 
     Returns
     -------
@@ -200,7 +205,12 @@ def mimo_robust_response(grid: MimoYoulaGrid, weights: MimoWeights, K_s: control
     ez[:, :, irz:irz + q] -= (b2 * a * b1 * tr)[:, None, None] * np.eye(q)
     rm = np.zeros((F, q, n_x), complex)
     rm[:, :, irz:irz + q] = b1 * np.eye(q)
-    vz, vu = wz[:, None, None] * v, wu[:, None, None] * v
+    sz = np.ones(m) if scale_z is None else np.asarray(scale_z, dtype=float)
+    su = np.ones(m) if scale_u is None else np.asarray(scale_u, dtype=float)
+    if sz.shape != (m,) or su.shape != (m,):
+        raise ShapeError(f"scale_z and scale_u must have m = {m} entries")
+    vz = wz[:, None, None] * (sz[None, :, None] * v)
+    vu = wu[:, None, None] * (su[None, :, None] * v)
     if problem == "nine":
         rows = [vz, vu, ez, y, u, rm, ey]
         cols = np.r_[np.arange(iz, iz + q + p), np.arange(irz, n_x)]
@@ -219,7 +229,8 @@ def mimo_robust_response(grid: MimoYoulaGrid, weights: MimoWeights, K_s: control
 
 def mimo_worst_case(grid: MimoYoulaGrid, weights: MimoWeights, K_s: control.LTI,
                     W_z: ArrayLike, W_u: ArrayLike, *, model: control.LTI | None = None,
-                    problem: str = "nine") -> WorstCase:
+                    problem: str = "nine", scale_z: ArrayLike | None = None,
+                    scale_u: ArrayLike | None = None) -> WorstCase:
     """``J_WC`` of a MIMO controller on the model set with scalar overbounds (module docstring).
 
     Parameters
@@ -237,6 +248,8 @@ def mimo_worst_case(grid: MimoYoulaGrid, weights: MimoWeights, K_s: control.LTI,
         (otherwise ``J_WC = inf`` with the reason).  Without it nominal stability is assumed.
     problem : {"nine", "four"}
         Which criterion.
+    scale_z, scale_u : array_like, optional
+        Static column scalings of the blocks (:func:`mimo_robust_response`).
 
     Returns
     -------
@@ -252,5 +265,6 @@ def mimo_worst_case(grid: MimoYoulaGrid, weights: MimoWeights, K_s: control.LTI,
             inf = np.full(om.size, np.inf)
             return WorstCase(math.inf, math.inf, False, "the controller does not stabilize the "
                              "nominal model", math.nan, math.inf, om, inf, inf)
-    r = mimo_robust_response(grid, weights, K_s, W_z, W_u, problem=problem)
+    r = mimo_robust_response(grid, weights, K_s, W_z, W_u, problem=problem, scale_z=scale_z,
+                             scale_u=scale_u)
     return worst_case_of_response(r.M, r.structure, r.omega_rad_s)

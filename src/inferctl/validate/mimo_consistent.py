@@ -58,14 +58,15 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 from scipy import stats
 
 from inferctl.errors import DataError, ShapeError
 from inferctl.experiment.mimo_frf import MimoClosedLoopFRF
 from inferctl.validate.mimo_youla import MimoYoulaGrid
 
-__all__ = ["MimoBlockProblem", "MimoEllipsoid", "MimoValidationData", "ellipsoid_radius",
+__all__ = ["MimoBlockProblem", "MimoEllipsoid", "MimoValidationData", "column_scaling",
+           "ellipsoid_radius",
            "mimo_block_problem", "mimo_ellipsoid", "mimo_validation_data"]
 
 CArray = NDArray[np.complex128]
@@ -354,6 +355,37 @@ class MimoEllipsoid:
         q = np.real(np.einsum("fi,fi->f", np.conj(e), x))
         return np.asarray(q <= self.radius ** 2 * (1 + 1e-12))
 
+    def column_scaled(self, scale: ArrayLike) -> MimoEllipsoid:
+        """Return the set in the coordinates ``Delta' = Delta diag(scale)^{-1}`` (static input scaling).
+
+        With ``Delta = Delta' diag(s)`` a bound ``||Delta'||_2 <= |W|`` weighs the columns (the
+        ``m`` input directions of ``v``) by ``s``: in physical units the columns of a MIMO
+        ``Delta`` can differ by orders of magnitude (measured: ``1e-3`` against ``30`` for the
+        uncontrolled centre actuator), and one scalar bound on the unscaled block would admit
+        perturbations of the small columns far beyond what the data allow.
+
+        Parameters
+        ----------
+        scale : array_like, shape (cols,)
+            Positive static scaling ``s`` (e.g. :func:`column_scaling`).
+
+        Returns
+        -------
+        MimoEllipsoid
+            Centre ``Delta_hat diag(s)^{-1}``, ``S' = J S J^H`` with ``J = I kron diag(1/s)``
+            (row-major ``vec``), the same radius; ``lower`` recomputed.
+        """
+        _, r, c = self.center.shape
+        sc = np.asarray(scale, dtype=float)
+        if sc.shape != (c,) or not np.all(sc > 0):
+            raise DataError(f"scale must be {c} positive numbers, got {scale!r}")
+        J = np.kron(np.eye(r), np.diag(1.0 / sc))
+        S = J[None] @ self.shape_matrix @ J.T[None]
+        center = self.center / sc[None, None, :]
+        lower = _ascent(center, self.radius * _sqrtm_psd(S), 30, 0)
+        return MimoEllipsoid(self.block, self.dataset, self.omega_rad_s, center, S, self.radius,
+                             lower, self.residual, self.probability, self.quantile)
+
     def kronecker_containment(self) -> tuple[CArray, CArray, FArray]:
         """``(P, Q, sqrt(t))`` with the ellipsoid inside ``{Delta_hat + P Xi Q : ||vec Xi|| <= 1}``.
 
@@ -369,6 +401,28 @@ class MimoEllipsoid:
         P = self.radius * np.sqrt(t)[:, None, None] * _sqrtm_psd(S1)
         Q = np.swapaxes(_sqrtm_psd(S2), 1, 2)
         return np.asarray(P), np.asarray(Q), np.sqrt(t)
+
+
+def column_scaling(ellipsoid: MimoEllipsoid) -> FArray:
+    """Return the static column scaling ``s_j``: the median over the lines of each column's extent.
+
+    ``s_j = median_k (||Delta_hat[:, j]|| + r sqrt(sum_i S_(ij),(ij)))``, the norm of column ``j``
+    of the centre plus the radius times its standard deviation, normalized to ``max_j s_j = 1``.
+
+    Parameters
+    ----------
+    ellipsoid : MimoEllipsoid
+
+    Returns
+    -------
+    ndarray, shape (cols,)
+    """
+    F, r, c = ellipsoid.center.shape
+    var = np.real(np.diagonal(ellipsoid.shape_matrix, axis1=1, axis2=2)).reshape(F, r, c)
+    ext = np.linalg.norm(ellipsoid.center, axis=1) + ellipsoid.radius * np.sqrt(var.sum(axis=1))
+    s = np.median(ext, axis=0)
+    s = np.maximum(s, 1e-12 * np.max(s))
+    return np.asarray(s / np.max(s))
 
 
 def mimo_ellipsoid(problem: MimoBlockProblem, *, probability: float = 0.99,
