@@ -31,7 +31,7 @@ NAMES = ("K9_RP", "K4_RP", "K9_NP")
 def _stage(out: Path, results: dict[str, Any], name: str) -> Any:
     key = next(s["key"] for s in results["stages"] if s["name"] == name)
     with (out / "cache" / f"{key}.pkl").open("rb") as fh:
-        return pickle.load(fh)  # noqa: S301 - the run's own cache
+        return pickle.load(fh)  # the run's own cache
 
 
 def cost_rows(out: Path) -> list[str]:
