@@ -1,34 +1,11 @@
 """Helpers of the MIMO experiment tests: K_exp per loop, the exact closed loop of the twin."""
 
-import math
-
-import control
 import numpy as np
 
-from inferctl.plant.twin import DigitalTwin
+from helpers.twin_kexp import TS
+from helpers.twin_kexp import kexp_per_loop as diag_controller
 
-TS = 1e-3
-
-
-def _kexp(twin: DigitalTwin) -> control.StateSpace:
-    w = [2 * math.pi * f for f in (3.67, 77.0, 2.75, 121.0)]
-    K = (control.tf([1 / w[0], 1], [1 / w[1], 1]) * control.tf([1 / w[2], 1], [1, 0])
-         * control.tf([1], [1 / w[3], 1]))
-    Kd = control.c2d(K, TS, "tustin")
-    wc = 2 * math.pi * 11.0
-    gy = twin.frf(np.array([wc])).response("y", "u")[0]
-    return control.ss(Kd * (1 / abs(gy * Kd(np.exp(1j * wc * TS)))))
-
-
-def diag_controller(twin: DigitalTwin, preset: str) -> control.StateSpace:
-    """K_exp per loop: a1 <- s1, a3 <- s3 (a2, if present, gets no feedback)."""
-    K = _kexp(twin)
-    K2 = control.append(K, K)
-    if preset == "a1_a3":
-        return K2
-    C, D = np.asarray(K2.C), np.asarray(K2.D)
-    return control.ss(np.asarray(K2.A), np.asarray(K2.B), np.vstack([C[0], 0 * C[0], C[1]]),
-                      np.vstack([D[0], [0.0, 0.0], D[1]]), TS)
+__all__ = ["TS", "diag_controller", "exact_closed_loop"]
 
 
 def exact_closed_loop(ct, K, w):

@@ -4,23 +4,31 @@
 ``m nu`` with generic ``B`` (controllability indices all ``nu``, the generic case), so that
 the common-degree RMFD of order ``m nu`` represents it exactly.  ``twin_controller`` is
 ``K_exp`` of eq. (4.19) per loop (a1 <- s1, a3 <- s3; a2 without feedback), the controller of
-``tests/experiment/_mimo_sim.py``.
+``tests/experiment/_mimo_sim.py`` (both from ``tests/helpers/twin_kexp.py``).
 """
 
 from __future__ import annotations
 
-import math
+from dataclasses import dataclass
 
 import control
 import numpy as np
 
+from helpers.twin_kexp import TS
+from helpers.twin_kexp import kexp_per_loop as twin_controller
+from inferctl.design.mimo_nominal import MimoNominalDesign, design_nominal_mimo
+from inferctl.design.mimo_weights import MimoWeights, mimo_weights_for_plant
+from inferctl.experiment.mimo_frf import MimoClosedLoopFRF, run_mimo_experiments
+from inferctl.experiment.mimo_multisine import OrthogonalMultisine, design_orthogonal_multisine
+from inferctl.identify.lawson_update import LawsonOptions
+from inferctl.identify.mimo_crfactors import mimo_control_relevant_factors
+from inferctl.identify.mimo_fit import MimoCRFit, MimoFitOptions, fit_mimo_control_relevant
 from inferctl.lti.frd import FrequencyResponse
-from inferctl.plant.twin import DigitalTwin
+from inferctl.plant.twin import DigitalTwin, TwinParams
+from inferctl.plant.twin_channels import ChannelTwin
 
-__all__ = ["TS", "closed_loop_frf", "rational_plant", "static_dynamic_controller",
-           "twin_controller"]
-
-TS = 1e-3
+__all__ = ["TS", "IdentifiedTwin", "closed_loop_frf", "identified_a1_a3", "rational_plant",
+           "static_dynamic_controller", "twin_controller"]
 
 
 def rational_plant(m: int, nu: int, seed: int) -> control.StateSpace:
@@ -59,22 +67,39 @@ def closed_loop_frf(G: control.StateSpace, K: control.StateSpace, w: np.ndarray
     return FrequencyResponse(w, T, outs, tuple(f"r_u{i}" for i in range(m)), Gfr.timebase), Gf
 
 
-def _kexp(twin: DigitalTwin) -> control.StateSpace:
-    w = [2 * math.pi * f for f in (3.67, 77.0, 2.75, 121.0)]
-    K = (control.tf([1 / w[0], 1], [1 / w[1], 1]) * control.tf([1 / w[2], 1], [1, 0])
-         * control.tf([1], [1 / w[3], 1]))
-    Kd = control.c2d(K, TS, "tustin")
-    wc = 2 * math.pi * 11.0
-    gy = twin.frf(np.array([wc])).response("y", "u")[0]
-    return control.ss(Kd * (1 / abs(gy * Kd(np.exp(1j * wc * TS)))))
 
 
-def twin_controller(twin: DigitalTwin, preset: str) -> control.StateSpace:
-    """``K_exp`` per loop: a1 <- s1, a3 <- s3 (a2, if present, gets no feedback)."""
-    K = _kexp(twin)
-    K2 = control.append(K, K)
-    if preset == "a1_a3":
-        return K2
-    C, D = np.asarray(K2.C), np.asarray(K2.D)
-    return control.ss(np.asarray(K2.A), np.asarray(K2.B), np.vstack([C[0], 0 * C[0], C[1]]),
-                      np.vstack([D[0], [0.0, 0.0], D[1]]), TS)
+@dataclass(frozen=True)
+class IdentifiedTwin:
+    """The chain of the twin tests up to the nominal designs (:func:`identified_a1_a3`)."""
+
+    ct: ChannelTwin
+    K: control.StateSpace
+    design: OrthogonalMultisine
+    res: MimoClosedLoopFRF
+    fit: MimoCRFit
+    W: MimoWeights
+    des: MimoNominalDesign
+
+
+def identified_a1_a3() -> IdentifiedTwin:
+    """``a1, a3 / s1, s3`` on the linear-bracket twin: experiments, fit, weights, designs.
+
+    Orthogonal multisine experiments under ``K_exp`` per loop (6 periods, 2 dropped), the
+    control-relevant RMFD fit of order 18 (4 Lawson iterations), the weights from the measured
+    plant FRF and ``K4_NP``/``K9_NP`` on the identified model (``test_mimo_identified_design.py``,
+    ``test_mimo_validation_twin.py``).
+    """
+    twin = DigitalTwin.build(TwinParams(bracket_k3_n_m3=0.0))
+    ct = twin.with_channels("a1_a3")
+    K = twin_controller(twin, "a1_a3")
+    d = design_orthogonal_multisine(ct.input_names, period_s=0.25, f_min_hz=4.0, f_max_hz=496.0,
+                                    rms=0.9, seed=1, matrix="hadamard")
+    res = run_mimo_experiments(ct, K, d, n_periods=6, n_transient=2, seed=5, noise_bins=0)
+    fit = fit_mimo_control_relevant(
+        mimo_control_relevant_factors(res.closed_loop, K, 1), order=18,
+        options=MimoFitOptions(lawson=LawsonOptions(n_lawson=4, max_gn=10),
+                               weighting="covariance"), input_names=ct.input_names)
+    W = mimo_weights_for_plant(res.plant, n_y=2, model=fit.model)
+    des = design_nominal_mimo(fit.model, W, n_z=1, gamma_rel_tol=1e-2)
+    return IdentifiedTwin(ct, K, d, res, fit, W, des)

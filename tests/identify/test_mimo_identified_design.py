@@ -12,31 +12,14 @@ twin's exact modal FRF per frequency, at a grid containing the state-space peak:
 from __future__ import annotations
 
 import numpy as np
-from mimo_support import twin_controller
+from mimo_support import identified_a1_a3
 
-from inferctl.design.mimo_nominal import design_nominal_mimo, mimo_J9
-from inferctl.design.mimo_weights import mimo_weights_for_plant
-from inferctl.experiment.mimo_frf import run_mimo_experiments
-from inferctl.experiment.mimo_multisine import design_orthogonal_multisine
-from inferctl.identify.lawson_update import LawsonOptions
-from inferctl.identify.mimo_crfactors import mimo_control_relevant_factors
-from inferctl.identify.mimo_fit import MimoFitOptions, fit_mimo_control_relevant
-from inferctl.plant.twin import DigitalTwin, TwinParams
+from inferctl.design.mimo_nominal import mimo_J9
 
 
 def test_designs_on_the_identified_2x2_model_stabilize_the_twin():
-    twin = DigitalTwin.build(TwinParams(bracket_k3_n_m3=0.0))
-    ct = twin.with_channels("a1_a3")
-    K = twin_controller(twin, "a1_a3")
-    d = design_orthogonal_multisine(ct.input_names, period_s=0.25, f_min_hz=4.0, f_max_hz=496.0,
-                                    rms=0.9, seed=1, matrix="hadamard")
-    res = run_mimo_experiments(ct, K, d, n_periods=6, n_transient=2, seed=5, noise_bins=0)
-    fit = fit_mimo_control_relevant(
-        mimo_control_relevant_factors(res.closed_loop, K, 1), order=18,
-        options=MimoFitOptions(lawson=LawsonOptions(n_lawson=4, max_gn=10),
-                               weighting="covariance"), input_names=ct.input_names)
-    W = mimo_weights_for_plant(res.plant, n_y=2, model=fit.model)
-    des = design_nominal_mimo(fit.model, W, n_z=1, gamma_rel_tol=1e-2)
+    run = identified_a1_a3()
+    ct, W, des = run.ct, run.W, run.des
     for Kf in (des.K4, des.K9):
         poles = np.linalg.eigvals(np.asarray(ct.linear_closed_loop(Kf).A))
         assert np.max(np.abs(poles)) < 1 - 1e-6

@@ -14,17 +14,11 @@ independent assemblies of eq. 3.12-3.14: 1e-9 relative, rounding of 9x8 products
 from __future__ import annotations
 
 import numpy as np
-from mimo_support import twin_controller
+from mimo_support import identified_a1_a3
 
-from inferctl.design.mimo_nominal import design_nominal_mimo, mimo_J4, mimo_J9
-from inferctl.design.mimo_weights import mimo_weights_for_plant
+from inferctl.design.mimo_nominal import mimo_J4, mimo_J9
 from inferctl.experiment.mimo_frf import run_mimo_experiments
-from inferctl.experiment.mimo_multisine import design_orthogonal_multisine
-from inferctl.identify.lawson_update import LawsonOptions
-from inferctl.identify.mimo_crfactors import mimo_control_relevant_factors
-from inferctl.identify.mimo_fit import MimoFitOptions, fit_mimo_control_relevant
 from inferctl.lti.frd import FrequencyResponse
-from inferctl.plant.twin import DigitalTwin, TwinParams
 from inferctl.robust.mimo_analysis import mimo_robust_response, mimo_worst_case
 from inferctl.robust.mimo_gamma import mimo_consistent_gamma
 from inferctl.validate.mimo_consistent import mimo_block_problem, mimo_ellipsoid, mimo_validation_data
@@ -33,17 +27,10 @@ from inferctl.validate.overbound import fit_overbound
 
 
 def test_validated_set_contains_the_truth_and_guarantees_j_wc():
-    twin = DigitalTwin.build(TwinParams(bracket_k3_n_m3=0.0))
-    ct = twin.with_channels("a1_a3")
-    K = twin_controller(twin, "a1_a3")
-    d = design_orthogonal_multisine(ct.input_names, period_s=0.25, f_min_hz=4.0, f_max_hz=496.0,
-                                    rms=0.9, seed=1, matrix="hadamard")
-    res = run_mimo_experiments(ct, K, d, n_periods=6, n_transient=2, seed=5, noise_bins=0)
-    val = run_mimo_experiments(ct, K, d.realization(2), n_periods=10, n_transient=2, seed=50)
-    fit = fit_mimo_control_relevant(
-        mimo_control_relevant_factors(res.closed_loop, K, 1), order=18,
-        options=MimoFitOptions(lawson=LawsonOptions(n_lawson=4, max_gn=10),
-                               weighting="covariance"), input_names=ct.input_names)
+    run = identified_a1_a3()
+    ct, K, fit = run.ct, run.K, run.fit
+    val = run_mimo_experiments(ct, K, run.design.realization(2), n_periods=10, n_transient=2,
+                               seed=50)
     w = val.closed_loop.omega_rad_s
     grid = mimo_youla_grid(fit.model, K, 1, w)
     truth = mimo_delta_from_plant(grid, ct.frf(w))
@@ -60,8 +47,7 @@ def test_validated_set_contains_the_truth_and_guarantees_j_wc():
         assert np.all(mag >= g.upper * (1 - 1e-9))
         assert np.mean(true_norm <= mag) >= 0.97
         weights_of[blk] = mag
-    W = mimo_weights_for_plant(res.plant, n_y=2, model=fit.model)
-    des = design_nominal_mimo(fit.model, W, n_z=1, gamma_rel_tol=1e-2)
+    W, des = run.W, run.des
     Gm = FrequencyResponse.from_system(fit.model, w)
     frt = ct.frf(w)
     cases = (("nine", des.K9_s, mimo_J9(Gm, W, des.K9_s, n_z=1), mimo_J9(frt, W, des.K9_s, n_z=1),

@@ -1,11 +1,10 @@
 """Configurable channels of the twin (issue 20, item 1): exact MIMO FRF, linear model, closed loop."""
 
-import math
-
 import control
 import numpy as np
 import pytest
 
+from helpers.twin_kexp import kexp, kexp_per_loop
 from inferctl.errors import DataError, ShapeError
 from inferctl.plant.channels import (
     CHANNEL_PRESETS,
@@ -31,17 +30,6 @@ def twin_sym() -> DigitalTwin:
     return DigitalTwin.build(TwinParams().symmetric().linear())
 
 
-def _kd(twin: DigitalTwin) -> control.StateSpace:
-    """K_exp of eq. (4.19) (intended form), 11 Hz crossover on the twin's exact Gy."""
-    w = [2 * math.pi * f for f in (3.67, 77.0, 2.75, 121.0)]
-    K = (control.tf([1 / w[0], 1], [1 / w[1], 1]) * control.tf([1 / w[2], 1], [1, 0])
-         * control.tf([1], [1 / w[3], 1]))
-    Kd = control.c2d(K, TS, "tustin")
-    wc = 2 * math.pi * 11.0
-    gy = twin.frf(np.array([wc])).response("y", "u")[0]
-    return control.ss(Kd * (1 / abs(gy * Kd(np.exp(1j * wc * TS)))))
-
-
 # ---------------------------------------------------------------------- SISO: bit-identical
 def test_siso_preset_is_the_twins_arithmetic_bit_for_bit(twin):
     ct = twin.with_channels("siso")
@@ -54,7 +42,7 @@ def test_siso_preset_is_the_twins_arithmetic_bit_for_bit(twin):
         assert np.array_equal(np.asarray(getattr(g1, k)), np.asarray(getattr(g2, k))), k
     g1, g2 = twin.linear_model(f_max_hz=600.0), ct.linear_model(f_max_hz=600.0)
     assert np.array_equal(np.asarray(g1.A), np.asarray(g2.A))
-    K = _kd(twin)
+    K = kexp(twin)
     # the twin's one-input convention is K1 = K2 = K; a ChannelTwin's p-input controller is pure
     # feedback (K1 = 0), so the SISO loop is given as [K K]
     B, D = np.asarray(K.B), np.asarray(K.D)
@@ -69,7 +57,7 @@ def test_siso_run_matches_the_siso_kernel(twin):
     # of floating-point sums (fastmath, the controller's Schur form), so u agrees to rounding
     # amplified by the loop (~1e-11 of max|u|), and the quantized sensors agree exactly except
     # where a rounding difference crosses a quantization threshold (probability ~1e-11 per sample).
-    K = _kd(twin)
+    K = kexp(twin)
     ru = 0.5 * np.random.default_rng(0).standard_normal(4000)
     r1 = twin.run_closed_loop(K, r_u=ru, seed=3)
     r2 = twin.with_channels("siso").run_closed_loop(K, r_u=ru[:, None], seed=3)
@@ -152,8 +140,7 @@ def test_mimo_run_on_linear_twin_matches_linear_closed_loop(twin_sym):
     # agree to rounding (1e-9 of the peak over 1500 samples of a lightly damped loop).
     tw = DigitalTwin.build(TwinParams().linear())
     ct = tw.with_channels("a1_a3")
-    K = _kd(tw)
-    Kdiag = control.append(K, K)
+    Kdiag = kexp_per_loop(tw, "a1_a3")
     cl = ct.linear_closed_loop(Kdiag)
     assert np.max(np.abs(cl.poles())) < 1.0                     # diag(K_exp) stabilizes it
     n = 1500
@@ -170,12 +157,8 @@ def test_mimo_run_on_linear_twin_matches_linear_closed_loop(twin_sym):
 
 def test_over_actuated_controller_of_size_m_by_p(twin):
     ct = twin.with_channels("over_actuated")
-    K = _kd(twin)
-    K32 = control.append(K, K)   # a1 <- s1, a3 <- s3; a2 gets no feedback
-    Kfull = control.ss(np.asarray(K32.A), np.asarray(K32.B),
-                       np.vstack([np.asarray(K32.C)[0], 0 * np.asarray(K32.C)[0],
-                                  np.asarray(K32.C)[1]]),
-                       np.vstack([np.asarray(K32.D)[0], [0.0, 0.0], np.asarray(K32.D)[1]]), TS)
+    K32 = kexp_per_loop(twin, "a1_a3")              # 2 outputs: too few for m = 3
+    Kfull = kexp_per_loop(twin, "over_actuated")    # a1 <- s1, a3 <- s3; a2 gets no feedback
     assert np.max(np.abs(ct.linear_closed_loop(Kfull).poles())) < 1.0
     ru = 0.2 * np.random.default_rng(3).standard_normal((2000, 3))
     rec = ct.run_closed_loop(Kfull, r_u=ru, seed=1)

@@ -8,6 +8,7 @@ import control
 import numpy as np
 import pytest
 
+from helpers.twin_kexp import kexp
 from inferctl.errors import DataError
 from inferctl.plant import _kernel
 from inferctl.plant.twin import REFERENCE_EXCITATION, DigitalTwin, TwinParams
@@ -17,22 +18,6 @@ TS = 1e-3
 # (translation) and 10 Hz (rotation), 35 Hz (mode 3), ~100 Hz (rotational mode 4),
 # 185 Hz (mode 5), ~330 Hz (rotational mode 6), 430 Hz (mode 7).
 THESIS_MODES_HZ = [4.5, 10.0, 35.0, 100.0, 185.0, 330.0, 430.0]
-
-
-def kexp(twin: DigitalTwin) -> control.StateSpace:
-    """Experimental controller of eq. (4.19) (intended form, SPEC stage 4), Tustin at 1 kHz.
-
-    Lead-lag (3.67 Hz / 77 Hz), integrator with zero at 2.75 Hz, roll-off at 121 Hz,
-    gain for an 11 Hz crossover on the twin's exact ``Gy``.
-    """
-    w = [2 * math.pi * f for f in (3.67, 77.0, 2.75, 121.0)]
-    K = (control.tf([1 / w[0], 1], [1 / w[1], 1]) * control.tf([1 / w[2], 1], [1, 0])
-         * control.tf([1], [1 / w[3], 1]))
-    Kd = control.c2d(K, TS, "tustin")
-    wc = 2 * math.pi * 11.0
-    gy = twin.frf(np.array([wc])).response("y", "u")[0]
-    k = 1 / abs(gy * Kd(np.exp(1j * wc * TS)))
-    return control.ss(Kd * k)
 
 
 @pytest.fixture(scope="module")
