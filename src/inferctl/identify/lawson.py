@@ -25,7 +25,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from inferctl.identify.basis import OrthonormalBasis
-from inferctl.identify.lawson_update import LawsonOptions, lawson_step, lawson_weights, stall_accept
+from inferctl.identify.lawson_update import (
+    LawsonOptions,
+    lawson_step,
+    lawson_stop,
+    lawson_weights,
+    stall_accept,
+)
 from inferctl.identify.least_squares import lm_refine, regressor_size, sk_iterations
 from inferctl.identify.rational import (
     Admissible,
@@ -200,14 +206,10 @@ def lawson_fit(
         if cur_adm and (cur.hinf < best.hinf or not best_adm):
             best, it_best, best_adm = cur, it, True
         best_hist.append(best.hinf)
-        p = max(1, int(o.patience))
-        if cur.hinf <= o.exact_tol * scale or (ok and change_w < o.lawson_tol):
-            converged, reason = True, "exact" if cur.hinf <= o.exact_tol * scale else "weights"
-        elif len(best_hist) > p and best_hist[-p - 1] - best_hist[-1] <= o.hinf_rtol * best_hist[-1]:
-            converged, reason = True, "hinf"  # the best max error no longer improves
-        elif n_rejected >= o.max_rejected:
-            reason = "stalled"
-            break  # stalled: no exponent lowers the max error; the polish takes over
+        stop = lawson_stop(cur.hinf, ok, change_w, best_hist, n_rejected, scale, o)
+        if stop is not None:
+            converged, reason = stop != "stalled", stop
+            break
     if not np.isfinite(cur.hinf):
         reason = "diverged"
     trace.close(it, w, cur)

@@ -26,7 +26,7 @@ from inferctl.identify.rational import (
     weighted_cost,
 )
 
-__all__ = ["LawsonOptions", "LawsonStep", "lawson_step", "lawson_weights", "stall_accept"]
+__all__ = ["LawsonOptions", "LawsonStep", "lawson_step", "lawson_stop", "lawson_weights", "stall_accept"]
 
 
 @dataclass(frozen=True)
@@ -268,3 +268,42 @@ def stall_accept(
         and cand.hinf <= (1.0 + opts.stall_tol) * best.hinf
         and (admissible is None or admissible(cand.basis, cand.coefs))
     )
+
+
+def lawson_stop(hinf: float, accepted: bool, change_w: float, best_hist: list[float],
+                n_rejected: int, scale: float, opts: LawsonOptions) -> str | None:
+    """Decide whether the Lawson loop stops after an iteration (shared by the SISO and MIMO loops).
+
+    Parameters
+    ----------
+    hinf : float
+        Max error of the current iterate.
+    accepted : bool
+        The iteration's step was taken.
+    change_w : float
+        ``sum_k |w_k^new - w_k|`` of the iteration.
+    best_hist : list of float
+        Best admissible max error after each iteration so far (this one last).
+    n_rejected : int
+        Consecutive rejected iterations.
+    scale : float
+        Size of the data (``exact_tol`` is relative to it).
+    opts : LawsonOptions
+        ``exact_tol``, ``lawson_tol``, ``patience``, ``hinf_rtol``, ``max_rejected``.
+
+    Returns
+    -------
+    str or None
+        ``"exact"`` (max error at the data's rounding), ``"weights"`` (the weights no longer
+        move), ``"hinf"`` (the best max error did not improve by ``hinf_rtol`` over
+        ``patience`` iterations): converged; ``"stalled"`` (``max_rejected`` rejections in a
+        row, not converged); ``None``: go on.
+    """
+    p = max(1, int(opts.patience))
+    if hinf <= opts.exact_tol * scale or (accepted and change_w < opts.lawson_tol):
+        return "exact" if hinf <= opts.exact_tol * scale else "weights"
+    if len(best_hist) > p and best_hist[-p - 1] - best_hist[-1] <= opts.hinf_rtol * best_hist[-1]:
+        return "hinf"  # the best max error no longer improves
+    if n_rejected >= opts.max_rejected:
+        return "stalled"  # no exponent lowers the max error; the polish (SISO) takes over
+    return None

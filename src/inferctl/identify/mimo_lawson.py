@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 
 from inferctl.errors import DataError
 from inferctl.identify.basis import OrthonormalBasis, arnoldi_basis
-from inferctl.identify.lawson_update import LawsonOptions, lawson_weights
+from inferctl.identify.lawson_update import LawsonOptions, lawson_stop, lawson_weights
 from inferctl.identify.mimo_rational import MimoIterate, MimoRationalProblem, evaluate_mimo, mimo_columns
 from inferctl.identify.qr import cholqr, scaled_lstsq
 
@@ -324,13 +324,9 @@ def mimo_lawson_fit(prob: MimoRationalProblem, options: LawsonOptions | None = N
         if cur_adm and (cur.hinf < best.hinf or not best_adm):
             best, it_best, best_adm = cur, it, True
         best_hist.append(best.hinf)
-        p = max(1, int(o.patience))
-        if cur.hinf <= o.exact_tol * scale or (ok and change_w < o.lawson_tol):
-            converged, reason = True, "exact" if cur.hinf <= o.exact_tol * scale else "weights"
-        elif len(best_hist) > p and best_hist[-p - 1] - best_hist[-1] <= o.hinf_rtol * best_hist[-1]:
-            converged, reason = True, "hinf"
-        elif n_rej >= o.max_rejected:
-            reason = "stalled"
+        stop = lawson_stop(cur.hinf, ok, change_w, best_hist, n_rej, scale, o)
+        if stop is not None:
+            converged, reason = stop != "stalled", stop
             break
     if not np.isfinite(cur.hinf):
         reason = "diverged"
