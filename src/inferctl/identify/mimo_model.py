@@ -29,6 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from inferctl.identify.basis import OrthonormalBasis
+from inferctl.identify.model import feedback_stable, feedback_state_matrix
 from inferctl.lti.timebase import Discrete, TimeBase
 
 __all__ = ["closed_loop_matrix", "mimo_guard", "observability_margin", "realize_rmfd"]
@@ -110,17 +111,7 @@ def closed_loop_matrix(A: NDArray, B: NDArray, Cy: NDArray, Dy: NDArray, K: cont
     nk = Ak.shape[0]
     Bk = Bk.reshape(nk, -1) if nk else np.zeros((0, Dk.shape[1]))
     Ck = Ck.reshape(Dk.shape[0], nk) if nk else np.zeros((Dk.shape[0], 0))
-    try:
-        Ei = np.linalg.inv(np.eye(Dk.shape[0]) + Dk @ Dy)
-    except np.linalg.LinAlgError:
-        return None
-    n = A.shape[0]
-    Acl = np.zeros((n + nk, n + nk))
-    Acl[:n, :n] = A - B @ Ei @ Dk @ Cy
-    Acl[:n, n:] = -B @ Ei @ Ck
-    Acl[n:, :n] = Bk @ (Cy - Dy @ Ei @ Dk @ Cy)
-    Acl[n:, n:] = Ak - Bk @ Dy @ Ei @ Ck
-    return Acl if np.all(np.isfinite(Acl)) else None
+    return feedback_state_matrix(A, B, Cy, Dy, Ak, Bk, Ck, Dk)
 
 
 def mimo_guard(K: control.LTI, n_num: int, n_y: int, tb: TimeBase
@@ -151,10 +142,7 @@ def mimo_guard(K: control.LTI, n_num: int, n_y: int, tb: TimeBase
             A, B, C, D = realize_rmfd(basis, theta, n_num)
         except np.linalg.LinAlgError:
             return False
-        Acl = closed_loop_matrix(A, B, C[n_num - n_y :], D[n_num - n_y :], Ks)
-        if Acl is None:
-            return False
-        ev = np.linalg.eigvals(Acl)
-        return bool(np.max(np.abs(ev)) < 1 - 1e-9) if discrete else bool(np.max(ev.real) < -1e-9)
+        return feedback_stable(closed_loop_matrix(A, B, C[n_num - n_y :], D[n_num - n_y :], Ks),
+                               discrete)
 
     return ok

@@ -26,6 +26,8 @@ __all__ = [
     "ClosedLoopCheck",
     "closed_loop_check",
     "coprime_factors_ss",
+    "feedback_stable",
+    "feedback_state_matrix",
     "plant_state_space",
     "stabilization_guard",
     "timebase_point",
@@ -258,19 +260,59 @@ def stabilization_guard(
         except DataError:
             return False
         Cy, Dy = C[n_out - n_y :], D[n_out - n_y :]
-        try:
-            E = np.linalg.inv(np.eye(Dk.shape[0]) + Dk @ Dy)
-        except np.linalg.LinAlgError:
-            return False
-        nk = Ak.shape[0]
-        Acl = np.zeros((n + nk, n + nk))
-        Acl[:n, :n] = A - B @ E @ Dk @ Cy
-        Acl[:n, n:] = -B @ E @ Ck
-        Acl[n:, :n] = Bk @ (Cy - Dy @ E @ Dk @ Cy)
-        Acl[n:, n:] = Ak - Bk @ Dy @ E @ Ck
-        if not np.all(np.isfinite(Acl)):
-            return False
-        ev = np.linalg.eigvals(Acl)
-        return bool(np.max(np.abs(ev)) < 1 - 1e-9) if discrete else bool(np.max(ev.real) < -1e-9)
+        return feedback_stable(feedback_state_matrix(A, B, Cy, Dy, Ak, Bk, Ck, Dk), discrete)
 
     return ok
+
+
+def feedback_state_matrix(A: NDArray, B: NDArray, Cy: NDArray, Dy: NDArray, Ak: NDArray,
+                          Bk: NDArray, Ck: NDArray, Dk: NDArray) -> NDArray | None:
+    """State matrix of the loop ``u = -K y`` around the plant ``(A, B, Cy, Dy)``.
+
+    With ``E = (I + D_k D_y)^{-1}`` the closed-loop state ``[x; x_k]`` has
+    ``[[A - B E D_k C_y, -B E C_k], [B_k (C_y - D_y E D_k C_y), A_k - B_k D_y E C_k]]``.
+
+    Parameters
+    ----------
+    A, B, Cy, Dy : ndarray
+        The plant from ``u`` to the measured ``y`` (``n`` states).
+    Ak, Bk, Ck, Dk : ndarray
+        The controller from ``y`` to ``-u`` (``n_k`` states; ``(0, 0)``, ``(0, p)``, ``(m, 0)``
+        for a static gain).
+
+    Returns
+    -------
+    ndarray, shape (n + n_k, n + n_k), or None
+        ``None`` if the loop is ill-posed (``I + D_k D_y`` singular) or the matrix is not finite.
+    """
+    try:
+        E = np.linalg.inv(np.eye(Dk.shape[0]) + Dk @ Dy)
+    except np.linalg.LinAlgError:
+        return None
+    n, nk = A.shape[0], Ak.shape[0]
+    Acl = np.zeros((n + nk, n + nk))
+    Acl[:n, :n] = A - B @ E @ Dk @ Cy
+    Acl[:n, n:] = -B @ E @ Ck
+    Acl[n:, :n] = Bk @ (Cy - Dy @ E @ Dk @ Cy)
+    Acl[n:, n:] = Ak - Bk @ Dy @ E @ Ck
+    return Acl if np.all(np.isfinite(Acl)) else None
+
+
+def feedback_stable(Acl: NDArray | None, discrete: bool) -> bool:
+    """Whether a closed-loop state matrix is stable with margin 1e-9 (the guards' test).
+
+    Parameters
+    ----------
+    Acl : ndarray or None
+        From :func:`feedback_state_matrix` (``None``: ill-posed, not stable).
+    discrete : bool
+        Spectral radius ``< 1 - 1e-9`` (discrete) or largest real part ``< -1e-9`` (continuous).
+
+    Returns
+    -------
+    bool
+    """
+    if Acl is None:
+        return False
+    ev = np.linalg.eigvals(Acl)
+    return bool(np.max(np.abs(ev)) < 1 - 1e-9) if discrete else bool(np.max(ev.real) < -1e-9)
