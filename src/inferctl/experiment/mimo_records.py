@@ -16,8 +16,8 @@ is unchanged and is also read by :func:`load_mimo_record` as one channel each (n
 
 from __future__ import annotations
 
+import io
 import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol, runtime_checkable
@@ -26,6 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from inferctl._checks import as_positive_float
+from inferctl._io import atomic_write_bytes
 from inferctl.errors import DataError
 from inferctl.experiment.protocol import load_record
 
@@ -182,6 +183,9 @@ def validate_mimo_record(record: Any, *, name: str = "record") -> MimoSignalReco
 def save_mimo_record(path: str | os.PathLike[str], record: Any) -> Path:
     """Write a MIMO record atomically to ``.npz`` (the layout of the module docstring).
 
+    The archive is built in memory and written by :func:`inferctl._io.atomic_write_bytes`
+    (temporary file, ``os.replace``; mode ``0o666 & ~umask``).
+
     Parameters
     ----------
     path : str or PathLike
@@ -198,21 +202,12 @@ def save_mimo_record(path: str | os.PathLike[str], record: Any) -> Path:
     p = Path(path)
     if p.suffix.lower() != ".npz":
         raise DataError(f"a MIMO record file must end in .npz, got {p.suffix!r}")
-    p.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            np.savez(fh, layout=np.str_(LAYOUT), ts_s=np.float64(rec.ts_s),
-                     input_names=np.array(rec.input_names), output_names=np.array(rec.output_names),
-                     performance_names=np.array(rec.performance_names),
-                     **{s: getattr(rec, s) for s, _ in _GROUPS})
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, p)  # noqa: PTH105  (atomic rename)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return p
+    buf = io.BytesIO()
+    np.savez(buf, layout=np.str_(LAYOUT), ts_s=np.float64(rec.ts_s),
+             input_names=np.array(rec.input_names), output_names=np.array(rec.output_names),
+             performance_names=np.array(rec.performance_names),
+             **{s: getattr(rec, s) for s, _ in _GROUPS})
+    return atomic_write_bytes(p, buf.getvalue())
 
 
 def load_mimo_record(path: str | os.PathLike[str]) -> MimoSignalRecord:
