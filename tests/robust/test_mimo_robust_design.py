@@ -62,7 +62,7 @@ def _two_loops(sys: control.StateSpace, n_out: int, n_in: int) -> control.StateS
 
 KW = {"alpha": 0.7, "tr_fb_hz": 40.0, "beta1": 1.2, "beta2": 1.1}
 OM = 2 * np.pi * np.geomspace(1.0, 450.0, 40)
-WZ, WU = 0.05, 0.08
+WZ, WU = 0.03, 0.04
 
 
 def test_state_space_set_equals_the_per_frequency_assembly():

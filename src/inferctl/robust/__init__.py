@@ -15,7 +15,9 @@
   its peaks; :mod:`~inferctl.robust.balance`: well-conditioned realizations of D-K controllers.
 - :mod:`~inferctl.robust.mimo_gamma`, :mod:`~inferctl.robust.mimo_analysis`: the consistent
   gamma of a full MIMO block as a skewed mu, and ``J_WC`` of MIMO controllers on the full-block
-  model set (issue 20 item 5, ``docs/mimo.md``).
+  model set (issue 20 item 5, ``docs/mimo.md``); :mod:`~inferctl.robust.mimo_plants`,
+  :mod:`~inferctl.robust.mimo_design`: that set in state space and ``K9_RP``/``K4_RP`` by
+  skewed-mu D-K with full-block D-scales.
 
 Derivations: ``docs/robust.md``.
 """
@@ -27,7 +29,9 @@ from inferctl.robust.design import RobustDesign, RobustOptions, design_robust
 from inferctl.robust.dk import DKInfo, DKIteration, DKOptions, DKResult, dk_iteration
 from inferctl.robust.dscale_fit import DScaleFit, fit_dscale
 from inferctl.robust.mimo_analysis import MimoRobustResponse, mimo_robust_response, mimo_worst_case
+from inferctl.robust.mimo_design import MimoRobustDesign, MimoRobustOptions, design_robust_mimo
 from inferctl.robust.mimo_gamma import MimoGammaResult, mimo_consistent_gamma
+from inferctl.robust.mimo_plants import MimoRobustPlants, mimo_robust_plants
 from inferctl.robust.mu import MuBounds, mu_bounds
 from inferctl.robust.mu_lower import MuLowerBound, mu_lower_bound
 from inferctl.robust.mu_upper import MuUpperBound, mu_upper_bound
@@ -39,11 +43,12 @@ from inferctl.robust.worst_case import WorstCase, worst_case_of_response, worst_
 
 __all__ = [
     "Block", "BlockStructure", "CentersOptions", "DKInfo", "DKIteration", "DKOptions", "DKResult",
-    "DScaleFit", "MimoGammaResult", "MimoRobustResponse", "MuBounds", "MuLowerBound",
+    "DScaleFit", "MimoGammaResult", "MimoRobustDesign", "MimoRobustOptions", "MimoRobustPlants",
+    "MimoRobustResponse", "MuBounds", "MuLowerBound",
     "MuUpperBound", "ReductionResult", "RobustDesign",
     "RobustOptions", "SkewedMu", "WorstCase", "balanced_realization", "coprime_balanced_truncation",
-    "design_robust", "dk_iteration", "fit_dscale", "full_block", "mimo_consistent_gamma",
-    "mimo_robust_response", "mimo_worst_case", "mu_bounds", "mu_lower_bound",
+    "design_robust", "design_robust_mimo", "dk_iteration", "fit_dscale", "full_block", "mimo_consistent_gamma",
+    "mimo_robust_plants", "mimo_robust_response", "mimo_worst_case", "mu_bounds", "mu_lower_bound",
     "mu_upper_bound", "reduce_controller", "refine_worst_case", "repeated_scalar",
     "robust_four_block_plant", "robust_nine_block_plant", "robust_set_plants", "skewed_mu",
     "worst_case_of_response", "worst_case_performance",

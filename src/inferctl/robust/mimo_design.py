@@ -1,4 +1,4 @@
-r"""Robust MIMO controllers ``K4_RP``, ``K9_RP`` by skewed-mu D-K iteration with full blocks (issue 20 item 5).
+r"""Robust MIMO controllers ``K4_RP``, ``K9_RP``: skewed-mu D-K with full blocks (issue 20 item 5).
 
 The MIMO model set in state space (:mod:`inferctl.robust.mimo_plants`) and the SISO D-K iteration
 :func:`inferctl.robust.dk.dk_iteration`, reused unchanged: its structure is a
@@ -29,6 +29,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
+from typing import TypeAlias
 
 import control
 import numpy as np
@@ -51,7 +52,7 @@ from inferctl.validate.overbound import Overbound
 __all__ = ["MimoRobustDesign", "MimoRobustOptions", "design_robust_mimo", "static_block_scales"]
 
 Array = NDArray[np.float64]
-Weight = Overbound | control.LTI | float
+Weight: TypeAlias = "Overbound | control.LTI | float"
 
 
 @dataclass(frozen=True)
@@ -116,7 +117,7 @@ class MimoRobustDesign:
 
 
 def static_block_scales(M: NDArray[np.complex128], structure: BlockStructure) -> tuple[float, ...]:
-    """Static scalings of the fixed blocks: geometric mean over the grid of the per-frequency balance.
+    """Return static scalings of the fixed blocks: the grid's geometric mean of the per-frequency balance.
 
     Parameters
     ----------
@@ -144,9 +145,11 @@ def static_block_scales(M: NDArray[np.complex128], structure: BlockStructure) ->
 
 
 def _dk_grid(model: control.StateSpace, om: Array, opt: MimoRobustOptions) -> Array:
-    """D-K grid (rad/s): every ``dk_stride``-th line plus log points from 0.1 Hz to the first line
-    and from the last line to 0.98 Nyquist (the K-step sees every frequency: the D-scale fits must
-    not run off outside the lines)."""
+    """Return the D-K grid (rad/s): every ``dk_stride``-th line plus points outside the lines.
+
+    Log points from 0.1 Hz to the first line and from the last line to 0.98 Nyquist: the K-step
+    sees every frequency, so the D-scale fits must not run off outside the lines.
+    """
     lines = om[::opt.dk_stride]
     lo = 2 * np.pi * 0.1
     ext = [np.geomspace(lo, om[0], opt.n_extra + 1)[:-1]] if om[0] > lo else []
@@ -226,8 +229,8 @@ def design_robust_mimo(model: control.StateSpace, controller: control.LTI, n_z: 
     wz_sys, wz_mag = _weight_parts(W_z, om, "W_z")
     wu_sys, wu_mag = _weight_parts(W_u, om, "W_u")
     nom = nominal or design_nominal_mimo(model, weights, n_z=q, gamma_rel_tol=opt.gamma_rel_tol)
-    kw = dict(scale_z=scale_z, scale_u=scale_u, rcf_weight=rcf_weight)
-    raw = mimo_robust_plants(model, controller, q, weights, wz_sys, wu_sys, **kw)  # type: ignore[arg-type]
+    raw = mimo_robust_plants(model, controller, q, weights, wz_sys, wu_sys, scale_z=scale_z,
+                             scale_u=scale_u, rcf_weight=rcf_weight)
     om_dk = _dk_grid(model, om, opt)
     d9 = static_block_scales(closed_loop_response(raw.P9, nom.K9_s, om_dk), raw.st9)
     d4 = static_block_scales(closed_loop_response(raw.P4, nom.K4_s, om_dk), raw.st4)
@@ -240,8 +243,8 @@ def design_robust_mimo(model: control.StateSpace, controller: control.LTI, n_z: 
     plants: dict[str, MimoRobustPlants] = {}
     for problem in opt.problems:
         scales = (d9[0], d9[1]) if problem == "nine" else (1.0, d4[0])
-        pl = mimo_robust_plants(model, controller, q, weights, wz_sys, wu_sys,
-                                block_scales=scales, **kw)  # type: ignore[arg-type]
+        pl = mimo_robust_plants(model, controller, q, weights, wz_sys, wu_sys, scale_z=scale_z,
+                                scale_u=scale_u, rcf_weight=rcf_weight, block_scales=scales)
         P, st = (pl.P9, pl.st9) if problem == "nine" else (pl.P4, pl.st4)
         res = dk_iteration(P, st, dko)
         name = "K9_RP" if problem == "nine" else "K4_RP"
