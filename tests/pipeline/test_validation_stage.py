@@ -109,7 +109,7 @@ def test_changing_the_probability_recomputes_only_the_validation(first_run):
     cfg = load_config(overrides={**SHORT, "validation": {"n_periods": 40, "probability": 0.9}})
     res = run_pipeline(cfg, out, progress=False, until="validation")
     assert set(res.cache_misses) == {"validation"}
-    assert set(res.cache_hits) == set(first.cache_hits) | set(first.cache_misses) - {"validation"}
+    assert set(res.cache_hits) == (set(first.cache_hits) | set(first.cache_misses)) - {"validation"}
     r = json.loads((out / "results.json").read_text())
     assert r["validation"]["probability"] == 0.9
     # same data, same model: only the disturbance radii changed
