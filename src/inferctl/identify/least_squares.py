@@ -30,6 +30,8 @@ from inferctl.identify.rational import (
 )
 
 __all__ = [
+    "LM_LAMBDA0",
+    "LM_MAX_TRIES",
     "SKStart",
     "lm_refine",
     "project_coefficients",
@@ -40,9 +42,9 @@ __all__ = [
 ]
 
 #: Initial Levenberg-Marquardt damping (relative to the largest squared singular value).
-_LM_LAMBDA0 = 1e-6
+LM_LAMBDA0 = 1e-6
 #: Damping increases tried per LM iteration before giving up.
-_LM_MAX_TRIES = 8
+LM_MAX_TRIES = 8
 
 
 @dataclass(frozen=True, eq=False)
@@ -279,7 +281,7 @@ def lm_refine(
     eye = np.eye(R)[None]
     r, mod, d = _lm_residual(prob, Phi, sqrt_w, theta)
     cost = float(r @ r)
-    lam = _LM_LAMBDA0
+    lam = LM_LAMBDA0
     if accept is not None and not accept(coefs):
         accept = None
     for _ in range(max_iter):
@@ -297,7 +299,7 @@ def lm_refine(
         g = U.T @ (Q.T @ r)
         improved = False
         rel = 0.0
-        for _try in range(_LM_MAX_TRIES):
+        for _try in range(LM_MAX_TRIES):
             step = -(Vt.T @ (S / (S**2 + lam * S[0] ** 2) * g)) / cn
             th_new = theta + step
             r_new, mod_new, d_new = _lm_residual(prob, Phi, sqrt_w, th_new)

@@ -29,6 +29,7 @@ from numpy.typing import NDArray
 from inferctl.errors import DataError
 from inferctl.identify.basis import OrthonormalBasis, arnoldi_basis
 from inferctl.identify.lawson_update import LawsonOptions, lawson_stop, lawson_weights
+from inferctl.identify.least_squares import LM_LAMBDA0, LM_MAX_TRIES
 from inferctl.identify.mimo_rational import MimoIterate, MimoRationalProblem, evaluate_mimo, mimo_columns
 from inferctl.identify.qr import cholqr, scaled_lstsq
 
@@ -37,9 +38,6 @@ __all__ = ["MimoAdmissible", "MimoLawsonResult", "mimo_lawson_fit", "mimo_lm_ref
 
 #: ``admissible(basis, theta) -> bool``: the guard on iterates (stability under ``K_exp``).
 MimoAdmissible = Callable[[OrthonormalBasis, NDArray], bool]
-
-_LM_LAMBDA0 = 1e-6
-_LM_MAX_TRIES = 8
 
 
 @dataclass(frozen=True, eq=False)
@@ -200,7 +198,7 @@ def mimo_lm_refine(prob: MimoRationalProblem, start: MimoIterate, w: NDArray, *,
     cost = float(r @ r)
     if not np.isfinite(cost):
         return start
-    lam = _LM_LAMBDA0
+    lam = LM_LAMBDA0
     if accept is not None and not accept(cur.theta):
         accept = None
     eye = np.eye(prob.R)[None]
@@ -217,7 +215,7 @@ def mimo_lm_refine(prob: MimoRationalProblem, start: MimoIterate, w: NDArray, *,
         g = U.T @ (Q.T @ r)
         theta0 = cur.theta[prob.free]
         improved, rel = False, 0.0
-        for _try in range(_LM_MAX_TRIES):
+        for _try in range(LM_MAX_TRIES):
             step = -(Vt.T @ (S / (S**2 + lam * S[0] ** 2) * g)) / cn
             cand = evaluate_mimo(prob, basis, prob.theta_matrix(theta0 + step))
             r_new = _residual(prob, cand, sqrt_w)
