@@ -71,21 +71,45 @@ def test_gssv_agrees_with_exact(result):
 
 
 def test_overbounds_cover_every_point(result):
-    for ob, name in ((result.overbound_u, "gamma_u_consistent"),
-                     (result.overbound_z, "gamma_z_consistent")):
-        assert ob.min_ratio >= 1.0
-        for d in result.datasets.values():
-            assert np.all(ob.magnitude(2 * np.pi * d.freqs_hz) >= getattr(d, name))
-
-
-def test_envelope_is_max_over_datasets(result):
+    # the set is the intersection of the data sets' consistent sets: W covers its gamma per line
     env = result.envelope
+    for ob, g in ((result.overbound_u, env.gamma_u_consistent),
+                  (result.overbound_z, env.gamma_z_consistent)):
+        assert ob.min_ratio >= 1.0
+        assert np.all(ob.magnitude(2 * np.pi * env.freqs_hz) >= g)
+
+
+def test_envelope_combines_datasets(result):
+    env = result.envelope
+    counts = np.zeros(env.freqs_hz.size, dtype=int)
     for d in result.datasets.values():
         idx = np.searchsorted(env.freqs_hz, d.freqs_hz)
-        assert np.all(env.gamma_u_consistent[idx] >= d.gamma_u_consistent)
+        counts[idx] += 1
+    # the Bonferroni radius ratio sqrt(ln(n / (1 - p)) / ln(1 / (1 - p))) of n data sets
+    p = result.probability
+    s = np.sqrt(np.log(counts / (1 - p)) / np.log(1 / (1 - p)))
+    for d in result.datasets.values():
+        idx = np.searchsorted(env.freqs_hz, d.freqs_hz)
+        # smallest gamma: the maximum over the data sets (Sec. 6.3)
         assert np.all(env.gamma_z[idx] >= d.gamma_z)
+        # consistent Delta_z (one disc per data set, |c| + s rho <= s (|c| + rho)): the
+        # intersection is at most the rescaled consistent gamma of every data set
+        assert np.all(env.gamma_z_consistent[idx] <= s[idx] * d.gamma_z_consistent * (1 + 1e-9))
     # the 1 Hz grid (1..499 Hz) and the offset grid (1.5..498.5 Hz: f_min = 1 Hz applies)
     assert env.freqs_hz.size == 499 + 498
+
+
+def test_envelope_option_is_the_maximum(setup):
+    twin, dy, ds = setup
+    res = validate_model(dy, ds, options=ValidationOptions(max_order_u=3, max_order_z=3,
+                                                           combine="envelope", check_gssv=False))
+    env = res.envelope
+    for d in res.datasets.values():
+        idx = np.searchsorted(env.freqs_hz, d.freqs_hz)
+        assert np.all(env.gamma_u_consistent[idx] >= d.gamma_u_consistent)
+        assert np.all(res.overbound_u.magnitude(2 * np.pi * d.freqs_hz) >= d.gamma_u_consistent)
+    with pytest.raises(DataError, match="combine"):
+        validate_model(dy, ds, options=ValidationOptions(combine="union"))
 
 
 def test_json_section(result):

@@ -170,6 +170,10 @@ KEYS: dict[str, Key] = {
     "validation.bound": Key("choice", "-", "gamma the overbounds cover: the largest consistent "
                             "|Delta| or the thesis's smallest (Prop. 6.1)",
                             choices=("consistent", "smallest")),
+    "validation.combine": Key("choice", "-", "how the data sets' consistent sets combine at a "
+                              "shared line: their intersection at the Bonferroni level, or the "
+                              "maximum over them (before issue 16)",
+                              choices=("intersection", "envelope")),
     "validation.disturbance_variance": Key("choice", "-", "variance the disturbance model of the "
                                            "single-realization data sets bounds: the noise (thesis), "
                                            "or noise plus the detection's nonlinear distortion",

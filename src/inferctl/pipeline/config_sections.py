@@ -273,6 +273,8 @@ class ValidationSection(ConfigSection):
         Probability level of the disturbance model (eq. 6.32).
     bound : str
         ``"consistent"`` or ``"smallest"`` (Prop. 6.1).
+    combine : str
+        ``"intersection"`` or ``"envelope"`` (how the data sets' consistent sets combine).
     n_periods : int
         Periods per validation data set (Sec. 6.2.2).
     disturbance_variance : str
@@ -290,6 +292,7 @@ class ValidationSection(ConfigSection):
     NAME: ClassVar[str] = "validation"
     probability: float = 0.99
     bound: str = "consistent"
+    combine: str = "intersection"
     n_periods: int = 1200
     disturbance_variance: str = "noise+distortion"
     dense_period_s: float = 20.0

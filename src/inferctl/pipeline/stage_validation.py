@@ -87,7 +87,8 @@ def validation_options(v: ValidationSection) -> ValidationOptions:
     ValidationOptions
         Probability, selected bound, overbound orders and tightness target.
     """
-    return ValidationOptions(probability=v.probability, bound=v.bound, max_order_u=v.max_order_u,
+    return ValidationOptions(probability=v.probability, bound=v.bound, combine=v.combine,
+                             max_order_u=v.max_order_u,
                              max_order_z=v.max_order_z, tightness_target=v.tightness_target)
 
 

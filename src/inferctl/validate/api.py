@@ -19,6 +19,7 @@ from inferctl.errors import DataError
 from inferctl.experiment.datasets import ExperimentResult
 from inferctl.validate.bands import model_set_bands
 from inferctl.validate.disturbance import ValidationData, chi2_radius_factor, validation_data
+from inferctl.validate.intersection import joint_consistent
 from inferctl.validate.overbound import Overbound, OverboundOptions, fit_overbound
 from inferctl.validate.perturbation import GammaResult, block_problem, exact_gamma
 from inferctl.validate.result import (
@@ -107,6 +108,17 @@ def _envelope(per: Mapping[str, DatasetGammas]) -> Envelope:
     np.maximum.at(freqs, inv, f_all)
     return Envelope(freqs, vals["gamma_u"], vals["gamma_z"], vals["gamma_u_consistent"],
                     vals["gamma_z_consistent"])
+
+
+def _joint_envelope(env: Envelope, exact: Mapping[str, Mapping[str, GammaResult]],
+                    opt: ValidationOptions) -> Envelope:
+    """Replace the envelope's consistent gammas by the data sets' joint consistent gamma."""
+    ju = joint_consistent(exact["u"], opt.probability, simultaneous=opt.simultaneous)
+    jz = joint_consistent(exact["z"], opt.probability, simultaneous=opt.simultaneous)
+    if ju.freqs_hz.shape != env.freqs_hz.shape or not np.allclose(ju.freqs_hz, env.freqs_hz,
+                                                                 rtol=0, atol=1e-6):
+        raise AssertionError("joint consistent grid differs from the envelope grid")
+    return Envelope(env.freqs_hz, env.gamma_u, env.gamma_z, ju.gamma, jz.gamma)
 
 
 def subdivided_grid_hz(freqs_hz: NDArray[np.float64], factor: int) -> NDArray[np.float64]:
@@ -231,26 +243,37 @@ def validate_model(dy: DualYoula, datasets: Mapping[str, ValidationData], *,
     opt = options or ValidationOptions()
     if opt.bound not in ("consistent", "smallest"):
         raise DataError(f"bound must be 'consistent' or 'smallest', got {opt.bound!r}")
+    if opt.combine not in ("intersection", "envelope"):
+        raise DataError(f"combine must be 'intersection' or 'envelope', got {opt.combine!r}")
     if not datasets:
         raise DataError("validate_model needs at least one data set")
     t0 = time.perf_counter()
     per, grids_bez, diffs, points = {}, [], {"u": 0.0, "z": 0.0}, {}
+    exact: dict[str, dict[str, GammaResult]] = {"u": {}, "z": {}}
     for name, data in datasets.items():
-        d, _, g, diff, pts = _per_dataset(dy, data, opt)
+        d, res, g, diff, pts = _per_dataset(dy, data, opt)
         per[name], points[name] = d, pts
+        exact["u"][name], exact["z"][name] = res["u"], res["z"]
         grids_bez.append(g.bezout_max)
         for k, v in diff.items():
             diffs[k] = max(diffs[k], v)
     t1 = time.perf_counter()
     env = _envelope(per)
+    joint = opt.bound == "consistent" and opt.combine == "intersection"
+    if joint:
+        env = _joint_envelope(env, exact, opt)
     gu_sel, gz_sel = env.selected(opt.bound)
     ts = float(dy.dt)
-    w_all = np.concatenate([2 * np.pi * d.freqs_hz for d in per.values()])
-    sel_u = "gamma_u" if opt.bound == "smallest" else "gamma_u_consistent"
-    sel_z = "gamma_z" if opt.bound == "smallest" else "gamma_z_consistent"
-    gu_all = np.concatenate([getattr(d, sel_u) for d in per.values()])
-    gz_all = np.concatenate([getattr(d, sel_z) for d in per.values()])
     w_env = 2 * np.pi * env.freqs_hz
+    if joint:
+        # the set is the intersection: W covers its gamma per line (not every data set's)
+        w_all, gu_all, gz_all = w_env, gu_sel, gz_sel
+    else:
+        w_all = np.concatenate([2 * np.pi * d.freqs_hz for d in per.values()])
+        sel_u = "gamma_u" if opt.bound == "smallest" else "gamma_u_consistent"
+        sel_z = "gamma_z" if opt.bound == "smallest" else "gamma_z_consistent"
+        gu_all = np.concatenate([getattr(d, sel_u) for d in per.values()])
+        gz_all = np.concatenate([getattr(d, sel_z) for d in per.values()])
     obu = fit_overbound(w_all, gu_all, ts, envelope_omega_rad_s=w_env, envelope_gamma=gu_sel,
                         options=OverboundOptions(opt.max_order_u, opt.tightness_target))
     obz = fit_overbound(w_all, gz_all, ts, envelope_omega_rad_s=w_env, envelope_gamma=gz_sel,

@@ -48,6 +48,11 @@ class ValidationOptions:
     fine_factor : int
         The truth is also checked on a grid this many times finer than the local spacing of the
         lines of all data sets together (:func:`~inferctl.validate.api.subdivided_grid_hz`).
+    combine : {"intersection", "envelope"}
+        How the data sets' consistent gammas combine at a shared line: the largest ``|Delta|``
+        of the intersection of all their consistent sets at the Bonferroni level (default,
+        :func:`~inferctl.validate.intersection.joint_consistent`), or the maximum over the data
+        sets (before issue 16). The smallest gamma is always the maximum (Sec. 6.3).
     """
 
     probability: float = 0.99
@@ -59,6 +64,7 @@ class ValidationOptions:
     check_gssv: bool = True
     gssv_rtol: float = 1e-9
     fine_factor: int = 10
+    combine: str = "intersection"
 
 
 @dataclass(frozen=True, eq=False)
@@ -90,7 +96,12 @@ class DatasetGammas:
 
 @dataclass(frozen=True, eq=False)
 class Envelope:
-    """Maximum over the data sets per frequency, on the union of their grids (Hz)."""
+    """The data sets combined per frequency, on the union of their grids (Hz).
+
+    ``gamma_u``, ``gamma_z`` (smallest): the maximum over the data sets (Sec. 6.3).
+    ``gamma_u_consistent``, ``gamma_z_consistent``: the intersection of the data sets'
+    consistent sets (``ValidationOptions.combine = "intersection"``) or their maximum.
+    """
 
     freqs_hz: FArray
     gamma_u: FArray
