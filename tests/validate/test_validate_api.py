@@ -100,7 +100,7 @@ def test_envelope_combines_datasets(result):
 
 
 def test_envelope_option_is_the_maximum(setup):
-    twin, dy, ds = setup
+    _twin, dy, ds = setup
     res = validate_model(dy, ds, options=ValidationOptions(max_order_u=3, max_order_z=3,
                                                            combine="envelope", check_gssv=False))
     env = res.envelope
