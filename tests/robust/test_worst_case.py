@@ -103,3 +103,30 @@ def test_discrete_full_order_truncation_is_identity(design) -> None:  # type: ig
     np.testing.assert_allclose(np.asarray(red.controller(z)), a, rtol=1e-6, atol=1e-8 * np.abs(a).max())
     assert red.controller.dt == 0.5
     assert np.all(red.hankel_singular_values < 1.0)
+
+
+def test_reduction_never_tries_orders_above_the_numerical_order(design) -> None:  # type: ignore[no-untyped-def]
+    # the controller plus 6 states that are neither controllable nor observable (zero rows of B,
+    # zero columns of C, so also in [N~ M~] after the LCF's output injection): their Hankel
+    # singular values are 0 in exact arithmetic (rounding level here), so the numerical order
+    # is at most the original one; orders above it are never tried, and the result is within
+    # the 2 % tolerance
+    from inferctl.robust.reduce import HSV_RTOL
+    P, K, _ = design
+    n0 = int(K.nstates)
+    A = np.block([[np.asarray(K.A), np.zeros((n0, 6))], [np.zeros((6, n0)), -np.diag(np.arange(1.0, 7.0))]])
+    B = np.vstack([np.asarray(K.B), np.zeros((6, K.ninputs))])
+    C = np.hstack([np.asarray(K.C), np.zeros((K.noutputs, 6))])
+    Kx = control.ss(A, B, C, K.D)
+    calls: list[int] = []
+
+    def j(Kr: control.StateSpace) -> float:
+        calls.append(int(Kr.nstates))
+        return worst_case_performance(P, Kr, SKEWED, GRID).value
+
+    res = reduce_controller(Kx, j, rel_tol=0.02, min_order=2)
+    hsv = coprime_balanced_truncation(Kx, n0 + 6).hankel_singular_values
+    n_num = int(np.sum(hsv > HSV_RTOL * hsv[0]))
+    assert n_num <= n0
+    assert max(o for o, _ in res.tried if o != n0 + 6) <= n_num
+    assert res.value <= 1.02 * res.full_value

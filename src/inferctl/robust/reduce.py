@@ -26,10 +26,17 @@ from inferctl.lti.realization import balance_states
 from inferctl.lti.ssops import gramians
 from inferctl.lti.timebase import Discrete, timebase_of
 
-__all__ = ["ReducedController", "ReductionResult", "coprime_balanced_truncation",
+__all__ = ["HSV_RTOL", "ReducedController", "ReductionResult", "coprime_balanced_truncation",
            "reduce_controller"]
 
 Array = NDArray[np.float64]
+
+#: Hankel singular values below this fraction of the largest are numerically zero: the square-root
+#: method's small values carry an absolute error of order ``eps sigma_1 cond`` and their balanced
+#: states are arbitrary, so truncating only them can create spurious unstable poles (measured on
+#: a 128-state K9_RP: order 127 and 96 gave closed-loop poles at |z| = 1.17-1.28). Above this
+#: level the truncation error bound ``2 sum sigma_tail`` is below ~1e-6 for the D-K controllers.
+HSV_RTOL = 1e-8
 
 
 @dataclass(frozen=True, eq=False)
@@ -162,7 +169,11 @@ def reduce_controller(K: control.StateSpace, j_wc: Callable[[control.StateSpace]
                       rel_tol: float = 0.02, min_order: int = 1) -> ReductionResult:
     """Lowest-order coprime balanced truncation with ``J_WC(K_r) <= (1 + rel_tol) J_WC(K)``.
 
-    Bisection on the order in ``[min_order, n]`` (about ``log2 n`` evaluations of ``J_WC``):
+    Bisection on the order in ``[min_order, n_num]`` (about ``log2 n_num`` evaluations of
+    ``J_WC``), where ``n_num`` counts the Hankel singular values above :data:`HSV_RTOL` times
+    the largest (the numerical order of ``[N~ M~]``; the orders above it only truncate states
+    whose balanced coordinates rounding decides, and are never tried). If ``K_{n_num}`` is not
+    within tolerance the full controller is returned.
     it assumes that an order within tolerance stays within tolerance when states are added,
     which holds for balanced truncation up to the non-monotone cases near the error bound; every
     tested ``(order, J_WC)`` is reported, and the returned order ``r`` has ``r - 1`` tested and
@@ -195,7 +206,10 @@ def reduce_controller(K: control.StateSpace, j_wc: Callable[[control.StateSpace]
         raise DataError("the full controller has J_WC = inf (not robustly stable): nothing to "
                         "preserve by reduction")
     n = int(K.nstates)
-    tried: dict[int, tuple[float, ReducedController]] = {n: (full, coprime_balanced_truncation(K, n))}
+    whole = coprime_balanced_truncation(K, n)
+    tried: dict[int, tuple[float, ReducedController]] = {n: (full, whole)}
+    hsv = whole.hankel_singular_values
+    n_num = int(np.sum(hsv > HSV_RTOL * hsv[0])) if hsv.size and hsv[0] > 0 else n
 
     def ok(r: int) -> bool:
         if r not in tried:
@@ -207,7 +221,9 @@ def reduce_controller(K: control.StateSpace, j_wc: Callable[[control.StateSpace]
             tried[r] = (v, red)
         return tried[r][0] <= (1.0 + rel_tol) * full
 
-    lo, hi = max(0, min(min_order, n)), n
+    lo, hi = max(0, min(min_order, n_num)), n_num
+    if hi < n and not ok(hi):
+        hi = lo = n  # even the numerically full truncation is out of tolerance: keep K
     while lo < hi:  # invariant: hi is within tolerance
         mid = (lo + hi) // 2
         if ok(mid):
