@@ -11,7 +11,7 @@ import sp_distillation as sp
 
 from inferctl.robust.blocks import BlockStructure, full_block
 from inferctl.robust.dk import DKOptions, closed_loop_response, dk_iteration
-from inferctl.robust.reduce import coprime_balanced_truncation, reduce_controller
+from inferctl.robust.reduce import HSV_RTOL, coprime_balanced_truncation, reduce_controller
 from inferctl.robust.skewed import close_fixed_blocks
 from inferctl.robust.worst_case import worst_case_of_response, worst_case_performance
 
@@ -111,7 +111,6 @@ def test_reduction_never_tries_orders_above_the_numerical_order(design) -> None:
     # singular values are 0 in exact arithmetic (rounding level here), so the numerical order
     # is at most the original one; orders above it are never tried, and the result is within
     # the 2 % tolerance
-    from inferctl.robust.reduce import HSV_RTOL
     P, K, _ = design
     n0 = int(K.nstates)
     A = np.block([[np.asarray(K.A), np.zeros((n0, 6))], [np.zeros((6, n0)), -np.diag(np.arange(1.0, 7.0))]])
