@@ -104,3 +104,19 @@ def test_structure_mismatch() -> None:
     P, _ = sp.plant()
     with pytest.raises(ShapeError, match="n_z=3"):
         dk_iteration(P, BlockStructure((full_block(1), full_block(2))))
+
+
+def test_progress_reports_each_iteration_and_the_end() -> None:
+    # the docstring's closed-form problem (mu = 2/sqrt|jw + 1|): one call per iteration with
+    # (k + 1, max_iter), then (max_iter, max_iter) at the stop; the result is the same as without
+    D = [[0, 0, 0], [1, 0, 0], [0, 0, 1], [1, 1, 0]]
+    sys = control.ss([[-1.0]], [[0.0, 4.0, 0.0]], [[1.0], [0.0], [0.0], [0.0]], D)
+    P = GeneralizedPlant(sys, n_u=1, n_y=1)
+    st = BlockStructure((full_block(1), full_block(2, 1)))
+    opt = DKOptions(omega_rad_s=tuple(np.logspace(-2, 2, 21)), max_iter=3)
+    calls: list[tuple[float, float]] = []
+    res = dk_iteration(P, st, opt, progress=lambda d, t: calls.append((d, t)))
+    n_it = len(res.info.iterations)
+    assert calls[:n_it] == [(float(k + 1), 3.0) for k in range(n_it)]
+    assert calls[-1] == (3.0, 3.0)
+    assert res.mu_peak == dk_iteration(P, st, opt).mu_peak

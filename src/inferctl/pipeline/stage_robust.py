@@ -153,7 +153,8 @@ def synthesize_robust(inp: StageInputs) -> RobustSynthesis:
     t0 = time.perf_counter()
     rd = design_robust(G, kx.K_discrete, w, val.overbound_u.weight, val.overbound_z.weight,
                        robust_options(inp.section(RobustSection)),
-                       nominal_shaped={Ctrl.K4_NP: nom.design.K4_s, Ctrl.K9_NP: nom.design.K9_s})
+                       nominal_shaped={Ctrl.K4_NP: nom.design.K4_s, Ctrl.K9_NP: nom.design.K9_s},
+                       progress=lambda done, total: inp.progress(0.6 * done / total, 1.0))
     inp.progress(0.6, 1.0)
     J_wc_grid = {n: dict(v) for n, v in rd.J_wc.items()}
     plants = robust_set_plants(G, kx.K_discrete, w, val.overbound_u.weight,

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import control
@@ -200,6 +201,7 @@ def design_robust(
     options: RobustOptions | None = None,
     *,
     nominal_shaped: dict[str, control.StateSpace] | None = None,
+    progress: Callable[[float, float], None] | None = None,
 ) -> RobustDesign:
     """Robust controllers by skewed-mu D-K iteration on the validated model set (Ch. 7).
 
@@ -217,6 +219,9 @@ def design_robust(
         Grid, D-K options, variants.
     nominal_shaped : dict, optional
         Shaped nominal controllers to grade as well, e.g. ``{"K4_NP": K4_s, "K9_NP": K9_s}``.
+    progress : callable, optional
+        ``progress(done, total)`` with ``total = 1``: the K4_RP D-K iterations up to 0.3, the
+        K9_RP ones up to 0.6, the reductions up to 0.8, the grading of every controller to 1.
 
     Returns
     -------
@@ -268,11 +273,17 @@ def design_robust(
     Q = uncertain_plant_weighted(dy, W_z, W_u)
     P4, st4 = robust_four_block_plant(Q, weights)
     P9, st9 = robust_nine_block_plant(Q, weights)
-    r4 = dk_iteration(P4, st4, dko)
+    def part(lo: float, hi: float) -> Callable[[float, float], None] | None:
+        if progress is None:
+            return None
+        report = progress
+        return lambda done, total: report(lo + (hi - lo) * done / max(total, 1.0), 1.0)
+
+    r4 = dk_iteration(P4, st4, dko, progress=part(0.0, 0.3))
     # tracking criterion: D-K on the transformed measurements (exact DC tracking on the set's
     # nominal model), the controller mapped back to [r_z, e_y] (the same closed loops)
     P9_syn, T9 = synthesis_form(P9, weights, robust_kappa(Q, weights))
-    r9 = dk_iteration(P9_syn, st9, dko)
+    r9 = dk_iteration(P9_syn, st9, dko, progress=part(0.3, 0.6))
     K4s, K9s, dk4, dk9 = r4.controller, standard_controller(r9.controller, T9), r4.info, r9.info
     tb = timebase_of(model)
     shaped: dict[str, control.StateSpace] = {Ctrl.K_EXP: ks_exp, **(nominal_shaped or {}),
@@ -289,11 +300,15 @@ def design_robust(
                 red = reduce_controller(shaped[name], j, rel_tol=opt.reduce_rel_tol)
                 reductions[name] = red
                 shaped[name + "_red"] = red.reduced.controller
+            if progress is not None:
+                progress(0.7 if name == Ctrl.K4_RP else 0.8, 1.0)
     J_model: dict[str, dict[str, float | None]] = {}
     J_wc: dict[str, dict[str, float | None]] = {}
     wcs: dict[str, dict[str, WorstCase | None]] = {}
     peaks: dict[str, dict[str, float | None]] = {}
-    for name, Ks in shaped.items():
+    for i_ctrl, (name, Ks) in enumerate(shaped.items()):
+        if progress is not None:
+            progress(0.8 + 0.2 * i_ctrl / len(shaped), 1.0)
         siso = Ks.ninputs == 1
         c4 = J4(model, None, weights, K_s=Ks) if siso else None
         c9 = J9(model, None, weights, K_s=Ks)

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from typing import cast
 
@@ -425,7 +425,8 @@ def _key(it: DKIteration) -> tuple[float, float]:
 
 
 def dk_iteration(P: GeneralizedPlant, structure: BlockStructure,
-                 options: DKOptions | None = None) -> DKResult:
+                 options: DKOptions | None = None, *,
+                 progress: Callable[[float, float], None] | None = None) -> DKResult:
     """mu-synthesis by D-K iteration; skewed-mu synthesis when ``structure`` has fixed blocks.
 
     Parameters
@@ -438,6 +439,9 @@ def dk_iteration(P: GeneralizedPlant, structure: BlockStructure,
         unit-bounded uncertainty of skewed mu (Def. 7.1).
     options : DKOptions, optional
         Grid, bounds and tolerances.
+    progress : callable, optional
+        ``progress(done, total)`` after each iteration (``total = max_iter``; a stop before
+        ``max_iter`` reports ``(max_iter, max_iter)``).
 
     Returns
     -------
@@ -541,6 +545,8 @@ def dk_iteration(P: GeneralizedPlant, structure: BlockStructure,
                          float(res.closed_loop_norm))
         its.append(it)
         ctrls.append(K)
+        if progress is not None:
+            progress(float(k + 1), float(opt.max_iter))
         prev_best = _key(its[best])[0] if best >= 0 else math.inf
         if best < 0 or _key(it) < _key(its[best]):
             best = k
@@ -564,6 +570,8 @@ def dk_iteration(P: GeneralizedPlant, structure: BlockStructure,
                 break
         else:
             stall = 0
+    if progress is not None:
+        progress(float(opt.max_iter), float(opt.max_iter))
     info = DKInfo(tuple(its), best, tuple(best_peaks), reason, omega, skewed,
                   time.perf_counter() - t0, best_fits, extra)
     b = its[best]
