@@ -270,9 +270,15 @@ def update_readme(readme: Path, results: Mapping[str, Any], block: str = "result
 
 def _main(argv: list[str]) -> int:
     """``python -m inferctl.report.readme RESULTS [LABEL=RESULTS ...]``: write both README blocks."""
-    if not argv:
-        print("usage: python -m inferctl.report.readme OUT/results.json [LABEL=results.json ...]",
-              file=sys.stderr)
+    usage = ("usage: python -m inferctl.report.readme OUT/results.json [LABEL=results.json ...]\n"
+             "writes the README's results block and tests/reference/default_run.json from the "
+             "first run, and the spread block and tests/reference/spread.md from the labelled runs")
+    if not argv or argv[0] in ("-h", "--help"):
+        print(usage, file=sys.stderr)
+        return 0 if argv else 2
+    missing = [a.partition("=")[2] or a for a in argv if not Path(a.partition("=")[2] or a).is_file()]
+    if missing:
+        print(f"error: no such results file: {missing[0]}", file=sys.stderr)
         return 2
     root = Path(__file__).resolve().parents[3]
     results = json.loads(Path(argv[0]).read_text(encoding="utf-8"))
