@@ -30,6 +30,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import control
 import numpy as np
@@ -61,8 +62,8 @@ from inferctl.robust.mimo_compare_types import (
 from inferctl.robust.mimo_design import MimoRobustOptions, design_robust_mimo
 from inferctl.robust.worst_case import WorstCase
 
-__all__ = ["closed_loop_rz", "compare_configurations", "grade_controller", "mimo_dc_prefilter",
-           "scale_reference_mimo"]
+__all__ = ["StepFigures", "closed_loop_rz", "compare_configurations", "grade_controller", "mimo_dc_prefilter",
+           "scale_reference_mimo", "step_figures"]
 
 Array = NDArray[np.float64]
 
@@ -218,19 +219,13 @@ def grade_controller(ct: ChannelTwin, weights: MimoWeights, spec: CompareSpec, n
     tr = weights.tr_ss(q, ts)
     e = (spec.beta1 * spec.beta2 * spec.alpha) * (closed_loop_rz(truth, Kdc, q) - tr)
     jz = _hinf(control.ss(e))
-    t = np.arange(0.0, spec.t_end_s + ts / 2, ts)
-    r = np.where(t >= spec.t_step_s - ts / 2, spec.step_m, 0.0)
-    raw = _step(ct, K, t, r)
-    dcs = _step(ct, Kdc, t, r)
-    A = ss_data(ct.linear_closed_loop(Kdc))[0]
+    Tu = np.array([c.weights for c in ct.channels.inputs], dtype=float).T  # (3, m), A per A
+    p = len(ct.output_names)
+    raw = step_figures(ct.linear_closed_loop(K), Tu, q, p, spec)
+    cl = ct.linear_closed_loop(Kdc)
+    A = ss_data(cl)[0]
     margin = 1.0 - float(np.max(np.abs(np.linalg.eigvals(A))))
-    z_raw, z_dc = raw[0], dcs[0]
-    ok = bool(np.all(np.isfinite(z_dc)) and margin > 0)
-    sm = step_metrics(t, z_dc, step=spec.step_m, t_step_s=spec.t_step_s) if ok else None
-    after = t >= spec.t_step_s - ts / 2
-    a = dcs[1][:, after]
-    peak = tuple(float(np.max(np.abs(row))) for row in a) if ok else (math.nan,) * 3
-    rms = tuple(float(np.sqrt(np.mean(row ** 2))) for row in a) if ok else (math.nan,) * 3
+    fig = step_figures(cl, Tu, q, p, spec) if margin > 0 else None
     wc, wcl, guar = math.nan, math.nan, None
     if worst_case is not None:
         wc, wcl = float(worst_case.value), float(worst_case.lower)
@@ -239,26 +234,83 @@ def grade_controller(ct: ChannelTwin, weights: MimoWeights, spec: CompareSpec, n
             jg = (mimo_J9(frt, weights, K_s, n_z=q) if problem == "nine"
                   else mimo_J4(frt, weights, K_s)).value
             guar = bool(jg <= wc)
+    nan3 = (math.nan, math.nan, math.nan)
     return DesignFigures(
         name, float(jm), float(jt), float(jz), wc, wcl, guar, float(C[0, 0]),
-        float(z_raw[-1] / spec.step_m) if ok else math.nan,
-        float(z_dc[-1] / spec.step_m) if ok else math.nan,
-        sm.final_ratio if sm else math.nan, sm.overshoot_pct if sm else math.nan,
-        sm.rise_time_s if sm else math.nan, sm.settling_time_s if sm else math.nan,
-        peak, rms, margin)  # type: ignore[arg-type]
+        raw.z_end if margin > 0 else math.nan,
+        fig.z_end if fig else math.nan, fig.final_ratio if fig else math.nan,
+        fig.overshoot_pct if fig else math.nan, fig.rise_time_s if fig else math.nan,
+        fig.settling_time_s if fig else math.nan, fig.u_peak_a if fig else nan3,
+        fig.u_rms_a if fig else nan3, margin)
 
 
-def _step(ct: ChannelTwin, K: control.StateSpace, t: Array, r: Array) -> tuple[Array, Array]:
-    """``z`` and the actuator currents ``a = T_u u`` (3 rows) for ``r_z = r`` on the linear truth."""
-    cl = ct.linear_closed_loop(K)
-    q, p, m = (len(ct.performance_names), len(ct.output_names), len(ct.input_names))
+@dataclass(frozen=True)
+class StepFigures:
+    """``z`` step figures and actuator effort of one closed loop (:func:`step_figures`).
+
+    Attributes
+    ----------
+    z_end : float
+        ``z(t_end) / step``.
+    final_ratio, overshoot_pct, rise_time_s, settling_time_s : float
+        :func:`inferctl.design.step_metrics.step_metrics` (2 % band, 10-90 % rise).
+    u_peak_a, u_rms_a : tuple of float
+        Peak and rms after the step of each actuator current ``a = T_u u`` (A).
+    """
+
+    z_end: float
+    final_ratio: float
+    overshoot_pct: float
+    rise_time_s: float
+    settling_time_s: float
+    u_peak_a: tuple[float, float, float]
+    u_rms_a: tuple[float, float, float]
+
+
+def step_figures(cl: control.StateSpace, T_u: Array, n_z: int, n_y: int,
+                 spec: CompareSpec) -> StepFigures:
+    """Step of ``r_z`` (the first input) through a discrete closed loop ``-> [z; y; u]``.
+
+    Parameters
+    ----------
+    cl : control.StateSpace
+        Closed loop with inputs ``[r_z; ...]`` and outputs ``[z (q); y (p); u (m); ...]``
+        (e.g. :meth:`~inferctl.plant.twin_channels.ChannelTwin.linear_closed_loop`).
+    T_u : ndarray, shape (3, m)
+        Actuator currents per input (``a = T_u u``, A per A).
+    n_z, n_y : int
+        ``q`` and ``p``.
+    spec : CompareSpec
+        Step height and times (``r_z = step_m`` from the sample at ``t_step_s``).
+
+    Returns
+    -------
+    StepFigures
+
+    Raises
+    ------
+    DataError
+        If the response is not finite (unstable loop).
+    """
+    ts = float(cl.dt)
+    q, p = int(n_z), int(n_y)
+    Tu = np.asarray(T_u, dtype=float)
+    m = Tu.shape[1]
+    t = np.arange(round(spec.t_end_s / ts) + 1) * ts
+    r = np.where(t >= spec.t_step_s - ts / 2, spec.step_m, 0.0)
     U = np.zeros((cl.ninputs, t.size))
     U[0] = r
-    resp = control.forced_response(cl, T=t, U=U)
-    y = np.asarray(resp.outputs)
-    Tu = np.array([c.weights for c in ct.channels.inputs], dtype=float).T  # (3, m), A per A
-    a = Tu @ y[q + p:q + p + m]
-    return y[0], a
+    y = np.asarray(control.forced_response(cl, T=t, U=U).outputs)
+    z, a = y[0], Tu @ y[q + p:q + p + m]
+    if not (np.all(np.isfinite(z)) and np.all(np.isfinite(a))):
+        raise DataError("the closed loop's step response is not finite (unstable loop)")
+    k0 = int(np.argmax(r > 0))
+    sm = step_metrics(t, z, step=spec.step_m, t_step_s=float(t[k0]))
+    after = a[:, k0:]
+    peak = tuple(float(np.max(np.abs(row))) for row in after)
+    rms = tuple(float(np.sqrt(np.mean(row ** 2))) for row in after)
+    return StepFigures(float(z[-1] / spec.step_m), sm.final_ratio, sm.overshoot_pct,
+                       sm.rise_time_s, sm.settling_time_s, peak, rms)  # type: ignore[arg-type]
 
 
 def _scan(chain: ConfigurationChain, spec: CompareSpec, opt: CompareOptions) -> tuple[ScanPoint, ...]:
@@ -278,7 +330,7 @@ def _scan(chain: ConfigurationChain, spec: CompareSpec, opt: CompareOptions) -> 
         Ks = res.controller
         jt = mimo_J9(truth, Wb, Ks, n_z=q).value
         wc = mimo_worst_case(vs.grid, Wb, Ks, mz, mu, model=chain.model, problem="nine",
-                             scale_u=vs.scale_u)
+                             scale_z=vs.scale_z, scale_u=vs.scale_u)
         out.append(ScanPoint(float(bw), float(res.gamma), float(jt), float(wc.value)))
     return tuple(out)
 
@@ -296,7 +348,7 @@ def _configuration(twin: DigitalTwin, name: str, spec: CompareSpec, opt: Compare
 
     def wc_of(Ks: control.StateSpace, problem: str) -> WorstCase:
         return mimo_worst_case(vs.grid, W, Ks, mz, mu, model=ch.model, problem=problem,
-                               scale_u=vs.scale_u)
+                               scale_z=vs.scale_z, scale_u=vs.scale_u)
 
     designs = [
         grade_controller(ct, W, spec, "best", best.K9_s, design_model=truth),
@@ -314,7 +366,7 @@ def _configuration(twin: DigitalTwin, name: str, spec: CompareSpec, opt: Compare
                     dk=DKOptions(max_iter=opt.dk_iter, max_order=opt.dk_max_order,
                                  gamma_rel_tol=1e-2),
                     problems=problems, dk_stride=opt.dk_stride),
-                scale_u=vs.scale_u)
+                scale_z=vs.scale_z, scale_u=vs.scale_u)
         except ConvergenceError:
             rd = None
         if rd is not None:
@@ -331,7 +383,11 @@ def _configuration(twin: DigitalTwin, name: str, spec: CompareSpec, opt: Compare
                                                 K_s9=K4s9, worst_case=rd.worst_case["K4_RP"],
                                                 omega_rad_s=w))
     scan = _scan(ch, spec, opt)
-    ok = [p.bandwidth_hz for p in scan if math.isfinite(p.J_wc)]
+    ok: list[float] = []
+    for pt in sorted(scan, key=lambda x: x.bandwidth_hz):  # contiguous from the lowest target
+        if not math.isfinite(pt.J_wc):
+            break
+        ok.append(pt.bandwidth_hz)
     return ConfigurationResult(
         name, ct.input_names, ct.output_names, ct.performance_names, int(ch.model.nstates),
         tuple(float(np.real(z)) for z in ch.cleanup.removed_poles), int(truth.nstates),

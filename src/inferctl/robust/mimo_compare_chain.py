@@ -5,8 +5,9 @@ Steps, all from the MIMO library (docs/mimo.md): ``K_exp`` of eq. (4.19) per loo
 RMFD fit at a given order, the spurious Nyquist-pole cleanup
 (:func:`inferctl.lti.spurious.remove_nyquist_poles`), the weights from the measured plant FRF,
 one validation data set (new phases, new noise), the full-block consistent gammas (Hotelling)
-and their scalar overbounds, with a static column scaling of ``Delta_u`` when ``m > p`` (the
-over-actuated case: its columns differ by 4-5 decades in physical units, docs/mimo.md).
+and their scalar overbounds, with static column scalings of ``Delta_z`` and ``Delta_u`` when
+``m > p`` (the over-actuated case: the columns of ``Delta_u`` differ by 4-5 decades in physical
+units, docs/mimo.md, and those of ``Delta_z`` likewise).
 """
 
 from __future__ import annotations
@@ -97,9 +98,10 @@ class ValidatedSet:
     omega_rad_s : ndarray
         Validation lines (rad/s).
     overbound_z, overbound_u : Overbound
-        Scalar overbounds of ``||Delta_z||``, ``||Delta_u diag(s)^{-1}||``.
-    scale_u : ndarray or None
-        Static column scaling ``s`` of ``Delta_u`` (``None``: unscaled).
+        Scalar overbounds of ``||Delta_z diag(s_z)^{-1}||``, ``||Delta_u diag(s_u)^{-1}||``.
+    scale_z, scale_u : ndarray or None
+        Static column scalings ``s_z``, ``s_u`` of the blocks (``None``: unscaled; used when
+        ``m > p``).
     truth_inside : ndarray of bool
         Per line: the twin's true ``Delta`` inside both overbounds.
     """
@@ -108,6 +110,7 @@ class ValidatedSet:
     omega_rad_s: Array
     overbound_z: Overbound
     overbound_u: Overbound
+    scale_z: Array | None
     scale_u: Array | None
     truth_inside: NDArray[np.bool_]
 
@@ -182,15 +185,17 @@ def _validated_set(ct: ChannelTwin, K: control.StateSpace, model: control.StateS
     el_u = mimo_ellipsoid(mimo_block_problem(grid, data, "u"), probability=opt.probability,
                           quantile="hotelling")
     s = column_scaling(el_u) if m > p else None
-    if s is not None:
-        el_u = el_u.column_scaled(s)
+    sz = column_scaling(el_z) if m > p else None
+    if s is not None and sz is not None:
+        el_u, el_z = el_u.column_scaled(s), el_z.column_scaled(sz)
     ob_z = fit_overbound(w, mimo_consistent_gamma(el_z).upper, ct.ts_s)
     ob_u = fit_overbound(w, mimo_consistent_gamma(el_u).upper, ct.ts_s)
     du = truth.delta_u if s is None else truth.delta_u / s[None, None, :]
-    nz = np.linalg.svd(truth.delta_z, compute_uv=False)[:, 0]
+    dz = truth.delta_z if sz is None else truth.delta_z / sz[None, None, :]
+    nz = np.linalg.svd(dz, compute_uv=False)[:, 0]
     nu = np.linalg.svd(du, compute_uv=False)[:, 0]
     inside = (nz <= ob_z.magnitude(w)) & (nu <= ob_u.magnitude(w))
-    return ValidatedSet(grid, w, ob_z, ob_u, s, inside)
+    return ValidatedSet(grid, w, ob_z, ob_u, sz, s, inside)
 
 
 def run_chain(twin: DigitalTwin, name: str, spec: CompareSpec, opt: CompareOptions

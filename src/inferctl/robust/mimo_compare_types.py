@@ -94,7 +94,10 @@ class CompareOptions:
     val_period_s : float
         Period of the validation multisine (0.25 s: 4 Hz lines, the analysis grid).
     val_periods : int
-        Validation periods (2 more are dropped).
+        Validation periods per experiment (2 more are dropped). 32: with 8 the over-actuated
+        set is so large that ``K9_NP`` is not robustly stable (mu of the uncertainty channels
+        1.055 at 216 Hz), with 32 its ``J_WC`` is finite; the same length for every
+        configuration (an orthogonal design runs ``m`` experiments).
     probability : float
         Probability of the consistent ellipsoids (Hotelling quantile).
     robust : bool
@@ -119,10 +122,10 @@ class CompareOptions:
     n_transient: int = 2
     n_lawson: int = 8
     val_period_s: float = 0.25
-    val_periods: int = 8
+    val_periods: int = 32
     probability: float = 0.99
     robust: bool = True
-    four_rp: bool = False
+    four_rp: bool = True
     dk_iter: int = 2
     dk_stride: int = 4
     dk_max_order: int = 4
@@ -265,7 +268,8 @@ class ConfigurationResult:
     scan : tuple of ScanPoint
         The bandwidth scan.
     max_robust_bandwidth_hz : float
-        Highest scanned crossover with finite ``J_WC(K9_NP)`` (``nan`` if none).
+        Highest scanned crossover up to which every scanned target (from the lowest) has a
+        finite ``J_WC(K9_NP)`` (``nan`` if the lowest has none).
     truth_in_set : float
         Fraction of the analysis lines where the truth lies inside both overbounds.
     time_s : float
