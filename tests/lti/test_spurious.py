@@ -58,7 +58,7 @@ def test_removes_the_nyquist_pole_and_keeps_the_rest():
     got = FrequencyResponse.from_system(out.system, w).data
     assert np.max(np.abs(got - ref)) <= 1e-9 * np.max(np.abs(ref))
     # rank-one real pole: removed part c b^T / (z - lam), at z = -1: ||c b^T|| / (1 - |lam|)
-    A, B, C = (np.asarray(M) for M in (G.A, G.B, G.C))
+    B, C = np.asarray(G.B), np.asarray(G.C)
     r = np.linalg.norm(C[:, 9:] @ B[9:], 2)
     assert out.gain_at_nyquist == pytest.approx(r / (1 - abs(lam)), rel=1e-9)
     assert out.gain_at_dc == pytest.approx(r / (1 - lam), rel=1e-9)

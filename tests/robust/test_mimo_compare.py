@@ -1,7 +1,8 @@
 """The actuator comparison's grading (issue 20 item 6), against independent oracles.
 
 References: (1) on the SISO thesis loop the MIMO best achievable design (nine-block problem of
-:mod:`inferctl.design.mimo_problems` on the twin's exact model) equals the SISO library's :func:`inferctl.design.best.best_achievable`
+:mod:`inferctl.design.mimo_problems` on the twin's exact model) equals the SISO library's
+:func:`inferctl.design.best.best_achievable`
 (thesis criterion, the same ``W1``): two syntheses of the same nine-block problem (different code,
 different realizations), each within its bisection tolerance of the optimum, so the truth's ``J9``
 agree to the looser tolerance (1e-3, plus 1e-6 for the norm computations); (2) on a decoupled toy
@@ -20,6 +21,8 @@ import control
 import numpy as np
 import pytest
 
+from helpers.twin_kexp import kexp
+from helpers.twin_kexp import kexp_per_loop as helper
 from inferctl.design.best import best_achievable
 from inferctl.design.criteria import closed_loop_rz as siso_closed_loop_rz
 from inferctl.design.hinfsyn import hinfsyn
@@ -36,6 +39,7 @@ from inferctl.robust.mimo_compare import (
     mimo_dc_prefilter,
     step_figures,
 )
+from inferctl.robust.mimo_compare_chain import kexp_per_loop
 from inferctl.robust.mimo_compare_types import (
     ActuatorComparison,
     CompareSpec,
@@ -140,3 +144,14 @@ def test_json_round_trip_and_table():
         ActuatorComparison.from_json('{"spec": {}}')
     with pytest.raises(DataError):
         back.configuration("siso")
+
+
+@pytest.mark.parametrize("preset", ["siso", "a1_a3", "over_actuated"])
+def test_kexp_per_loop_is_the_tests_controller(preset):
+    # reference: tests/helpers/twin_kexp.py, the K_exp of every MIMO twin test (same formulas)
+    twin = DigitalTwin.build(TwinParams(bracket_k3_n_m3=0.0))
+    got = kexp_per_loop(twin, twin.with_channels(preset))
+    ref = kexp(twin) if preset == "siso" else helper(twin, preset)
+    w = 2 * np.pi * np.geomspace(0.5, 499.0, 40)
+    np.testing.assert_allclose(FrequencyResponse.from_system(got, w).data,
+                               FrequencyResponse.from_system(ref, w).data, rtol=1e-12, atol=0)

@@ -3,7 +3,8 @@
 Time bases (:mod:`~inferctl.lti.timebase`), frequency-response data
 (:class:`FrequencyResponse`, the one grid evaluator :meth:`FrequencyResponse.from_system`),
 state-space helpers and the one stability result (:mod:`~inferctl.lti.ssops`), minimal
-realizations (:mod:`~inferctl.lti.realization`), the one generalized-plant type
+realizations (:mod:`~inferctl.lti.realization`), spurious Nyquist-pole cleanup
+(:mod:`~inferctl.lti.spurious`), the one generalized-plant type
 (:class:`GeneralizedPlant`) with the LFTs and the star product (:mod:`~inferctl.lti.lft`),
 coprime factorizations (:mod:`~inferctl.lti.coprime`), Riccati equations
 (:mod:`~inferctl.lti.riccati`), bilinear maps (:mod:`~inferctl.lti.bilinear`) and system norms
@@ -25,6 +26,7 @@ from inferctl.lti.lft import internal_stability, lft_lower, lft_upper, star_prod
 from inferctl.lti.norms import h2_norm, hankel_norm, hinf_norm
 from inferctl.lti.realization import minimal_realization
 from inferctl.lti.riccati import RiccatiResult, care, care_stabilizing
+from inferctl.lti.spurious import NyquistPoleCleanup, remove_nyquist_poles
 from inferctl.lti.ssops import (
     as_statespace,
     gramians,
@@ -44,6 +46,7 @@ __all__ = [
     "GeneralizedPlant",
     "GridCheck",
     "LeftCoprime",
+    "NyquistPoleCleanup",
     "RiccatiResult",
     "RightCoprime",
     "StabilityResult",
@@ -71,6 +74,7 @@ __all__ = [
     "minimal_realization",
     "normalized_lcf",
     "normalized_rcf",
+    "remove_nyquist_poles",
     "same_timebase",
     "ss_data",
     "stability_of_matrix",

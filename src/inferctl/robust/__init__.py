@@ -17,7 +17,9 @@
   gamma of a full MIMO block as a skewed mu, and ``J_WC`` of MIMO controllers on the full-block
   model set (issue 20 item 5, ``docs/mimo.md``); :mod:`~inferctl.robust.mimo_plants`,
   :mod:`~inferctl.robust.mimo_design`: that set in state space and ``K9_RP``/``K4_RP`` by
-  skewed-mu D-K with full-block D-scales.
+  skewed-mu D-K with full-block D-scales; :mod:`~inferctl.robust.mimo_compare` (with
+  ``mimo_compare_types``, ``mimo_compare_chain``, ``mimo_compare_modes``): what an extra actuator
+  buys, measured on the twin's truth (issue 20 item 6).
 
 Derivations: ``docs/robust.md``.
 """
@@ -29,6 +31,16 @@ from inferctl.robust.design import RobustDesign, RobustOptions, design_robust
 from inferctl.robust.dk import DKInfo, DKIteration, DKOptions, DKResult, dk_iteration
 from inferctl.robust.dscale_fit import DScaleFit, fit_dscale
 from inferctl.robust.mimo_analysis import MimoRobustResponse, mimo_robust_response, mimo_worst_case
+from inferctl.robust.mimo_compare import compare_configurations
+from inferctl.robust.mimo_compare_modes import ModalParticipation, modal_participation
+from inferctl.robust.mimo_compare_types import (
+    ActuatorComparison,
+    CompareOptions,
+    CompareSpec,
+    ConfigurationResult,
+    DesignFigures,
+    comparison_markdown,
+)
 from inferctl.robust.mimo_design import MimoRobustDesign, MimoRobustOptions, design_robust_mimo
 from inferctl.robust.mimo_gamma import MimoGammaResult, mimo_consistent_gamma
 from inferctl.robust.mimo_plants import MimoRobustPlants, mimo_robust_plants
@@ -42,15 +54,57 @@ from inferctl.robust.skewed import SkewedMu, skewed_mu
 from inferctl.robust.worst_case import WorstCase, worst_case_of_response, worst_case_performance
 
 __all__ = [
-    "Block", "BlockStructure", "CentersOptions", "DKInfo", "DKIteration", "DKOptions", "DKResult",
-    "DScaleFit", "MimoGammaResult", "MimoRobustDesign", "MimoRobustOptions", "MimoRobustPlants",
-    "MimoRobustResponse", "MuBounds", "MuLowerBound",
-    "MuUpperBound", "ReductionResult", "RobustDesign",
-    "RobustOptions", "SkewedMu", "WorstCase", "balanced_realization", "coprime_balanced_truncation",
-    "design_robust", "design_robust_mimo", "dk_iteration", "fit_dscale", "full_block",
+    "ActuatorComparison",
+    "Block",
+    "BlockStructure",
+    "CentersOptions",
+    "CompareOptions",
+    "CompareSpec",
+    "ConfigurationResult",
+    "DKInfo",
+    "DKIteration",
+    "DKOptions",
+    "DKResult",
+    "DScaleFit",
+    "DesignFigures",
+    "MimoGammaResult",
+    "MimoRobustDesign",
+    "MimoRobustOptions",
+    "MimoRobustPlants",
+    "MimoRobustResponse",
+    "ModalParticipation",
+    "MuBounds",
+    "MuLowerBound",
+    "MuUpperBound",
+    "ReductionResult",
+    "RobustDesign",
+    "RobustOptions",
+    "SkewedMu",
+    "WorstCase",
+    "balanced_realization",
+    "compare_configurations",
+    "comparison_markdown",
+    "coprime_balanced_truncation",
+    "design_robust",
+    "design_robust_mimo",
+    "dk_iteration",
+    "fit_dscale",
+    "full_block",
     "mimo_consistent_gamma",
-    "mimo_robust_plants", "mimo_robust_response", "mimo_worst_case", "mu_bounds", "mu_lower_bound",
-    "mu_upper_bound", "reduce_controller", "refine_worst_case", "repeated_scalar",
-    "robust_four_block_plant", "robust_nine_block_plant", "robust_set_plants", "skewed_mu",
-    "worst_case_of_response", "worst_case_performance",
+    "mimo_robust_plants",
+    "mimo_robust_response",
+    "mimo_worst_case",
+    "modal_participation",
+    "mu_bounds",
+    "mu_lower_bound",
+    "mu_upper_bound",
+    "reduce_controller",
+    "refine_worst_case",
+    "repeated_scalar",
+    "robust_four_block_plant",
+    "robust_nine_block_plant",
+    "robust_set_plants",
+    "skewed_mu",
+    "worst_case_of_response",
+    "worst_case_performance",
 ]

@@ -45,8 +45,11 @@ Array = NDArray[np.float64]
 
 
 def _kexp(twin: DigitalTwin) -> control.StateSpace:
-    """``K_exp`` of eq. (4.19): lead-lag 3.67/77 Hz, integrator with zero at 2.75 Hz, roll-off
-    121 Hz, Tustin, gain for an 11 Hz crossover on the SISO ``Gy`` (tests/helpers/twin_kexp.py)."""
+    """Return ``K_exp`` of eq. (4.19) for the twin.
+
+    Lead-lag 3.67/77 Hz, integrator with zero at 2.75 Hz, roll-off 121 Hz, Tustin, gain for an
+    11 Hz crossover on the SISO ``Gy`` (the controller of tests/helpers/twin_kexp.py).
+    """
     ts = twin.ts_s
     w = [2 * math.pi * f for f in (3.67, 77.0, 2.75, 121.0)]
     K = (control.tf([1 / w[0], 1], [1 / w[1], 1]) * control.tf([1 / w[2], 1], [1, 0])
@@ -145,7 +148,7 @@ class ConfigurationChain:
     n_z: int
 
     def weights_at(self, spec: CompareSpec, bandwidth_hz: float) -> MimoWeights:
-        """The weights of the spec at another crossover target (same ``Tr``, ``beta``, ``alpha``).
+        """Return the weights of the spec at another crossover target (same ``Tr``, ``beta``, ``alpha``).
 
         Parameters
         ----------

@@ -114,8 +114,9 @@ def participation_markdown(mp: ModalParticipation) -> str:
     -------
     str
     """
-    out = ["| mode (Hz) | kind | g W(x_a1) | g W(x_a2) | g W(x_a3) | a2 / outer | W(x_s2) (z) | "
-           "null direction |", "|---|---|---|---|---|---|---|---|"]
+    head = ("| mode (Hz) | kind | g W(x_a1) | g W(x_a2) | g W(x_a3) | a2 / outer | W(x_s2) (z) | "
+            "null direction |")
+    out = [head, "|---|---|---|---|---|---|---|---|"]
     rel = mp.a2_relative()
     for k in range(mp.freqs_hz.size):
         a = mp.actuators[k]

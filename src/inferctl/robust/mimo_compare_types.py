@@ -290,7 +290,7 @@ class ConfigurationResult:
     time_s: float
 
     def design(self, name: str) -> DesignFigures:
-        """The figures of controller ``name``.
+        """Return the figures of controller ``name``.
 
         Parameters
         ----------
@@ -331,7 +331,7 @@ class ActuatorComparison:
         "prefilter [c K1, K2], c = 1/T_rz->z(0) on its design model"))
 
     def configuration(self, name: str) -> ConfigurationResult:
-        """The result of configuration ``name``.
+        """Return the result of configuration ``name``.
 
         Parameters
         ----------
@@ -440,21 +440,19 @@ def comparison_rows(comp: ActuatorComparison) -> tuple[tuple[str, ...], list[tup
     head = ("configuration", "design", "J (own) model / truth", "J_z truth", "J_WC",
             "z(1 s) raw / dc", "overshoot %", "rise / settle ms", "peak |a| A (a1, a2, a3)",
             "rms a A (a1, a2, a3)")
-    rows: list[tuple[str, ...]] = []
-    for c in comp.configurations:
-        for d in c.designs:
-            rows.append((
-                _LABEL.get(c.name, c.name), d.name, f"{_g(d.J_model)} / {_g(d.J_truth)}",
-                _g(d.J_z), _g(d.J_wc) + ("" if d.guarantee in (None, True) else " (!)"),
-                f"{_g(d.z_end_raw)} / {_g(d.z_end)}", _g(d.overshoot_pct, "{:.0f}"),
-                f"{_g(1e3 * d.rise_time_s, '{:.1f}')} / {_g(1e3 * d.settling_time_s, '{:.0f}')}",
-                ", ".join(_g(v, "{:.2f}") for v in d.u_peak_a),
-                ", ".join(_g(v, "{:.3f}") for v in d.u_rms_a)))
+    rows: list[tuple[str, ...]] = [
+        (_LABEL.get(c.name, c.name), d.name, f"{_g(d.J_model)} / {_g(d.J_truth)}",
+         _g(d.J_z), _g(d.J_wc) + ("" if d.guarantee in (None, True) else " (!)"),
+         f"{_g(d.z_end_raw)} / {_g(d.z_end)}", _g(d.overshoot_pct, "{:.0f}"),
+         f"{_g(1e3 * d.rise_time_s, '{:.1f}')} / {_g(1e3 * d.settling_time_s, '{:.0f}')}",
+         ", ".join(_g(v, "{:.2f}") for v in d.u_peak_a),
+         ", ".join(_g(v, "{:.3f}") for v in d.u_rms_a))
+        for c in comp.configurations for d in c.designs]
     return head, rows
 
 
 def comparison_markdown(comp: ActuatorComparison) -> str:
-    """The comparison as a markdown table (README), plus one line per configuration's scan.
+    """Render the comparison as a markdown table (README), plus one line per configuration's scan.
 
     Parameters
     ----------
