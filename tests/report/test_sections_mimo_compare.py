@@ -21,8 +21,9 @@ from inferctl.robust.mimo_compare_types import (
 
 
 def _d(name: str, wc: float, guarantee: bool | None) -> DesignFigures:
-    return DesignFigures(name, 3.4, 3.6, 2.3, wc, wc * 0.99, guarantee, 2.6, 0.38, 1.0, 1.0,
-                         23.0, 9.8e-3, 0.18, (3.9, 2.8, 1.6), (0.17, 0.22, 0.17), 1e-3)
+    return DesignFigures(name, 3.4, 3.6, 2.3, wc, wc * 0.99, guarantee, guarantee, 2.6, 0.38,
+                         1.0, 1.0, 23.0, 9.8e-3, 0.18, (3.9, 2.8, 1.6), (0.17, 0.22, 0.17), 1e-3,
+                         (0.9999, 0.0))
 
 
 def _comp(guarantee: bool, inside: float) -> ActuatorComparison:

@@ -120,9 +120,9 @@ def test_step_figures_of_a_first_order_loop():
 
 
 def _design(name: str, wc: float) -> DesignFigures:
-    return DesignFigures(name, 3.5, 3.7, 2.3, wc, 2.0, None if not math.isfinite(wc) else True,
-                         2.6, 0.38, 1.0, 1.0, 23.0, 9.8e-3, 0.18, (3.9, 2.8, 1.6),
-                         (0.17, 0.22, 0.17), 1e-3)
+    g = None if not math.isfinite(wc) else True
+    return DesignFigures(name, 3.5, 3.7, 2.3, wc, 2.0, g, g, 2.6, 0.38, 1.0, 1.0, 23.0, 9.8e-3,
+                         0.18, (3.9, 2.8, 1.6), (0.17, 0.22, 0.17), 1e-3, (-0.999, 0.0))
 
 
 def test_json_round_trip_and_table():

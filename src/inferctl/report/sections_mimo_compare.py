@@ -63,7 +63,9 @@ def mimo_compare_section(data: Mapping[str, Any]) -> Section:
     s.table(Table("Configurations on the twin's truth", head, tuple(rows),
                   note="'best': K9 designed on the twin's own exact linear model; K9_NP, K4_NP: "
                        "on the identified model; K9_RP: skewed-mu D-K on the validated set. "
-                       "J_WC '-' = not graded, 'inf' = not robustly stable."))
+                       "J_WC '-' = not graded, 'inf' = not robustly stable, '(!)' = the "
+                       "guarantee fails on the analysis grid, '*' = the exact J(truth) (all "
+                       "frequencies) exceeds the grid J_WC."))
     scan_rows = tuple(
         (c.name, f"{p.bandwidth_hz:g}", f"{p.gamma_model:.4g}", f"{p.J_truth:.4g}",
          f"{p.J_wc:.4g}") for c in comp.configurations for p in c.scan)

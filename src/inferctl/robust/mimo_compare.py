@@ -224,24 +224,26 @@ def grade_controller(ct: ChannelTwin, weights: MimoWeights, spec: CompareSpec, n
     raw = step_figures(ct.linear_closed_loop(K), Tu, q, p, spec)
     cl = ct.linear_closed_loop(Kdc)
     A = ss_data(cl)[0]
-    margin = 1.0 - float(np.max(np.abs(np.linalg.eigvals(A))))
+    eig = np.linalg.eigvals(A)
+    top = complex(eig[int(np.argmax(np.abs(eig)))])
+    margin = 1.0 - abs(top)
     fig = step_figures(cl, Tu, q, p, spec) if margin > 0 else None
-    wc, wcl, guar = math.nan, math.nan, None
+    wc, wcl, guar, guar_x = math.nan, math.nan, None, None
     if worst_case is not None:
         wc, wcl = float(worst_case.value), float(worst_case.lower)
         if math.isfinite(wc) and omega_rad_s is not None:
             frt = ct.frf(omega_rad_s)
             jg = (mimo_J9(frt, weights, K_s, n_z=q) if problem == "nine"
                   else mimo_J4(frt, weights, K_s)).value
-            guar = bool(jg <= wc)
+            guar, guar_x = bool(jg <= wc), bool(jt <= wc)
     nan3 = (math.nan, math.nan, math.nan)
     return DesignFigures(
-        name, float(jm), float(jt), float(jz), wc, wcl, guar, float(C[0, 0]),
+        name, float(jm), float(jt), float(jz), wc, wcl, guar, guar_x, float(C[0, 0]),
         raw.z_end if margin > 0 else math.nan,
         fig.z_end if fig else math.nan, fig.final_ratio if fig else math.nan,
         fig.overshoot_pct if fig else math.nan, fig.rise_time_s if fig else math.nan,
         fig.settling_time_s if fig else math.nan, fig.u_peak_a if fig else nan3,
-        fig.u_rms_a if fig else nan3, margin)
+        fig.u_rms_a if fig else nan3, margin, (top.real, top.imag))
 
 
 @dataclass(frozen=True)

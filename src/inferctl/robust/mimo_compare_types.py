@@ -191,7 +191,11 @@ class DesignFigures:
     J_wc_lower : float
         Lower bound of ``J_WC``.
     guarantee : bool or None
-        ``J(truth) <= J_WC`` on the analysis grid (``None`` when ``J_WC`` is not finite).
+        ``J(truth) <= J_WC`` on the analysis grid (``None`` when ``J_WC`` is not finite): the
+        guarantee the grid analysis certifies.
+    guarantee_exact : bool or None
+        ``J_truth`` (exact norm, all frequencies) ``<= J_WC``: not certified by the grid
+        analysis between and outside the lines, reported to show where it matters.
     dc_prefilter : float
         ``c`` of ``[c K1, K2]``.
     z_end_raw : float
@@ -203,6 +207,9 @@ class DesignFigures:
         unused actuator).
     stability_margin : float
         ``1 - max |eig|`` of the truth's closed loop (discrete).
+    dominant_pole : tuple of float
+        ``(Re, Im)`` of that largest-modulus closed-loop eigenvalue (near ``-1``: a Nyquist
+        pole; near ``+1``: a slow mode).
     """
 
     name: str
@@ -212,6 +219,7 @@ class DesignFigures:
     J_wc: float
     J_wc_lower: float
     guarantee: bool | None
+    guarantee_exact: bool | None
     dc_prefilter: float
     z_end_raw: float
     z_end: float
@@ -222,6 +230,7 @@ class DesignFigures:
     u_peak_a: tuple[float, float, float]
     u_rms_a: tuple[float, float, float]
     stability_margin: float
+    dominant_pole: tuple[float, float]
 
 
 @dataclass(frozen=True)
@@ -442,7 +451,8 @@ def comparison_rows(comp: ActuatorComparison) -> tuple[tuple[str, ...], list[tup
             "rms a A (a1, a2, a3)")
     rows: list[tuple[str, ...]] = [
         (_LABEL.get(c.name, c.name), d.name, f"{_g(d.J_model)} / {_g(d.J_truth)}",
-         _g(d.J_z), _g(d.J_wc) + ("" if d.guarantee in (None, True) else " (!)"),
+         _g(d.J_z), _g(d.J_wc) + ("" if d.guarantee in (None, True) else " (!)")
+         + ("" if d.guarantee_exact in (None, True) else " *"),
          f"{_g(d.z_end_raw)} / {_g(d.z_end)}", _g(d.overshoot_pct, "{:.0f}"),
          f"{_g(1e3 * d.rise_time_s, '{:.1f}')} / {_g(1e3 * d.settling_time_s, '{:.0f}')}",
          ", ".join(_g(v, "{:.2f}") for v in d.u_peak_a),
@@ -467,6 +477,10 @@ def comparison_markdown(comp: ActuatorComparison) -> str:
     head, rows = comparison_rows(comp)
     out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     out += ["| " + " | ".join(r) + " |" for r in rows]
+    out.append("")
+    out.append("J_WC: (!) = J(truth) > J_WC on the analysis grid (the guarantee fails); * = the "
+               "exact J(truth), all frequencies, exceeds the grid J_WC (not certified between "
+               "and outside the lines).")
     out.append("")
     out.append("| configuration | order (removed poles) | truth in set | bandwidth scan: "
                "f_c Hz: J_WC(K9_NP) | highest f_c with finite J_WC |")
