@@ -130,7 +130,7 @@ def test_json_round_trip_and_table():
                                (-0.9999987,), 64, (_design("best", math.nan),
                                                    _design("K9_NP", math.inf)),
                                (ScanPoint(40.0, 3.0, 3.2, 7.0), ScanPoint(60.0, 3.4, 3.6, math.inf)),
-                               40.0, 0.99, 12.5)
+                               40.0, 0.99, 12.5, (("K9_NP", 0), ("K9_RP", 4)))
     comp = ActuatorComparison(CompareSpec(), (conf,))
     text = comp.to_json()
     back = ActuatorComparison.from_json(text)
@@ -138,6 +138,8 @@ def test_json_round_trip_and_table():
     d = back.configuration("over_actuated").design("K9_NP")
     assert math.isinf(d.J_wc) and d.guarantee is None and d.u_peak_a == (3.9, 2.8, 1.6)
     assert math.isnan(back.configuration("over_actuated").design("best").J_wc)
+    assert back.configuration("over_actuated").controller_poles_removed == (("K9_NP", 0),
+                                                                           ("K9_RP", 4))
     md = comparison_markdown(back)
     assert "| (c) a1, a2, a3 / s1, s3 | K9_NP |" in md and "40: 7, 60: inf" in md
     with pytest.raises(DataError):

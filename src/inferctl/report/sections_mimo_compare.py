@@ -73,10 +73,13 @@ def mimo_compare_section(data: Mapping[str, Any]) -> Section:
                   ("configuration", "f_c (Hz)", "gamma model", "J9 truth", "J_WC"), scan_rows,
                   note="The highest f_c with finite J_WC(K9_NP) is a crossover at which a "
                        "robust design certainly exists (robust analysis, not a D-K per f_c)."))
-    head3 = ("configuration", "model order", "removed Nyquist poles", "truth in set", "time (s)")
+    head3 = ("configuration", "model order", "removed Nyquist poles", "controller poles removed",
+             "truth in set", "time (s)")
     s.table(Table("Identification and set", head3,
                   tuple((c.name, str(c.model_order),
                          ", ".join(f"{z:.7f}" for z in c.removed_poles) or "none",
+                         ", ".join(f"{n} {k}" for n, k in c.controller_poles_removed if k)
+                         or "none",
                          f"{100 * c.truth_in_set:.1f} %", f"{c.time_s:.0f}")
                         for c in comp.configurations)))
     return s

@@ -9,8 +9,11 @@ the same ``Tr``, ``beta1``, ``beta2``, ``alpha`` and crossover target):
   the plant itself, with the configuration's weights);
 * the chain of the method (:mod:`inferctl.robust.mimo_compare_chain`) and ``K9_NP``/``K4_NP`` on
   the identified model, graded on the truth;
-* ``J_WC`` of the nominal designs on the validated set and the robust ``K9_RP`` (skewed-mu D-K,
-  eq. 7.6), with the guarantee ``J(truth) <= J_WC`` checked on the analysis grid;
+* ``J_WC`` of the nominal designs on the validated set and the robust ``K9_RP``, ``K4_RP``
+  (skewed-mu D-K, eq. 7.6), with the guarantee ``J(truth) <= J_WC`` checked on the analysis grid;
+* every controller's own spurious Nyquist poles removed before grading
+  (:func:`inferctl.lti.spurious.remove_nyquist_poles`; the D-K controllers have real poles at
+  ``-0.99994`` with relative residues below 1e-5, which leave the twin loop stable by 6e-5 only);
 * per controller: its own criterion on the model and on the truth, the common figure of merit
   ``J_z`` (:mod:`inferctl.robust.mimo_compare_types`), the ``z`` step metrics with the DC
   prefilter ``[c K1, K2]`` (the thesis criterion leaves ``z`` short at DC: 0.26-0.38 of the step
@@ -45,6 +48,7 @@ from inferctl.errors import ConvergenceError, DataError, ShapeError
 from inferctl.lti.genplant import GeneralizedPlant
 from inferctl.lti.lft import lft_lower
 from inferctl.lti.norms import hinf_norm
+from inferctl.lti.spurious import remove_nyquist_poles
 from inferctl.lti.ssops import ss_data
 from inferctl.plant.twin import DigitalTwin
 from inferctl.plant.twin_channels import ChannelTwin
@@ -337,6 +341,12 @@ def _scan(chain: ConfigurationChain, spec: CompareSpec, opt: CompareOptions) -> 
     return tuple(out)
 
 
+def _with_reference(K4_s: control.StateSpace, L: Array) -> control.StateSpace:
+    """``[K4_s L, K4_s]``: a feedback controller with the static reference map (``K4_s9``)."""
+    A, B, C, D = ss_data(K4_s)
+    return control.ss(A, np.hstack([B @ L, B]), C, np.hstack([D @ L, D]), K4_s.dt)
+
+
 def _configuration(twin: DigitalTwin, name: str, spec: CompareSpec, opt: CompareOptions
                    ) -> ConfigurationResult:
     t0 = time.perf_counter()
@@ -347,18 +357,28 @@ def _configuration(twin: DigitalTwin, name: str, spec: CompareSpec, opt: Compare
     mz, mu = vs.overbound_z.magnitude(w), vs.overbound_u.magnitude(w)
     best = design_nominal_mimo(truth, W, n_z=q, gamma_rel_tol=opt.gamma_rel_tol)
     des = design_nominal_mimo(ch.model, W, n_z=q, gamma_rel_tol=opt.gamma_rel_tol)
+    L = des.reference_map
+    removed: list[tuple[str, int]] = []
 
-    def wc_of(Ks: control.StateSpace, problem: str) -> WorstCase:
-        return mimo_worst_case(vs.grid, W, Ks, mz, mu, model=ch.model, problem=problem,
-                               scale_z=vs.scale_z, scale_u=vs.scale_u)
+    def clean(label: str, Ks: control.StateSpace) -> control.StateSpace:
+        if not opt.clean_nyquist_poles:
+            return Ks
+        out = remove_nyquist_poles(Ks)
+        removed.append((label, len(out.removed_poles)))
+        return out.system
 
-    designs = [
-        grade_controller(ct, W, spec, "best", best.K9_s, design_model=truth),
-        grade_controller(ct, W, spec, "K9_NP", des.K9_s, design_model=ch.model,
-                         worst_case=wc_of(des.K9_s, "nine"), omega_rad_s=w),
-        grade_controller(ct, W, spec, "K4_NP", des.K4_s, design_model=ch.model, problem="four",
-                         K_s9=des.K4_s9, worst_case=wc_of(des.K4_s, "four"), omega_rad_s=w),
-    ]
+    def graded(label: str, Ks: control.StateSpace, problem: str, model: control.StateSpace,
+               robust: bool = True) -> DesignFigures:
+        Kc = clean(label, Ks)
+        wc = (mimo_worst_case(vs.grid, W, Kc, mz, mu, model=ch.model, problem=problem,
+                              scale_z=vs.scale_z, scale_u=vs.scale_u) if robust else None)
+        return grade_controller(ct, W, spec, label, Kc, design_model=model, problem=problem,
+                                K_s9=_with_reference(Kc, L) if problem == "four" else None,
+                                worst_case=wc, omega_rad_s=w if robust else None)
+
+    designs = [graded("best", best.K9_s, "nine", truth, robust=False),
+               graded("K9_NP", des.K9_s, "nine", ch.model),
+               graded("K4_NP", des.K4_s, "four", ch.model)]
     if opt.robust:
         problems = ("nine", "four") if opt.four_rp else ("nine",)
         try:
@@ -372,18 +392,9 @@ def _configuration(twin: DigitalTwin, name: str, spec: CompareSpec, opt: Compare
         except ConvergenceError:
             rd = None
         if rd is not None:
-            designs.append(grade_controller(ct, W, spec, "K9_RP", rd.shaped["K9_RP"],
-                                            design_model=ch.model,
-                                            worst_case=rd.worst_case["K9_RP"], omega_rad_s=w))
+            designs.append(graded("K9_RP", rd.shaped["K9_RP"], "nine", ch.model))
             if "K4_RP" in rd.shaped:
-                L = des.reference_map
-                A, B, C, D = ss_data(rd.shaped["K4_RP"])
-                K4s9 = control.ss(A, np.hstack([B @ L, B]), C, np.hstack([D @ L, D]),
-                                  rd.shaped["K4_RP"].dt)
-                designs.append(grade_controller(ct, W, spec, "K4_RP", rd.shaped["K4_RP"],
-                                                design_model=ch.model, problem="four",
-                                                K_s9=K4s9, worst_case=rd.worst_case["K4_RP"],
-                                                omega_rad_s=w))
+                designs.append(graded("K4_RP", rd.shaped["K4_RP"], "four", ch.model))
     scan = _scan(ch, spec, opt)
     ok: list[float] = []
     for pt in sorted(scan, key=lambda x: x.bandwidth_hz):  # contiguous from the lowest target
@@ -394,7 +405,7 @@ def _configuration(twin: DigitalTwin, name: str, spec: CompareSpec, opt: Compare
         name, ct.input_names, ct.output_names, ct.performance_names, int(ch.model.nstates),
         tuple(float(np.real(z)) for z in ch.cleanup.removed_poles), int(truth.nstates),
         tuple(designs), scan, max(ok) if ok else math.nan, float(np.mean(vs.truth_inside)),
-        time.perf_counter() - t0)
+        time.perf_counter() - t0, tuple(removed))
 
 
 def compare_configurations(twin: DigitalTwin,

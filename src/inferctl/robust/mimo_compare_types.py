@@ -109,8 +109,8 @@ class CompareOptions:
     gamma_rel_tol : float
         Bisection tolerance of the nominal syntheses.
     clean_nyquist_poles : bool
-        Remove spurious Nyquist poles of the identified model before synthesis
-        (:func:`inferctl.lti.spurious.remove_nyquist_poles`).
+        Remove spurious Nyquist poles of the identified model before synthesis, and of every
+        controller before grading (:func:`inferctl.lti.spurious.remove_nyquist_poles`).
     seed : int
         Base seed (experiments use ``seed``, ``seed + 1``, ...).
     """
@@ -283,6 +283,8 @@ class ConfigurationResult:
         Fraction of the analysis lines where the truth lies inside both overbounds.
     time_s : float
         Wall time of this configuration (s).
+    controller_poles_removed : tuple of (str, int)
+        Spurious Nyquist poles removed from each controller before grading.
     """
 
     name: str
@@ -297,6 +299,7 @@ class ConfigurationResult:
     max_robust_bandwidth_hz: float
     truth_in_set: float
     time_s: float
+    controller_poles_removed: tuple[tuple[str, int], ...] = ()
 
     def design(self, name: str) -> DesignFigures:
         """Return the figures of controller ``name``.
@@ -409,6 +412,8 @@ def _build(kls: Any, d: dict[str, Any]) -> Any:
             v = tuple(_dec_float(x) for x in v)
         elif t.startswith("tuple[str"):
             v = tuple(str(x) for x in v)
+        elif t.startswith("tuple[tuple[str, int]"):
+            v = tuple((str(a), int(b)) for a, b in v)
         kw[f.name] = v
     return kls(**kw)
 
@@ -482,12 +487,14 @@ def comparison_markdown(comp: ActuatorComparison) -> str:
                "exact J(truth), all frequencies, exceeds the grid J_WC (not certified between "
                "and outside the lines).")
     out.append("")
-    out.append("| configuration | order (removed poles) | truth in set | bandwidth scan: "
-               "f_c Hz: J_WC(K9_NP) | highest f_c with finite J_WC |")
-    out.append("|---|---|---|---|---|")
+    out.append("| configuration | model order (removed poles) | controller Nyquist poles removed "
+               "| truth in set | bandwidth scan: f_c Hz: J_WC(K9_NP) | highest f_c with finite "
+               "J_WC |")
+    out.append("|---|---|---|---|---|---|")
     for c in comp.configurations:
         scan = ", ".join(f"{p.bandwidth_hz:g}: {_g(p.J_wc)}" for p in c.scan)
         rem = ", ".join(f"{z:.7f}" for z in c.removed_poles) or "none"
-        out.append(f"| {_LABEL.get(c.name, c.name)} | {c.model_order} ({rem}) | "
+        kp = ", ".join(f"{n} {k}" for n, k in c.controller_poles_removed if k) or "none"
+        out.append(f"| {_LABEL.get(c.name, c.name)} | {c.model_order} ({rem}) | {kp} | "
                    f"{100 * c.truth_in_set:.1f} % | {scan} | {_g(c.max_robust_bandwidth_hz)} |")
     return "\n".join(out) + "\n"
