@@ -36,12 +36,14 @@ from inferctl.lti.frd import FrequencyResponse
 from inferctl.plant.twin import DigitalTwin, TwinParams
 from inferctl.robust.mimo_compare import (
     closed_loop_rz,
+    compare_configurations,
     mimo_dc_prefilter,
     step_figures,
 )
 from inferctl.robust.mimo_compare_chain import kexp_per_loop
 from inferctl.robust.mimo_compare_types import (
     ActuatorComparison,
+    CompareOptions,
     CompareSpec,
     ConfigurationResult,
     DesignFigures,
@@ -157,3 +159,19 @@ def test_kexp_per_loop_is_the_tests_controller(preset):
     w = 2 * np.pi * np.geomspace(0.5, 499.0, 40)
     np.testing.assert_allclose(FrequencyResponse.from_system(got, w).data,
                                FrequencyResponse.from_system(ref, w).data, rtol=1e-12, atol=0)
+
+
+def test_bad_specification_and_options_are_one_line_errors():
+    with pytest.raises(DataError, match="bandwidth_hz"):
+        CompareSpec(bandwidth_hz=-60.0)
+    with pytest.raises(DataError, match="t_step_s"):
+        CompareSpec(t_step_s=2.0)
+    with pytest.raises(DataError, match="n_transient"):
+        CompareOptions(n_periods=2, n_transient=2)
+    with pytest.raises(DataError, match="probability"):
+        CompareOptions(probability=1.0)
+    with pytest.raises(DataError, match="no model order"):
+        CompareOptions(orders=(("siso", 13),)).order_of("a1_a3")
+    twin = DigitalTwin.build(TwinParams(bracket_k3_n_m3=0.0))
+    with pytest.raises(DataError, match="distinct"):
+        compare_configurations(twin, ("siso", "siso"))

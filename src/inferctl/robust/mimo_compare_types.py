@@ -133,6 +133,21 @@ class CompareOptions:
     clean_nyquist_poles: bool = True
     seed: int = 1
 
+    def __post_init__(self) -> None:
+        for f in ("ident_period_s", "ident_f_max_hz", "val_period_s", "gamma_rel_tol"):
+            v = getattr(self, f)
+            if not (math.isfinite(v) and v > 0):
+                raise DataError(f"{f} must be a positive number, got {v}")
+        for f in ("n_periods", "n_lawson", "val_periods", "dk_iter", "dk_stride", "dk_max_order"):
+            if int(getattr(self, f)) < 1:
+                raise DataError(f"{f} must be >= 1, got {getattr(self, f)}")
+        if not 0 <= self.n_transient < self.n_periods:
+            raise DataError(f"n_transient must lie in [0, n_periods), got {self.n_transient}")
+        if not 0 < self.probability < 1:
+            raise DataError(f"probability must lie in (0, 1), got {self.probability}")
+        if any(int(o) < 1 for _, o in self.orders):
+            raise DataError(f"orders must be positive, got {self.orders}")
+
     def order_of(self, name: str) -> int:
         """Model order of configuration ``name``.
 
