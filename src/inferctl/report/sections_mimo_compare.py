@@ -68,9 +68,11 @@ def mimo_compare_section(data: Mapping[str, Any]) -> Section:
                        "frequencies) exceeds the grid J_WC."))
     scan_rows = tuple(
         (c.name, f"{p.bandwidth_hz:g}", f"{p.gamma_model:.4g}", f"{p.J_truth:.4g}",
-         f"{p.J_wc:.4g}") for c in comp.configurations for p in c.scan)
+         f"{p.J_wc:.4g}", "-" if p.J_wc_rp != p.J_wc_rp else f"{p.J_wc_rp:.4g}")
+        for c in comp.configurations for p in c.scan)
     s.table(Table("Bandwidth scan: K9_NP on the identified model at each crossover target",
-                  ("configuration", "f_c (Hz)", "gamma model", "J9 truth", "J_WC"), scan_rows,
+                  ("configuration", "f_c (Hz)", "gamma model", "J9 truth", "J_WC(K9_NP)",
+                   "J_WC(K9_RP)"), scan_rows,
                   note="The highest f_c with finite J_WC(K9_NP) is a crossover at which a "
                        "robust design certainly exists (robust analysis, not a D-K per f_c)."))
     head3 = ("configuration", "model order", "removed Nyquist poles", "controller poles removed",

@@ -19,9 +19,9 @@ the same ``Tr``, ``beta1``, ``beta2``, ``alpha`` and crossover target):
   prefilter ``[c K1, K2]`` (the thesis criterion leaves ``z`` short at DC: 0.26-0.38 of the step
   under ``K9_NP`` in MIMO, docs/mimo.md), and the peak and rms of every actuator current;
 * a bandwidth scan: ``K9_NP`` designed on the identified model at each crossover target and its
-  ``J_WC`` on the validated set; the highest target with finite ``J_WC`` is where a robust design
-  certainly exists (``K9_NP`` itself is one). This is the robust *analysis* of the nominal
-  designs, not a D-K per target (too slow for a scan).
+  ``J_WC`` on the validated set; a finite ``J_WC`` proves that a robust design exists there
+  (``K9_NP`` itself is one). With ``options.scan_dk`` a D-K ``K9_RP`` is also run at the targets
+  where ``K9_NP`` is not robustly stable, up to the first target where it fails too.
 
 All ``J`` on the truth are exact H-infinity norms of the twin's linear closed loop
 (:func:`inferctl.lti.norms.hinf_norm`), except the guarantee check, which is on the validation
@@ -325,20 +325,47 @@ def _scan(chain: ConfigurationChain, spec: CompareSpec, opt: CompareOptions) -> 
     mz, mu = vs.overbound_z.magnitude(w), vs.overbound_u.magnitude(w)
     truth = chain.ct.linear_model()
     out = []
+    dk_alive = True
     for bw in spec.scan_hz:
         Wb = chain.weights_at(spec, bw)
         try:
             res = hinfsyn(mimo_nine_block_plant(chain.model, Wb, n_z=q),
                           gamma_rel_tol=opt.gamma_rel_tol)
         except ConvergenceError:
-            out.append(ScanPoint(float(bw), math.inf, math.inf, math.inf))
+            out.append(ScanPoint(float(bw), math.inf, math.inf, math.inf, math.nan))
             continue
         Ks = res.controller
         jt = mimo_J9(truth, Wb, Ks, n_z=q).value
         wc = mimo_worst_case(vs.grid, Wb, Ks, mz, mu, model=chain.model, problem="nine",
                              scale_z=vs.scale_z, scale_u=vs.scale_u)
-        out.append(ScanPoint(float(bw), float(res.gamma), float(jt), float(wc.value)))
+        wc_rp = math.nan
+        if opt.scan_dk and not math.isfinite(wc.value) and dk_alive:
+            wc_rp = _dk_at(chain, Wb, opt, mz, mu)
+            dk_alive = math.isfinite(wc_rp)  # stop the D-K scan at its first failure
+        out.append(ScanPoint(float(bw), float(res.gamma), float(jt), float(wc.value), wc_rp))
     return tuple(out)
+
+
+def _dk_at(chain: ConfigurationChain, W: MimoWeights, opt: CompareOptions, mz: Array,
+           mu: Array) -> float:
+    """``J_WC`` of a D-K ``K9_RP`` (spurious Nyquist poles removed) at the weights ``W``."""
+    vs, q = chain.valset, chain.n_z
+    w = vs.omega_rad_s
+    try:
+        des = design_nominal_mimo(chain.model, W, n_z=q, gamma_rel_tol=opt.gamma_rel_tol)
+        rd = design_robust_mimo(
+            chain.model, chain.K_exp, q, W, vs.overbound_z, vs.overbound_u, w, nominal=des,
+            options=MimoRobustOptions(
+                dk=DKOptions(max_iter=opt.dk_iter, max_order=opt.dk_max_order,
+                             gamma_rel_tol=1e-2),
+                problems=("nine",), dk_stride=opt.dk_stride),
+            scale_z=vs.scale_z, scale_u=vs.scale_u)
+    except ConvergenceError:
+        return math.inf
+    Ks = rd.shaped["K9_RP"]
+    Kc = remove_nyquist_poles(Ks).system if opt.clean_nyquist_poles else Ks
+    return float(mimo_worst_case(vs.grid, W, Kc, mz, mu, model=chain.model, problem="nine",
+                                 scale_z=vs.scale_z, scale_u=vs.scale_u).value)
 
 
 def _with_reference(K4_s: control.StateSpace, L: Array) -> control.StateSpace:
@@ -398,7 +425,7 @@ def _configuration(twin: DigitalTwin, name: str, spec: CompareSpec, opt: Compare
     scan = _scan(ch, spec, opt)
     ok: list[float] = []
     for pt in sorted(scan, key=lambda x: x.bandwidth_hz):  # contiguous from the lowest target
-        if not math.isfinite(pt.J_wc):
+        if not (math.isfinite(pt.J_wc) or math.isfinite(pt.J_wc_rp)):
             break
         ok.append(pt.bandwidth_hz)
     return ConfigurationResult(

@@ -113,6 +113,9 @@ class CompareOptions:
         controller before grading (:func:`inferctl.lti.spurious.remove_nyquist_poles`).
     seed : int
         Base seed (experiments use ``seed``, ``seed + 1``, ...).
+    scan_dk : bool
+        In the bandwidth scan, run a D-K ``K9_RP`` where ``K9_NP`` is not robustly stable (up to
+        the first target where the D-K fails too; 1-3 min each).
     """
 
     orders: tuple[tuple[str, int], ...] = (("siso", 13), ("a1_a3", 18), ("over_actuated", 21))
@@ -132,6 +135,7 @@ class CompareOptions:
     gamma_rel_tol: float = 1e-2
     clean_nyquist_poles: bool = True
     seed: int = 1
+    scan_dk: bool = False
 
     def __post_init__(self) -> None:
         for f in ("ident_period_s", "ident_f_max_hz", "val_period_s", "gamma_rel_tol"):
@@ -262,12 +266,16 @@ class ScanPoint:
         ``J9`` of that ``K9_NP`` on the truth (``inf``: truth loop unstable).
     J_wc : float
         ``J_WC(K9_NP)`` on the validated set (``inf``: not robustly stable).
+    J_wc_rp : float
+        ``J_WC`` of a D-K ``K9_RP`` at this target (``nan``: not run; run only with
+        ``CompareOptions.scan_dk`` where ``J_wc`` is infinite).
     """
 
     bandwidth_hz: float
     gamma_model: float
     J_truth: float
     J_wc: float
+    J_wc_rp: float = math.nan
 
 
 @dataclass(frozen=True)
@@ -293,7 +301,8 @@ class ConfigurationResult:
         The bandwidth scan.
     max_robust_bandwidth_hz : float
         Highest scanned crossover up to which every scanned target (from the lowest) has a
-        finite ``J_WC(K9_NP)`` (``nan`` if the lowest has none).
+        finite ``J_WC`` of ``K9_NP`` or of the scan's D-K ``K9_RP`` (``nan`` if the lowest has
+        none).
     truth_in_set : float
         Fraction of the analysis lines where the truth lies inside both overbounds.
     time_s : float
@@ -507,7 +516,9 @@ def comparison_markdown(comp: ActuatorComparison) -> str:
                "J_WC |")
     out.append("|---|---|---|---|---|---|")
     for c in comp.configurations:
-        scan = ", ".join(f"{p.bandwidth_hz:g}: {_g(p.J_wc)}" for p in c.scan)
+        scan = ", ".join(f"{p.bandwidth_hz:g}: {_g(p.J_wc)}"
+                         + ("" if math.isnan(p.J_wc_rp) else f" (K9_RP {_g(p.J_wc_rp)})")
+                         for p in c.scan)
         rem = ", ".join(f"{z:.7f}" for z in c.removed_poles) or "none"
         kp = ", ".join(f"{n} {k}" for n, k in c.controller_poles_removed if k) or "none"
         out.append(f"| {_LABEL.get(c.name, c.name)} | {c.model_order} ({rem}) | {kp} | "
