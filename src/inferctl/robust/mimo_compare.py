@@ -225,13 +225,12 @@ def grade_controller(ct: ChannelTwin, weights: MimoWeights, spec: CompareSpec, n
     jz = _hinf(control.ss(e))
     Tu = np.array([c.weights for c in ct.channels.inputs], dtype=float).T  # (3, m), A per A
     p = len(ct.output_names)
-    raw = step_figures(ct.linear_closed_loop(K), Tu, q, p, spec)
-    cl = ct.linear_closed_loop(Kdc)
-    A = ss_data(cl)[0]
-    eig = np.linalg.eigvals(A)
+    cl = ct.linear_closed_loop(Kdc)  # the prefilter leaves the loop's poles as they are
+    eig = np.linalg.eigvals(ss_data(cl)[0])
     top = complex(eig[int(np.argmax(np.abs(eig)))])
     margin = 1.0 - abs(top)
     fig = step_figures(cl, Tu, q, p, spec) if margin > 0 else None
+    raw = step_figures(ct.linear_closed_loop(K), Tu, q, p, spec) if margin > 0 else None
     wc, wcl, guar, guar_x = math.nan, math.nan, None, None
     if worst_case is not None:
         wc, wcl = float(worst_case.value), float(worst_case.lower)
@@ -243,7 +242,7 @@ def grade_controller(ct: ChannelTwin, weights: MimoWeights, spec: CompareSpec, n
     nan3 = (math.nan, math.nan, math.nan)
     return DesignFigures(
         name, float(jm), float(jt), float(jz), wc, wcl, guar, guar_x, float(C[0, 0]),
-        raw.z_end if margin > 0 else math.nan,
+        raw.z_end if raw else math.nan,
         fig.z_end if fig else math.nan, fig.final_ratio if fig else math.nan,
         fig.overshoot_pct if fig else math.nan, fig.rise_time_s if fig else math.nan,
         fig.settling_time_s if fig else math.nan, fig.u_peak_a if fig else nan3,
