@@ -276,7 +276,8 @@ def _main(argv: list[str]) -> int:
     if not argv or argv[0] in ("-h", "--help"):
         print(usage, file=sys.stderr)
         return 0 if argv else 2
-    missing = [a.partition("=")[2] or a for a in argv if not Path(a.partition("=")[2] or a).is_file()]
+    paths = [argv[0]] + [a.partition("=")[2] or a for a in argv[1:]]
+    missing = [p for p in paths if not Path(p).is_file()]
     if missing:
         print(f"error: no such results file: {missing[0]}", file=sys.stderr)
         return 2
