@@ -10,6 +10,7 @@ changed from its default.
 import ast
 import dataclasses
 import typing
+from typing import Any
 from pathlib import Path
 
 import pytest
@@ -24,7 +25,7 @@ PIPELINE = Path(__file__).resolve().parents[2] / "src" / "inferctl" / "pipeline"
 
 #: Field type of each schema kind.
 KIND_TYPE = {"int": int, "float": float, "bool": bool, "choice": str, "path": str,
-             "order": int | str, "int_pair": tuple[int, ...]}
+             "order": int | str, "int_pair": tuple[int, ...], "channels": str | dict[str, Any]}
 
 
 def _schema_sections() -> dict[str, dict[str, str]]:

@@ -89,7 +89,7 @@ def _merge(base: dict[str, Any], over: dict[str, Any], problems: list[str], path
                 out[key] = {**copy.deepcopy(base[key]), **copy.deepcopy(val)}
             else:
                 out[key] = _merge(base[key], val, problems, where)
-        elif isinstance(val, dict):
+        elif isinstance(val, dict) and where != "plant.channels":  # a table of channels (issue 20)
             problems.append(f"{where} = a table: must be a value, not a table; fix: write "
                             f"{where} = {_fmt(base[key])}")
         else:

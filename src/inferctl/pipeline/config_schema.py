@@ -19,6 +19,7 @@ from typing import Any
 
 from inferctl.errors import DataError
 from inferctl.experiment.schedule import periods_per_realization
+from inferctl.plant.channels import channels_from_mapping
 from inferctl.plant.twin import TwinParams
 from inferctl.plant.twin_config import TWIN_PARAM_SPECS, twin_param_docs, twin_params_from_mapping
 
@@ -68,6 +69,8 @@ class Key:
             return " | ".join(f'"{c}"' for c in self.choices)
         if self.kind == "path":
             return "a string (a folder path)"
+        if self.kind == "channels":
+            return "a preset name or a table (plant.channels.channels_from_mapping)"
         parts = []
         if self.lo is not None:
             parts.append(f"{'>' if self.lo_open else '>='} {_num(self.lo)}")
@@ -211,6 +214,43 @@ KEYS: dict[str, Key] = {
                       choices=PLANT_KINDS),
     "plant.data_dir": Key("path", "-", 'plan folder of "inferctl plan" with records/ (kind = '
                           '"recorded"), relative to the config file\'s folder'),
+    # [plant] channels and [mimo] (issue 20: the MIMO graph, pipeline/mimo_graph.py)
+    "plant.channels": Key("channels", "-", 'inputs, measured outputs, performance: "siso" (the '
+                          'thesis loop), "a1_a3", "over_actuated" or a [plant.channels] table'),
+    "mimo.period_s": Key("float", "s", "MIMO multisine period", lo=0.0, lo_open=True, hi=3600.0),
+    "mimo.f_min_hz": Key("float", "Hz", "lowest excited MIMO line", lo=0.0, lo_open=True),
+    "mimo.f_max_hz": Key("float", "Hz", "highest excited MIMO line, below Nyquist", lo=0.0,
+                         lo_open=True),
+    "mimo.rms_a": Key("float", "A", "rms of each input's excitation", lo=0.0, lo_open=True, hi=100.0),
+    "mimo.matrix": Key("choice", "-", "orthogonal design across the experiments",
+                       choices=("dft", "hadamard")),
+    "mimo.n_periods": Key("int", "periods", "periods per identification experiment", lo=2, hi=10**5),
+    "mimo.n_transient_periods": Key("int", "periods", "leading periods dropped per experiment",
+                                    lo=0, hi=10**5),
+    "mimo.validation_n_periods": Key("int", "periods", "periods per validation experiment", lo=2,
+                                     hi=10**5),
+    "mimo.nu_range": Key("int_pair", "-", "column degrees [lo, hi] of the order scan (orders m * nu)",
+                         lo=1, hi=100),
+    "mimo.n_lawson": Key("int", "iterations", "Lawson iterations per MIMO fit (eq. 4.10)", lo=1,
+                         hi=10000),
+    "mimo.max_gn": Key("int", "iterations", "Levenberg-Marquardt iterations per Lawson step", lo=0,
+                       hi=1000),
+    "mimo.bandwidth_hz": Key("float", "Hz", "crossover of each decoupled loop's weight", lo=0.0,
+                             lo_open=True),
+    "mimo.null_scale": Key("float", "-", "static weight of the null directions (over-actuation)",
+                           lo=0.0, lo_open=True, hi=1e6),
+    "mimo.gamma_rel_tol": Key("float", "-", "gamma bisection tolerance of K4_NP, K9_NP", lo=0.0,
+                              lo_open=True, hi=0.1),
+    "mimo.probability": Key("float", "-", "probability of the consistent ellipsoids", lo=0.0,
+                            hi=1.0, lo_open=True, hi_open=True),
+    "mimo.quantile": Key("choice", "-", "ellipsoid radius: estimated (hotelling) or known (chi2) "
+                         "covariance", choices=("hotelling", "chi2")),
+    "mimo.overbound_max_order": Key("int", "-", "order cap of the scalar overbounds", lo=1, hi=40),
+    "mimo.column_scaling": Key("bool", "-", "static column scaling of Delta_u before its overbound"),
+    "mimo.dk_max_iter": Key("int", "iterations", "D-K iterations per MIMO robust design", lo=1,
+                            hi=30),
+    "mimo.dk_max_order": Key("int", "-", "highest order of a fitted D-scale", lo=0, hi=8),
+    "mimo.dk_stride": Key("int", "-", "D-K on every dk_stride-th validation line", lo=1, hi=100),
 }
 
 
@@ -384,6 +424,21 @@ def _check_twin_params(params: dict[str, Any], errors: list[str]) -> dict[str, A
     return params
 
 
+def _check_channels(v: Any, errors: list[str]) -> Any:
+    """Check ``plant.channels``: a preset name or a table (:func:`~inferctl.plant.channels.channels_from_mapping`)."""
+    if not isinstance(v, (str, dict)):
+        errors.append(f"plant.channels = {_show(v)}: must be a preset name or a [plant.channels] "
+                      'table; fix: plant.channels = "siso" (or "a1_a3", "over_actuated")')
+        return v
+    try:
+        channels_from_mapping(v)
+    except DataError as exc:
+        errors.append(f"plant.channels = {_show(v) if isinstance(v, str) else 'a table'}: {exc}; "
+                      'fix: a preset ("siso", "a1_a3", "over_actuated") or a table of inputs, '
+                      "outputs, performance")
+    return v
+
+
 def _walk(cfg: dict[str, Any], base: dict[str, Any], errors: list[str], path: str = "") -> dict[str, Any]:
     out: dict[str, Any] = {}
     for key, v in cfg.items():
@@ -391,6 +446,8 @@ def _walk(cfg: dict[str, Any], base: dict[str, Any], errors: list[str], path: st
         default = base.get(key)
         if full == "twin.params":
             out[key] = _check_twin_params(v, errors)
+        elif full == "plant.channels":
+            out[key] = _check_channels(v, errors)
         elif isinstance(default, dict):
             out[key] = _walk(v, default, errors, full)
         else:
@@ -565,6 +622,7 @@ def check_config(cfg: dict[str, Any], base: dict[str, Any]) -> tuple[dict[str, A
     _cross_step(data, errors)
     _cross_validation(data, errors)
     _cross_plant(data, errors)
+    _cross_mimo(data, nyq, errors)
     return data, errors, warnings
 
 
@@ -574,6 +632,45 @@ def _cross_plant(cfg: dict[str, Any], errors: list[str]) -> None:
     if pl["kind"] == "recorded" and not pl["data_dir"]:
         errors.append('plant.data_dir = "": must name the plan folder with the records when '
                       'plant.kind = "recorded"; fix: e.g. plant.data_dir = "plan" (or --data DIR)')
+
+
+def _cross_mimo(cfg: dict[str, Any], nyq: float, errors: list[str]) -> None:
+    """``[mimo]`` against the channels (issue 20): grid, periods, column degrees, Hadamard size."""
+    mi, ch = cfg["mimo"], cfg["plant"]["channels"]
+    rng = mi["nu_range"]
+    if len(rng) != 2:
+        errors.append(f"mimo.nu_range = {_show(rng)}: must be [lo, hi] (column degrees of the order "
+                      "scan; orders m * nu); fix: mimo.nu_range = [6, 7]")
+        return
+    if ch == "siso":
+        return
+    per, ts = mi["period_s"], 0.5 / nyq
+    spp = per / ts
+    if abs(spp - round(spp)) > 1e-6 * max(1.0, spp):
+        errors.append(f"mimo.period_s = {per!r}: must be a whole number of samples of {ts:g} s; "
+                      f"fix: mimo.period_s = {max(round(spp), 2) * ts:g}")
+    if mi["f_max_hz"] >= nyq:
+        errors.append(f"mimo.f_max_hz = {mi['f_max_hz']!r}: must be below the Nyquist frequency "
+                      f"{nyq:g} Hz; fix: mimo.f_max_hz = {nyq - 1 / per:g}")
+    if mi["f_min_hz"] >= mi["f_max_hz"]:
+        errors.append(f"mimo.f_min_hz = {mi['f_min_hz']!r}: must be below mimo.f_max_hz = "
+                      f"{mi['f_max_hz']!r}; fix: e.g. mimo.f_min_hz = {1 / per:g}")
+    for k in ("n_periods", "validation_n_periods"):
+        if mi[k] < mi["n_transient_periods"] + 2:
+            errors.append(f"mimo.{k} = {mi[k]!r}: must be at least mimo.n_transient_periods + 2 = "
+                          f"{mi['n_transient_periods'] + 2} (two periods for a covariance); fix: "
+                          f"mimo.{k} = {mi['n_transient_periods'] + 4}")
+    try:
+        m = channels_from_mapping(ch).n_inputs
+    except DataError:
+        return  # reported by _check_channels
+    if mi["matrix"] == "hadamard" and m & (m - 1):
+        errors.append(f'mimo.matrix = "hadamard": needs a power-of-two number of inputs, the '
+                      f'channels have {m}; fix: mimo.matrix = "dft"')
+    n_lines = math.floor(mi["f_max_hz"] * per + 1e-9) - math.ceil(mi["f_min_hz"] * per - 1e-9) + 1
+    if rng[1] * m > max(n_lines, 0):
+        errors.append(f"mimo.nu_range = {_show(rng)}: order {rng[1] * m} (m = {m}) exceeds "
+                      f"the {n_lines} excited lines; fix: smaller column degrees or more lines")
 
 
 def resolve_plant_dir(data: dict[str, Any], config_dir: Path | None) -> list[str]:

@@ -354,9 +354,77 @@ class PlantSection(ConfigSection):
     NAME: ClassVar[str] = "plant"
     kind: str = "twin"
     data_dir: str = ""
+    channels: str | dict[str, Any] = "siso"
+
+    @property
+    def is_siso(self) -> bool:
+        """Whether the run is the thesis's SISO loop (the SISO graph; issue 20)."""
+        return self.channels == "siso"
+
+
+@dataclass(frozen=True)
+class MimoSection(ConfigSection):
+    """``[mimo]``: the MIMO method of the graph :data:`~inferctl.pipeline.mimo_graph.MIMO_STAGES` (issue 20).
+
+    Attributes
+    ----------
+    period_s : float
+        Multisine period (s).
+    f_min_hz, f_max_hz : float
+        Excited band (Hz).
+    rms_a : float
+        rms of each input's excitation (A).
+    matrix : str
+        ``"dft"`` or ``"hadamard"``.
+    n_periods, n_transient_periods, validation_n_periods : int
+        Periods per identification experiment, dropped, per validation experiment.
+    nu_range : tuple of int
+        Column degrees ``[lo, hi]`` of the order scan (orders ``m nu``).
+    n_lawson, max_gn : int
+        Lawson iterations per fit; LM iterations per Lawson step.
+    bandwidth_hz : float
+        Crossover of each decoupled loop's weight (Hz).
+    null_scale : float
+        Static weight of the null directions.
+    gamma_rel_tol : float
+        Gamma tolerance of the nominal designs.
+    probability : float
+        Probability of the consistent ellipsoids.
+    quantile : str
+        ``"hotelling"`` or ``"chi2"``.
+    overbound_max_order : int
+        Order cap of the scalar overbounds.
+    column_scaling : bool
+        Static column scaling of ``Delta_u``.
+    dk_max_iter, dk_max_order, dk_stride : int
+        D-K iterations, D-scale order, grid stride.
+    """
+
+    NAME: ClassVar[str] = "mimo"
+    period_s: float = 0.25
+    f_min_hz: float = 4.0
+    f_max_hz: float = 496.0
+    rms_a: float = 0.9
+    matrix: str = "dft"
+    n_periods: int = 6
+    n_transient_periods: int = 2
+    validation_n_periods: int = 10
+    nu_range: tuple[int, ...] = (6, 7)
+    n_lawson: int = 8
+    max_gn: int = 10
+    bandwidth_hz: float = 60.0
+    null_scale: float = 0.03
+    gamma_rel_tol: float = 0.01
+    probability: float = 0.99
+    quantile: str = "hotelling"
+    overbound_max_order: int = 8
+    column_scaling: bool = True
+    dk_max_iter: int = 3
+    dk_max_order: int = 4
+    dk_stride: int = 2
 
 
 #: Every typed section, in the order of ``config/default.toml``.
 SECTIONS: tuple[type[ConfigSection], ...] = (
     TwinSection, ExperimentSection, KexpSection, WeightsSection, SynthesisSection,
-    IdentificationSection, ValidationSection, RobustSection, StepSection, PlantSection)
+    IdentificationSection, ValidationSection, RobustSection, StepSection, PlantSection, MimoSection)
