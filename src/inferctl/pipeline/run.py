@@ -27,6 +27,8 @@ from inferctl.experiment.plan import load_recorded
 from inferctl.experiment.protocol import Plant
 from inferctl.pipeline.config import RunConfig
 from inferctl.pipeline.graph import check_graph, stages_until
+from inferctl.pipeline.mimo_graph import graph_for
+from inferctl.pipeline.mimo_plan import is_mimo_plan, load_recorded_mimo
 from inferctl.pipeline.outputs import (
     commit_output,
     output_lock,
@@ -210,6 +212,8 @@ def resolve_plant(cfg: RunConfig, plant: Plant | str | os.PathLike[str] | None =
         pl = cfg.data.get("plant", {})
         if pl.get("kind", "twin") == "recorded":
             plant = Path(pl["data_dir"])
+    if isinstance(plant, (str, os.PathLike)) and is_mimo_plan(plant):  # issue 20
+        return load_recorded_mimo(cfg, plant), kexp
     if isinstance(plant, (str, os.PathLike)):
         given = planned_kexp(plant)
         kexp = kexp if kexp is not None else given
@@ -286,7 +290,8 @@ def run_pipeline(cfg: RunConfig, out_dir: str | Path, *, use_cache: bool = True,
     ext, given = resolve_plant(cfg, plant, kexp)
     source = None if ext is None else PlantSource(ext, given)
     has_truth = _has_truth(source)
-    stages = tuple(st for st in stages_until(until) if has_truth or not st.truth_only)
+    graph = graph_for(cfg)  # MIMO_STAGES when [plant] channels is not "siso" (issue 20)
+    stages = tuple(st for st in stages_until(until, graph) if has_truth or not st.truth_only)
     check_graph(stages)
     out = prepare_output_dir(Path(out_dir))
     rep = Reporter(enabled=progress)
