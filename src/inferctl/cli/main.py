@@ -274,6 +274,10 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     from inferctl.pipeline.stages import build_twin
 
     cfg = load_config(args.config, overrides=_run_overrides(args))
+    from inferctl.pipeline.config_sections import PlantSection
+
+    if not PlantSection.of(cfg).is_siso:  # the MIMO graph (issue 20)
+        return _plan_mimo(cfg, args)
     plan = plan_experiments(cfg, args.out, u_resolution_a=args.u_resolution)
     if args.simulate == "pilot":
         written = simulate_plan(cfg, args.out, build_twin(cfg), experiments=("pilot",))
@@ -284,6 +288,18 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         sys.stdout.write("".join(f"record (twin): {p}\n" for p in written))
     sys.stdout.write(f"plan:    {args.out / 'manifest.json'}\n"
                      f"K_exp:   {plan.manifest['kexp']['source']}\n")
+    return 0
+
+
+def _plan_mimo(cfg: Any, args: argparse.Namespace) -> int:
+    """``inferctl plan`` for ``[plant] channels`` other than "siso": MIMO signals and manifest."""
+    from inferctl.pipeline.mimo_plan import plan_mimo_experiments, simulate_mimo_plan
+
+    manifest = plan_mimo_experiments(cfg, args.out)
+    if args.simulate is not None:  # the MIMO plan has no pilot: "pilot" and "all" run every entry
+        written = simulate_mimo_plan(cfg, args.out)
+        sys.stdout.write("".join(f"record (twin): {p}\n" for p in written))
+    sys.stdout.write(f"plan:    {manifest}\nK_exp:   FEM model, eq. (4.19) per collocated loop\n")
     return 0
 
 
