@@ -251,6 +251,8 @@ KEYS: dict[str, Key] = {
                             hi=30),
     "mimo.dk_max_order": Key("int", "-", "highest order of a fitted D-scale", lo=0, hi=8),
     "mimo.dk_stride": Key("int", "-", "D-K on every dk_stride-th validation line", lo=1, hi=100),
+    "mimo.robust_problems": Key("choice", "-", "robust designs: K9_RP and K4_RP, or one of them",
+                                choices=("both", "nine", "four")),
 }
 
 

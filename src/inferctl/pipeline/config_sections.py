@@ -398,6 +398,8 @@ class MimoSection(ConfigSection):
         Static column scaling of ``Delta_u``.
     dk_max_iter, dk_max_order, dk_stride : int
         D-K iterations, D-scale order, grid stride.
+    robust_problems : str
+        ``"both"``, ``"nine"`` (``K9_RP`` only) or ``"four"`` (``K4_RP`` only).
     """
 
     NAME: ClassVar[str] = "mimo"
@@ -422,6 +424,7 @@ class MimoSection(ConfigSection):
     dk_max_iter: int = 3
     dk_max_order: int = 4
     dk_stride: int = 2
+    robust_problems: str = "both"
 
 
 #: Every typed section, in the order of ``config/default.toml``.

@@ -113,7 +113,8 @@ def compute_mimo_robust(inp: StageInputs) -> MimoRobustStage:
     infos: dict[str, DKInfo] = {}
     wcs: dict[str, WorstCase] = {}
     failures: dict[str, str] = {}
-    for k, problem in enumerate(("nine", "four")):
+    problems = ("nine", "four") if mi.robust_problems == "both" else (mi.robust_problems,)
+    for k, problem in enumerate(problems):
         name = "K9_RP" if problem == "nine" else "K4_RP"
         opts = MimoRobustOptions(dk=dk, dk_stride=mi.dk_stride, problems=(problem,),
                                  gamma_rel_tol=mi.gamma_rel_tol)
@@ -133,7 +134,7 @@ def compute_mimo_robust(inp: StageInputs) -> MimoRobustStage:
             finals.update(rd.controllers)
             infos.update(rd.dk)
             wcs.update(rd.worst_case)
-        inp.progress(k + 1, 2)
+        inp.progress(k + 1, len(problems))
     return MimoRobustStage(shaped, finals, infos, wcs, failures)
 
 
