@@ -10,8 +10,8 @@ changed from its default.
 import ast
 import dataclasses
 import typing
-from typing import Any
 from pathlib import Path
+from typing import Any
 
 import pytest
 

@@ -97,10 +97,11 @@ def test_the_recorded_run_reproduces_the_twin_run(runs):
             if b[key] is None and value is not None:   # truth-only: left out on recorded data
                 assert key in ("truth", "model_truth", "J_truth", "truth_spectral_radius"), key
                 continue
+            kept = value
             if isinstance(value, dict):
-                value = {k: v for k, v in value.items()
-                         if not (b[key].get(k) is None and v is not None)}
-            _close(value, b[key], f"{sec}.{key}", diffs)
+                kept = {k: v for k, v in value.items()
+                        if not (b[key].get(k) is None and v is not None)}
+            _close(kept, b[key], f"{sec}.{key}", diffs)
     assert not diffs, diffs[:5]
     assert rec["mimo_validation"]["delta_u"]["truth_in_overbound"] is None
 

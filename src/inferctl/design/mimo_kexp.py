@@ -57,7 +57,7 @@ def collocated_pairs(channels: Channels) -> tuple[tuple[int, int], ...]:
                             "K_exp per loop needs a sensor at an actuator")
         if any(j == jj for jj, _ in pairs):
             raise DataError(f"channels {channels.name!r}: measured outputs "
-                            f"{channels.output_names[[ii for jj, ii in pairs if jj == j][0]]!r} and "
+                            f"{channels.output_names[next(ii for jj, ii in pairs if jj == j)]!r} and "
                             f"{channels.output_names[i]!r} both pair with input "
                             f"{channels.input_names[j]!r}")
         pairs.append((j, i))
@@ -66,7 +66,7 @@ def collocated_pairs(channels: Channels) -> tuple[tuple[int, int], ...]:
 
 def kexp_per_loop(K: control.StateSpace, pairs: tuple[tuple[int, int], ...], n_inputs: int,
                   n_outputs: int) -> control.StateSpace:
-    """The block-diagonal ``m x p`` controller with the SISO ``K`` on every pair.
+    """Return the block-diagonal ``m x p`` controller with the SISO ``K`` on every pair.
 
     Parameters
     ----------

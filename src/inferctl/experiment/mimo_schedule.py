@@ -89,7 +89,7 @@ class MimoPlannedExperiment:
     noise_seed: int
 
     def r_u(self) -> NDArray[np.float64]:
-        """The excitation ``(n_periods * N, m)`` (A)."""
+        """Return the excitation ``(n_periods * N, m)`` (A)."""
         return self.design.signals(self.index, self.n_periods)
 
 
@@ -131,7 +131,7 @@ class MimoSchedule:
 
 def mimo_schedule(input_names: Sequence[str], ts_s: float, options: MimoExperimentOptions,
                   seed: int) -> MimoSchedule:
-    """The MIMO schedule of a run (module docstring).
+    """Return the MIMO schedule of a run (module docstring).
 
     Parameters
     ----------
@@ -167,9 +167,9 @@ def mimo_schedule(input_names: Sequence[str], ts_s: float, options: MimoExperime
             ("identification", ident, options.n_periods, "mimo_noise"),
             ("validation", val, options.validation_n_periods, "mimo_validation_noise")):
         base = stream_seed(seed, stream)
-        for e in range(design.n_experiments):
-            entries.append(MimoPlannedExperiment(f"mimo_{group}_{e}", group, design, e, n_per,
-                                                 options.n_transient, base + e))
+        entries.extend(MimoPlannedExperiment(f"mimo_{group}_{e}", group, design, e, n_per,
+                                             options.n_transient, base + e)
+                       for e in range(design.n_experiments))
     return MimoSchedule(tuple(entries))
 
 

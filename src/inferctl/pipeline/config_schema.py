@@ -427,7 +427,7 @@ def _check_twin_params(params: dict[str, Any], errors: list[str]) -> dict[str, A
 
 
 def _check_channels(v: Any, errors: list[str]) -> Any:
-    """Check ``plant.channels``: a preset name or a table (:func:`~inferctl.plant.channels.channels_from_mapping`)."""
+    """Check ``plant.channels``: a preset or a table (``plant.channels.channels_from_mapping``)."""
     if not isinstance(v, (str, dict)):
         errors.append(f"plant.channels = {_show(v)}: must be a preset name or a [plant.channels] "
                       'table; fix: plant.channels = "siso" (or "a1_a3", "over_actuated")')
@@ -657,11 +657,10 @@ def _cross_mimo(cfg: dict[str, Any], nyq: float, errors: list[str]) -> None:
     if mi["f_min_hz"] >= mi["f_max_hz"]:
         errors.append(f"mimo.f_min_hz = {mi['f_min_hz']!r}: must be below mimo.f_max_hz = "
                       f"{mi['f_max_hz']!r}; fix: e.g. mimo.f_min_hz = {1 / per:g}")
-    for k in ("n_periods", "validation_n_periods"):
-        if mi[k] < mi["n_transient_periods"] + 2:
-            errors.append(f"mimo.{k} = {mi[k]!r}: must be at least mimo.n_transient_periods + 2 = "
-                          f"{mi['n_transient_periods'] + 2} (two periods for a covariance); fix: "
-                          f"mimo.{k} = {mi['n_transient_periods'] + 4}")
+    n_tr = mi["n_transient_periods"]
+    errors.extend(f"mimo.{k} = {mi[k]!r}: must be at least mimo.n_transient_periods + 2 = "
+                  f"{n_tr + 2} (two periods for a covariance); fix: mimo.{k} = {n_tr + 4}"
+                  for k in ("n_periods", "validation_n_periods") if mi[k] < n_tr + 2)
     try:
         m = channels_from_mapping(ch).n_inputs
     except DataError:

@@ -22,15 +22,15 @@ from inferctl.experiment.mimo_schedule import MimoExperimentOptions, MimoSchedul
 from inferctl.lti.frd import FrequencyResponse
 from inferctl.pipeline.config import RunConfig
 from inferctl.pipeline.config_sections import KexpSection, MimoSection, PlantSection
-from inferctl.plant.channels import Channels, channels_from_mapping
 from inferctl.pipeline.kexp_steps import kexp_params
+from inferctl.plant.channels import Channels, channels_from_mapping
 from inferctl.plant.fem import engineer_model
 
 __all__: list[str] = []
 
 
 def channels_of(cfg: RunConfig) -> Channels:
-    """The channel selection of ``[plant] channels``.
+    """Return the channel selection of ``[plant] channels``.
 
     Parameters
     ----------
@@ -90,7 +90,7 @@ def mimo_kexp(cfg: RunConfig, channels: Channels, ts_s: float) -> MimoKexp:
 
 
 def mimo_schedule_of(cfg: RunConfig, input_names: tuple[str, ...], ts_s: float) -> MimoSchedule:
-    """The MIMO experiment schedule of ``[mimo]`` and the seed.
+    """Return the MIMO experiment schedule of ``[mimo]`` and the seed.
 
     Parameters
     ----------

@@ -1,4 +1,4 @@
-"""Stage ``mimo_experiment``: orthogonal multisine closed-loop experiments, FRF matrix with covariance (issue 20).
+"""Stage ``mimo_experiment``: orthogonal multisine experiments, FRF matrix with covariance (issue 20).
 
 The identification entries of the MIMO schedule (:func:`~inferctl.pipeline.mimo_common.
 mimo_schedule_of`: ``n_exp = m`` experiments of a DFT/Hadamard design) run on the plant under
@@ -83,14 +83,14 @@ def compute_mimo_experiment(inp: StageInputs) -> MimoExperimentStage:
 
 
 def pairs_json(d: PairDiagnostics) -> dict[str, Any]:
-    """A :class:`PairDiagnostics` as JSON (``[output][input]`` nested lists)."""
+    """Return a :class:`PairDiagnostics` as JSON (``[output][input]`` nested lists)."""
     return {"outputs": list(d.outputs), "inputs": list(d.inputs), "median": d.median.tolist(),
             "rms": d.rms.tolist(), "frac_above_3": d.frac_above_3.tolist(),
             "worst_hz": d.worst_hz.tolist(), "overall_median": d.overall_median()}
 
 
 def mimo_experiment_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
-    """The ``mimo_experiment`` section of ``results.json``."""
+    """Return the ``mimo_experiment`` section of ``results.json``."""
     st = mimo_keys.MIMO_EXPERIMENT.of(out)
     f = st.frf.freqs_hz
     n_exp = st.frf.reference.shape[2]

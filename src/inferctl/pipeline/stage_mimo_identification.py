@@ -82,7 +82,7 @@ def compute_mimo_identification(inp: StageInputs) -> MimoIdentificationStage:
 
 
 def mimo_identification_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
-    """The ``mimo_identification`` section of ``results.json``."""
+    """Return the ``mimo_identification`` section of ``results.json``."""
     st = mimo_keys.MIMO_IDENTIFICATION.of(out)
     sc, fit = st.scan, st.fit
     per_order = [{"order": int(o), "criterion": float(c), "stable_under_K_exp": s,

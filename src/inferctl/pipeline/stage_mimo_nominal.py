@@ -86,7 +86,7 @@ def compute_mimo_nominal(inp: StageInputs) -> MimoNominalStage:
 
 
 def mimo_nominal_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
-    """The ``mimo_nominal`` section of ``results.json``."""
+    """Return the ``mimo_nominal`` section of ``results.json``."""
     st = mimo_keys.MIMO_NOMINAL.of(out)
     d, c, t = st.design, st.design.criteria, st.truth
     body: dict[str, Any] = {

@@ -121,7 +121,7 @@ def compute_mimo_plant(inp: StageInputs) -> MimoPlantStage:
 
 
 def mimo_plant_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
-    """The ``mimo_plant`` section of ``results.json``."""
+    """Return the ``mimo_plant`` section of ``results.json``."""
     st = mimo_keys.MIMO_PLANT.of(out)
     ch, kx = st.channels, st.kexp
     return {"mimo_plant": {

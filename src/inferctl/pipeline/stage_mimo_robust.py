@@ -1,4 +1,4 @@
-"""Stages ``mimo_robust`` and ``mimo_truth``: skewed-mu D-K on the MIMO set, the guarantee on the truth (issue 20 item 5).
+"""Stages ``mimo_robust``, ``mimo_truth``: skewed-mu D-K on the MIMO set, the guarantee (issue 20 item 5).
 
 ``mimo_robust``: ``K9_RP`` and ``K4_RP`` by skewed-mu D-K iteration with full-block scalar
 D-scales (eq. (7.5), (7.6); :func:`~inferctl.robust.mimo_design.design_robust_mimo`) on the
@@ -19,13 +19,13 @@ import control
 import numpy as np
 
 from inferctl.design.mimo_nominal import mimo_J4, mimo_J9
+from inferctl.errors import ConvergenceError
 from inferctl.pipeline import mimo_keys
 from inferctl.pipeline.config import RunConfig
 from inferctl.pipeline.config_sections import MimoSection
 from inferctl.pipeline.stage import Stage, StageInputs
 from inferctl.pipeline.stage_mimo_plant import spectral_radius
 from inferctl.report.sections_mimo import mimo_robust_section, mimo_truth_section
-from inferctl.errors import ConvergenceError
 from inferctl.robust.dk import DKInfo, DKOptions
 from inferctl.robust.mimo_analysis import mimo_worst_case
 from inferctl.robust.mimo_design import MimoRobustOptions, design_robust_mimo
@@ -139,7 +139,7 @@ def compute_mimo_robust(inp: StageInputs) -> MimoRobustStage:
 
 
 def mimo_robust_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
-    """The ``mimo_robust`` section of ``results.json``."""
+    """Return the ``mimo_robust`` section of ``results.json``."""
     rd = mimo_keys.MIMO_ROBUST.of(out)
     wc = {name: {"upper": w.value, "lower": w.lower, "robustly_stable": w.robustly_stable,
                  "peak_hz": w.peak_freq_hz, "rs_peak": w.rs_peak, "reason": w.reason}
@@ -181,7 +181,7 @@ def compute_mimo_truth(inp: StageInputs) -> MimoTruthStage:
 
 
 def mimo_truth_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
-    """The ``mimo_truth`` section of ``results.json``."""
+    """Return the ``mimo_truth`` section of ``results.json``."""
     st = mimo_keys.MIMO_TRUTH.of(out)
     return {"mimo_truth": {
         "truth_inside_overbounds": st.truth_inside,

@@ -98,7 +98,7 @@ def _unscale(d: NDArray[np.complex128], s: NDArray[np.float64] | None) -> NDArra
 
 
 def compute_mimo_validation(inp: StageInputs) -> MimoValidationStage:
-    """Validation experiments, ellipsoids, gammas and overbounds of both blocks."""
+    """Run the validation experiments; ellipsoids, gammas and overbounds of both blocks."""
     pl = inp.get(mimo_keys.MIMO_PLANT)
     fit = inp.get(mimo_keys.MIMO_IDENTIFICATION).fit
     mi = inp.section(MimoSection)
@@ -128,7 +128,7 @@ def compute_mimo_validation(inp: StageInputs) -> MimoValidationStage:
 
 
 def mimo_validation_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
-    """The ``mimo_validation`` section of ``results.json``."""
+    """Return the ``mimo_validation`` section of ``results.json``."""
     st = mimo_keys.MIMO_VALIDATION.of(out)
     body: dict[str, Any] = {"n_lines": int(st.frf.freqs_hz.size), "noise_dof": st.frf.noise_dof}
     for b in st.blocks:

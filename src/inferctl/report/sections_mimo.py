@@ -1,4 +1,4 @@
-"""Report sections of the MIMO run (issue 20): plant, experiments, identification, designs, validation, robust.
+"""Report sections of the MIMO run (issue 20): plant, experiments, identification, designs, robust.
 
 Each renders from the ``results.json`` sections its stage wrote (``mimo_plant``,
 ``mimo_experiment``, ...) and nothing else; rows graded on the truth show ``-`` on recorded data.
