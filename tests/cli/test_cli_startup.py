@@ -20,6 +20,7 @@ import inferctl.cli._help_data as help_data
 import inferctl.cli.main as cli
 from inferctl.pipeline.config_schema import PLANT_KINDS
 from inferctl.pipeline.graph import stage_names, stage_table_text
+from inferctl.pipeline.mimo_graph import MIMO_STAGES
 from inferctl.pipeline.store import DEFAULT_CACHE_MAX_MB
 
 SRC = Path(__file__).resolve().parents[2] / "src"
@@ -75,6 +76,7 @@ def test_help_snapshot_matches_the_graph():
             "inferctl.pipeline.graph (stage_names(), stage_table_text())")
     assert stage_names() == help_data.STAGE_NAMES, hint
     assert stage_table_text() == help_data.STAGE_TABLE_TEXT, hint
+    assert stage_names(MIMO_STAGES) == help_data.MIMO_STAGE_NAMES, hint
     assert PLANT_KINDS == help_data.PLANT_KINDS
     assert DEFAULT_CACHE_MAX_MB == help_data.DEFAULT_CACHE_MAX_MB
 

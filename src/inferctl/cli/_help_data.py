@@ -9,7 +9,7 @@ changes, fails with the regenerated text to paste here.
 
 from __future__ import annotations
 
-__all__ = ["DEFAULT_CACHE_MAX_MB", "PLANT_KINDS", "STAGE_NAMES", "STAGE_TABLE_TEXT"]
+__all__ = ["DEFAULT_CACHE_MAX_MB", "MIMO_STAGE_NAMES", "PLANT_KINDS", "STAGE_NAMES", "STAGE_TABLE_TEXT"]
 
 #: :func:`inferctl.pipeline.graph.stage_names`.
 STAGE_NAMES: tuple[str, ...] = (
@@ -26,6 +26,17 @@ STAGE_NAMES: tuple[str, ...] = (
     "checks",
     "validation",
     "robust",
+)
+
+#: ``stage_names(MIMO_STAGES)`` (:mod:`inferctl.pipeline.mimo_graph`; issue 20).
+MIMO_STAGE_NAMES: tuple[str, ...] = (
+    "mimo_plant",
+    "mimo_experiment",
+    "mimo_identification",
+    "mimo_nominal",
+    "mimo_validation",
+    "mimo_robust",
+    "mimo_truth",
 )
 
 #: :func:`inferctl.pipeline.graph.stage_table_text`.

@@ -28,7 +28,13 @@ from typing import Any
 
 from inferctl._threads import ThreadPolicy, apply_thread_policy, parse_thread_count
 from inferctl._version import __version__
-from inferctl.cli._help_data import DEFAULT_CACHE_MAX_MB, PLANT_KINDS, STAGE_NAMES, STAGE_TABLE_TEXT
+from inferctl.cli._help_data import (
+    DEFAULT_CACHE_MAX_MB,
+    MIMO_STAGE_NAMES,
+    PLANT_KINDS,
+    STAGE_NAMES,
+    STAGE_TABLE_TEXT,
+)
 
 __all__ = ["EXIT_CODES", "main"]
 
@@ -140,9 +146,11 @@ def _build_parser() -> argparse.ArgumentParser:
     run.add_argument("--cache-max-mb", default=str(DEFAULT_CACHE_MAX_MB), metavar="MB",
                      help="size cap of OUT/cache: least recently used entries beyond it are removed "
                           f"after the run (default {DEFAULT_CACHE_MAX_MB:g}; 0 keeps only this run's)")
-    run.add_argument("--until", choices=STAGE_NAMES, default=None, metavar="STAGE",
+    run.add_argument("--until", choices=STAGE_NAMES + MIMO_STAGE_NAMES, default=None,
+                     metavar="STAGE",
                      help="stop after this stage; results and report hold the stages run "
-                          f"(one of: {', '.join(STAGE_NAMES)})")
+                          f"(one of: {', '.join(STAGE_NAMES)}; with [plant] channels not "
+                          f"\"siso\": {', '.join(MIMO_STAGE_NAMES)})")
     run.add_argument("--stages", action="store_true",
                      help="list the stages (name, thesis reference, what each needs) and exit")
     run.add_argument("--quiet", action="store_true", help="no progress output")

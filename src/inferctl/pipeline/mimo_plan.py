@@ -190,9 +190,8 @@ def load_recorded_mimo(cfg: RunConfig, plan_dir: str | os.PathLike[str]) -> Reco
                         f"{(ch.input_names, ch.output_names, ch.performance_names)}")
     K = ControllerMatrices(*(np.asarray(man["kexp"][k], dtype=float) for k in ("A", "B", "C", "D")),
                            ts)
-    for k in ("A", "B", "C", "D"):
-        want = np.asarray(getattr(kx.K, k), dtype=float)
-        got = getattr(K, k)
+    for got, want_m in ((K.A, kx.K.A), (K.B, kx.K.B), (K.C, kx.K.C), (K.D, kx.K.D)):
+        want = np.asarray(want_m, dtype=float)
         if got.shape != want.shape or not np.allclose(got, want, rtol=1e-12, atol=0.0):
             raise DataError(f"plan {root}: its K_exp differs from the one of this configuration "
                             "([kexp], [plant] channels); plan again with this configuration")

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from inferctl.experiment.mimo_frf import MimoClosedLoopFRF
+from inferctl.experiment.mimo_rounding import drop_rounding_noise
 from inferctl.experiment.mimo_schedule import run_mimo_group
 from inferctl.identify.mimo_fit import PairDiagnostics, pair_diagnostics
 from inferctl.pipeline import mimo_keys
@@ -72,7 +73,8 @@ def compute_mimo_experiment(inp: StageInputs) -> MimoExperimentStage:
     pl = inp.get(mimo_keys.MIMO_PLANT)
     sched = mimo_schedule_of(inp.cfg, pl.channels.input_names, pl.plant.ts_s)
     entries = sched.group("identification")
-    res = run_mimo_group(pl.plant, pl.kexp.K, entries, noise_bins=0)
+    # a channel without feedback (a2) is noise free: its rounding-level scatter set to 0
+    res = drop_rounding_noise(run_mimo_group(pl.plant, pl.kexp.K, entries, noise_bins=0))
     diag = None
     if pl.truth is not None:
         T = exact_closed_loop(pl.truth.frf(res.closed_loop.omega_rad_s), pl.kexp.K)

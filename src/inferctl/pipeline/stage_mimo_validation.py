@@ -22,6 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from inferctl.experiment.mimo_frf import MimoClosedLoopFRF
+from inferctl.experiment.mimo_rounding import drop_rounding_noise
 from inferctl.experiment.mimo_schedule import run_mimo_group
 from inferctl.pipeline import mimo_keys
 from inferctl.pipeline.config import RunConfig
@@ -41,6 +42,9 @@ from inferctl.validate.mimo_youla import MimoYoulaGrid, mimo_delta_from_plant, m
 from inferctl.validate.overbound import Overbound, OverboundOptions, fit_overbound
 
 __all__: list[str] = []
+
+#: ``results.json`` key of each block.
+_BLOCK_KEY = {"z": "delta_z", "u": "delta_u"}
 
 
 @dataclass(frozen=True, eq=False)
@@ -103,7 +107,7 @@ def compute_mimo_validation(inp: StageInputs) -> MimoValidationStage:
     fit = inp.get(mimo_keys.MIMO_IDENTIFICATION).fit
     mi = inp.section(MimoSection)
     sched = mimo_schedule_of(inp.cfg, pl.channels.input_names, pl.plant.ts_s)
-    val = run_mimo_group(pl.plant, pl.kexp.K, sched.group("validation"))
+    val = drop_rounding_noise(run_mimo_group(pl.plant, pl.kexp.K, sched.group("validation")))
     w = val.closed_loop.omega_rad_s
     grid = mimo_youla_grid(fit.model, pl.kexp.K, pl.q, w)
     data = mimo_validation_data(val, "new_phases")
@@ -146,7 +150,7 @@ def mimo_validation_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str,
         if b.truth_norm is not None:
             entry["truth_in_gamma"] = float(np.mean(b.truth_norm <= g.upper))
             entry["truth_in_overbound"] = float(np.mean(b.truth_norm <= mag))
-        body[f"delta_{b.name}"] = entry
+        body[_BLOCK_KEY[b.name]] = entry
     return {"mimo_validation": body}
 
 
