@@ -121,14 +121,14 @@ def compute_mimo_robust(inp: StageInputs) -> MimoRobustStage:
         try:
             rd = design_robust_mimo(fit.model, pl.kexp.K, pl.q, nom.weights, bz.overbound,
                                     bu.overbound, bz.gamma.omega_rad_s, nominal=nom.design,
-                                    options=opts, scale_u=bu.scale)
+                                    options=opts, scale_z=bz.scale, scale_u=bu.scale)
         except ConvergenceError as exc:
             failures[name] = str(exc)
             np_name = "K9_NP" if problem == "nine" else "K4_NP"
             Ks = nom.design.K9_s if problem == "nine" else nom.design.K4_s
             wcs[np_name] = mimo_worst_case(val.grid, nom.weights, Ks, bz.magnitude(),
                                            bu.magnitude(), model=fit.model, problem=problem,
-                                           scale_u=bu.scale)
+                                           scale_z=bz.scale, scale_u=bu.scale)
         else:
             shaped.update(rd.shaped)
             finals.update(rd.controllers)

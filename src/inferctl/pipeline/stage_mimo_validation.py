@@ -117,7 +117,7 @@ def compute_mimo_validation(inp: StageInputs) -> MimoValidationStage:
         el = mimo_ellipsoid(mimo_block_problem(grid, data, blk), probability=mi.probability,
                             quantile=cast(Quantile, mi.quantile))
         s = None
-        if blk == "u" and mi.column_scaling:
+        if mi.column_scaling:
             s = column_scaling(el)
             el = el.column_scaled(s)
         g = mimo_consistent_gamma(el)
