@@ -48,7 +48,7 @@ def collocated_pairs(channels: Channels) -> tuple[tuple[int, int], ...]:
     Tu = channels.input_matrix / np.linalg.norm(channels.input_matrix, axis=0)
     Cy = channels.output_matrix / np.linalg.norm(channels.output_matrix, axis=1)[:, None]
     overlap = np.abs(Cy @ Tu)                                     # (p, m)
-    pairs = []
+    pairs: list[tuple[int, int]] = []
     for i, row in enumerate(overlap):
         j = int(np.argmax(row))
         if row[j] <= 1e-12:

@@ -162,7 +162,7 @@ def mimo_schedule(input_names: Sequence[str], ts_s: float, options: MimoExperime
                                         rms=options.rms_a, seed=stream_seed(seed, "mimo_phases"),
                                         matrix=options.matrix)
     val = ident.realization(stream_seed(seed, "mimo_validation_phases"))
-    entries = []
+    entries: list[MimoPlannedExperiment] = []
     for group, design, n_per, stream in (
             ("identification", ident, options.n_periods, "mimo_noise"),
             ("validation", val, options.validation_n_periods, "mimo_validation_noise")):

@@ -188,8 +188,9 @@ def load_recorded_mimo(cfg: RunConfig, plan_dir: str | os.PathLike[str]) -> Reco
     if names != (ch.input_names, ch.output_names, ch.performance_names):
         raise DataError(f"plan {root}: channels {names} but plant.channels gives "
                         f"{(ch.input_names, ch.output_names, ch.performance_names)}")
-    K = ControllerMatrices(*(np.asarray(man["kexp"][k], dtype=float) for k in ("A", "B", "C", "D")),
-                           ts)
+    km = man["kexp"]
+    K = ControllerMatrices(np.asarray(km["A"], dtype=float), np.asarray(km["B"], dtype=float),
+                           np.asarray(km["C"], dtype=float), np.asarray(km["D"], dtype=float), ts)
     for got, want_m in ((K.A, kx.K.A), (K.B, kx.K.B), (K.C, kx.K.C), (K.D, kx.K.D)):
         want = np.asarray(want_m, dtype=float)
         if got.shape != want.shape or not np.allclose(got, want, rtol=1e-12, atol=0.0):

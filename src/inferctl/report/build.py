@@ -14,6 +14,7 @@ from typing import Any
 
 from inferctl._paths import get_path as _get
 from inferctl.report.document import Section, Table, build_html
+from inferctl.report.sections_mimo import mimo_summary_section
 from inferctl.report.summary import is_recorded, lead_html, summary_section
 
 __all__ = ["build_report", "run_section", "summary_section"]
@@ -66,12 +67,13 @@ def build_report(results: Mapping[str, Any], sections: Sequence[SectionRenderer]
     str
         The self-contained HTML document.
     """
-    body = [summary_section(results), *(render(results) for render in sections),
-            run_section(results)]
+    mimo = "mimo_plant" in results  # the MIMO graph (issue 20): its own summary, no SISO lead
+    body = [mimo_summary_section(results) if mimo else summary_section(results),
+            *(render(results) for render in sections), run_section(results)]
     seed = _get(results, "config", "seed")
     run_id = _get(results, "run", "run_id")
     ident = f", run {run_id}" if run_id else ""
-    recorded = is_recorded(results)
+    recorded = is_recorded(results) or (mimo and _get(results, "mimo_plant", "kind") == "recorded")
     where = "recorded data" if recorded else "the beam twin"
     data = " Recorded data: no truth, no twin runs; performance is predicted on the model." \
         if recorded else ""
@@ -79,5 +81,5 @@ def build_report(results: Mapping[str, Any], sections: Sequence[SectionRenderer]
         f"inferctl: identification for robust inferential control on {where}",
         body,
         meta=f"Seed {seed}{ident}. Method of Grassens (2010), TU/e. Frequencies in Hz.{data}",
-        lead=lead_html(results),
+        lead="" if mimo else lead_html(results),
     )

@@ -218,3 +218,59 @@ def mimo_truth_section(r: Mapping[str, Any]) -> Section:
                   note=f"truth inside both overbounds on "
                        f"{fmt(100 * d['truth_inside_overbounds'], '{:.1f}')} % of the lines"))
     return s
+
+
+def _jwc(w: Mapping[str, Any] | None) -> str:
+    """``[lower, upper]`` of a worst case, or why it is infinite."""
+    if not w:
+        return "-"
+    if w["upper"] is None:
+        return "inf (not robustly stable)"
+    return f"[{fmt(w['lower'], '{:.4g}')}, {fmt(w['upper'], '{:.4g}')}]"
+
+
+def mimo_summary_section(r: Mapping[str, Any]) -> Section:
+    """Render the headline figures of a MIMO run (the report's first section).
+
+    Parameters
+    ----------
+    r : Mapping
+        Results of the MIMO stages that ran.
+
+    Returns
+    -------
+    Section
+        The section.
+    """
+    s = Section("Summary: the MIMO method on this plant (issue 20)")
+    p = r.get("mimo_plant", {})
+    rows: list[tuple[Any, ...]] = [("channels", f"{p.get('channels', '-')}: "
+                                    f"{', '.join(p.get('inputs', []))} / "
+                                    f"{', '.join(p.get('outputs', []))} / "
+                                    f"{', '.join(p.get('performance', []))}")]
+    if "mimo_identification" in r:
+        rows.append(("identified order", r["mimo_identification"]["chosen_order"]))
+    nom = r.get("mimo_nominal")
+    if nom:
+        jt = nom["J_truth"] or {}
+        for k, label in (("J4_K4", "J4(K4_NP)"), ("J9_K9", "J9(K9_NP)")):
+            rows.append((f"{label} model / truth",
+                         f"{fmt(nom['J_model'][k], '{:.4g}')} / {fmt(jt.get(k), '{:.4g}')}"))
+    rob = r.get("mimo_robust")
+    if rob:
+        for n in ("K9_RP", "K4_RP", "K9_NP", "K4_NP"):
+            if n in rob["J_wc"] or n in rob.get("failures", {}):
+                rows.append((f"J_WC({n}) [lower, upper]", _jwc(rob["J_wc"].get(n))))
+    tr = r.get("mimo_truth")
+    if tr:
+        held = [n for n, g in tr["guarantee"].items() if g["holds"] is True]
+        broken = [n for n, g in tr["guarantee"].items() if g["holds"] is False]
+        rows.append(("guarantee J(truth) <= J_WC",
+                     f"holds for {', '.join(held) or 'none'}"
+                     + (f"; VIOLATED for {', '.join(broken)}" if broken else "")))
+        rows.append(("truth inside the overbounds",
+                     f"{fmt(100 * tr['truth_inside_overbounds'], '{:.1f}')} % of the lines"))
+    s.table(Table("Headline figures", ("quantity", "this run"), tuple(rows)))
+    if p.get("kind") == "recorded":
+        s.text(_NO_TRUTH + "; J on the truth, the guarantee and the coverage are left out.")
+    return s
