@@ -244,10 +244,9 @@ def mimo_summary_section(r: Mapping[str, Any]) -> Section:
     """
     s = Section("Summary: the MIMO method on this plant (issue 20)")
     p = r.get("mimo_plant", {})
-    rows: list[tuple[Any, ...]] = [("channels", f"{p.get('channels', '-')}: "
-                                    f"{', '.join(p.get('inputs', []))} / "
-                                    f"{', '.join(p.get('outputs', []))} / "
-                                    f"{', '.join(p.get('performance', []))}")]
+    chans = (f"{p.get('channels', '-')}: {', '.join(p.get('inputs', []))} / "
+             f"{', '.join(p.get('outputs', []))} / {', '.join(p.get('performance', []))}")
+    rows: list[tuple[Any, ...]] = [("channels", chans)]
     if "mimo_identification" in r:
         rows.append(("identified order", r["mimo_identification"]["chosen_order"]))
     nom = r.get("mimo_nominal")
