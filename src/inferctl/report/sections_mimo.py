@@ -257,9 +257,9 @@ def mimo_summary_section(r: Mapping[str, Any]) -> Section:
                          f"{fmt(nom['J_model'][k], '{:.4g}')} / {fmt(jt.get(k), '{:.4g}')}"))
     rob = r.get("mimo_robust")
     if rob:
-        for n in ("K9_RP", "K4_RP", "K9_NP", "K4_NP"):
-            if n in rob["J_wc"] or n in rob.get("failures", {}):
-                rows.append((f"J_WC({n}) [lower, upper]", _jwc(rob["J_wc"].get(n))))
+        rows.extend((f"J_WC({n}) [lower, upper]", _jwc(rob["J_wc"].get(n)))
+                    for n in ("K9_RP", "K4_RP", "K9_NP", "K4_NP")
+                    if n in rob["J_wc"] or n in rob.get("failures", {}))
     tr = r.get("mimo_truth")
     if tr:
         held = [n for n, g in tr["guarantee"].items() if g["holds"] is True]
