@@ -76,13 +76,19 @@ def test_the_twin_run_is_graded_on_the_truth(runs):
     for blk in ("delta_z", "delta_u"):
         assert twin["mimo_validation"][blk]["truth_in_overbound"] >= 0.97
     g = twin["mimo_truth"]["guarantee"]
-    assert "K9_RP" in g and twin["mimo_truth"]["truth_inside_overbounds"] == 1.0
+    assert twin["mimo_truth"]["truth_inside_overbounds"] == 1.0
+    assert g["K9_NP"]["J_wc"] is not None     # finite on the column-scaled set
     for name, row in g.items():
         if row["J_wc"] is not None:
             assert row["holds"] is True, name
             assert row["J_truth"] <= row["J_wc"], name
-    wc = twin["mimo_robust"]["J_wc"]["K9_RP"]
-    assert wc["lower"] <= wc["upper"] * (1 + 1e-9)
+    # on this short set (4 + 8 kept periods) the one-iteration D-K may find no robustly stable
+    # K9_RP; the stage then records why instead of failing the run
+    rob = twin["mimo_robust"]
+    assert ("K9_RP" in rob["J_wc"]) != ("K9_RP" in rob["failures"])
+    for wc in rob["J_wc"].values():
+        if wc["upper"] is not None:
+            assert wc["lower"] <= wc["upper"] * (1 + 1e-9)
 
 
 def test_the_recorded_run_reproduces_the_twin_run(runs):
