@@ -26,7 +26,7 @@ from inferctl.errors import DataError
 from inferctl.experiment.plan import load_recorded
 from inferctl.experiment.protocol import Plant
 from inferctl.pipeline.config import RunConfig
-from inferctl.pipeline.graph import check_graph, stages_until
+from inferctl.pipeline.graph import STAGES, check_graph, stages_until
 from inferctl.pipeline.mimo_graph import graph_for
 from inferctl.pipeline.mimo_plan import is_mimo_plan, load_recorded_mimo
 from inferctl.pipeline.outputs import (
@@ -291,7 +291,8 @@ def run_pipeline(cfg: RunConfig, out_dir: str | Path, *, use_cache: bool = True,
     source = None if ext is None else PlantSource(ext, given)
     has_truth = _has_truth(source)
     graph = graph_for(cfg)  # MIMO_STAGES when [plant] channels is not "siso" (issue 20)
-    stages = tuple(st for st in stages_until(until, graph) if has_truth or not st.truth_only)
+    chosen = stages_until(until) if graph is STAGES else stages_until(until, graph)
+    stages = tuple(st for st in chosen if has_truth or not st.truth_only)
     check_graph(stages)
     out = prepare_output_dir(Path(out_dir))
     rep = Reporter(enabled=progress)
