@@ -84,8 +84,10 @@ def test_data_dir_is_relative_to_the_config_files_folder(tmp_path, monkeypatch):
     f.write_text('[plant]\nkind = "recorded"\ndata_dir = "plan"\n')
     monkeypatch.chdir(tmp_path)  # not the config's folder
     cfg = load_config(f)
-    assert cfg.data["plant"] == {"kind": "recorded", "data_dir": str(tmp_path / "setup" / "plan")}
-    assert load_config().data["plant"] == {"kind": "twin", "data_dir": ""}  # the default
+    assert cfg.data["plant"] == {"kind": "recorded", "data_dir": str(tmp_path / "setup" / "plan"),
+                                 "channels": "siso"}
+    assert load_config().data["plant"] == {"kind": "twin", "data_dir": "",  # the default
+                                           "channels": "siso"}
 
 
 def test_plan_with_a_user_kexp_records_it_and_has_no_pilot(user_plan):
