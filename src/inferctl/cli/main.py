@@ -28,7 +28,13 @@ from typing import Any
 
 from inferctl._threads import ThreadPolicy, apply_thread_policy, parse_thread_count
 from inferctl._version import __version__
-from inferctl.cli._help_data import DEFAULT_CACHE_MAX_MB, PLANT_KINDS, STAGE_NAMES, STAGE_TABLE_TEXT
+from inferctl.cli._help_data import (
+    DEFAULT_CACHE_MAX_MB,
+    MIMO_STAGE_NAMES,
+    PLANT_KINDS,
+    STAGE_NAMES,
+    STAGE_TABLE_TEXT,
+)
 
 __all__ = ["EXIT_CODES", "main"]
 
@@ -140,9 +146,11 @@ def _build_parser() -> argparse.ArgumentParser:
     run.add_argument("--cache-max-mb", default=str(DEFAULT_CACHE_MAX_MB), metavar="MB",
                      help="size cap of OUT/cache: least recently used entries beyond it are removed "
                           f"after the run (default {DEFAULT_CACHE_MAX_MB:g}; 0 keeps only this run's)")
-    run.add_argument("--until", choices=STAGE_NAMES, default=None, metavar="STAGE",
+    run.add_argument("--until", choices=STAGE_NAMES + MIMO_STAGE_NAMES, default=None,
+                     metavar="STAGE",
                      help="stop after this stage; results and report hold the stages run "
-                          f"(one of: {', '.join(STAGE_NAMES)})")
+                          f"(one of: {', '.join(STAGE_NAMES)}; with [plant] channels not "
+                          f"\"siso\": {', '.join(MIMO_STAGE_NAMES)})")
     run.add_argument("--stages", action="store_true",
                      help="list the stages (name, thesis reference, what each needs) and exit")
     run.add_argument("--quiet", action="store_true", help="no progress output")
@@ -274,6 +282,10 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     from inferctl.pipeline.stages import build_twin
 
     cfg = load_config(args.config, overrides=_run_overrides(args))
+    from inferctl.pipeline.config_sections import PlantSection
+
+    if not PlantSection.of(cfg).is_siso:  # the MIMO graph (issue 20)
+        return _plan_mimo(cfg, args)
     plan = plan_experiments(cfg, args.out, u_resolution_a=args.u_resolution)
     if args.simulate == "pilot":
         written = simulate_plan(cfg, args.out, build_twin(cfg), experiments=("pilot",))
@@ -284,6 +296,18 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         sys.stdout.write("".join(f"record (twin): {p}\n" for p in written))
     sys.stdout.write(f"plan:    {args.out / 'manifest.json'}\n"
                      f"K_exp:   {plan.manifest['kexp']['source']}\n")
+    return 0
+
+
+def _plan_mimo(cfg: Any, args: argparse.Namespace) -> int:
+    """``inferctl plan`` for ``[plant] channels`` other than "siso": MIMO signals and manifest."""
+    from inferctl.pipeline.mimo_plan import plan_mimo_experiments, simulate_mimo_plan
+
+    manifest = plan_mimo_experiments(cfg, args.out)
+    if args.simulate is not None:  # the MIMO plan has no pilot: "pilot" and "all" run every entry
+        written = simulate_mimo_plan(cfg, args.out)
+        sys.stdout.write("".join(f"record (twin): {p}\n" for p in written))
+    sys.stdout.write(f"plan:    {manifest}\nK_exp:   FEM model, eq. (4.19) per collocated loop\n")
     return 0
 
 
