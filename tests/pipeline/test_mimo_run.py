@@ -77,6 +77,8 @@ def test_the_twin_run_is_graded_on_the_truth(runs):
         assert twin["mimo_validation"][blk]["truth_in_overbound"] >= 0.97
     g = twin["mimo_truth"]["guarantee"]
     assert twin["mimo_truth"]["truth_inside_overbounds"] == 1.0
+    # [mimo] compare is off by default: the comparison stage says so instead of running
+    assert twin["mimo_comparison"]["computed"] is False
     assert g["K9_NP"]["J_wc"] is not None     # finite on the column-scaled set
     for name, row in g.items():
         if row["J_wc"] is not None:

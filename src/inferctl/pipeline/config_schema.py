@@ -257,6 +257,8 @@ KEYS: dict[str, Key] = {
     "mimo.dk_stride": Key("int", "-", "D-K on every dk_stride-th validation line", lo=1, hi=100),
     "mimo.robust_problems": Key("choice", "-", "robust designs: K9_RP and K4_RP, or one of them",
                                 choices=("both", "nine", "four")),
+    "mimo.compare": Key("bool", "-", "also compare SISO / a1_a3 / over_actuated under one z "
+                        "specification on the twin's truth (issue 20 item 6; ~6 min)"),
 }
 
 

@@ -401,6 +401,8 @@ class MimoSection(ConfigSection):
         Static column scaling of ``Delta_u``.
     dk_max_iter, dk_max_order, dk_stride : int
         D-K iterations, D-scale order, grid stride.
+    compare : bool
+        Also run the comparison of the configurations (stage ``mimo_comparison``).
     robust_problems : str
         ``"both"``, ``"nine"`` (``K9_RP`` only) or ``"four"`` (``K4_RP`` only).
     """
@@ -428,6 +430,7 @@ class MimoSection(ConfigSection):
     dk_max_order: int = 4
     dk_stride: int = 2
     robust_problems: str = "both"
+    compare: bool = False
 
 
 #: Every typed section, in the order of ``config/default.toml``.

@@ -20,6 +20,7 @@ from inferctl.pipeline.config import RunConfig
 from inferctl.pipeline.config_sections import PlantSection
 from inferctl.pipeline.graph import STAGES
 from inferctl.pipeline.stage import Stage
+from inferctl.pipeline.stage_mimo_comparison import MIMO_COMPARISON
 from inferctl.pipeline.stage_mimo_experiment import MIMO_EXPERIMENT
 from inferctl.pipeline.stage_mimo_identification import MIMO_IDENTIFICATION
 from inferctl.pipeline.stage_mimo_nominal import MIMO_NOMINAL
@@ -38,6 +39,7 @@ MIMO_STAGES: tuple[Stage, ...] = (
     MIMO_VALIDATION,
     MIMO_ROBUST,
     MIMO_TRUTH,
+    MIMO_COMPARISON,
 )
 
 

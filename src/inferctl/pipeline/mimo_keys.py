@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING
 from inferctl.pipeline.keys import ResultKey
 
 if TYPE_CHECKING:
+    from inferctl.pipeline.stage_mimo_comparison import MimoComparisonStage
     from inferctl.pipeline.stage_mimo_experiment import MimoExperimentStage
     from inferctl.pipeline.stage_mimo_identification import MimoIdentificationStage
     from inferctl.pipeline.stage_mimo_nominal import MimoNominalStage
@@ -18,7 +19,7 @@ if TYPE_CHECKING:
     from inferctl.pipeline.stage_mimo_robust import MimoRobustStage, MimoTruthStage
     from inferctl.pipeline.stage_mimo_validation import MimoValidationStage
 
-__all__ = ["MIMO_EXPERIMENT", "MIMO_IDENTIFICATION", "MIMO_NOMINAL", "MIMO_PLANT", "MIMO_ROBUST",
+__all__ = ["MIMO_COMPARISON", "MIMO_EXPERIMENT", "MIMO_IDENTIFICATION", "MIMO_NOMINAL", "MIMO_PLANT", "MIMO_ROBUST",
            "MIMO_TRUTH", "MIMO_VALIDATION"]
 
 MIMO_PLANT: ResultKey[MimoPlantStage] = ResultKey("mimo_plant")
@@ -28,3 +29,4 @@ MIMO_NOMINAL: ResultKey[MimoNominalStage] = ResultKey("mimo_nominal")
 MIMO_VALIDATION: ResultKey[MimoValidationStage] = ResultKey("mimo_validation")
 MIMO_ROBUST: ResultKey[MimoRobustStage] = ResultKey("mimo_robust")
 MIMO_TRUTH: ResultKey[MimoTruthStage] = ResultKey("mimo_truth")
+MIMO_COMPARISON: ResultKey[MimoComparisonStage] = ResultKey("mimo_comparison")
