@@ -19,8 +19,8 @@ if TYPE_CHECKING:
     from inferctl.pipeline.stage_mimo_robust import MimoRobustStage, MimoTruthStage
     from inferctl.pipeline.stage_mimo_validation import MimoValidationStage
 
-__all__ = ["MIMO_COMPARISON", "MIMO_EXPERIMENT", "MIMO_IDENTIFICATION", "MIMO_NOMINAL", "MIMO_PLANT", "MIMO_ROBUST",
-           "MIMO_TRUTH", "MIMO_VALIDATION"]
+__all__ = ["MIMO_COMPARISON", "MIMO_EXPERIMENT", "MIMO_IDENTIFICATION", "MIMO_NOMINAL",
+           "MIMO_PLANT", "MIMO_ROBUST", "MIMO_TRUTH", "MIMO_VALIDATION"]
 
 MIMO_PLANT: ResultKey[MimoPlantStage] = ResultKey("mimo_plant")
 MIMO_EXPERIMENT: ResultKey[MimoExperimentStage] = ResultKey("mimo_experiment")
