@@ -23,6 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from inferctl.design.kexp import ExperimentalController
+from inferctl.design.loop_controller import InLoopController, LoopController
 from inferctl.design.problems import shaped_controller
 from inferctl.design.weights import Weights
 from inferctl.errors import DataError
@@ -228,20 +229,20 @@ def _closed_loop_data(frf: FrequencyResponse | ClosedLoopFRF, K: control.LTI) ->
 
 
 def _controller(
-    K_exp: ExperimentalController | control.LTI, frf: FrequencyResponse | ClosedLoopFRF
+    K_exp: InLoopController | control.LTI, frf: FrequencyResponse | ClosedLoopFRF
 ) -> tuple[control.LTI, float | None]:
     """Return the controller and the sampling time of ``W1``, checked against the data's time base."""
     ts: float | None
     K: control.LTI
-    if isinstance(K_exp, ExperimentalController):
+    if isinstance(K_exp, (ExperimentalController, LoopController)):
         K, ts = K_exp.K_discrete, K_exp.ts_s
     elif isinstance(K_exp, control.LTI):
         K = K_exp
         tb = timebase_of(K)
         ts = tb.ts_s if isinstance(tb, Discrete) else None
     else:
-        raise DataError(f"K_exp must be a python-control system or an ExperimentalController, got "
-                        f"{type(K_exp).__name__}")
+        raise DataError(f"K_exp must be a python-control system, an ExperimentalController or a "
+                        f"LoopController, got {type(K_exp).__name__}")
     tb_data = frf.closed_loop.timebase if isinstance(frf, ClosedLoopFRF) else getattr(frf, "timebase", None)
     if tb_data is not None and not same_timebase(timebase_of(K), tb_data):
         raise DataError(f"K_exp has time base {timebase_of(K)} but the FRF has {tb_data}; "
@@ -264,7 +265,7 @@ def _order_scan(
 
 def identify_control_relevant(
     frf: FrequencyResponse | ClosedLoopFRF,
-    K_exp: ExperimentalController | control.LTI,
+    K_exp: InLoopController | control.LTI,
     weights: Weights,
     order: int | Literal["auto"] = "auto",
     options: IdentificationOptions | None = None,
@@ -280,8 +281,9 @@ def identify_control_relevant(
         ``K_exp`` (shape (3, 1), or more inputs of which ``r_u`` is used, covariance
         propagated), the experiment's :class:`~inferctl.experiment.frf.ClosedLoopFRF`, or a
         plant FRF ``u -> [z, y]`` (shape (2, 1)), closed here with ``K_exp`` (no covariance).
-    K_exp : ExperimentalController or control.LTI
-        The controller of the experiment (``u = -K y``), same time base as ``frf``.
+    K_exp : ExperimentalController, LoopController or control.LTI
+        The controller of the experiment (``u = -K y``; eq. (4.19) ``K_exp`` or any other), same
+        time base as ``frf``.
     weights : Weights
         The weights of the synthesis (``W1``, ``alpha``, ``beta1``, ``beta2``).
     order : int or "auto"

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from inferctl.design.kexp import ExperimentalController
+from inferctl.design.loop_controller import InLoopController
 from inferctl.design.weights import Weights
 from inferctl.identify import (
     ControlRelevantIdentification,
@@ -30,7 +30,7 @@ IdentificationStage = ControlRelevantIdentification
 
 def identification_stage(
     exp: IdentificationExperiment,
-    kexp: ExperimentalController,
+    kexp: InLoopController,
     weights: Weights,
     *,
     order: int | str,
@@ -44,8 +44,9 @@ def identification_stage(
     ----------
     exp : IdentificationExperiment
         Closed-loop FRF of the experiment with ``K_exp``.
-    kexp : ExperimentalController
-        The controller used in the experiment (discrete, at the twin's rate).
+    kexp : ExperimentalController or LoopController
+        The controller used in the experiment (discrete, at the twin's rate): eq. (4.4)'s
+        ``K_exp``, or the controller of the previous step of an iteration (issue 21).
     weights : Weights
         The weights of the synthesis (same ``W1`` gain).
     order : int or "auto"

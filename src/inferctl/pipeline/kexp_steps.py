@@ -16,6 +16,7 @@ import numpy as np
 from inferctl.design.kexp import ExperimentalController, design_kexp
 from inferctl.design.kexp_pilot import PilotTuning, tune_on_pilot
 from inferctl.design.kexp_safe import KexpLimits
+from inferctl.design.loop_controller import InLoopController
 from inferctl.design.weights import LeadLagIntegrator
 from inferctl.errors import DataError
 from inferctl.experiment.protocol import Plant
@@ -32,10 +33,11 @@ class KexpStage:
 
     Attributes
     ----------
-    kexp : ExperimentalController
+    kexp : ExperimentalController or LoopController
         ``K_exp`` with its gain set for the first crossover at ``crossover_hz`` on the pilot FRF
         (lower, or with moved corners, when the margins on the pilot FRF demand it); or the
-        controller given with the records.
+        controller given with the records, or the previous step's controller of an iteration
+        (a :class:`~inferctl.design.loop_controller.LoopController`, issue 21).
     kexp_model : ExperimentalController
         The same controller tuned on the engineer's model.
     limits : KexpLimits
@@ -44,7 +46,7 @@ class KexpStage:
         The pilot and the tuning; ``None`` for a ``K_exp`` given with the records.
     """
 
-    kexp: ExperimentalController
+    kexp: InLoopController
     kexp_model: ExperimentalController
     limits: KexpLimits
     pilot: PilotTuning | None
@@ -123,14 +125,14 @@ def kexp_stage(cfg: RunConfig, plant: Plant, fem: EngineerModel, *,
     return KexpStage(kexp, k_model, limits, pt)
 
 
-def kexp_given(cfg: RunConfig, kexp: ExperimentalController, fem: EngineerModel) -> KexpStage:
+def kexp_given(cfg: RunConfig, kexp: InLoopController, fem: EngineerModel) -> KexpStage:
     """Return the ``K_exp`` given with the records, used as it is (no pilot, no tuning).
 
     Parameters
     ----------
     cfg : RunConfig
         Reads ``[kexp]`` (the model-tuned controller, for comparison, and the limits).
-    kexp : ExperimentalController
+    kexp : ExperimentalController or LoopController
         The controller the experiments ran with.
     fem : EngineerModel
         The engineer's model.

@@ -16,6 +16,7 @@ import control
 import numpy as np
 
 from inferctl.design.kexp import ExperimentalController
+from inferctl.design.loop_controller import InLoopController, LoopController, loop_controller
 from inferctl.design.weights import LeadLagIntegrator
 from inferctl.errors import DataError
 from inferctl.experiment.plan import MANIFEST_NAME, load_controller, load_manifest
@@ -23,19 +24,23 @@ from inferctl.experiment.plan import MANIFEST_NAME, load_controller, load_manife
 __all__: list[str] = []
 
 
-def kexp_record(k: ExperimentalController) -> dict[str, float]:
+def kexp_record(k: InLoopController) -> dict[str, float | str]:
     """Return the manifest's record of ``K_exp`` (what :func:`planned_kexp` rebuilds it from).
 
     Parameters
     ----------
-    k : ExperimentalController
+    k : ExperimentalController or LoopController
         The controller of the plan's experiments.
 
     Returns
     -------
     dict
-        Gain, corner frequencies (Hz) of eq. (4.19), sampling time (s), crossovers (Hz).
+        Gain, corner frequencies (Hz) of eq. (4.19), sampling time (s), crossovers (Hz); for
+        another controller (an iteration's step, issue 21) ``kind = "loop"``, its label and the
+        sampling time (the controller itself is ``controllers/K_exp.json``).
     """
+    if isinstance(k, LoopController):
+        return {"kind": "loop", "label": k.label, "ts_s": float(k.ts_s)}
     p = k.params
     return {"gain": float(k.k), "fz_hz": float(p.fz_hz), "fp_hz": float(p.fp_hz),
             "fi_hz": float(p.fi_hz), "fr_hz": float(p.fr_hz), "ts_s": float(k.ts_s),
@@ -43,7 +48,7 @@ def kexp_record(k: ExperimentalController) -> dict[str, float]:
             "target_crossover_hz": float(k.target_crossover_hz)}
 
 
-def planned_kexp(plan_dir: str | os.PathLike[str]) -> ExperimentalController | None:
+def planned_kexp(plan_dir: str | os.PathLike[str]) -> InLoopController | None:
     """Return the ``K_exp`` a plan was made with if the user gave it, else ``None``.
 
     A plan made with ``plan_experiments(..., kexp=K)`` says ``kexp.source = "user"`` in its
@@ -61,8 +66,10 @@ def planned_kexp(plan_dir: str | os.PathLike[str]) -> ExperimentalController | N
 
     Returns
     -------
-    ExperimentalController or None
-        The user's ``K_exp``.
+    ExperimentalController, LoopController or None
+        The user's ``K_exp``; a :class:`~inferctl.design.loop_controller.LoopController` read
+        from ``controllers/K_exp.json`` for a plan made with another controller in the loop
+        (``kexp.controller.kind = "loop"``, an iteration's step).
 
     Raises
     ------
@@ -76,6 +83,14 @@ def planned_kexp(plan_dir: str | os.PathLike[str]) -> ExperimentalController | N
     if kx.get("source") != "user":
         return None
     rec = kx.get("controller")
+    if isinstance(rec, dict) and rec.get("kind") == "loop":
+        path = root / "controllers" / "K_exp.json"
+        f = load_controller(path)
+        if not np.isclose(f.ts_s, float(rec.get("ts_s", np.nan)), rtol=1e-12):
+            raise DataError(f"{path} has ts_s {f.ts_s} s, the manifest ({root / MANIFEST_NAME}) "
+                            f"{rec.get('ts_s')} s: make the plan again")
+        return loop_controller(control.ss(f.A, f.B, f.C, f.D, f.ts_s),
+                               label=str(rec.get("label", "the plan's controller")))
     keys = ("gain", "fz_hz", "fp_hz", "fi_hz", "fr_hz", "ts_s", "crossover_hz",
             "target_crossover_hz")
     if not isinstance(rec, dict) or any(not isinstance(rec.get(k), (int, float)) for k in keys):

@@ -21,7 +21,7 @@ import control
 from inferctl._io import atomic_write_json, atomic_write_text
 from inferctl._threads import blas_threads
 from inferctl._version import __version__
-from inferctl.design.kexp import ExperimentalController
+from inferctl.design.loop_controller import InLoopController
 from inferctl.errors import DataError
 from inferctl.experiment.plan import load_recorded
 from inferctl.experiment.protocol import Plant
@@ -178,8 +178,8 @@ def _exports(stages: tuple[Stage, ...], outputs: Mapping[str, Any]) -> dict[str,
 
 
 def resolve_plant(cfg: RunConfig, plant: Plant | str | os.PathLike[str] | None = None,
-                  kexp: ExperimentalController | None = None
-                  ) -> tuple[Plant | None, ExperimentalController | None]:
+                  kexp: InLoopController | None = None
+                  ) -> tuple[Plant | None, InLoopController | None]:
     """Return the plant of a run and the ``K_exp`` given with it (issue 10).
 
     Parameters
@@ -192,7 +192,7 @@ def resolve_plant(cfg: RunConfig, plant: Plant | str | os.PathLike[str] | None =
         A plant (e.g. :func:`~inferctl.experiment.plan.load_recorded` of a plan), or a plan
         folder: its records are loaded and checked, and a ``K_exp`` the plan was made with is
         taken from it (:func:`~inferctl.pipeline.plan_kexp.planned_kexp`).
-    kexp : ExperimentalController, optional
+    kexp : ExperimentalController or LoopController, optional
         The ``K_exp`` that ran in the records' experiments, if given by the user.
 
     Returns
@@ -224,7 +224,7 @@ def run_pipeline(cfg: RunConfig, out_dir: str | Path, *, use_cache: bool = True,
                  progress: bool = True, until: str | None = None,
                  cache_max_mb: float | None = DEFAULT_CACHE_MAX_MB,
                  plant: Plant | str | os.PathLike[str] | None = None,
-                 kexp: ExperimentalController | None = None) -> RunResult:
+                 kexp: InLoopController | None = None) -> RunResult:
     """Run the method (thesis Ch. 2-7) on the twin or recorded data; write ``report.html``, ``results.json``.
 
     The output folder is checked for writability and locked before any computing; the
@@ -256,9 +256,11 @@ def run_pipeline(cfg: RunConfig, out_dir: str | Path, *, use_cache: bool = True,
         ``[plant]`` section of ``cfg`` (:func:`resolve_plant`).  Every stage grades on the
         truth only when the plant has one (``plant.truth``); the truth-only stages
         (``Stage.truth_only``) do not run without it.
-    kexp : ExperimentalController, optional
+    kexp : ExperimentalController or LoopController, optional
         With a plant other than the twin: the ``K_exp`` its experiments ran with, used as it
-        is (not re-tuned on the pilot record); a plan folder brings its own.
+        is (not re-tuned on the pilot record), or any other feedback controller in the loop
+        (:class:`~inferctl.design.loop_controller.LoopController`, an iteration's step,
+        :mod:`inferctl.pipeline.iterate`); a plan folder brings its own.
 
     Returns
     -------

@@ -19,6 +19,7 @@ import control
 import numpy as np
 
 from inferctl.design.kexp import ExperimentalController
+from inferctl.design.loop_controller import InLoopController
 from inferctl.experiment.protocol import Plant, RecordedPlant
 from inferctl.pipeline.config import RunConfig
 from inferctl.pipeline.config_sections import ConfigSection
@@ -41,13 +42,14 @@ class PlantSource:
     plant : Plant
         A :class:`~inferctl.experiment.RecordedPlant` (a plan's records) or a hardware driver;
         its ``truth`` says whether the stages can grade on a known truth.
-    kexp : ExperimentalController or None
+    kexp : ExperimentalController, LoopController or None
         The ``K_exp`` the plan's experiments ran with when the user gave it (used as it is:
-        no pilot, no re-tuning); ``None``: tuned on the pilot record as on the twin.
+        no pilot, no re-tuning), or the controller of an iteration's previous step (issue 21);
+        ``None``: tuned on the pilot record as on the twin.
     """
 
     plant: Plant
-    kexp: ExperimentalController | None = None
+    kexp: InLoopController | None = None
 
     @property
     def digest(self) -> str:
@@ -63,8 +65,9 @@ class PlantSource:
                                f"{np.random.SeedSequence().entropy}".encode())
         if self.kexp is not None:
             K = self.kexp.K_discrete
+            gain = self.kexp.k if isinstance(self.kexp, ExperimentalController) else np.nan
             h.update(b"".join(np.ascontiguousarray(np.asarray(m, dtype=float)).tobytes()
-                              for m in (K.A, K.B, K.C, K.D, self.kexp.k, self.kexp.ts_s)))
+                              for m in (K.A, K.B, K.C, K.D, gain, self.kexp.ts_s)))
         return h.hexdigest()
 
 

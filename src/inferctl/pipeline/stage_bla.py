@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 from scipy import stats
 
-from inferctl.design.kexp import ExperimentalController
+from inferctl.design.loop_controller import InLoopController
 from inferctl.errors import DataError
 from inferctl.experiment.bla import BestLinearApproximation
 from inferctl.experiment.protocol import Plant
@@ -75,7 +75,7 @@ class DetectionStage:
         return self.shaped if self.ratio_max > 0 else None
 
 
-def detect_and_shape(cfg: RunConfig, plant: Plant, kexp: ExperimentalController, *,
+def detect_and_shape(cfg: RunConfig, plant: Plant, kexp: InLoopController, *,
                      truth: Callable[[Any], FrequencyResponse] | None = None,
                      progress: Any = None) -> DetectionStage:
     """Run the detection realizations on ``plant`` and shape the identification signal.
@@ -86,7 +86,7 @@ def detect_and_shape(cfg: RunConfig, plant: Plant, kexp: ExperimentalController,
         Reads ``[experiment]`` and the seed.
     plant : Plant
         The twin, a recorded plant or a driver.
-    kexp : ExperimentalController
+    kexp : ExperimentalController or LoopController
         The controller in the loop.
     truth : callable, optional
         The exact FRF ``truth(omega_rad_s)`` (the twin's), for the report.

@@ -10,7 +10,7 @@ import control
 import numpy as np
 from numpy.typing import NDArray
 
-from inferctl.design.kexp import ExperimentalController
+from inferctl.design.loop_controller import InLoopController, LoopController
 from inferctl.design.margins import Margins, loop_frd, margins_from_frd, margins_from_model
 from inferctl.errors import DataError
 from inferctl.experiment.protocol import RecordedPlant
@@ -74,6 +74,12 @@ def kexp_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
         ``{"kexp": ...}``.
     """
     kx: KexpStage = keys.KEXP.of(out)
+    if isinstance(kx.kexp, LoopController):  # another controller in the loop (issue 21)
+        return {"kexp": {"loop_controller": kx.kexp.label, "gain": None,
+                         "gain_from_fem_model": kx.kexp_model.k, "pilot_periods": 0,
+                         "safety": _safety_json(kx),
+                         "source": "the controller of the previous step of the iteration "
+                                   "(its loop part, r_z = 0 in the experiments)"}}
     par = kx.kexp.params
     sec: dict[str, Any] = {
         "gain": kx.kexp.k,
@@ -139,7 +145,7 @@ class KexpMargins:
     loop_truth: NDArray[np.complex128] | None
 
 
-def kexp_margins(exp: IdentificationExperiment, kexp: ExperimentalController,
+def kexp_margins(exp: IdentificationExperiment, kexp: InLoopController,
                  fem: EngineerModel) -> KexpMargins:
     """Gain, phase and modulus margins of ``K_exp`` (Table 4.1) and its loops (Fig. 4.6).
 
@@ -147,8 +153,8 @@ def kexp_margins(exp: IdentificationExperiment, kexp: ExperimentalController,
     ----------
     exp : IdentificationExperiment
         Measured (and, with a truth, exact) FRFs.
-    kexp : ExperimentalController
-        The controller.
+    kexp : ExperimentalController or LoopController
+        The controller in the loop.
     fem : EngineerModel
         The engineer's model.
 

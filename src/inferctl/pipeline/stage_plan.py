@@ -23,6 +23,7 @@ import numpy as np
 from inferctl._io import atomic_write_bytes, atomic_write_json, atomic_write_text
 from inferctl._version import __version__
 from inferctl.design.kexp import ExperimentalController, design_kexp
+from inferctl.design.loop_controller import InLoopController
 from inferctl.design.names import ControllerName as Ctrl
 from inferctl.errors import DataError
 from inferctl.experiment.multisine import Multisine
@@ -57,7 +58,7 @@ class ExperimentPlan:
         The plan folder.
     manifest : dict
         The manifest (also in ``directory / "manifest.json"``).
-    kexp : ExperimentalController or None
+    kexp : ExperimentalController, LoopController or None
         ``K_exp`` of the main experiments (``None`` until the pilot record exists).
     kexp_pilot : ExperimentalController
         ``K_exp`` tuned on the FEM model, for the pilot.
@@ -67,7 +68,7 @@ class ExperimentPlan:
 
     directory: Path
     manifest: dict[str, Any]
-    kexp: ExperimentalController | None
+    kexp: InLoopController | None
     kexp_pilot: ExperimentalController
     files: tuple[Path, ...]
 
@@ -94,7 +95,7 @@ def _signals(cfg: RunConfig, ts_s: float, shaped: ShapedMultisine | None, *, pil
     return out, tuple(pending)
 
 
-def _shaped_from_records(cfg: RunConfig, root: Path, kexp: ExperimentalController | None,
+def _shaped_from_records(cfg: RunConfig, root: Path, kexp: InLoopController | None,
                          ts_s: float) -> ShapedMultisine | None:
     """Return the shaped identification excitation from the detection records, if all exist."""
     detection = experiment_schedule_of(cfg, ts_s).group("detection")
@@ -114,7 +115,7 @@ def _shaped_from_records(cfg: RunConfig, root: Path, kexp: ExperimentalControlle
     return detect_and_shape(cfg, plant, kexp).shaped
 
 
-def _pilot_kexp(cfg: RunConfig, root: Path, pilot: Any) -> ExperimentalController | None:
+def _pilot_kexp(cfg: RunConfig, root: Path, pilot: Any) -> InLoopController | None:
     """``K_exp`` from the pilot record (given, or found in ``records/``), else ``None``."""
     if pilot is None:
         for cand in (root / "records" / "pilot.npz", root / "records" / "pilot.csv"):
@@ -144,7 +145,7 @@ def _write_signal(root: Path, name: str, ms: Multisine, n_p: int, n_tr: int) -> 
 
 
 def plan_experiments(cfg: RunConfig, out_dir: str | os.PathLike[str], *,
-                     pilot: Any = None, kexp: ExperimentalController | None = None,
+                     pilot: Any = None, kexp: InLoopController | None = None,
                      u_resolution_a: float = 0.0) -> ExperimentPlan:
     """Write the experiment plan of a real setup (signals, ``K_exp``, manifest).
 
@@ -157,7 +158,7 @@ def plan_experiments(cfg: RunConfig, out_dir: str | os.PathLike[str], *,
     pilot : Record or path, optional
         The pilot record; default ``out_dir/records/pilot.npz`` (or ``.csv``) if it exists.
         With it, ``K_exp`` is tuned on its FRF for the crossover of ``[kexp]``.
-    kexp : ExperimentalController, optional
+    kexp : ExperimentalController or LoopController, optional
         A ``K_exp`` given by the user (takes precedence over the pilot).  The plan then has no
         pilot experiment, and the manifest records the controller (``kexp.source = "user"``,
         its gain and corner frequencies) so that the run on the records uses exactly it
@@ -212,7 +213,8 @@ def plan_experiments(cfg: RunConfig, out_dir: str | os.PathLike[str], *,
         "kexp": {"source": "user" if kexp is not None else
                  ("pilot FRF" if k_main is not None else "pending: run the pilot, save "
                   "records/pilot.npz, run 'inferctl plan' again"),
-                 "gain": None if k_main is None else float(k_main.k),
+                 "gain": None if not isinstance(k_main, ExperimentalController)
+                 else float(k_main.k),
                  "gain_pilot": None if kexp is not None else float(k_pilot.k),
                  "controller": None if k_main is None else kexp_record(k_main)},
         "controllers": {n: {"json": f"controllers/{n}.json", "c_header": f"controllers/{n}.h",
@@ -276,7 +278,7 @@ def simulate_plan(cfg: RunConfig, plan_dir: str | os.PathLike[str], twin: Digita
 
 
 def simulate_all(cfg: RunConfig, plan_dir: str | os.PathLike[str], twin: DigitalTwin, *,
-                 u_resolution_a: float = 0.0, kexp: ExperimentalController | None = None
+                 u_resolution_a: float = 0.0, kexp: InLoopController | None = None
                  ) -> tuple[ExperimentPlan, tuple[Path, ...]]:
     """Let the twin play every experiment, planning again as records arrive.
 
@@ -294,7 +296,7 @@ def simulate_all(cfg: RunConfig, plan_dir: str | os.PathLike[str], twin: Digital
         The plant that plays the target.
     u_resolution_a : float
         As in :func:`plan_experiments`.
-    kexp : ExperimentalController, optional
+    kexp : ExperimentalController or LoopController, optional
         A ``K_exp`` given by the user, as in :func:`plan_experiments` (no pilot).
 
     Returns

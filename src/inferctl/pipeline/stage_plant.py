@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from inferctl.design.kexp import ExperimentalController
+from inferctl.design.loop_controller import InLoopController
 from inferctl.experiment.protocol import Plant, RecordedPlant
 from inferctl.experiment.truth import Truth
 from inferctl.lti.frd import FrequencyResponse
@@ -68,7 +68,7 @@ class PlantStage:
         is graded; ``None`` without truth.
     shapes : ModeShapes or None
         The first mode shapes (Fig. 2.4); ``None`` without truth.
-    kexp_given : ExperimentalController or None
+    kexp_given : ExperimentalController, LoopController or None
         The ``K_exp`` the plant's experiments ran with, when the plan says so (not re-tuned).
     """
 
@@ -77,7 +77,7 @@ class PlantStage:
     truth: Truth | None
     truth_dense: FrequencyResponse | None
     shapes: ModeShapes | None
-    kexp_given: ExperimentalController | None = None
+    kexp_given: InLoopController | None = None
 
 
 def compute_plant(inp: StageInputs) -> PlantStage:

@@ -14,7 +14,7 @@ import control
 import numpy as np
 from numpy.typing import NDArray
 
-from inferctl.design.kexp import ExperimentalController
+from inferctl.design.loop_controller import InLoopController
 from inferctl.experiment.bla import BestLinearApproximation
 from inferctl.experiment.datasets import MultisineSpec
 from inferctl.experiment.frf import ClosedLoopFRF
@@ -248,7 +248,7 @@ class IdentificationExperiment:
     shaped: ShapedMultisine | None = None
 
 
-def identification_experiment(cfg: RunConfig, plant: Plant, kexp: ExperimentalController, *,
+def identification_experiment(cfg: RunConfig, plant: Plant, kexp: InLoopController, *,
                               fem: EngineerModel | None = None,
                               shaped: ShapedMultisine | None = None,
                               progress: Any = None) -> IdentificationExperiment:
@@ -267,7 +267,7 @@ def identification_experiment(cfg: RunConfig, plant: Plant, kexp: ExperimentalCo
         Reads ``[experiment]`` and the seed.
     plant : Plant
         The plant: its exact FRF (``plant.truth``) is compared when it has one.
-    kexp : ExperimentalController
+    kexp : ExperimentalController or LoopController
         The controller in the loop.
     fem : EngineerModel, optional
         Evaluated on the FRF grid for comparison (Fig. 2.5).

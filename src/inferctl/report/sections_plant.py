@@ -132,7 +132,9 @@ def kexp_section(r: Mapping[str, Any]) -> Section:
                 Curve("S = 1/(1 + Gy K_exp) (FRF)", f, d["S"], "-"),
                 Curve("S (twin truth)", f, d["S_truth"], ":")], phase=True, marks_hz=(fc,),
                ylabel="magnitude [dB re 1]")
-    s.figure("Fig. 4.6", f"Loop shape and sensitivity with K_exp (gain {kx['gain']:.4g} A/m, first "
+    what = (f"gain {kx['gain']:.4g} A/m" if kx.get("loop_controller") is None
+            else f"K_exp = {kx['loop_controller']}")
+    s.figure("Fig. 4.6", f"Loop shape and sensitivity with K_exp ({what}, first "
              f"crossover {fc:.2f} Hz).", fig)
     th = THESIS["margins"]
     rows = []
@@ -145,6 +147,11 @@ def kexp_section(r: Mapping[str, Any]) -> Section:
                        for src in ("margins", "margins_truth", "margins_fem_model"))))
     s.table(Table("Table 4.1: minimum stability margins of K_exp",
                   ("margin", "thesis", "measured FRF", "twin truth", "FEM model"), tuple(rows)))
+    if kx.get("loop_controller") is not None:
+        s.text(f"The controller in the loop of the experiments is {kx['loop_controller']}: the "
+               "controller of the previous step of the iteration of identification and control "
+               "(docs/iterate.md), not eq. (4.19); no pilot was run.")
+        return s
     s.text("K_exp was first tuned on the FEM model (gain "
            f"{kx['gain_from_fem_model']:.4g}), run in a {kx['pilot_periods']}-period "
            "pilot experiment, and re-tuned on the pilot FRF; the FEM model's margins are optimistic "

@@ -1,0 +1,266 @@
+"""Iterative identification and control (thesis Sec. 4.1; Schrama 1992, de Callafon and Van den Hof 1997).
+
+The control-relevant criterion (eq. 4.2) asks for the model best for the *optimal* controller;
+the identification can only weight the data with the controller in the loop (eq. 4.4, with
+``K_exp``).  Step ``k`` of the iteration runs the identification experiment and the validation
+data sets with the controller ``K^{k-1}`` designed at step ``k-1`` in the loop (its loop part:
+``K2`` of a two-degree-of-freedom ``[K1, K2]``, ``r_z = 0`` in the experiments), identifies with
+that controller (eq. 4.4 with ``K^{k-1}``: the factorization, the weights and the dual-Youla set
+of Ch. 6 are built around it), validates and designs ``K^k``.  Step 0 is the normal run
+(``K_exp`` of eq. 4.19), bit-identical to ``inferctl run``.
+
+Safeguards (docs/iterate.md):
+
+* **safe step**: ``K^k`` goes in the loop of step ``k+1`` only if it stabilizes step ``k``'s
+  identified model (``J9(P_CR, K^k)`` finite) and its worst case on step ``k``'s validated set
+  is finite (``J_WC(P9, K^k) < inf``: robustly stable on the set);
+* **monotone**: the controller returned is the one with the smallest guaranteed ``J_WC`` over the
+  steps; a step whose ``J_WC`` is larger than the best so far ends the iteration (running the
+  best again would repeat the step that made the worse one);
+* **bounded**: at most ``max_steps`` steps (step 0 included);
+* **stop**: when the relative changes of ``J_WC`` and of ``J`` on the model from the previous
+  step are both below ``rel_tol``.
+
+Every step is a normal run folder ``OUT/step_k`` (its ``results.json``, ``report.html``,
+exported controllers); ``OUT/iteration.json`` holds the records (:class:`IterationRecord`) and
+``OUT/iteration.html`` the table and the figure against the step.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import control
+
+from inferctl._io import atomic_write_json, atomic_write_text
+from inferctl.design.loop_controller import LoopController, loop_controller
+from inferctl.errors import DataError
+from inferctl.experiment.plan import load_controller
+from inferctl.experiment.protocol import Plant
+from inferctl.pipeline.config import RunConfig
+from inferctl.pipeline.iterate_record import IterationRecord, record_from_results
+from inferctl.pipeline.run import run_pipeline
+from inferctl.pipeline.stages import build_twin
+from inferctl.report.sections_iterate import iteration_html
+
+__all__ = ["IterateOptions", "IterationRecord", "IterationResult", "iterate",
+           "step_controller", "write_iteration"]
+
+#: Controllers that may go in the loop (robust designs of Ch. 7, exported as ``<name>_robust``).
+LOOP_CANDIDATES = ("K9_RP", "K9_RP_dc", "K4_RP", "K9_RP_red", "K4_RP_red")
+
+
+@dataclass(frozen=True)
+class IterateOptions:
+    """Options of :func:`iterate`.
+
+    Attributes
+    ----------
+    max_steps : int
+        At most this many steps, step 0 included (default 4: ``K^0 .. K^3``).
+    rel_tol : float
+        Stop when ``|dJ_WC|/J_WC`` and ``|dJ|/J`` (on the model) from the previous step are
+        both below it (default 0.005).
+    controller : str
+        The designed controller that goes in the loop (default ``"K9_RP"``: its loop part).
+    """
+
+    max_steps: int = 4
+    rel_tol: float = 0.005
+    controller: str = "K9_RP"
+
+    def __post_init__(self) -> None:
+        if isinstance(self.max_steps, bool) or not isinstance(self.max_steps, int) or not (
+                1 <= self.max_steps <= 20):
+            raise DataError(f"iterate max_steps must be an integer in 1..20, got {self.max_steps!r}")
+        if not (isinstance(self.rel_tol, (int, float)) and 0 <= self.rel_tol < 1):
+            raise DataError(f"iterate rel_tol must be a number in [0, 1), got {self.rel_tol!r}")
+        if self.controller not in LOOP_CANDIDATES:
+            raise DataError(f"iterate controller must be one of {', '.join(LOOP_CANDIDATES)}, "
+                            f"got {self.controller!r}")
+
+
+@dataclass(frozen=True)
+class IterationResult:
+    """Result of :func:`iterate`.
+
+    Attributes
+    ----------
+    records : tuple of IterationRecord
+        One per step run.
+    best_step : int
+        The step whose ``K^k`` has the smallest guaranteed ``J_WC`` (the controller returned).
+    stop_reason : str
+        Why the iteration ended.
+    out_dir : Path
+        The output folder (``step_k/``, ``iteration.json``, ``iteration.html``).
+    """
+
+    records: tuple[IterationRecord, ...]
+    best_step: int
+    stop_reason: str
+    out_dir: Path
+
+    @property
+    def best(self) -> IterationRecord:
+        """The record of :attr:`best_step`."""
+        return self.records[self.best_step]
+
+
+def step_controller(step_dir: str | Path, name: str = "K9_RP", *, step: int | None = None
+                    ) -> LoopController:
+    """Return the loop part of a step's designed controller, read from its exported file.
+
+    Parameters
+    ----------
+    step_dir : str or Path
+        A run folder (``OUT/step_k`` or any run of ``inferctl run``).
+    name : str
+        The controller (``controllers/<name>_robust.json``).
+    step : int, optional
+        The step number, for the label.
+
+    Returns
+    -------
+    LoopController
+        ``K2`` of ``[K1, K2]`` at the plant's sampling time (the file stores the matrices
+        exactly).
+
+    Raises
+    ------
+    DataError
+        If the file does not exist.
+    """
+    path = Path(step_dir) / "controllers" / f"{name}_robust.json"
+    if not path.is_file():
+        raise DataError(f"{path} does not exist: run the step up to the robust stage first")
+    c = load_controller(path)
+    K = control.ss(c.A, c.B, c.C, c.D, c.ts_s)
+    where = f"step {step}" if step is not None else str(Path(step_dir))
+    return loop_controller(K, label=f"{name} of {where} (its e_y part K2; r_z = 0)")
+
+
+def _rel(a: float, b: float) -> float:
+    if not (math.isfinite(a) and math.isfinite(b)) or b == 0:
+        return math.inf
+    return abs(a - b) / abs(b)
+
+
+def _decide(recs: list[IterationRecord], best: int, opts: IterateOptions) -> tuple[int, str | None]:
+    """Return the best step so far and a stop reason (``None``: go on) after the last record."""
+    r = recs[-1]
+    if not (math.isfinite(r.J_model) and math.isfinite(r.J_wc)):
+        why = ("does not stabilize the identified model" if not math.isfinite(r.J_model)
+               else "is not robustly stable on the validated set (J_WC infinite)")
+        return best, f"step {r.step}: {r.candidate} {why}: not put in the loop (safe step)"
+    if r.step == 0:
+        return 0, None
+    b = recs[best]
+    if r.J_wc > b.J_wc:
+        return best, (f"step {r.step}: J_WC = {r.J_wc:.5g} > {b.J_wc:.5g} of step {b.step}: the "
+                      f"monotone safeguard keeps K^{b.step}")
+    p = recs[-2]
+    if _rel(r.J_wc, p.J_wc) < opts.rel_tol and _rel(r.J_model, p.J_model) < opts.rel_tol:
+        return r.step, (f"converged at step {r.step}: J_WC and J on the model changed by less "
+                        f"than {opts.rel_tol:g} (relative)")
+    return r.step, None
+
+
+def iterate(cfg: RunConfig, out_dir: str | Path, *, options: IterateOptions | None = None,
+            plant: Plant | None = None, use_cache: bool = True, progress: bool = False,
+            log: Callable[[str], None] | None = None) -> IterationResult:
+    """Iterate experiment, identification (eq. 4.4 with ``K^{k-1}``), validation and design.
+
+    Parameters
+    ----------
+    cfg : RunConfig
+        The configuration of every step (the same noise seeds at every step).
+    out_dir : str or Path
+        Output folder: ``step_k/`` (normal run folders), ``iteration.json``, ``iteration.html``.
+    options : IterateOptions, optional
+        Bounds, tolerance and the controller in the loop.
+    plant : Plant, optional
+        The plant of the steps ``k >= 1`` (default: the twin of ``[twin]``; step 0 is always the
+        normal run of ``cfg``).
+    use_cache : bool
+        Reuse the stage cache of each step folder.
+    progress : bool
+        Progress bars of each run on stderr.
+    log : callable, optional
+        ``log(message)`` after each step.
+
+    Returns
+    -------
+    IterationResult
+        The records, the best step and the stop reason.
+    """
+    opts = IterateOptions() if options is None else options
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    recs: list[IterationRecord] = []
+    best, reason = 0, f"max_steps = {opts.max_steps} reached"
+    the_plant: Plant | None = plant
+    for k in range(opts.max_steps):
+        folder = out / f"step_{k}"
+        t0 = time.perf_counter()
+        if k == 0:
+            run_pipeline(cfg, folder, use_cache=use_cache, progress=progress)
+        else:
+            if the_plant is None:
+                the_plant = build_twin(cfg)
+            K = step_controller(out / f"step_{k - 1}", opts.controller, step=k - 1)
+            run_pipeline(cfg, folder, use_cache=use_cache, progress=progress, plant=the_plant,
+                         kexp=K)
+        rec = record_from_results(folder, k, opts.controller)
+        recs.append(rec)
+        if log is not None:
+            log(f"step {k}: J = {rec.J_model:.5g}, J_WC = {rec.J_wc:.5g}, J(truth)/best = "
+                f"{rec.ratio_best if rec.ratio_best is not None else float('nan'):.4f} "
+                f"({time.perf_counter() - t0:.0f} s)")
+        best, stop = _decide(recs, best, opts)
+        write_iteration(out, recs, best, stop or "running", opts)
+        if stop is not None:
+            reason = stop
+            break
+    write_iteration(out, recs, best, reason, opts)
+    return IterationResult(tuple(recs), best, reason, out)
+
+
+def write_iteration(out_dir: Path, records: list[IterationRecord] | tuple[IterationRecord, ...],
+                    best_step: int, stop_reason: str, options: IterateOptions) -> Path:
+    """Write ``iteration.json`` and ``iteration.html`` (table and figure against the step).
+
+    Parameters
+    ----------
+    out_dir : Path
+        The iteration's folder.
+    records : sequence of IterationRecord
+        The steps so far.
+    best_step : int
+        The step of the controller returned.
+    stop_reason : str
+        Why it stopped (``"running"`` while it runs).
+    options : IterateOptions
+        The options.
+
+    Returns
+    -------
+    Path
+        ``iteration.json``.
+    """
+    doc: dict[str, Any] = {
+        "options": {"max_steps": options.max_steps, "rel_tol": options.rel_tol,
+                    "controller": options.controller},
+        "best_step": int(best_step), "stop_reason": stop_reason,
+        "controller": str(Path(records[best_step].folder) / "controllers"
+                          / f"{options.controller}_robust.json") if records else None,
+        "steps": [r.to_json() for r in records],
+    }
+    path = atomic_write_json(out_dir / "iteration.json", doc)
+    atomic_write_text(out_dir / "iteration.html", iteration_html(doc))
+    return path
