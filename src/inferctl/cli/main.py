@@ -29,6 +29,7 @@ from typing import Any
 from inferctl._threads import ThreadPolicy, apply_thread_policy, parse_thread_count
 from inferctl._version import __version__
 from inferctl.cli._help_data import DEFAULT_CACHE_MAX_MB, PLANT_KINDS, STAGE_NAMES, STAGE_TABLE_TEXT
+from inferctl.cli.iterate_cmd import add_iterate_parser, cmd_iterate
 
 __all__ = ["EXIT_CODES", "main"]
 
@@ -154,6 +155,8 @@ def _build_parser() -> argparse.ArgumentParser:
                           "(checked against the plan before the run); implies --plant recorded "
                           "and overrides plant.data_dir of the config")
     _add_plan_parser(sub, parser)
+    add_iterate_parser(sub, _common, _help(parser))  # issue 21
+    _threads_option(sub.choices["iterate"])
 
     cfg = sub.add_parser(
         "config", help="print the default configuration, or check a file",
@@ -265,6 +268,11 @@ def _add_plan_parser(sub: Any, parser: argparse.ArgumentParser) -> None:
                       help="dry run without a target: let the digital twin play the pilot, or "
                            "every experiment (planning again as the pilot and detection records "
                            "arrive) and write the records")
+    plan.add_argument("--kexp-from", type=Path, default=None, metavar="RUN_DIR",
+                      help="put the loop part of RUN_DIR's designed controller (--controller, "
+                           "default K9_RP) in the loop instead of K_exp: the next step of "
+                           "'inferctl iterate' on a real setup (no pilot)")
+    plan.add_argument("--controller", default="K9_RP", help=argparse.SUPPRESS)
     _threads_option(plan)
 
 
@@ -274,13 +282,18 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     from inferctl.pipeline.stages import build_twin
 
     cfg = load_config(args.config, overrides=_run_overrides(args))
-    plan = plan_experiments(cfg, args.out, u_resolution_a=args.u_resolution)
+    kexp = None
+    if args.kexp_from is not None:  # the next step of an iteration (issue 21)
+        from inferctl.pipeline.iterate import step_controller
+
+        kexp = step_controller(args.kexp_from, args.controller)
+    plan = plan_experiments(cfg, args.out, u_resolution_a=args.u_resolution, kexp=kexp)
     if args.simulate == "pilot":
         written = simulate_plan(cfg, args.out, build_twin(cfg), experiments=("pilot",))
         sys.stdout.write("".join(f"record (twin): {p}\n" for p in written))
     elif args.simulate == "all":
         plan, written = simulate_all(cfg, args.out, build_twin(cfg),
-                                     u_resolution_a=args.u_resolution)
+                                     u_resolution_a=args.u_resolution, kexp=kexp)
         sys.stdout.write("".join(f"record (twin): {p}\n" for p in written))
     sys.stdout.write(f"plan:    {args.out / 'manifest.json'}\n"
                      f"K_exp:   {plan.manifest['kexp']['source']}\n")
@@ -428,7 +441,7 @@ def _cmd_cache(args: argparse.Namespace) -> int:
 
 _HANDLERS: dict[str, Callable[[argparse.Namespace], int]] = {
     "run": _cmd_run, "config": _cmd_config, "twin": _cmd_twin, "cache": _cmd_cache,
-    "plan": _cmd_plan, "sweep": _cmd_sweep}
+    "plan": _cmd_plan, "sweep": _cmd_sweep, "iterate": cmd_iterate}
 
 
 def _fail(args: argparse.Namespace, exc: BaseException, code: int, text: str) -> int:

@@ -28,6 +28,7 @@ import control
 import numpy as np
 from numpy.typing import NDArray
 
+from inferctl.design.shaped_ss import strip_weight
 from inferctl.design.tracking import dc_ratio, measurement_transform
 from inferctl.design.weights import Weights, discretize
 from inferctl.errors import AssumptionError, ConvergenceError, ShapeError
@@ -359,9 +360,11 @@ def shaped_controller(
     """``K_s = W1^{-1} K`` (columns of a SISO or 1x2 controller), cancelling common factors.
 
     The product is formed as a transfer function, common poles and zeros are cancelled
-    (``minreal``), and the result is checked against ``K / W1`` on a grid.  Intended for
-    low-order controllers such as ``K_exp``; for synthesized controllers keep the ``K_s``
-    that synthesis returned instead of calling this.
+    (``minreal``), and the result is checked against ``K / W1`` on a grid.  When that fails
+    (a high-order ``K = W1 K_s``, e.g. a D-K controller in the loop of an iteration's
+    experiments, issue 21), the modes of ``W1`` are cancelled in state space instead
+    (:func:`inferctl.design.shaped_ss.strip_weight`) and checked the same way.  For synthesized
+    controllers whose ``K_s`` is at hand, keep that one instead of calling this.
 
     Parameters
     ----------
@@ -389,6 +392,40 @@ def shaped_controller(
     tb = timebase_of(K)
     ts = _ts(tb)
     w1 = weights.w1_tf(ts)
+    # check against K / W1 on a grid
+    w = np.geomspace(2 * np.pi * 0.1, (tb.nyquist_rad_s * 0.9) if ts else 2 * np.pi * 1e4, n_check)
+    w1_fr = FrequencyResponse.from_system(w1, w).data
+    want = FrequencyResponse.from_system(K, w).data / w1_fr
+
+    def error_of(Ks: control.StateSpace) -> float:
+        got = FrequencyResponse.from_system(Ks, w).data
+        return float(np.max(np.abs(got - want) / np.maximum(np.abs(want), 1e-300)))
+
+    try:
+        Ks = _shaped_tf(K, w1)
+        err = error_of(Ks)
+    except AssumptionError as exc:
+        Ks, err, improper = None, np.inf, exc
+    else:
+        improper = None
+    if err <= rtol:
+        return Ks
+    # a high-order K (a designed controller in the loop, issue 21): the cancellation in state
+    # space (inferctl.design.shaped_ss); only when the transfer-function route failed
+    Kss = control.ss(K)
+    Ks_ss = strip_weight(Kss, weights.w1_ss(ts))
+    if error_of(Ks_ss) <= rtol:
+        return Ks_ss
+    if improper is not None:
+        raise improper
+    raise ConvergenceError(
+        f"W1^{{-1}} K via pole-zero cancellation deviates by {err:.3g} (relative) from K/W1; "
+        "pass the shaped controller K_s explicitly"
+    )
+
+
+def _shaped_tf(K: control.LTI, w1: control.TransferFunction) -> control.StateSpace:
+    """``W1^{-1} K`` column by column as transfer functions, common factors cancelled (``minreal``)."""
     Ktf = control.tf(K)
     cols = []
     for j in range(Ktf.ninputs):
@@ -401,19 +438,7 @@ def shaped_controller(
                 "proper weight", "W1^{-1} K is improper: K must roll off at least as fast as W1"
             )
         cols.append(control.ss(q))
-    Ks = cols[0] if len(cols) == 1 else _hstack_ss(cols[0], cols[1])
-    # check against K / W1 on a grid
-    w = np.geomspace(2 * np.pi * 0.1, (tb.nyquist_rad_s * 0.9) if ts else 2 * np.pi * 1e4, n_check)
-    w1_fr = FrequencyResponse.from_system(w1, w).data
-    want = FrequencyResponse.from_system(K, w).data / w1_fr
-    got = FrequencyResponse.from_system(Ks, w).data
-    err = np.max(np.abs(got - want) / np.maximum(np.abs(want), 1e-300))
-    if err > rtol:
-        raise ConvergenceError(
-            f"W1^{{-1}} K via pole-zero cancellation deviates by {err:.3g} (relative) from K/W1; "
-            "pass the shaped controller K_s explicitly"
-        )
-    return Ks
+    return cols[0] if len(cols) == 1 else _hstack_ss(cols[0], cols[1])
 
 
 def _hstack_ss(a: control.StateSpace, b: control.StateSpace) -> control.StateSpace:

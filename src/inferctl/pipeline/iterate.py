@@ -29,6 +29,7 @@ exported controllers); ``OUT/iteration.json`` holds the records (:class:`Iterati
 from __future__ import annotations
 
 import math
+import re
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -39,7 +40,7 @@ import control
 
 from inferctl._io import atomic_write_json, atomic_write_text
 from inferctl.design.loop_controller import LoopController, loop_controller
-from inferctl.errors import DataError
+from inferctl.errors import DataError, InferctlError
 from inferctl.experiment.plan import load_controller
 from inferctl.experiment.protocol import Plant
 from inferctl.pipeline.config import RunConfig
@@ -49,7 +50,7 @@ from inferctl.pipeline.stages import build_twin
 from inferctl.report.sections_iterate import iteration_html
 
 __all__ = ["IterateOptions", "IterationRecord", "IterationResult", "iterate",
-           "step_controller", "write_iteration"]
+           "iteration_from_folders", "step_controller", "step_number", "write_iteration"]
 
 #: Controllers that may go in the loop (robust designs of Ch. 7, exported as ``<name>_robust``).
 LOOP_CANDIDATES = ("K9_RP", "K9_RP_dc", "K4_RP", "K9_RP_red", "K4_RP_red")
@@ -141,8 +142,26 @@ def step_controller(step_dir: str | Path, name: str = "K9_RP", *, step: int | No
         raise DataError(f"{path} does not exist: run the step up to the robust stage first")
     c = load_controller(path)
     K = control.ss(c.A, c.B, c.C, c.D, c.ts_s)
-    where = f"step {step}" if step is not None else str(Path(step_dir))
+    k = step_number(step_dir) if step is None else step
+    where = f"step {k}" if k is not None else str(Path(step_dir))
     return loop_controller(K, label=f"{name} of {where} (its e_y part K2; r_z = 0)")
+
+
+def step_number(step_dir: str | Path) -> int | None:
+    """Return ``k`` of a folder named ``step_k``, else ``None``.
+
+    Parameters
+    ----------
+    step_dir : str or Path
+        A folder.
+
+    Returns
+    -------
+    int or None
+        The step number.
+    """
+    m = re.fullmatch(r"step_(\d+)", Path(step_dir).name)
+    return None if m is None else int(m.group(1))
 
 
 def _rel(a: float, b: float) -> float:
@@ -214,8 +233,15 @@ def iterate(cfg: RunConfig, out_dir: str | Path, *, options: IterateOptions | No
             if the_plant is None:
                 the_plant = build_twin(cfg)
             K = step_controller(out / f"step_{k - 1}", opts.controller, step=k - 1)
-            run_pipeline(cfg, folder, use_cache=use_cache, progress=progress, plant=the_plant,
-                         kexp=K)
+            try:
+                run_pipeline(cfg, folder, use_cache=use_cache, progress=progress,
+                             plant=the_plant, kexp=K)
+            except InferctlError as exc:  # e.g. no robustly stable design on the step's set
+                reason = (f"step {k} failed ({type(exc).__name__}: {exc}); the safeguard keeps "
+                          f"K^{best}")
+                if log is not None:
+                    log(reason)
+                break
         rec = record_from_results(folder, k, opts.controller)
         recs.append(rec)
         if log is not None:
@@ -227,6 +253,65 @@ def iterate(cfg: RunConfig, out_dir: str | Path, *, options: IterateOptions | No
         if stop is not None:
             reason = stop
             break
+    write_iteration(out, recs, best, reason, opts)
+    return IterationResult(tuple(recs), best, reason, out)
+
+
+def iteration_from_folders(out_dir: str | Path, *, options: IterateOptions | None = None
+                           ) -> IterationResult:
+    """Rebuild the iteration's record from its step folders (the recorded path, issue 21).
+
+    On a real setup each step ``k >= 1`` is made by hand: ``inferctl plan --kexp-from
+    OUT/step_{k-1}`` writes the experiments with ``K^{k-1}`` in the loop, the target records
+    them, and ``inferctl run --data PLAN --out OUT/step_k`` identifies, validates and designs.
+    This reads ``OUT/step_0``, ``OUT/step_1``, ... (consecutive, each a finished run), applies
+    the same safeguards and stop test as :func:`iterate` and writes ``iteration.json`` and
+    ``iteration.html``; the stop reason says whether a next step is due.
+
+    Parameters
+    ----------
+    out_dir : str or Path
+        The iteration's folder.
+    options : IterateOptions, optional
+        As for :func:`iterate`.
+
+    Returns
+    -------
+    IterationResult
+        The records so far, the best step, and the stop reason (or what to run next).
+
+    Raises
+    ------
+    DataError
+        Without ``OUT/step_0``, or for a step whose experiments ran with another controller
+        than the previous step's.
+    """
+    opts = IterateOptions() if options is None else options
+    out = Path(out_dir)
+    if not (out / "step_0" / "results.json").is_file():
+        raise DataError(f"{out / 'step_0' / 'results.json'} does not exist: run step 0 first "
+                        f"(inferctl run --out {out / 'step_0'})")
+    recs: list[IterationRecord] = []
+    best, reason = 0, ""
+    k = 0
+    while (out / f"step_{k}" / "results.json").is_file() and k < opts.max_steps:
+        rec = record_from_results(out / f"step_{k}", k, opts.controller)
+        if k > 0:
+            want = step_controller(out / f"step_{k - 1}", opts.controller, step=k - 1).label
+            if rec.in_loop != want:
+                raise DataError(f"{out / f'step_{k}'}: its experiments ran with {rec.in_loop!r}, "
+                                f"not {want!r}: plan the step with inferctl plan --kexp-from "
+                                f"{out / f'step_{k - 1}'}")
+        recs.append(rec)
+        best, stop = _decide(recs, best, opts)
+        k += 1
+        if stop is not None:
+            reason = stop
+            break
+    if not reason:
+        reason = (f"max_steps = {opts.max_steps} reached" if k >= opts.max_steps else
+                  f"next: inferctl plan --kexp-from {out / f'step_{k - 1}'} --out PLAN, record, "
+                  f"inferctl run --data PLAN --out {out / f'step_{k}'}")
     write_iteration(out, recs, best, reason, opts)
     return IterationResult(tuple(recs), best, reason, out)
 
