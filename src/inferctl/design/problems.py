@@ -401,13 +401,14 @@ def shaped_controller(
         got = FrequencyResponse.from_system(Ks, w).data
         return float(np.max(np.abs(got - want) / np.maximum(np.abs(want), 1e-300)))
 
+    improper: AssumptionError | None = None
     try:
         Ks = _shaped_tf(K, w1)
         err = error_of(Ks)
     except AssumptionError as exc:
-        Ks, err, improper = None, np.inf, exc
-    else:
-        improper = None
+        err, improper = np.inf, exc
+    except (np.linalg.LinAlgError, ValueError, ZeroDivisionError, OverflowError):
+        err = np.inf  # polynomial coefficients of a high-order K overflow
     if err <= rtol:
         return Ks
     # a high-order K (a designed controller in the loop, issue 21): the cancellation in state
