@@ -1,7 +1,7 @@
 """The iteration of identification and control on the twin, and the same step from records (issue 21).
 
-References: step 0 is the normal run (the shared short run of tests/pipeline/test_robust_stage.py,
-same configuration); step 1's experiments run with the loop part ``K2`` of step 0's ``K9_RP_red``
+References: step 0 is the normal run (the short run of tests/pipeline/test_robust_stage.py with
+the reduction on); step 1's experiments run with the loop part ``K2`` of step 0's ``K9_RP_red``
 (its exported file, matrix for matrix: the JSON files store the floats exactly); the recorded
 path (``plan --kexp-from``, records played by the twin with the twin run's noise seeds, a run on
 the records) serves the very samples of the twin's step, so its identification, validation and
