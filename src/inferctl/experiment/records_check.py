@@ -157,6 +157,55 @@ def controller_output(K: ControllerMatrices, r_z: NDArray[np.float64],
     return out
 
 
+def observer_output(K: ControllerMatrices, r_z: NDArray[np.float64], e_y: NDArray[np.float64],
+                    u_c: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Predict ``u_c = K [r_z; e_y]`` with a stable observer of ``K``'s state driven by the record.
+
+    ``x+ = (A - L C) x + (B - L D) w + L u_c``, ``u_c_hat = C x + D w``, with the Kalman gain
+    ``L`` of ``(A, C)`` (unit noise weights), so ``A - L C`` is stable for any detectable ``K``,
+    stable or not: ``u_c - u_c_hat`` decays to zero exactly when the recorded ``u_c`` is ``K``'s
+    output (the residual of the stable left factors ``V u_c - U w``, ``K = V^{-1} U``).
+
+    Parameters
+    ----------
+    K : ControllerMatrices
+        The controller.
+    r_z, e_y : ndarray, shape (n,)
+        Its inputs.
+    u_c : ndarray, shape (n,)
+        The recorded controller output (``u - r_u``).
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        The predicted controller output.
+    """
+    from scipy.linalg import solve_discrete_are  # noqa: PLC0415 - only for unstable controllers
+
+    w = np.vstack([r_z, e_y]) if K.B.shape[1] == 2 else (r_z + e_y)[None, :]
+    A, B, C, D = K.A, K.B, K.C.reshape(1, -1), K.D.reshape(1, -1)
+    P = solve_discrete_are(A.T, C.T, np.eye(A.shape[0]), np.eye(1))
+    L = (A @ P @ C.T / float((C @ P @ C.T)[0, 0] + 1.0)).reshape(-1)
+    Ao, Bo = A - np.outer(L, C), B - np.outer(L, D)
+    c, d = C.reshape(-1), D.reshape(-1)
+    x = np.zeros(A.shape[0])
+    out = np.empty(w.shape[1])
+    for k in range(w.shape[1]):
+        wk = w[:, k]
+        out[k] = c @ x + d @ wk
+        x = Ao @ x + Bo @ wk + L * u_c[k]
+    return out
+
+
+def _recorded_controller_output(K: ControllerMatrices, rec: Record) -> NDArray[np.float64]:
+    """``K [r_z; e_y]`` of a record: simulated, or by the observer for an unstable ``K``."""
+    if K.A.size and float(np.max(np.abs(np.linalg.eigvals(K.A)))) > 1.0 + 1e-9:
+        # an open-loop unstable controller (a D-K design in the loop, issue 21): simulating it
+        # from the record diverges with the rounding; predict u_c with an observer instead
+        return observer_output(K, rec.r_z, rec.r_y - rec.y, rec.u - rec.r_u)
+    return controller_output(K, rec.r_z, rec.r_y - rec.y)
+
+
 def periodicity_statistic(x: NDArray[np.float64], period: int, n_transient: int) -> NDArray[np.float64]:
     """Rms deviation of each period from the steady-state mean period, over the rms of that mean.
 
@@ -251,7 +300,7 @@ def _check_controller(rec: Record, exp: ExpectedRecord,
         raise DataError(f"{exp.file}: the planned controller has ts_s = {K.ts_s:g} s, the record "
                         f"{exp.ts_s:g} s")
     start = exp.n_transient * exp.r_u_period.size
-    uc = controller_output(K, rec.r_z, rec.r_y - rec.y)
+    uc = _recorded_controller_output(K, rec)
     res = _residual(rec.u, rec.r_u, uc, start)
     tol_a = 0.5 * tol.u_resolution_a + tol.rtol * float(np.max(np.abs(rec.u)))
     if not res <= tol_a:
@@ -330,7 +379,7 @@ def loop_controller_residual(record: Record, K: Any, *, period: int,
     km = ControllerMatrices(np.asarray(K.A, dtype=float), np.asarray(K.B, dtype=float),
                             np.asarray(K.C, dtype=float), np.asarray(K.D, dtype=float),
                             float(K.dt))
-    uc = controller_output(km, record.r_z, record.r_y - record.y)
+    uc = _recorded_controller_output(km, record)
     res = (record.u - record.r_u - uc)[n_transient * period:]
     return float(np.max(np.abs(res - res.mean()))) if res.size else 0.0
 

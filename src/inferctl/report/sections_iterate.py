@@ -75,10 +75,10 @@ def iteration_section(doc: Mapping[str, Any]) -> Section:
     """
     steps = list(doc["steps"])
     s = Section("Iterative identification and control (thesis Sec. 4.1, issue 21)")
-    s.text(html.escape(
+    s.text(
         f"Step k runs the experiments with K^(k-1) in the loop (step 0: K_exp of eq. 4.19), "
         f"identifies with it (eq. 4.4), validates and designs K^k = {doc['options']['controller']}. "
-        f"Stop: {doc['stop_reason']}. Returned: K^{doc['best_step']} ({doc.get('controller')})."))
+        f"Stop: {doc['stop_reason']}. Returned: K^{doc['best_step']} ({doc.get('controller')}).")
     rows = tuple((
         str(r["step"]), r["in_loop"], fmt(r["J_model"], "{:.5g}"), fmt(r["J_wc"], "{:.5g}"),
         fmt(r["J_truth"], "{:.5g}"), fmt(r["ratio_best"], "{:.4f}"),
