@@ -39,8 +39,6 @@ from inferctl.pipeline.run import run_pipeline
 from inferctl.pipeline.stage_plan import simulate_all
 from inferctl.pipeline.stages import build_twin
 
-pytestmark = pytest.mark.skipif(os.environ.get("INFERCTL_FULL_TESTS") != "1",
-                                reason="12 min on two cores: set INFERCTL_FULL_TESTS=1 (docs/iterate.md)")
 
 SHORT = {  # tests/pipeline/test_robust_stage.py's configuration (stages up to validation shared),
     # with the reduced K9_RP: the loop controller's order enters the dual-Youla set of every step
@@ -55,7 +53,11 @@ CTRL = "K9_RP_red"
 OPTS = IterateOptions(max_steps=2, rel_tol=0.0, controller=CTRL)
 LABEL0 = f"{CTRL} of step 0 (its e_y part K2; r_z = 0)"
 
-pytestmark = pytest.mark.slow  # two short main jobs and one run on records
+# two short main jobs and one run on records: about 12 min on two cores, opt-in
+pytestmark = [pytest.mark.slow,
+              pytest.mark.skipif(os.environ.get("INFERCTL_FULL_TESTS") != "1",
+                                 reason="12 min on two cores: set INFERCTL_FULL_TESTS=1 "
+                                        "(docs/iterate.md)")]
 
 
 @pytest.fixture(scope="module")

@@ -37,6 +37,7 @@ MIMO_STAGE_NAMES: tuple[str, ...] = (
     "mimo_validation",
     "mimo_robust",
     "mimo_truth",
+    "mimo_comparison",
 )
 
 #: :func:`inferctl.pipeline.graph.stage_table_text`.
