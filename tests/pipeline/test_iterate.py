@@ -39,7 +39,6 @@ from inferctl.pipeline.run import run_pipeline
 from inferctl.pipeline.stage_plan import simulate_all
 from inferctl.pipeline.stages import build_twin
 
-
 SHORT = {  # tests/pipeline/test_robust_stage.py's configuration (stages up to validation shared),
     # with the reduced K9_RP: the loop controller's order enters the dual-Youla set of every step
     "experiment": {"duration_s": 40.0, "n_transient_periods": 5, "n_realizations": 2,
