@@ -117,10 +117,8 @@ def test_reduction_never_tries_orders_above_the_numerical_order(design) -> None:
     B = np.vstack([np.asarray(K.B), np.zeros((6, K.ninputs))])
     C = np.hstack([np.asarray(K.C), np.zeros((K.noutputs, 6))])
     Kx = control.ss(A, B, C, K.D)
-    calls: list[int] = []
 
     def j(Kr: control.StateSpace) -> float:
-        calls.append(int(Kr.nstates))
         return worst_case_performance(P, Kr, SKEWED, GRID).value
 
     res = reduce_controller(Kx, j, rel_tol=0.02, min_order=2)
@@ -129,3 +127,24 @@ def test_reduction_never_tries_orders_above_the_numerical_order(design) -> None:
     assert n_num <= n0
     assert max(o for o, _ in res.tried if o != n0 + 6) <= n_num
     assert res.value <= 1.02 * res.full_value
+
+
+def test_reduction_that_only_the_numerical_order_passes_stops_there(design) -> None:  # type: ignore[no-untyped-def]
+    # the same augmented controller with a J_WC stand-in that is in tolerance only from the
+    # numerical order up: the bisection must climb to n_num and stop, never trying the orders
+    # above it that truncate only rounding-level states (the old search tried them: its upper
+    # end was the state count)
+    _, K, _ = design
+    n0 = int(K.nstates)
+    A = np.block([[np.asarray(K.A), np.zeros((n0, 6))], [np.zeros((6, n0)), -np.diag(np.arange(1.0, 7.0))]])
+    Kx = control.ss(A, np.vstack([np.asarray(K.B), np.zeros((6, K.ninputs))]),
+                    np.hstack([np.asarray(K.C), np.zeros((K.noutputs, 6))]), K.D)
+    hsv = coprime_balanced_truncation(Kx, n0 + 6).hankel_singular_values
+    n_num = int(np.sum(hsv > HSV_RTOL * hsv[0]))
+
+    def j(Kr: control.StateSpace) -> float:
+        return 1.0 if int(Kr.nstates) >= n_num else math.inf
+
+    res = reduce_controller(Kx, j, rel_tol=0.02, min_order=2)
+    assert res.reduced.order == n_num
+    assert [o for o, _ in res.tried if n_num < o < n0 + 6] == []
