@@ -27,6 +27,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.linalg
 import scipy.optimize
 from numpy.polynomial import chebyshev as cheb
 from numpy.typing import NDArray
@@ -232,15 +233,22 @@ def minimax_ratio(p: FitProblem, n: int, *, t_hi: float | None = None, y_hi: FAr
     return OrderFit(n, t_hi, y_hi, n_lp)
 
 
-def _solve_spd(H: FArray, g: FArray) -> FArray:
-    """``-H^{-1} g`` for a positive definite ``H`` with a wide dynamic range (Jacobi-scaled)."""
-    d = 1.0 / np.sqrt(np.maximum(np.diag(H), np.finfo(float).tiny))
-    Hs = H * d[:, None] * d[None, :]
-    try:
-        L = np.linalg.cholesky(Hs)
-        z = np.linalg.solve(L.T, np.linalg.solve(L, d * g))
-    except np.linalg.LinAlgError:
-        z = np.linalg.lstsq(Hs, d * g, rcond=1e-14)[0]
+def _newton_step(A: FArray, grad: FArray) -> FArray:
+    """Newton step ``-(A^T A)^{-1} grad`` from a QR factorization of ``A`` (never ``A^T A``).
+
+    ``A`` is the barrier's scaled row matrix ``sqrt(w_k) G_k / s_k``.  Its columns are scaled
+    to unit norm and ``A D = Q R`` (Householder, LAPACK ``geqrf``), so the step is
+    ``-D R^{-1} R^{-T} D grad``: the error of the triangular solves grows with
+    ``cond(R) = sqrt(cond(A^T A))``.  Forming the normal equations squares it: at order 15 the
+    barrier Hessian of the ``W_z`` fit has a Jacobi-scaled condition number of ``1e16`` (a
+    nearly cancelling pole-zero pair of ``R / Q`` is an almost flat direction), its Cholesky
+    step was rounding noise, Newton stopped far from the minimizer, and the fit moved by 2-7 %
+    between OpenBLAS kernels and thread counts (issue 16).  With QR the error is ``eps 1e8``.
+    """
+    d = 1.0 / np.maximum(np.linalg.norm(A, axis=0), np.finfo(float).tiny)
+    R = scipy.linalg.qr(A * d[None, :], mode="r", check_finite=False)[0][: A.shape[1]]
+    z = scipy.linalg.solve_triangular(R, d * grad, trans="T", check_finite=False)
+    z = scipy.linalg.solve_triangular(R, z, check_finite=False)
     return np.asarray(-d * z, dtype=float)
 
 
@@ -265,8 +273,7 @@ def _newton_barrier(G: FArray, h: FArray, c: FArray, y: FArray, w: FArray | None
         s = h - G @ y
         Gs = G / s[:, None]
         grad = c + wt @ Gs
-        H = Gs.T @ (wt[:, None] * Gs)
-        step = _solve_spd(H, grad)
+        step = _newton_step(np.sqrt(wt)[:, None] * Gs, grad)  # Hessian Gs^T diag(w) Gs
         dec2 = float(-grad @ step)  # Newton decrement squared
         # affine-invariant stop (Newton decrement), floored at the rounding of phi itself
         if dec2 / 2 <= max(tol, 1e-13 * abs(f)):
@@ -317,16 +324,22 @@ def _strict_start(G: FArray, h: FArray, scale: FArray) -> FArray | None:
     return None
 
 
-def central_fit(p: FitProblem, n: int, t_cap: float, *, n_passes: int = 3,
-                mu_final: float = 1e-4, weights: FArray | None = None) -> FArray | None:
-    """Return the unique fit of order ``n`` on ``{cover, R/(g^2 Q) <= t_cap, positivity}``.
+def central_fit(p: FitProblem, n: int, t_cap: float, *, max_passes: int = 40,
+                pass_tol: float = 1e-5, mu_final: float = 1e-4,
+                weights: FArray | None = None) -> FArray | None:
+    """Return the fit of order ``n`` on ``{cover, R/(g^2 Q) <= t_cap, positivity}``.
 
-    First the analytic centre of the polytope (strictly convex barrier, unique); then
-    ``n_passes`` passes, each minimizing a convex majorizer of the mean log-ratio
-    ``mean(log R_i - log Q_i)`` at the current point (``log R_i`` linearized, ``-log Q_i``
-    kept), plus ``mu`` times the barrier, with ``mu`` decreased geometrically to
-    ``mu_final``: a point of the central path, unique and a smooth function of the data (no
-    LP vertex).
+    First the analytic centre of the polytope (strictly convex barrier, unique).  Then a
+    majorize-minimize (MM) iteration on the weighted mean log-ratio
+    ``L(y) = sum_i w_i (log R_i - log Q_i) / sum_i w_i``: each pass minimizes the convex
+    majorizer of ``L`` at the current point (``log R_i`` linearized, which bounds the concave
+    term from above; ``-log Q_i`` kept) plus ``mu`` times the barrier, ``mu`` decreased
+    geometrically to ``mu_final`` in the first pass and held there after.  ``L`` does not
+    increase from pass to pass (up to the barrier term); the iteration stops when a pass
+    lowers it by less than ``pass_tol`` (a relative change of the geometric-mean ratio
+    ``exp(L / 2)`` of ``pass_tol / 2``) or after ``max_passes``.  Three fixed passes left
+    the order-15 ``W_z`` fit of the default run at a geometric-mean ``|W| / gamma`` of 1.74
+    where the converged MM reaches 1.5 (issue 16).
 
     Parameters
     ----------
@@ -336,8 +349,10 @@ def central_fit(p: FitProblem, n: int, t_cap: float, *, n_passes: int = 3,
         Order.
     t_cap : float
         Cap, e.g. ``(1 + delta) t^*(n)`` (must leave an interior).
-    n_passes : int
-        Re-linearization passes.
+    max_passes : int
+        Bound on the MM passes.
+    pass_tol : float
+        Stop when a pass lowers ``L`` (natural log of the squared ratio) by less than this.
     mu_final : float
         Final barrier weight relative to the linear objective (per constraint row the duality
         gap of the central point is ``mu_final`` of the mean linearized log-ratio).
@@ -360,13 +375,23 @@ def central_fit(p: FitProblem, n: int, t_cap: float, *, n_passes: int = 3,
     # -log Q_i at the points as weighted log rows: Q_i = V_i0 + V_i[1:] q_rest > 0
     Gq = np.hstack([np.zeros((n_pts, n + 1)), -V[:, 1:]])
     G2, h2 = np.vstack([G, Gq]), np.concatenate([h, V[:, 0]])
-    for _ in range(int(n_passes)):
+
+    def mean_log_ratio(v: FArray) -> float:
+        r, q = split(v, n)
+        return float(np.mean(wp * (np.log(V @ r) - np.log(V @ q))))
+
+    loss = mean_log_ratio(y)
+    for k in range(int(max_passes)):
         r, _q = split(y, n)
         Rc = V @ r
-        # convex majorizer of mean(log R - log Q): log R linearized (concave), -log Q kept
+        # convex majorizer of mean(w (log R - log Q)): log R linearized (concave), -log Q kept
         c = np.concatenate([(wp[:, None] * V / Rc[:, None]).mean(axis=0), np.zeros(n)])
-        for mu in np.geomspace(1.0, mu_final, 5):
+        for mu in (np.geomspace(1.0, mu_final, 5) if k == 0 else (mu_final,)):
             tb = m_rows / mu
             w = np.concatenate([np.ones(m_rows), wp * (tb / n_pts)])
             y = _newton_barrier(G2, h2, tb * c, y, w)
+        loss_new = mean_log_ratio(y)
+        if k > 0 and loss - loss_new < pass_tol:
+            break
+        loss = loss_new
     return y
