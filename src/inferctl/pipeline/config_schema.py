@@ -177,6 +177,10 @@ KEYS: dict[str, Key] = {
                               "shared line: their intersection at the Bonferroni level, or the "
                               "maximum over them (before issue 16)",
                               choices=("intersection", "envelope")),
+    "validation.between_lines_zeta_safety": Key(
+        "float", "-", "the overbounds cover a peak between two lines near each light mode of "
+        "the identified model (Lorentzian bound) with the model's damping times this; 0: off",
+        lo=0.0, hi=1.0),
     "validation.disturbance_variance": Key("choice", "-", "variance the disturbance model of the "
                                            "single-realization data sets bounds: the noise (thesis), "
                                            "or noise plus the detection's nonlinear distortion",

@@ -275,6 +275,8 @@ class ValidationSection(ConfigSection):
         ``"consistent"`` or ``"smallest"`` (Prop. 6.1).
     combine : str
         ``"intersection"`` or ``"envelope"`` (how the data sets' consistent sets combine).
+    between_lines_zeta_safety : float
+        Damping factor of the between-lines bound near light modes (0: off).
     n_periods : int
         Periods per validation data set (Sec. 6.2.2).
     disturbance_variance : str
@@ -293,6 +295,7 @@ class ValidationSection(ConfigSection):
     probability: float = 0.99
     bound: str = "consistent"
     combine: str = "intersection"
+    between_lines_zeta_safety: float = 0.5
     n_periods: int = 1200
     disturbance_variance: str = "noise+distortion"
     dense_period_s: float = 20.0

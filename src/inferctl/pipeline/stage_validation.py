@@ -88,6 +88,7 @@ def validation_options(v: ValidationSection) -> ValidationOptions:
         Probability, selected bound, overbound orders and tightness target.
     """
     return ValidationOptions(probability=v.probability, bound=v.bound, combine=v.combine,
+                             between_lines_zeta_safety=v.between_lines_zeta_safety,
                              max_order_u=v.max_order_u,
                              max_order_z=v.max_order_z, tightness_target=v.tightness_target)
 

@@ -8,6 +8,7 @@ the parametric overbounds; the model-set bands (App. B); and, for a twin, the tr
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Mapping
 
@@ -18,6 +19,7 @@ from inferctl.design.weights import Weights
 from inferctl.errors import DataError
 from inferctl.experiment.datasets import ExperimentResult
 from inferctl.validate.bands import model_set_bands
+from inferctl.validate.between_lines import BetweenLines, between_line_factor, model_resonances
 from inferctl.validate.disturbance import ValidationData, chi2_radius_factor, validation_data
 from inferctl.validate.intersection import joint_consistent
 from inferctl.validate.overbound import Overbound, OverboundOptions, fit_overbound
@@ -119,6 +121,33 @@ def _joint_envelope(env: Envelope, exact: Mapping[str, Mapping[str, GammaResult]
                                                                  rtol=0, atol=1e-6):
         raise AssertionError("joint consistent grid differs from the envelope grid")
     return Envelope(env.freqs_hz, env.gamma_u, env.gamma_z, ju.gamma, jz.gamma)
+
+
+def _between_lines(dy: DualYoula, freqs_hz: FArray, opt: ValidationOptions) -> BetweenLines:
+    """Factors ``F`` of the peaks between lines near the identified model's light modes."""
+    if opt.between_lines_zeta_safety <= 0:
+        return BetweenLines(freqs_hz, np.ones(freqs_hz.size), (), 0.0)
+    modes = model_resonances(dy.plant, f_min_hz=float(freqs_hz.min()),
+                             f_max_hz=float(freqs_hz.max()))
+    return between_line_factor(freqs_hz, modes, zeta_safety=opt.between_lines_zeta_safety)
+
+
+def _factor_at(between: BetweenLines, f_hz: FArray) -> FArray:
+    """``F`` at frequencies that are lines of the envelope (1 at any other)."""
+    key = np.round(between.freqs_hz * 1e6).astype(np.int64)
+    idx = np.searchsorted(key, np.round(f_hz * 1e6).astype(np.int64))
+    idx = np.clip(idx, 0, key.size - 1)
+    hit = key[idx] == np.round(f_hz * 1e6).astype(np.int64)
+    return np.where(hit, between.factor[idx], 1.0)
+
+
+def _tightness_against(ob: Overbound, w: FArray, gamma: FArray, target: float) -> Overbound:
+    """Return the overbound with its tightness measured against ``gamma`` itself (not ``F gamma``)."""
+    pos = gamma > 0
+    rat = ob.magnitude(w[pos]) / gamma[pos]
+    med = float(np.median(rat))
+    return dataclasses.replace(ob, tightness_median=med, tightness_p90=float(np.percentile(rat, 90)),
+                               met_target=bool(med <= target))
 
 
 def subdivided_grid_hz(freqs_hz: NDArray[np.float64], factor: int) -> NDArray[np.float64]:
@@ -274,10 +303,19 @@ def validate_model(dy: DualYoula, datasets: Mapping[str, ValidationData], *,
         sel_z = "gamma_z" if opt.bound == "smallest" else "gamma_z_consistent"
         gu_all = np.concatenate([getattr(d, sel_u) for d in per.values()])
         gz_all = np.concatenate([getattr(d, sel_z) for d in per.values()])
-    obu = fit_overbound(w_all, gu_all, ts, envelope_omega_rad_s=w_env, envelope_gamma=gu_sel,
-                        options=OverboundOptions(opt.max_order_u, opt.tightness_target))
-    obz = fit_overbound(w_all, gz_all, ts, envelope_omega_rad_s=w_env, envelope_gamma=gz_sel,
-                        options=OverboundOptions(opt.max_order_z, opt.tightness_target))
+    between = _between_lines(dy, env.freqs_hz, opt)
+    # the fit covers F gamma (the peaks between the lines near light modes); F = 1 elsewhere
+    f_all = _factor_at(between, w_all / (2 * np.pi))
+    obu = _tightness_against(
+        fit_overbound(w_all, gu_all * f_all, ts, envelope_omega_rad_s=w_env,
+                      envelope_gamma=gu_sel * between.factor,
+                      options=OverboundOptions(opt.max_order_u, opt.tightness_target)),
+        w_env, gu_sel, opt.tightness_target)
+    obz = _tightness_against(
+        fit_overbound(w_all, gz_all * f_all, ts, envelope_omega_rad_s=w_env,
+                      envelope_gamma=gz_sel * between.factor,
+                      options=OverboundOptions(opt.max_order_z, opt.tightness_target)),
+        w_env, gz_sel, opt.tightness_target)
     t2 = time.perf_counter()
     bands = model_set_bands(youla_grid(dy, w_env), gu_sel, gz_sel)
     first = next(iter(per.values())).freqs_hz
@@ -290,7 +328,8 @@ def validate_model(dy: DualYoula, datasets: Mapping[str, ValidationData], *,
     return ValidationResult(
         opt.probability, opt.bound, tuple(datasets), per, env, obu, obz, bands, bands_par, points,
         tc, diffs, float(max(grids_bez)),
-        {"gammas": t1 - t0, "overbounds": t2 - t1, "bands_truth": t3 - t2, "total": t3 - t0})
+        {"gammas": t1 - t0, "overbounds": t2 - t1, "bands_truth": t3 - t2, "total": t3 - t0},
+        between)
 
 
 def validate_identified(model: object, shaped_controller: object, weights: Weights,

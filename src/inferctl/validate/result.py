@@ -13,6 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from inferctl.validate.bands import ModelSetBands
+from inferctl.validate.between_lines import BetweenLines
 from inferctl.validate.overbound import Overbound
 from inferctl.validate.truth import OutsideBand
 
@@ -53,6 +54,10 @@ class ValidationOptions:
         of the intersection of all their consistent sets at the Bonferroni level (default,
         :func:`~inferctl.validate.intersection.joint_consistent`), or the maximum over the data
         sets (before issue 16). The smallest gamma is always the maximum (Sec. 6.3).
+    between_lines_zeta_safety : float
+        The overbounds cover ``F gamma`` near the identified model's light modes, ``F`` the
+        Lorentzian bound of a peak between two lines with the model's damping times this
+        (:mod:`inferctl.validate.between_lines`); 0 turns it off.
     """
 
     probability: float = 0.99
@@ -65,6 +70,7 @@ class ValidationOptions:
     gssv_rtol: float = 1e-9
     fine_factor: int = 10
     combine: str = "intersection"
+    between_lines_zeta_safety: float = 0.5
 
 
 @dataclass(frozen=True, eq=False)
@@ -177,6 +183,9 @@ class ValidationResult:
         Largest Bezout residual over all grids.
     timings_s : dict of str to float
         Wall time of the steps.
+    between_lines : BetweenLines or None
+        The factors ``F`` the overbounds cover above ``gamma`` near light modes
+        (:mod:`inferctl.validate.between_lines`); tightness is against ``gamma`` itself.
     """
 
     probability: float
@@ -193,6 +202,7 @@ class ValidationResult:
     gssv_max_abs_diff: dict[str, float]
     bezout_max: float
     timings_s: dict[str, float]
+    between_lines: BetweenLines | None = None
 
 
 def _num(v: float) -> float | None:
@@ -247,6 +257,12 @@ def validation_to_json(res: ValidationResult) -> dict[str, Any]:
         "bezout_max": res.bezout_max,
         "timings_s": res.timings_s,
     }
+    if res.between_lines is not None:
+        bl = res.between_lines
+        out["between_lines"] = {
+            "zeta_safety": bl.zeta_safety, "n_lines_inflated": bl.n_inflated,
+            "max_factor": float(np.max(bl.factor)),
+            "modes": [{"f0_hz": r.f0_hz, "zeta": r.zeta} for r in bl.resonances]}
     if res.truth is not None:
         out["coverage_truth"] = dict(res.truth.coverage)
         out["coverage_truth_per_dataset"] = res.truth.coverage_per_dataset
