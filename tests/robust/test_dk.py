@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 
@@ -11,7 +12,10 @@ import pytest
 import sp_distillation as sp
 
 from inferctl.errors import ConvergenceError, ShapeError
+from inferctl.lti import lft
 from inferctl.lti.genplant import GeneralizedPlant
+from inferctl.lti.norms import hinf_norm
+from inferctl.robust import dk as dkm
 from inferctl.robust.blocks import BlockStructure, full_block
 from inferctl.robust.dk import DKOptions, closed_loop_response, dk_iteration, scaled_plant
 from inferctl.robust.dscale_fit import fit_dscale
@@ -120,3 +124,26 @@ def test_progress_reports_each_iteration_and_the_end() -> None:
     assert calls[:n_it] == [(float(k + 1), 3.0) for k in range(n_it)]
     assert calls[-1] == (3.0, 3.0)
     assert res.mu_peak == dk_iteration(P, st, opt).mu_peak
+
+
+def test_recertified_kstep_level_is_a_checked_norm_bound() -> None:
+    """A K-step norm a hair above its level is re-certified at ``max(a, h) (1 + 1e-6)``.
+
+    Reference: the H-infinity norm of the loop scaled at the new level, recomputed here with
+    the same D-scales (Hamiltonian method, relative accuracy 1e-10), must be at most that level
+    (the certificate of ``inferctl.robust.certify``); a norm at or below its level is kept.
+    """
+    P, st = _unstable_plant(0.5)
+    K, _, info = dk_iteration(P, st, DKOptions(n_freq=60, max_iter=3))
+    it = info.iterations[info.best_iteration]
+    fits = info.best_kstep_fits
+    h = it.kstep_norm
+    assert math.isfinite(h)
+    same = dkm._recertify(P, st, fits, dataclasses.replace(it, kstep_level=h * (1 + 1e-9)), K)
+    assert same.kstep_level == h * (1 + 1e-9)
+    low = dataclasses.replace(it, kstep_level=h * (1 - 2e-7))  # the other kernel's case
+    out = dkm._recertify(P, st, fits, low, K)
+    assert out.kstep_level == pytest.approx(h * (1 + dkm.RECERTIFY_MARGIN), rel=1e-12)
+    again = hinf_norm(lft.lft_lower(scaled_plant(P, st, fits, out.kstep_level), K))
+    assert again.value <= out.kstep_level * (1 + 1e-10)
+    assert out.kstep_norm == pytest.approx(again.value, rel=1e-9)

@@ -48,14 +48,14 @@ def test_newton_step_matches_60_digit_solution_at_cond_1e10():
     assert grad @ got < 0  # a descent direction
 
 
-def _resonant_bound() -> tuple[np.ndarray, np.ndarray]:
+def _resonant_bound(step_hz: float = 0.5) -> tuple[np.ndarray, np.ndarray]:
     """A bound like the default run's gamma_z: four light resonances, two notches, scatter."""
     def pair(f_hz: float, r: float) -> list[complex]:
         p = r * np.exp(1j * 2 * np.pi * f_hz * TS)
         return [p, np.conj(p)]
     poles = pair(10, 0.995) + pair(35, 0.99) + pair(182, 0.995) + pair(300, 0.98)
     zeros = pair(25, 0.99) + pair(120, 0.995) + [0.3, -0.5, 0.7, 0.1]
-    w = 2 * np.pi * np.arange(1.0, 500.0, 0.5)
+    w = 2 * np.pi * np.arange(1.0, 500.0, step_hz)
     z = np.exp(1j * w * TS)
     g = np.abs(np.polyval(np.real(np.poly(zeros)), z) / np.polyval(np.real(np.poly(poles)), z))
     g = g * np.exp(np.random.default_rng(1).uniform(0.0, 1.5, w.size))
@@ -81,3 +81,4 @@ def test_central_fit_does_not_depend_on_the_order_of_the_points():
     assert y3 is not None
     geo = float(np.exp(np.mean(np.log(ra))))
     assert geo <= float(np.exp(np.mean(np.log(np.sqrt(ratio_squared(p, y3, n)))))) * (1 + 1e-9)
+

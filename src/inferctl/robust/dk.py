@@ -20,6 +20,7 @@ the iteration count.  Every loop is bounded and the stop reason is reported.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable, Iterator
@@ -204,6 +205,9 @@ class DKInfo:
         for the certificate of its worst case (:mod:`inferctl.robust.certify`).
     probe_omega_rad_s : ndarray
         All frequencies added by the probes.
+    best_kstep_fits : dict of int to DScaleFit
+        The D-scales the kept iteration's K-step was synthesized with (its ``kstep_norm`` is
+        that of the loop scaled by them).
     """
 
     iterations: tuple[DKIteration, ...]
@@ -215,6 +219,7 @@ class DKInfo:
     time_s: float = 0.0
     best_fits: dict[int, DScaleFit] = field(repr=False, default_factory=dict)
     probe_omega_rad_s: Array = field(repr=False, default_factory=lambda: np.zeros(0))
+    best_kstep_fits: dict[int, DScaleFit] = field(repr=False, default_factory=dict)
 
 
 @dataclass(frozen=True, eq=False)
@@ -411,6 +416,33 @@ def _continuous_peak(P: GeneralizedPlant, structure: BlockStructure, fits: dict[
     return float(h.value), float(h.peak_omega_rad_s)
 
 
+#: Relative margin of the re-checked K-step certificate above ``max(level, norm)``.
+RECERTIFY_MARGIN = 1e-6
+
+
+def _recertify(P: GeneralizedPlant, structure: BlockStructure, fits: dict[int, DScaleFit],
+               it: DKIteration, K: control.StateSpace) -> DKIteration:
+    """Return the iteration with a K-step certificate that does not hang on rounding.
+
+    The synthesis returns a controller whose scaled closed-loop norm ``h`` lies within its
+    bisection tolerance of the level ``a`` it was asked for, on either side.  ``h <= a``
+    certifies ``J_WC <= a`` (:mod:`inferctl.robust.certify`); on the same records one
+    OpenBLAS kernel gave ``h = a (1 - 6e-9)`` and another ``h = a (1 + 2e-7)`` (issue 16),
+    which sent the second to the refitted certificate with a 0.2 % gap.  When ``h > a`` the
+    loop is scaled again at ``b = max(a, h) (1 + RECERTIFY_MARGIN)`` with the same D-scales
+    and controller; if its norm is at most ``b`` (the skewing's performance columns shrink as
+    ``b`` grows, so it normally is), ``b`` is the certificate.
+    """
+    a, h = it.kstep_level, it.kstep_norm
+    if not (math.isfinite(a) and math.isfinite(h)) or h <= a:
+        return it
+    b = max(a, h) * (1.0 + RECERTIFY_MARGIN)
+    peak = _continuous_peak(P, structure, fits, b, K)
+    if peak is None or peak[0] > b:
+        return it
+    return dataclasses.replace(it, kstep_level=b, kstep_norm=peak[0])
+
+
 def _inside(w: float, omega: Array) -> float:
     """Return a probe frequency inside the D-scale fit's range: (0, Nyquist) open, near the grid's ends."""
     lo, hi = float(omega[0]), float(omega[-1])
@@ -501,6 +533,7 @@ def dk_iteration(P: GeneralizedPlant, structure: BlockStructure,
     stall = 0
     extra = np.zeros(0)
     best_fits: dict[int, DScaleFit] = {}
+    best_kstep_fits: dict[int, DScaleFit] = {}
     for k in range(opt.max_iter):
         t_it = time.perf_counter()
         try:
@@ -512,6 +545,7 @@ def dk_iteration(P: GeneralizedPlant, structure: BlockStructure,
             reason = f"K-step failed at iteration {k} ({type(exc).__name__}: {exc}); best kept"
             break
         K = res.controller
+        kstep_fits = fits
         stable = is_stable(_lft.lft_lower(P, K))
         alpha_in = alpha
         warm = fits or None
@@ -551,6 +585,7 @@ def dk_iteration(P: GeneralizedPlant, structure: BlockStructure,
         if best < 0 or _key(it) < _key(its[best]):
             best = k
             best_fits = new_fits
+            best_kstep_fits = dict(kstep_fits)
         best_peaks.append(its[best].mu_peak)
         fits = new_fits
         if reason.startswith("D-scale fit failed"):
@@ -572,8 +607,10 @@ def dk_iteration(P: GeneralizedPlant, structure: BlockStructure,
             stall = 0
     if progress is not None:
         progress(float(opt.max_iter), float(opt.max_iter))
+    if best >= 0 and skewed:
+        its[best] = _recertify(P, structure, best_kstep_fits, its[best], ctrls[best])
     info = DKInfo(tuple(its), best, tuple(best_peaks), reason, omega, skewed,
-                  time.perf_counter() - t0, best_fits, extra)
+                  time.perf_counter() - t0, best_fits, extra, best_kstep_fits)
     b = its[best]
     if skewed and not math.isfinite(b.mu_peak):
         margins = [1.0 / i.rs_peak for i in its if i.stable and i.rs_peak > 0]

@@ -395,3 +395,4 @@ def central_fit(p: FitProblem, n: int, t_cap: float, *, max_passes: int = 40,
             break
         loss = loss_new
     return y
+
