@@ -147,3 +147,13 @@ def test_recertified_kstep_level_is_a_checked_norm_bound() -> None:
     again = hinf_norm(lft.lft_lower(scaled_plant(P, st, fits, out.kstep_level), K))
     assert again.value <= out.kstep_level * (1 + 1e-10)
     assert out.kstep_norm == pytest.approx(again.value, rel=1e-9)
+
+
+def test_probe_at_dc_moves_to_half_the_lowest_line() -> None:
+    # a continuous peak found at 2.7e-13 rad/s (numerically DC, where a loop with integral
+    # action is singular) must not become a grid line; inside the grid a probe is kept as is
+    om = np.array([0.1, 1.0, 10.0])
+    assert dkm._inside(2.7e-13, om) == 0.05
+    assert dkm._inside(0.0, om) == 0.05
+    assert dkm._inside(0.5, om) == 0.5
+    assert 10.0 < dkm._inside(20.0, om) < 20.0

@@ -179,7 +179,8 @@ KEYS: dict[str, Key] = {
                               choices=("intersection", "envelope")),
     "validation.between_lines_zeta_safety": Key(
         "float", "-", "the overbounds cover a peak between two lines near each light mode of "
-        "the identified model (Lorentzian bound) with the model's damping times this; 0: off",
+        "the identified model (Lorentzian bound) with the model's damping times this; 0: off "
+        "(the default)",
         lo=0.0, hi=1.0),
     "validation.disturbance_variance": Key("choice", "-", "variance the disturbance model of the "
                                            "single-realization data sets bounds: the noise (thesis), "

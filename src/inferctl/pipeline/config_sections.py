@@ -276,7 +276,7 @@ class ValidationSection(ConfigSection):
     combine : str
         ``"intersection"`` or ``"envelope"`` (how the data sets' consistent sets combine).
     between_lines_zeta_safety : float
-        Damping factor of the between-lines bound near light modes (0: off).
+        Damping factor of the between-lines bound near light modes (0, the default: off).
     n_periods : int
         Periods per validation data set (Sec. 6.2.2).
     disturbance_variance : str
@@ -295,7 +295,7 @@ class ValidationSection(ConfigSection):
     probability: float = 0.99
     bound: str = "consistent"
     combine: str = "intersection"
-    between_lines_zeta_safety: float = 0.5
+    between_lines_zeta_safety: float = 0.0
     n_periods: int = 1200
     disturbance_variance: str = "noise+distortion"
     dense_period_s: float = 20.0

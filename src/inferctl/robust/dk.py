@@ -446,7 +446,9 @@ def _recertify(P: GeneralizedPlant, structure: BlockStructure, fits: dict[int, D
 def _inside(w: float, omega: Array) -> float:
     """Return a probe frequency inside the D-scale fit's range: (0, Nyquist) open, near the grid's ends."""
     lo, hi = float(omega[0]), float(omega[-1])
-    if not math.isfinite(w) or w <= 0:
+    if not math.isfinite(w) or w < 0.5 * lo:
+        # a peak at (numerically) DC: the loop with integral action is singular at 0 rad/s
+        # (a probe at 2.7e-13 rad/s stopped a run), and half the lowest grid line sees it
         return 0.5 * lo
     return float(min(w, hi + 0.99 * (w - hi)) if w > hi else w)
 

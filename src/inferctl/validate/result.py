@@ -57,7 +57,7 @@ class ValidationOptions:
     between_lines_zeta_safety : float
         The overbounds cover ``F gamma`` near the identified model's light modes, ``F`` the
         Lorentzian bound of a peak between two lines with the model's damping times this
-        (:mod:`inferctl.validate.between_lines`); 0 turns it off.
+        (:mod:`inferctl.validate.between_lines`); 0 (the default) turns it off.
     """
 
     probability: float = 0.99
@@ -70,7 +70,7 @@ class ValidationOptions:
     gssv_rtol: float = 1e-9
     fine_factor: int = 10
     combine: str = "intersection"
-    between_lines_zeta_safety: float = 0.5
+    between_lines_zeta_safety: float = 0.0
 
 
 @dataclass(frozen=True, eq=False)
