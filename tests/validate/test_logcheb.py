@@ -76,9 +76,9 @@ def test_central_fit_does_not_depend_on_the_order_of_the_points():
     ra, rb = np.sqrt(ratio_squared(p, ya, n)), np.sqrt(ratio_squared(p, yb, n))
     assert float(np.max(np.abs(ra / rb - 1.0))) < 1e-7
     # majorize-minimize does not increase the weighted mean log-ratio from pass to pass, so
-    # the converged fit is not worse than three passes (the old fixed count)
-    y3 = central_fit(p, n, cap, max_passes=3)
-    assert y3 is not None
-    geo = float(np.exp(np.mean(np.log(ra))))
-    assert geo <= float(np.exp(np.mean(np.log(np.sqrt(ratio_squared(p, y3, n)))))) * (1 + 1e-9)
+    # the converged fit (40 passes) is not worse than the default three
+    y40 = central_fit(p, n, cap, max_passes=40)
+    assert y40 is not None
+    geo3 = float(np.exp(np.mean(np.log(ra))))
+    assert float(np.exp(np.mean(np.log(np.sqrt(ratio_squared(p, y40, n)))))) <= geo3 * (1 + 1e-9)
 

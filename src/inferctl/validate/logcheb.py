@@ -324,7 +324,7 @@ def _strict_start(G: FArray, h: FArray, scale: FArray) -> FArray | None:
     return None
 
 
-def central_fit(p: FitProblem, n: int, t_cap: float, *, max_passes: int = 40,
+def central_fit(p: FitProblem, n: int, t_cap: float, *, max_passes: int = 3,
                 pass_tol: float = 1e-5, mu_final: float = 1e-4,
                 weights: FArray | None = None) -> FArray | None:
     """Return the fit of order ``n`` on ``{cover, R/(g^2 Q) <= t_cap, positivity}``.
@@ -334,12 +334,18 @@ def central_fit(p: FitProblem, n: int, t_cap: float, *, max_passes: int = 40,
     ``L(y) = sum_i w_i (log R_i - log Q_i) / sum_i w_i``: each pass minimizes the convex
     majorizer of ``L`` at the current point (``log R_i`` linearized, which bounds the concave
     term from above; ``-log Q_i`` kept) plus ``mu`` times the barrier, ``mu`` decreased
-    geometrically to ``mu_final`` in the first pass and held there after.  ``L`` does not
+    geometrically from 1 to ``mu_final`` in every pass (a point of the central path).  ``L`` does not
     increase from pass to pass (up to the barrier term); the iteration stops when a pass
     lowers it by less than ``pass_tol`` (a relative change of the geometric-mean ratio
-    ``exp(L / 2)`` of ``pass_tol / 2``) or after ``max_passes``.  Three fixed passes left
-    the order-15 ``W_z`` fit of the default run at a geometric-mean ``|W| / gamma`` of 1.74
-    where the converged MM reaches 1.5 (issue 16).
+    ``exp(L / 2)`` of ``pass_tol / 2``) or after ``max_passes``.
+
+    The default is three passes, not convergence.  Converged (40 passes), the order-15 ``W_z``
+    of the default records has a median ``|W| / gamma`` of 1.25 instead of 1.69, but the fit
+    then follows every notch of ``gamma``: over five seeds the truth left ``W_z`` between two
+    lines at the 134 Hz mode (2.8x, seed 2011) and ``W_u`` at 431 Hz, and K9_RP's worst case
+    moved to 27 Hz in two seeds (J_WC(K9_RP) 6.21-6.86, max/min 1.106, against 1.005), issue 16.
+    A smaller mean ratio is not a better model set; what it costs the robust design and the
+    coverage between the lines is what counts (docs/overbound.md).
 
     Parameters
     ----------
@@ -386,7 +392,7 @@ def central_fit(p: FitProblem, n: int, t_cap: float, *, max_passes: int = 40,
         Rc = V @ r
         # convex majorizer of mean(w (log R - log Q)): log R linearized (concave), -log Q kept
         c = np.concatenate([(wp[:, None] * V / Rc[:, None]).mean(axis=0), np.zeros(n)])
-        for mu in (np.geomspace(1.0, mu_final, 5) if k == 0 else (mu_final,)):
+        for mu in np.geomspace(1.0, mu_final, 5):
             tb = m_rows / mu
             w = np.concatenate([np.ones(m_rows), wp * (tb / n_pts)])
             y = _newton_barrier(G2, h2, tb * c, y, w)
