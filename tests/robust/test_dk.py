@@ -127,7 +127,7 @@ def test_progress_reports_each_iteration_and_the_end() -> None:
 
 
 def test_recertified_kstep_level_is_a_checked_norm_bound() -> None:
-    """A K-step norm a hair above its level is re-certified at ``max(a, h) (1 + 1e-6)``.
+    """A K-step certificate is moved to ``h (1 + 1e-6)``, ``h`` the achieved norm.
 
     Reference: the H-infinity norm of the loop scaled at the new level, recomputed here with
     the same D-scales (Hamiltonian method, relative accuracy 1e-10), must be at most that level
@@ -147,6 +147,11 @@ def test_recertified_kstep_level_is_a_checked_norm_bound() -> None:
     again = hinf_norm(lft.lft_lower(scaled_plant(P, st, fits, out.kstep_level), K))
     assert again.value <= out.kstep_level * (1 + 1e-10)
     assert out.kstep_norm == pytest.approx(again.value, rel=1e-9)
+    # a level far above the norm: certified at the norm's level instead (the other case)
+    high = dkm._recertify(P, st, fits, dataclasses.replace(it, kstep_level=h * 1.001), K)
+    assert high.kstep_level == pytest.approx(h * (1 + dkm.RECERTIFY_MARGIN), rel=1e-12)
+    again = hinf_norm(lft.lft_lower(scaled_plant(P, st, fits, high.kstep_level), K))
+    assert again.value <= high.kstep_level * (1 + 1e-10)
 
 
 def test_probe_at_dc_moves_to_half_the_lowest_line() -> None:

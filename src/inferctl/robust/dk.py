@@ -422,21 +422,24 @@ RECERTIFY_MARGIN = 1e-6
 
 def _recertify(P: GeneralizedPlant, structure: BlockStructure, fits: dict[int, DScaleFit],
                it: DKIteration, K: control.StateSpace) -> DKIteration:
-    """Return the iteration with a K-step certificate that does not hang on rounding.
+    """Return the iteration with its K-step certificate at the level of its achieved norm.
 
     The synthesis returns a controller whose scaled closed-loop norm ``h`` lies within its
-    bisection tolerance of the level ``a`` it was asked for, on either side.  ``h <= a``
-    certifies ``J_WC <= a`` (:mod:`inferctl.robust.certify`); on the same records one
-    OpenBLAS kernel gave ``h = a (1 - 6e-9)`` and another ``h = a (1 + 2e-7)`` (issue 16),
-    which sent the second to the refitted certificate with a 0.2 % gap.  When ``h > a`` the
-    loop is scaled again at ``b = max(a, h) (1 + RECERTIFY_MARGIN)`` with the same D-scales
-    and controller; if its norm is at most ``b`` (the skewing's performance columns shrink as
-    ``b`` grows, so it normally is), ``b`` is the certificate.
+    bisection tolerance of the level ``a`` it was asked for, on either side, and ``h <= a``
+    certifies ``J_WC <= a`` (:mod:`inferctl.robust.certify`).  The certificate then depended on
+    the level asked for, not on the controller: on the same records one OpenBLAS kernel gave
+    ``h = a (1 + 2e-7)`` (not certified, the refitted certificate had a 0.2 % gap) and,
+    after a near-tie of two iterations' peaks, another kept an iteration with ``h = a / 1.001``
+    (certified at ``a``, 1e-3 above its norm), issue 16.  So the loop is scaled again at
+    ``b = h (1 + RECERTIFY_MARGIN)`` with the same D-scales and controller; if its norm is at
+    most ``b``, ``b`` is the certificate (otherwise ``a`` stays, when ``h <= a``).
     """
     a, h = it.kstep_level, it.kstep_norm
-    if not (math.isfinite(a) and math.isfinite(h)) or h <= a:
+    if not (math.isfinite(a) and math.isfinite(h)):
         return it
-    b = max(a, h) * (1.0 + RECERTIFY_MARGIN)
+    b = h * (1.0 + RECERTIFY_MARGIN)
+    if h <= a <= b:
+        return it  # already certified within the margin of the norm
     peak = _continuous_peak(P, structure, fits, b, K)
     if peak is None or peak[0] > b:
         return it
