@@ -49,6 +49,10 @@ def add_iterate_parser(sub: Any, common: Callable[[argparse.ArgumentParser], Non
                     help="stop when J_WC and J on the model change by less than TOL (default 0.005)")
     it.add_argument("--controller", default="K9_RP",
                     help="the designed controller put in the loop (default K9_RP)")
+    it.add_argument("--configured-excitation", action="store_true",
+                    help="run every step with the configured r_u; by default each line of r_u is "
+                         "scaled so that the plant input keeps step 0's spectrum (a tight loop "
+                         "would otherwise starve the low band)")
     it.add_argument("--from-folders", action="store_true",
                     help="only read OUT/step_k/ (recorded steps) and write iteration.json")
     it.add_argument("--no-cache", action="store_true", help="recompute every stage")
@@ -71,7 +75,8 @@ def cmd_iterate(args: argparse.Namespace) -> int:
     from inferctl.pipeline.config import load_config
     from inferctl.pipeline.iterate import IterateOptions, iterate, iteration_from_folders
 
-    opts = IterateOptions(max_steps=args.max_steps, rel_tol=args.rel_tol, controller=args.controller)
+    opts = IterateOptions(max_steps=args.max_steps, rel_tol=args.rel_tol, controller=args.controller,
+                          keep_input=not args.configured_excitation)
     if args.from_folders:
         res = iteration_from_folders(args.out, options=opts)
     else:

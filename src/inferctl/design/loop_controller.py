@@ -21,6 +21,7 @@ import numpy as np
 
 from inferctl.design.kexp import ExperimentalController
 from inferctl.errors import DataError, ShapeError
+from inferctl.experiment.loop_gain import ExcitationGain
 from inferctl.lti.bilinear import d2c
 from inferctl.lti.timebase import Discrete, timebase_of
 
@@ -43,19 +44,25 @@ class LoopController:
         Sampling time (s).
     label : str
         What the controller is (e.g. ``"K9_RP of step 0 (its e_y part K2)"``).
+    excitation_gain : ExcitationGain or None
+        Per-line factor on every experiment's ``r_u`` with this controller in the loop, so the
+        plant input keeps the previous step's spectrum (:mod:`inferctl.experiment.loop_gain`);
+        ``None``: the configured excitation.
     """
 
     K_discrete: control.StateSpace
     K_continuous: control.StateSpace
     ts_s: float
     label: str
+    excitation_gain: ExcitationGain | None = None
 
 
 #: The controller in the loop of the experiments: eq. (4.19) ``K_exp`` or any other.
 InLoopController = ExperimentalController | LoopController
 
 
-def loop_controller(K: control.LTI, *, label: str) -> LoopController:
+def loop_controller(K: control.LTI, *, label: str,
+                    excitation_gain: ExcitationGain | None = None) -> LoopController:
     """Return the loop part of a discrete controller as a :class:`LoopController`.
 
     Parameters
@@ -65,6 +72,8 @@ def loop_controller(K: control.LTI, *, label: str) -> LoopController:
         two-degree-of-freedom ``[K1, K2]``), whose loop part ``K2`` (input 2) is taken.
     label : str
         What the controller is.
+    excitation_gain : ExcitationGain, optional
+        The excitation's per-line factor with it in the loop (:class:`LoopController`).
 
     Returns
     -------
@@ -101,4 +110,4 @@ def loop_controller(K: control.LTI, *, label: str) -> LoopController:
     if Kl.nstates and np.min(np.abs(np.linalg.eigvals(np.asarray(Kl.A)) + 1.0)) < 1e-9:
         raise DataError(f"the controller in the loop ({label}) has a pole at z = -1: no "
                         "continuous equivalent to grade it on the FEM model")
-    return LoopController(Kl, d2c(Kl), float(tb.ts_s), str(label))
+    return LoopController(Kl, d2c(Kl), float(tb.ts_s), str(label), excitation_gain)

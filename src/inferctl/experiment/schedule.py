@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import zlib
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -34,6 +34,7 @@ from inferctl.experiment.datasets import (
     validation_experiments,
 )
 from inferctl.experiment.frf import Periodicity
+from inferctl.experiment.loop_gain import ExcitationGain
 from inferctl.experiment.multisine import Multisine
 from inferctl.experiment.protocol import Plant
 from inferctl.experiment.shaping import Realizations, realization_multisines, run_realizations
@@ -372,8 +373,8 @@ def _validation_entry(v: ValidationSet, cfg: ExperimentConfig, spec: MultisineSp
 
 
 def experiment_schedule(cfg: ExperimentConfig, ts_s: float, *,
-                        validation_sets: tuple[ValidationSet, ...] = VALIDATION_SETS
-                        ) -> ExperimentSchedule:
+                        validation_sets: tuple[ValidationSet, ...] = VALIDATION_SETS,
+                        gain: ExcitationGain | None = None) -> ExperimentSchedule:
     """Return every experiment of a run: pilot, detection, identification, validation.
 
     Parameters
@@ -385,6 +386,11 @@ def experiment_schedule(cfg: ExperimentConfig, ts_s: float, *,
     validation_sets : tuple of ValidationSet
         The validation data sets after the identification experiment (default
         :data:`VALIDATION_SETS`, the three of Sec. 6.2.2).
+    gain : ExcitationGain, optional
+        Per-line amplitude factor of every experiment but the pilot: the excitation with
+        another controller in the loop (issue 21, :mod:`inferctl.experiment.loop_gain`).
+        Applied to each base multisine, so the detection, the shaped identification input and
+        the validation sets all carry it.
 
     Returns
     -------
@@ -428,6 +434,8 @@ def experiment_schedule(cfg: ExperimentConfig, ts_s: float, *,
                               period_factor=factor,
                               dense=DenseGrid(cfg.dense_period_s, cfg.dense_f_max_hz))
         out.append(_validation_entry(dense, cfg, spec, ident, shaped))
+    if gain is not None:  # another controller in the loop: keep the plant input's spectrum
+        out = [e if e.group == "pilot" else replace(e, base=gain.apply(e.base)) for e in out]
     return ExperimentSchedule(tuple(out))
 
 

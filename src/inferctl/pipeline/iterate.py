@@ -28,19 +28,22 @@ exported controllers); ``OUT/iteration.json`` holds the records (:class:`Iterati
 
 from __future__ import annotations
 
+import json
 import math
 import re
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
 import control
+import numpy as np
 
 from inferctl._io import atomic_write_json, atomic_write_text
 from inferctl.design.loop_controller import LoopController, loop_controller
 from inferctl.errors import DataError, InferctlError
+from inferctl.experiment.loop_gain import ExcitationGain, input_preserving_gain
 from inferctl.experiment.plan import load_controller
 from inferctl.experiment.protocol import Plant
 from inferctl.pipeline.config import RunConfig
@@ -49,7 +52,7 @@ from inferctl.pipeline.run import run_pipeline
 from inferctl.pipeline.stages import build_twin
 from inferctl.report.sections_iterate import iteration_html
 
-__all__ = ["IterateOptions", "IterationRecord", "IterationResult", "iterate",
+__all__ = ["IterateOptions", "IterationRecord", "IterationResult", "excitation_gain_after", "iterate",
            "iteration_from_folders", "step_controller", "step_number", "write_iteration"]
 
 #: Controllers that may go in the loop (robust designs of Ch. 7, exported as ``<name>_robust``).
@@ -69,11 +72,16 @@ class IterateOptions:
         both below it (default 0.005).
     controller : str
         The designed controller that goes in the loop (default ``"K9_RP"``: its loop part).
+    keep_input : bool
+        Scale every experiment's ``r_u`` per line so that the plant input keeps step 0's
+        spectrum (:mod:`inferctl.experiment.loop_gain`; default ``True``); ``False``: the
+        configured excitation at every step (a tight loop then starves the low band).
     """
 
     max_steps: int = 4
     rel_tol: float = 0.005
     controller: str = "K9_RP"
+    keep_input: bool = True
 
     def __post_init__(self) -> None:
         if isinstance(self.max_steps, bool) or not isinstance(self.max_steps, int) or not (
@@ -81,6 +89,8 @@ class IterateOptions:
             raise DataError(f"iterate max_steps must be an integer in 1..20, got {self.max_steps!r}")
         if not (isinstance(self.rel_tol, (int, float)) and 0 <= self.rel_tol < 1):
             raise DataError(f"iterate rel_tol must be a number in [0, 1), got {self.rel_tol!r}")
+        if not isinstance(self.keep_input, bool):
+            raise DataError(f"iterate keep_input must be true or false, got {self.keep_input!r}")
         if self.controller not in LOOP_CANDIDATES:
             raise DataError(f"iterate controller must be one of {', '.join(LOOP_CANDIDATES)}, "
                             f"got {self.controller!r}")
@@ -113,8 +123,8 @@ class IterationResult:
         return self.records[self.best_step]
 
 
-def step_controller(step_dir: str | Path, name: str = "K9_RP", *, step: int | None = None
-                    ) -> LoopController:
+def step_controller(step_dir: str | Path, name: str = "K9_RP", *, step: int | None = None,
+                    keep_input: bool = True) -> LoopController:
     """Return the loop part of a step's designed controller, read from its exported file.
 
     Parameters
@@ -125,6 +135,9 @@ def step_controller(step_dir: str | Path, name: str = "K9_RP", *, step: int | No
         The controller (``controllers/<name>_robust.json``).
     step : int, optional
         The step number, for the label.
+    keep_input : bool
+        Give it the excitation gain that keeps the plant input's spectrum of that step
+        (:func:`excitation_gain_after`); ``False``: the configured excitation.
 
     Returns
     -------
@@ -144,7 +157,59 @@ def step_controller(step_dir: str | Path, name: str = "K9_RP", *, step: int | No
     K = control.ss(c.A, c.B, c.C, c.D, c.ts_s)
     k = step_number(step_dir) if step is None else step
     where = f"step {k}" if k is not None else str(Path(step_dir))
-    return loop_controller(K, label=f"{name} of {where} (its e_y part K2; r_z = 0)")
+    loop = loop_controller(K, label=f"{name} of {where} (its e_y part K2; r_z = 0)")
+    if not keep_input:
+        return loop
+    return replace(loop, excitation_gain=excitation_gain_after(step_dir, loop.K_discrete))
+
+
+def excitation_gain_after(step_dir: str | Path, k_new: control.StateSpace) -> ExcitationGain:
+    """Return the excitation gain of the next step: the plant input of ``step_dir`` kept.
+
+    ``a_k = a_{k-1} |1 + Gy K_new| / |1 + Gy K_prev|`` on the identification lines
+    (:func:`~inferctl.experiment.loop_gain.input_preserving_gain`), with ``Gy`` the FRF the
+    step measured (``results.json`` ``frf``), ``K_prev`` the controller its experiments ran with
+    (``controllers/K_exp_identified.json``) and ``a_{k-1}`` its own gain (``kexp.excitation_gain``,
+    1 for a run with ``K_exp``).
+
+    Parameters
+    ----------
+    step_dir : str or Path
+        The previous step's run folder.
+    k_new : control.StateSpace
+        The loop controller of the next step (discrete, ``e_y -> u``).
+
+    Returns
+    -------
+    ExcitationGain
+        On the step's identification lines (Hz).
+
+    Raises
+    ------
+    DataError
+        If the folder lacks its ``results.json`` FRF or its loop controller's file.
+    """
+    root = Path(step_dir)
+    res_path, k_path = root / "results.json", root / "controllers" / "K_exp_identified.json"
+    if not (res_path.is_file() and k_path.is_file()):
+        raise DataError(f"{root}: needs results.json and {k_path.name} (a finished run) for the "
+                        "next step's excitation")
+    res = json.loads(res_path.read_text())
+    frf = res.get("frf") or {}
+    try:
+        f_hz = np.asarray(frf["freqs_hz"], dtype=float)
+        gy = np.asarray(frf["Gy"]["real"], dtype=float) + 1j * np.asarray(frf["Gy"]["imag"],
+                                                                          dtype=float)
+    except (KeyError, TypeError) as exc:
+        raise DataError(f"{res_path}: no measured FRF (frf.freqs_hz, frf.Gy): run the step "
+                        "again") from exc
+    c = load_controller(k_path)
+    k_prev = control.ss(c.A, c.B, c.C, c.D, c.ts_s)
+    z = np.exp(2j * np.pi * f_hz * float(c.ts_s))
+    kp, kn = (np.asarray(Kx(z), dtype=complex).reshape(-1) for Kx in (k_prev, k_new))
+    prev = (res.get("kexp") or {}).get("excitation_gain")
+    before = None if prev is None else ExcitationGain.from_json(prev, str(res_path))
+    return input_preserving_gain(f_hz, gy, kp, kn, before)
 
 
 def step_number(step_dir: str | Path) -> int | None:
@@ -232,7 +297,8 @@ def iterate(cfg: RunConfig, out_dir: str | Path, *, options: IterateOptions | No
         else:
             if the_plant is None:
                 the_plant = build_twin(cfg)
-            K = step_controller(out / f"step_{k - 1}", opts.controller, step=k - 1)
+            K = step_controller(out / f"step_{k - 1}", opts.controller, step=k - 1,
+                                keep_input=opts.keep_input)
             try:
                 run_pipeline(cfg, folder, use_cache=use_cache, progress=progress,
                              plant=the_plant, kexp=K)
@@ -297,7 +363,8 @@ def iteration_from_folders(out_dir: str | Path, *, options: IterateOptions | Non
     while (out / f"step_{k}" / "results.json").is_file() and k < opts.max_steps:
         rec = record_from_results(out / f"step_{k}", k, opts.controller)
         if k > 0:
-            want = step_controller(out / f"step_{k - 1}", opts.controller, step=k - 1).label
+            want = step_controller(out / f"step_{k - 1}", opts.controller, step=k - 1,
+                                   keep_input=False).label
             if rec.in_loop != want:
                 raise DataError(f"{out / f'step_{k}'}: its experiments ran with {rec.in_loop!r}, "
                                 f"not {want!r}: plan the step with inferctl plan --kexp-from "
@@ -340,7 +407,7 @@ def write_iteration(out_dir: Path, records: list[IterationRecord] | tuple[Iterat
     """
     doc: dict[str, Any] = {
         "options": {"max_steps": options.max_steps, "rel_tol": options.rel_tol,
-                    "controller": options.controller},
+                    "controller": options.controller, "keep_input": options.keep_input},
         "best_step": int(best_step), "stop_reason": stop_reason,
         "controller": str(Path(records[best_step].folder) / "controllers"
                           / f"{options.controller}_robust.json") if records else None,

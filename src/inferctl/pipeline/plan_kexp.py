@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import Any
 
 import control
 import numpy as np
@@ -19,12 +20,13 @@ from inferctl.design.kexp import ExperimentalController
 from inferctl.design.loop_controller import InLoopController, LoopController, loop_controller
 from inferctl.design.weights import LeadLagIntegrator
 from inferctl.errors import DataError
+from inferctl.experiment.loop_gain import ExcitationGain
 from inferctl.experiment.plan import MANIFEST_NAME, load_controller, load_manifest
 
 __all__: list[str] = []
 
 
-def kexp_record(k: InLoopController) -> dict[str, float | str]:
+def kexp_record(k: InLoopController) -> dict[str, Any]:
     """Return the manifest's record of ``K_exp`` (what :func:`planned_kexp` rebuilds it from).
 
     Parameters
@@ -40,7 +42,10 @@ def kexp_record(k: InLoopController) -> dict[str, float | str]:
         sampling time (the controller itself is ``controllers/K_exp.json``).
     """
     if isinstance(k, LoopController):
-        return {"kind": "loop", "label": k.label, "ts_s": float(k.ts_s)}
+        rec: dict[str, Any] = {"kind": "loop", "label": k.label, "ts_s": float(k.ts_s)}
+        if k.excitation_gain is not None:  # the plan's signals carry it (issue 21)
+            rec["excitation_gain"] = k.excitation_gain.to_json()
+        return rec
     p = k.params
     return {"gain": float(k.k), "fz_hz": float(p.fz_hz), "fp_hz": float(p.fp_hz),
             "fi_hz": float(p.fi_hz), "fr_hz": float(p.fr_hz), "ts_s": float(k.ts_s),
@@ -89,8 +94,11 @@ def planned_kexp(plan_dir: str | os.PathLike[str]) -> InLoopController | None:
         if not np.isclose(f.ts_s, float(rec.get("ts_s", np.nan)), rtol=1e-12):
             raise DataError(f"{path} has ts_s {f.ts_s} s, the manifest ({root / MANIFEST_NAME}) "
                             f"{rec.get('ts_s')} s: make the plan again")
+        gain = rec.get("excitation_gain")
         return loop_controller(control.ss(f.A, f.B, f.C, f.D, f.ts_s),
-                               label=str(rec.get("label", "the plan's controller")))
+                               label=str(rec.get("label", "the plan's controller")),
+                               excitation_gain=None if gain is None else ExcitationGain.from_json(
+                                   gain, str(root / MANIFEST_NAME)))
     keys = ("gain", "fz_hz", "fp_hz", "fi_hz", "fr_hz", "ts_s", "crossover_hz",
             "target_crossover_hz")
     if not isinstance(rec, dict) or any(not isinstance(rec.get(k), (int, float)) for k in keys):

@@ -68,6 +68,9 @@ class PlantSource:
             gain = self.kexp.k if isinstance(self.kexp, ExperimentalController) else np.nan
             h.update(b"".join(np.ascontiguousarray(np.asarray(m, dtype=float)).tobytes()
                               for m in (K.A, K.B, K.C, K.D, gain, self.kexp.ts_s)))
+            eg = getattr(self.kexp, "excitation_gain", None)
+            if eg is not None:  # the excitation it ran with (issue 21)
+                h.update(eg.freqs_hz.tobytes() + eg.gain.tobytes())
         return h.hexdigest()
 
 

@@ -100,7 +100,7 @@ def detect_and_shape(cfg: RunConfig, plant: Plant, kexp: InLoopController, *,
     """
     ex = ExperimentSection.of(cfg)
     rmax = float(ex.distortion_ratio_max)
-    sched = experiment_schedule_of(cfg, plant.ts_s)
+    sched = experiment_schedule_of(cfg, plant.ts_s, kexp)
     entries = sched.group("detection")
     if not entries:
         return DetectionStage(None, None, None, rmax)

@@ -75,11 +75,14 @@ def kexp_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
     """
     kx: KexpStage = keys.KEXP.of(out)
     if isinstance(kx.kexp, LoopController):  # another controller in the loop (issue 21)
+        eg = kx.kexp.excitation_gain
         return {"kexp": {"loop_controller": kx.kexp.label, "gain": None,
                          "gain_from_fem_model": kx.kexp_model.k, "pilot_periods": 0,
                          "safety": _safety_json(kx),
                          "source": "the controller of the previous step of the iteration "
-                                   "(its loop part, r_z = 0 in the experiments)"}}
+                                   "(its loop part, r_z = 0 in the experiments)",
+                         # the per-line factor on r_u that kept the plant input's spectrum
+                         "excitation_gain": None if eg is None else eg.to_json()}}
     par = kx.kexp.params
     sec: dict[str, Any] = {
         "gain": kx.kexp.k,

@@ -73,7 +73,8 @@ class ExperimentPlan:
     files: tuple[Path, ...]
 
 
-def _signals(cfg: RunConfig, ts_s: float, shaped: ShapedMultisine | None, *, pilot: bool = True
+def _signals(cfg: RunConfig, ts_s: float, shaped: ShapedMultisine | None, *, pilot: bool = True,
+             kexp: InLoopController | None = None
              ) -> tuple[dict[str, tuple[Multisine, int, int, str]], tuple[str, ...]]:
     """Return the schedule's experiments ``{name: (multisine, n_periods, n_transient, purpose)}``.
 
@@ -81,11 +82,12 @@ def _signals(cfg: RunConfig, ts_s: float, shaped: ShapedMultisine | None, *, pil
     and ``new_noise`` (which repeats the identification input) need the shaped excitation
     from the detection records; without it they are returned as pending names.  Without
     ``pilot`` (a ``K_exp`` given by the user needs no first FRF) the pilot is left out.
+    ``kexp`` (the controller of the loop) brings its excitation gain (issue 21).
     """
     base = None if shaped is None else shaped.multisine
     out: dict[str, tuple[Multisine, int, int, str]] = {}
     pending: list[str] = []
-    for e in experiment_schedule_of(cfg, ts_s).entries:
+    for e in experiment_schedule_of(cfg, ts_s, kexp).entries:
         if e.group == "pilot" and not pilot:
             continue
         if e.shaped and base is None:
@@ -98,7 +100,7 @@ def _signals(cfg: RunConfig, ts_s: float, shaped: ShapedMultisine | None, *, pil
 def _shaped_from_records(cfg: RunConfig, root: Path, kexp: InLoopController | None,
                          ts_s: float) -> ShapedMultisine | None:
     """Return the shaped identification excitation from the detection records, if all exist."""
-    detection = experiment_schedule_of(cfg, ts_s).group("detection")
+    detection = experiment_schedule_of(cfg, ts_s, kexp).group("detection")
     if kexp is None or not detection:
         return None
     recs = {}
@@ -185,7 +187,7 @@ def plan_experiments(cfg: RunConfig, out_dir: str | os.PathLike[str], *,
     (root / "records").mkdir(parents=True, exist_ok=True)
     experiments: dict[str, Any] = {}
     signals, pending = _signals(cfg, ts, _shaped_from_records(cfg, root, k_main, ts),
-                                pilot=kexp is None)
+                                pilot=kexp is None, kexp=k_main)
     for name, (ms, n_p, n_tr, purpose) in signals.items():
         pc, pn = _write_signal(root, name, ms, n_p, n_tr)
         files += [pc, pn]

@@ -111,7 +111,7 @@ def compute_validation(inp: StageInputs) -> ValidationStage:
     p, kexp = inp.get(keys.PLANT), inp.get(keys.KEXP).kexp
     plant = p.plant
     exp, ident = inp.get(keys.EXPERIMENT), inp.get(keys.IDENTIFICATION)
-    planned = experiment_schedule_of(cfg, plant.ts_s).group("validation")
+    planned = experiment_schedule_of(cfg, plant.ts_s, kexp).group("validation")
     others = tuple(e.name for e in planned)
     # the identification experiment itself is the first data set (Sec. 6.2.2)
     data: dict[str, ValidationData] = {"identification": validation_data(exp.frf, exp.multisine,

@@ -14,7 +14,7 @@ import control
 import numpy as np
 from numpy.typing import NDArray
 
-from inferctl.design.loop_controller import InLoopController
+from inferctl.design.loop_controller import InLoopController, LoopController
 from inferctl.experiment.bla import BestLinearApproximation
 from inferctl.experiment.datasets import MultisineSpec
 from inferctl.experiment.frf import ClosedLoopFRF
@@ -55,7 +55,8 @@ def seed_for(cfg: RunConfig, stream: str) -> int:
     return stream_seed(cfg.seed, stream)
 
 
-def experiment_schedule_of(cfg: RunConfig, ts_s: float) -> ExperimentSchedule:
+def experiment_schedule_of(cfg: RunConfig, ts_s: float,
+                           kexp: InLoopController | None = None) -> ExperimentSchedule:
     """Return the run's experiment schedule (:func:`~inferctl.experiment.schedule.experiment_schedule`).
 
     Parameters
@@ -64,13 +65,17 @@ def experiment_schedule_of(cfg: RunConfig, ts_s: float) -> ExperimentSchedule:
         Reads ``[experiment]``, ``[validation] n_periods`` and the seed.
     ts_s : float
         Sampling time of the plant (s).
+    kexp : ExperimentalController or LoopController, optional
+        The controller in the loop: a :class:`~inferctl.design.loop_controller.LoopController`
+        with an ``excitation_gain`` scales every experiment but the pilot (issue 21).
 
     Returns
     -------
     ExperimentSchedule
         Every planned experiment.
     """
-    return experiment_schedule(ExperimentConfig.from_config(cfg.data), ts_s)
+    gain = kexp.excitation_gain if isinstance(kexp, LoopController) else None
+    return experiment_schedule(ExperimentConfig.from_config(cfg.data), ts_s, gain=gain)
 
 
 # ----------------------------------------------------------------------------- plant (Ch. 2)
@@ -282,7 +287,7 @@ def identification_experiment(cfg: RunConfig, plant: Plant, kexp: InLoopControll
         FRFs, BLA, truth (``None`` without one), SNR and accuracy.
     """
     ex = ExperimentSection.of(cfg)
-    entries = experiment_schedule_of(cfg, plant.ts_s).group("identification")
+    entries = experiment_schedule_of(cfg, plant.ts_s, kexp).group("identification")
     base = None if shaped is None else shaped.multisine
     ms = entries[0].excitation(base)
     n_periods = round(ex.duration_s / ex.period_s)
