@@ -162,3 +162,17 @@ def test_probe_at_dc_moves_to_half_the_lowest_line() -> None:
     assert dkm._inside(0.0, om) == 0.05
     assert dkm._inside(0.5, om) == 0.5
     assert 10.0 < dkm._inside(20.0, om) < 20.0
+
+
+def test_a_later_iteration_replaces_the_kept_one_only_beyond_the_margin():
+    """The kept-iteration rule (``robust.dk._better``): peaks that tie to rounding (4e-7 apart
+    between two BLAS kernels on the same records) keep the earlier iteration; a lower peak by
+    more than ``BEST_MARGIN`` replaces it; a finite peak beats an infinite one, and between two
+    infinite peaks the robust-stability margin decides, as before."""
+    BEST_MARGIN, _better = dkm.BEST_MARGIN, dkm._better
+    kept = (6.2275761, 0.9)
+    assert not _better((6.2275761 * (1 - 2e-7), 0.9), kept)
+    assert not _better((6.2275761 * (1 - 0.5 * BEST_MARGIN), 0.9), kept)
+    assert _better((6.2275761 * (1 - 2 * BEST_MARGIN), 0.9), kept)
+    assert _better((7.0, 0.9), (math.inf, 0.5)) and not _better((math.inf, 0.5), (7.0, 0.9))
+    assert _better((math.inf, 0.4), (math.inf, 0.5)) and not _better((math.inf, 0.6), (math.inf, 0.5))

@@ -15,7 +15,10 @@ skewed-``mu`` peak, updated every iteration (eq. (7.6); see :mod:`inferctl.robus
 why ``alpha`` and not ``1/alpha``).
 The best controller seen is kept and returned (lowest peak; among controllers that are not
 robustly stable, the best robust-stability margin), so the returned peak never increases with
-the iteration count.  Every loop is bounded and the stop reason is reported.
+the iteration count.  A later iteration replaces the kept one only if its peak is lower by
+more than :data:`BEST_MARGIN` (relative): two iterations whose peaks tie to rounding are not
+told apart by it, so the kept controller (and its order) is the same under another BLAS kernel.
+Every loop is bounded and the stop reason is reported.
 """
 
 from __future__ import annotations
@@ -47,6 +50,7 @@ from inferctl.robust.mu_upper import mu_upper_bound
 from inferctl.robust.skewed import skew_columns, skewed_mu
 
 __all__ = [
+    "BEST_MARGIN",
     "DKInfo",
     "DKIteration",
     "DKOptions",
@@ -419,6 +423,14 @@ def _continuous_peak(P: GeneralizedPlant, structure: BlockStructure, fits: dict[
 #: Relative margin of the re-checked K-step certificate above ``max(level, norm)``.
 RECERTIFY_MARGIN = 1e-6
 
+#: A later D-K iteration replaces the kept one only if its peak is lower by more than this
+#: (relative).  The same iteration's peak differs by up to 4e-7 between two OpenBLAS kernels on
+#: the same records (README, "Same records"); 1e-4 is 250 times that and a fiftieth of the
+#: default stop tolerance ``rel_tol = 5e-3``, so it decides only ties.  Without it, a third
+#: iteration 1.3e-7 below the second was kept under one kernel (a 127-state controller) and not
+#: under the other (111 states), and the reduced controller's order followed (35 against 24).
+BEST_MARGIN = 1e-4
+
 
 def _recertify(P: GeneralizedPlant, structure: BlockStructure, fits: dict[int, DScaleFit],
                it: DKIteration, K: control.StateSpace) -> DKIteration:
@@ -459,6 +471,13 @@ def _inside(w: float, omega: Array) -> float:
 def _key(it: DKIteration) -> tuple[float, float]:
     rs = it.rs_peak if math.isfinite(it.rs_peak) else 0.0
     return (it.mu_peak, rs) if math.isfinite(it.mu_peak) else (math.inf, rs if it.stable else math.inf)
+
+
+def _better(new: tuple[float, float], kept: tuple[float, float]) -> bool:
+    """Return whether an iteration's key beats the kept one (finite peaks: by :data:`BEST_MARGIN`)."""
+    if math.isfinite(new[0]) and math.isfinite(kept[0]):
+        return new[0] < kept[0] * (1.0 - BEST_MARGIN)
+    return new < kept
 
 
 def dk_iteration(P: GeneralizedPlant, structure: BlockStructure,
@@ -587,7 +606,7 @@ def dk_iteration(P: GeneralizedPlant, structure: BlockStructure,
         if progress is not None:
             progress(float(k + 1), float(opt.max_iter))
         prev_best = _key(its[best])[0] if best >= 0 else math.inf
-        if best < 0 or _key(it) < _key(its[best]):
+        if best < 0 or _better(_key(it), _key(its[best])):
             best = k
             best_fits = new_fits
             best_kstep_fits = dict(kstep_fits)
