@@ -165,8 +165,8 @@ def test_probe_at_dc_moves_to_half_the_lowest_line() -> None:
 
 
 def test_a_later_iteration_replaces_the_kept_one_only_beyond_the_margin():
-    """The kept-iteration rule (``robust.dk._better``): peaks that tie to rounding (4e-7 apart
-    between two BLAS kernels on the same records) keep the earlier iteration; a lower peak by
+    """The kept-iteration rule (``robust.dk._better``): peaks that tie to rounding (up to 1.2e-6
+    apart between two BLAS kernels on the same records) keep the earlier iteration; a lower peak by
     more than ``BEST_MARGIN`` replaces it; a finite peak beats an infinite one, and between two
     infinite peaks the robust-stability margin decides, as before."""
     BEST_MARGIN, _better = dkm.BEST_MARGIN, dkm._better

@@ -424,8 +424,8 @@ def _continuous_peak(P: GeneralizedPlant, structure: BlockStructure, fits: dict[
 RECERTIFY_MARGIN = 1e-6
 
 #: A later D-K iteration replaces the kept one only if its peak is lower by more than this
-#: (relative).  The same iteration's peak differs by up to 4e-7 between two OpenBLAS kernels on
-#: the same records (README, "Same records"); 1e-4 is 250 times that and a fiftieth of the
+#: (relative).  The same iteration's certified peak differs by up to 1.2e-6 between two OpenBLAS
+#: kernels on the same records (README, "Same records"); 1e-4 is 80 times that and a fiftieth of the
 #: default stop tolerance ``rel_tol = 5e-3``, so it decides only ties.  Without it, a third
 #: iteration 1.3e-7 below the second was kept under one kernel (a 127-state controller) and not
 #: under the other (111 states), and the reduced controller's order followed (35 against 24).
