@@ -102,12 +102,16 @@ def test_the_recorded_step_reproduces_the_twins_step(it, tmp_path):
     cfg, d, _ = it
     K = step_controller(d / "it" / "step_0", CTRL)
     plan, _ = simulate_all(cfg, tmp_path / "plan", build_twin(cfg), kexp=K)
-    assert plan.manifest["kexp"]["controller"] == {"kind": "loop", "label": LABEL0,
-                                                   "ts_s": K.ts_s}
+    rec_k = plan.manifest["kexp"]["controller"]
+    assert {k: rec_k[k] for k in ("kind", "label", "ts_s")} == {"kind": "loop", "label": LABEL0,
+                                                                "ts_s": K.ts_s}
+    # the excitation gain that keeps step 0's plant input travels with the plan, exactly
+    assert rec_k["excitation_gain"] == K.excitation_gain.to_json()
     assert "pilot" not in plan.manifest["experiments"]
     got = planned_kexp(tmp_path / "plan")
     assert isinstance(got, LoopController) and got.label == LABEL0
     np.testing.assert_array_equal(got.K_discrete.A, K.K_discrete.A)
+    np.testing.assert_array_equal(got.excitation_gain.gain, K.excitation_gain.gain)
     rec = tmp_path / "rec"
     rec.mkdir()
     (rec / "step_0").symlink_to(d / "it" / "step_0", target_is_directory=True)
