@@ -9,7 +9,7 @@ robust designs must agree with the twin's step to 1e-9 relative (the tolerance o
 tests/pipeline/test_recorded_run.py for the same reason: only the order of float operations may
 differ); the truth-only values are left out on the records.
 
-The module takes about 12 minutes on two cores (two full short runs, the robust stage with a
+The module takes 7-12 minutes on two cores (two full short runs, the robust stage with a
 35-state controller in the dual-Youla set, and the recorded step), more than the whole default
 suite's budget, so it runs only with ``INFERCTL_FULL_TESTS=1`` (docs/iterate.md); the rules of
 the iteration are tested fast in ``tests/pipeline/test_iterate_rules.py``.
@@ -52,10 +52,10 @@ CTRL = "K9_RP_red"
 OPTS = IterateOptions(max_steps=2, rel_tol=0.0, controller=CTRL)
 LABEL0 = f"{CTRL} of step 0 (its e_y part K2; r_z = 0)"
 
-# two short main jobs and one run on records: about 12 min on two cores, opt-in
+# two short main jobs and one run on records: about 7-12 min on two cores, opt-in
 pytestmark = [pytest.mark.slow,
               pytest.mark.skipif(os.environ.get("INFERCTL_FULL_TESTS") != "1",
-                                 reason="12 min on two cores: set INFERCTL_FULL_TESTS=1 "
+                                 reason="7-12 min on two cores: set INFERCTL_FULL_TESTS=1 "
                                         "(docs/iterate.md)")]
 
 
