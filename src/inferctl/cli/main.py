@@ -279,8 +279,11 @@ def _add_plan_parser(sub: Any, parser: argparse.ArgumentParser) -> None:
     plan.add_argument("--kexp-from", type=Path, default=None, metavar="RUN_DIR",
                       help="put the loop part of RUN_DIR's designed controller (--controller, "
                            "default K9_RP) in the loop instead of K_exp: the next step of "
-                           "'inferctl iterate' on a real setup (no pilot)")
+                           "'inferctl iterate' on a real setup (no pilot); each line of r_u is "
+                           "scaled so that the plant input keeps RUN_DIR's spectrum")
     plan.add_argument("--controller", default="K9_RP", help=argparse.SUPPRESS)
+    plan.add_argument("--configured-excitation", action="store_true",
+                      help="with --kexp-from: the configured r_u, not scaled per line")
     _threads_option(plan)
 
 
@@ -298,7 +301,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     if args.kexp_from is not None:  # the next step of an iteration (issue 21)
         from inferctl.pipeline.iterate import step_controller
 
-        kexp = step_controller(args.kexp_from, args.controller)
+        kexp = step_controller(args.kexp_from, args.controller,
+                               keep_input=not args.configured_excitation)
     plan = plan_experiments(cfg, args.out, u_resolution_a=args.u_resolution, kexp=kexp)
     if args.simulate == "pilot":
         written = simulate_plan(cfg, args.out, build_twin(cfg), experiments=("pilot",))
