@@ -82,5 +82,8 @@ def test_the_schedule_applies_it_to_every_experiment_but_the_pilot():
 def test_bad_gains_are_one_line_errors(f, g, match):
     with pytest.raises(DataError, match=match):
         ExcitationGain(np.array(f), np.array(g))
-    with pytest.raises(DataError, match="excitation_gain must be"):
+
+
+def test_a_bad_gain_record_names_its_file():
+    with pytest.raises(DataError, match=r"plan/manifest.json: excitation_gain must be"):
         ExcitationGain.from_json({"freqs_hz": 1}, "plan/manifest.json")

@@ -25,7 +25,7 @@ from inferctl.experiment.loop_gain import ExcitationGain
 from inferctl.lti.bilinear import d2c
 from inferctl.lti.timebase import Discrete, timebase_of
 
-__all__ = ["InLoopController", "LoopController", "loop_controller"]
+__all__ = ["InLoopController", "LoopController", "excitation_gain_of", "loop_controller"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -59,6 +59,11 @@ class LoopController:
 
 #: The controller in the loop of the experiments: eq. (4.19) ``K_exp`` or any other.
 InLoopController = ExperimentalController | LoopController
+
+
+def excitation_gain_of(k: InLoopController | None) -> ExcitationGain | None:
+    """Return the excitation gain of the controller in the loop (``None`` for ``K_exp`` or none)."""
+    return k.excitation_gain if isinstance(k, LoopController) else None
 
 
 def loop_controller(K: control.LTI, *, label: str,

@@ -27,6 +27,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+import control
 import numpy as np
 from numpy.typing import NDArray
 
@@ -55,6 +56,10 @@ class ControllerMatrices:
     C: NDArray[np.float64]
     D: NDArray[np.float64]
     ts_s: float
+
+    def statespace(self) -> control.StateSpace:
+        """Return the controller as a discrete ``control.StateSpace`` (time step ``ts_s``, s)."""
+        return control.ss(self.A, self.B, self.C, self.D, self.ts_s)
 
 
 @dataclass(frozen=True)

@@ -46,6 +46,7 @@ from inferctl.errors import DataError, InferctlError
 from inferctl.experiment.loop_gain import ExcitationGain, input_preserving_gain
 from inferctl.experiment.plan import load_controller
 from inferctl.experiment.protocol import Plant
+from inferctl.lti.frd import FrequencyResponse
 from inferctl.pipeline.config import RunConfig
 from inferctl.pipeline.iterate_record import IterationRecord, record_from_results
 from inferctl.pipeline.run import run_pipeline
@@ -154,7 +155,7 @@ def step_controller(step_dir: str | Path, name: str = "K9_RP", *, step: int | No
     if not path.is_file():
         raise DataError(f"{path} does not exist: run the step up to the robust stage first")
     c = load_controller(path)
-    K = control.ss(c.A, c.B, c.C, c.D, c.ts_s)
+    K = c.statespace()
     k = step_number(step_dir) if step is None else step
     where = f"step {k}" if k is not None else str(Path(step_dir))
     loop = loop_controller(K, label=f"{name} of {where} (its e_y part K2; r_z = 0)")
@@ -203,10 +204,9 @@ def excitation_gain_after(step_dir: str | Path, k_new: control.StateSpace) -> Ex
     except (KeyError, TypeError) as exc:
         raise DataError(f"{res_path}: no measured FRF (frf.freqs_hz, frf.Gy): run the step "
                         "again") from exc
-    c = load_controller(k_path)
-    k_prev = control.ss(c.A, c.B, c.C, c.D, c.ts_s)
-    z = np.exp(2j * np.pi * f_hz * float(c.ts_s))
-    kp, kn = (np.asarray(Kx(z), dtype=complex).reshape(-1) for Kx in (k_prev, k_new))
+    k_prev = load_controller(k_path).statespace()
+    kp, kn = (FrequencyResponse.from_system(Kx, 2 * np.pi * f_hz).data[:, 0, 0]
+              for Kx in (k_prev, k_new))
     prev = (res.get("kexp") or {}).get("excitation_gain")
     before = None if prev is None else ExcitationGain.from_json(prev, str(res_path))
     return input_preserving_gain(f_hz, gy, kp, kn, before)

@@ -13,7 +13,6 @@ import os
 from pathlib import Path
 from typing import Any
 
-import control
 import numpy as np
 
 from inferctl.design.kexp import ExperimentalController
@@ -95,7 +94,7 @@ def planned_kexp(plan_dir: str | os.PathLike[str]) -> InLoopController | None:
             raise DataError(f"{path} has ts_s {f.ts_s} s, the manifest ({root / MANIFEST_NAME}) "
                             f"{rec.get('ts_s')} s: make the plan again")
         gain = rec.get("excitation_gain")
-        return loop_controller(control.ss(f.A, f.B, f.C, f.D, f.ts_s),
+        return loop_controller(f.statespace(),
                                label=str(rec.get("label", "the plan's controller")),
                                excitation_gain=None if gain is None else ExcitationGain.from_json(
                                    gain, str(root / MANIFEST_NAME)))
@@ -110,7 +109,7 @@ def planned_kexp(plan_dir: str | os.PathLike[str]) -> InLoopController | None:
     ts = float(rec["ts_s"])
     path = root / "controllers" / "K_exp.json"
     f = load_controller(path)
-    K_file = control.ss(f.A, f.B, f.C, f.D, f.ts_s)  # exactly the controller of the loop
+    K_file = f.statespace()  # exactly the controller of the loop
     z = np.exp(1j * 2 * np.pi * np.geomspace(0.1, 0.45 / ts, 25) * ts)
     h_file, h_plan = (np.asarray(K(z)).reshape(-1) for K in (K_file, par.ss(ts)))
     if not (np.isclose(f.ts_s, ts, rtol=1e-12) and

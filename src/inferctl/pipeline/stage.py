@@ -19,7 +19,7 @@ import control
 import numpy as np
 
 from inferctl.design.kexp import ExperimentalController
-from inferctl.design.loop_controller import InLoopController
+from inferctl.design.loop_controller import InLoopController, excitation_gain_of
 from inferctl.experiment.protocol import Plant, RecordedPlant
 from inferctl.pipeline.config import RunConfig
 from inferctl.pipeline.config_sections import ConfigSection
@@ -68,7 +68,7 @@ class PlantSource:
             gain = self.kexp.k if isinstance(self.kexp, ExperimentalController) else np.nan
             h.update(b"".join(np.ascontiguousarray(np.asarray(m, dtype=float)).tobytes()
                               for m in (K.A, K.B, K.C, K.D, gain, self.kexp.ts_s)))
-            eg = getattr(self.kexp, "excitation_gain", None)
+            eg = excitation_gain_of(self.kexp)
             if eg is not None:  # the excitation it ran with (issue 21)
                 h.update(eg.freqs_hz.tobytes() + eg.gain.tobytes())
         return h.hexdigest()

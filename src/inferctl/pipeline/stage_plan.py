@@ -17,7 +17,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import control
 import numpy as np
 
 from inferctl._io import atomic_write_bytes, atomic_write_json, atomic_write_text
@@ -271,7 +270,7 @@ def simulate_plan(cfg: RunConfig, plan_dir: str | os.PathLike[str], twin: Digita
         if missing_only and (root / exp.record).is_file():
             continue
         c = load_controller(cfile)
-        K = control.ss(c.A, c.B, c.C, c.D, c.ts_s)
+        K = c.statespace()
         r_u = np.tile(exp.r_u_period, exp.n_periods)
         zeros = np.zeros_like(r_u)
         rec = twin.run_closed_loop(K, zeros, zeros, r_u, seed=seeds.get(name, 0))

@@ -14,7 +14,7 @@ import control
 import numpy as np
 from numpy.typing import NDArray
 
-from inferctl.design.loop_controller import InLoopController, LoopController
+from inferctl.design.loop_controller import InLoopController, excitation_gain_of
 from inferctl.experiment.bla import BestLinearApproximation
 from inferctl.experiment.datasets import MultisineSpec
 from inferctl.experiment.frf import ClosedLoopFRF
@@ -74,8 +74,8 @@ def experiment_schedule_of(cfg: RunConfig, ts_s: float,
     ExperimentSchedule
         Every planned experiment.
     """
-    gain = kexp.excitation_gain if isinstance(kexp, LoopController) else None
-    return experiment_schedule(ExperimentConfig.from_config(cfg.data), ts_s, gain=gain)
+    return experiment_schedule(ExperimentConfig.from_config(cfg.data), ts_s,
+                               gain=excitation_gain_of(kexp))
 
 
 # ----------------------------------------------------------------------------- plant (Ch. 2)
