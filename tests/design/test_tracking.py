@@ -17,6 +17,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from helpers import tf_matrix_ss
 from inferctl.design import criteria as cr
 from inferctl.design import problems as pr
 from inferctl.design.hinfsyn import hinfsyn
@@ -39,7 +40,7 @@ def plant(gain_y: float = 0.8, dt: float | None = None) -> control.StateSpace:
     w, zeta = TWO_PI * 5, 0.05
     gz = control.tf([1.0], [1 / w**2, 2 * zeta / w, 1.0])
     gy = gain_y * gz * control.tf([1 / (TWO_PI * 60), 1.0], [1 / (TWO_PI * 90), 1.0])
-    G = control.ss(control.tf([[gz.num[0][0]], [gy.num[0][0]]], [[gz.den[0][0]], [gy.den[0][0]]]))
+    G = tf_matrix_ss([[gz], [gy]])
     return G if dt is None else control.sample_system(G, dt, method="zoh")
 
 

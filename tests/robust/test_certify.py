@@ -8,6 +8,7 @@ import control
 import numpy as np
 import pytest
 
+from helpers import tf_matrix_ss
 from inferctl.lti.genplant import GeneralizedPlant
 from inferctl.robust.blocks import BlockStructure, full_block
 from inferctl.robust.certify import certify_worst_case
@@ -22,9 +23,7 @@ def _plant(m_delta: control.TransferFunction, m_perf: control.TransferFunction) 
     z = control.tf([0.0], [1.0])
     one = control.tf([1.0], [1.0])
     rows = [[m_delta, z, z], [z, m_perf, z], [z, z, one * 0.0]]
-    sys = control.ss(control.tf([[r.num[0][0] for r in row] for row in rows],
-                                [[r.den[0][0] for r in row] for row in rows]))
-    return GeneralizedPlant(control.minreal(sys, verbose=False), n_u=1, n_y=1)
+    return GeneralizedPlant(tf_matrix_ss(rows), n_u=1, n_y=1)
 
 
 K0 = control.ss(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.zeros((1, 1)))

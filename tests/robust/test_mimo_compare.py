@@ -21,6 +21,7 @@ import control
 import numpy as np
 import pytest
 
+from helpers import tf_matrix_ss
 from helpers.twin_kexp import kexp
 from helpers.twin_kexp import kexp_per_loop as helper
 from inferctl.design.best import best_achievable
@@ -77,13 +78,12 @@ def _toy() -> tuple[control.StateSpace, control.StateSpace, control.StateSpace, 
     g1 = control.tf([0.2, 0.02], [1.0, -0.9, 0.18], TS)  # poles 0.6, 0.3 (well conditioned at z = 1)
     gz = control.tf([0.3], [1.0, -0.5], TS)
     h = control.tf([0.5], [1.0, -0.2], TS)
-    G1 = control.ss(control.tf([[gz.num[0][0]], [g1.num[0][0]]], [[gz.den[0][0]], [g1.den[0][0]]],
-                               TS))
+    G1 = tf_matrix_ss([[gz], [g1]], TS)
     G2 = control.ss(control.append(G1, control.ss(h)))  # u1 -> [z; y1], u2 -> y2
     k = control.tf([0.8, -0.2], [1.0, -0.4], TS)
-    K1 = control.ss(control.tf([[[0.8], k.num[0][0]]], [[[1.0], k.den[0][0]]], TS))
-    Kx = control.ss(control.tf([[[0.8], k.num[0][0], [0.0]], [[0.0], [0.0], [1.5]]],
-                               [[[1.0], k.den[0][0], [1.0]], [[1.0], [1.0], [1.0]]], TS))
+    c = {v: control.tf([v], [1.0], TS) for v in (0.0, 0.8, 1.5)}
+    K1 = tf_matrix_ss([[c[0.8], k]], TS)
+    Kx = tf_matrix_ss([[c[0.8], k, c[0.0]], [c[0.0], c[0.0], c[1.5]]], TS)
     return G1, K1, G2, Kx
 
 

@@ -96,7 +96,9 @@ def loop_controller(K: control.LTI, *, label: str,
     Examples
     --------
     >>> import control
-    >>> K = control.ss(control.tf([[[1.0], [2.0, -1.0]]], [[[1.0, -0.5], [1.0, -0.2]]], 1e-3))
+    >>> # [K1, K2] = [1 / (z - 0.5), (2 z - 1) / (z - 0.2)] = [1 / (z - 0.5), 2 - 0.6 / (z - 0.2)]
+    >>> K = control.ss([[0.5, 0.0], [0.0, 0.2]], [[1.0, 0.0], [0.0, 1.0]], [[1.0, -0.6]],
+    ...                [[0.0, 2.0]], 1e-3)
     >>> L = loop_controller(K, label="a 2DOF controller")
     >>> L.K_discrete.ninputs, round(float(control.dcgain(L.K_discrete)), 6)
     (1, 1.25)
