@@ -37,6 +37,9 @@ def verdicts(r: dict[str, Any]) -> dict[str, Any]:
         "recommended": _get(r, "summary", "recommended", "name"),
         "D-K stop K4_RP": str(_get(r, "robust", "dk", "K4_RP", "stop_reason"))[:9],
         "D-K stop K9_RP": str(_get(r, "robust", "dk", "K9_RP", "stop_reason"))[:9],
+        "D-K kept K9_RP (states)": _get(r, "robust", "reduction", "K9_RP", "full_order"),
+        "reduced order K4_RP_red": _get(r, "robust", "reduction", "K4_RP", "order"),
+        "reduced order K9_RP_red": _get(r, "robust", "reduction", "K9_RP", "order"),
     }
 
 

@@ -22,6 +22,7 @@ from inferctl.lti.coprime_checks import (
 )
 from inferctl.lti.frd import FrequencyResponse, stack
 from inferctl.lti.genplant import GeneralizedPlant
+from inferctl.lti.gramian_factors import gramian_factors, hankel_singular_values
 from inferctl.lti.lft import internal_stability, lft_lower, lft_upper, star_product
 from inferctl.lti.norms import h2_norm, hankel_norm, hinf_norm
 from inferctl.lti.realization import minimal_realization
@@ -30,7 +31,6 @@ from inferctl.lti.spurious import NyquistPoleCleanup, remove_nyquist_poles
 from inferctl.lti.ssops import (
     as_statespace,
     gramians,
-    hankel_singular_values,
     is_stable,
     make_ss,
     ss_data,
@@ -59,6 +59,7 @@ __all__ = [
     "coinner_lcf",
     "d2c",
     "factorization_residual",
+    "gramian_factors",
     "gramians",
     "h2_norm",
     "hankel_norm",

@@ -4,9 +4,9 @@ The steps of the level-set algorithm in :mod:`inferctl.lti.linf`: a balanced mod
 evaluator of ``sigma_max(G(j omega))`` (O(n m p) per frequency), candidate frequencies from the
 poles, a vectorized local refinement of the best candidates (zooming grids), and the exact
 evaluation used for every value that is reported: a solve with the complex Schur form of the
-balanced ``A`` (O(n^2 m) per frequency, back substitution), refined once against the given
-matrices in extended precision, with batched LU solves where that refinement does not
-converge (stiff systems).  See ``docs/norms.md``.
+balanced ``A`` (O(n^2 m) per frequency, back substitution), refined against the given matrices
+in extended precision until the correction is negligible, with batched LU solves where the
+first correction is large (stiff systems).  See ``docs/norms.md``.
 """
 
 from __future__ import annotations
@@ -262,43 +262,63 @@ def sigma_schur(mod: Model, omega: Array) -> Array:
     return np.nan_to_num(sig, nan=0.0, posinf=0.0)
 
 
-#: largest relative size of the refinement's correction for which the Schur route's value is
-#: kept (the refined error is then about its square); above it, the dense LU route is used
+#: largest relative size of the first refinement correction for which the Schur route is
+#: trusted; above it, the dense LU route is used (both are then refined to convergence)
 _REFINE_RTOL = 1e-6
+#: a frequency is refined again while its last correction is above this fraction of ``X``: the
+#: error left after a step is about the correction times the contraction factor (the first
+#: correction's size), so below 1e-8 the next step changes ``G`` by less than about 1e-14
+_REFINE_AGAIN = 1e-8
+#: bound on the refinement steps per evaluation
+_REFINE_STEPS = 4
+
+Solve = Callable[[NDArray[np.complex128], NDArray[np.intp]], NDArray[np.complex128]]
 
 
 def _refine_long_double(A: Array, B: Array, C: Array, D: Array, w: Array, X: NDArray[np.complex128],
-                        solve: Callable[[NDArray[np.complex128]], NDArray[np.complex128]]
-                        ) -> tuple[NDArray[np.complex128], Array]:
-    """One step of iterative refinement of ``X = (jw I - A)^{-1} B``, ``C X + D`` in long double.
+                        solve: Solve) -> tuple[NDArray[np.complex128], Array]:
+    """Refine ``X = (jw I - A)^{-1} B`` iteratively in long double; return ``C X + D``.
 
-    The residual ``B - j w X + A X`` is formed in ``numpy.longdouble`` (``A`` real: two real
-    products); ``solve`` gives the correction.  ``X`` has shape ``(n, K, m)``.
+    Each step forms the residual ``B - j w X + A X`` in ``numpy.longdouble`` (``A`` real: two
+    real products) and adds the correction ``solve(residual, idx)`` (the frequencies ``w[idx]``)
+    to ``X`` held in long double.  Frequencies whose correction is above :data:`_REFINE_AGAIN`
+    are refined again, at most :data:`_REFINE_STEPS` steps in all, so the value converges to
+    the same digits whichever solver (or BLAS kernel and thread count) gave the first ``X``.
+    ``X`` has shape ``(n, K, m)``.
 
     Returns
     -------
     tuple
-        ``G`` of shape ``(K, p, m)`` and the relative size of the correction per frequency.
+        ``G`` of shape ``(K, p, m)`` and the relative size of the *first* correction per
+        frequency (how far the solver's own ``X`` was off).
     """
     n, k, m = X.shape
-    Ae = A.astype(np.longdouble)
-    Xf = X.reshape(n, k * m)
-    AXr = (Ae @ Xf.real.astype(np.longdouble)).reshape(n, k, m)
-    AXi = (Ae @ Xf.imag.astype(np.longdouble)).reshape(n, k, m)
-    we = w.astype(np.longdouble)[None, :, None]
-    Be = B.astype(np.longdouble)[:, None, :]
-    Rr = Be + we * X.imag.astype(np.longdouble) + AXr  # Re(B - j w X + A X)
-    Ri = -we * X.real.astype(np.longdouble) + AXi  # Im
-    dX = solve(Rr.astype(float) + 1j * Ri.astype(float))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        rel = np.sqrt(np.sum(np.abs(dX) ** 2, axis=(0, 2)) / np.sum(np.abs(X) ** 2, axis=(0, 2)))
-    Xr_r = X.real.astype(np.longdouble) + dX.real.astype(np.longdouble)
-    Xr_i = X.imag.astype(np.longdouble) + dX.imag.astype(np.longdouble)
-    Ce = C.astype(np.longdouble)
-    Gr = (Ce @ Xr_r.reshape(n, -1)).reshape(-1, k, m) + D.astype(np.longdouble)[:, None, :]
-    Gi = (Ce @ Xr_i.reshape(n, -1)).reshape(-1, k, m)
+    L = np.longdouble
+    Ae, Ce = A.astype(L), C.astype(L)
+    Xr, Xi = X.real.astype(L), X.imag.astype(L)
+    first = np.full(k, np.inf)
+    idx = np.arange(k)
+    for step in range(_REFINE_STEPS):
+        xr, xi = Xr[:, idx, :], Xi[:, idx, :]
+        we = w[idx].astype(L)[None, :, None]
+        Rr = B.astype(L)[:, None, :] + we * xi + (Ae @ xr.reshape(n, -1)).reshape(xr.shape)
+        Ri = -we * xr + (Ae @ xi.reshape(n, -1)).reshape(xi.shape)
+        dX = solve(Rr.astype(float) + 1j * Ri.astype(float), idx)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            rel = np.sqrt(np.sum(np.abs(dX) ** 2, axis=(0, 2))
+                          / np.sum(np.abs(xr.astype(float) + 1j * xi.astype(float)) ** 2, axis=(0, 2)))
+        rel = np.nan_to_num(rel, nan=np.inf)
+        Xr[:, idx, :] = xr + dX.real.astype(L)
+        Xi[:, idx, :] = xi + dX.imag.astype(L)
+        if step == 0:
+            first = rel.copy()
+        idx = idx[(rel > _REFINE_AGAIN) & np.isfinite(rel)]
+        if idx.size == 0:
+            break
+    Gr = (Ce @ Xr.reshape(n, -1)).reshape(-1, k, m) + D.astype(L)[:, None, :]
+    Gi = (Ce @ Xi.reshape(n, -1)).reshape(-1, k, m)
     G = Gr.astype(float) + 1j * Gi.astype(float)
-    return np.transpose(G, (1, 0, 2)), np.nan_to_num(rel, nan=np.inf)
+    return np.transpose(G, (1, 0, 2)), first
 
 
 def _sigma_lu(A: Array, B: Array, C: Array, D: Array, w: Array) -> Array:
@@ -306,10 +326,10 @@ def _sigma_lu(A: Array, B: Array, C: Array, D: Array, w: Array) -> Array:
     n, m = B.shape
     lhs = 1j * w[:, None, None] * np.eye(n) - A
 
-    def solve(R: NDArray[np.complex128]) -> NDArray[np.complex128]:  # (n, K, m) layout
-        return np.transpose(np.linalg.solve(lhs, np.transpose(R, (1, 0, 2))), (1, 0, 2))
+    def solve(R: NDArray[np.complex128], idx: NDArray[np.intp]) -> NDArray[np.complex128]:
+        return np.transpose(np.linalg.solve(lhs[idx], np.transpose(R, (1, 0, 2))), (1, 0, 2))
 
-    X = solve(np.broadcast_to(B.astype(complex)[:, None, :], (n, w.size, m)))
+    X = solve(np.broadcast_to(B.astype(complex)[:, None, :], (n, w.size, m)), np.arange(w.size))
     G, _ = _refine_long_double(A, B, C, D, w, X, solve)
     return _smax(G)
 
@@ -319,8 +339,9 @@ def sigma_exact(mod: Model, omega: Array) -> Array:
 
     ``X = (j omega I - A)^{-1} B`` from the Schur form of the balanced ``A`` (backward stable:
     the computed Schur form is that of ``A + E``, ``||E|| = O(eps ||S^-1 A S||)``), then one
-    step of iterative refinement with the residual ``B - (j omega I - A) X`` and ``C X`` formed
-    in extended precision (``numpy.longdouble``) with the given matrices.  Where the correction
+    iterative refinement with the residual ``B - (j omega I - A) X`` and ``C X`` formed in
+    extended precision (``numpy.longdouble``) with the given matrices, repeated where the
+    correction is not yet negligible (:func:`_refine_long_double`).  Where the first correction
     is larger than :data:`_REFINE_RTOL` of ``X`` (stiff systems, ``||S^-1 A S|| eps`` not small
     against the slow poles: the Schur route's error is then not removed by one step), those
     frequencies are evaluated by batched LU solves of ``j omega I - A`` with partial pivoting
@@ -348,10 +369,10 @@ def sigma_exact(mod: Model, omega: Array) -> Array:
     Ab, Bb, Cb = A * (s[None, :] / s[:, None]), B / s[:, None], C * s[None, :]
     k, m = w.size, B.shape[1]
 
-    def solve(R: NDArray[np.complex128]) -> NDArray[np.complex128]:
-        return _solve_shifted(mod, R, w)
+    def solve(R: NDArray[np.complex128], idx: NDArray[np.intp]) -> NDArray[np.complex128]:
+        return _solve_shifted(mod, R, w[idx])
 
-    X = solve(np.broadcast_to(Bb.astype(complex)[:, None, :], (n, k, m)))
+    X = solve(np.broadcast_to(Bb.astype(complex)[:, None, :], (n, k, m)), np.arange(k))
     G, rel = _refine_long_double(Ab, Bb, Cb, mod.D, w, X, solve)
     sig = _smax(G)
     bad = ~(rel <= _REFINE_RTOL) | ~np.isfinite(sig)

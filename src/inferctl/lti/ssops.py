@@ -29,7 +29,6 @@ __all__ = [
     "eval_points",
     "freqresp_matrices",
     "gramians",
-    "hankel_singular_values",
     "is_stable",
     "make_ss",
     "require_same_timebase",
@@ -310,28 +309,6 @@ def gramians(sys: object) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         P = scipy.linalg.solve_discrete_lyapunov(A, B @ B.T)
         Q = scipy.linalg.solve_discrete_lyapunov(A.T, C.T @ C)
     return 0.5 * (P + P.T), 0.5 * (Q + Q.T)
-
-
-def hankel_singular_values(sys: object) -> NDArray[np.float64]:
-    """Hankel singular values ``sqrt(lambda_i(P Q))`` of a stable system, in decreasing order.
-
-    The largest is the Hankel norm ``||G||_H`` used in thesis eq. (3.6).
-
-    Parameters
-    ----------
-    sys : control.StateSpace or control.TransferFunction
-        Stable system.
-
-    Returns
-    -------
-    ndarray
-        Hankel singular values, largest first.
-    """
-    P, Q = gramians(sys)
-    if P.size == 0:
-        return np.zeros(0)
-    lam = np.linalg.eigvals(P @ Q).real
-    return np.sort(np.sqrt(np.maximum(lam, 0.0)))[::-1]
 
 
 def sym_sqrt(X: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:

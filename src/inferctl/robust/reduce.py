@@ -2,9 +2,10 @@
 
 D-K controllers have the order of plant, weights and D-scales.  The controller
 ``K = M~^{-1} N~`` (normalized left coprime factors, :func:`inferctl.lti.coprime.normalized_lcf`)
-is reduced by balanced truncation of the stable ``[N~ M~]`` (square-root method; Hankel singular
-values below 1), and ``K_r = M~_r^{-1} N~_r``; unstable controllers (integrators) are handled
-because the factors are stable (McFarlane & Glover 1990, Sec. 5; Zhou-Doyle-Glover Sec. 19.?).
+is reduced by balanced truncation of the stable ``[N~ M~]`` (square-root method on Gramian
+factors computed as factors, :mod:`inferctl.lti.gramian_factors`, in the controller's own time
+base; Hankel singular values below 1), and ``K_r = M~_r^{-1} N~_r``; unstable controllers
+(integrators) are handled because the factors are stable (McFarlane & Glover 1990, Sec. 5).
 :func:`reduce_controller` picks the lowest order whose worst-case performance ``J_WC`` stays
 within a relative tolerance (issue: 2 %) of the full controller's.
 """
@@ -20,10 +21,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from inferctl.errors import DataError
-from inferctl.lti.bilinear import c2d, d2c
 from inferctl.lti.coprime import normalized_lcf
+from inferctl.lti.gramian_factors import gramian_factors
 from inferctl.lti.realization import balance_states
-from inferctl.lti.ssops import gramians
+from inferctl.lti.ssops import make_ss
 from inferctl.lti.timebase import Discrete, timebase_of
 
 __all__ = ["HSV_RTOL", "ReducedController", "ReductionResult", "coprime_balanced_truncation",
@@ -61,24 +62,23 @@ class ReducedController:
     error_bound: float
 
 
-def _psd_factor(X: Array) -> Array:
-    lam, V = np.linalg.eigh(0.5 * (X + X.T))
-    return np.asarray(V * np.sqrt(np.clip(lam, 0.0, None)))
-
-
 def _balanced_truncation(A: Array, B: Array, C: Array, D: Array, dt: float | None, order: int
                          ) -> tuple[tuple[Array, Array, Array, Array], Array]:
+    """Square-root balanced truncation from Gramian factors ``P = Lc Lc^T``, ``Q = Lo Lo^T``.
+
+    ``svd(Lo^T Lc) = U Sigma V^T``; ``W^T = Sigma_r^{-1/2} U_r^T Lo^T``,
+    ``V = Lc V_r Sigma_r^{-1/2}`` (the square-root method; Zhou, Doyle & Glover 1996, Ch. 7).  The
+    factors come from :func:`inferctl.lti.gramian_factors.gramian_factors`, so every Hankel
+    singular value is accurate to about ``eps ||Lc|| ||Lo||`` (not ``sqrt(eps ||P|| ||Q||)``).
+    """
     sysf = control.ss(A, B, C, D) if dt is None else control.ss(A, B, C, D, dt)
-    P, Q = gramians(sysf)
-    # square-root balancing: P = R R^T, Q = S S^T (symmetric square roots, which exist for
-    # semidefinite Gramians of non-minimal realizations), svd(S^T R) = U Sigma V^T
-    R = _psd_factor(P)
-    S = _psd_factor(Q)
-    U, sig, Vt = np.linalg.svd(S.T @ R)
+    Lc, Lo = gramian_factors(sysf)
+    U, sig, Vt = np.linalg.svd(Lo.T @ Lc, full_matrices=False)
+    sig = np.concatenate([sig, np.zeros(A.shape[0] - sig.size)])
     r = min(order, int(np.sum(sig > 1e-14 * max(float(sig[0]) if sig.size else 0.0, 1e-300))))
     s = sig[:r]
-    Tl = (U[:, :r] / np.sqrt(s)).T @ S.T  # W^T
-    Tr = R @ (Vt[:r].T / np.sqrt(s))  # V
+    Tl = (U[:, :r] / np.sqrt(s)).T @ Lo.T  # W^T
+    Tr = Lc @ (Vt[:r].T / np.sqrt(s))  # V
     return (Tl @ A @ Tr, Tl @ B, C @ Tr, D), sig
 
 
@@ -105,15 +105,10 @@ def coprime_balanced_truncation(K: control.StateSpace, order: int) -> ReducedCon
     if not (0 <= order <= n):
         raise DataError(f"order must lie in [0, {n}] (the controller's states), got {order}")
     tb = timebase_of(K)
-    if isinstance(tb, Discrete):
-        # reduce the bilinear continuous equivalent (same Hankel singular values, better
-        # conditioned Gramians for the slow D-scale and integrator modes) and map back
-        red = coprime_balanced_truncation(d2c(K), order)
-        return ReducedController(c2d(red.controller, tb.ts_s), red.order,
-                                 red.hankel_singular_values, red.error_bound)
+    dt = tb.ts_s if isinstance(tb, Discrete) else None
     t = balance_states(np.asarray(K.A), np.asarray(K.B), np.asarray(K.C)) if n else np.ones(0)
-    K = control.ss(np.asarray(K.A) * (1 / t)[:, None] * t[None, :], np.asarray(K.B) / t[:, None],
-                   np.asarray(K.C) * t[None, :], K.D)
+    K = make_ss(np.asarray(K.A) * (1 / t)[:, None] * t[None, :], np.asarray(K.B) / t[:, None],
+                np.asarray(K.C) * t[None, :], np.asarray(K.D), tb)
     lcf = normalized_lcf(K)
     N, M = lcf.N, lcf.M
     A = np.asarray(N.A)
@@ -123,7 +118,6 @@ def coprime_balanced_truncation(K: control.StateSpace, order: int) -> ReducedCon
     B = np.hstack([np.asarray(N.B), np.asarray(M.B)])
     C = np.asarray(N.C)
     D = np.hstack([np.asarray(N.D), np.asarray(M.D)])
-    dt = None
     if order == n:
         (Ar, Br, Cr, Dr), sig = (A, B, C, D), np.zeros(0)
         if n:
