@@ -53,3 +53,16 @@ def test_reduced_controllers_within_2_percent(design) -> None:  # type: ignore[n
         assert red.value <= 1.02 * red.full_value
         assert red.reduced.order <= design.shaped[name].nstates
         assert name + "_red" in design.controllers
+
+
+def test_one_process_gives_the_same_design_bit_for_bit(design, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    # the fixture ran with a worker process beside (K4_RP's D-K and reduction there); in one
+    # process the same code runs in sequence, so every number must be identical
+    monkeypatch.setenv("INFERCTL_WORKERS", "1")
+    seq = design_robust(plant(), controller(), WEIGHTS, control.tf([0.2], [1.0]),
+                        control.tf([0.3], [1.0]),
+                        RobustOptions(n_freq=60, dk=DKOptions(max_iter=2), reduce=True))
+    assert seq.J_wc == design.J_wc
+    assert seq.J_model == design.J_model
+    assert {n: r.reduced.order for n, r in seq.reductions.items()} == \
+        {n: r.reduced.order for n, r in design.reductions.items()}

@@ -9,9 +9,7 @@ stages downstream of the weights.
 from __future__ import annotations
 
 import contextlib
-import copyreg
 import hashlib
-import io
 import json
 import os
 import pickle
@@ -20,10 +18,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TypeVar
 
-import control
-import numpy as np
-
 from inferctl._io import atomic_write_bytes, json_default
+from inferctl._pickling import dumps
 
 __all__ = ["StageCache", "prune_cache"]
 
@@ -32,44 +28,6 @@ __all__ = ["StageCache", "prune_cache"]
 DEFAULT_CACHE_MAX_MB = 500.0
 
 T = TypeVar("T")
-
-
-def _rebuild_ss(
-    A: Any, B: Any, C: Any, D: Any, dt: Any, inputs: list[str], outputs: list[str], states: list[str]
-) -> control.StateSpace:
-    return control.ss(A, B, C, D, dt, inputs=inputs, outputs=outputs, states=states)
-
-
-def _reduce_ss(sys: control.StateSpace) -> tuple[Any, tuple[Any, ...]]:
-    """Pickle a python-control ``StateSpace`` by its matrices (its I/O closures do not pickle)."""
-    return _rebuild_ss, (np.asarray(sys.A), np.asarray(sys.B), np.asarray(sys.C), np.asarray(sys.D),
-                         sys.dt, list(sys.input_labels), list(sys.output_labels),
-                         list(sys.state_labels))
-
-
-class _Pickler(pickle.Pickler):
-    """Pickler that knows python-control state-space systems (local dispatch table, no global change)."""
-
-    dispatch_table = copyreg.dispatch_table.copy()
-    dispatch_table[control.StateSpace] = _reduce_ss
-
-
-def dumps(obj: Any) -> bytes:
-    """Pickle ``obj`` (python-control systems included).
-
-    Parameters
-    ----------
-    obj : object
-        A stage result.
-
-    Returns
-    -------
-    bytes
-        The pickle.
-    """
-    buf = io.BytesIO()
-    _Pickler(buf, protocol=pickle.HIGHEST_PROTOCOL).dump(obj)
-    return buf.getvalue()
 
 
 def stable_hash(obj: Any) -> str:

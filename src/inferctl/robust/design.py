@@ -21,6 +21,7 @@ import control
 import numpy as np
 from numpy.typing import NDArray
 
+from inferctl._parallel import run_beside
 from inferctl.design.criteria import J4, J9
 from inferctl.design.names import ControllerName as Ctrl
 from inferctl.design.prefilter import dc_prefilter, scale_reference
@@ -192,6 +193,48 @@ def with_frequency(om: Array, peak_hz: float | None) -> Array:
     return np.union1d(om, [min(w, float(om[-1]) + 0.999 * max(w - float(om[-1]), 0.0))])
 
 
+#: ``(reduce_rel_tol or None when not reducing, reduction grid in rad/s)``
+ReduceOptions = tuple[float | None, Array]
+
+
+def _reduced(P: GeneralizedPlant, st: BlockStructure, Ks: control.StateSpace, red: ReduceOptions,
+             nine_block: bool) -> ReductionResult | None:
+    """Reduce a D-K controller keeping ``J_WC`` on the reduction grid within tolerance."""
+    rel_tol, om_red = red
+    if rel_tol is None:
+        return None
+
+    def j(Kr: control.StateSpace) -> float:
+        return _wc(P, st, as_controller_12(Kr, Kr.dt) if nine_block else Kr, om_red).value
+
+    return reduce_controller(Ks, j, rel_tol=rel_tol) if math.isfinite(j(Ks)) else None
+
+
+def _four_block_chain(args: tuple[GeneralizedPlant, BlockStructure, DKOptions, ReduceOptions]
+                      ) -> tuple[control.StateSpace, DKInfo, ReductionResult | None]:
+    """D-K on the four-block set plant, then the reduction (module level: runs in a worker)."""
+    P4, st4, dko, red = args
+    r4 = dk_iteration(P4, st4, dko)
+    return r4.controller, r4.info, _reduced(P4, st4, r4.controller, red, nine_block=False)
+
+
+def _nine_block_chain(args: tuple[GeneralizedPlant, BlockStructure, control.StateSpace, Weights,
+                                  DKOptions, ReduceOptions],
+                      progress: Callable[[float, float], None] | None = None,
+                      ) -> tuple[control.StateSpace, DKInfo, ReductionResult | None]:
+    """D-K for the tracking criterion, then the reduction.
+
+    The D-K runs on the transformed measurements (exact DC tracking on the set's nominal
+    model) and the controller is mapped back to ``[r_z, e_y]`` (the same closed loops).
+    """
+    P9, st9, Q, weights, dko, red = args
+    P9_syn, T9 = synthesis_form(P9, weights, robust_kappa(Q, weights))
+    r9 = dk_iteration(P9_syn, st9, dko, progress=None if progress is None else
+                      (lambda done, total: progress(0.85 * done / max(total, 1.0), 1.0)))
+    K9s = standard_controller(r9.controller, T9)
+    return K9s, r9.info, _reduced(P9, st9, K9s, red, nine_block=True)
+
+
 def design_robust(
     model: control.StateSpace,
     kexp: control.StateSpace,
@@ -220,8 +263,9 @@ def design_robust(
     nominal_shaped : dict, optional
         Shaped nominal controllers to grade as well, e.g. ``{"K4_NP": K4_s, "K9_NP": K9_s}``.
     progress : callable, optional
-        ``progress(done, total)`` with ``total = 1``: the K4_RP D-K iterations up to 0.3, the
-        K9_RP ones up to 0.6, the reductions up to 0.8, the grading of every controller to 1.
+        ``progress(done, total)`` with ``total = 1``: the K9_RP D-K iterations and reduction
+        up to 0.8 (K4_RP's run beside them in a worker process, :mod:`inferctl._parallel`),
+        the grading of every controller to 1.
 
     Returns
     -------
@@ -279,29 +323,24 @@ def design_robust(
         report = progress
         return lambda done, total: report(lo + (hi - lo) * done / max(total, 1.0), 1.0)
 
-    r4 = dk_iteration(P4, st4, dko, progress=part(0.0, 0.3))
-    # tracking criterion: D-K on the transformed measurements (exact DC tracking on the set's
-    # nominal model), the controller mapped back to [r_z, e_y] (the same closed loops)
-    P9_syn, T9 = synthesis_form(P9, weights, robust_kappa(Q, weights))
-    r9 = dk_iteration(P9_syn, st9, dko, progress=part(0.3, 0.6))
-    K4s, K9s, dk4, dk9 = r4.controller, standard_controller(r9.controller, T9), r4.info, r9.info
+    # the two D-K chains are independent: K4_RP's in a worker process beside K9_RP's (which
+    # reports progress); the same results as in sequence (inferctl._parallel)
+    red_opt = (opt.reduce_rel_tol if opt.reduce else None, om_red)
+    (K4s, dk4, red4), (K9s, dk9, red9) = run_beside(
+        _four_block_chain, (P4, st4, dko, red_opt),
+        lambda: _nine_block_chain((P9, st9, Q, weights, dko, red_opt), part(0.0, 0.8)))
+    if progress is not None:
+        progress(0.8, 1.0)
     tb = timebase_of(model)
     shaped: dict[str, control.StateSpace] = {Ctrl.K_EXP: ks_exp, **(nominal_shaped or {}),
                                              Ctrl.K4_RP: K4s, Ctrl.K9_RP: K9s}
     if opt.dc_tracking:
         shaped[Ctrl.K9_RP_DC] = scale_reference(K9s, dc_prefilter(model, final_controller(K9s, weights, tb)))
     reductions: dict[str, ReductionResult] = {}
-    if opt.reduce:
-        for name, P, st in ((Ctrl.K4_RP, P4, st4), (Ctrl.K9_RP, P9, st9)):
-            def j(Kr: control.StateSpace, P: GeneralizedPlant = P, st: BlockStructure = st) -> float:
-                Kc = as_controller_12(Kr, Kr.dt) if P is P9 else Kr
-                return _wc(P, st, Kc, om_red).value
-            if math.isfinite(j(shaped[name])):
-                red = reduce_controller(shaped[name], j, rel_tol=opt.reduce_rel_tol)
-                reductions[name] = red
-                shaped[name + "_red"] = red.reduced.controller
-            if progress is not None:
-                progress(0.7 if name == Ctrl.K4_RP else 0.8, 1.0)
+    for name, red in ((Ctrl.K4_RP, red4), (Ctrl.K9_RP, red9)):
+        if red is not None:
+            reductions[name] = red
+            shaped[name + "_red"] = red.reduced.controller
     J_model: dict[str, dict[str, float | None]] = {}
     J_wc: dict[str, dict[str, float | None]] = {}
     wcs: dict[str, dict[str, WorstCase | None]] = {}

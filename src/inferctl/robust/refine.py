@@ -13,10 +13,12 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from dataclasses import dataclass
 
 import control
 import numpy as np
 
+from inferctl._parallel import map_tasks
 from inferctl.design.names import ControllerName as Ctrl
 from inferctl.design.problems import as_controller_12, shaped_controller
 from inferctl.design.weights import Weights
@@ -26,7 +28,7 @@ from inferctl.robust.certify import WorstCaseInterval, certify_worst_case
 from inferctl.robust.design import TABLE_7_1_ROWS, RobustDesign, with_frequency
 from inferctl.robust.dk import DKInfo
 from inferctl.robust.plants import robust_four_block_plant, robust_nine_block_plant
-from inferctl.robust.worst_case import worst_case_performance
+from inferctl.robust.worst_case import WorstCase, worst_case_performance
 from inferctl.validate.interconnect import uncertain_plant_weighted
 from inferctl.validate.youla import dual_youla_identified
 
@@ -92,6 +94,59 @@ def _kstep_certificate(iv: WorstCaseInterval, dk: DKInfo) -> WorstCaseInterval:
     return dataclasses.replace(iv, upper=float(max(a, iv.lower)), reason="")
 
 
+@dataclass(frozen=True, eq=False)
+class _RefineTask:
+    """One finite ``J_WC`` to refine and (if ``certify``) certify; see :func:`refine_worst_case`."""
+
+    name: str
+    pset: str
+    grid_value: WorstCase
+    plant: SetPlant
+    shaped: control.StateSpace
+    dk: DKInfo | None
+    j_nominal: float | None
+    j_nominal_peak_hz: float | None
+    certify: bool
+    n_peaks: int
+    n_fine: int
+    rel_kstep: float
+
+
+def _refine_one(t: _RefineTask) -> tuple[float, WorstCaseInterval | None]:
+    """Return the refined ``J_WC`` and its certified interval (``None`` if not certified)."""
+    w = t.grid_value
+    P, st = t.plant
+    K = as_controller_12(t.shaped, t.shaped.dt) if t.pset == "P9" else t.shaped
+    fine = _peak_grid(w.upper_curve, w.omega_rad_s, t.n_peaks, t.n_fine)
+    wf = worst_case_performance(P, K, st, fine)
+    refined = max(w.value, wf.value)
+    if not t.certify:
+        return refined, None
+    grid = with_frequency(np.union1d(w.omega_rad_s, fine), t.j_nominal_peak_hz)
+    dk = t.dk
+    if dk is not None:  # its D-K probes and D-scales: where its peaks are, warm start
+        grid = np.union1d(grid, dk.probe_omega_rad_s)
+    iv = None
+    if dk is not None:
+        # the K-step's own certificate first (no extra cost); the refitted one if it
+        # is missing or leaves a gap above rel_kstep
+        kc = _kstep_certificate(WorstCaseInterval(
+            max(w.lower, wf.lower), math.inf, refined,
+            float(wf.peak_freq_hz if wf.lower >= w.lower else w.peak_freq_hz), 0, 0,
+            "", grid), dk)
+        if math.isfinite(kc.upper) and kc.gap < t.rel_kstep:
+            iv = kc
+    if iv is None:
+        iv = certify_worst_case(P, K, st, grid, warm=None if dk is None else dk.best_fits or None)
+        if dk is not None:
+            iv = _kstep_certificate(iv, dk)
+    j_nom = t.j_nominal
+    if j_nom is not None and math.isfinite(j_nom) and j_nom > iv.lower:
+        # the nominal model is in the set: its criterion is a lower bound too
+        iv = dataclasses.replace(iv, lower=float(j_nom), lower_freq_hz=float(t.j_nominal_peak_hz or 0.0))
+    return (max(iv.upper, refined) if math.isfinite(iv.upper) else refined), iv
+
+
 def refine_worst_case(rd: RobustDesign, plants: dict[str, SetPlant], *, n_peaks: int = 3,
                       n_fine: int = 16, certify: tuple[str, ...] | None = TABLE_7_1_ROWS,
                       rel_kstep: float = 0.01) -> RobustDesign:
@@ -126,57 +181,34 @@ def refine_worst_case(rd: RobustDesign, plants: dict[str, SetPlant], *, n_peaks:
         ``rd`` with the refined or certified ``J_wc`` and ``intervals`` (the curves in
         ``worst_case`` stay on the grid).
     """
-    J_wc = {n: dict(v) for n, v in rd.J_wc.items()}
+    tasks: list[_RefineTask] = []
     intervals: dict[str, dict[str, WorstCaseInterval | None]] = {}
     for name, sets in rd.worst_case.items():
         intervals[name] = {}
         for pset, w in sets.items():
             if w is None:
                 intervals[name][pset] = None
-                continue
-            if not math.isfinite(w.value):
+            elif not math.isfinite(w.value):
                 # not robustly stable: a lower bound of mu_s is infinite where a model of the
                 # set destabilizes (certified), else the interval is [lower, inf)
                 intervals[name][pset] = WorstCaseInterval(w.lower, math.inf, w.value,
                                                           w.peak_freq_hz, 0, 0, w.reason)
-                continue
-            P, st = plants[pset]
-            Ks = rd.shaped[name]
-            K = as_controller_12(Ks, Ks.dt) if pset == "P9" else Ks
-            fine = _peak_grid(w.upper_curve, w.omega_rad_s, n_peaks, n_fine)
-            wf = worst_case_performance(P, K, st, fine)
-            refined = max(w.value, wf.value)
-            J_wc[name][pset] = refined
-            if certify is not None and name not in certify:
-                continue
-            crit = "J9" if pset == "P9" else "J4"
-            grid = with_frequency(np.union1d(w.omega_rad_s, fine),
-                                  rd.J_model_peak_hz.get(name, {}).get(crit))
-            dk = {Ctrl.K4_RP: rd.dk4, Ctrl.K9_RP: rd.dk9}.get(name) if pset == ("P4" if name == Ctrl.K4_RP
-                                                                              else "P9") else None
-            if dk is not None:  # its D-K probes and D-scales: where its peaks are, warm start
-                grid = np.union1d(grid, dk.probe_omega_rad_s)
-            iv = None
-            if dk is not None:
-                # the K-step's own certificate first (no extra cost); the refitted one if it
-                # is missing or leaves a gap above rel_kstep
-                kc = _kstep_certificate(WorstCaseInterval(
-                    max(w.lower, wf.lower), math.inf, refined,
-                    float(wf.peak_freq_hz if wf.lower >= w.lower else w.peak_freq_hz), 0, 0,
-                    "", grid), dk)
-                if math.isfinite(kc.upper) and kc.gap < rel_kstep:
-                    iv = kc
-            if iv is None:
-                iv = certify_worst_case(P, K, st, grid,
-                                        warm=None if dk is None else dk.best_fits or None)
-                if dk is not None:
-                    iv = _kstep_certificate(iv, dk)
-            j_nom = rd.J_model.get(name, {}).get(crit)
-            if j_nom is not None and math.isfinite(j_nom) and j_nom > iv.lower:
-                # the nominal model is in the set: its criterion is a lower bound too
-                iv = dataclasses.replace(iv, lower=float(j_nom),
-                                         lower_freq_hz=float(rd.J_model_peak_hz[name][crit] or 0.0))
-            intervals[name][pset] = iv
-            if math.isfinite(iv.upper):
-                J_wc[name][pset] = max(iv.upper, refined)
+            else:
+                intervals[name][pset] = None  # its place in the order; set or removed below
+                crit = "J9" if pset == "P9" else "J4"
+                own = pset == ("P4" if name == Ctrl.K4_RP else "P9")
+                tasks.append(_RefineTask(
+                    name, pset, w, plants[pset], rd.shaped[name],
+                    {Ctrl.K4_RP: rd.dk4, Ctrl.K9_RP: rd.dk9}.get(name) if own else None,
+                    rd.J_model.get(name, {}).get(crit),
+                    rd.J_model_peak_hz.get(name, {}).get(crit),
+                    certify is None or name in certify, n_peaks, n_fine, rel_kstep))
+    # the certificates are independent: every other one in a worker process (inferctl._parallel)
+    J_wc = {n: dict(v) for n, v in rd.J_wc.items()}
+    for t, (value, iv) in zip(tasks, map_tasks(_refine_one, tasks), strict=True):
+        J_wc[t.name][t.pset] = value
+        if iv is None:
+            del intervals[t.name][t.pset]
+        else:
+            intervals[t.name][t.pset] = iv
     return dataclasses.replace(rd, J_wc=J_wc, intervals=intervals)

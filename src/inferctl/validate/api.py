@@ -15,6 +15,7 @@ from collections.abc import Mapping
 import numpy as np
 from numpy.typing import NDArray
 
+from inferctl._parallel import map_tasks
 from inferctl.design.weights import Weights
 from inferctl.errors import DataError
 from inferctl.experiment.datasets import ExperimentResult
@@ -208,6 +209,14 @@ def _truth(dy: DualYoula, truth: TruthFrf, env: Envelope, per: Mapping[str, Data
     return TruthCheck(env.freqs_hz, du, dz, f_fine, fu, fz, cov, per_ds, outside)
 
 
+def _fit_overbound_task(args: tuple[FArray, FArray, float, FArray, FArray, OverboundOptions]
+                        ) -> Overbound:
+    """:func:`fit_overbound` of one perturbation (module level: it may run in a worker process)."""
+    w_all, gamma, ts, w_env, gamma_env, options = args
+    return fit_overbound(w_all, gamma, ts, envelope_omega_rad_s=w_env, envelope_gamma=gamma_env,
+                         options=options)
+
+
 def validate_model(dy: DualYoula, datasets: Mapping[str, ValidationData], *,
                    options: ValidationOptions | None = None,
                    truth: TruthFrf | None = None) -> ValidationResult:
@@ -306,16 +315,14 @@ def validate_model(dy: DualYoula, datasets: Mapping[str, ValidationData], *,
     between = _between_lines(dy, env.freqs_hz, opt)
     # the fit covers F gamma (the peaks between the lines near light modes); F = 1 elsewhere
     f_all = _factor_at(between, w_all / (2 * np.pi))
-    obu = _tightness_against(
-        fit_overbound(w_all, gu_all * f_all, ts, envelope_omega_rad_s=w_env,
-                      envelope_gamma=gu_sel * between.factor,
-                      options=OverboundOptions(opt.max_order_u, opt.tightness_target)),
-        w_env, gu_sel, opt.tightness_target)
-    obz = _tightness_against(
-        fit_overbound(w_all, gz_all * f_all, ts, envelope_omega_rad_s=w_env,
-                      envelope_gamma=gz_sel * between.factor,
-                      options=OverboundOptions(opt.max_order_z, opt.tightness_target)),
-        w_env, gz_sel, opt.tightness_target)
+    # the two fits are independent: W_z's in a worker process beside W_u's (inferctl._parallel)
+    fit_u, fit_z = map_tasks(_fit_overbound_task, [
+        (w_all, gu_all * f_all, ts, w_env, gu_sel * between.factor,
+         OverboundOptions(opt.max_order_u, opt.tightness_target)),
+        (w_all, gz_all * f_all, ts, w_env, gz_sel * between.factor,
+         OverboundOptions(opt.max_order_z, opt.tightness_target))])
+    obu = _tightness_against(fit_u, w_env, gu_sel, opt.tightness_target)
+    obz = _tightness_against(fit_z, w_env, gz_sel, opt.tightness_target)
     t2 = time.perf_counter()
     bands = model_set_bands(youla_grid(dy, w_env), gu_sel, gz_sel)
     first = next(iter(per.values())).freqs_hz
