@@ -3,7 +3,8 @@
 The graph is built from the source with :mod:`ast` (module-level imports only; imports under
 ``if TYPE_CHECKING:`` do not run and are left out), so the test needs no import of the
 package.  Layers, bottom to top (CONVENTIONS.md, "data flows one way"):
-base (``_io``, ``_version``, ``_checks``, ``_threads``, ``errors``, ``config``) < ``lti`` < ``plant``,
+base (``_io``, ``_version``, ``_checks``, ``_threads``, ``_pickling``, ``_parallel``, ``errors``,
+``config``) < ``lti`` < ``plant``,
 ``experiment`` < ``design`` < ``identify`` < ``validate`` < ``robust`` < ``report`` <
 ``pipeline`` < ``cli``; the facade ``inferctl/__init__.py`` sits above all and is imported by
 no module.
@@ -19,6 +20,7 @@ PKG = SRC / "inferctl"
 
 LAYERS = {
     "_io": 0, "_version": 0, "_checks": 0, "_threads": 0, "_paths": 0, "errors": 0, "config": 0,
+    "_pickling": 0, "_parallel": 0,
     "lti": 1,
     "plant": 2, "experiment": 2,
     "design": 3,

@@ -13,7 +13,7 @@ import pytest
 
 from inferctl._parallel import WORKERS_ENV, map_tasks, run_beside, worker_count
 from inferctl.errors import DataError
-from inferctl.lti.gramian_factors import hankel_singular_values
+from inferctl.lti.smith import hankel_singular_values
 
 
 def _system(seed: int) -> tuple[control.StateSpace, np.ndarray]:
@@ -42,7 +42,7 @@ def test_map_tasks_equals_the_sequential_results_bit_for_bit() -> None:
 
 
 def test_run_beside_returns_both_results() -> None:
-    (G, h), local = run_beside(_system, 7, lambda: "here", workers=2)
+    (_, h), local = run_beside(_system, 7, lambda: "here", workers=2)
     assert local == "here"
     assert np.array_equal(h, _system(7)[1])
 

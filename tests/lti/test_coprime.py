@@ -22,7 +22,7 @@ from inferctl.errors import AssumptionError
 from inferctl.lti.coprime import coinner_lcf, normalized_lcf, normalized_rcf
 from inferctl.lti.coprime_checks import bezout_residual, factorization_residual, is_coinner, is_inner
 from inferctl.lti.frd import FrequencyResponse
-from inferctl.lti.gramian_factors import hankel_singular_values
+from inferctl.lti.smith import hankel_singular_values
 from inferctl.lti.ssops import is_stable, make_ss, ss_data
 from inferctl.lti.timebase import timebase_of
 

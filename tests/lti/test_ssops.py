@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from inferctl.errors import AssumptionError
-from inferctl.lti.gramian_factors import hankel_singular_values
+from inferctl.lti.smith import hankel_singular_values
 from inferctl.lti.ssops import system_stability
 
 TS = 1e-3

@@ -10,18 +10,20 @@ and far above the record's tolerance for any other).
 import json
 from pathlib import Path
 
+import control
 import numpy as np
 import pytest
 
 from inferctl.cli.main import main
 from inferctl.design.kexp import design_kexp
+from inferctl.design.loop_controller import loop_controller
 from inferctl.errors import DataError
 from inferctl.experiment.plan import load_recorded
 from inferctl.pipeline.config import ConfigError, load_config
 from inferctl.pipeline.kexp_steps import kexp_params
 from inferctl.pipeline.plan_kexp import planned_kexp
 from inferctl.pipeline.run import run_pipeline
-from inferctl.pipeline.stage_plan import simulate_all
+from inferctl.pipeline.stage_plan import plan_experiments, simulate_all
 from inferctl.pipeline.stages import build_twin, engineer_model_stage
 
 SHORT = {
@@ -177,3 +179,26 @@ def test_plant_section_and_cli_override_both_ways(user_plan, capsys):
     assert exc.value.code == 2
     assert main(["run", "--plant", "twin", "--data", str(d / "plan"), "--quiet"]) == 3
     assert "--data" in capsys.readouterr().err
+
+
+def test_a_two_dof_loop_controller_travels_with_the_plan(tmp_path):
+    # reference: the plan's files are the controller exactly (JSON keeps float64 to the bit);
+    # the e_y part of K_exp_2dof.json must be K_exp.json (the loop the records run with)
+    cfg = load_config(overrides=SHORT)
+    K2 = _user_kexp(cfg, 8.0).K_discrete
+    A, B, C, D = (np.asarray(m) for m in (K2.A, K2.B, K2.C, K2.D))
+    K12 = control.ss(A, np.hstack([0.5 * B, B]), C, np.hstack([0.5 * D, D]), 1e-3)
+    plan = plan_experiments(cfg, tmp_path / "plan", kexp=loop_controller(K12, label="2dof"))
+    assert plan.manifest["kexp"]["controller"]["two_dof"] == "controllers/K_exp_2dof.json"
+    got = planned_kexp(tmp_path / "plan")
+    assert got is not None and got.K_two_dof is not None
+    for m in ("A", "B", "C", "D"):
+        np.testing.assert_array_equal(getattr(got.K_two_dof, m), getattr(K12, m))
+        np.testing.assert_array_equal(getattr(got.K_discrete, m), getattr(K2, m))
+    # an edited loop part is refused
+    p = tmp_path / "plan" / "controllers" / "K_exp_2dof.json"
+    d = json.loads(p.read_text())
+    d["D"][0][1] *= 1.001
+    p.write_text(json.dumps(d))
+    with pytest.raises(DataError, match=r"K_exp_2dof\.json: its e_y part"):
+        planned_kexp(tmp_path / "plan")

@@ -25,7 +25,8 @@ from inferctl.experiment.loop_gain import ExcitationGain
 from inferctl.lti.bilinear import d2c
 from inferctl.lti.timebase import Discrete, timebase_of
 
-__all__ = ["InLoopController", "LoopController", "excitation_gain_of", "loop_controller"]
+__all__ = ["InLoopController", "LoopController", "excitation_gain_of", "loop_controller",
+           "two_dof_of"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -48,6 +49,12 @@ class LoopController:
         Per-line factor on every experiment's ``r_u`` with this controller in the loop, so the
         plant input keeps the previous step's spectrum (:mod:`inferctl.experiment.loop_gain`);
         ``None``: the configured excitation.
+    K_two_dof : control.StateSpace or None
+        The whole two-degree-of-freedom controller ``[K1, K2]`` on ``[r_z; e_y]`` (1x2, the
+        states of ``K_discrete`` shared) when the controller has a reference part; ``None`` for
+        a one-degree-of-freedom controller.  The experiments run with ``r_z = 0``, so only
+        ``K2`` is in the loop; the control-relevant criterion weights with both, as the
+        nine-block design does (:func:`inferctl.identify.criterion_row`).
     """
 
     K_discrete: control.StateSpace
@@ -55,6 +62,7 @@ class LoopController:
     ts_s: float
     label: str
     excitation_gain: ExcitationGain | None = None
+    K_two_dof: control.StateSpace | None = None
 
 
 #: The controller in the loop of the experiments: eq. (4.19) ``K_exp`` or any other.
@@ -64,6 +72,11 @@ InLoopController = ExperimentalController | LoopController
 def excitation_gain_of(k: InLoopController | None) -> ExcitationGain | None:
     """Return the excitation gain of the controller in the loop (``None`` for ``K_exp`` or none)."""
     return k.excitation_gain if isinstance(k, LoopController) else None
+
+
+def two_dof_of(k: InLoopController | None) -> control.StateSpace | None:
+    """Return the two-degree-of-freedom ``[K1, K2]`` of the controller in the loop, if it has one."""
+    return k.K_two_dof if isinstance(k, LoopController) else None
 
 
 def loop_controller(K: control.LTI, *, label: str,
@@ -83,7 +96,8 @@ def loop_controller(K: control.LTI, *, label: str,
     Returns
     -------
     LoopController
-        The loop part, with its continuous equivalent.
+        The loop part, with its continuous equivalent (and the whole ``[K1, K2]`` of a 1x2
+        controller in ``K_two_dof``).
 
     Raises
     ------
@@ -100,8 +114,8 @@ def loop_controller(K: control.LTI, *, label: str,
     >>> K = control.ss([[0.5, 0.0], [0.0, 0.2]], [[1.0, 0.0], [0.0, 1.0]], [[1.0, -0.6]],
     ...                [[0.0, 2.0]], 1e-3)
     >>> L = loop_controller(K, label="a 2DOF controller")
-    >>> L.K_discrete.ninputs, round(float(control.dcgain(L.K_discrete)), 6)
-    (1, 1.25)
+    >>> L.K_discrete.ninputs, round(float(control.dcgain(L.K_discrete)), 6), L.K_two_dof.ninputs
+    (1, 1.25, 2)
     """
     Kss = control.ss(K)
     tb = timebase_of(Kss)
@@ -117,4 +131,5 @@ def loop_controller(K: control.LTI, *, label: str,
     if Kl.nstates and np.min(np.abs(np.linalg.eigvals(np.asarray(Kl.A)) + 1.0)) < 1e-9:
         raise DataError(f"the controller in the loop ({label}) has a pole at z = -1: no "
                         "continuous equivalent to grade it on the FEM model")
-    return LoopController(Kl, d2c(Kl), float(tb.ts_s), str(label), excitation_gain)
+    return LoopController(Kl, d2c(Kl), float(tb.ts_s), str(label), excitation_gain,
+                          Kss if Kss.ninputs == 2 else None)

@@ -23,7 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from inferctl.design.kexp import ExperimentalController
-from inferctl.design.loop_controller import InLoopController, LoopController
+from inferctl.design.loop_controller import InLoopController, LoopController, two_dof_of
 from inferctl.design.problems import shaped_controller
 from inferctl.design.weights import Weights
 from inferctl.errors import DataError
@@ -40,10 +40,12 @@ __all__ = [
     "ControlRelevantIdentification",
     "IdentificationOptions",
     "controller_row",
+    "criterion_row",
     "identify_control_relevant",
     "model_factors_shaped",
     "shaped_closed_loop",
     "shaping_rows",
+    "two_dof_row",
 ]
 
 #: Output names of the identified model.
@@ -185,6 +187,64 @@ def controller_row(Ks: control.StateSpace, beta1: float) -> control.StateSpace:
     Bh = np.hstack([beta1 * B, B, np.zeros_like(B)])
     Dh = np.hstack([beta1 * D, D, np.ones_like(D)])
     return control.ss(A, Bh, C, Dh, Ks.dt, inputs=["r_z", "r_y", "r_u"], outputs=["h"])
+
+
+def two_dof_row(Ks2: control.StateSpace, beta1: float) -> control.StateSpace:
+    """Return ``H = [beta1 K1s, K2s, 1]`` of a shaped two-degree-of-freedom controller ``[K1s, K2s]``.
+
+    The nine-block closed loop with ``u = K1 r_z + K2 (r_y - y) + r_u`` is
+    ``[Gz; Gy; 1] S [K1, K2, 1]`` with ``S = (1 + K2 Gy)^{-1}`` (eq. (3.13) with the controller
+    of Sec. 3.3), so with ``V = diag(beta1, 1, 1)`` the row of Sec. 4.3 is this one; for
+    ``K1 = K2`` it is :func:`controller_row`.  The experiments measure ``S`` of the loop part
+    ``K2`` alone (``r_z = 0``), which is the ``S`` of this closed loop.
+
+    Parameters
+    ----------
+    Ks2 : control.StateSpace
+        Shaped 1x2 controller ``W1^{-1} [K1, K2]`` (inputs ``[r_z, e_y]``, shared states).
+    beta1 : float
+        Weight of ``r_z``.
+
+    Returns
+    -------
+    control.StateSpace
+        One output ``h``, inputs ``[r_z, r_y, r_u]``, the states of ``Ks2``.
+    """
+    A, B, C, D = (np.asarray(m) for m in (Ks2.A, Ks2.B, Ks2.C, Ks2.D))
+    if B.shape[1] != 2 or C.shape[0] != 1:
+        raise DataError(f"a two-degree-of-freedom controller is 1x2 ([r_z, e_y] -> u), got "
+                        f"{C.shape[0]}x{B.shape[1]}")
+    Bh = np.hstack([beta1 * B[:, :1], B[:, 1:], np.zeros((A.shape[0], 1))])
+    Dh = np.hstack([beta1 * D[:, :1], D[:, 1:], np.ones((1, 1))])
+    return control.ss(A, Bh, C, Dh, Ks2.dt, inputs=["r_z", "r_y", "r_u"], outputs=["h"])
+
+
+def criterion_row(K_exp: InLoopController | control.LTI, weights: Weights) -> control.StateSpace:
+    """Return the controller row ``H`` of the criterion (Sec. 4.3) for the controller of the data.
+
+    ``[beta1 Ks, Ks, 1]`` (:func:`controller_row`) for a one-degree-of-freedom controller (eq.
+    (4.19) ``K_exp``: ``u = K (r - y)``), and ``[beta1 K1s, K2s, 1]`` (:func:`two_dof_row`) for a
+    loop controller that carries its two-degree-of-freedom ``[K1, K2]`` (an iteration's step,
+    issue 21): then the criterion weights the model error as the nine-block design does with
+    that controller, the reference part included.
+
+    Parameters
+    ----------
+    K_exp : ExperimentalController, LoopController or control.LTI
+        The controller of the experiment.
+    weights : Weights
+        The synthesis weights (``W1``, ``beta1``).
+
+    Returns
+    -------
+    control.StateSpace
+        The row ``H`` (inputs ``[r_z, r_y, r_u]``).
+    """
+    K12 = two_dof_of(K_exp) if isinstance(K_exp, (ExperimentalController, LoopController)) else None
+    if K12 is not None:
+        return two_dof_row(control.ss(shaped_controller(K12, weights)), weights.beta1)
+    K = K_exp.K_discrete if isinstance(K_exp, (ExperimentalController, LoopController)) else K_exp
+    return controller_row(shaped_controller(K, weights), weights.beta1)
 
 
 def shaping_rows(
@@ -344,7 +404,7 @@ def identify_control_relevant(
     cl = _closed_loop_data(frf, K)
     om = cl.omega_rad_s
     Ks = shaped_controller(K, weights)
-    lcf = coinner_lcf(controller_row(Ks, weights.beta1))
+    lcf = coinner_lcf(criterion_row(K_exp, weights))
     resp = lcf.response(om)
     De = resp.M
     Ne2 = resp.N[:, "r_y"] if "r_y" in resp.N.inputs else resp.N.sel(slice(None), [1])

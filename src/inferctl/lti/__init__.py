@@ -22,11 +22,11 @@ from inferctl.lti.coprime_checks import (
 )
 from inferctl.lti.frd import FrequencyResponse, stack
 from inferctl.lti.genplant import GeneralizedPlant
-from inferctl.lti.gramian_factors import gramian_factors, hankel_singular_values
 from inferctl.lti.lft import internal_stability, lft_lower, lft_upper, star_product
 from inferctl.lti.norms import h2_norm, hankel_norm, hinf_norm
 from inferctl.lti.realization import minimal_realization
 from inferctl.lti.riccati import RiccatiResult, care, care_stabilizing
+from inferctl.lti.smith import gramian_factors, hankel_singular_values
 from inferctl.lti.spurious import NyquistPoleCleanup, remove_nyquist_poles
 from inferctl.lti.ssops import (
     as_statespace,

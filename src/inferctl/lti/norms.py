@@ -21,8 +21,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from inferctl.errors import AssumptionError
-from inferctl.lti.gramian_factors import hankel_singular_values
 from inferctl.lti.linf import NormResult, linf_norm, norm_of_matrices
+from inferctl.lti.smith import hankel_singular_values
 from inferctl.lti.ssops import as_statespace, gramians, ss_data
 from inferctl.lti.timebase import Continuous, Discrete, TimeBase, timebase_of
 

@@ -158,7 +158,8 @@ def step_controller(step_dir: str | Path, name: str = "K9_RP", *, step: int | No
     K = c.statespace()
     k = step_number(step_dir) if step is None else step
     where = f"step {k}" if k is not None else str(Path(step_dir))
-    loop = loop_controller(K, label=f"{name} of {where} (its e_y part K2; r_z = 0)")
+    loop = loop_controller(K, label=f"{name} of {where} (K2 in the loop, r_z = 0; [K1, K2] in the "
+                                    "criterion)")
     if not keep_input:
         return loop
     return replace(loop, excitation_gain=excitation_gain_after(step_dir, loop.K_discrete))

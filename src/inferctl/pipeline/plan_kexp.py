@@ -13,6 +13,7 @@ import os
 from pathlib import Path
 from typing import Any
 
+import control
 import numpy as np
 
 from inferctl.design.kexp import ExperimentalController
@@ -23,6 +24,10 @@ from inferctl.experiment.loop_gain import ExcitationGain
 from inferctl.experiment.plan import MANIFEST_NAME, load_controller, load_manifest
 
 __all__: list[str] = []
+
+#: Name of the plan's file with the whole two-degree-of-freedom ``[K1, K2]`` of a loop controller
+#: (``controllers/K_exp_2dof.json``; ``controllers/K_exp.json`` is its loop part ``K2``).
+KEXP_TWO_DOF = "K_exp_2dof"
 
 
 def kexp_record(k: InLoopController) -> dict[str, Any]:
@@ -44,12 +49,31 @@ def kexp_record(k: InLoopController) -> dict[str, Any]:
         rec: dict[str, Any] = {"kind": "loop", "label": k.label, "ts_s": float(k.ts_s)}
         if k.excitation_gain is not None:  # the plan's signals carry it (issue 21)
             rec["excitation_gain"] = k.excitation_gain.to_json()
+        if k.K_two_dof is not None:  # the criterion's [K1, K2]
+            rec["two_dof"] = f"controllers/{KEXP_TWO_DOF}.json"
         return rec
     p = k.params
     return {"gain": float(k.k), "fz_hz": float(p.fz_hz), "fp_hz": float(p.fp_hz),
             "fi_hz": float(p.fi_hz), "fr_hz": float(p.fr_hz), "ts_s": float(k.ts_s),
             "crossover_hz": float(k.crossover_hz),
             "target_crossover_hz": float(k.target_crossover_hz)}
+
+
+def _two_dof_file(root: Path, K_loop: control.StateSpace) -> control.StateSpace:
+    """Read ``[K1, K2]`` and check that its ``e_y`` part is the plan's loop controller exactly."""
+    path = root / "controllers" / f"{KEXP_TWO_DOF}.json"
+    if not path.is_file():
+        raise DataError(f"{root / MANIFEST_NAME} names {path.name} (kexp.controller.two_dof) but "
+                        f"{path} does not exist: make the plan again")
+    K12 = load_controller(path).statespace()
+    same = (K12.ninputs == 2 and K12.nstates == K_loop.nstates
+            and all(np.array_equal(np.asarray(a), np.asarray(b)) for a, b in (
+                (K12.A, K_loop.A), (np.asarray(K12.B)[:, [1]], K_loop.B), (K12.C, K_loop.C),
+                (np.asarray(K12.D)[:, [1]], K_loop.D))))
+    if not same:
+        raise DataError(f"{path}: its e_y part is not controllers/K_exp.json (the controller the "
+                        "records were run with); make the plan again")
+    return K12
 
 
 def planned_kexp(plan_dir: str | os.PathLike[str]) -> InLoopController | None:
@@ -94,8 +118,10 @@ def planned_kexp(plan_dir: str | os.PathLike[str]) -> InLoopController | None:
             raise DataError(f"{path} has ts_s {f.ts_s} s, the manifest ({root / MANIFEST_NAME}) "
                             f"{rec.get('ts_s')} s: make the plan again")
         gain = rec.get("excitation_gain")
-        return loop_controller(f.statespace(),
-                               label=str(rec.get("label", "the plan's controller")),
+        K = f.statespace()
+        if rec.get("two_dof") is not None:
+            K = _two_dof_file(root, K)
+        return loop_controller(K, label=str(rec.get("label", "the plan's controller")),
                                excitation_gain=None if gain is None else ExcitationGain.from_json(
                                    gain, str(root / MANIFEST_NAME)))
     keys = ("gain", "fz_hz", "fp_hz", "fi_hz", "fr_hz", "ts_s", "crossover_hz",

@@ -19,7 +19,7 @@ import control
 import numpy as np
 
 from inferctl.design.kexp import ExperimentalController
-from inferctl.design.loop_controller import InLoopController, excitation_gain_of
+from inferctl.design.loop_controller import InLoopController, excitation_gain_of, two_dof_of
 from inferctl.experiment.protocol import Plant, RecordedPlant
 from inferctl.pipeline.config import RunConfig
 from inferctl.pipeline.config_sections import ConfigSection
@@ -71,6 +71,10 @@ class PlantSource:
             eg = excitation_gain_of(self.kexp)
             if eg is not None:  # the excitation it ran with (issue 21)
                 h.update(eg.freqs_hz.tobytes() + eg.gain.tobytes())
+            K2 = two_dof_of(self.kexp)
+            if K2 is not None:  # the criterion's [K1, K2] (issue 21)
+                h.update(b"".join(np.ascontiguousarray(np.asarray(m, dtype=float)).tobytes()
+                                  for m in (K2.A, K2.B, K2.C, K2.D)))
         return h.hexdigest()
 
 

@@ -22,7 +22,7 @@ import numpy as np
 from inferctl._io import atomic_write_bytes, atomic_write_json, atomic_write_text
 from inferctl._version import __version__
 from inferctl.design.kexp import ExperimentalController, design_kexp
-from inferctl.design.loop_controller import InLoopController
+from inferctl.design.loop_controller import InLoopController, two_dof_of
 from inferctl.design.names import ControllerName as Ctrl
 from inferctl.errors import DataError
 from inferctl.experiment.multisine import Multisine
@@ -37,7 +37,7 @@ from inferctl.experiment.shaping import ShapedMultisine
 from inferctl.pipeline.config import RunConfig
 from inferctl.pipeline.config_sections import KexpSection
 from inferctl.pipeline.kexp_steps import kexp_params, kexp_stage
-from inferctl.pipeline.plan_kexp import kexp_record
+from inferctl.pipeline.plan_kexp import KEXP_TWO_DOF, kexp_record
 from inferctl.pipeline.stage_bla import detect_and_shape
 from inferctl.pipeline.stages import engineer_model_stage, experiment_schedule_of, twin_params
 from inferctl.plant.twin import DigitalTwin
@@ -182,6 +182,9 @@ def plan_experiments(cfg: RunConfig, out_dir: str | os.PathLike[str], *,
     ctrls = {} if kexp is not None else {"K_exp_pilot": k_pilot.K_discrete}
     if k_main is not None:
         ctrls[Ctrl.K_EXP] = k_main.K_discrete
+        k12 = two_dof_of(k_main)
+        if k12 is not None:  # the criterion's [K1, K2] (issue 21); K_exp is its loop part
+            ctrls[KEXP_TWO_DOF] = k12
     files = export_controllers(ctrls, root / "controllers")
     (root / "records").mkdir(parents=True, exist_ok=True)
     experiments: dict[str, Any] = {}

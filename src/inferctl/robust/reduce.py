@@ -3,7 +3,7 @@
 D-K controllers have the order of plant, weights and D-scales.  The controller
 ``K = M~^{-1} N~`` (normalized left coprime factors, :func:`inferctl.lti.coprime.normalized_lcf`)
 is reduced by balanced truncation of the stable ``[N~ M~]`` (square-root method on Gramian
-factors computed as factors, :mod:`inferctl.lti.gramian_factors`, in the controller's own time
+factors computed as factors, :mod:`inferctl.lti.smith`, in the controller's own time
 base; Hankel singular values below 1), and ``K_r = M~_r^{-1} N~_r``; unstable controllers
 (integrators) are handled because the factors are stable (McFarlane & Glover 1990, Sec. 5).
 :func:`reduce_controller` picks the lowest order whose worst-case performance ``J_WC`` stays
@@ -22,8 +22,8 @@ from numpy.typing import NDArray
 
 from inferctl.errors import DataError
 from inferctl.lti.coprime import normalized_lcf
-from inferctl.lti.gramian_factors import gramian_factors
 from inferctl.lti.realization import balance_states
+from inferctl.lti.smith import gramian_factors
 from inferctl.lti.ssops import make_ss
 from inferctl.lti.timebase import Discrete, timebase_of
 
@@ -68,7 +68,7 @@ def _balanced_truncation(A: Array, B: Array, C: Array, D: Array, dt: float | Non
 
     ``svd(Lo^T Lc) = U Sigma V^T``; ``W^T = Sigma_r^{-1/2} U_r^T Lo^T``,
     ``V = Lc V_r Sigma_r^{-1/2}`` (the square-root method; Zhou, Doyle & Glover 1996, Ch. 7).  The
-    factors come from :func:`inferctl.lti.gramian_factors.gramian_factors`, so every Hankel
+    factors come from :func:`inferctl.lti.smith.gramian_factors`, so every Hankel
     singular value is accurate to about ``eps ||Lc|| ||Lo||`` (not ``sqrt(eps ||P|| ||Q||)``).
     """
     sysf = control.ss(A, B, C, D) if dt is None else control.ss(A, B, C, D, dt)

@@ -21,7 +21,7 @@ dimension).  After ``j`` steps ``2^j`` terms are summed, so a spectral radius ``
 :data:`MAX_DOUBLINGS`.  Continuous time: the bilinear map ``s = a (z - 1)/(z + 1)`` with the
 ``sqrt(2 a)`` input/output scaling of :func:`inferctl.lti.bilinear.c2d_matrices` leaves both
 Gramians unchanged (a property of this scaled map, checked in
-``tests/lti/test_gramian_factors.py``), so the discrete iteration serves both.  Uses no SLICOT.
+``tests/lti/test_smith.py``), so the discrete iteration serves both.  Uses no SLICOT.
 """
 
 from __future__ import annotations

@@ -27,7 +27,7 @@ from hypothesis import strategies as st
 
 from inferctl.errors import AssumptionError
 from inferctl.lti.bilinear import c2d_matrices
-from inferctl.lti.gramian_factors import gramian_factors, hankel_singular_values
+from inferctl.lti.smith import gramian_factors, hankel_singular_values
 
 EPS = float(np.finfo(float).eps)
 TS = 1e-3
