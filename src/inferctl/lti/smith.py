@@ -31,9 +31,8 @@ from numpy.typing import NDArray
 
 from inferctl.errors import AssumptionError
 from inferctl.lti.bilinear import c2d_matrices
-from inferctl.lti.ssops import as_statespace, ss_data
-from inferctl.lti.stability import stability_of_matrix
-from inferctl.lti.timebase import Continuous, timebase_of
+from inferctl.lti.ssops import stable_data
+from inferctl.lti.timebase import Continuous
 
 __all__ = ["MAX_DOUBLINGS", "gramian_factors", "hankel_singular_values"]
 
@@ -96,15 +95,7 @@ def gramian_factors(sys: object) -> tuple[Array, Array]:
     AssumptionError
         ``"stable"`` if the system is not stable (the Gramians do not exist).
     """
-    ss = as_statespace(sys)
-    A, B, C, _ = ss_data(ss)
-    st = stability_of_matrix(A, timebase_of(ss))
-    if not st.stable:
-        raise AssumptionError(
-            "stable",
-            f"Gramians need a stable system; max real part {st.max_real_part:.3g}, "
-            f"spectral radius {st.spectral_radius:.3g} ({st.timebase})",
-        )
+    (A, B, C, _), st = stable_data(sys, "Gramians")
     if A.shape[0] == 0:
         return np.zeros((0, 0)), np.zeros((0, 0))
     if isinstance(st.timebase, Continuous):

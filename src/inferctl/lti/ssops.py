@@ -33,6 +33,7 @@ __all__ = [
     "make_ss",
     "require_same_timebase",
     "ss_data",
+    "stable_data",
     "sym_sqrt",
     "system_stability",
 ]
@@ -271,6 +272,38 @@ def is_stable(sys: object, *, margin: float = 1e-9) -> bool:
 
 
 # ---------------------------------------------------------------------------- Gramians
+def stable_data(sys: object, what: str) -> tuple[Matrices, StabilityResult]:
+    """Return the matrices and stability of a system that must be stable for ``what``.
+
+    Parameters
+    ----------
+    sys : control.StateSpace or control.TransferFunction
+        The system.
+    what : str
+        What needs stability, for the message (e.g. ``"Gramians"``).
+
+    Returns
+    -------
+    tuple
+        ``((A, B, C, D), stability)``.
+
+    Raises
+    ------
+    AssumptionError
+        ``"stable"`` if the system is not stable.
+    """
+    ss = as_statespace(sys)
+    data = ss_data(ss)
+    st = stability_of_matrix(data[0], timebase_of(ss))
+    if not st.stable:
+        raise AssumptionError(
+            "stable",
+            f"{what} need a stable system; max real part {st.max_real_part:.3g}, "
+            f"spectral radius {st.spectral_radius:.3g} ({st.timebase})",
+        )
+    return data, st
+
+
 def gramians(sys: object) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Return the controllability and observability Gramians ``(P, Q)`` of a stable system.
 
@@ -292,16 +325,7 @@ def gramians(sys: object) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     AssumptionError
         ``"stable"`` if the system is not stable (the Gramians do not exist).
     """
-    ss = as_statespace(sys)
-    A = ss_data(ss)[0]
-    st = stability_of_matrix(A, timebase_of(ss))
-    if not st.stable:
-        raise AssumptionError(
-            "stable",
-            f"Gramians need a stable system; max real part {st.max_real_part:.3g}, "
-            f"spectral radius {st.spectral_radius:.3g} ({st.timebase})",
-        )
-    A, B, C, _ = ss_data(ss)
+    (A, B, C, _), st = stable_data(sys, "Gramians")
     if isinstance(st.timebase, Continuous):
         P = scipy.linalg.solve_continuous_lyapunov(A, -B @ B.T)
         Q = scipy.linalg.solve_continuous_lyapunov(A.T, -C.T @ C)
