@@ -7,6 +7,8 @@ environment variable).
 
 from __future__ import annotations
 
+import multiprocessing
+
 import control
 import numpy as np
 import pytest
@@ -63,3 +65,18 @@ def test_a_bad_worker_count_names_the_variable(monkeypatch: pytest.MonkeyPatch, 
     monkeypatch.setenv(WORKERS_ENV, text)
     with pytest.raises(DataError, match=WORKERS_ENV):
         worker_count()
+
+
+def _in_a_daemon(q: multiprocessing.Queue[object]) -> None:
+    q.put(map_tasks(_fails, [1, 3, 5], workers=2))
+
+
+def test_a_daemonic_process_runs_the_tasks_in_order() -> None:
+    # a dask worker is daemonic and may not fork children: the tasks must still run
+    ctx = multiprocessing.get_context("fork")
+    q = ctx.Queue()
+    p = ctx.Process(target=_in_a_daemon, args=(q,), daemon=True)
+    p.start()
+    got = q.get(timeout=60)
+    p.join(timeout=60)
+    assert got == [1, 3, 5]

@@ -10,8 +10,9 @@ changes.
 
 The number of processes is ``INFERCTL_WORKERS`` if set (``1`` runs everything in this process,
 in order), else ``min(2, cores)``.  Forking needs the ``fork`` start method (Linux and other
-POSIX systems); without it the tasks run in order here.  A task sent to the worker must be a
-module-level function; its argument and result travel pickled by :mod:`inferctl._pickling`
+POSIX systems) and a process that may have children (not a daemonic one, such as a dask worker
+of a sweep, which already runs one whole run per core); otherwise the tasks run in order here.
+A task sent to the worker must be a module-level function; its argument and result travel pickled by :mod:`inferctl._pickling`
 (python-control systems by their matrices), and its exception is raised here.  Uses the
 standard library's :mod:`concurrent.futures`; dask (:mod:`inferctl.pipeline.sweep`) is for
 sweeps of whole runs.
@@ -61,7 +62,10 @@ def worker_count() -> int:
 
 
 def _can_fork() -> bool:
-    return "fork" in multiprocessing.get_all_start_methods()
+    # a daemonic process (a dask worker of `inferctl sweep`) may not have children: the sweep
+    # already runs one variant per core, so its tasks run in order there
+    return ("fork" in multiprocessing.get_all_start_methods()
+            and not multiprocessing.current_process().daemon)
 
 
 def _call(payload: bytes) -> bytes:
