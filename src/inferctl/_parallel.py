@@ -12,8 +12,9 @@ The number of processes is ``INFERCTL_WORKERS`` if set (``1`` runs everything in
 in order), else ``min(2, cores)``.  Forking needs the ``fork`` start method (Linux and other
 POSIX systems) and a process that may have children (not a daemonic one, such as a dask worker
 of a sweep, which already runs one whole run per core); otherwise the tasks run in order here.
-A task sent to the worker must be a module-level function; its argument and result travel pickled by :mod:`inferctl._pickling`
-(python-control systems by their matrices), and its exception is raised here.  Uses the
+A task sent to the worker must be a module-level function; its argument and result travel
+pickled by :mod:`inferctl._pickling` (python-control systems by their matrices), and its
+exception is raised here.  Uses the
 standard library's :mod:`concurrent.futures`; dask (:mod:`inferctl.pipeline.sweep`) is for
 sweeps of whole runs.
 """
