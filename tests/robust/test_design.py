@@ -21,9 +21,12 @@ WEIGHTS = Weights(w1=control.tf([1.0], [1.0]), alpha=2.0)
 
 @pytest.fixture(scope="module")
 def design():  # type: ignore[no-untyped-def]
-    return design_robust(plant(), controller(), WEIGHTS, control.tf([0.2], [1.0]),
-                         control.tf([0.3], [1.0]),
-                         RobustOptions(n_freq=60, dk=DKOptions(max_iter=2), reduce=True))
+    # two processes (K4_RP's D-K chain in a worker beside K9_RP's), whatever scripts/test sets
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("INFERCTL_WORKERS", "2")
+        return design_robust(plant(), controller(), WEIGHTS, control.tf([0.2], [1.0]),
+                             control.tf([0.3], [1.0]),
+                             RobustOptions(n_freq=60, dk=DKOptions(max_iter=2), reduce=True))
 
 
 def test_table_rows_and_worst_case_above_nominal(design) -> None:  # type: ignore[no-untyped-def]
