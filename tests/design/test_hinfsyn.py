@@ -52,10 +52,12 @@ def test_gamma_matches_slycot_sb10ad_random_plants():
             n_agree += 1
             worst_agree = max(worst_agree, rel)
     print(f"verified {n_verified}, agree {n_agree}, worst agreeing rel diff {worst_agree:.2e}")
-    # 57 with the exact norms of helper "norms" (every value equal to an mpmath evaluation at its
-    # peak); the former 62 counted some SB10AD controllers whose true closed-loop norm exceeds their
-    # gamma by more than 1e-5 (stiff closed loops, poles near -1e10, evaluated with 1e-4 errors)
-    assert n_verified >= 55
+    # how many SB10AD controllers pass their own level depends on SB10AD's rounding: 57 under the
+    # default OpenBLAS kernel, 52 under OPENBLAS_CORETYPE=Sandybridge (2026-12-25; the former 62
+    # counted some whose true closed-loop norm exceeds their gamma by more than 1e-5, stiff closed
+    # loops evaluated with 1e-4 errors).  The bound only keeps the comparison from being vacuous:
+    # at least 40 of the 240 plants (the sample of the agreement fraction below)
+    assert n_verified >= 40
     assert worst < 1e-4
     # where SB10AD stops higher, its bisection stopped early (gamma 67 vs ours 3.07, whose
     # controller passes the independent re-check above); they are a small minority
