@@ -50,7 +50,7 @@ SHORT = {  # tests/pipeline/test_robust_stage.py's configuration (stages up to v
 }
 CTRL = "K9_RP_red"
 OPTS = IterateOptions(max_steps=2, rel_tol=0.0, controller=CTRL)
-LABEL0 = f"{CTRL} of step 0 (its e_y part K2; r_z = 0)"
+LABEL0 = f"{CTRL} of step 0 (K2 in the loop, r_z = 0; [K1, K2] in the criterion)"
 
 # two short main jobs and one run on records: about 7-12 min on two cores, opt-in
 pytestmark = [pytest.mark.slow,
@@ -105,8 +105,10 @@ def test_the_recorded_step_reproduces_the_twins_step(it, tmp_path):
     rec_k = plan.manifest["kexp"]["controller"]
     assert {k: rec_k[k] for k in ("kind", "label", "ts_s")} == {"kind": "loop", "label": LABEL0,
                                                                 "ts_s": K.ts_s}
-    # the excitation gain that keeps step 0's plant input travels with the plan, exactly
+    # the excitation gain that keeps step 0's plant input travels with the plan, exactly, and
+    # so does the whole [K1, K2] of the criterion
     assert rec_k["excitation_gain"] == K.excitation_gain.to_json()
+    assert rec_k["two_dof"] == "controllers/K_exp_2dof.json"
     assert "pilot" not in plan.manifest["experiments"]
     got = planned_kexp(tmp_path / "plan")
     assert isinstance(got, LoopController) and got.label == LABEL0
