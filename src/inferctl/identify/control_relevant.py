@@ -219,7 +219,8 @@ def two_dof_row(Ks2: control.StateSpace, beta1: float) -> control.StateSpace:
     return control.ss(A, Bh, C, Dh, Ks2.dt, inputs=["r_z", "r_y", "r_u"], outputs=["h"])
 
 
-def criterion_row(K_exp: InLoopController | control.LTI, weights: Weights) -> control.StateSpace:
+def criterion_row(K_exp: InLoopController | control.LTI, weights: Weights, *,
+                  Ks: control.StateSpace | None = None) -> control.StateSpace:
     """Return the controller row ``H`` of the criterion (Sec. 4.3) for the controller of the data.
 
     ``[beta1 Ks, Ks, 1]`` (:func:`controller_row`) for a one-degree-of-freedom controller (eq.
@@ -234,17 +235,21 @@ def criterion_row(K_exp: InLoopController | control.LTI, weights: Weights) -> co
         The controller of the experiment.
     weights : Weights
         The synthesis weights (``W1``, ``beta1``).
+    Ks : control.StateSpace, optional
+        The shaped loop controller ``W1^{-1} K`` if already formed (one-degree-of-freedom case).
 
     Returns
     -------
     control.StateSpace
         The row ``H`` (inputs ``[r_z, r_y, r_u]``).
     """
-    K12 = two_dof_of(K_exp) if isinstance(K_exp, (ExperimentalController, LoopController)) else None
+    K12 = two_dof_of(K_exp) if isinstance(K_exp, LoopController) else None
     if K12 is not None:
         return two_dof_row(control.ss(shaped_controller(K12, weights)), weights.beta1)
-    K = K_exp.K_discrete if isinstance(K_exp, (ExperimentalController, LoopController)) else K_exp
-    return controller_row(shaped_controller(K, weights), weights.beta1)
+    if Ks is None:
+        K = K_exp.K_discrete if isinstance(K_exp, (ExperimentalController, LoopController)) else K_exp
+        Ks = shaped_controller(K, weights)
+    return controller_row(Ks, weights.beta1)
 
 
 def shaping_rows(
@@ -404,7 +409,7 @@ def identify_control_relevant(
     cl = _closed_loop_data(frf, K)
     om = cl.omega_rad_s
     Ks = shaped_controller(K, weights)
-    lcf = coinner_lcf(criterion_row(K_exp, weights))
+    lcf = coinner_lcf(criterion_row(K_exp, weights, Ks=Ks))
     resp = lcf.response(om)
     De = resp.M
     Ne2 = resp.N[:, "r_y"] if "r_y" in resp.N.inputs else resp.N.sel(slice(None), [1])

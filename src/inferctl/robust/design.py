@@ -207,7 +207,8 @@ def _reduced(P: GeneralizedPlant, st: BlockStructure, Ks: control.StateSpace, re
     def j(Kr: control.StateSpace) -> float:
         return _wc(P, st, as_controller_12(Kr, Kr.dt) if nine_block else Kr, om_red).value
 
-    return reduce_controller(Ks, j, rel_tol=rel_tol) if math.isfinite(j(Ks)) else None
+    full = j(Ks)
+    return reduce_controller(Ks, j, rel_tol=rel_tol, full_value=full) if math.isfinite(full) else None
 
 
 def _four_block_chain(args: tuple[GeneralizedPlant, BlockStructure, DKOptions, ReduceOptions]

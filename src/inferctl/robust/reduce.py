@@ -160,7 +160,8 @@ class ReductionResult:
 
 
 def reduce_controller(K: control.StateSpace, j_wc: Callable[[control.StateSpace], float], *,
-                      rel_tol: float = 0.02, min_order: int = 1) -> ReductionResult:
+                      rel_tol: float = 0.02, min_order: int = 1,
+                      full_value: float | None = None) -> ReductionResult:
     """Lowest-order coprime balanced truncation with ``J_WC(K_r) <= (1 + rel_tol) J_WC(K)``.
 
     Bisection on the order in ``[min_order, n_num]`` (about ``log2 n_num`` evaluations of
@@ -185,6 +186,8 @@ def reduce_controller(K: control.StateSpace, j_wc: Callable[[control.StateSpace]
         Allowed relative increase (issue 9: 2 %).
     min_order : int
         Smallest order tried.
+    full_value : float, optional
+        ``j_wc(K)`` if the caller has it already (it is not evaluated again).
 
     Returns
     -------
@@ -195,7 +198,7 @@ def reduce_controller(K: control.StateSpace, j_wc: Callable[[control.StateSpace]
     DataError
         ``J_WC`` of the full controller is not finite.
     """
-    full = float(j_wc(K))
+    full = float(j_wc(K) if full_value is None else full_value)
     if not math.isfinite(full):
         raise DataError("the full controller has J_WC = inf (not robustly stable): nothing to "
                         "preserve by reduction")
