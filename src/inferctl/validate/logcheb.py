@@ -185,6 +185,11 @@ def minimax_ratio(p: FitProblem, n: int, *, t_hi: float | None = None, y_hi: FAr
                   rtol: float = 2e-3, max_iter: int = 60) -> OrderFit:
     """Bisection on ``log t`` for ``t^*(n)`` (the quasi-convex log-Chebyshev problem).
 
+    The verdicts are only as good as the LP's slack is above its tolerance.  On the default
+    ``W_z`` data the slack near ``t^*`` is about ``1e-8`` from order 10 on (``Q`` at its floor
+    at the resonances): the value is then an upper bound that a change of the data at the
+    1e-7 level moves by up to 3 % (docs/overbound.md, "Conditioning of the high orders").
+
     Parameters
     ----------
     p : FitProblem
