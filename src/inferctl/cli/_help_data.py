@@ -65,7 +65,7 @@ STAGE_TABLE_TEXT = "\n".join((
     "  11. checks           Ch. 4-5 (diagnostics)     needs: kexp, kexp_margins, identification, nominal",
     "                      checks and warnings",
     "  12. validation       Ch. 6, App. B             needs: plant, kexp, bla, experiment, weights, identification",  # noqa: E501
-    "                      model validation (4 more experiments)",
+    "                      model validation (its data sets)",
     "  13. robust           Ch. 7, Table 7.1          needs: plant, kexp, experiment, weights, identification, nominal, validation",  # noqa: E501
     "                      K4_RP, K9_RP by skewed-mu D-K",
 ))

@@ -39,7 +39,7 @@ from inferctl.experiment.multisine import Multisine
 from inferctl.experiment.protocol import Plant
 from inferctl.experiment.shaping import Realizations, realization_multisines, run_realizations
 
-__all__ = ["PILOT_PERIODS", "STREAMS", "VALIDATION_SETS", "ExperimentConfig", "ExperimentSchedule",
+__all__ = ["LOW_AMPLITUDE_NAME", "PILOT_PERIODS", "STREAMS", "VALIDATION_SETS", "ExperimentConfig", "ExperimentSchedule",
            "PlannedExperiment", "ValidationSet", "experiment_schedule", "periods_per_realization",
            "run_group", "run_planned", "stream_seed"]
 
@@ -51,6 +51,8 @@ STREAMS: tuple[str, ...] = ("pilot_phases", "pilot_noise", "id_phases", "id_nois
 _OFFSETS = {"pilot_phases": 1, "pilot_noise": 2, "id_phases": 3, "id_noise": 4, "step_noise": 5}
 #: Periods of the pilot experiment of ``K_exp`` (Sec. 4.5.2).
 PILOT_PERIODS = 24
+#: Record name of the low-amplitude validation data set (``[validation] low_amplitude``).
+LOW_AMPLITUDE_NAME = "low_amplitude"
 
 
 def stream_seed(seed: int, stream: str) -> int:
@@ -141,6 +143,9 @@ class ExperimentConfig:
         :class:`~inferctl.experiment.datasets.DenseGrid`, issue 16 item 4).
     dense_f_max_hz : float
         Its highest line (Hz; ``[validation] dense_f_max_hz``).
+    low_amplitude : float
+        Amplitude of the low-amplitude data set relative to the identification input
+        (``[validation] low_amplitude``, 0: none; :data:`LOW_AMPLITUDE_NAME`).
     """
 
     seed: int
@@ -156,6 +161,7 @@ class ExperimentConfig:
     validation_periods: int
     dense_period_s: float = 0.0
     dense_f_max_hz: float = 30.0
+    low_amplitude: float = 0.0
 
     @classmethod
     def from_config(cls, data: Mapping[str, Any]) -> ExperimentConfig:
@@ -178,7 +184,8 @@ class ExperimentConfig:
                    float(ex["duration_s"]), float(ex["detection_duration_s"]),
                    int(ex["n_realizations"]), int(ex["n_transient_periods"]),
                    int(val.get("n_periods", round(ex["duration_s"] / ex["period_s"]))),
-                   float(val.get("dense_period_s", 0.0)), float(val.get("dense_f_max_hz", 30.0)))
+                   float(val.get("dense_period_s", 0.0)), float(val.get("dense_f_max_hz", 30.0)),
+                   float(val.get("low_amplitude", 0.0)))
 
     def spec(self, ts_s: float) -> MultisineSpec:
         """Return the multisine design at the plant's sampling time ``ts_s`` (s)."""
@@ -230,6 +237,8 @@ class PlannedExperiment:
     shaped : bool
         The excitation is the identification input lowered on the distorted lines, known only
         once the detection has run (:meth:`excitation` needs it).
+    amplitude : float
+        Factor on the excitation's amplitudes (1; the low-amplitude data set: below 1).
     """
 
     name: str
@@ -244,6 +253,7 @@ class PlannedExperiment:
     noise_seed: int
     streams: tuple[str, ...]
     shaped: bool = False
+    amplitude: float = 1.0
 
     def excitation(self, shaped: Multisine | None = None) -> Multisine:
         """Return the excitation of this experiment.
@@ -269,9 +279,9 @@ class PlannedExperiment:
                 raise DataError(f"experiment {self.name!r} needs the shaped excitation of the "
                                 "detection; run the detection experiments first")
             base = shaped
-        if self.realization == 0:
-            return base
-        return realization_multisines(base, self.n_realizations, self.phase_seed)[self.realization]
+        if self.realization > 0:
+            base = realization_multisines(base, self.n_realizations, self.phase_seed)[self.realization]
+        return base if self.amplitude == 1.0 else base.scaled(self.amplitude)
 
 
 @dataclass(frozen=True)
@@ -293,6 +303,8 @@ class ValidationSet:
     dense : DenseGrid or None
         Instead, every harmonic of ``1 / dense.period_s`` up to ``dense.f_max_hz``
         (:func:`~inferctl.experiment.datasets.validation_experiments`, issue 16 item 4).
+    amplitude : float
+        Factor on the excitation's amplitudes (1, or below 1 for the low-amplitude set).
     """
 
     name: str
@@ -301,6 +313,7 @@ class ValidationSet:
     period_factor: int = 1
     offset: bool = False
     dense: DenseGrid | None = None
+    amplitude: float = 1.0
 
 
 #: The validation data sets (the identification experiment is the first, Sec. 6.2.2).
@@ -369,7 +382,8 @@ def _validation_entry(v: ValidationSet, cfg: ExperimentConfig, spec: MultisineSp
     n_tr = -(-cfg.n_transient_periods // ratio)
     n_p = max(cfg.validation_periods // ratio, n_tr + 2)
     return PlannedExperiment(v.name, "validation", v.purpose, ms, 0, 1, phase, n_p, n_tr, noise,
-                             ("validation",), shaped=v.same_input and shaped)
+                             ("validation",), shaped=v.same_input and shaped,
+                             amplitude=float(v.amplitude))
 
 
 def experiment_schedule(cfg: ExperimentConfig, ts_s: float, *,
@@ -434,6 +448,12 @@ def experiment_schedule(cfg: ExperimentConfig, ts_s: float, *,
                               period_factor=factor,
                               dense=DenseGrid(cfg.dense_period_s, cfg.dense_f_max_hz))
         out.append(_validation_entry(dense, cfg, spec, ident, shaped))
+    if cfg.low_amplitude > 0:  # the plant at a lower level: its amplitude dependence (issue 16)
+        low = ValidationSet(LOW_AMPLITUDE_NAME, "validation: the identification input at "
+                            f"{cfg.low_amplitude:g} of its amplitude, new noise: the set must cover "
+                            "the plant at lower levels too (docs/validation.md section 13)",
+                            same_input=True, amplitude=cfg.low_amplitude)
+        out.append(_validation_entry(low, cfg, spec, ident, shaped))
     if gain is not None:  # another controller in the loop: keep the plant input's spectrum
         out = [e if e.group == "pilot" else replace(e, base=gain.apply(e.base)) for e in out]
     return ExperimentSchedule(tuple(out))

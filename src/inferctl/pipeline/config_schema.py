@@ -197,6 +197,9 @@ KEYS: dict[str, Key] = {
                                      hi=1000.0),
     "validation.dense_f_max_hz": Key("float", "Hz", "highest line of the dense fifth data set",
                                      lo=0.0, lo_open=True, hi=1e5),
+    "validation.low_amplitude": Key("float", "-", "amplitude of a sixth data set, the identification "
+                                    "input scaled by this (0: none; the set then covers the plant at "
+                                    "that level too; issue 16)", lo=0.0, hi=1.0, hi_open=True),
     "validation.tightness_target": Key("float", "-", "median |W|/gamma reported as met "
                                        "(met_target)", lo=1.0, lo_open=True, hi=100.0),
     # [robust] (thesis Ch. 7; stage robust)

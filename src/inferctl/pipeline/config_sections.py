@@ -285,6 +285,9 @@ class ValidationSection(ConfigSection):
         Period of the dense fifth data set (s; 0: none).
     dense_f_max_hz : float
         Its highest line (Hz).
+    low_amplitude : float
+        Amplitude of the low-amplitude sixth data set relative to the identification input
+        (0: none).
     max_order_u, max_order_z : int
         Highest orders of the overbounds ``W_u``, ``W_z``.
     tightness_target : float
@@ -300,6 +303,7 @@ class ValidationSection(ConfigSection):
     disturbance_variance: str = "noise+distortion"
     dense_period_s: float = 20.0
     dense_f_max_hz: float = 30.0
+    low_amplitude: float = 0.5
     max_order_u: int = 8
     max_order_z: int = 15
     tightness_target: float = 1.5

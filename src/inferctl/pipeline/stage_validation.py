@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from inferctl.experiment.schedule import run_planned
+from inferctl.experiment.schedule import LOW_AMPLITUDE_NAME, run_planned
 from inferctl.experiment.shaping import distortion_ratio
 from inferctl.lti.frd import FrequencyResponse
 from inferctl.pipeline import keys
@@ -90,7 +90,8 @@ def validation_options(v: ValidationSection) -> ValidationOptions:
     return ValidationOptions(probability=v.probability, bound=v.bound, combine=v.combine,
                              between_lines_zeta_safety=v.between_lines_zeta_safety,
                              max_order_u=v.max_order_u,
-                             max_order_z=v.max_order_z, tightness_target=v.tightness_target)
+                             max_order_z=v.max_order_z, tightness_target=v.tightness_target,
+                             amplitude_sets=(LOW_AMPLITUDE_NAME,) if v.low_amplitude > 0 else ())
 
 
 def compute_validation(inp: StageInputs) -> ValidationStage:
@@ -270,7 +271,7 @@ def validation_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]
 
 
 VALIDATION = Stage(
-    name="validation", version="1", label="model validation (4 more experiments)", thesis="Ch. 6, App. B",
+    name="validation", version="1", label="model validation (its data sets)", thesis="Ch. 6, App. B",
     what="the identification data set and four more closed-loop experiments (same input, new "
          "noise; new phases; 0.5 Hz offset grid; dense 0.05 Hz lines to 30 Hz), disturbance "
          "model (eq. 6.29-6.34), dual-Youla "

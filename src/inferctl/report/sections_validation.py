@@ -25,10 +25,11 @@ FArray = NDArray[np.float64]
 #: Style per data set (thesis Fig. 6.5: identification blue dotted, same input green, new phases
 #: red, offset grid cyan).
 _DS_STYLE = {"identification": ("C0", ":"), "new_noise": ("C2", "-"), "new_phases": ("C3", "-"),
-             "offset_grid": ("C9", "-"), "dense_low": ("C1", "-")}
+             "offset_grid": ("C9", "-"), "dense_low": ("C1", "-"), "low_amplitude": ("C4", "--")}
 _DS_LABEL = {"identification": "identification", "new_noise": "same input, new noise",
              "new_phases": "new phases", "offset_grid": "0.5 Hz offset grid (2 s)",
-             "dense_low": "dense low-frequency lines"}
+             "dense_low": "dense low-frequency lines",
+             "low_amplitude": "same input at a lower amplitude"}
 _BAND = "#7fd3e6"   # cyan area of Fig. 6.10-6.12
 _THESIS_ORDERS = {"u": 8, "z": 15}
 

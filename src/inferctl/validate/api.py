@@ -115,13 +115,28 @@ def _envelope(per: Mapping[str, DatasetGammas]) -> Envelope:
 
 def _joint_envelope(env: Envelope, exact: Mapping[str, Mapping[str, GammaResult]],
                     opt: ValidationOptions) -> Envelope:
-    """Replace the envelope's consistent gammas by the data sets' joint consistent gamma."""
-    ju = joint_consistent(exact["u"], opt.probability, simultaneous=opt.simultaneous)
-    jz = joint_consistent(exact["z"], opt.probability, simultaneous=opt.simultaneous)
-    if ju.freqs_hz.shape != env.freqs_hz.shape or not np.allclose(ju.freqs_hz, env.freqs_hz,
-                                                                 rtol=0, atol=1e-6):
-        raise AssertionError("joint consistent grid differs from the envelope grid")
-    return Envelope(env.freqs_hz, env.gamma_u, env.gamma_z, ju.gamma, jz.gamma)
+    """Replace the envelope's consistent gammas by the data sets' joint consistent gamma.
+
+    The sets of :attr:`ValidationOptions.amplitude_sets` (another excitation level) are not
+    intersected: their own consistent gamma enters by the maximum at their lines.
+    """
+    levels = [n for n in opt.amplitude_sets if n in exact["u"]]
+    joint = {}
+    for block in ("u", "z"):
+        same = {n: g for n, g in exact[block].items() if n not in levels}
+        j = joint_consistent(same, opt.probability, simultaneous=opt.simultaneous)
+        if j.freqs_hz.shape != env.freqs_hz.shape or not np.allclose(j.freqs_hz, env.freqs_hz,
+                                                                    rtol=0, atol=1e-6):
+            raise AssertionError("joint consistent grid differs from the envelope grid "
+                                 "(an amplitude set needs lines the other data sets have)")
+        g = j.gamma.copy()
+        key = np.round(env.freqs_hz * 1e6).astype(np.int64)
+        for name in levels:
+            lv = exact[block][name]
+            idx = np.searchsorted(key, np.round(lv.freqs_hz * 1e6).astype(np.int64))
+            g[idx] = np.maximum(g[idx], lv.consistent)
+        joint[block] = g
+    return Envelope(env.freqs_hz, env.gamma_u, env.gamma_z, joint["u"], joint["z"])
 
 
 def _between_lines(dy: DualYoula, freqs_hz: FArray, opt: ValidationOptions) -> BetweenLines:

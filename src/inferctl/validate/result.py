@@ -58,6 +58,13 @@ class ValidationOptions:
         The overbounds cover ``F gamma`` near the identified model's light modes, ``F`` the
         Lorentzian bound of a peak between two lines with the model's damping times this
         (:mod:`inferctl.validate.between_lines`); 0 (the default) turns it off.
+    amplitude_sets : tuple of str
+        Data sets measured at another excitation amplitude (the low-amplitude set of
+        ``[validation] low_amplitude``).  A nonlinear plant has one best linear approximation
+        per level, so these are not intersected with the others: at a shared line the set's
+        ``gamma`` is the largest of the others' joint consistent ``gamma`` and each of these
+        sets' own consistent ``gamma`` (docs/validation.md section 13).  With ``combine =
+        "envelope"`` every set enters the maximum anyway.
     """
 
     probability: float = 0.99
@@ -71,6 +78,7 @@ class ValidationOptions:
     fine_factor: int = 10
     combine: str = "intersection"
     between_lines_zeta_safety: float = 0.0
+    amplitude_sets: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True, eq=False)
