@@ -39,8 +39,9 @@ from inferctl.experiment.multisine import Multisine
 from inferctl.experiment.protocol import Plant
 from inferctl.experiment.shaping import Realizations, realization_multisines, run_realizations
 
-__all__ = ["LOW_AMPLITUDE_NAME", "PILOT_PERIODS", "STREAMS", "VALIDATION_SETS", "ExperimentConfig", "ExperimentSchedule",
-           "PlannedExperiment", "ValidationSet", "experiment_schedule", "periods_per_realization",
+__all__ = ["LOW_AMPLITUDE_NAME", "PILOT_PERIODS", "STREAMS", "VALIDATION_SETS", "ExperimentConfig",
+           "ExperimentSchedule", "PlannedExperiment", "ValidationSet", "experiment_schedule",
+           "periods_per_realization",
            "run_group", "run_planned", "stream_seed"]
 
 #: The independent random streams of a run (phases and noise of each experiment, the noise of
