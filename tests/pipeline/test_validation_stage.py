@@ -24,6 +24,7 @@ from inferctl.experiment.datasets import (
     run_validation_experiments,
     validation_experiments,
 )
+from inferctl.experiment.schedule import LOW_AMPLITUDE_NAME
 from inferctl.pipeline.config import load_config
 from inferctl.pipeline.run import run_pipeline
 
@@ -117,12 +118,38 @@ def test_changing_the_probability_recomputes_only_the_validation(first_run):
         r0["validation"]["per_dataset"]["new_phases"]["freqs_hz"]
 
 
+def test_the_low_amplitude_set_joins_by_the_maximum(first_run):
+    # docs/validation.md section 13: the sixth set is the identification input at 0.5 of its
+    # amplitude; the other five sets are the same records as the first run (same seeds), so
+    # their joint gamma is the first run's, and the rule max(joint, low set's own) is exact
+    out, first, r0 = first_run
+    cfg = load_config(overrides={**SHORT, "validation": {"n_periods": 40, "low_amplitude": 0.5}})
+    res = run_pipeline(cfg, out, progress=False, until="validation")
+    assert set(res.cache_misses) == {"validation"}
+    v = json.loads((out / "results.json").read_text())["validation"]
+    assert tuple(v["datasets"]) == (*DATASET_NAMES, DENSE_NAME, LOW_AMPLITUDE_NAME)
+    low = v["per_dataset"][LOW_AMPLITUDE_NAME]
+    assert low["freqs_hz"] == r0["validation"]["per_dataset"]["identification"]["freqs_hz"]
+    f_env = np.asarray(v["envelope"]["freqs_hz"])
+    assert f_env.tolist() == r0["validation"]["envelope"]["freqs_hz"]
+    idx = np.searchsorted(np.round(f_env * 1e6), np.round(np.asarray(low["freqs_hz"]) * 1e6))
+    for c in ("u", "z"):
+        before = _arr(r0["validation"]["envelope"][f"gamma_{c}_consistent"])
+        after = _arr(v["envelope"][f"gamma_{c}_consistent"])
+        expect = before.copy()
+        expect[idx] = np.maximum(before[idx], _arr(low[f"gamma_{c}_consistent"]))
+        np.testing.assert_allclose(after, expect, rtol=1e-12)
+        assert np.any(after > before)  # the half-level data widen the set somewhere
+
+
 @pytest.mark.parametrize(("over", "match"), [
     ({"probability": 1.5}, "validation.probability"),
     ({"bound": "largest"}, "validation.bound"),
     ({"n_periods": 6}, "validation.n_periods"),
     ({"max_order_z": 0}, "validation.max_order_z"),
     ({"tightness_target": 0.5}, "validation.tightness_target"),
+    ({"low_amplitude": 1.0}, "validation.low_amplitude"),
+    ({"low_amplitude": -0.5}, "validation.low_amplitude"),
 ])
 def test_bad_validation_options_name_the_key(over, match):
     with pytest.raises(DataError, match=match):

@@ -303,7 +303,7 @@ class ValidationSection(ConfigSection):
     disturbance_variance: str = "noise+distortion"
     dense_period_s: float = 20.0
     dense_f_max_hz: float = 30.0
-    low_amplitude: float = 0.5
+    low_amplitude: float = 0.0
     max_order_u: int = 8
     max_order_z: int = 15
     tightness_target: float = 1.5
