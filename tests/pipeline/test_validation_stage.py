@@ -122,7 +122,7 @@ def test_the_low_amplitude_set_joins_by_the_maximum(first_run):
     # docs/validation.md section 13: the sixth set is the identification input at 0.5 of its
     # amplitude; the other five sets are the same records as the first run (same seeds), so
     # their joint gamma is the first run's, and the rule max(joint, low set's own) is exact
-    out, first, r0 = first_run
+    out, _first, r0 = first_run
     cfg = load_config(overrides={**SHORT, "validation": {"n_periods": 40, "low_amplitude": 0.5}})
     res = run_pipeline(cfg, out, progress=False, until="validation")
     assert set(res.cache_misses) == {"validation"}
