@@ -62,24 +62,84 @@ class ReducedController:
     error_bound: float
 
 
-def _balanced_truncation(A: Array, B: Array, C: Array, D: Array, dt: float | None, order: int
-                         ) -> tuple[tuple[Array, Array, Array, Array], Array]:
-    """Square-root balanced truncation from Gramian factors ``P = Lc Lc^T``, ``Q = Lo Lo^T``.
+@dataclass(frozen=True, eq=False)
+class _BalancedFactors:
+    """The normalized LCF ``[N~ M~]`` of a controller with its square-root balancing data.
 
-    ``svd(Lo^T Lc) = U Sigma V^T``; ``W^T = Sigma_r^{-1/2} U_r^T Lo^T``,
-    ``V = Lc V_r Sigma_r^{-1/2}`` (the square-root method; Zhou, Doyle & Glover 1996, Ch. 7).  The
-    factors come from :func:`inferctl.lti.smith.gramian_factors`, so every Hankel
-    singular value is accurate to about ``eps ||Lc|| ||Lo||`` (not ``sqrt(eps ||P|| ||Q||)``).
+    Computed once per controller (:func:`_balanced_factors`); every truncation order then costs
+    one slice (:func:`_truncate`).  ``U, sig, Vt``: ``svd(Lo^T Lc)`` with the Gramian factors of
+    :func:`inferctl.lti.smith.gramian_factors`; ``sig`` padded with zeros to the state count.
     """
+
+    A: Array
+    B: Array
+    C: Array
+    D: Array
+    dt: float | None
+    m: int
+    Lc: Array
+    Lo: Array
+    U: Array
+    sig: Array
+    Vt: Array
+
+
+def _balanced_factors(K: control.StateSpace) -> _BalancedFactors:
+    """Return the normalized LCF of ``K`` (states balanced first) and its Gramian factors' SVD."""
+    n = int(K.nstates)
+    tb = timebase_of(K)
+    dt = tb.ts_s if isinstance(tb, Discrete) else None
+    t = balance_states(np.asarray(K.A), np.asarray(K.B), np.asarray(K.C)) if n else np.ones(0)
+    K = make_ss(np.asarray(K.A) * (1 / t)[:, None] * t[None, :], np.asarray(K.B) / t[:, None],
+                np.asarray(K.C) * t[None, :], np.asarray(K.D), tb)
+    lcf = normalized_lcf(K)
+    N, M = lcf.N, lcf.M
+    A = np.asarray(N.A)
+    if not (np.allclose(A, np.asarray(M.A)) and np.allclose(np.asarray(N.C), np.asarray(M.C))):
+        raise DataError("normalized LCF factors do not share their realization (unexpected)")
+    B = np.hstack([np.asarray(N.B), np.asarray(M.B)])
+    C = np.asarray(N.C)
+    D = np.hstack([np.asarray(N.D), np.asarray(M.D)])
+    if n == 0:
+        e = np.zeros((0, 0))
+        return _BalancedFactors(A, B, C, D, dt, N.ninputs, e, e, e, np.zeros(0), e)
     sysf = control.ss(A, B, C, D) if dt is None else control.ss(A, B, C, D, dt)
     Lc, Lo = gramian_factors(sysf)
     U, sig, Vt = np.linalg.svd(Lo.T @ Lc, full_matrices=False)
     sig = np.concatenate([sig, np.zeros(A.shape[0] - sig.size)])
-    r = min(order, int(np.sum(sig > 1e-14 * max(float(sig[0]) if sig.size else 0.0, 1e-300))))
-    s = sig[:r]
-    Tl = (U[:, :r] / np.sqrt(s)).T @ Lo.T  # W^T
-    Tr = Lc @ (Vt[:r].T / np.sqrt(s))  # V
-    return (Tl @ A @ Tr, Tl @ B, C @ Tr, D), sig
+    return _BalancedFactors(A, B, C, D, dt, N.ninputs, Lc, Lo, U, sig, Vt)
+
+
+def _truncate(bf: _BalancedFactors, order: int) -> ReducedController:
+    """Square-root balanced truncation of ``[N~ M~]`` to ``order`` states, back to ``M_r^{-1} N_r``.
+
+    ``W^T = Sigma_r^{-1/2} U_r^T Lo^T``, ``V = Lc V_r Sigma_r^{-1/2}`` (the square-root method;
+    Zhou, Doyle & Glover 1996, Ch. 7).  The factors come from
+    :func:`inferctl.lti.smith.gramian_factors`, so every Hankel singular value is accurate to
+    about ``eps ||Lc|| ||Lo||`` (not ``sqrt(eps ||P|| ||Q||)``).
+    """
+    n, sig = bf.A.shape[0], bf.sig
+    if order == n:
+        Ar, Br, Cr, Dr = bf.A, bf.B, bf.C, bf.D
+    else:
+        r = min(order, int(np.sum(sig > 1e-14 * max(float(sig[0]) if sig.size else 0.0, 1e-300))))
+        s = sig[:r]
+        Tl = (bf.U[:, :r] / np.sqrt(s)).T @ bf.Lo.T  # W^T
+        Tr = bf.Lc @ (bf.Vt[:r].T / np.sqrt(s))  # V
+        Ar, Br, Cr, Dr = Tl @ bf.A @ Tr, Tl @ bf.B, bf.C @ Tr, bf.D
+    m = bf.m
+    BN, BM = Br[:, :m], Br[:, m:]
+    DN, DM = Dr[:, :m], Dr[:, m:]
+    DMi = np.linalg.inv(DM)
+    # K_r = M_r^{-1} N_r
+    Ak = Ar - BM @ DMi @ Cr
+    Bk = BN - BM @ DMi @ DN
+    Ck = DMi @ Cr
+    Dk = DMi @ DN
+    dt = bf.dt
+    Kr = control.ss(Ak, Bk, Ck, Dk) if dt is None else control.ss(Ak, Bk, Ck, Dk, dt)
+    bound = 2.0 * float(np.sum(sig[order:])) if sig.size else 0.0
+    return ReducedController(Kr, int(Kr.nstates), sig, bound)
 
 
 def coprime_balanced_truncation(K: control.StateSpace, order: int) -> ReducedController:
@@ -104,37 +164,7 @@ def coprime_balanced_truncation(K: control.StateSpace, order: int) -> ReducedCon
     n = int(K.nstates)
     if not (0 <= order <= n):
         raise DataError(f"order must lie in [0, {n}] (the controller's states), got {order}")
-    tb = timebase_of(K)
-    dt = tb.ts_s if isinstance(tb, Discrete) else None
-    t = balance_states(np.asarray(K.A), np.asarray(K.B), np.asarray(K.C)) if n else np.ones(0)
-    K = make_ss(np.asarray(K.A) * (1 / t)[:, None] * t[None, :], np.asarray(K.B) / t[:, None],
-                np.asarray(K.C) * t[None, :], np.asarray(K.D), tb)
-    lcf = normalized_lcf(K)
-    N, M = lcf.N, lcf.M
-    A = np.asarray(N.A)
-    if not (np.allclose(A, np.asarray(M.A)) and np.allclose(np.asarray(N.C), np.asarray(M.C))):
-        raise DataError("normalized LCF factors do not share their realization (unexpected)")
-    m = N.ninputs
-    B = np.hstack([np.asarray(N.B), np.asarray(M.B)])
-    C = np.asarray(N.C)
-    D = np.hstack([np.asarray(N.D), np.asarray(M.D)])
-    if order == n:
-        (Ar, Br, Cr, Dr), sig = (A, B, C, D), np.zeros(0)
-        if n:
-            sig = _balanced_truncation(A, B, C, D, dt, n)[1]
-    else:
-        (Ar, Br, Cr, Dr), sig = _balanced_truncation(A, B, C, D, dt, order)
-    BN, BM = Br[:, :m], Br[:, m:]
-    DN, DM = Dr[:, :m], Dr[:, m:]
-    DMi = np.linalg.inv(DM)
-    # K_r = M_r^{-1} N_r
-    Ak = Ar - BM @ DMi @ Cr
-    Bk = BN - BM @ DMi @ DN
-    Ck = DMi @ Cr
-    Dk = DMi @ DN
-    Kr = control.ss(Ak, Bk, Ck, Dk) if dt is None else control.ss(Ak, Bk, Ck, Dk, dt)
-    bound = 2.0 * float(np.sum(sig[order:])) if sig.size else 0.0
-    return ReducedController(Kr, int(Kr.nstates), sig, bound)
+    return _truncate(_balanced_factors(K), order)
 
 
 @dataclass(frozen=True, eq=False)
@@ -203,14 +233,15 @@ def reduce_controller(K: control.StateSpace, j_wc: Callable[[control.StateSpace]
         raise DataError("the full controller has J_WC = inf (not robustly stable): nothing to "
                         "preserve by reduction")
     n = int(K.nstates)
-    whole = coprime_balanced_truncation(K, n)
+    bf = _balanced_factors(K)  # once: every order below is a slice of the same balancing
+    whole = _truncate(bf, n)
     tried: dict[int, tuple[float, ReducedController]] = {n: (full, whole)}
     hsv = whole.hankel_singular_values
     n_num = int(np.sum(hsv > HSV_RTOL * hsv[0])) if hsv.size and hsv[0] > 0 else n
 
     def ok(r: int) -> bool:
         if r not in tried:
-            red = coprime_balanced_truncation(K, r)
+            red = _truncate(bf, r)
             try:
                 v = float(j_wc(red.controller))
             except (DataError, np.linalg.LinAlgError, ValueError):
