@@ -388,7 +388,8 @@ def validation_section(r: Mapping[str, Any]) -> Section:
            f"probability). The overbounds W_u(z), W_z(z) (discrete time, 1 kHz) are fitted "
            f"automatically on the '{v['bound']}' gamma of every data point.")
     s.figure("Fig. 6.5", f"Bounds of the disturbance model at {100 * p:g} % per row of the "
-             "closed-loop column [z; y; u] / r_u, for the four data sets.", _fig6_5(figs["fig6_5"]))
+             f"closed-loop column [z; y; u] / r_u, for each of the {len(figs['fig6_5'])} data "
+             "sets.", _fig6_5(figs["fig6_5"]))
     d6 = figs["fig6_6"]
     s.figure("Fig. 6.6", f"Measured plant FRF ({d6['dataset']} data set) with the {100 * p:g} % "
              "interval of its disturbance model, and the identified model.", _fig6_6(d6, p))
