@@ -10,38 +10,25 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from helpers.discs import disc_result as _result
+from helpers.discs import gaussian_radius_factor as _f
 from inferctl.experiment.schedule import LOW_AMPLITUDE_NAME, ExperimentConfig, experiment_schedule
 from inferctl.validate.api import _joint_envelope
-from inferctl.validate.discs import farthest_modulus
-from inferctl.validate.perturbation import DiscSet, GammaResult
 from inferctl.validate.result import Envelope, ValidationOptions
-
-
-def _result(block: str, name: str, freqs_hz, centres, radii) -> GammaResult:
-    c = np.asarray(centres, dtype=complex).reshape(len(freqs_hz), -1)
-    r = np.asarray(radii, dtype=float).reshape(c.shape)
-    f = np.asarray(freqs_hz, dtype=float)
-    discs = DiscSet(c, r, np.ones(f.size), np.zeros(f.size, dtype=bool))
-    return GammaResult(block, name, 2 * np.pi * f, np.zeros(f.size), farthest_modulus(c, r),
-                       np.ones(f.size), discs)
 
 
 def _exact(low_centres, low_radii):
     out = {}
     for block in ("u", "z"):
-        out[block] = {"a": _result(block, "a", [1.0, 2.0], [0.0, 0.3], [1.0, 0.5]),
-                      "b": _result(block, "b", [1.0, 2.0], [1.5, 0.3], [1.0, 0.5]),
-                      "low": _result(block, "low", [1.0, 2.0], low_centres, low_radii)}
+        out[block] = {"a": _result("a", [1.0, 2.0], [0.0, 0.3], [1.0, 0.5], block=block),
+                      "b": _result("b", [1.0, 2.0], [1.5, 0.3], [1.0, 0.5], block=block),
+                      "low": _result("low", [1.0, 2.0], low_centres, low_radii, block=block)}
     return out
 
 
 def _env() -> Envelope:
     f = np.array([1.0, 2.0])
     return Envelope(f, np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(2))
-
-
-def _f(p: float) -> float:
-    return float(np.sqrt(-np.log(1.0 - p)))
 
 
 def test_amplitude_set_enters_by_the_maximum():

@@ -11,22 +11,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from inferctl.validate.discs import farthest_modulus
+from helpers.discs import disc_result as _result
+from helpers.discs import gaussian_radius_factor as _f
 from inferctl.validate.intersection import joint_consistent
-from inferctl.validate.perturbation import DiscSet, GammaResult
-
-
-def _result(name: str, freqs_hz, centres, radii) -> GammaResult:
-    c = np.asarray(centres, dtype=complex).reshape(len(freqs_hz), -1)
-    r = np.asarray(radii, dtype=float).reshape(c.shape)
-    f = np.asarray(freqs_hz, dtype=float)
-    discs = DiscSet(c, r, np.ones(f.size), np.zeros(f.size, dtype=bool))
-    far = farthest_modulus(c, r)
-    return GammaResult("z", name, 2 * np.pi * f, np.zeros(f.size), far, np.ones(f.size), discs)
-
-
-def _f(p: float) -> float:
-    return float(np.sqrt(-np.log(1.0 - p)))
 
 
 def test_two_discs_closed_form_and_unshared_lines():

@@ -273,7 +273,8 @@ def validation_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]
 VALIDATION = Stage(
     name="validation", version="1", label="model validation (its data sets)", thesis="Ch. 6, App. B",
     what="the identification data set and four more closed-loop experiments (same input, new "
-         "noise; new phases; 0.5 Hz offset grid; dense 0.05 Hz lines to 30 Hz), disturbance "
+         "noise; new phases; 0.5 Hz offset grid; dense 0.05 Hz lines to 30 Hz; optionally the "
+         "same input at a lower amplitude), disturbance "
          "model (eq. 6.29-6.34), dual-Youla "
          "perturbations: smallest (Prop. 6.1, GSSV-checked) and largest consistent gamma per "
          "frequency, automatic overbounds W_u, W_z, model-set bands (App. B), the twin's true "

@@ -130,10 +130,9 @@ def _joint_envelope(env: Envelope, exact: Mapping[str, Mapping[str, GammaResult]
             raise AssertionError("joint consistent grid differs from the envelope grid "
                                  "(an amplitude set needs lines the other data sets have)")
         g = j.gamma.copy()
-        key = np.round(env.freqs_hz * 1e6).astype(np.int64)
         for name in levels:
             lv = exact[block][name]
-            idx = np.searchsorted(key, np.round(lv.freqs_hz * 1e6).astype(np.int64))
+            idx, _hit = _line_index(env.freqs_hz, lv.freqs_hz)  # all hit: the grids are equal
             g[idx] = np.maximum(g[idx], lv.consistent)
         joint[block] = g
     return Envelope(env.freqs_hz, env.gamma_u, env.gamma_z, joint["u"], joint["z"])
@@ -148,12 +147,17 @@ def _between_lines(dy: DualYoula, freqs_hz: FArray, opt: ValidationOptions) -> B
     return between_line_factor(freqs_hz, modes, zeta_safety=opt.between_lines_zeta_safety)
 
 
+def _line_index(grid_hz: FArray, f_hz: FArray) -> tuple[NDArray[np.intp], NDArray[np.bool_]]:
+    """Index of each frequency in a sorted grid of lines (to 1 uHz), and whether it is one."""
+    key = np.round(grid_hz * 1e6).astype(np.int64)
+    want = np.round(f_hz * 1e6).astype(np.int64)
+    idx = np.clip(np.searchsorted(key, want), 0, key.size - 1)
+    return idx, key[idx] == want
+
+
 def _factor_at(between: BetweenLines, f_hz: FArray) -> FArray:
     """``F`` at frequencies that are lines of the envelope (1 at any other)."""
-    key = np.round(between.freqs_hz * 1e6).astype(np.int64)
-    idx = np.searchsorted(key, np.round(f_hz * 1e6).astype(np.int64))
-    idx = np.clip(idx, 0, key.size - 1)
-    hit = key[idx] == np.round(f_hz * 1e6).astype(np.int64)
+    idx, hit = _line_index(between.freqs_hz, f_hz)
     return np.where(hit, between.factor[idx], 1.0)
 
 
