@@ -174,10 +174,13 @@ def apply_thread_policy(threads: int | None = None, *,
 
     Examples
     --------
-    >>> env = {}
-    >>> apply_thread_policy(environ=env).threads, env["OPENBLAS_NUM_THREADS"]
-    (1, '1')
-    >>> apply_thread_policy(environ={"OMP_NUM_THREADS": "4"}).source
+    The first call below would limit this process's BLAS pools to one thread, for good; an
+    example that runs (a doctest in the test suite) must not, so it shows the policy that
+    would be applied (:func:`resolve_thread_policy`) and a call that changes nothing:
+
+    >>> resolve_thread_policy(None, {}).env()["OPENBLAS_NUM_THREADS"]  # apply_thread_policy()
+    '1'
+    >>> apply_thread_policy(environ={"OMP_NUM_THREADS": "4"}).source   # the user's choice
     'environment'
     """
     env = os.environ if environ is None else environ

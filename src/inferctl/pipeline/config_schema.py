@@ -200,6 +200,13 @@ KEYS: dict[str, Key] = {
     "validation.low_amplitude": Key("float", "-", "amplitude of a sixth data set, the identification "
                                     "input scaled by this (0: none; the set then covers the plant at "
                                     "that level too; issue 16)", lo=0.0, hi=1.0, hi_open=True),
+    "validation.overbound_warp": Key("float", "-", "warp a of the overbound fits' variable, "
+                                     "theta' = arg((z - a)/(1 - a z)) (0: none; 0.5 with margin "
+                                     "1e-7 made W_z the same on two BLAS kernels; docs/overbound.md)",
+                                     lo=0.0, hi=1.0, hi_open=True),
+    "validation.overbound_slack_margin": Key("float", "-", "relative slack a cap of the overbound "
+                                             "LPs needs to count as feasible (0: positive)",
+                                             lo=0.0, hi=1e-3),
     "validation.tightness_target": Key("float", "-", "median |W|/gamma reported as met "
                                        "(met_target)", lo=1.0, lo_open=True, hi=100.0),
     # [robust] (thesis Ch. 7; stage robust)

@@ -292,6 +292,8 @@ class ValidationSection(ConfigSection):
         Highest orders of the overbounds ``W_u``, ``W_z``.
     tightness_target : float
         Median ``|W| / gamma`` reported as met.
+    overbound_warp, overbound_slack_margin : float
+        Warp and feasibility margin of the overbound fits (0, 0: off).
     """
 
     NAME: ClassVar[str] = "validation"
@@ -307,6 +309,8 @@ class ValidationSection(ConfigSection):
     max_order_u: int = 8
     max_order_z: int = 15
     tightness_target: float = 1.5
+    overbound_warp: float = 0.0
+    overbound_slack_margin: float = 0.0
 
 
 @dataclass(frozen=True)

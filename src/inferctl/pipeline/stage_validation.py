@@ -91,7 +91,9 @@ def validation_options(v: ValidationSection) -> ValidationOptions:
                              between_lines_zeta_safety=v.between_lines_zeta_safety,
                              max_order_u=v.max_order_u,
                              max_order_z=v.max_order_z, tightness_target=v.tightness_target,
-                             amplitude_sets=(LOW_AMPLITUDE_NAME,) if v.low_amplitude > 0 else ())
+                             amplitude_sets=(LOW_AMPLITUDE_NAME,) if v.low_amplitude > 0 else (),
+                             overbound_warp=v.overbound_warp,
+                             overbound_slack_margin=v.overbound_slack_margin)
 
 
 def compute_validation(inp: StageInputs) -> ValidationStage:

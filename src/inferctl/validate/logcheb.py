@@ -41,6 +41,18 @@ FArray = NDArray[np.float64]
 #: HiGHS primal feasibility tolerance (rows are scaled to unit norm, values O(1)).
 LP_FEAS_TOL = 1e-9
 
+#: Suggested ``FitProblem.slack_margin`` (default 0): the smallest relative slack that counts
+#: as feasible in the bisection (:func:`_feasible`).  At
+#: orders 10-15 of the default ``W_z`` fit the largest slack ``sigma(t)`` is of order 1e-9 to
+#: 1e-8 over a wide range of ``t`` (the extra orders improve the fit along nearly degenerate
+#: directions), and its sign is rounding: the verdicts, and with them ``t^*`` and the fit,
+#: flipped between two BLAS kernels on the same records.  With a margin of a thousand LP
+#: tolerances the verdict is decided where ``sigma(t)`` crosses the margin, away from the
+#: degenerate edge; ``t^*`` becomes the smallest cap with a relative slack of 1e-6 everywhere
+#: (measured on those data: 1e-7 and 1e-6 both made the two kernels' fits agree to 1e-7 with
+#: the warp 0.5 of :mod:`inferctl.validate.overbound`; docs/overbound.md).
+SLACK_MARGIN = 1e-7
+
 
 @dataclass(frozen=True)
 class FitProblem:
@@ -58,6 +70,9 @@ class FitProblem:
         Positivity floors (relative to the mean of ``Q``, which is 1).
     cover_margin : float
         Relative margin of the cover constraint: ``R_i >= (1 + cover_margin) g_i^2 Q_i``.
+    slack_margin : float
+        A cap counts as feasible in the bisection when the largest smallest relative slack
+        exceeds this (0: when it is positive; see :data:`SLACK_MARGIN`).
     """
 
     x: FArray
@@ -66,6 +81,7 @@ class FitProblem:
     r_min: float = 1e-12
     q_min: float = 1e-8
     cover_margin: float = 1e-6
+    slack_margin: float = 0.0
 
     def rows(self, n: int, t: float) -> tuple[FArray, FArray, FArray]:
         """Inequalities ``G y <= h`` in ``y = [r_0..r_n, q_1..q_n]`` (``q_0 = 1``), rows unit-norm.
@@ -147,7 +163,7 @@ def _max_slack(p: FitProblem, n: int, t: float) -> tuple[float, FArray | None]:
 
 
 def _feasible(p: FitProblem, n: int, t: float) -> FArray | None:
-    """Return a point feasible at cap ``t`` (``sigma > 0``; None otherwise).
+    """Return a point feasible at cap ``t`` (``sigma > slack_margin``; None otherwise).
 
     The sign of ``sigma`` is exact up to the LP tolerance on the relative slacks
     (:data:`LP_FEAS_TOL`), so ``t^*`` is found to the bisection width plus that tolerance; the
@@ -155,7 +171,7 @@ def _feasible(p: FitProblem, n: int, t: float) -> FArray | None:
     is certified afterwards in floating point.
     """
     sigma, y = _max_slack(p, n, t)
-    return y if sigma > 0.0 else None
+    return y if sigma > p.slack_margin else None
 
 
 @dataclass(frozen=True)

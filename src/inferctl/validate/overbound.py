@@ -46,8 +46,8 @@ from inferctl.validate.logcheb import (
     split,
 )
 
-__all__ = ["FACTOR_RTOL", "OrderRow", "Overbound", "OverboundOptions", "fit_overbound",
-           "spectral_factor"]
+__all__ = ["DEFAULT_WARP", "FACTOR_RTOL", "OrderRow", "Overbound", "OverboundOptions",
+           "fit_overbound", "spectral_factor", "unwarp_angle", "unwarp_factor", "warp_angle"]
 
 FArray = NDArray[np.float64]
 
@@ -58,6 +58,81 @@ FArray = NDArray[np.float64]
 #: ``d`` down to 1e-3 is ~1e-5.  The cover itself does not rest on it: it is checked on the
 #: final ``W``.
 FACTOR_RTOL = 1e-4
+
+#: Warp parameter ``a`` of :func:`warp_angle` measured on the default data (opt-in,
+#: ``[validation] overbound_warp``).  The light resonances of the default
+#: ``W_z`` data (9.3 and 181.5 Hz at ``ts = 1 ms``) sit at ``1 - |p| = 0.0038`` and ``0.0115``
+#: from the circle; the warp stretches distances near ``theta`` by
+#: ``(1 - a^2) / (1 - 2 a cos(theta) + a^2)``, 3 near 0 Hz and 0.9 at 181.5 Hz for ``a = 0.5``,
+#: which makes the two about equally far (docs/overbound.md, "The warped variable").
+DEFAULT_WARP = 0.5
+
+
+def warp_angle(theta: ArrayLike, a: float) -> FArray:
+    r"""Warped angle ``theta' = arg((z - a) / (1 - a z))`` of ``z = e^{j theta}``, in ``[0, pi]``.
+
+    The Moebius map ``m(z) = (z - a) / (1 - a z)`` (``|a| < 1``) maps the unit circle onto
+    itself and the unit disc onto itself, so ``W(z) = W'(m(z))`` has the order of ``W'``, and
+    is stable and minimum phase when ``W'`` is.  On the circle
+    ``tan(theta' / 2) = (1 + a) / (1 - a) tan(theta / 2)``: for ``a > 0`` the low frequencies
+    are stretched (by ``(1 + a) / (1 - a)`` at 0) and the high ones compressed.
+
+    Parameters
+    ----------
+    theta : array_like
+        Angles ``omega ts`` in ``[0, pi]`` (rad per sample).
+    a : float
+        Warp parameter in ``[0, 1)``.
+
+    Returns
+    -------
+    ndarray
+        ``theta'`` in ``[0, pi]`` (rad per sample), monotone in ``theta``.
+
+    Examples
+    --------
+    A quarter of the sampling rate with ``a = 0.5``: ``tan(theta' / 2) = 3``.
+
+    >>> round(float(warp_angle(np.pi / 2, 0.5)), 12), round(2 * float(np.arctan(3.0)), 12)
+    (2.498091544797, 2.498091544797)
+    """
+    th = np.asarray(theta, dtype=float)
+    if a == 0.0:  # the identity, exactly (the unwarped fit is bit for bit the one before the warp)
+        return th.copy()
+    return np.asarray(2.0 * np.arctan((1.0 + a) / (1.0 - a) * np.tan(th / 2.0)), dtype=float)
+
+
+def unwarp_angle(theta_w: ArrayLike, a: float) -> FArray:
+    """Inverse of :func:`warp_angle` (the warp with ``-a``), rad per sample."""
+    return warp_angle(theta_w, -a)
+
+
+def unwarp_factor(b_w: FArray, a: float) -> FArray:
+    r"""Coefficients in ``z`` of ``B(z) = B'(m(z)) (1 - a z)^n`` for ``B'`` of degree ``n`` in ``z'``.
+
+    With ``z' - r' = (1 + a r') (z - r) / (1 - a z)`` and ``r = (r' + a) / (1 + a r')``, each
+    root ``r'`` of ``B'`` maps to the root ``r`` of ``B`` and the gain to
+    ``b'_0 prod(1 + a r')``.  A ratio ``N / D`` of two such factors of the same degree is then
+    ``N'(m(z)) / D'(m(z))`` exactly (the ``(1 - a z)^n`` cancel); roots inside the circle stay
+    inside.
+
+    Parameters
+    ----------
+    b_w : ndarray, shape (n + 1,)
+        Coefficients of ``B'`` in ``z'`` (highest power first, ``b_w[0] != 0``).
+    a : float
+        Warp parameter.
+
+    Returns
+    -------
+    ndarray
+        Real coefficients of ``B`` in ``z`` (highest power first).
+    """
+    if a == 0.0:
+        return np.asarray(b_w, dtype=float)
+    r_w = np.roots(b_w).astype(complex)
+    r = (r_w + a) / (1.0 + a * r_w)
+    return np.asarray(np.real(b_w[0] * np.prod(1.0 + a * r_w) * np.poly(r)), dtype=float)
 
 
 @dataclass(frozen=True)
@@ -81,6 +156,14 @@ class OverboundOptions:
         range of ``R``); the reported ratios use the unfloored ``gamma``.
     bisection_rtol : float
         Relative width of the final ``t`` bracket.
+    warp : float
+        Parameter ``a`` in ``[0, 1)`` of the frequency warp :func:`warp_angle`: the problem is
+        posed in ``x = cos(theta')``, ``theta' = arg((z - a) / (1 - a z))`` (0: no warp).
+        The same order-``n`` weights in exact arithmetic; a better conditioned LP at
+        low-frequency resonances (see :data:`DEFAULT_WARP`, the value measured; off by default).
+    slack_margin : float
+        Feasibility margin of the bisection's LPs (:attr:`~inferctl.validate.logcheb.FitProblem.slack_margin`;
+        :data:`~inferctl.validate.logcheb.SLACK_MARGIN` with the warp).
     peak_weight : float
         Exponent ``p`` of the weights ``max(1, gamma_i / median(gamma))^p`` of the mean
         log-ratio: lines where the bound stands above its typical level (the resonances, where
@@ -94,6 +177,8 @@ class OverboundOptions:
     gamma_floor: float = 1e-4
     bisection_rtol: float = 2e-3
     peak_weight: float = 1.0
+    warp: float = 0.0
+    slack_margin: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -258,11 +343,19 @@ def spectral_factor(c: FArray) -> FArray:
     return np.asarray(b, dtype=float)
 
 
-def _factor_order(y: FArray, n: int, x_check: FArray) -> tuple[FArray, FArray, float]:
-    """Numerator and denominator of ``W`` from the fit ``y``, and the factorization error."""
+def _factor_order(y: FArray, n: int, theta_w_check: FArray, a: float
+                  ) -> tuple[FArray, FArray, float]:
+    """Numerator and denominator of ``W`` in ``z`` from the fit ``y``, and the factorization error.
+
+    The factors are found in the warped variable ``z'`` and mapped to ``z``
+    (:func:`unwarp_factor`); the error compares ``|W(e^{j theta})|^2`` with ``R / Q`` at
+    ``cos(theta')`` on the check grid ``theta_w_check`` (warped angles).
+    """
     r, q = split(y, n)
-    num, den = spectral_factor(r), spectral_factor(q)
-    zc = np.exp(1j * np.arccos(np.clip(x_check, -1, 1)))
+    num, den = unwarp_factor(spectral_factor(r), a), unwarp_factor(spectral_factor(q), a)
+    x_check = np.cos(theta_w_check)
+    zc = np.exp(1j * (np.arccos(np.clip(x_check, -1, 1)) if a == 0.0
+                      else unwarp_angle(theta_w_check, a)))
     w2 = np.abs(np.polyval(num, zc) / np.polyval(den, zc)) ** 2
     err = float(np.max(np.abs(w2 / (cheb.chebval(x_check, r) / cheb.chebval(x_check, q)) - 1)))
     return num, den, err
@@ -310,8 +403,9 @@ def fit_overbound(omega_rad_s: ArrayLike, gamma: ArrayLike, ts_s: float, *,
         raise DataError("gamma must be non-negative with at least one positive value")
     if np.any(w * ts_s > np.pi * (1 + 1e-12)) or np.any(w < 0):
         raise DataError("frequencies must lie in [0, Nyquist]")
-    if opt.max_order < 1 or opt.cap_relax <= 1:
-        raise DataError("overbound options: max_order >= 1 and cap_relax > 1 are needed")
+    if opt.max_order < 1 or opt.cap_relax <= 1 or not 0.0 <= opt.warp < 1.0 or opt.slack_margin < 0:
+        raise DataError("overbound options: max_order >= 1, cap_relax > 1, 0 <= warp < 1 and "
+                        "slack_margin >= 0 are needed")
     we = w if envelope_omega_rad_s is None else as_array(envelope_omega_rad_s, "envelope_omega_rad_s")
     ge = g if envelope_gamma is None else as_array(envelope_gamma, "envelope_gamma", shape=(we.size,))
     # the envelope must cover every data point (it is the maximum over the data sets)
@@ -321,9 +415,11 @@ def fit_overbound(omega_rad_s: ArrayLike, gamma: ArrayLike, ts_s: float, *,
     # R >= 1e-4 of the smallest gamma^2 everywhere (R = |W|^2 Q with Q down to ~1e-3 of its
     # mean at the data's notches): no zero of W much closer to the circle than the data ask
     # for (between lines and at Nyquist the mean log-ratio would otherwise push R to 0)
-    prob = FitProblem(np.cos(we[pos] * ts_s), g2, np.cos(np.linspace(0.0, np.pi, opt.n_dense)),
-                      r_min=1e-4 * float(np.min(g2)))
-    x_check = np.cos(np.linspace(0.0, np.pi, 4 * opt.n_dense + 1))
+    # the problem in the warped variable (x = cos(theta'); dense and check grids uniform in theta')
+    prob = FitProblem(np.cos(warp_angle(we[pos] * ts_s, opt.warp)), g2,
+                      np.cos(np.linspace(0.0, np.pi, opt.n_dense)), r_min=1e-4 * float(np.min(g2)),
+                      slack_margin=opt.slack_margin)
+    theta_w_check = np.linspace(0.0, np.pi, 4 * opt.n_dense + 1)
     # weights of the mean log-ratio: lines above the median bound weigh (g / median)^p
     wts = np.maximum(1.0, ge[pos] / float(np.median(ge[pos]))) ** opt.peak_weight
     rows: list[OrderRow] = []
@@ -345,7 +441,7 @@ def fit_overbound(omega_rad_s: ArrayLike, gamma: ArrayLike, ts_s: float, *,
         if y is None:
             continue
         try:
-            num, den, err = _factor_order(y, n, x_check)
+            num, den, err = _factor_order(y, n, theta_w_check, opt.warp)
         except DataError:
             continue
         if err > FACTOR_RTOL:
@@ -379,6 +475,7 @@ def fit_overbound(omega_rad_s: ArrayLike, gamma: ArrayLike, ts_s: float, *,
         bool(med <= opt.tightness_target), np.asarray([r.order for r in rows]),
         np.asarray([r.median for r in rows]),
         "log-Chebyshev LP bisection (HiGHS) on |W|^2 = R/Q in the Chebyshev basis of "
-        "cos(omega ts), central-path fit on the relaxed optimal set, spectral factorization; "
+        + ("cos(omega ts)" if opt.warp == 0 else f"cos(theta'), theta' warped with a = {opt.warp:g}")
+        + ", central-path fit on the relaxed optimal set, spectral factorization; "
         "the highest order that factorizes (the cap)",
         tuple(rows), lift, err)

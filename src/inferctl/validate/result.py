@@ -65,6 +65,9 @@ class ValidationOptions:
         ``gamma`` is the largest of the others' joint consistent ``gamma`` and each of these
         sets' own consistent ``gamma`` (docs/validation.md section 13).  With ``combine =
         "envelope"`` every set enters the maximum anyway.
+    overbound_warp, overbound_slack_margin : float
+        :attr:`~inferctl.validate.overbound.OverboundOptions.warp` and ``slack_margin`` of both
+        overbound fits (0, 0: the fit in ``cos(omega ts)``, as before; docs/overbound.md).
     """
 
     probability: float = 0.99
@@ -79,6 +82,8 @@ class ValidationOptions:
     combine: str = "intersection"
     between_lines_zeta_safety: float = 0.0
     amplitude_sets: tuple[str, ...] = ()
+    overbound_warp: float = 0.0
+    overbound_slack_margin: float = 0.0
 
 
 @dataclass(frozen=True, eq=False)
