@@ -15,12 +15,15 @@ References (provenance of every number):
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from inferctl.errors import DataError
+from inferctl.validate.logcheb import FitProblem, minimax_ratio
 from inferctl.validate.overbound import (
     OverboundOptions,
     fit_overbound,
@@ -100,3 +103,23 @@ def test_the_warp_must_be_in_the_unit_interval():
     for a in (-0.1, 1.0):
         with pytest.raises(DataError, match="warp"):
             fit_overbound(w, np.ones(w.size), TS, options=OverboundOptions(max_order=2, warp=a))
+
+
+def test_the_slack_margin_raises_t_star_by_its_closed_form_at_most():
+    """Exact order-4 bound ``g = |W0|``: with margin ``s`` the bisection's cap obeys
+    ``t <= (1 + m + 2 s / min_i Q0_i) (1 + rtol)``, ``Q0 = |den0|^2`` normalized to a
+    Chebyshev mean of 1 (Parseval: ``sum den0_k^2``), because ``(R, Q) = (c R0, Q0)`` with
+    ``c`` halfway between ``1 + m`` and ``t`` has every cover and cap slack at least
+    ``(t - 1 - m) / 2 Q0_i``; and the margin can only raise ``t*`` (a smaller feasible set)."""
+    pole = 0.97 * np.exp(1j * 2 * np.pi * 185 * TS)
+    den0 = np.real(np.poly([pole, np.conj(pole), 0.9, 0.5]))
+    w = 2 * np.pi * np.arange(1.0, 500.0, 2.0)
+    g = _resonant(w)
+    q0 = np.abs(np.polyval(den0, np.exp(1j * w * TS))) ** 2 / float(np.sum(den0 ** 2))
+    rtol, s = 2e-3, 1e-4
+    base = FitProblem(np.cos(w * TS), (g / g.max()) ** 2, np.cos(np.linspace(0, np.pi, 300)))
+    t0 = minimax_ratio(base, 4, rtol=rtol).t_opt
+    tm = minimax_ratio(dataclasses.replace(base, slack_margin=s), 4, rtol=rtol).t_opt
+    bound = (1 + base.cover_margin + 2 * s / float(np.min(q0))) * (1 + rtol)
+    assert t0 / (1 + rtol) <= tm <= bound * (1 + 1e-9)
+    assert tm > 1.005  # the margin shows: 2 s / min Q0 is about 1e-2 here
