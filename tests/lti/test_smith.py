@@ -144,3 +144,14 @@ def test_first_order_closed_form() -> None:
 def test_unstable_system_is_refused() -> None:
     with pytest.raises(AssumptionError, match="stable"):
         gramian_factors(control.ss(1.01, 1.0, 1.0, 0.0, TS))
+
+
+def test_a_stable_but_overflowing_transient_is_refused_with_a_message() -> None:
+    """``A = 0.99 I + c N`` (``N`` the 8x8 shift, ``c = 1e50``) is stable (every eigenvalue
+    0.99), but ``A^k`` holds ``C(k, 7) 0.99^(k-7) c^7 > 1e308`` for ``k >= 7``: the squared
+    Smith iteration overflows, and must say so instead of failing in LAPACK's SVD."""
+    n = 8
+    A = 0.99 * np.eye(n) + 1e50 * np.eye(n, k=1)
+    sys = control.ss(A, np.ones((n, 1)), np.ones((1, n)), np.zeros((1, 1)), 1.0)
+    with pytest.raises(AssumptionError, match="overflowed"):
+        gramian_factors(sys)

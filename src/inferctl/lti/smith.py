@@ -55,11 +55,19 @@ def _smith_factor(A: Array, B: Array) -> Array:
     Z = _compress(B)
     Aj = A.copy()
     for _ in range(MAX_DOUBLINGS):
-        W = Aj @ Z
+        with np.errstate(over="ignore", invalid="ignore"):
+            W = Aj @ Z
+        if not np.all(np.isfinite(W)):
+            # A^(2^j) overflowed before it decayed: a stable but so non-normal A that its
+            # transient growth exceeds floating point (the SVD of the next step would fail)
+            raise AssumptionError(
+                "stable", "the Gramian sum overflowed (||A^k|| beyond 1e308 before it decays): "
+                "the system is stable but too non-normal for its Gramians in floating point")
         if np.linalg.norm(W) <= np.finfo(float).eps * np.linalg.norm(Z):
             return Z
         Z = _compress(np.hstack([Z, W]))
-        Aj = Aj @ Aj
+        with np.errstate(over="ignore", invalid="ignore"):
+            Aj = Aj @ Aj
     raise AssumptionError(
         "stable", f"the Gramian sum did not converge in {MAX_DOUBLINGS} doublings (2^{MAX_DOUBLINGS}"
         " terms): a pole is on the stability boundary to rounding")
