@@ -335,13 +335,13 @@ def validate_model(dy: DualYoula, datasets: Mapping[str, ValidationData], *,
     # the fit covers F gamma (the peaks between the lines near light modes); F = 1 elsewhere
     f_all = _factor_at(between, w_all / (2 * np.pi))
     # the two fits are independent: W_z's in a worker process beside W_u's (inferctl._parallel)
+    def fit_options(max_order: int) -> OverboundOptions:
+        return OverboundOptions(max_order, opt.tightness_target, warp=opt.overbound_warp,
+                                slack_margin=opt.overbound_slack_margin)
+
     fit_u, fit_z = map_tasks(_fit_overbound_task, [
-        (w_all, gu_all * f_all, ts, w_env, gu_sel * between.factor,
-         OverboundOptions(opt.max_order_u, opt.tightness_target, warp=opt.overbound_warp,
-                          slack_margin=opt.overbound_slack_margin)),
-        (w_all, gz_all * f_all, ts, w_env, gz_sel * between.factor,
-         OverboundOptions(opt.max_order_z, opt.tightness_target, warp=opt.overbound_warp,
-                          slack_margin=opt.overbound_slack_margin))])
+        (w_all, gu_all * f_all, ts, w_env, gu_sel * between.factor, fit_options(opt.max_order_u)),
+        (w_all, gz_all * f_all, ts, w_env, gz_sel * between.factor, fit_options(opt.max_order_z))])
     obu = _tightness_against(fit_u, w_env, gu_sel, opt.tightness_target)
     obz = _tightness_against(fit_z, w_env, gz_sel, opt.tightness_target)
     t2 = time.perf_counter()

@@ -46,7 +46,7 @@ from inferctl.validate.logcheb import (
     split,
 )
 
-__all__ = ["DEFAULT_WARP", "FACTOR_RTOL", "OrderRow", "Overbound", "OverboundOptions",
+__all__ = ["FACTOR_RTOL", "SUGGESTED_WARP", "OrderRow", "Overbound", "OverboundOptions",
            "fit_overbound", "spectral_factor", "unwarp_angle", "unwarp_factor", "warp_angle"]
 
 FArray = NDArray[np.float64]
@@ -65,7 +65,7 @@ FACTOR_RTOL = 1e-4
 #: from the circle; the warp stretches distances near ``theta`` by
 #: ``(1 - a^2) / (1 - 2 a cos(theta) + a^2)``, 3 near 0 Hz and 0.9 at 181.5 Hz for ``a = 0.5``,
 #: which makes the two about equally far (docs/overbound.md, "The warped variable").
-DEFAULT_WARP = 0.5
+SUGGESTED_WARP = 0.5
 
 
 def warp_angle(theta: ArrayLike, a: float) -> FArray:
@@ -160,7 +160,7 @@ class OverboundOptions:
         Parameter ``a`` in ``[0, 1)`` of the frequency warp :func:`warp_angle`: the problem is
         posed in ``x = cos(theta')``, ``theta' = arg((z - a) / (1 - a z))`` (0: no warp).
         The same order-``n`` weights in exact arithmetic; a better conditioned LP at
-        low-frequency resonances (see :data:`DEFAULT_WARP`, the value measured; off by default).
+        low-frequency resonances (see :data:`SUGGESTED_WARP`, the value measured; off by default).
     slack_margin : float
         Feasibility margin of the bisection's LPs (:attr:`~inferctl.validate.logcheb.FitProblem.slack_margin`;
         :data:`~inferctl.validate.logcheb.SLACK_MARGIN` with the warp).
@@ -354,6 +354,8 @@ def _factor_order(y: FArray, n: int, theta_w_check: FArray, a: float
     r, q = split(y, n)
     num, den = unwarp_factor(spectral_factor(r), a), unwarp_factor(spectral_factor(q), a)
     x_check = np.cos(theta_w_check)
+    # unwarped: the angles as the fit before the warp took them (arccos of the cosines), so the
+    # default fit stays bit for bit the same
     zc = np.exp(1j * (np.arccos(np.clip(x_check, -1, 1)) if a == 0.0
                       else unwarp_angle(theta_w_check, a)))
     w2 = np.abs(np.polyval(num, zc) / np.polyval(den, zc)) ** 2
