@@ -4,7 +4,14 @@ import math
 
 import pytest
 
-from inferctl.design.recommend import NO_TRACKING, TIE_RTOL, Candidate, eligibility, recommend_controller
+from inferctl.design.recommend import (
+    NO_TRACKING,
+    TIE_RTOL,
+    Candidate,
+    eligibility,
+    recommend_controller,
+    tie_tolerance,
+)
 from inferctl.design.step_metrics import StepMetrics
 from inferctl.errors import DataError
 
@@ -65,7 +72,7 @@ def test_bad_input():
 
 def test_a_tie_within_the_tolerance_goes_to_the_lowest_order():
     """Merged main, default run: K9_RP 7.509257 (92 states), K9_RP_dc 7.509247 (92), K9_RP_red
-    7.509183 (35): 1e-5 apart, far below J_WC's accuracy (TIE_RTOL = 2 %)."""
+    7.509183 (35): 1e-5 apart, far below J_WC's accuracy (TIE_RTOL = 3 %)."""
     def c(name, p9, order):
         return Candidate(name, p9, None, 7.3, 7.4, True, OK, OK, order)
     cs = [c("K9_RP", 7.509257, 92), c("K9_RP_dc", 7.509247, 92), c("K9_RP_red", 7.509183, 35)]
@@ -76,3 +83,23 @@ def test_a_tie_within_the_tolerance_goes_to_the_lowest_order():
     # beyond the tolerance the smaller J_WC wins whatever its order
     cs3 = [c("K9_RP", 7.509183 * (1 - 2 * TIE_RTOL), 92), c("K9_RP_red", 7.509183, 35)]
     assert recommend_controller(cs3, has_twin=True).name == "K9_RP"
+
+
+def test_a_reduced_controller_at_its_own_tolerance_still_ties():
+    """The same records under two BLAS kernels (issue 16, K-steps at 1.01): K9_RP_dc 6.311147 /
+    6.311174 (112 states) and K9_RP_red 6.437624 / 6.432406 (30), i.e. 1.0200 and 1.0192 times:
+    the reduction stops at its 2 % and the refined grid adds 0.06 %.  With a tie of exactly the
+    reduction's 2 % the choice flipped; the tie of the reduction's accuracy plus TIE_MARGIN
+    gives one answer for both, and a tie set below it gives the flip back (the reference)."""
+    def c(name, p9, order):
+        return Candidate(name, p9, None, 7.3, 7.4, True, OK, OK, order)
+    for dc, red in ((6.311146954, 6.437623539), (6.311173519, 6.432406095)):
+        cs = [c("K9_RP_dc", dc, 112), c("K9_RP_red", red, 30)]
+        r = recommend_controller(cs, has_twin=True, tie_rtol=tie_tolerance(0.02))
+        assert (r.name, r.tie_rtol) == ("K9_RP_red", pytest.approx(0.03, rel=1e-12))
+    flipped = {recommend_controller([c("K9_RP_dc", dc, 112), c("K9_RP_red", red, 30)],
+                                    has_twin=True, tie_rtol=0.02).name
+               for dc, red in ((6.311146954, 6.437623539), (6.311173519, 6.432406095))}
+    assert flipped == {"K9_RP_dc", "K9_RP_red"}
+    with pytest.raises(DataError, match="tie_rtol"):
+        recommend_controller([c("A", 1.0, 1)], has_twin=True, tie_rtol=-0.1)

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import sp_distillation as sp
 
-from inferctl.errors import ConvergenceError, ShapeError
+from inferctl.errors import ConvergenceError, DataError, ShapeError
 from inferctl.lti import lft
 from inferctl.lti.genplant import GeneralizedPlant
 from inferctl.lti.norms import hinf_norm
@@ -176,3 +176,31 @@ def test_a_later_iteration_replaces_the_kept_one_only_beyond_the_margin():
     assert _better((6.2275761 * (1 - 2 * BEST_MARGIN), 0.9), kept)
     assert _better((7.0, 0.9), (math.inf, 0.5)) and not _better((math.inf, 0.5), (7.0, 0.9))
     assert _better((math.inf, 0.4), (math.inf, 0.5)) and not _better((math.inf, 0.6), (math.inf, 0.5))
+
+
+def test_suboptimal_kstep_at_the_published_level() -> None:
+    """K-steps at 5 % above the bracket (S&P 2005, Sec. 8.12.4, remark on the K-step: "a
+    slightly sub-optimal controller, e.g. with gamma 5 % higher than gamma_min").
+
+    References: the first K-step's level is 1.05 times S&P's gamma 1.1823 (bisection width
+    1e-3 of the default K-step, so within 0.2 %); every iteration's mu peak is at most its
+    K-step level (mu <= sigma_max(D M D^-1) <= the scaled H-infinity norm <= the level, eq.
+    (7.4)); and the kept peak lies between Table 8.2's 1.019 (5 % below, the tolerance of the
+    edge-case test above) and 1.05 times it (5 % above).
+    """
+    P, st = sp.plant()
+    K, mu_peak, info = dk_iteration(P, st, DKOptions(omega_rad_s=GRID, max_iter=4,
+                                                     kstep_suboptimal=1.05))
+    assert info.iterations[0].gamma == pytest.approx(1.05 * 1.1823, rel=2e-3)
+    for it in info.iterations:
+        assert it.mu_peak <= it.gamma * (1 + 1e-6)
+    assert (1 - 0.05) * sp.REFERENCE_PEAK_MU <= mu_peak <= 1.05 * sp.REFERENCE_PEAK_MU * 1.05
+    M = closed_loop_response(P, K, np.asarray(GRID))
+    assert mu_upper_bound(M, st).peak == pytest.approx(mu_peak, rel=1e-6)
+
+
+@pytest.mark.parametrize("bad", [0.99, 2.5, math.nan])
+def test_kstep_suboptimal_out_of_range_is_refused(bad: float) -> None:
+    P, st = sp.plant()
+    with pytest.raises(DataError, match="kstep_suboptimal"):
+        dk_iteration(P, st, DKOptions(omega_rad_s=GRID, kstep_suboptimal=bad))

@@ -10,14 +10,18 @@ it is the figure to deploy by, provided the loop does what inferential control i
 2. **stable on the twin** when the run has a twin (a run on recorded data has none);
 3. **tracks**: the final value of ``z`` within 1 % of the step on the model, and on the twin
    when there is one (:meth:`~inferctl.design.step_metrics.StepMetrics.tracks`);
-4. among those, the smallest ``J_WC(P9)``.  Values within :data:`TIE_RTOL` (2 %) of the
-   smallest are a tie, which goes to the lowest controller order (the simplest to run), then to
-   the name.  2 % is the accuracy the reduction is asked for (``robust.reduce_rel_tol``: the
-   reduced controller is the lowest order whose verified ``J_WC`` is within 2 % of the full
-   one) and above D-K's own stop tolerance (``robust.dk_rel_tol``, 0.5 %): a robust design,
-   its DC-scaled and its reduced version are one design at that accuracy, so the choice among
-   them must not follow the noise (issue 16: with a 0.2 % tie the recommendation flipped
-   between K9_RP and K9_RP_red, 0.3-0.6 % apart, across seeds).  Different designs (K4_RP,
+4. among those, the smallest ``J_WC(P9)``.  Values within the tie tolerance of the smallest
+   are a tie, which goes to the lowest controller order (the simplest to run), then to the
+   name.  The tie tolerance is the reduction's accuracy plus :data:`TIE_MARGIN`
+   (:func:`tie_tolerance`; 3 % with the default ``robust.reduce_rel_tol = 0.02``): the reduced
+   controller is the lowest order whose ``J_WC`` on the reduction's grid is within
+   ``reduce_rel_tol`` of the full one, so a robust design, its DC-scaled and its reduced
+   version are one design at that accuracy and the choice among them must not follow the
+   noise.  The margin is needed because the reduction stops *at* its tolerance: with a tie of
+   exactly ``reduce_rel_tol`` the reduced controller sat on the edge of the tie, and the two
+   BLAS kernels on the same records recommended different controllers (issue 16: K9_RP_red at
+   1.0200 and 1.0192 times K9_RP_dc; the reported J_WC is on the refined grid, 0.06 % above
+   the reduction's, and K9_RP_dc is up to 0.1 % below K9_RP).  Different designs (K4_RP,
    K9_NP, K9_RP) are 60-400 % apart.
 If no controller passes 1-3, the best ``J_WC(P9)`` among those that pass 1-2 is returned with
 the caveat ``"no controller tracks z"``; if none passes 1-2, the best ``J_WC(P9)`` of all with
@@ -33,13 +37,36 @@ from dataclasses import dataclass
 from inferctl.design.step_metrics import StepMetrics
 from inferctl.errors import DataError
 
-__all__ = ["TIE_RTOL", "TRACK_REL_TOL", "Candidate", "Recommendation", "eligibility",
-           "recommend_controller"]
+__all__ = ["TIE_MARGIN", "TIE_RTOL", "TRACK_REL_TOL", "Candidate", "Recommendation",
+           "eligibility", "recommend_controller", "tie_tolerance"]
 
 #: Final value of ``z`` within this fraction of the step counts as tracking (issue 17).
 TRACK_REL_TOL = 0.01
-#: ``J_WC(P9)`` values within this relative distance of the smallest are a tie.
-TIE_RTOL = 2e-2
+#: Margin of the tie above the reduction's accuracy (module docstring, rule 4).
+TIE_MARGIN = 1e-2
+#: The tie tolerance with the default reduction accuracy (``robust.reduce_rel_tol = 0.02``).
+TIE_RTOL = 2e-2 + TIE_MARGIN
+
+
+def tie_tolerance(reduce_rel_tol: float) -> float:
+    """Relative tie tolerance of rule 4 for a reduction accuracy ``reduce_rel_tol``.
+
+    Parameters
+    ----------
+    reduce_rel_tol : float
+        The reduction's allowed relative increase of ``J_WC`` (``robust.reduce_rel_tol``).
+
+    Returns
+    -------
+    float
+        ``reduce_rel_tol + TIE_MARGIN``.
+
+    Examples
+    --------
+    >>> round(tie_tolerance(0.02), 12) == TIE_RTOL
+    True
+    """
+    return float(reduce_rel_tol) + TIE_MARGIN
 NO_TRACKING = "no controller tracks z"
 
 
@@ -102,6 +129,8 @@ class Recommendation:
         was met in full.
     has_twin : bool
         Whether stability and tracking were checked on a twin.
+    tie_rtol : float
+        The relative tie tolerance the choice was made with (rule 4).
     """
 
     name: str
@@ -114,6 +143,7 @@ class Recommendation:
     tracks: bool
     caveat: str | None
     has_twin: bool
+    tie_rtol: float = TIE_RTOL
 
 
 def _finite(x: float | None) -> bool:
@@ -149,17 +179,18 @@ def _key(c: Candidate) -> tuple[float, float, str]:
     return (float(p9), float(p4), c.name)  # type: ignore[arg-type]
 
 
-def _best(pool: Sequence[Candidate]) -> Candidate:
-    """Smallest ``J_WC(P9)`` up to :data:`TIE_RTOL`; a tie to the lowest order, then the name."""
+def _best(pool: Sequence[Candidate], tie_rtol: float) -> Candidate:
+    """Smallest ``J_WC(P9)`` up to ``tie_rtol``; a tie to the lowest order, then the name."""
     first = min(pool, key=_key)
     p9 = _key(first)[0]
     if not math.isfinite(p9):
         return first
-    tied = [c for c in pool if _key(c)[0] <= p9 * (1 + TIE_RTOL)]
+    tied = [c for c in pool if _key(c)[0] <= p9 * (1 + tie_rtol)]
     return min(tied, key=lambda c: (c.order if c.order is not None else math.inf, c.name))
 
 
-def recommend_controller(candidates: Sequence[Candidate], *, has_twin: bool) -> Recommendation:
+def recommend_controller(candidates: Sequence[Candidate], *, has_twin: bool,
+                         tie_rtol: float = TIE_RTOL) -> Recommendation:
     """Pick the controller to deploy (the rule of the module docstring).
 
     Parameters
@@ -169,6 +200,8 @@ def recommend_controller(candidates: Sequence[Candidate], *, has_twin: bool) -> 
     has_twin : bool
         Whether the run has a twin: then stability and tracking on it are required and the
         measured ``J(truth)`` is reported.
+    tie_rtol : float
+        Relative tie tolerance of rule 4 (:func:`tie_tolerance` of the run's reduction accuracy).
 
     Returns
     -------
@@ -192,6 +225,8 @@ def recommend_controller(candidates: Sequence[Candidate], *, has_twin: bool) -> 
     """
     if not candidates:
         raise DataError("no controller to recommend: the candidate list is empty")
+    if not (0.0 <= tie_rtol < 1.0):
+        raise DataError(f"tie_rtol must lie in [0, 1), got {tie_rtol!r}")
     names = [c.name for c in candidates]
     if len(set(names)) != len(names):
         raise DataError(f"duplicate controller names among the candidates: {names}")
@@ -202,21 +237,21 @@ def recommend_controller(candidates: Sequence[Candidate], *, has_twin: bool) -> 
     safe = [c for c in candidates if flags[c.name]["robustly_stable"] and flags[c.name]["stable_on_twin"]]
     caveat: str | None
     if full:
-        best, caveat = _best(full), None
+        best, caveat = _best(full, tie_rtol), None
         reason = (f"{best.name} has the smallest guaranteed worst case J_WC(P9) (ties within "
-                  f"{100 * TIE_RTOL:g} % to the lowest order) among the controllers that are "
+                  f"{100 * tie_rtol:g} % to the lowest order) among the controllers that are "
                   f"robustly stable on the validated model set{stable_where} and track z (final "
                   f"value within 1 % of the step {where}).")
     elif safe:
-        best, caveat = _best(safe), NO_TRACKING
+        best, caveat = _best(safe, tie_rtol), NO_TRACKING
         reason = (f"{best.name} has the smallest guaranteed worst case J_WC(P9) among the robustly "
                   f"stable controllers{stable_where}, but {NO_TRACKING}: its final value misses "
                   f"the step by more than 1 % {where}.")
     else:
-        best = _best(candidates)
+        best = _best(candidates, tie_rtol)
         caveat = ("no controller is robustly stable on the validated model set"
                   + (" and stable on the twin" if has_twin else ""))
         reason = f"{best.name} has the smallest J_WC(P9), but {caveat}: do not deploy without a new design."
     return Recommendation(best.name, reason, best.J_wc_p9, best.J_truth if has_twin else None,
                           best.J_model, best.steps_model, best.steps_twin,
-                          flags[best.name]["tracks"], caveat, has_twin)
+                          flags[best.name]["tracks"], caveat, has_twin, float(tie_rtol))

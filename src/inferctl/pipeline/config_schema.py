@@ -219,6 +219,8 @@ KEYS: dict[str, Key] = {
                                lo=1, hi=30),
     "robust.kstep_gamma_rel_tol": Key("float", "-", "gamma bisection tolerance of each K-step",
                                       lo=0.0, lo_open=True, hi=0.1),
+    "robust.kstep_suboptimal": Key("float", "-", "each K-step's controller at this factor times "
+                                   "its gamma bracket's upper end (1 = the edge)", lo=1.0, hi=2.0),
     "robust.dscale_fit_loss_tol": Key("float", "-", "D-step: lowest D-scale order whose fitted-D "
                                       "peak is within this of the optimal D's", lo=0.0,
                                       lo_open=True, hi=0.1),

@@ -331,6 +331,8 @@ class RobustSection(ConfigSection):
         Iterations without improvement before stopping.
     kstep_gamma_rel_tol : float
         Gamma bisection tolerance of each K-step.
+    kstep_suboptimal : float
+        Each K-step's central controller at this factor times its bracket's upper end.
     n_freq : int
         Points of the analysis grid.
     dc_tracking, reduce, certify : bool
@@ -346,6 +348,7 @@ class RobustSection(ConfigSection):
     dk_rel_tol: float = 0.005
     dk_max_stall: int = 2
     kstep_gamma_rel_tol: float = 0.001
+    kstep_suboptimal: float = 1.0
     n_freq: int = 120
     dc_tracking: bool = True
     reduce: bool = True

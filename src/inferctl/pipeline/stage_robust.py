@@ -125,7 +125,8 @@ def robust_options(r: RobustSection) -> RobustOptions:
     """
     dk = DKOptions(max_iter=r.dk_max_iter, max_order=r.dscale_max_order,
                    fit_loss_tol=r.dscale_fit_loss_tol, rel_tol=r.dk_rel_tol,
-                   max_stall=r.dk_max_stall, gamma_rel_tol=r.kstep_gamma_rel_tol)
+                   max_stall=r.dk_max_stall, gamma_rel_tol=r.kstep_gamma_rel_tol,
+                   kstep_suboptimal=r.kstep_suboptimal)
     return RobustOptions(dk=dk, n_freq=r.n_freq, dc_tracking=r.dc_tracking, reduce=r.reduce,
                          reduce_rel_tol=r.reduce_rel_tol)
 

@@ -22,12 +22,18 @@ import numpy as np
 
 from inferctl.design.evaluate import StepRun
 from inferctl.design.names import ControllerName as Ctrl
-from inferctl.design.recommend import Candidate, Recommendation, eligibility, recommend_controller
+from inferctl.design.recommend import (
+    Candidate,
+    Recommendation,
+    eligibility,
+    recommend_controller,
+    tie_tolerance,
+)
 from inferctl.design.step_metrics import StepMetrics, step_metrics, step_metrics_dict
 from inferctl.lti.frd import FrequencyResponse
 from inferctl.pipeline import keys
 from inferctl.pipeline.config import RunConfig
-from inferctl.pipeline.config_sections import StepSection
+from inferctl.pipeline.config_sections import RobustSection, StepSection
 from inferctl.report.export_status import export_stem
 from inferctl.report.figures import FineResponse
 
@@ -183,6 +189,7 @@ def _recommended_json(r: Recommendation) -> dict[str, Any]:
             "performance": r.J_truth if r.has_twin else r.J_model, "performance_label": perf,
             "steps_model": step_metrics_dict(r.steps_model),
             "steps_twin": step_metrics_dict(r.steps_twin), "has_twin": r.has_twin,
+            "tie_rtol": r.tie_rtol,
             "export_file": f"controllers/{export_name(r.name)}.json"}
 
 
@@ -211,7 +218,8 @@ def summary_results(cfg: RunConfig, out: Mapping[str, Any]) -> dict[str, Any]:
         ``{"summary": {...}}``.
     """
     cands, has_twin = _candidates(cfg, out)
-    rec = recommend_controller(cands, has_twin=has_twin)
+    rec = recommend_controller(cands, has_twin=has_twin,
+                               tie_rtol=tie_tolerance(RobustSection.of(cfg).reduce_rel_tol))
     rd = keys.ROBUST.of(out).synthesis.design
     nom = keys.NOMINAL.of(out)
     table = {}

@@ -31,7 +31,8 @@ and the test suite runs it on a real run.  Each check states its tolerance:
     The recommended controller (``summary.recommended``) passes its own rule
     (:mod:`inferctl.design.recommend`): robustly stable, stable on the twin, tracking (unless
     the caveat says none tracks), and no eligible controller has a ``J_WC(P9)`` smaller beyond
-    the rule's tie tolerance (``design.recommend.TIE_RTOL``, 2 %).
+    the rule's tie tolerance (``summary.recommended.tie_rtol``, the reduction's accuracy plus
+    ``design.recommend.TIE_MARGIN``; ``TIE_RTOL``, 3 %, for results written without it).
 
 Works on the in-memory results (numpy arrays) and on a loaded ``results.json`` (complex arrays
 as ``{"real", "imag"}``, ``null`` for inf/NaN).
@@ -193,9 +194,10 @@ def _recommended(r: Mapping[str, Any]) -> Iterator[Violation]:
         yield Violation("recommended_rule", f"the recommended {name} fails {', '.join(failed)}")
     pool = [n for n, x in cands.items()
             if all(x.get(k) for k in need) and (caveat or x.get("eligible"))]
-    # a smaller J_WC(P9) beyond the tie tolerance of the rule (TIE_RTOL) contradicts it
+    # a smaller J_WC(P9) beyond the tie tolerance of the rule contradicts it
+    tie = float(rec.get("tie_rtol") or TIE_RTOL)
     better = [n for n in pool
-              if _num(cands[n].get("J_wc_P9")) * (1 + TIE_RTOL) < _num(c.get("J_wc_P9"))]
+              if _num(cands[n].get("J_wc_P9")) * (1 + tie) < _num(c.get("J_wc_P9"))]
     if better:
         yield Violation("recommended_rule", f"{', '.join(better)} pass(es) the rule with a smaller "
                         f"J_WC(P9) than the recommended {name}")

@@ -103,6 +103,13 @@ class DKOptions:
     kstep_inner : int
         Skewed synthesis: bound on the H-infinity syntheses of one K-step (the first at the
         current peak, the others at the level reached, see :func:`_k_step`).
+    kstep_suboptimal : float
+        ``>= 1``; each K-step's central controller is computed at this factor times the upper
+        end of its gamma bracket (:func:`inferctl.design.hinfsyn.hinfsyn`, ``suboptimal``).
+        At the bracket's edge ``I - Y X / gamma^2`` (eq. (A.22)) is nearly singular and the
+        controller amplifies a relative change of the scaled plant by up to about 40 times
+        (measured: docs/dk.md, "The K-step's level"); 1.01 brings that to about 2.  1 is the
+        edge.
     """
 
     omega_rad_s: tuple[float, ...] | None = None
@@ -118,6 +125,7 @@ class DKOptions:
     rs_boost: float = 10.0
     max_probe: int = 3
     kstep_inner: int = 3
+    kstep_suboptimal: float = 1.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -392,13 +400,15 @@ def _k_step(P: GeneralizedPlant, structure: BlockStructure, fits: dict[int, DSca
     peak, decrease ``a`` monotonically towards the skewed optimum for these D-scales (eq. (7.6));
     at most ``opt.kstep_inner`` steps, stopped when ``a`` decreases by less than ``opt.rel_tol / 4``.
     """
-    res = _hinf.hinfsyn(scaled_plant(P, structure, fits, alpha), gamma_rel_tol=opt.gamma_rel_tol)
+    res = _hinf.hinfsyn(scaled_plant(P, structure, fits, alpha), gamma_rel_tol=opt.gamma_rel_tol,
+                        suboptimal=opt.kstep_suboptimal)
     n = 1
     a = level = alpha
     while skewed_inner and n < opt.kstep_inner and res.gamma < a * (1 - 0.25 * opt.rel_tol):
         a = float(res.gamma)
         try:
-            nxt = _hinf.hinfsyn(scaled_plant(P, structure, fits, a), gamma_rel_tol=opt.gamma_rel_tol)
+            nxt = _hinf.hinfsyn(scaled_plant(P, structure, fits, a), gamma_rel_tol=opt.gamma_rel_tol,
+                                suboptimal=opt.kstep_suboptimal)
         except (ConvergenceError, AssumptionError, DataError, np.linalg.LinAlgError):
             break
         n += 1
@@ -542,6 +552,8 @@ def dk_iteration(P: GeneralizedPlant, structure: BlockStructure,
                          "scalar blocks of size > 1 need matrix D-scales")
     if opt.max_iter < 1:
         raise DataError(f"max_iter must be >= 1, got {opt.max_iter}")
+    if not (1.0 <= opt.kstep_suboptimal <= 2.0):
+        raise DataError(f"kstep_suboptimal must be in [1, 2], got {opt.kstep_suboptimal!r}")
     t0 = time.perf_counter()
     omega = np.asarray(opt.omega_rad_s if opt.omega_rad_s is not None else default_grid(P, opt.n_freq),
                        dtype=float)
