@@ -26,6 +26,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from inferctl.errors import AssumptionError
+from inferctl.lti import smith
 from inferctl.lti.bilinear import c2d_matrices
 from inferctl.lti.smith import gramian_factors, hankel_singular_values
 
@@ -155,3 +156,45 @@ def test_a_stable_but_overflowing_transient_is_refused_with_a_message() -> None:
     sys = control.ss(A, np.ones((n, 1)), np.ones((1, n)), np.zeros((1, 1)), 1.0)
     with pytest.raises(AssumptionError, match="overflowed"):
         gramian_factors(sys)
+
+
+def test_a_non_normal_factor_whose_computed_powers_diverge_falls_back_to_the_schur_method() -> None:
+    """``A = V T V^-1`` with poles ``0.99997, 0.9999, 0.999 e^(+-0.06jk)`` and ``cond(V) = 1e6``
+    (the shape of the seed-2011 coprime factor, docs in ``inferctl.lti.smith``): the squared
+    powers diverge in rounding although ``A`` is stable.  Reference: the Lyapunov equations'
+    backward error (at most ``SCHUR_BACKWARD_TOL``, the fallback's stated bound), a positive
+    semidefinite ``P``, and the Hankel singular values against those of the Kronecker solve
+    ``vec P = (I - A (x) A)^-1 vec(B B^T)`` (an independent method) for the largest, whose
+    relative error is bounded by ``cond(I - A (x) A) eps`` (about 1e-6 here)."""
+    rng = np.random.default_rng(0)
+    n = 12
+    U, _ = np.linalg.qr(rng.standard_normal((n, n)))
+    W, _ = np.linalg.qr(rng.standard_normal((n, n)))
+    V = U @ np.diag(np.logspace(0, -6, n)) @ W.T
+    T = np.zeros((n, n))
+    T[0, 0], T[1, 1] = 0.99997, 0.9999
+    for i in range(5):
+        lam = 0.999 * np.exp(0.06j * (i + 1))
+        k = 2 + 2 * i
+        T[k:k + 2, k:k + 2] = [[lam.real, lam.imag], [-lam.imag, lam.real]]
+    A = V @ T @ np.linalg.inv(V)
+    B = rng.standard_normal((n, 1))
+    C = rng.standard_normal((1, n))
+    Aj = A.copy()
+    with np.errstate(over="ignore", invalid="ignore"):
+        for _ in range(20):
+            Aj = Aj @ Aj
+    assert not np.all(np.isfinite(Aj))  # the squaring itself fails on this A
+    Lc, Lo = gramian_factors(control.ss(A, B, C, np.zeros((1, 1)), TS))
+    P, Q = Lc @ Lc.T, Lo @ Lo.T
+    for G, M, R in ((P, A, B @ B.T), (Q, A.T, C.T @ C)):
+        res = np.linalg.norm(M @ G @ M.T - G + R)
+        assert res <= smith.SCHUR_BACKWARD_TOL * (np.linalg.norm(M) ** 2 * np.linalg.norm(G)
+                                                  + np.linalg.norm(R))
+    K = np.eye(n * n) - np.kron(A, A)
+    Pk = np.linalg.solve(K, (B @ B.T).reshape(-1)).reshape(n, n)
+    Qk = np.linalg.solve(np.eye(n * n) - np.kron(A.T, A.T), (C.T @ C).reshape(-1)).reshape(n, n)
+    hk = np.sqrt(np.sort(np.abs(np.linalg.eigvals(Pk @ Qk)))[::-1])
+    h = np.linalg.svd(Lo.T @ Lc, compute_uv=False)
+    bound = np.linalg.cond(K) * np.finfo(float).eps
+    assert h[0] == pytest.approx(hk[0], rel=max(bound, 1e-9))

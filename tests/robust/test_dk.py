@@ -27,7 +27,8 @@ GRID = tuple(np.logspace(-3, 3, 61))
 @pytest.fixture(scope="module")
 def sp_result():  # type: ignore[no-untyped-def]
     P, st = sp.plant()
-    return P, st, dk_iteration(P, st, DKOptions(omega_rad_s=GRID, max_iter=4))
+    # S&P's K-steps are at the optimal gamma: the edge of the bracket (kstep_suboptimal = 1)
+    return P, st, dk_iteration(P, st, DKOptions(omega_rad_s=GRID, max_iter=4, kstep_suboptimal=1.0))
 
 
 def test_skogestad_table_8_2_within_5_percent(sp_result) -> None:  # type: ignore[no-untyped-def]

@@ -84,7 +84,9 @@ def test_the_warp_keeps_the_optimal_value_of_every_order():
     w = 2 * np.pi * np.arange(1.0, 500.0, 2.0)
     gamma = _resonant(w) * rng.uniform(1.0, 1.3, w.size)
     rtol = 2e-3
-    rows = {a: fit_overbound(w, gamma, TS, options=OverboundOptions(max_order=5, warp=a)).per_order
+    # the warp alone (no feasibility margin, which moves t* by its own closed form, below)
+    rows = {a: fit_overbound(w, gamma, TS, options=OverboundOptions(max_order=5, warp=a,
+                                                                     slack_margin=0.0)).per_order
             for a in (0.0, 0.5, 0.8)}
     for a in (0.5, 0.8):
         for r0, ra in zip(rows[0.0], rows[a], strict=True):
@@ -93,7 +95,8 @@ def test_the_warp_keeps_the_optimal_value_of_every_order():
             assert ra.minimax == pytest.approx(r0.minimax, rel=rtol + 1e-6), (a, ra.order)
     exact = _resonant(w)
     for a in (0.0, 0.5, 0.8):  # W0 itself is feasible from order 4 on: t* = 1
-        ob = fit_overbound(w, exact, TS, options=OverboundOptions(max_order=4, warp=a))
+        ob = fit_overbound(w, exact, TS, options=OverboundOptions(max_order=4, warp=a,
+                                                                  slack_margin=0.0))
         assert ob.per_order[-1].minimax <= np.sqrt((1 + 1e-6) * (1 + rtol)) * (1 + 1e-9)
         assert ob.min_ratio >= 1.0 and np.all(np.abs(np.roots(ob.denominator)) < 1)
 

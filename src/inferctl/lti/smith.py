@@ -22,11 +22,26 @@ dimension).  After ``j`` steps ``2^j`` terms are summed, so a spectral radius ``
 ``sqrt(2 a)`` input/output scaling of :func:`inferctl.lti.bilinear.c2d_matrices` leaves both
 Gramians unchanged (a property of this scaled map, checked in
 ``tests/lti/test_smith.py``), so the discrete iteration serves both.  Uses no SLICOT.
+
+When the squaring fails.  ``A^(2^j)`` is formed by repeated squaring, and each product rounds
+with a relative error ``eps``.  For a stable but non-normal ``A`` (eigenvector condition
+``kappa``) whose powers first grow, the rounding moves the eigenvalues of the computed power by
+about ``eps kappa ||A^(2^j)||``; when that exceeds ``1 - rho^(2^j)`` the computed powers grow
+without bound although ``A`` is stable (measured: a D-K controller's coprime factor on seed 2011,
+``rho = 0.99997``, ``kappa = 4.8e7``, ``||A^(2^j)||`` 1e6 at ``j = 9``, then 1e100 at ``j = 16``).
+Then :func:`_schur_factor` solves the Lyapunov equation by the Schur method
+(:func:`scipy.linalg.solve_discrete_lyapunov`, backward stable) and factors its solution: small
+Hankel singular values then carry the ``sqrt(eps ||P|| ||Q||)`` error of the first paragraph
+(the reduction counts only values above ``1e-8`` of the largest, :data:`~inferctl.robust.reduce.HSV_RTOL`).
+A Gramian that does not exist in floating point (its entries beyond 1e308) is refused.
 """
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
+import scipy.linalg as sla
 from numpy.typing import NDArray
 
 from inferctl.errors import AssumptionError
@@ -34,9 +49,13 @@ from inferctl.lti.bilinear import c2d_matrices
 from inferctl.lti.ssops import stable_data
 from inferctl.lti.timebase import Continuous
 
-__all__ = ["MAX_DOUBLINGS", "gramian_factors", "hankel_singular_values"]
+__all__ = ["MAX_DOUBLINGS", "SCHUR_BACKWARD_TOL", "gramian_factors", "hankel_singular_values"]
 
 Array = NDArray[np.float64]
+
+#: Backward error ``||A P A^T - P + B B^T|| / (||A||^2 ||P|| + ||B||^2)`` (Frobenius) accepted
+#: from the Schur-method fallback: ``1e3`` times ``n eps`` for ``n`` up to about 500 states.
+SCHUR_BACKWARD_TOL = 1e-10
 
 #: Bound on the squared Smith doublings: ``2^64`` terms sum a spectral radius up to
 #: ``1 - 2e-18``, below which the system is not stable in floating point anyway.
@@ -50,6 +69,38 @@ def _compress(Z: Array) -> Array:
     return np.asarray(U[:, :keep] * s[:keep])
 
 
+def _overflow_error() -> AssumptionError:
+    return AssumptionError(
+        "stable", "the Gramian sum overflowed (||A^k|| beyond 1e308 before it decays): the "
+        "system is stable but too non-normal for its Gramians in floating point")
+
+
+def _schur_factor(A: Array, B: Array) -> Array:
+    """Factor of ``P = A P A^T + B B^T`` by the Schur method and a symmetric eigendecomposition.
+
+    The fallback of :func:`_smith_factor` (module docstring, "When the squaring fails").
+    Negative eigenvalues of the computed ``P`` (rounding, at most ``eps ||P||`` in size) are set
+    to zero.
+    """
+    with np.errstate(over="ignore", invalid="ignore"), warnings.catch_warnings():
+        # scipy warns on an ill-conditioned step; the backward error is checked below instead
+        warnings.simplefilter("ignore", sla.LinAlgWarning)
+        P = sla.solve_discrete_lyapunov(A, B @ B.T)
+    if not np.all(np.isfinite(P)):
+        raise _overflow_error()
+    P = 0.5 * (P + P.T)
+    res = np.linalg.norm(A @ P @ A.T - P + B @ B.T)
+    scale = np.linalg.norm(A) ** 2 * np.linalg.norm(P) + np.linalg.norm(B) ** 2
+    if not res <= SCHUR_BACKWARD_TOL * scale:
+        raise AssumptionError(
+            "stable", f"the Gramian's Lyapunov equation was solved with a backward error of "
+            f"{res / scale:.2g} (more than {SCHUR_BACKWARD_TOL:g}): the system is stable but too "
+            "ill-conditioned for its Gramians in floating point")
+    w, V = np.linalg.eigh(P)
+    keep = w > 0
+    return _compress(np.asarray(V[:, keep] * np.sqrt(w[keep])))
+
+
 def _smith_factor(A: Array, B: Array) -> Array:
     """Factor ``Z`` of the discrete controllability Gramian, ``Z Z^T = A Z Z^T A^T + B B^T``."""
     Z = _compress(B)
@@ -57,13 +108,12 @@ def _smith_factor(A: Array, B: Array) -> Array:
     for _ in range(MAX_DOUBLINGS):
         with np.errstate(over="ignore", invalid="ignore"):
             W = Aj @ Z
-        if not np.all(np.isfinite(W)):
-            # A^(2^j) overflowed before it decayed: a stable but so non-normal A that its
-            # transient growth exceeds floating point (the SVD of the next step would fail)
-            raise AssumptionError(
-                "stable", "the Gramian sum overflowed (||A^k|| beyond 1e308 before it decays): "
-                "the system is stable but too non-normal for its Gramians in floating point")
-        if np.linalg.norm(W) <= np.finfo(float).eps * np.linalg.norm(Z):
+            w_norm = np.linalg.norm(W)
+        if not (np.all(np.isfinite(W)) and np.isfinite(w_norm)):
+            # the computed A^(2^j) grew without bound: rounding of a non-normal A (module
+            # docstring); the Schur method does not form powers
+            return _schur_factor(A, B)
+        if w_norm <= np.finfo(float).eps * np.linalg.norm(Z):
             return Z
         Z = _compress(np.hstack([Z, W]))
         with np.errstate(over="ignore", invalid="ignore"):

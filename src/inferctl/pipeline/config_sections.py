@@ -309,8 +309,8 @@ class ValidationSection(ConfigSection):
     max_order_u: int = 8
     max_order_z: int = 15
     tightness_target: float = 1.5
-    overbound_warp: float = 0.0
-    overbound_slack_margin: float = 0.0
+    overbound_warp: float = 0.5
+    overbound_slack_margin: float = 1e-6
 
 
 @dataclass(frozen=True)
@@ -348,7 +348,7 @@ class RobustSection(ConfigSection):
     dk_rel_tol: float = 0.005
     dk_max_stall: int = 2
     kstep_gamma_rel_tol: float = 0.001
-    kstep_suboptimal: float = 1.0
+    kstep_suboptimal: float = 1.01
     n_freq: int = 120
     dc_tracking: bool = True
     reduce: bool = True

@@ -108,8 +108,8 @@ class DKOptions:
         end of its gamma bracket (:func:`inferctl.design.hinfsyn.hinfsyn`, ``suboptimal``).
         At the bracket's edge ``I - Y X / gamma^2`` (eq. (A.22)) is nearly singular and the
         controller amplifies a relative change of the scaled plant by up to about 40 times
-        (measured: docs/dk.md, "The K-step's level"); 1.01 brings that to about 2.  1 is the
-        edge.
+        (measured: docs/robust.md, "The K-step's level"); 1.01 (the default) brings that to
+        about 2, at about 1 % on the kept peak.  1 is the edge.
     """
 
     omega_rad_s: tuple[float, ...] | None = None
@@ -125,7 +125,7 @@ class DKOptions:
     rs_boost: float = 10.0
     max_probe: int = 3
     kstep_inner: int = 3
-    kstep_suboptimal: float = 1.0
+    kstep_suboptimal: float = 1.01
 
 
 @dataclass(frozen=True, eq=False)

@@ -46,12 +46,13 @@ LP_FEAS_TOL = 1e-9
 #: orders 10-15 of the default ``W_z`` fit the largest slack ``sigma(t)`` is of order 1e-9 to
 #: 1e-8 over a wide range of ``t`` (the extra orders improve the fit along nearly degenerate
 #: directions), and its sign is rounding: the verdicts, and with them ``t^*`` and the fit,
-#: flipped between two BLAS kernels on the same records.  With a margin of a hundred LP
+#: flipped between two BLAS kernels on the same records.  With a margin of a thousand LP
 #: tolerances the verdict is decided where ``sigma(t)`` crosses the margin, away from the
-#: degenerate edge; ``t^*`` becomes the smallest cap with a relative slack of 1e-7 everywhere
+#: degenerate edge; ``t^*`` becomes the smallest cap with a relative slack of 1e-6 everywhere
 #: (measured on those data: 1e-7 and 1e-6 both made the two kernels' fits agree to 1e-7 with
-#: the warp 0.5 of :mod:`inferctl.validate.overbound`; docs/overbound.md).
-SLACK_MARGIN = 1e-7
+#: the warp 0.5 of :mod:`inferctl.validate.overbound`; 1e-6 is the default the seed sweep
+#: docs/sweeps/seeds_ksub.toml ran with; docs/overbound.md).
+SLACK_MARGIN = 1e-6
 
 
 @dataclass(frozen=True)
