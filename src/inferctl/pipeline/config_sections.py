@@ -309,8 +309,8 @@ class ValidationSection(ConfigSection):
     max_order_u: int = 8
     max_order_z: int = 15
     tightness_target: float = 1.5
-    overbound_warp: float = 0.5
-    overbound_slack_margin: float = 1e-6
+    overbound_warp: float = 0.0
+    overbound_slack_margin: float = 0.0
 
 
 @dataclass(frozen=True)

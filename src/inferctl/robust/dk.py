@@ -529,7 +529,9 @@ def dk_iteration(P: GeneralizedPlant, structure: BlockStructure,
     full ``1x2`` block ``w2 <- z2``.  The control only adds to ``z2``, so ``K = 0`` is optimal;
     the unscaled H-infinity level (iteration 0) is ``sigma_max`` at DC, ``4``, and ``mu`` of the
     closed loop is ``2 / sqrt|j omega + 1|`` (as in :func:`~inferctl.robust.mu_bounds`), which
-    the D-scaling finds: peak ``2`` at the lowest grid point:
+    the D-scaling finds: peak ``2`` at the lowest grid point.  The K-step's controller is at
+    ``kstep_suboptimal = 1.01`` times the bracket (the default), so iteration 0's level is
+    ``1.01 * 4``:
 
     >>> import control
     >>> import numpy as np
@@ -541,7 +543,7 @@ def dk_iteration(P: GeneralizedPlant, structure: BlockStructure,
     >>> st = BlockStructure((full_block(1), full_block(2, 1)))
     >>> res = dk_iteration(P, st, DKOptions(omega_rad_s=tuple(np.logspace(-2, 2, 21)), max_iter=3))
     >>> round(res.info.iterations[0].gamma, 2), round(res.mu_peak, 3)
-    (4.0, 2.0)
+    (4.04, 2.0)
     """
     opt = options or DKOptions()
     if (structure.n_z, structure.n_w) != (P.n_z, P.n_w):

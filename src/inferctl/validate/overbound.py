@@ -38,7 +38,6 @@ from numpy.typing import ArrayLike, NDArray
 from inferctl._checks import as_array
 from inferctl.errors import ConvergenceError, DataError
 from inferctl.validate.logcheb import (
-    SLACK_MARGIN,
     FitProblem,
     OrderFit,
     central_fit,
@@ -60,10 +59,10 @@ FArray = NDArray[np.float64]
 #: final ``W``.
 FACTOR_RTOL = 1e-4
 
-#: Warp parameter ``a`` of :func:`warp_angle` measured on the default data (the default of
-#: ``[validation] overbound_warp``).  The light resonances of the default
-#: ``W_z`` data (9.3 and 181.5 Hz at ``ts = 1 ms``) sit at ``1 - |p| = 0.0038`` and ``0.0115``
-#: from the circle; the warp stretches distances near ``theta`` by
+#: Warp parameter ``a`` of :func:`warp_angle` measured on the default data (opt-in,
+#: ``[validation] overbound_warp``; why not the default: docs/overbound.md).  The light
+#: resonances of the default ``W_z`` data (9.3 and 181.5 Hz at ``ts = 1 ms``) sit at
+#: ``1 - |p| = 0.0038`` and ``0.0115`` from the circle; the warp stretches distances near ``theta`` by
 #: ``(1 - a^2) / (1 - 2 a cos(theta) + a^2)``, 3 near 0 Hz and 0.9 at 181.5 Hz for ``a = 0.5``,
 #: which makes the two about equally far (docs/overbound.md, "The warped variable").
 SUGGESTED_WARP = 0.5
@@ -161,11 +160,10 @@ class OverboundOptions:
         Parameter ``a`` in ``[0, 1)`` of the frequency warp :func:`warp_angle`: the problem is
         posed in ``x = cos(theta')``, ``theta' = arg((z - a) / (1 - a z))`` (0: no warp).
         The same order-``n`` weights in exact arithmetic; a better conditioned LP at
-        low-frequency resonances (default :data:`SUGGESTED_WARP`, the value measured).
+        low-frequency resonances (see :data:`SUGGESTED_WARP`, the value measured; off by default).
     slack_margin : float
         Feasibility margin of the bisection's LPs (:attr:`~inferctl.validate.logcheb.FitProblem.slack_margin`;
-        default :data:`~inferctl.validate.logcheb.SLACK_MARGIN`; 0 with ``warp = 0`` is the
-        fit of stops 1-23).
+        :data:`~inferctl.validate.logcheb.SLACK_MARGIN` with the warp; 0 by default).
     peak_weight : float
         Exponent ``p`` of the weights ``max(1, gamma_i / median(gamma))^p`` of the mean
         log-ratio: lines where the bound stands above its typical level (the resonances, where
@@ -179,8 +177,8 @@ class OverboundOptions:
     gamma_floor: float = 1e-4
     bisection_rtol: float = 2e-3
     peak_weight: float = 1.0
-    warp: float = SUGGESTED_WARP
-    slack_margin: float = SLACK_MARGIN
+    warp: float = 0.0
+    slack_margin: float = 0.0
 
 
 @dataclass(frozen=True)

@@ -67,8 +67,8 @@ class ValidationOptions:
         "envelope"`` every set enters the maximum anyway.
     overbound_warp, overbound_slack_margin : float
         :attr:`~inferctl.validate.overbound.OverboundOptions.warp` and ``slack_margin`` of both
-        overbound fits (default 0.5 and 1e-6, the measured values; 0, 0: the fit in
-        ``cos(omega ts)`` of stops 1-23; docs/overbound.md).
+        overbound fits (0, 0: the fit in ``cos(omega ts)``, the default; 0.5 and 1e-6 the
+        measured opt-in values; docs/overbound.md).
     """
 
     probability: float = 0.99
@@ -83,8 +83,8 @@ class ValidationOptions:
     combine: str = "intersection"
     between_lines_zeta_safety: float = 0.0
     amplitude_sets: tuple[str, ...] = ()
-    overbound_warp: float = 0.5
-    overbound_slack_margin: float = 1e-6
+    overbound_warp: float = 0.0
+    overbound_slack_margin: float = 0.0
 
 
 @dataclass(frozen=True, eq=False)
