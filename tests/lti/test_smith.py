@@ -158,19 +158,13 @@ def test_a_stable_but_overflowing_transient_is_refused_with_a_message() -> None:
         gramian_factors(sys)
 
 
-def test_a_non_normal_factor_whose_computed_powers_diverge_falls_back_to_the_schur_method() -> None:
-    """``A = V T V^-1`` with poles ``0.99997, 0.9999, 0.999 e^(+-0.06jk)`` and ``cond(V) = 1e6``
-    (the shape of the seed-2011 coprime factor, docs in ``inferctl.lti.smith``): the squared
-    powers diverge in rounding although ``A`` is stable.  Reference: the Lyapunov equations'
-    backward error (at most ``SCHUR_BACKWARD_TOL``, the fallback's stated bound), a positive
-    semidefinite ``P``, and the Hankel singular values against those of the Kronecker solve
-    ``vec P = (I - A (x) A)^-1 vec(B B^T)`` (an independent method) for the largest, whose
-    relative error is bounded by ``cond(I - A (x) A) eps`` (about 1e-6 here)."""
-    rng = np.random.default_rng(0)
+def _non_normal(log_cond: float, seed: int) -> control.StateSpace:
+    """``A = V T V^-1``, poles ``0.99997, 0.9999, 0.999 e^(+-0.06jk)``, ``cond(V) = 10^log_cond``."""
+    rng = np.random.default_rng(seed)
     n = 12
     U, _ = np.linalg.qr(rng.standard_normal((n, n)))
     W, _ = np.linalg.qr(rng.standard_normal((n, n)))
-    V = U @ np.diag(np.logspace(0, -6, n)) @ W.T
+    V = U @ np.diag(np.logspace(0, -log_cond, n)) @ W.T
     T = np.zeros((n, n))
     T[0, 0], T[1, 1] = 0.99997, 0.9999
     for i in range(5):
@@ -178,23 +172,33 @@ def test_a_non_normal_factor_whose_computed_powers_diverge_falls_back_to_the_sch
         k = 2 + 2 * i
         T[k:k + 2, k:k + 2] = [[lam.real, lam.imag], [-lam.imag, lam.real]]
     A = V @ T @ np.linalg.inv(V)
-    B = rng.standard_normal((n, 1))
-    C = rng.standard_normal((1, n))
-    Aj = A.copy()
-    with np.errstate(over="ignore", invalid="ignore"):
-        for _ in range(20):
-            Aj = Aj @ Aj
-    assert not np.all(np.isfinite(Aj))  # the squaring itself fails on this A
-    Lc, Lo = gramian_factors(control.ss(A, B, C, np.zeros((1, 1)), TS))
-    P, Q = Lc @ Lc.T, Lo @ Lo.T
-    for G, M, R in ((P, A, B @ B.T), (Q, A.T, C.T @ C)):
-        res = np.linalg.norm(M @ G @ M.T - G + R)
-        assert res <= smith.SCHUR_BACKWARD_TOL * (np.linalg.norm(M) ** 2 * np.linalg.norm(G)
-                                                  + np.linalg.norm(R))
-    K = np.eye(n * n) - np.kron(A, A)
-    Pk = np.linalg.solve(K, (B @ B.T).reshape(-1)).reshape(n, n)
-    Qk = np.linalg.solve(np.eye(n * n) - np.kron(A.T, A.T), (C.T @ C).reshape(-1)).reshape(n, n)
-    hk = np.sqrt(np.sort(np.abs(np.linalg.eigvals(Pk @ Qk)))[::-1])
-    h = np.linalg.svd(Lo.T @ Lc, compute_uv=False)
-    bound = np.linalg.cond(K) * np.finfo(float).eps
-    assert h[0] == pytest.approx(hk[0], rel=max(bound, 1e-9))
+    return control.ss(A, rng.standard_normal((n, 1)), rng.standard_normal((1, n)), np.zeros((1, 1)), TS)
+
+
+def test_a_non_normal_factor_whose_computed_powers_diverge_is_refused() -> None:
+    """The shape of the seed-2011 coprime factor (docs in ``inferctl.lti.smith``), with
+    ``cond(V) = 1e6``: in exact arithmetic ``||A^(2^20)|| <= cond(V) 0.99997^(2^20) < 1e-6``,
+    but the computed squares pass 1e100 (or overflow; how far depends on the kernel's rounding,
+    measured under the default, Sandybridge, Haswell and Prescott kernels), so the squared
+    Smith sum is not the Gramian.  Reference: the refusal, with the one-line message, for both
+    seeds of the family (1 and 2); no factor is returned."""
+    for seed in (1, 2):
+        sys = _non_normal(6.0, seed)
+        Aj = np.asarray(sys.A).copy()
+        with np.errstate(over="ignore", invalid="ignore"):
+            for _ in range(20):
+                Aj = Aj @ Aj
+            size = float(np.max(np.abs(Aj)))
+        assert not size < 1e100
+        with pytest.raises(AssumptionError, match="too non-normal for its Gramians"):
+            gramian_factors(sys)
+
+
+def test_a_mildly_non_normal_factor_keeps_a_small_backward_error() -> None:
+    """``cond(V) = 10^4.5`` of the same family: the squaring works; reference: the backward
+    error of both factors is at most ``BACKWARD_TOL`` (measured 2e-14 to 1e-12)."""
+    sys = _non_normal(4.5, 0)
+    A, B, C = (np.asarray(x) for x in (sys.A, sys.B, sys.C))
+    Lc, Lo = gramian_factors(sys)
+    assert smith._backward_error(A, B, Lc @ Lc.T) <= smith.BACKWARD_TOL
+    assert smith._backward_error(A.T, C.T, Lo @ Lo.T) <= smith.BACKWARD_TOL

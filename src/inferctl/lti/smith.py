@@ -27,21 +27,21 @@ When the squaring fails.  ``A^(2^j)`` is formed by repeated squaring, and each p
 with a relative error ``eps``.  For a stable but non-normal ``A`` (eigenvector condition
 ``kappa``) whose powers first grow, the rounding moves the eigenvalues of the computed power by
 about ``eps kappa ||A^(2^j)||``; when that exceeds ``1 - rho^(2^j)`` the computed powers grow
-without bound although ``A`` is stable (measured: a D-K controller's coprime factor on seed 2011,
-``rho = 0.99997``, ``kappa = 4.8e7``, ``||A^(2^j)||`` 1e6 at ``j = 9``, then 1e100 at ``j = 16``).
-Then :func:`_schur_factor` solves the Lyapunov equation by the Schur method
-(:func:`scipy.linalg.solve_discrete_lyapunov`, backward stable) and factors its solution: small
-Hankel singular values then carry the ``sqrt(eps ||P|| ||Q||)`` error of the first paragraph
-(the reduction counts only values above ``1e-8`` of the largest, :data:`~inferctl.robust.reduce.HSV_RTOL`).
-A Gramian that does not exist in floating point (its entries beyond 1e308) is refused.
+without bound although ``A`` is stable (measured: a D-K controller's coprime factor on seed 2011
+with the warped overbounds, ``rho = 0.99997``, ``kappa = 4.8e7``, ``||A^(2^j)||`` 1e6 at
+``j = 9``, then 1e100 at ``j = 16``), or grow and come back so that the sum stops on wrong
+terms.  Every factor is therefore checked by its backward error (:data:`BACKWARD_TOL`), and one
+that fails, or powers that overflow, are refused with :class:`~inferctl.errors.AssumptionError`.
+A fallback to the Schur method (:func:`scipy.linalg.solve_discrete_lyapunov`) was tried and not
+kept: it is backward stable, but for these ``A`` the Lyapunov operator's condition is about
+``kappa^2 / (1 - rho^2)``, and under some OpenBLAS kernels its ``P`` had eigenvalues down to
+-23 times the largest, while a Kronecker solve's own error bound (``cond(I - A (x) A) eps``)
+was above 100 %, so no accurate Gramian was available to check it against.
 """
 
 from __future__ import annotations
 
-import warnings
-
 import numpy as np
-import scipy.linalg as sla
 from numpy.typing import NDArray
 
 from inferctl.errors import AssumptionError
@@ -49,13 +49,14 @@ from inferctl.lti.bilinear import c2d_matrices
 from inferctl.lti.ssops import stable_data
 from inferctl.lti.timebase import Continuous
 
-__all__ = ["MAX_DOUBLINGS", "SCHUR_BACKWARD_TOL", "gramian_factors", "hankel_singular_values"]
+__all__ = ["BACKWARD_TOL", "MAX_DOUBLINGS", "gramian_factors", "hankel_singular_values"]
 
 Array = NDArray[np.float64]
 
-#: Backward error ``||A P A^T - P + B B^T|| / (||A||^2 ||P|| + ||B||^2)`` (Frobenius) accepted
-#: from the Schur-method fallback: ``1e3`` times ``n eps`` for ``n`` up to about 500 states.
-SCHUR_BACKWARD_TOL = 1e-10
+#: Backward error ``||A P A^T - P + B B^T|| / (||A||^2 ||P|| + ||B||^2)`` (Frobenius) accepted:
+#: ``1e3`` times ``n eps`` for ``n`` up to about 500 states (the squared Smith sum's own is
+#: about ``log2(terms) eps``; measured 2e-14 to 1e-11 on the family of the tests).
+BACKWARD_TOL = 1e-10
 
 #: Bound on the squared Smith doublings: ``2^64`` terms sum a spectral radius up to
 #: ``1 - 2e-18``, below which the system is not stable in floating point anyway.
@@ -75,34 +76,19 @@ def _overflow_error() -> AssumptionError:
         "system is stable but too non-normal for its Gramians in floating point")
 
 
-def _schur_factor(A: Array, B: Array) -> Array:
-    """Factor of ``P = A P A^T + B B^T`` by the Schur method and a symmetric eigendecomposition.
+def _backward_error(A: Array, B: Array, P: Array) -> float:
+    """Return ``||A P A^T - P + B B^T|| / (||A||^2 ||P|| + ||B||^2)`` (Frobenius), ``inf`` if not finite."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        res = float(np.linalg.norm(A @ P @ A.T - P + B @ B.T))
+        scale = float(np.linalg.norm(A) ** 2 * np.linalg.norm(P) + np.linalg.norm(B) ** 2)
+    return res / scale if np.isfinite(res) and np.isfinite(scale) and scale > 0 else np.inf
 
-    The fallback of :func:`_smith_factor` (module docstring, "When the squaring fails").
-    Negative eigenvalues of the computed ``P`` (rounding, at most ``eps ||P||`` in size) are set
-    to zero.
+
+def _smith_factor(A: Array, B: Array) -> Array | None:
+    """Factor ``Z`` of the discrete controllability Gramian, ``Z Z^T = A Z Z^T A^T + B B^T``.
+
+    ``None`` when the computed powers ``A^(2^j)`` overflow (module docstring).
     """
-    with np.errstate(over="ignore", invalid="ignore"), warnings.catch_warnings():
-        # scipy warns on an ill-conditioned step; the backward error is checked below instead
-        warnings.simplefilter("ignore", sla.LinAlgWarning)
-        P = sla.solve_discrete_lyapunov(A, B @ B.T)
-    if not np.all(np.isfinite(P)):
-        raise _overflow_error()
-    P = 0.5 * (P + P.T)
-    res = np.linalg.norm(A @ P @ A.T - P + B @ B.T)
-    scale = np.linalg.norm(A) ** 2 * np.linalg.norm(P) + np.linalg.norm(B) ** 2
-    if not res <= SCHUR_BACKWARD_TOL * scale:
-        raise AssumptionError(
-            "stable", f"the Gramian's Lyapunov equation was solved with a backward error of "
-            f"{res / scale:.2g} (more than {SCHUR_BACKWARD_TOL:g}): the system is stable but too "
-            "ill-conditioned for its Gramians in floating point")
-    w, V = np.linalg.eigh(P)
-    keep = w > 0
-    return _compress(np.asarray(V[:, keep] * np.sqrt(w[keep])))
-
-
-def _smith_factor(A: Array, B: Array) -> Array:
-    """Factor ``Z`` of the discrete controllability Gramian, ``Z Z^T = A Z Z^T A^T + B B^T``."""
     Z = _compress(B)
     Aj = A.copy()
     for _ in range(MAX_DOUBLINGS):
@@ -110,9 +96,7 @@ def _smith_factor(A: Array, B: Array) -> Array:
             W = Aj @ Z
             w_norm = np.linalg.norm(W)
         if not (np.all(np.isfinite(W)) and np.isfinite(w_norm)):
-            # the computed A^(2^j) grew without bound: rounding of a non-normal A (module
-            # docstring); the Schur method does not form powers
-            return _schur_factor(A, B)
+            return None  # the computed A^(2^j) grew without bound: rounding of a non-normal A
         if w_norm <= np.finfo(float).eps * np.linalg.norm(Z):
             return Z
         Z = _compress(np.hstack([Z, W]))
@@ -121,6 +105,24 @@ def _smith_factor(A: Array, B: Array) -> Array:
     raise AssumptionError(
         "stable", f"the Gramian sum did not converge in {MAX_DOUBLINGS} doublings (2^{MAX_DOUBLINGS}"
         " terms): a pole is on the stability boundary to rounding")
+
+
+def _discrete_factor(A: Array, B: Array) -> Array:
+    """Squared Smith factor, checked by its backward error (module docstring).
+
+    Both ways the squaring fails on a non-normal ``A`` are refused: powers that overflow, and
+    a sum whose backward error exceeds :data:`BACKWARD_TOL`.
+    """
+    Z = _smith_factor(A, B)
+    if Z is None:
+        raise _overflow_error()
+    err = _backward_error(A, B, Z @ Z.T)
+    if not err <= BACKWARD_TOL:
+        raise AssumptionError(
+            "stable", f"the Gramian sum has a backward error of {err:.2g} (more than "
+            f"{BACKWARD_TOL:g}): the system is stable but too non-normal for its Gramians in "
+            "floating point")
+    return Z
 
 
 def _bilinear_scale(A: Array) -> float:
@@ -158,7 +160,7 @@ def gramian_factors(sys: object) -> tuple[Array, Array]:
         return np.zeros((0, 0)), np.zeros((0, 0))
     if isinstance(st.timebase, Continuous):
         A, B, C, _ = c2d_matrices(A, B, C, np.zeros((C.shape[0], B.shape[1])), _bilinear_scale(A))
-    return _smith_factor(A, B), _smith_factor(A.T, C.T)
+    return _discrete_factor(A, B), _discrete_factor(A.T, C.T)
 
 
 def hankel_singular_values(sys: object) -> Array:
