@@ -195,7 +195,7 @@ def _recommended(r: Mapping[str, Any]) -> Iterator[Violation]:
     pool = [n for n, x in cands.items()
             if all(x.get(k) for k in need) and (caveat or x.get("eligible"))]
     # a smaller J_WC(P9) beyond the tie tolerance of the rule contradicts it
-    tie = float(rec.get("tie_rtol") or TIE_RTOL)
+    tie = float(TIE_RTOL if rec.get("tie_rtol") is None else rec["tie_rtol"])
     better = [n for n in pool
               if _num(cands[n].get("J_wc_P9")) * (1 + tie) < _num(c.get("J_wc_P9"))]
     if better:

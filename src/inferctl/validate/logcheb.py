@@ -50,7 +50,7 @@ LP_FEAS_TOL = 1e-9
 #: tolerances the verdict is decided where ``sigma(t)`` crosses the margin, away from the
 #: degenerate edge; ``t^*`` becomes the smallest cap with a relative slack of 1e-6 everywhere
 #: (measured on those data: 1e-7 and 1e-6 both made the two kernels' fits agree to 1e-7 with
-#: the warp 0.5 of :mod:`inferctl.validate.overbound`; 1e-6 is the default the seed sweep
+#: the warp 0.5 of :mod:`inferctl.validate.overbound`; 1e-6 is the value the opt-in seed sweep
 #: docs/sweeps/seeds_ksub.toml ran with; docs/overbound.md).
 SLACK_MARGIN = 1e-6
 
